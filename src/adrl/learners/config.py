@@ -1,0 +1,70 @@
+"""Learner configuration: one frozen dataclass, the single source of CLI flags and ROS parameters."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Literal
+
+from ..errors import ConfigError
+
+QInit = Literal["state", "backup"]
+Discovery = Literal["none", "all", "potential"]
+
+
+@dataclass(frozen=True)
+class LearnerConfig:
+    """Parameters of Sarsa / Sarsa-AD / JAL / JAL-AD (the paper's Algorithm 1)."""
+
+    alpha: float = 0.125
+    """Learning rate, in (0, 1]."""
+    gamma: float = 0.9
+    """Discount per unit of distance (SMDP: gamma ** c(s, s')), in (0, 1)."""
+    epsilon: float = 0.15
+    """Exploration probability of epsilon-greedy, in [0, 1]."""
+    discovery: Discovery = "potential"
+    """'none' (plain Sarsa/JAL), 'all' (no potential test), 'potential' (Sarsa-AD)."""
+    delta: float = 0.0
+    """Slack of the potential test (line 16), >= 0; the paper uses 0 and 1 (0.1 for JAL)."""
+    q_init: QInit = "state"
+    """Phi initialisation: 'state' Q0(s,a) = Phi(s); 'backup' Q0(s,a_ss') = gamma**c Phi(s')."""
+    test_final_window: bool = False
+    """Also test the window whose third state is the goal (Algorithm 1 never does)."""
+
+    def __post_init__(self) -> None:
+        check_range("alpha", self.alpha, 0.0, 1.0, low_open=True)
+        check_range("gamma", self.gamma, 0.0, 1.0, low_open=True, high_open=True)
+        check_range("epsilon", self.epsilon, 0.0, 1.0)
+        check_range("delta", self.delta, 0.0, float("inf"))
+        if self.discovery not in ("none", "all", "potential"):
+            raise ConfigError(f"discovery={self.discovery!r} is not accepted; use 'none', 'all' or 'potential'")
+        if self.q_init not in ("state", "backup"):
+            raise ConfigError(f"q_init={self.q_init!r} is not accepted; use 'state' or 'backup'")
+
+
+def check_range(
+    name: str, value: float, low: float, high: float, *, low_open: bool = False, high_open: bool = False
+) -> None:
+    """Raise ConfigError naming the value and its accepted interval."""
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and value == value
+    if ok:
+        ok = (value > low if low_open else value >= low) and (value < high if high_open else value <= high)
+    if not ok:
+        interval = f"{'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
+        raise ConfigError(f"{name}={value!r} is out of range; accepted is {interval}")
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """The docstring under each dataclass field (for --help and ROS descriptors)."""
+    import ast
+    import inspect
+    import textwrap
+
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    body = tree.body[0].body  # type: ignore[attr-defined]
+    docs: dict[str, str] = {}
+    for node, nxt in zip(body, body[1:]):
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            if isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant):
+                docs[node.target.id] = str(nxt.value.value)
+    names = {f.name for f in fields(cls)}
+    return {k: v for k, v in docs.items() if k in names}

@@ -1,0 +1,55 @@
+"""Explicit, reproducible randomness.
+
+Every stochastic part takes a ``RandomStream`` built on a ``numpy.random.Generator``;
+parallel runs and agents get independent streams from ``SeedSequence.spawn``
+(never ``seed + i``). Uniforms are drawn in blocks, which keeps the per-step cost
+low and gives the same sequence whatever consumes it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+BLOCK = 4096
+
+
+class RandomStream:
+    """Uniform draws in [0, 1) from a seeded Generator, drawn a block at a time."""
+
+    def __init__(self, seed: np.random.SeedSequence) -> None:
+        self._generator = np.random.Generator(np.random.PCG64(seed))
+        self._block: list[float] = []
+        self._pos = 0
+
+    def uniform(self) -> float:
+        if self._pos == len(self._block):
+            self._block = self._generator.random(BLOCK).tolist()
+            self._pos = 0
+        value = self._block[self._pos]
+        self._pos += 1
+        return value
+
+    def index(self, n: int) -> int:
+        """A uniformly random index in range(n)."""
+        return min(int(self.uniform() * n), n - 1)
+
+
+def run_seeds(root_seed: int, runs: int) -> list[np.random.SeedSequence]:
+    """One independent seed sequence per run, from one root seed."""
+    return np.random.SeedSequence(root_seed).spawn(runs)
+
+
+def agent_seeds(run_seed: np.random.SeedSequence, num_agents: int) -> list[np.random.SeedSequence]:
+    """One independent stream per agent of a run.
+
+    Rebuilt from the run seed's entropy and spawn key so that a process holding
+    only (root seed, run index, agent index) derives the same stream.
+    """
+    fresh = np.random.SeedSequence(run_seed.entropy, spawn_key=run_seed.spawn_key)
+    return fresh.spawn(num_agents)
+
+
+def stream_for(root_seed: int, run: int, agent: int, num_agents: int) -> RandomStream:
+    """The random stream of one agent of one run, from plain integers (for nodes)."""
+    run_seed = np.random.SeedSequence(root_seed, spawn_key=(run,))
+    return RandomStream(agent_seeds(run_seed, num_agents)[agent])

@@ -1,0 +1,151 @@
+"""The environment of both runtimes: steps a world and keeps the figures of merit.
+
+The in-process runner and the ROS environment node drive this same object, so
+the two paths cannot differ in anything but transport.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+from ..errors import ProtocolError
+from ..geometry import CostOracle, State
+from ..maps import TileMap
+from .action_sets import ActionSets
+from .tasks import Component, JointAction, Task, duration
+
+
+class Discovery(NamedTuple):
+    """A joint action a_{s1 s3} that passed the discovery test."""
+
+    agent: int
+    episode: int
+    step: int
+    state: State
+    joint: JointAction
+
+
+class StateObservation(NamedTuple):
+    """What every agent is told at one step (the StepState message)."""
+
+    episode: int
+    step: int
+    state: State
+    reward: float
+    terminal: bool
+    truncated: bool
+    discoveries: tuple[Discovery, ...]
+
+
+@dataclass
+class EpisodeMetrics:
+    """The per-episode figures of merit of SPEC.md."""
+
+    episode: int
+    path_length: float = 0.0
+    decisions: int = 0
+    sample_complexity: int = 0
+    new_actions: int = 0
+    episode_return: float = 0.0
+    steps: int = 0
+    truncated: bool = False
+
+    def as_row(self) -> dict[str, float | int | bool]:
+        return {name: getattr(self, name) for name in METRIC_FIELDS}
+
+
+METRIC_FIELDS: tuple[str, ...] = (
+    "episode", "path_length", "decisions", "sample_complexity", "new_actions",
+    "episode_return", "steps", "truncated",
+)
+
+
+@dataclass
+class Environment:
+    """A tile map, a task and the cost oracle, stepped one joint action at a time.
+
+    Episode: starts at the map's start corner; ends when the goal corner is
+    reached (terminal) or after ``max_decisions`` joint actions (truncated).
+    Reward: ``Task.blocked_reward`` for an infeasible joint action (nothing
+    moves), 1 for the action that reaches the goal, 0 otherwise.
+    """
+
+    tile_map: TileMap
+    task: Task
+    max_decisions: int
+    oracle: CostOracle = field(default=None)  # type: ignore[assignment]
+    sets: ActionSets = field(init=False)
+    episode: int = field(init=False, default=-1)
+    state: State = field(init=False)
+    metrics: EpisodeMetrics = field(init=False)
+    total_steps: int = field(init=False, default=0)
+    _pending: list[Discovery] = field(init=False, default_factory=list)
+
+    def __post_init__(self) -> None:
+        if self.oracle is None:
+            self.oracle = CostOracle(self.tile_map)
+        self.sets = ActionSets(self.task)
+        self.state = self.tile_map.start
+
+    def reset(self) -> StateObservation:
+        """Start the next episode; relays discoveries reported since the last step."""
+        self.episode += 1
+        self.state = self.tile_map.start
+        self.metrics = EpisodeMetrics(self.episode)
+        return self._observe(0.0, terminal=False, truncated=False)
+
+    def check_component(self, agent: int, component: Component) -> None:
+        """Refuse a component that is not in the agent's current set at this state."""
+        if not 0 <= agent < self.task.num_agents:
+            raise ProtocolError(f"agent index {agent} is unknown; this run has agents 0..{self.task.num_agents - 1}")
+        own = self.sets.get(self.state)[agent]
+        if component not in own:
+            raise ProtocolError(
+                f"action {list(component)} of agent {agent} is not in its set at state {self.state}; "
+                f"accepted are {[list(c) for c in own]}"
+            )
+
+    def step(self, joint: JointAction) -> StateObservation:
+        """Execute a joint action chosen at the current state."""
+        for agent, component in enumerate(joint):
+            self.check_component(agent, component)
+        m = self.metrics
+        m.decisions += 1
+        m.sample_complexity += self.sets.size(self.state)
+        dx, dy = self.task.displacement(joint)
+        target = (self.state[0] + dx, self.state[1] + dy)
+        if (dx, dy) == (0, 0):
+            reward = 0.0
+        elif math.isfinite(self.oracle(self.state, target)):
+            m.path_length += duration((dx, dy))
+            self.state = target
+            reward = 1.0 if target == self.tile_map.goal else 0.0
+        else:
+            reward = self.task.blocked_reward
+        m.episode_return += reward
+        self.total_steps += 1
+        terminal = self.state == self.tile_map.goal
+        truncated = not terminal and m.decisions >= self.max_decisions
+        return self._observe(reward, terminal, truncated)
+
+    def report(self, discoveries: list[Discovery]) -> None:
+        """Take the agents' discoveries: grow the ledger and relay them at the next step."""
+        for discovery in discoveries:
+            self.sets.add(discovery.state, discovery.joint)
+            self._pending.append(discovery)
+
+    def end_episode(self) -> EpisodeMetrics:
+        """Close the episode's metrics (after the agents' final discoveries are reported)."""
+        m = self.metrics
+        m.truncated = self.state != self.tile_map.goal
+        m.new_actions = self.sets.new_total
+        m.steps = self.total_steps
+        return m
+
+    def _observe(self, reward: float, terminal: bool, truncated: bool) -> StateObservation:
+        relay, self._pending = tuple(self._pending), []
+        return StateObservation(
+            self.episode, self.metrics.decisions, self.state, reward, terminal, truncated, relay
+        )

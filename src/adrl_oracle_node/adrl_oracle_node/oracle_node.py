@@ -1,0 +1,96 @@
+"""The cost oracle c(s, s') as ROS 2 services: one query, or a batch of them."""
+
+from __future__ import annotations
+
+import math
+
+from adrl_ros.environment import ensure_ros_environment
+
+ensure_ros_environment()
+
+import rclpy  # noqa: E402
+from adrl_interfaces.srv import Cost, CostBatch  # noqa: E402
+from rcl_interfaces.msg import ParameterDescriptor  # noqa: E402
+from rclpy.executors import ExternalShutdownException  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+
+from adrl.errors import AdrlError  # noqa: E402
+from adrl.geometry import CostOracle  # noqa: E402
+from adrl.maps import TileMap, resolve_map  # noqa: E402
+from adrl.names import COST_BATCH_SERVICE, COST_SERVICE  # noqa: E402
+from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
+
+
+def check_state(tile_map: TileMap, values: list[int]) -> tuple[int, int]:
+    """A state from a request, or ValueError naming what is accepted."""
+    if len(values) != 2:
+        raise ValueError(f"a state has 2 coordinates (x, y), got {len(values)}: {values}")
+    x, y = int(values[0]), int(values[1])
+    if not (0 <= x <= tile_map.width and 0 <= y <= tile_map.height):
+        raise ValueError(f"state ({x}, {y}) is off the map; accepted 0..{tile_map.width} x 0..{tile_map.height}")
+    return x, y
+
+
+class OracleNode(Node):
+    """Answers c(s, s') for the configured map; deterministic, so clients may cache."""
+
+    def __init__(self) -> None:
+        super().__init__("adrl_oracle")
+        map_spec = self.declare_parameter(
+            "map", "g1", ParameterDescriptor(description="shipped map name or map file path", read_only=True)
+        ).value
+        self.tile_map = resolve_map(str(map_spec))
+        self.oracle = CostOracle(self.tile_map)
+        self.rejections = RejectionCounter(self)
+        self.create_service(Cost, COST_SERVICE, self.cost_callback)
+        self.create_service(CostBatch, COST_BATCH_SERVICE, self.cost_batch_callback)
+        self.get_logger().info(f"serving c(s, s') on {COST_SERVICE} for map {self.tile_map.name}")
+
+    def cost_callback(self, request: Cost.Request, response: Cost.Response) -> Cost.Response:
+        try:
+            cost = self.oracle(check_state(self.tile_map, list(request.from_state)),
+                               check_state(self.tile_map, list(request.to_state)))
+        except ValueError as err:
+            self.rejections.reject("bad_state", str(err))
+            cost = math.inf
+        response.cost, response.feasible = cost, math.isfinite(cost)
+        return response
+
+    def cost_batch_callback(self, request: CostBatch.Request, response: CostBatch.Response) -> CostBatch.Response:
+        starts, ends = list(request.from_states), list(request.to_states)
+        if request.dim != 2 or len(starts) != len(ends) or len(starts) % 2:
+            self.rejections.reject(
+                "bad_batch", f"dim must be 2 and both state lists of equal even length, got dim={request.dim}, "
+                f"{len(starts)} and {len(ends)} values")
+            return response
+        costs = []
+        for i in range(0, len(starts), 2):
+            try:
+                costs.append(self.oracle(check_state(self.tile_map, starts[i:i + 2]),
+                                         check_state(self.tile_map, ends[i:i + 2])))
+            except ValueError as err:
+                self.rejections.reject("bad_state", str(err))
+                costs.append(math.inf)
+        response.costs = costs
+        return response
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = OracleNode()
+    except AdrlError as err:
+        print(f"adrl_oracle: error: {err}", flush=True)
+        rclpy.try_shutdown()
+        raise SystemExit(2) from err
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,40 @@
+"""Counting and reporting rejected input on /diagnostics."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+
+from adrl.names import DIAGNOSTICS_TOPIC
+
+
+class RejectionCounter:
+    """Logs every rejected message and publishes the counts per reason."""
+
+    def __init__(self, node: Node) -> None:
+        self._node = node
+        self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
+        self.counts: Counter[str] = Counter()
+
+    def reject(self, reason: str, detail: str) -> None:
+        self.counts[reason] += 1
+        self._node.get_logger().warning(f"rejected ({reason}): {detail}")
+        self.publish()
+
+    @property
+    def total(self) -> int:
+        return sum(self.counts.values())
+
+    def publish(self) -> None:
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if self.counts else DiagnosticStatus.OK,
+            name=f"{self._node.get_name()}: rejected messages",
+            message=f"{self.total} rejected",
+            hardware_id="adrl",
+            values=[KeyValue(key=k, value=str(v)) for k, v in sorted(self.counts.items())],
+        )
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        self._publisher.publish(msg)
