@@ -129,11 +129,11 @@ class JointActionLearner:
             return 1.0
         return self.config.gamma ** duration((dx, dy)) * potential(outcome, goal)
 
-    def greedy_joint(self, state: State) -> JointAction:
-        """The joint action with the highest Q at state (first on ties; for pictures)."""
-        self._ensure(state)
-        table = self.q[state]
-        return max(table, key=table.__getitem__)
+    def greedy_component(self, state: State) -> Component:
+        """The own component of highest expected value (first on ties): the learned policy."""
+        own = self.sets.get(state)[self.agent]
+        values = self.expected_values(state)
+        return own[values.index(max(values))]
 
     # --- internals --------------------------------------------------------------------
 

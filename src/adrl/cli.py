@@ -1,0 +1,185 @@
+"""adrl: Reinforcement Learning with Action Discovery, in-process and as ROS 2 nodes.
+
+Commands:
+  run         run maps x variants x runs in-process and write a run folder
+  reproduce   regenerate the paper's figures (navigation or box-pushing) with its parameters
+  demo        the main job: a short run that prints the learning summary and writes figures
+  map         check a map file and print it, or draw it
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+from .errors import AdrlError
+from .experiments.config import ExperimentConfig, paper_box_pushing, paper_navigation
+from .learners.config import LearnerConfig, field_docs
+
+PRESETS = {"navigation": paper_navigation, "box-pushing": paper_box_pushing}
+LIST_FIELDS = ("maps", "variants")
+
+
+def add_config_flags(parser: argparse.ArgumentParser) -> None:
+    """One flag per ExperimentConfig and LearnerConfig field, documented by the field's docstring."""
+    group = parser.add_argument_group("experiment (defaults: the preset, else ExperimentConfig)")
+    for f in dataclasses.fields(ExperimentConfig):
+        if f.name == "learner":
+            continue
+        flag = "--" + f.name.replace("_", "-")
+        help_text = field_docs(ExperimentConfig).get(f.name, "")
+        if f.name in LIST_FIELDS:
+            group.add_argument(flag, nargs="+", default=None, help=help_text)
+        else:
+            group.add_argument(flag, type=type(f.default), default=None, help=help_text)
+    learner = parser.add_argument_group("learner")
+    for f in dataclasses.fields(LearnerConfig):
+        flag = "--" + f.name.replace("_", "-")
+        help_text = field_docs(LearnerConfig).get(f.name, "") + f" (default {f.default})"
+        if f.type in ("bool", bool):
+            learner.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=help_text)
+        else:
+            kind = float if f.type in ("float", float) else str
+            learner.add_argument(flag, type=kind, default=None, help=help_text)
+
+
+def config_from_args(args: argparse.Namespace, base: ExperimentConfig) -> ExperimentConfig:
+    """The base configuration with every flag the user gave applied over it."""
+    overrides: dict[str, Any] = {}
+    for f in dataclasses.fields(ExperimentConfig):
+        value = getattr(args, f.name, None)
+        if f.name != "learner" and value is not None:
+            overrides[f.name] = tuple(value) if f.name in LIST_FIELDS else value
+    learner = {f.name: getattr(args, f.name) for f in dataclasses.fields(LearnerConfig)
+               if getattr(args, f.name, None) is not None}
+    if learner:
+        overrides["learner"] = dataclasses.replace(base.learner, **learner)
+    data = dataclasses.asdict(base)
+    data.update({k: dataclasses.asdict(v) if k == "learner" else v for k, v in overrides.items()})
+    return ExperimentConfig.from_dict(data)
+
+
+def default_out(name: str) -> Path:
+    return Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def print_summary(out_dir: Path) -> None:
+    table = json.loads((out_dir / "summary.json").read_text())
+    print(f"final {table['window']}-episode window, mean +- 95% CI over {table['runs']} runs:")
+    print(f"  {'map':<8}{'variant':<14}{'path length':>20}{'sample complexity':>24}{'new actions':>20}{'truncated':>11}")
+    for map_spec, variants in table["maps"].items():
+        for variant, entry in variants.items():
+            cells = [f"{entry[m]['mean']:.2f} +- {entry[m]['ci95']:.2f}"
+                     for m in ("path_length", "sample_complexity", "new_actions")]
+            print(f"  {map_spec:<8}{variant:<14}{cells[0]:>20}{cells[1]:>24}{cells[2]:>20}"
+                  f"{entry['truncated_episodes']:>11}")
+    print(f"run folder: {out_dir}  (config.json, episodes.csv, summary.json, figures/)")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    if args.config:
+        base = ExperimentConfig.load(args.config)
+    elif args.preset:
+        base = PRESETS[args.preset]()
+    else:
+        base = ExperimentConfig()
+    config = config_from_args(args, base)
+    out = Path(args.out) if args.out else default_out(config.task)
+    run_and_report(config, out, figures=not args.no_figures)
+    return 0
+
+
+def run_and_report(config: ExperimentConfig, out: Path, figures: bool = True) -> None:
+    from .experiments.runner import run_experiment
+
+    started = time.perf_counter()
+    run_experiment(config, out, figures=figures)
+    print(f"done in {time.perf_counter() - started:.1f} s")
+    print_summary(out)
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    overrides: dict[str, Any] = {"runs": args.runs, "episodes": args.episodes, "workers": args.workers,
+                                 "seed": args.seed}
+    config = PRESETS[args.task](**overrides)
+    run_and_report(config, Path(args.out) if args.out else default_out(f"paper-{args.task}"))
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    config = paper_box_pushing(runs=args.runs, episodes=args.episodes, workers=args.workers, window=100)
+    run_and_report(config, Path(args.out) if args.out else default_out("demo"))
+    return 0
+
+
+def cmd_map(args: argparse.Namespace) -> int:
+    from .maps import resolve_map
+
+    tile_map = resolve_map(args.map)
+    print(tile_map.to_text(), end="")
+    print(f"# ok: {tile_map.width} x {tile_map.height} tiles, start {tile_map.start}, goal {tile_map.goal}")
+    if args.draw:
+        from .plots import plot_map
+
+        print(f"# drawn: {plot_map(tile_map, {}, Path(args.draw))}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="adrl", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    run = sub.add_parser("run", help="run maps x variants x runs in-process and write a run folder",
+                         description="Run an experiment in-process; any parameter can be overridden.")
+    run.add_argument("--preset", choices=sorted(PRESETS), help="start from the paper's settings for a task")
+    run.add_argument("--config", help="re-run a run folder's config.json (flags still override it)")
+    run.add_argument("--out", help="run folder (default runs/TASK-TIMESTAMP)")
+    run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    add_config_flags(run)
+    run.set_defaults(func=cmd_run)
+
+    rep = sub.add_parser("reproduce", help="regenerate the paper's figures for a task",
+                         description="The paper's parameters, 20 runs, 10,000 episodes per run by default.")
+    rep.add_argument("task", choices=sorted(PRESETS))
+    rep.add_argument("--runs", type=int, default=20)
+    rep.add_argument("--episodes", type=int, default=10000)
+    rep.add_argument("--workers", type=int, default=2)
+    rep.add_argument("--seed", type=int, default=0)
+    rep.add_argument("--out", help="run folder (default runs/paper-TASK-TIMESTAMP)")
+    rep.set_defaults(func=cmd_reproduce)
+
+    demo = sub.add_parser("demo", help="the main job: box pushing, JAL vs JAL-AD, summary and figures")
+    demo.add_argument("--runs", type=int, default=4)
+    demo.add_argument("--episodes", type=int, default=600)
+    demo.add_argument("--workers", type=int, default=2)
+    demo.add_argument("--out", help="run folder (default runs/demo-TIMESTAMP)")
+    demo.set_defaults(func=cmd_demo)
+
+    mp = sub.add_parser("map", help="check a map (shipped name or file) and print it")
+    mp.add_argument("map", help="g1, g2, box9, or a .map / map_server .yaml file")
+    mp.add_argument("--draw", metavar="PNG", help="also draw it to this PNG file")
+    mp.set_defaults(func=cmd_map)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except AdrlError as err:
+        print(f"adrl: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("adrl: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,101 @@
+"""Experiment configuration: what to run, saved with every run so it can be re-run exactly."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+from ..learners.config import LearnerConfig
+from ..learners.variants import variant_config
+from ..worlds.tasks import TASK_KINDS, Task
+
+PAPER_NAVIGATION_VARIANTS = ("sarsa", "all-actions", "sarsa-ad@0", "sarsa-ad@1")
+PAPER_BOX_VARIANTS = ("jal", "jal-ad@0.1")
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """Maps x variants x runs of one task, each run seeded from one root seed."""
+
+    task: str = "navigation"
+    """navigation, box-pushing (the paper's two agents) or box-pushing-n (section 6)."""
+    maps: tuple[str, ...] = ("g1", "g2")
+    """Shipped map names (g1, g2, box9) or map file paths."""
+    variants: tuple[str, ...] = PAPER_NAVIGATION_VARIANTS
+    """Learner variants: sarsa, all-actions, sarsa-ad[@DELTA], jal, jal-ad[@DELTA]."""
+    runs: int = 20
+    """Independent runs per map and variant (>= 1)."""
+    episodes: int = 10000
+    """Episodes per run (>= 1)."""
+    seed: int = 0
+    """Root seed; run i uses SeedSequence(seed).spawn(runs)[i], one stream per agent."""
+    max_decisions: int = 1000
+    """Episode cap on decisions; capped episodes are counted as truncated."""
+    num_agents: int = 1
+    """Agents (1 for navigation, 2 for box-pushing, 1..16 for box-pushing-n)."""
+    window: int = 900
+    """Moving-window length of the learning-curve figures and final-window statistics."""
+    workers: int = 2
+    """Processes used to run jobs in parallel (>= 1)."""
+    learner: LearnerConfig = field(default_factory=LearnerConfig)
+    """Learner parameters shared by every variant (a variant sets discovery and delta)."""
+
+    def __post_init__(self) -> None:
+        if self.task not in TASK_KINDS:
+            raise ConfigError(f"task={self.task!r} is unknown; accepted are {', '.join(TASK_KINDS)}")
+        for name in ("runs", "episodes", "max_decisions", "window", "workers"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ConfigError(f"{name}={value!r} must be a whole number >= 1")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"seed={self.seed!r} must be a whole number >= 0")
+        if not self.maps or not self.variants:
+            raise ConfigError("an experiment needs at least one map and one variant")
+        for variant in self.variants:
+            variant_config(variant, self.learner)
+        Task(self.task, (0, 0), self.num_agents)  # type: ignore[arg-type]
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self), indent=2, sort_keys=True)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ExperimentConfig:
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"unknown experiment keys {unknown}; accepted are {sorted(known)}")
+        data = dict(data)
+        learner_data = data.pop("learner", {}) or {}
+        learner_known = {f.name for f in fields(LearnerConfig)}
+        bad = sorted(set(learner_data) - learner_known)
+        if bad:
+            raise ConfigError(f"unknown learner keys {bad}; accepted are {sorted(learner_known)}")
+        for key in ("maps", "variants"):
+            if key in data:
+                data[key] = tuple(data[key])
+        return cls(learner=LearnerConfig(**learner_data), **data)
+
+    @classmethod
+    def load(cls, path: str | Path) -> ExperimentConfig:
+        try:
+            data = json.loads(Path(path).read_text())
+        except (OSError, json.JSONDecodeError) as err:
+            raise ConfigError(f"cannot read experiment configuration {path}: {err}") from err
+        return cls.from_dict(data)
+
+
+def paper_navigation(**overrides: Any) -> ExperimentConfig:
+    """Section 4.1: G1 and G2, four variants, alpha 0.125, gamma 0.9, epsilon 0.15, 20 runs."""
+    base = ExperimentConfig(task="navigation", maps=("g1", "g2"), variants=PAPER_NAVIGATION_VARIANTS,
+                            learner=LearnerConfig(alpha=0.125, gamma=0.9, epsilon=0.15))
+    return replace(base, **overrides)
+
+
+def paper_box_pushing(**overrides: Any) -> ExperimentConfig:
+    """Section 4.3: 9 x 9 box pushing, JAL vs JAL-AD, delta 0.1, alpha 0.25, gamma 0.9, epsilon 0.01."""
+    base = ExperimentConfig(task="box-pushing", maps=("box9",), variants=PAPER_BOX_VARIANTS, num_agents=2,
+                            learner=LearnerConfig(alpha=0.25, gamma=0.9, epsilon=0.01, delta=0.1))
+    return replace(base, **overrides)

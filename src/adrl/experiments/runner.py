@@ -1,0 +1,139 @@
+"""Run maps x variants x runs in parallel and write a run folder.
+
+Run folder layout:
+    config.json     the resolved ExperimentConfig (``adrl run --config`` re-runs it)
+    episodes.csv    long format: map, variant, run, episode, metrics...
+    summary.json    final-window means and 95% CIs per map and variant
+    paths.json      the greedy path of run 0 of each map and variant
+    figures/*.png   learning curves and maps with greedy paths
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import multiprocessing
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterable, NamedTuple
+
+from tqdm import tqdm
+
+from ..geometry import State
+from ..learners.jal import JointActionLearner
+from ..learners.variants import build_agents, variant_config
+from ..maps import resolve_map
+from ..rng import RandomStream, agent_seeds, run_seeds
+from ..worlds.environment import METRIC_FIELDS, Environment
+from ..worlds.tasks import Task
+from .config import ExperimentConfig
+from .episode import run_episode
+
+
+class Job(NamedTuple):
+    map_spec: str
+    variant: str
+    run: int
+
+
+@dataclass(frozen=True)
+class JobResult:
+    job: Job
+    rows: list[tuple[float | int | bool, ...]]
+    """One tuple of METRIC_FIELDS per episode."""
+    greedy_path: list[State]
+
+
+def build_run(config: ExperimentConfig, map_spec: str, variant: str, run: int) -> tuple[Environment, list[JointActionLearner]]:
+    """The environment and agents of one run, seeded exactly as every runtime seeds them."""
+    tile_map = resolve_map(map_spec)
+    task = Task(config.task, tile_map.goal, config.num_agents)  # type: ignore[arg-type]
+    env = Environment(tile_map, task, config.max_decisions)
+    streams = [RandomStream(s) for s in agent_seeds(run_seeds(config.seed, config.runs)[run], task.num_agents)]
+    agents = build_agents(task, variant_config(variant, config.learner), env.oracle, streams)
+    return env, agents
+
+
+def greedy_path(env: Environment, agents: list[JointActionLearner], limit: int) -> list[State]:
+    """Follow each agent's greedy component from the start, without learning."""
+    state, path = env.tile_map.start, [env.tile_map.start]
+    for _ in range(limit):
+        if state == env.tile_map.goal:
+            break
+        joint = tuple(agent.greedy_component(state) for agent in agents)
+        dx, dy = env.task.displacement(joint)
+        target = (state[0] + dx, state[1] + dy)
+        if env.oracle(state, target) != float("inf"):
+            state = target
+        path.append(state)
+    return path
+
+
+def run_job(args: tuple[ExperimentConfig, Job]) -> JobResult:
+    config, job = args
+    env, agents = build_run(config, job.map_spec, job.variant, job.run)
+    rows = []
+    for _ in range(config.episodes):
+        metrics = run_episode(env, agents)
+        rows.append(tuple(getattr(metrics, name) for name in METRIC_FIELDS))
+    path = greedy_path(env, agents, config.max_decisions) if job.run == 0 else []
+    return JobResult(job, rows, path)
+
+
+def jobs_of(config: ExperimentConfig) -> list[Job]:
+    return [Job(m, v, r) for m in config.maps for v in config.variants for r in range(config.runs)]
+
+
+def run_jobs(
+    config: ExperimentConfig, progress: Callable[[JobResult], None] | None = None
+) -> list[JobResult]:
+    """All jobs of an experiment, in a fixed order whatever the parallelism."""
+    jobs = jobs_of(config)
+    args = [(config, job) for job in jobs]
+    results: dict[Job, JobResult] = {}
+    if config.workers == 1 or len(jobs) == 1:
+        outputs: Iterable[JobResult] = map(run_job, args)
+        for result in outputs:
+            results[result.job] = result
+            if progress:
+                progress(result)
+    else:
+        with multiprocessing.get_context("spawn").Pool(min(config.workers, len(jobs))) as pool:
+            for result in pool.imap_unordered(run_job, args):
+                results[result.job] = result
+                if progress:
+                    progress(result)
+    return [results[job] for job in jobs]
+
+
+def episodes_csv(results: list[JobResult]) -> str:
+    """The long-format table; floats in repr form so equal runs give equal bytes."""
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(("map", "variant", "run") + METRIC_FIELDS)
+    for result in results:
+        prefix = (result.job.map_spec, result.job.variant, result.job.run)
+        writer.writerows(prefix + tuple(int(v) if isinstance(v, bool) else v for v in row) for row in result.rows)
+    return out.getvalue()
+
+
+def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool = True, figures: bool = True) -> Path:
+    """Run everything, write the run folder, return its path."""
+    from . import summary as summary_mod
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "config.json").write_text(config.to_json() + "\n")
+    total = len(jobs_of(config)) * config.episodes
+    with tqdm(total=total, unit="ep", disable=not show_progress, desc="episodes", smoothing=0.1) as bar:
+        results = run_jobs(config, progress=lambda r: bar.update(len(r.rows)))
+    (out_dir / "episodes.csv").write_text(episodes_csv(results))
+    table = summary_mod.summarise(config, results)
+    (out_dir / "summary.json").write_text(json.dumps(table, indent=2, sort_keys=True) + "\n")
+    paths = {f"{r.job.map_spec}/{r.job.variant}": [list(s) for s in r.greedy_path] for r in results if r.job.run == 0}
+    (out_dir / "paths.json").write_text(json.dumps(paths, indent=1, sort_keys=True) + "\n")
+    if figures:
+        from ..plots import write_figures
+
+        write_figures(config, results, out_dir / "figures")
+    return out_dir

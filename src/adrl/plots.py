@@ -1,0 +1,96 @@
+"""Figures: learning curves with 95% bands (paper figures 4-9, 11, 12) and maps with greedy paths (3, 10)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .experiments.summary import band, metric_matrix, moving_window  # noqa: E402
+from .geometry import State  # noqa: E402
+from .maps import TileMap, resolve_map  # noqa: E402
+
+if TYPE_CHECKING:
+    from .experiments.config import ExperimentConfig
+    from .experiments.runner import JobResult
+
+PANELS = (
+    ("path_length", "solution quality: path length"),
+    ("sample_complexity", "sample complexity: sum of |A_t(s)| over decisions"),
+    ("new_actions", "new actions: sum of |A_t(s) - A_0(s)|"),
+)
+MAX_POINTS = 400
+
+
+def plot_curves(
+    curves: dict[str, dict[str, np.ndarray]], window: int, title: str, path: Path
+) -> Path:
+    """One row of panels; ``curves[variant][metric]`` is a runs x episodes array."""
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(5.2 * len(PANELS), 4.0))
+    for ax, (metric, label) in zip(axes, PANELS):
+        for variant, matrices in curves.items():
+            smooth = moving_window(matrices[metric], window)
+            mean, half = band(smooth)
+            x = np.arange(smooth.shape[-1]) + min(window, matrices[metric].shape[-1])
+            step = max(1, len(x) // MAX_POINTS)
+            x, mean, half = x[::step], mean[::step], half[::step]
+            (line,) = ax.plot(x, mean, label=variant, linewidth=1.4)
+            ax.fill_between(x, mean - half, mean + half, color=line.get_color(), alpha=0.25, linewidth=0)
+        ax.set_xlabel(f"episode (end of {window}-episode window)")
+        ax.set_title(label, fontsize=10)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    n_runs = next(iter(next(iter(curves.values())).values())).shape[0]
+    fig.suptitle(f"{title} (mean and 95% band over {n_runs} runs)")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_map(tile_map: TileMap, paths: dict[str, Sequence[State]], path: Path) -> Path:
+    """The tiles, start and goal, and one greedy path per variant."""
+    fig, ax = plt.subplots(figsize=(6, 6 * tile_map.height / tile_map.width + 0.3))
+    grid = np.array([[1 if ch == "#" else 0 for ch in row] for row in tile_map.rows])
+    ax.imshow(grid, cmap="Greys", origin="lower", extent=(0, tile_map.width, 0, tile_map.height), vmin=0, vmax=1.4)
+    styles = ["-", "--", ":", "-."]
+    for i, (name, states) in enumerate(paths.items()):
+        xs, ys = zip(*states) if states else ((), ())
+        ax.plot(xs, ys, styles[i % len(styles)], marker="o", markersize=3, linewidth=2, label=name)
+    ax.plot(*tile_map.start, "s", color="tab:green", markersize=10, label="start")
+    ax.plot(*tile_map.goal, "*", color="tab:red", markersize=14, label="goal")
+    ax.set_xticks(range(tile_map.width + 1))
+    ax.set_yticks(range(tile_map.height + 1))
+    ax.tick_params(labelsize=6)
+    ax.grid(alpha=0.3)
+    ax.set_xlim(0, tile_map.width)
+    ax.set_ylim(0, tile_map.height)
+    ax.set_title(f"{tile_map.name}: greedy paths after learning")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_figures(config: ExperimentConfig, results: list[JobResult], out_dir: Path) -> list[Path]:
+    """Per map: the learning curves and the map with the greedy paths of run 0."""
+    written = []
+    for map_spec in config.maps:
+        tile_map = resolve_map(map_spec)
+        curves = {
+            variant: {m: metric_matrix(results, map_spec, variant, m) for m, _ in PANELS}
+            for variant in config.variants
+        }
+        written.append(plot_curves(curves, config.window, f"{tile_map.name}: {config.task}",
+                                   out_dir / f"{tile_map.name}_curves.png"))
+        paths = {r.job.variant: r.greedy_path for r in results if r.job.map_spec == map_spec and r.job.run == 0}
+        written.append(plot_map(tile_map, paths, out_dir / f"{tile_map.name}_paths.png"))
+    return written

@@ -1,0 +1,94 @@
+"""Map format, validation and the map_server loader."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from adrl.errors import MapError
+from adrl.maps import SHIPPED, load_map, parse_map, reachable, shipped_map
+
+GOOD = """# a tiny map
+name: tiny
+start: 0 0
+goal: 3 2
+grid:
+....
+.#..
+"""
+
+
+def test_parse_reads_rows_bottom_up():
+    m = parse_map(GOOD)
+    assert (m.width, m.height, m.start, m.goal) == (4, 2, (0, 0), (3, 2))
+    assert m.is_obstacle(1, 0) and not m.is_obstacle(1, 1)
+    assert m.is_obstacle(-1, 0) and m.is_obstacle(4, 0), "outside the map counts as obstacle"
+
+
+def test_text_round_trip():
+    m = parse_map(GOOD)
+    again = parse_map(m.to_text())
+    assert (again.rows, again.start, again.goal, again.name) == (m.rows, m.start, m.goal, m.name)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_maps_load_and_reach_goal(name):
+    m = shipped_map(name)
+    assert m.goal in reachable(m, m.start)
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        (GOOD.replace(".#..", ".#."), r"<string>:7: ragged grid, row has 3 tiles but the first row has 4"),
+        (GOOD.replace(".#..", ".x.."), r"<string>:7, column 2: unknown grid symbol 'x'"),
+        (GOOD.replace("start: 0 0", "start: 9 0"), r"start \(9, 0\) is off the map; corners run over 0 <= x <= 4"),
+        (GOOD.replace("start: 0 0", "start: zero"), r"'start' must be two integers"),
+        (GOOD.replace("start: 0 0\n", ""), r"missing 'start: x y'"),
+        (GOOD.replace("name: tiny", "size: 3"), r"<string>:2: expected 'name:', 'start:', 'goal:' or 'grid:'"),
+        ("start: 1 1\ngoal: 0 0\ngrid:\n##\n##\n", r"start \(1, 1\) is inside an obstacle"),
+        ("start: 0 0\ngoal: 3 0\ngrid:\n.#.\n.#.\n", r"goal \(3, 0\) cannot be reached"),
+        ("start: 0 0\ngoal: 1 1\ngrid:\n", r"no grid rows"),
+    ],
+)
+def test_malformed_maps_are_refused_with_position(text, message):
+    with pytest.raises(MapError, match=message):
+        parse_map(text)
+
+
+def test_missing_file_is_named(tmp_path: Path):
+    with pytest.raises(MapError, match=r"map file not found: .*nope.map"):
+        load_map(tmp_path / "nope.map")
+
+
+def write_map_server(tmp_path: Path, pixels: list[list[int]], **meta) -> Path:
+    h, w = len(pixels), len(pixels[0])
+    (tmp_path / "m.pgm").write_bytes(b"P5\n# made by a test\n%d %d\n255\n" % (w, h) + bytes(sum(pixels, [])))
+    lines = ["image: m.pgm", "resolution: 0.05", "origin: [0.0, 0.0, 0.0]", "negate: 0",
+             "occupied_thresh: 0.65", "free_thresh: 0.196"] + [f"{k}: {v}" for k, v in meta.items()]
+    path = tmp_path / "m.yaml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_map_server_map_becomes_tiles(tmp_path: Path):
+    # top image row is the highest y; 0 = black = occupied, 254 = free, 205 = unknown
+    path = write_map_server(tmp_path, [[254, 254, 254], [254, 0, 205], [254, 254, 254]],
+                            start="[0, 0]", goal="[3, 3]")
+    m = load_map(path)
+    assert m.rows == ("...", ".##", "...")
+
+
+def test_map_server_bad_threshold_is_named(tmp_path: Path):
+    path = write_map_server(tmp_path, [[254]], start="[0, 0]", goal="[1, 1]")
+    path.write_text(path.read_text().replace("free_thresh: 0.196", "free_thresh: 0.9"))
+    with pytest.raises(MapError, match=r"free_thresh <= occupied_thresh"):
+        load_map(path)
+
+
+def test_map_server_truncated_image_is_named(tmp_path: Path):
+    path = write_map_server(tmp_path, [[254, 254], [254, 254]], start="[0, 0]", goal="[2, 2]")
+    (tmp_path / "m.pgm").write_bytes(b"P5\n2 2\n255\n\xfe\xfe")
+    with pytest.raises(MapError, match=r"PGM has 2 pixels, header says 2 x 2 = 4"):
+        load_map(path)
