@@ -1,0 +1,96 @@
+"""The experiment runner: reproducible to the byte, re-runnable from its record, with figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from adrl.cli import main
+from adrl.errors import ConfigError
+from adrl.experiments.config import ExperimentConfig, paper_box_pushing
+from adrl.experiments.runner import run_experiment
+
+TINY = ExperimentConfig(maps=("g1",), variants=("sarsa", "sarsa-ad@0"), runs=2, episodes=30, window=10,
+                        max_decisions=300, workers=2, seed=7)
+
+
+def test_same_root_seed_same_bytes(tmp_path: Path):
+    a = run_experiment(TINY, tmp_path / "a", show_progress=False, figures=False)
+    b = run_experiment(TINY, tmp_path / "b", show_progress=False, figures=False)
+    assert (a / "episodes.csv").read_bytes() == (b / "episodes.csv").read_bytes()
+    c = run_experiment(ExperimentConfig(**{**TINY.__dict__, "seed": 8}), tmp_path / "c",
+                       show_progress=False, figures=False)
+    assert (a / "episodes.csv").read_bytes() != (c / "episodes.csv").read_bytes()
+
+
+def test_parallel_and_serial_runs_agree(tmp_path: Path):
+    serial = ExperimentConfig(**{**TINY.__dict__, "workers": 1})
+    a = run_experiment(TINY, tmp_path / "a", show_progress=False, figures=False)
+    b = run_experiment(serial, tmp_path / "b", show_progress=False, figures=False)
+    assert (a / "episodes.csv").read_bytes() == (b / "episodes.csv").read_bytes()
+
+
+def test_run_folder_can_be_rerun_from_its_config(tmp_path: Path):
+    out = run_experiment(TINY, tmp_path / "a", show_progress=False, figures=True)
+    assert ExperimentConfig.load(out / "config.json") == TINY
+    assert main(["run", "--config", str(out / "config.json"), "--out", str(tmp_path / "b"), "--no-figures"]) == 0
+    assert (out / "episodes.csv").read_bytes() == (tmp_path / "b" / "episodes.csv").read_bytes()
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary["maps"]["g1"]) == {"sarsa", "sarsa-ad@0"}
+    assert {p.name for p in (out / "figures").iterdir()} == {"G1_curves.png", "G1_paths.png"}
+    header = (out / "episodes.csv").read_text().splitlines()[0]
+    assert header == ("map,variant,run,episode,path_length,decisions,sample_complexity,new_actions,"
+                      "episode_return,steps,truncated")
+    assert len((out / "episodes.csv").read_text().splitlines()) == 1 + 2 * 2 * 30
+
+
+def test_box_pushing_runs_and_jal_ad_discovers(tmp_path: Path):
+    config = paper_box_pushing(runs=1, episodes=40, window=10, workers=1)
+    out = run_experiment(config, tmp_path, show_progress=False, figures=False)
+    summary = json.loads((out / "summary.json").read_text())["maps"]["box9"]
+    assert summary["jal"]["new_actions"]["mean"] == 0
+    assert summary["jal-ad@0.1"]["new_actions"]["mean"] > 0
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"runs": 0}, r"runs=0 must be a whole number >= 1"),
+        ({"task": "chess"}, r"task='chess' is unknown; accepted are navigation, box-pushing"),
+        ({"variants": ("sarsa-ad@x",)}, r"delta 'x' is not a number"),
+        ({"variants": ("q-learning",)}, r"unknown variant 'q-learning'"),
+        ({"task": "box-pushing", "num_agents": 3}, r"takes 2..2 agents, got num_agents=3"),
+    ],
+)
+def test_bad_configuration_is_named(kwargs, message):
+    with pytest.raises(ConfigError, match=message):
+        ExperimentConfig(**kwargs)
+
+
+def test_cli_help_and_errors(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--help"])
+    assert exit_info.value.code == 0
+    assert "reproduce" in capsys.readouterr().out
+    assert main(["run", "--maps", "nowhere.map", "--runs", "1", "--episodes", "1"]) == 2
+    assert "map file not found: nowhere.map" in capsys.readouterr().err
+
+
+def test_cli_run_smoke(tmp_path: Path, capsys):
+    code = main(["run", "--preset", "navigation", "--maps", "g2", "--variants", "sarsa", "all-actions",
+                 "--runs", "1", "--episodes", "5", "--window", "2", "--epsilon", "0.3", "--out", str(tmp_path)])
+    assert code == 0
+    assert "g2" in capsys.readouterr().out
+    config = ExperimentConfig.load(tmp_path / "config.json")
+    assert config.learner.epsilon == 0.3 and config.variants == ("sarsa", "all-actions")
+
+
+def test_cli_map_check(tmp_path: Path, capsys):
+    assert main(["map", "g1", "--draw", str(tmp_path / "g1.png")]) == 0
+    assert (tmp_path / "g1.png").stat().st_size > 0
+    bad = tmp_path / "bad.map"
+    bad.write_text("start: 0 0\ngoal: 1 1\ngrid:\n.?\n")
+    assert main(["map", str(bad)]) == 2
+    assert "unknown grid symbol '?'" in capsys.readouterr().err
