@@ -15,20 +15,33 @@ class Agent(Protocol):
 
     def learn(self, joint: JointAction) -> list[Discovery]: ...
 
+
     def finish(self, obs: StateObservation) -> list[Discovery]: ...
 
 
 def run_episode(env: Environment, agents: Sequence[Agent]) -> EpisodeMetrics:
-    """One episode: state -> components -> joint action -> learning -> step."""
+    """One episode, in exactly the order of the ROS step protocol (adrl.runtime.env_protocol).
+
+    Each agent first learns from the previous joint action, then chooses (or, at
+    the episode's end, makes its final update); its discoveries are reported
+    before the joint action is executed and relayed with the next state.
+    """
     obs = env.reset()
-    while not (obs.terminal or obs.truncated):
-        joint = tuple(agent.act(obs) for agent in agents)
+    joint: JointAction | None = None
+    while True:
+        ended = obs.terminal or obs.truncated
+        components = []
         for agent in agents:
-            env.report(agent.learn(joint))
+            found = agent.learn(joint) if joint is not None else []
+            if ended:
+                found += agent.finish(obs)
+            else:
+                components.append(agent.act(obs))
+            env.report(found)
+        if ended:
+            return env.end_episode()
+        joint = tuple(components)
         obs = env.step(joint)
-    for agent in agents:
-        env.report(agent.finish(obs))
-    return env.end_episode()
 
 
 def run_episodes(

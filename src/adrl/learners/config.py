@@ -31,26 +31,47 @@ class LearnerConfig:
     """Also test the window whose third state is the goal (Algorithm 1 never does)."""
 
     def __post_init__(self) -> None:
-        check_range("alpha", self.alpha, 0.0, 1.0, low_open=True)
-        check_range("gamma", self.gamma, 0.0, 1.0, low_open=True, high_open=True)
-        check_range("epsilon", self.epsilon, 0.0, 1.0)
-        check_range("delta", self.delta, 0.0, float("inf"))
+        check_ranges(self, LEARNER_RANGES)
         if self.discovery not in ("none", "all", "potential"):
             raise ConfigError(f"discovery={self.discovery!r} is not accepted; use 'none', 'all' or 'potential'")
         if self.q_init not in ("state", "backup"):
             raise ConfigError(f"q_init={self.q_init!r} is not accepted; use 'state' or 'backup'")
 
 
-def check_range(
-    name: str, value: float, low: float, high: float, *, low_open: bool = False, high_open: bool = False
-) -> None:
+@dataclass(frozen=True)
+class Range:
+    """An accepted interval; the single source of validation and of ROS parameter descriptors."""
+
+    low: float
+    high: float
+    low_open: bool = False
+    high_open: bool = False
+
+    def __str__(self) -> str:
+        return f"{'(' if self.low_open else '['}{self.low}, {self.high}{')' if self.high_open else ']'}"
+
+
+LEARNER_RANGES = {
+    "alpha": Range(0.0, 1.0, low_open=True),
+    "gamma": Range(0.0, 1.0, low_open=True, high_open=True),
+    "epsilon": Range(0.0, 1.0),
+    "delta": Range(0.0, 1e9),
+}
+
+
+def check_ranges(config: object, ranges: dict[str, Range]) -> None:
+    for name, accepted in ranges.items():
+        check_range(name, getattr(config, name), accepted)
+
+
+def check_range(name: str, value: float, accepted: Range) -> None:
     """Raise ConfigError naming the value and its accepted interval."""
     ok = isinstance(value, (int, float)) and not isinstance(value, bool) and value == value
     if ok:
-        ok = (value > low if low_open else value >= low) and (value < high if high_open else value <= high)
+        ok = (value > accepted.low if accepted.low_open else value >= accepted.low) and (
+            value < accepted.high if accepted.high_open else value <= accepted.high)
     if not ok:
-        interval = f"{'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
-        raise ConfigError(f"{name}={value!r} is out of range; accepted is {interval}")
+        raise ConfigError(f"{name}={value!r} is out of range; accepted is {accepted}")
 
 
 def field_docs(cls: type) -> dict[str, str]:

@@ -81,6 +81,8 @@ class Environment:
     state: State = field(init=False)
     metrics: EpisodeMetrics = field(init=False)
     total_steps: int = field(init=False, default=0)
+    last_distance: float = field(init=False, default=0.0)
+    """Distance moved by the last step (0 when blocked or not moving)."""
     _pending: list[Discovery] = field(init=False, default_factory=list)
 
     def __post_init__(self) -> None:
@@ -116,10 +118,12 @@ class Environment:
         m.sample_complexity += self.sets.size(self.state)
         dx, dy = self.task.displacement(joint)
         target = (self.state[0] + dx, self.state[1] + dy)
+        self.last_distance = 0.0
         if (dx, dy) == (0, 0):
             reward = 0.0
         elif math.isfinite(self.oracle(self.state, target)):
-            m.path_length += duration((dx, dy))
+            self.last_distance = duration((dx, dy))
+            m.path_length += self.last_distance
             self.state = target
             reward = 1.0 if target == self.tile_map.goal else 0.0
         else:

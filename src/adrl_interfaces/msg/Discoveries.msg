@@ -1,5 +1,5 @@
-# What one agent discovered while learning from step (episode, step); also its
-# acknowledgement that it has learned from that step (the list may be empty).
+# What one agent discovered at one step, published (when non-empty) for anyone
+# listening; the environment relays discoveries to the team via StepState.
 std_msgs/Header header
 string agent_id
 uint32 episode

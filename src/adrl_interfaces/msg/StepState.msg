@@ -1,5 +1,6 @@
 # The world's state at one decision step: environment -> every agent.
-# Agents answer with one ActionComponent for (episode, step).
+# Every agent answers with one ActionComponent for (episode, step); the
+# environment steps once it has all of them (lockstep, one round trip a step).
 std_msgs/Header header
 uint32 episode
 uint32 step
@@ -10,6 +11,10 @@ float64 reward
 bool terminal
 # True when the episode was cut by the decision cap.
 bool truncated
-# Discoveries reported by the agents on the previous step, relayed so that
-# every agent applies every discovery before it acts again.
+# The joint action executed at the previous step (empty at step 0): a Sarsa
+# learner backs up its previous step with it before choosing again.
+int32[] joint_action
+uint32 component_length
+# Discoveries the agents reported with their previous answers, relayed so
+# that every agent applies every discovery.
 DiscoveredAction[] discoveries

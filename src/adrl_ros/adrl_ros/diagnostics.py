@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from collections import Counter
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -17,6 +18,7 @@ class RejectionCounter:
         self._node = node
         self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self.counts: Counter[str] = Counter()
+        self._published_at = 0.0
 
     def reject(self, reason: str, detail: str) -> None:
         self.counts[reason] += 1
@@ -27,7 +29,13 @@ class RejectionCounter:
     def total(self) -> int:
         return sum(self.counts.values())
 
+    def publish_if_changed(self, period: float = 1.0) -> None:
+        """A heartbeat: publish the counts at most once per period."""
+        if time.monotonic() - self._published_at >= period:
+            self.publish()
+
     def publish(self) -> None:
+        self._published_at = time.monotonic()
         status = DiagnosticStatus(
             level=DiagnosticStatus.WARN if self.counts else DiagnosticStatus.OK,
             name=f"{self._node.get_name()}: rejected messages",

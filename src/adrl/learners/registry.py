@@ -1,0 +1,68 @@
+"""Learner lookup: the paper's variants, the shipped extra learners, and plugins.
+
+A learner spec is one of
+    a variant name: sarsa, all-actions, sarsa-ad[@DELTA], jal, jal-ad[@DELTA]
+    a shipped learner: independent (Sarsa on its own component), observer (never learns)
+    a dotted path 'package.module:Class'
+    the name of an entry point in the 'adrl.learners' group
+Every learner class is built as ``cls(task, agent_index, config, cost, rng)`` and
+implements the step protocol of ``adrl.experiments.episode.Agent``.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import replace
+from importlib.metadata import entry_points
+from typing import Any
+
+from ..errors import ConfigError
+from ..rng import RandomStream
+from ..worlds.tasks import Task
+from .config import LearnerConfig
+from .jal import CostFn, JointActionLearner
+from .variants import VARIANT_HELP, VARIANTS, variant_config
+
+ENTRY_POINT_GROUP = "adrl.learners"
+SHIPPED: dict[str, str] = {
+    "independent": "adrl.learners.independent:IndependentSarsa",
+    "observer": "adrl.learners.observer:Observer",
+}
+SPEC_HELP = f"{VARIANT_HELP}, independent, observer, package.module:Class, or an '{ENTRY_POINT_GROUP}' entry point"
+
+
+def load_class(spec: str) -> type:
+    """The class named by 'package.module:Class' or by an entry point name."""
+    if ":" in spec:
+        module_name, _, attr = spec.partition(":")
+        try:
+            module = importlib.import_module(module_name)
+        except ImportError as err:
+            raise ConfigError(f"learner {spec!r}: cannot import module {module_name!r} ({err})") from err
+        try:
+            return getattr(module, attr)  # type: ignore[no-any-return]
+        except AttributeError:
+            raise ConfigError(f"learner {spec!r}: module {module_name!r} has no {attr!r}") from None
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        if ep.name == spec:
+            return ep.load()  # type: ignore[no-any-return]
+    raise ConfigError(f"unknown learner {spec!r}; accepted are {SPEC_HELP}")
+
+
+def build_learner(
+    spec: str, task: Task, agent: int, base: LearnerConfig, cost: CostFn, rng: RandomStream
+) -> Any:
+    """One agent's learner from its spec."""
+    name = spec.partition("@")[0]
+    if name in VARIANTS:
+        return JointActionLearner(task, agent, variant_config(spec, base), cost, rng)
+    cls = load_class(SHIPPED.get(spec, spec))
+    return cls(task, agent, replace(base), cost, rng)
+
+
+def check_spec(spec: str) -> None:
+    """Raise ConfigError now if a spec cannot be built later."""
+    if spec.partition("@")[0] in VARIANTS:
+        variant_config(spec, LearnerConfig())
+    else:
+        load_class(SHIPPED.get(spec, spec))

@@ -1,0 +1,182 @@
+"""The environment side of the step protocol, free of ROS so it can be tested alone.
+
+One round trip per step, for every episode:
+    1. StepState(episode, step): the state, the reward that led to it, the
+       previous joint action and the relayed discoveries  -> every agent
+    2. ActionComponent from each agent: its component (empty at the episode's
+       end) and what it discovered while learning from the previous joint action
+    3. once every agent has answered: the discoveries are taken into the
+       ledger (in agent order), the joint action is executed, and 1 follows
+       with the next state; after a terminal or truncated state the episode's
+       summary is closed and the next episode starts
+The in-process loop (``adrl.experiments.episode``) makes the same calls in the
+same order, which is why both runtimes give identical results.
+
+Every input is checked: an unknown agent, a wrong (episode, step) or an action
+outside the agent's set raises RejectedInput with a short reason; the caller
+counts and logs it, and the run goes on. A malformed or infeasible discovery is
+dropped from its answer (and listed in ``dropped``); the rest counts. A
+repeated identical answer is ignored, so resending after a timeout is safe.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+from typing import Sequence
+
+from ..errors import ProtocolError
+from ..worlds.environment import Discovery, EpisodeMetrics, Environment, StateObservation
+from ..worlds.tasks import Component, JointAction
+
+
+class Phase(Enum):
+    ACTIONS = "waiting for the agents' answers"
+    DONE = "done"
+
+
+class RejectedInput(ProtocolError):
+    """An input that was refused; ``reason`` is a short key for the diagnostics counters."""
+
+    def __init__(self, reason: str, detail: str) -> None:
+        super().__init__(detail)
+        self.reason = reason
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """What to publish after the last acknowledgement of a step."""
+
+    observation: StateObservation | None
+    """The next StepState (None when the run is over)."""
+    finished: EpisodeMetrics | None = None
+    """The summary of the episode that just ended, if one did."""
+    joint: JointAction | None = None
+    """The joint action just executed (None when an episode ended)."""
+
+
+class EnvProtocol:
+    """Drives an Environment from untrusted messages, one lockstep step at a time."""
+
+    def __init__(self, env: Environment, agent_ids: Sequence[str], episodes: int) -> None:
+        if len(agent_ids) != env.task.num_agents:
+            raise ProtocolError(f"{len(agent_ids)} agent ids for a task of {env.task.num_agents} agents")
+        self.env = env
+        self.agent_ids = tuple(agent_ids)
+        self.episodes = episodes
+        self.phase = Phase.ACTIONS
+        self.observation: StateObservation | None = None
+        self.joint: JointAction | None = None
+        """The joint action that led to ``observation`` (None at step 0)."""
+        self._answers: dict[str, tuple[Component, list[Discovery]]] = {}
+        self.dropped: list[RejectedInput] = []
+        """Discoveries refused inside otherwise valid acknowledgements; the caller drains it."""
+
+    # --- driving ---------------------------------------------------------------------
+
+    def start(self) -> StateObservation:
+        self.observation = self.env.reset()
+        self.phase = Phase.ACTIONS
+        return self.observation
+
+    def offer(
+        self, agent_id: str, episode: int, step: int, action: Sequence[int],
+        discoveries: Sequence[tuple[Sequence[int], Sequence[int], int]] = (),
+    ) -> StepResult | None:
+        """Take one agent's answer; returns what to publish once every agent has answered."""
+        index = self._index(agent_id)
+        self._expect(agent_id, episode, step)
+        obs = self.observation
+        assert obs is not None
+        ended = obs.terminal or obs.truncated
+        component = self._component(agent_id, action, ended)
+        previous = self._answers.get(agent_id)
+        if previous is not None:
+            if previous[0] == component:
+                return None
+            raise RejectedInput("duplicate", f"agent {agent_id!r} sent a second, different action for step {step}")
+        if not ended:
+            try:
+                self.env.check_component(index, component)
+            except ProtocolError as err:
+                raise RejectedInput("invalid_action", f"agent {agent_id!r}: {err}") from err
+        accepted = []
+        for item in discoveries:
+            try:
+                accepted.append(self._discovery(agent_id, episode, step, *item))
+            except RejectedInput as err:
+                self.dropped.append(err)
+        self._answers[agent_id] = (component, accepted)
+        if len(self._answers) < len(self.agent_ids):
+            return None
+        answers = [self._answers[a] for a in self.agent_ids]
+        self._answers = {}
+        for _, found in answers:
+            self.env.report(found)
+        if ended:
+            return self._next_episode()
+        self.joint = tuple(component for component, _ in answers)
+        self.observation = self.env.step(self.joint)
+        return StepResult(self.observation, joint=self.joint)
+
+    def expected(self) -> str:
+        """What the protocol is waiting for, and from whom (for logs and timeouts)."""
+        missing = [a for a in self.agent_ids if a not in self._answers]
+        obs = self.observation
+        where = f"episode {obs.episode} step {obs.step}" if obs else "start"
+        return f"{self.phase.value} from {missing} at {where}"
+
+    # --- internals -------------------------------------------------------------------
+
+    def _next_episode(self) -> StepResult:
+        metrics = self.env.end_episode()
+        self.joint = None
+        if metrics.episode + 1 >= self.episodes:
+            self.phase = Phase.DONE
+            self.observation = None
+            return StepResult(None, finished=metrics)
+        return StepResult(self.start(), finished=metrics)
+
+    def _index(self, agent_id: str) -> int:
+        try:
+            return self.agent_ids.index(agent_id)
+        except ValueError:
+            raise RejectedInput("unknown_agent", f"agent id {agent_id!r} is not one of {list(self.agent_ids)}") from None
+
+    def _expect(self, agent_id: str, episode: int, step: int) -> None:
+        obs = self.observation
+        if self.phase != Phase.ACTIONS or obs is None:
+            raise RejectedInput("unexpected", f"message from {agent_id!r} while {self.phase.value}")
+        if (episode, step) != (obs.episode, obs.step):
+            raise RejectedInput(
+                "wrong_step",
+                f"agent {agent_id!r} sent episode {episode} step {step}; expected episode {obs.episode} step {obs.step}",
+            )
+
+    def _component(self, agent_id: str, values: Sequence[int], ended: bool) -> Component:
+        length = 0 if ended else self.env.task.component_length
+        if len(values) != length:
+            raise RejectedInput(
+                "malformed", f"agent {agent_id!r}: an action has {length} entries, got {len(values)}: {list(values)}"
+            )
+        return tuple(int(v) for v in values)
+
+    def _discovery(
+        self, agent_id: str, episode: int, step: int, state: Sequence[int], flat: Sequence[int], length: int
+    ) -> Discovery:
+        env, task = self.env, self.env.task
+        if len(state) != 2 or not (0 <= state[0] <= env.tile_map.width and 0 <= state[1] <= env.tile_map.height):
+            raise RejectedInput("malformed", f"discovery from {agent_id!r}: state {list(state)} is not a map corner")
+        if length != task.component_length or len(flat) != length * task.num_agents:
+            raise RejectedInput(
+                "malformed",
+                f"discovery from {agent_id!r}: joint action {list(flat)} (component length {length}) does not have "
+                f"{task.num_agents} components of length {task.component_length}",
+            )
+        joint = tuple(tuple(int(v) for v in flat[i : i + length]) for i in range(0, len(flat), length))
+        s1 = (int(state[0]), int(state[1]))
+        dx, dy = task.displacement(joint)
+        if not task.contains(joint) or (dx, dy) == (0, 0) or not math.isfinite(env.oracle(s1, (s1[0] + dx, s1[1] + dy))):
+            raise RejectedInput("infeasible", f"discovery from {agent_id!r}: {list(flat)} at {s1} is not a feasible move")
+        return Discovery(self._index(agent_id), episode, step, s1, joint)

@@ -1,0 +1,92 @@
+"""Configurations of the three nodes: frozen dataclasses the ROS parameters are declared from.
+
+Each field becomes one read-only ROS parameter of the same name, with the
+field's docstring as its description and, where listed in ``RANGES``, its
+accepted range; the node builds the dataclass from the parameter values, so
+the same validation runs in-process and in a node.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import ConfigError
+from ..learners.config import LEARNER_RANGES, Range, check_ranges
+from ..worlds.tasks import TASK_KINDS
+
+
+@dataclass(frozen=True)
+class OracleNodeConfig:
+    """Parameters of adrl_oracle."""
+
+    map: str = "g1"
+    """Shipped map name (g1, g2, box9) or a .map / map_server .yaml path."""
+
+
+@dataclass(frozen=True)
+class EnvNodeConfig:
+    """Parameters of adrl_env."""
+
+    task: str = "navigation"
+    """navigation, box-pushing or box-pushing-n."""
+    map: str = "g1"
+    """Shipped map name (g1, g2, box9) or a .map / map_server .yaml path."""
+    agent_ids: tuple[str, ...] = ("agent",)
+    """The configured agent ids, in joint-action order; only these may register."""
+    episodes: int = 100
+    """Episodes to run before the node exits."""
+    max_decisions: int = 1000
+    """Episode cap on decisions (truncated episodes are counted)."""
+    output_dir: str = ""
+    """Folder for episodes.csv (per-episode metrics); empty: do not write."""
+    resend_period: float = 1.0
+    """Seconds without an expected reply before the last request is published again."""
+    start_timeout: float = 60.0
+    """Seconds to wait for every agent to register and subscribe."""
+
+    def __post_init__(self) -> None:
+        if self.task not in TASK_KINDS:
+            raise ConfigError(f"task={self.task!r} is unknown; accepted are {', '.join(TASK_KINDS)}")
+        if not self.agent_ids or len(set(self.agent_ids)) != len(self.agent_ids) or not all(self.agent_ids):
+            raise ConfigError(f"agent_ids={list(self.agent_ids)!r} must be non-empty, distinct, non-empty strings")
+        check_ranges(self, ENV_RANGES)
+
+
+@dataclass(frozen=True)
+class AgentNodeConfig:
+    """Parameters of adrl_agent (the learner's own parameters are LearnerConfig's)."""
+
+    agent_id: str = "agent"
+    """This agent's id; it must be one of the environment's agent_ids."""
+    learner: str = "sarsa-ad"
+    """A variant (sarsa, all-actions, sarsa-ad[@DELTA], jal, jal-ad[@DELTA], independent, observer)
+    or a plugin: 'package.module:Class' or an 'adrl.learners' entry point name."""
+    seed: int = 0
+    """Root seed of the run; the agent's stream is SeedSequence(seed).spawn(...)[run].spawn(n)[index]."""
+    run: int = 0
+    """Run index under the root seed."""
+    register_timeout: float = 60.0
+    """Seconds to wait for the environment's registration service."""
+
+    def __post_init__(self) -> None:
+        if not self.agent_id:
+            raise ConfigError("agent_id must be a non-empty string")
+        check_ranges(self, AGENT_RANGES)
+
+
+ENV_RANGES = {
+    "episodes": Range(1, 10**9),
+    "max_decisions": Range(1, 10**9),
+    "resend_period": Range(0.01, 3600.0),
+    "start_timeout": Range(0.1, 3600.0),
+}
+AGENT_RANGES = {
+    "seed": Range(0, 2**31 - 1),
+    "run": Range(0, 10**6),
+    "register_timeout": Range(0.1, 3600.0),
+}
+RANGES: dict[type, dict[str, Range]] = {
+    EnvNodeConfig: ENV_RANGES, AgentNodeConfig: AGENT_RANGES, OracleNodeConfig: {},
+}
+"""Accepted ranges per node configuration (learner fields use LEARNER_RANGES)."""
+ALL_RANGES = {**ENV_RANGES, **AGENT_RANGES, **LEARNER_RANGES}

@@ -1,0 +1,175 @@
+"""One learning agent per process: hosts a core learner and speaks the step protocol.
+
+The one callback translates a StepState into learner.learn (the previous joint
+action), then learner.act or, at the episode's end, learner.finish, and
+publishes the answer (component plus discoveries). A repeated request (the environment
+resends after a timeout) gets the same cached reply, so the learner's random
+stream never advances twice for one step.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from adrl_ros.environment import ensure_ros_environment
+
+ensure_ros_environment()
+
+import rclpy  # noqa: E402
+from adrl_interfaces.msg import ActionComponent, Discoveries, StepState  # noqa: E402
+from adrl_interfaces.srv import Register  # noqa: E402
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+
+from adrl.errors import AdrlError, ProtocolError  # noqa: E402
+from adrl.learners.config import LEARNER_RANGES, LearnerConfig  # noqa: E402
+from adrl.learners.registry import build_learner  # noqa: E402
+from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, REGISTER_SERVICE, STATE_TOPIC  # noqa: E402
+from adrl.rng import stream_for  # noqa: E402
+from adrl.runtime.node_configs import AGENT_RANGES, AgentNodeConfig  # noqa: E402
+from adrl.worlds.environment import StateObservation  # noqa: E402
+from adrl.worlds.tasks import Task  # noqa: E402
+from adrl_agent_node.oracle_client import OracleClient  # noqa: E402
+from adrl_ros import convert, qos  # noqa: E402
+from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
+from adrl_ros.params import declare_config  # noqa: E402
+
+
+class RegistrationRefused(AdrlError):
+    """The environment refused this agent's id."""
+
+
+class AgentNode(Node):
+    """Registers under its id, then answers every StepState in lockstep."""
+
+    def __init__(self) -> None:
+        super().__init__("adrl_agent")
+        self.config = declare_config(self, AgentNodeConfig, AGENT_RANGES)
+        self.learner_config = declare_config(self, LearnerConfig, LEARNER_RANGES)
+        self.rejections = RejectionCounter(self)
+        self.oracle = OracleClient(f"adrl_agent_{self.config.agent_id}_oracle")
+        self.oracle.wait(self.config.register_timeout)
+        reply = self._register()
+        self.agent_ids = tuple(reply.agent_ids)
+        self.index = reply.index
+        self.episodes = reply.episodes
+        task = Task(reply.task, convert.to_state(list(reply.goal)), len(self.agent_ids))  # type: ignore[arg-type]
+        self.task = task
+        rng = stream_for(self.config.seed, self.config.run, self.index, task.num_agents)
+        self.learner = build_learner(self.config.learner, task, self.index, self.learner_config, self.oracle, rng)
+        self.done = False
+        self._expect: tuple[int, int] = (0, 0)
+        self._last_key: tuple[int, int] | None = None
+        self._last_reply: ActionComponent | None = None
+        self._obs: StateObservation | None = None
+        self._sent: tuple[int, ...] | None = None
+
+        self.action_pub = self.create_publisher(ActionComponent, ACTION_TOPIC, qos.STEP)
+        self.discoveries_pub = self.create_publisher(Discoveries, DISCOVERIES_TOPIC, qos.STEP)
+        self.create_subscription(StepState, STATE_TOPIC, self.state_callback, qos.STEP)
+        self.get_logger().info(f"agent {self.config.agent_id!r} is agent {self.index} of {list(self.agent_ids)}, "
+                               f"learner {self.config.learner}")
+
+    # --- callbacks -------------------------------------------------------------------
+
+    def state_callback(self, msg: StepState) -> None:
+        if not self._accept(msg.episode, msg.step):
+            return
+        try:
+            obs, previous = convert.observation_from_msg(msg, self.agent_ids, self.task.num_agents)
+            if previous is not None:
+                self._check_previous(previous)
+        except ProtocolError as err:
+            self.rejections.reject("malformed", f"StepState: {err}")
+            self._last_key = None
+            return
+        found = self.learner.learn(previous) if previous is not None else []
+        component = None
+        if obs.terminal or obs.truncated:
+            found = found + self.learner.finish(obs)
+            self._expect = (obs.episode + 1, 0)
+            self.done = obs.episode + 1 >= self.episodes
+        else:
+            component = self.learner.act(obs)
+            self._expect = (obs.episode, obs.step + 1)
+        self._obs, self._sent = obs, component
+        answer = convert.answer_msg(self.config.agent_id, obs, component, found, self.agent_ids)
+        answer.header.stamp = self.get_clock().now().to_msg()
+        self._last_reply = answer
+        self.action_pub.publish(answer)
+        if found:
+            self.discoveries_pub.publish(
+                convert.discoveries_msg(self.config.agent_id, obs.episode, obs.step, found, self.agent_ids))
+
+    # --- helpers ---------------------------------------------------------------------
+
+    def _accept(self, episode: int, step: int) -> bool:
+        """True for the expected next state; a repeat gets the cached answer again."""
+        key = (episode, step)
+        if key == self._last_key and self._last_reply is not None:
+            self.action_pub.publish(self._last_reply)
+            return False
+        if key != self._expect:
+            self.rejections.reject("wrong_step", f"got a state for episode {episode} step {step}, "
+                                                 f"expected episode {self._expect[0]} step {self._expect[1]}")
+            return False
+        self._last_key = key
+        return True
+
+    def _check_previous(self, joint: tuple[tuple[int, ...], ...]) -> None:
+        """The previous joint action must hold this agent's own component and fit the action sets."""
+        obs = self._obs
+        if obs is None or joint[self.index] != self._sent or not self.task.contains(joint):
+            raise ProtocolError(f"previous joint action {joint} does not hold this agent's action {self._sent}")
+        sets = getattr(self.learner, "sets", None)
+        if sets is not None and not sets.has_joint(obs.state, joint):
+            raise ProtocolError(f"previous joint action {joint} is not in the action sets at {obs.state}")
+
+    def _register(self) -> Register.Response:
+        client = self.create_client(Register, REGISTER_SERVICE)
+        if not client.wait_for_service(timeout_sec=self.config.register_timeout):
+            raise RegistrationRefused(f"no environment answered on {REGISTER_SERVICE} "
+                                      f"within {self.config.register_timeout} s")
+        executor = SingleThreadedExecutor()
+        executor.add_node(self)
+        future = client.call_async(Register.Request(agent_id=self.config.agent_id, learner=self.config.learner))
+        executor.spin_until_future_complete(future, timeout_sec=self.config.register_timeout)
+        executor.remove_node(self)
+        response = future.result()
+        if response is None:
+            raise RegistrationRefused(f"registration of {self.config.agent_id!r} timed out")
+        if not response.accepted:
+            raise RegistrationRefused(f"registration refused: {response.message}")
+        self.destroy_client(client)
+        return response
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    status = 0
+    try:
+        node = AgentNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.done:
+            executor.spin_once(timeout_sec=0.1)
+        linger = time.monotonic() + 0.5  # answer a last resend, if any
+        while rclpy.ok() and time.monotonic() < linger:
+            executor.spin_once(timeout_sec=0.05)
+    except AdrlError as err:
+        print(f"adrl_agent: error: {err}", flush=True)
+        status = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        status = 130
+    finally:
+        if node is not None:
+            node.oracle.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    raise SystemExit(status)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,71 @@
+"""A caching client of the cost-oracle service, callable like the core's CostOracle.
+
+The first answer for any pair comes from the service; the oracle is
+deterministic, so answers are cached. The client runs on its own node and
+executor thread, so the learner can call it synchronously from inside a
+subscription callback of the agent node.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+
+from adrl_interfaces.srv import CostBatch
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from adrl.errors import AdrlError
+from adrl.geometry import State
+from adrl.names import COST_BATCH_SERVICE
+
+
+class OracleUnavailable(AdrlError):
+    """The cost-oracle service did not answer in time."""
+
+
+class OracleClient:
+    """c(s, s') over ROS, with a cache; call ``close`` when done."""
+
+    def __init__(self, name: str, timeout: float = 10.0) -> None:
+        self.node = Node(name)
+        self.timeout = timeout
+        self._client = self.node.create_client(CostBatch, COST_BATCH_SERVICE)
+        self._executor = SingleThreadedExecutor()
+        self._executor.add_node(self.node)
+        self._thread = threading.Thread(target=self._executor.spin, daemon=True)
+        self._thread.start()
+        self._cache: dict[tuple[State, State], float] = {}
+        self.service_calls = 0
+
+    def wait(self, timeout: float) -> None:
+        if not self._client.wait_for_service(timeout_sec=timeout):
+            raise OracleUnavailable(f"cost oracle service {COST_BATCH_SERVICE} not available after {timeout} s")
+
+    def __call__(self, start: State, end: State) -> float:
+        key = (start, end) if start <= end else (end, start)
+        cost = self._cache.get(key)
+        if cost is None:
+            (cost,) = self.query([key])
+        return cost
+
+    def query(self, pairs: list[tuple[State, State]]) -> list[float]:
+        """Ask the service for several pairs in one call, and cache the answers."""
+        request = CostBatch.Request(dim=2, from_states=[v for a, _ in pairs for v in a],
+                                    to_states=[v for _, b in pairs for v in b])
+        done = threading.Event()
+        future = self._client.call_async(request)
+        future.add_done_callback(lambda _: done.set())
+        if not done.wait(self.timeout) or future.result() is None:
+            raise OracleUnavailable(f"cost oracle did not answer within {self.timeout} s")
+        costs = list(future.result().costs)
+        if len(costs) != len(pairs) or any(c != c or c < 0 for c in costs):
+            raise OracleUnavailable(f"cost oracle answered {costs!r} for {len(pairs)} pairs")
+        self.service_calls += 1
+        for (a, b), cost in zip(pairs, costs):
+            self._cache[(a, b) if a <= b else (b, a)] = cost if math.isfinite(cost) else math.inf
+        return costs
+
+    def close(self) -> None:
+        self._executor.shutdown()
+        self.node.destroy_node()

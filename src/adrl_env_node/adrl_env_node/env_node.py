@@ -1,0 +1,222 @@
+"""The environment node: owns the world, runs the lockstep step protocol over topics.
+
+A thin adapter over ``adrl.runtime.env_protocol.EnvProtocol``: callbacks turn
+messages into protocol calls and protocol results into messages.
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from pathlib import Path
+from typing import Any
+
+from adrl_ros.environment import ensure_ros_environment
+
+ensure_ros_environment()
+
+import rclpy  # noqa: E402
+from adrl_interfaces.msg import ActionComponent, EpisodeSummary, StepState, Transition  # noqa: E402
+from adrl_interfaces.srv import Register  # noqa: E402
+from nav_msgs.msg import OccupancyGrid  # noqa: E402
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from visualization_msgs.msg import MarkerArray  # noqa: E402
+
+from adrl.errors import AdrlError  # noqa: E402
+from adrl.maps import resolve_map  # noqa: E402
+from adrl.names import (  # noqa: E402
+    ACTION_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, MAP_TOPIC, PATH_TOPIC, REGISTER_SERVICE, STATE_TOPIC,
+)
+from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput  # noqa: E402
+from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
+from adrl.worlds.environment import METRIC_FIELDS, EpisodeMetrics, Environment  # noqa: E402
+from adrl.worlds.tasks import Task  # noqa: E402
+from adrl_ros import convert, qos  # noqa: E402
+from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
+from adrl_ros.params import declare_config  # noqa: E402
+from adrl_ros.viz import occupancy_grid, path_markers  # noqa: E402
+
+
+class EpisodeTable:
+    """episodes.csv, one row per finished episode, flushed as it goes (nothing is lost on a crash)."""
+
+    def __init__(self, output_dir: str) -> None:
+        self._file = None
+        if output_dir:
+            Path(output_dir).mkdir(parents=True, exist_ok=True)
+            self._file = open(Path(output_dir) / "episodes.csv", "w", newline="")
+            self._writer = csv.writer(self._file, lineterminator="\n")
+            self._writer.writerow(METRIC_FIELDS)
+            self._file.flush()
+
+    def append(self, metrics: EpisodeMetrics) -> None:
+        if self._file:
+            row = metrics.as_row()
+            self._writer.writerow(int(v) if isinstance(v, bool) else v for v in row.values())
+            self._file.flush()
+
+    def close(self) -> None:
+        if self._file:
+            self._file.close()
+
+
+class EnvNode(Node):
+    """Publishes states, collects every agent's answer, steps, publishes transitions and summaries."""
+
+    def __init__(self) -> None:
+        super().__init__("adrl_env")
+        self.config = declare_config(self, EnvNodeConfig, ENV_RANGES)
+        self.tile_map = resolve_map(self.config.map)
+        task = Task(self.config.task, self.tile_map.goal, len(self.config.agent_ids))  # type: ignore[arg-type]
+        env = Environment(self.tile_map, task, self.config.max_decisions)
+        self.protocol = EnvProtocol(env, self.config.agent_ids, self.config.episodes)
+        self.table = EpisodeTable(self.config.output_dir)
+        self.rejections = RejectionCounter(self)
+        self.registered: dict[str, str] = {}
+        self.started = False
+        self.done = False
+        self._last_sent: Any = None
+        self._last_sent_at = 0.0
+        self._path: list[tuple[int, int]] = []
+
+        self.state_pub = self.create_publisher(StepState, STATE_TOPIC, qos.STEP)
+        self.joint_pub = self.create_publisher(Transition, JOINT_ACTION_TOPIC, qos.STEP)
+        self.episode_pub = self.create_publisher(EpisodeSummary, EPISODE_TOPIC, qos.STEP)
+        self.map_pub = self.create_publisher(OccupancyGrid, MAP_TOPIC, qos.LATCHED)
+        self.path_pub = self.create_publisher(MarkerArray, PATH_TOPIC, qos.STEP)
+        self.create_subscription(ActionComponent, ACTION_TOPIC, self.action_callback, qos.STEP)
+        self.create_service(Register, REGISTER_SERVICE, self.register_callback)
+        self.create_timer(min(0.1, self.config.resend_period / 2), self.watchdog_callback)
+        self._created = time.monotonic()
+        self.map_pub.publish(self._stamped(occupancy_grid(self.tile_map)))
+        self.get_logger().info(
+            f"{self.config.task} on {self.tile_map.name}: waiting for agents {list(self.config.agent_ids)}"
+        )
+
+    # --- callbacks -------------------------------------------------------------------
+
+    def register_callback(self, request: Register.Request, response: Register.Response) -> Register.Response:
+        agent_id = request.agent_id
+        if agent_id not in self.config.agent_ids:
+            response.accepted = False
+            response.message = f"agent id {agent_id!r} is not configured; configured ids are {list(self.config.agent_ids)}"
+        elif agent_id in self.registered:
+            response.accepted = False
+            response.message = f"agent id {agent_id!r} is already registered (duplicate agent)"
+        else:
+            self.registered[agent_id] = request.learner
+            response.accepted = True
+            response.message = f"{self.config.task} on {self.tile_map.name}, {self.config.episodes} episodes"
+            response.index = self.config.agent_ids.index(agent_id)
+        response.agent_ids = list(self.config.agent_ids)
+        response.task = self.config.task
+        response.goal = list(self.tile_map.goal)
+        response.episodes = self.config.episodes
+        if not response.accepted:
+            self.rejections.reject("registration", response.message)
+        else:
+            self.get_logger().info(f"agent {agent_id!r} ({request.learner}) registered")
+        return response
+
+    def action_callback(self, msg: ActionComponent) -> None:
+        before = self.protocol.observation
+        items = [(list(d.state), list(d.joint_action), d.component_length) for d in msg.discoveries]
+        try:
+            result = self.protocol.offer(msg.agent_id, msg.episode, msg.step, list(msg.action), items)
+        except RejectedInput as err:
+            self.rejections.reject(err.reason, str(err))
+            return
+        finally:
+            for dropped in self.protocol.dropped:
+                self.rejections.reject(dropped.reason, str(dropped))
+            self.protocol.dropped.clear()
+        if result is None:
+            return
+        if result.joint is not None and before is not None and result.observation is not None:
+            self.joint_pub.publish(self._stamped(convert.transition_msg(
+                before, result.joint, result.observation, self.protocol.env.last_distance)))
+        if result.finished is not None:
+            self._finish_episode(result.finished)
+        if result.observation is None:
+            self.done = True
+            self.get_logger().info("all episodes done")
+            return
+        self._publish_state(result.observation)
+
+    def watchdog_callback(self) -> None:
+        """Start once every agent is in; resend the last request when a reply is overdue."""
+        if self.done:
+            return
+        if not self.started:
+            if len(self.registered) == len(self.config.agent_ids) and self._agents_subscribed():
+                self.started = True
+                self._publish_state(self.protocol.start())
+            elif time.monotonic() - self._created > self.config.start_timeout:
+                missing = [a for a in self.config.agent_ids if a not in self.registered]
+                self.get_logger().error(f"agents {missing} did not join within {self.config.start_timeout} s")
+                self.done = True
+            return
+        if self._last_sent is not None and time.monotonic() - self._last_sent_at > self.config.resend_period:
+            self.get_logger().warning(f"no reply in {self.config.resend_period} s, resending: {self.protocol.expected()}")
+            publisher, msg = self._last_sent
+            self._send(publisher, msg)
+        self.rejections.publish_if_changed()
+
+    # --- helpers ---------------------------------------------------------------------
+
+    def _agents_subscribed(self) -> bool:
+        n = len(self.config.agent_ids)
+        return self.state_pub.get_subscription_count() >= n and self.count_publishers(ACTION_TOPIC) >= n
+
+    def _publish_state(self, obs) -> None:  # type: ignore[no-untyped-def]
+        if obs.step == 0:
+            self._path = []
+        self._path.append(obs.state)
+        self._send(self.state_pub, convert.state_msg(obs, self.protocol.joint, self.config.agent_ids))
+
+    def _finish_episode(self, metrics: EpisodeMetrics) -> None:
+        self.table.append(metrics)
+        self.episode_pub.publish(self._stamped(convert.summary_msg(metrics)))
+        self.path_pub.publish(path_markers(self._path, metrics.episode))
+        print(f"episode {metrics.episode + 1}/{self.config.episodes} path_length={metrics.path_length:.2f} "
+              f"decisions={metrics.decisions} sample_complexity={metrics.sample_complexity} "
+              f"new_actions={metrics.new_actions} truncated={metrics.truncated}", flush=True)
+
+    def _send(self, publisher: Any, msg: Any) -> None:
+        self._last_sent = (publisher, self._stamped(msg))
+        self._last_sent_at = time.monotonic()
+        publisher.publish(msg)
+
+    def _stamped(self, msg: Any) -> Any:
+        msg.header.stamp = self.get_clock().now().to_msg()
+        return msg
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = EnvNode()
+    except AdrlError as err:
+        print(f"adrl_env: error: {err}", flush=True)
+        rclpy.try_shutdown()
+        raise SystemExit(2) from err
+    status = 0
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok() and not node.done:
+            executor.spin_once(timeout_sec=0.1)
+        if node.protocol.phase != Phase.DONE:
+            status = 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        status = 130
+    finally:
+        node.table.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    raise SystemExit(status)
+
+
+if __name__ == "__main__":
+    main()

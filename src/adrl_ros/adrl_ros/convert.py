@@ -1,0 +1,107 @@
+"""Message <-> core record conversions, with the checks untrusted input needs."""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+from adrl_interfaces.msg import ActionComponent, DiscoveredAction, Discoveries, EpisodeSummary, StepState, Transition
+
+from adrl.errors import ProtocolError
+from adrl.geometry import State
+from adrl.worlds.environment import Discovery, EpisodeMetrics, StateObservation
+from adrl.worlds.tasks import JointAction
+
+
+def to_state(values: Sequence[int]) -> State:
+    if len(values) != 2:
+        raise ProtocolError(f"a state has 2 coordinates (x, y), got {len(values)}: {list(values)}")
+    return int(values[0]), int(values[1])
+
+
+def flatten(joint: JointAction) -> tuple[list[int], int]:
+    return [v for component in joint for v in component], len(joint[0]) if joint else 0
+
+
+def unflatten(values: Sequence[int], length: int, num_agents: int) -> JointAction:
+    if length < 1 or len(values) != length * num_agents:
+        raise ProtocolError(
+            f"joint action {list(values)} with component length {length} does not hold {num_agents} components"
+        )
+    return tuple(tuple(int(v) for v in values[i : i + length]) for i in range(0, len(values), length))
+
+
+def discovery_msg(d: Discovery, agent_ids: Sequence[str]) -> DiscoveredAction:
+    flat, length = flatten(d.joint)
+    agent = agent_ids[d.agent] if 0 <= d.agent < len(agent_ids) else ""
+    return DiscoveredAction(agent_id=agent, episode=d.episode, step=d.step, state=list(d.state),
+                            joint_action=flat, component_length=length)
+
+
+def discovery_from_msg(msg: DiscoveredAction, agent_ids: Sequence[str], num_agents: int) -> Discovery:
+    agent = agent_ids.index(msg.agent_id) if msg.agent_id in agent_ids else -1
+    joint = unflatten(list(msg.joint_action), msg.component_length, num_agents)
+    return Discovery(agent, msg.episode, msg.step, to_state(list(msg.state)), joint)
+
+
+def state_msg(obs: StateObservation, previous: JointAction | None, agent_ids: Sequence[str]) -> StepState:
+    if not math.isfinite(obs.reward):
+        raise ProtocolError(f"reward {obs.reward} is not finite")
+    flat, length = flatten(previous) if previous else ([], 0)
+    return StepState(
+        episode=obs.episode, step=obs.step, state=list(obs.state), reward=float(obs.reward),
+        terminal=obs.terminal, truncated=obs.truncated, joint_action=flat, component_length=length,
+        discoveries=[discovery_msg(d, agent_ids) for d in obs.discoveries],
+    )
+
+
+def observation_from_msg(
+    msg: StepState, agent_ids: Sequence[str], num_agents: int
+) -> tuple[StateObservation, JointAction | None]:
+    """The observation and the previous joint action (None at step 0) of a StepState."""
+    if not math.isfinite(msg.reward):
+        raise ProtocolError(f"reward {msg.reward} is not finite")
+    previous = None
+    if msg.step > 0:
+        previous = unflatten(list(msg.joint_action), msg.component_length, num_agents)
+    elif len(msg.joint_action):
+        raise ProtocolError("step 0 carries no previous joint action")
+    obs = StateObservation(
+        msg.episode, msg.step, to_state(list(msg.state)), float(msg.reward), bool(msg.terminal),
+        bool(msg.truncated), tuple(discovery_from_msg(d, agent_ids, num_agents) for d in msg.discoveries),
+    )
+    return obs, previous
+
+
+def transition_msg(before: StateObservation, joint: JointAction, after: StateObservation,
+                   distance: float) -> Transition:
+    flat, length = flatten(joint)
+    return Transition(episode=before.episode, step=before.step, state=list(before.state), joint_action=flat,
+                      component_length=length, reward=float(after.reward), next_state=list(after.state),
+                      terminal=after.terminal, distance=float(distance))
+
+
+def answer_msg(agent_id: str, obs: StateObservation, component: Sequence[int] | None,
+               found: Sequence[Discovery], agent_ids: Sequence[str]) -> ActionComponent:
+    return ActionComponent(agent_id=agent_id, episode=obs.episode, step=obs.step,
+                           action=list(component) if component is not None else [],
+                           discoveries=[discovery_msg(d, agent_ids) for d in found])
+
+
+def discoveries_msg(agent_id: str, episode: int, step: int, found: Sequence[Discovery],
+                    agent_ids: Sequence[str]) -> Discoveries:
+    return Discoveries(agent_id=agent_id, episode=episode, step=step,
+                       actions=[discovery_msg(d, agent_ids) for d in found])
+
+
+def summary_msg(m: EpisodeMetrics) -> EpisodeSummary:
+    return EpisodeSummary(
+        episode=m.episode, path_length=float(m.path_length), decisions=m.decisions,
+        sample_complexity=m.sample_complexity, new_actions=m.new_actions,
+        episode_return=float(m.episode_return), steps=m.steps, truncated=m.truncated,
+    )
+
+
+def metrics_from_msg(msg: EpisodeSummary) -> EpisodeMetrics:
+    return EpisodeMetrics(msg.episode, msg.path_length, msg.decisions, msg.sample_complexity, msg.new_actions,
+                          msg.episode_return, msg.steps, msg.truncated)

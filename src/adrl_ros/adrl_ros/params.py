@@ -1,0 +1,58 @@
+"""ROS parameters declared from the core's frozen config dataclasses.
+
+Each field becomes a read-only parameter with the field's docstring as its
+description and its accepted range as a descriptor range; the values are then
+turned into the dataclass, whose own validation runs as it does in-process.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, TypeVar
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import InvalidParameterValueException, ParameterException
+from rclpy.node import Node
+
+from adrl.errors import ConfigError
+from adrl.learners.config import Range, field_docs
+
+T = TypeVar("T")
+
+
+def _descriptor(description: str, accepted: Range | None, default: Any) -> ParameterDescriptor:
+    descriptor = ParameterDescriptor(description=description, read_only=True)
+    if accepted is not None:
+        if isinstance(default, bool):
+            pass
+        elif isinstance(default, int):
+            descriptor.integer_range = [IntegerRange(from_value=int(accepted.low), to_value=int(accepted.high), step=0)]
+        elif isinstance(default, float) and not (accepted.low_open or accepted.high_open):
+            descriptor.floating_point_range = [
+                FloatingPointRange(from_value=float(accepted.low), to_value=float(accepted.high), step=0.0)
+            ]
+    return descriptor
+
+
+def declare_config(node: Node, cls: type[T], ranges: dict[str, Range], prefix: str = "") -> T:
+    """Declare one parameter per field of ``cls`` and build the config from their values.
+
+    Raises ConfigError naming the parameter, its value and what is accepted.
+    """
+    docs = field_docs(cls)
+    values: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+        ros_default = list(default) if isinstance(default, tuple) else default
+        accepted = ranges.get(f.name)
+        name = prefix + f.name
+        try:
+            value = node.declare_parameter(name, ros_default, _descriptor(docs.get(f.name, ""), accepted, default)).value
+        except InvalidParameterValueException as err:
+            raise ConfigError(f"parameter {name!r}: value out of range; accepted is {accepted} ({err})") from err
+        except ParameterException as err:
+            raise ConfigError(f"parameter {name!r}: {err}; expected a {type(default).__name__} like {default!r}") from err
+        if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        values[f.name] = tuple(value) if isinstance(default, tuple) else value
+    return cls(**values)
