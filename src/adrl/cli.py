@@ -1,9 +1,12 @@
 """adrl: Reinforcement Learning with Action Discovery, in-process and as ROS 2 nodes.
 
 Commands:
+  demo        the main job: distributed two-agent box pushing (env, oracle, two JAL-AD
+              agents as four processes), with its summary, figures and recording
+  launch      start the environment, the oracle and every agent of a launch file as
+              separate ROS 2 processes and run them to the end
   run         run maps x variants x runs in-process and write a run folder
   reproduce   regenerate the paper's figures (navigation or box-pushing) with its parameters
-  demo        the main job: a short run that prints the learning summary and writes figures
   map         check a map file and print it, or draw it
 """
 
@@ -111,9 +114,62 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+REPO_LAUNCH = Path(__file__).resolve().parents[2] / "launch"
+
+
+def cmd_launch(args: argparse.Namespace) -> int:
+    from .runtime.launch_config import LaunchConfig
+
+    config = LaunchConfig.load(args.config)
+    overrides = {k: v for k, v in (("episodes", args.episodes), ("seed", args.seed), ("output", args.out)) if v is not None}
+    if args.no_record:
+        overrides["record"] = False
+    if overrides:
+        config = dataclasses.replace(config, **overrides)
+    launch_and_report(config, Path(args.config).resolve().parent)
+    return 0
+
+
+def launch_and_report(config: Any, config_dir: Path | None) -> Path:
+    from .runtime.launcher import launch
+    from .runtime.report import format_summary, write_run_report
+
+    out = Path(config.output) if config.output else default_out("launch")
+    team = ", ".join(f"{a.id}={a.learner}" for a in config.agents)
+    print(f"launching {config.world.task} on {config.world.map}: oracle, env and {len(config.agents)} agent(s) "
+          f"[{team}] as separate processes; {config.episodes} episodes; output {out}", flush=True)
+    result = launch(config, out, config_dir=config_dir, progress=progress_line())
+    print(f"\ndone in {result.wall_time:.1f} s on ROS domain {result.domain}")
+    summary = write_run_report(out, "+".join(a.learner for a in config.agents), config.world.map,
+                               window=max(1, min(100, config.episodes // 3)))
+    print(format_summary(summary))
+    recording = out / "run.mcap"
+    if recording.exists():
+        print(f"recording: {recording}")
+    print(f"output folder: {out}  (episodes.csv, summary.json, figures/, logs/, params/)")
+    return out
+
+
+def progress_line() -> Any:
+    """A live progress line on a terminal; a line every 10% elsewhere."""
+    shown = {"last": -1}
+
+    def show(done: int, total: int, elapsed: float) -> None:
+        if sys.stdout.isatty():
+            print(f"\r  episode {done}/{total}  {elapsed:6.1f} s", end="", flush=True)
+        elif done * 10 // max(total, 1) > shown["last"]:
+            shown["last"] = done * 10 // max(total, 1)
+            print(f"  episode {done}/{total}  {elapsed:6.1f} s", flush=True)
+
+    return show
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
-    config = paper_box_pushing(runs=args.runs, episodes=args.episodes, workers=args.workers, window=100)
-    run_and_report(config, Path(args.out) if args.out else default_out("demo"))
+    from .runtime.launch_config import LaunchConfig
+
+    config = LaunchConfig.load(REPO_LAUNCH / "box_pushing.yaml")
+    config = dataclasses.replace(config, episodes=args.episodes, output=args.out or "")
+    launch_and_report(config, None)
     return 0
 
 
@@ -155,12 +211,22 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", help="run folder (default runs/paper-TASK-TIMESTAMP)")
     rep.set_defaults(func=cmd_reproduce)
 
-    demo = sub.add_parser("demo", help="the main job: box pushing, JAL vs JAL-AD, summary and figures")
-    demo.add_argument("--runs", type=int, default=4)
-    demo.add_argument("--episodes", type=int, default=600)
-    demo.add_argument("--workers", type=int, default=2)
-    demo.add_argument("--out", help="run folder (default runs/demo-TIMESTAMP)")
+    demo = sub.add_parser("demo", help="the main job: distributed box pushing, two JAL-AD agents",
+                          description="Start the env, the oracle and two JAL-AD agents as four ROS 2 processes "
+                                      "(launch/box_pushing.yaml), print the learning summary, write figures.")
+    demo.add_argument("--episodes", type=int, default=300)
+    demo.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")
     demo.set_defaults(func=cmd_demo)
+
+    lau = sub.add_parser("launch", help="run a launch file: env, oracle and agents as separate processes",
+                         description="Start every node of a launch YAML file as its own process on a private ROS "
+                                     "domain, run to the end, stop everything (also on Ctrl-C or when a node dies).")
+    lau.add_argument("config", help="launch YAML file (see launch/*.yaml)")
+    lau.add_argument("--episodes", type=int, help="override the file's episodes")
+    lau.add_argument("--seed", type=int, help="override the file's seed")
+    lau.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")
+    lau.add_argument("--no-record", action="store_true", help="do not record run.mcap")
+    lau.set_defaults(func=cmd_launch)
 
     mp = sub.add_parser("map", help="check a map (shipped name or file) and print it")
     mp.add_argument("map", help="g1, g2, box9, or a .map / map_server .yaml file")

@@ -16,15 +16,17 @@ import json
 import multiprocessing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterable, NamedTuple
+from typing import Any, Callable, Iterable, NamedTuple
 
 from tqdm import tqdm
 
 from ..geometry import State
-from ..learners.jal import JointActionLearner
-from ..learners.variants import build_agents, variant_config
+import numpy as np
+
+from ..learners.config import LearnerConfig
+from ..learners.registry import build_team
 from ..maps import resolve_map
-from ..rng import RandomStream, agent_seeds, run_seeds
+from ..rng import RandomStream, agent_seeds
 from ..worlds.environment import METRIC_FIELDS, Environment
 from ..worlds.tasks import Task
 from .config import ExperimentConfig
@@ -45,17 +47,25 @@ class JobResult:
     greedy_path: list[State]
 
 
-def build_run(config: ExperimentConfig, map_spec: str, variant: str, run: int) -> tuple[Environment, list[JointActionLearner]]:
-    """The environment and agents of one run, seeded exactly as every runtime seeds them."""
+def build_team_run(
+    task_kind: str, map_spec: str, max_decisions: int, members: list[tuple[str, LearnerConfig]], seed: int, run: int
+) -> tuple[Environment, list[Any]]:
+    """The environment and team of one run, seeded exactly as every runtime seeds them."""
     tile_map = resolve_map(map_spec)
-    task = Task(config.task, tile_map.goal, config.num_agents)  # type: ignore[arg-type]
-    env = Environment(tile_map, task, config.max_decisions)
-    streams = [RandomStream(s) for s in agent_seeds(run_seeds(config.seed, config.runs)[run], task.num_agents)]
-    agents = build_agents(task, variant_config(variant, config.learner), env.oracle, streams)
-    return env, agents
+    task = Task(task_kind, tile_map.goal, len(members))  # type: ignore[arg-type]
+    env = Environment(tile_map, task, max_decisions)
+    run_seed = np.random.SeedSequence(seed, spawn_key=(run,))
+    streams = [RandomStream(s) for s in agent_seeds(run_seed, task.num_agents)]
+    return env, build_team(task, members, env.oracle, streams)
 
 
-def greedy_path(env: Environment, agents: list[JointActionLearner], limit: int) -> list[State]:
+def build_run(config: ExperimentConfig, map_spec: str, variant: str, run: int) -> tuple[Environment, list[Any]]:
+    """One run of an experiment: every agent hosts the same variant."""
+    return build_team_run(config.task, map_spec, config.max_decisions,
+                          [(variant, config.learner)] * config.num_agents, config.seed, run)
+
+
+def greedy_path(env: Environment, agents: list[Any], limit: int) -> list[State]:
     """Follow each agent's greedy component from the start, without learning."""
     state, path = env.tile_map.start, [env.tile_map.start]
     for _ in range(limit):

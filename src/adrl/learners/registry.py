@@ -66,3 +66,13 @@ def check_spec(spec: str) -> None:
         variant_config(spec, LearnerConfig())
     else:
         load_class(SHIPPED.get(spec, spec))
+
+
+def build_team(
+    task: Task, members: list[tuple[str, LearnerConfig]], cost: CostFn, streams: list[RandomStream]
+) -> list[Any]:
+    """One learner per (spec, config), agent i getting stream i."""
+    if len(members) != task.num_agents or len(streams) != task.num_agents:
+        raise ConfigError(f"a team of {task.num_agents} needs as many learners and streams, "
+                          f"got {len(members)} and {len(streams)}")
+    return [build_learner(spec, task, i, config, cost, streams[i]) for i, (spec, config) in enumerate(members)]

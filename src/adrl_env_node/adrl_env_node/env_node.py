@@ -7,6 +7,7 @@ messages into protocol calls and protocol results into messages.
 from __future__ import annotations
 
 import csv
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -177,6 +178,8 @@ class EnvNode(Node):
 
     def _finish_episode(self, metrics: EpisodeMetrics) -> None:
         self.table.append(metrics)
+        if self.config.output_dir and metrics.episode + 1 == self.config.episodes:
+            (Path(self.config.output_dir) / "last_path.json").write_text(json.dumps([list(p) for p in self._path]))
         self.episode_pub.publish(self._stamped(convert.summary_msg(metrics)))
         self.path_pub.publish(path_markers(self._path, metrics.episode))
         print(f"episode {metrics.episode + 1}/{self.config.episodes} path_length={metrics.path_length:.2f} "

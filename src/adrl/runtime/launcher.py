@@ -1,0 +1,219 @@
+"""``adrl launch``: the oracle, the environment and every agent as separate processes.
+
+ROS ``launch`` is not installable here, so this is the project's own: it writes
+one ROS parameter file per node into the output folder, starts the nodes on a
+private ROS domain with localhost-only discovery, shows a live progress line,
+and stops everything cleanly when the environment finishes, on Ctrl-C, or when
+any node dies (naming it, with the tail of its log). It imports no ROS: the
+nodes are processes to it.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any, Callable
+
+import yaml
+
+from ..errors import AdrlError
+from ..learners.config import LearnerConfig
+from .launch_config import LaunchConfig
+
+BIN = Path(sys.executable).parent
+LOCK_DIR = Path("/tmp/adrl-ros-domains")
+STOP_GRACE = 5.0
+
+
+class NodeDied(AdrlError):
+    """A node process exited before the run was complete."""
+
+    def __init__(self, name: str, code: int | None, tail: str) -> None:
+        super().__init__(f"node {name!r} died (exit code {code}) before the run finished; last log lines:\n{tail}")
+        self.node = name
+        self.code = code
+
+
+class _QuotedDumper(yaml.SafeDumper):
+    """Quote every string: rcl's parameter parser reads a bare y/n/on/off as a bool."""
+
+
+_QuotedDumper.add_representer(str, lambda d, v: d.represent_scalar("tag:yaml.org,2002:str", v, style='"'))
+
+
+def write_params(path: Path, values: dict[str, Any]) -> Path:
+    """A ROS 2 parameter file for every node of one process."""
+    path.write_text(yaml.dump({"/**": {"ros__parameters": values}}, Dumper=_QuotedDumper, sort_keys=True))
+    return path
+
+
+def acquire_domain(preferred: int | None) -> tuple[int, IO[str] | None]:
+    """A ROS domain id no other adrl run on this machine holds (held by a file lock)."""
+    if preferred is not None:
+        return preferred, None
+    LOCK_DIR.mkdir(parents=True, exist_ok=True)
+    start = os.getpid() % 90
+    for offset in range(101):
+        domain = 1 + (start + offset) % 101
+        handle = open(LOCK_DIR / f"{domain}.lock", "w")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        return domain, handle
+    raise AdrlError(f"no free ROS domain id in 1..101 (locks in {LOCK_DIR})")
+
+
+@dataclass
+class NodeProcess:
+    name: str
+    command: list[str]
+    log_path: Path
+    process: subprocess.Popen[bytes] | None = None
+    _log: IO[bytes] | None = field(default=None, repr=False)
+
+    def start(self, env: dict[str, str]) -> None:
+        self._log = open(self.log_path, "wb")
+        self.process = subprocess.Popen(self.command, stdout=self._log, stderr=subprocess.STDOUT, env=env,
+                                        start_new_session=True)
+
+    def poll(self) -> int | None:
+        assert self.process is not None
+        return self.process.poll()
+
+    def tail(self, lines: int = 12) -> str:
+        try:
+            text = self.log_path.read_text(errors="replace").splitlines()
+        except OSError:
+            return "(no log)"
+        return "\n".join("    " + line for line in text[-lines:]) or "    (empty log)"
+
+    def stop(self) -> None:
+        """SIGINT, then SIGKILL after a grace period."""
+        if self.process is None or self.process.poll() is not None:
+            self._close()
+            return
+        self.process.send_signal(signal.SIGINT)
+        try:
+            self.process.wait(STOP_GRACE)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait()
+        self._close()
+
+    def _close(self) -> None:
+        if self._log is not None:
+            self._log.close()
+            self._log = None
+
+
+def learner_params(config: LearnerConfig) -> dict[str, Any]:
+    return {k: v for k, v in config.__dict__.items()}
+
+
+def node_commands(config: LaunchConfig, out: Path) -> list[NodeProcess]:
+    """The processes of a run: oracle, environment, then the agents in joint-action order."""
+    params = out / "params"
+    params.mkdir(parents=True, exist_ok=True)
+    logs = out / "logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    world = config.world
+    nodes = [
+        NodeProcess("oracle", [str(BIN / "oracle_node"), "--ros-args", "--params-file",
+                               str(write_params(params / "oracle.yaml", {"map": world.map}))], logs / "oracle.log"),
+        NodeProcess("env", [str(BIN / "env_node"), "--ros-args", "--params-file", str(write_params(
+            params / "env.yaml", {
+                "task": world.task, "map": world.map, "agent_ids": list(config.agent_ids),
+                "episodes": config.episodes, "max_decisions": world.max_decisions, "output_dir": str(out),
+                "resend_period": config.resend_period,
+            }))], logs / "env.log"),
+    ]
+    for agent in config.agents:
+        values = {"agent_id": agent.id, "learner": agent.learner, "seed": config.seed, "run": config.run,
+                  **learner_params(config.agent_learner_config(agent))}
+        nodes.append(NodeProcess(
+            f"agent {agent.id}",
+            [str(BIN / "agent_node"), "--ros-args", "-r", f"__node:=adrl_agent_{agent.id}", "--params-file",
+             str(write_params(params / f"agent_{agent.id}.yaml", values))],
+            logs / f"agent_{agent.id}.log"))
+    return nodes
+
+
+def node_environment(domain: int, extra_paths: list[Path]) -> dict[str, str]:
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+    env["PYTHONUNBUFFERED"] = "1"
+    paths = [str(p) for p in extra_paths] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
+    env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
+    return env
+
+
+def episodes_done(out: Path) -> int:
+    try:
+        with open(out / "episodes.csv", "rb") as table:
+            return max(0, sum(1 for _ in table) - 1)
+    except OSError:
+        return 0
+
+
+@dataclass
+class LaunchResult:
+    out: Path
+    domain: int
+    wall_time: float
+
+
+def launch(
+    config: LaunchConfig, out: Path, *, config_dir: Path | None = None,
+    progress: Callable[[int, int, float], None] | None = None,
+    extra_nodes: Callable[[Path], list[NodeProcess]] | None = None,
+) -> LaunchResult:
+    """Run the distributed system to the end; raises NodeDied naming a node that died."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "launch.json").write_text(json.dumps(config.to_dict(), indent=2, sort_keys=True) + "\n")
+    domain, lock = acquire_domain(config.domain_id)
+    nodes = node_commands(config, out)
+    if extra_nodes is not None:
+        nodes = extra_nodes(out) + nodes
+    env = node_environment(domain, [p for p in (config_dir, Path.cwd()) if p is not None])
+    started = time.monotonic()
+    interrupted: list[int] = []
+    previous_handler = signal.signal(signal.SIGTERM, lambda signum, frame: interrupted.append(signum))
+    try:
+        for node in nodes:
+            node.start(env)
+        env_node = next(n for n in nodes if n.name == "env")
+        while True:
+            if interrupted:
+                raise KeyboardInterrupt
+            code = env_node.poll()
+            if code is not None:
+                if code != 0:
+                    raise NodeDied(env_node.name, code, env_node.tail())
+                break
+            for node in nodes:
+                node_code = node.poll()
+                if node_code is not None and (node_code != 0 or not node.name.startswith("agent")):
+                    raise NodeDied(node.name, node_code, node.tail())
+            if progress is not None:
+                progress(episodes_done(out), config.episodes, time.monotonic() - started)
+            time.sleep(0.2)
+        if progress is not None:
+            progress(episodes_done(out), config.episodes, time.monotonic() - started)
+    finally:
+        for node in reversed(nodes):
+            node.stop()
+        signal.signal(signal.SIGTERM, previous_handler)
+        if lock is not None:
+            lock.close()
+    return LaunchResult(out, domain, time.monotonic() - started)

@@ -1,0 +1,75 @@
+"""Summaries and figures of a distributed run, from the environment's episodes.csv."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import AdrlError
+from ..worlds.environment import METRIC_FIELDS, EpisodeMetrics
+
+SUMMARY_METRICS = ("path_length", "decisions", "sample_complexity", "new_actions")
+
+
+def read_episodes(path: Path) -> list[EpisodeMetrics]:
+    """The per-episode metrics a run wrote (episodes.csv of an env node)."""
+    try:
+        with open(path, newline="") as table:
+            rows = list(csv.DictReader(table))
+    except OSError as err:
+        raise AdrlError(f"cannot read episode table {path}: {err.strerror}") from err
+    result = []
+    for row in rows:
+        result.append(EpisodeMetrics(
+            int(row["episode"]), float(row["path_length"]), int(row["decisions"]), int(row["sample_complexity"]),
+            int(row["new_actions"]), float(row["episode_return"]), int(row["steps"]), row["truncated"] in ("1", "True"),
+        ))
+    return result
+
+
+def metric_rows(episodes: list[EpisodeMetrics]) -> list[tuple[Any, ...]]:
+    return [tuple(getattr(m, f) for f in METRIC_FIELDS) for m in episodes]
+
+
+def summarise_run(episodes: list[EpisodeMetrics], window: int) -> dict[str, Any]:
+    window = max(1, min(window, len(episodes)))
+    last = episodes[-window:]
+    summary: dict[str, Any] = {"episodes": len(episodes), "window": window,
+                               "truncated_episodes": sum(m.truncated for m in episodes),
+                               "total_steps": episodes[-1].steps if episodes else 0}
+    for metric in SUMMARY_METRICS:
+        values = np.array([getattr(m, metric) for m in last], dtype=float)
+        summary[metric] = float(values.mean()) if len(values) else 0.0
+    return summary
+
+
+def format_summary(summary: dict[str, Any]) -> str:
+    return (f"last {summary['window']} of {summary['episodes']} episodes: "
+            f"path length {summary['path_length']:.2f}, decisions {summary['decisions']:.1f}, "
+            f"sample complexity {summary['sample_complexity']:.1f}, new actions {summary['new_actions']:.0f}, "
+            f"truncated episodes {summary['truncated_episodes']}, steps {summary['total_steps']}")
+
+
+def write_run_report(out: Path, label: str, map_spec: str, window: int) -> dict[str, Any]:
+    """summary.json and figures/ for a finished distributed run."""
+    from ..maps import resolve_map
+    from ..plots import PANELS, plot_curves, plot_map
+
+    episodes = read_episodes(out / "episodes.csv")
+    if not episodes:
+        raise AdrlError(f"{out / 'episodes.csv'} holds no finished episode")
+    summary = summarise_run(episodes, window)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    curves = {label: {m: np.array([[getattr(e, m) for e in episodes]], dtype=float) for m, _ in PANELS}}
+    tile_map = resolve_map(map_spec)
+    figures = out / "figures"
+    plot_curves(curves, min(window, len(episodes)), f"{tile_map.name}: distributed run", figures / "curves.png")
+    path_file = out / "last_path.json"
+    if path_file.exists():
+        path = [tuple(p) for p in json.loads(path_file.read_text())]
+        plot_map(tile_map, {"last episode": path}, figures / "last_path.png")
+    return summary
