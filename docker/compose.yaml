@@ -21,12 +21,12 @@ services:
   agent_x:
     <<: *adrl
     command: ["agent_node", "--ros-args", "--params-file", "/adrl/docker/params/box_pushing.yaml",
-              "-p", "agent_id:=x", "-p", "agent_index:=0"]
+              "-r", "adrl_agent:__node:=adrl_agent_x", "-p", "agent_id:=x"]
     depends_on: [env]
   agent_y:
     <<: *adrl
     command: ["agent_node", "--ros-args", "--params-file", "/adrl/docker/params/box_pushing.yaml",
-              "-p", "agent_id:=y", "-p", "agent_index:=1"]
+              "-r", "adrl_agent:__node:=adrl_agent_y", "-p", "agent_id:='y'"]
     depends_on: [env]
 
 networks:

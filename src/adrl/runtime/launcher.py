@@ -141,7 +141,7 @@ def node_commands(config: LaunchConfig, out: Path) -> list[NodeProcess]:
                   **learner_params(config.agent_learner_config(agent))}
         nodes.append(NodeProcess(
             f"agent {agent.id}",
-            [str(BIN / "agent_node"), "--ros-args", "-r", f"__node:=adrl_agent_{agent.id}", "--params-file",
+            [str(BIN / "agent_node"), "--ros-args", "-r", f"adrl_agent:__node:=adrl_agent_{agent.id}", "--params-file",
              str(write_params(params / f"agent_{agent.id}.yaml", values))],
             logs / f"agent_{agent.id}.log"))
     return nodes

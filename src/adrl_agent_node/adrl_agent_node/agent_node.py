@@ -49,8 +49,12 @@ class AgentNode(Node):
         self.learner_config = declare_config(self, LearnerConfig, LEARNER_RANGES)
         self.rejections = RejectionCounter(self)
         self.oracle = OracleClient(f"adrl_agent_{self.config.agent_id}_oracle")
-        self.oracle.wait(self.config.register_timeout)
-        reply = self._register()
+        try:
+            self.oracle.wait(self.config.register_timeout)
+            reply = self._register()
+        except AdrlError:
+            self.oracle.close()
+            raise
         self.agent_ids = tuple(reply.agent_ids)
         self.index = reply.index
         self.episodes = reply.episodes

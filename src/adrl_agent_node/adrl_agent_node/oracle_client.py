@@ -67,5 +67,7 @@ class OracleClient:
         return costs
 
     def close(self) -> None:
-        self._executor.shutdown()
+        """Stop the executor thread before the node goes (a live thread at exit aborts the process)."""
+        self._executor.shutdown(timeout_sec=2.0)
+        self._thread.join(timeout=2.0)
         self.node.destroy_node()

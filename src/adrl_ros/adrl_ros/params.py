@@ -51,7 +51,7 @@ def declare_config(node: Node, cls: type[T], ranges: dict[str, Range], prefix: s
         except InvalidParameterValueException as err:
             raise ConfigError(f"parameter {name!r}: value out of range; accepted is {accepted} ({err})") from err
         except ParameterException as err:
-            raise ConfigError(f"parameter {name!r}: {err}; expected a {type(default).__name__} like {default!r}") from err
+            raise ConfigError(f"parameter {name!r}: {err}; expected a value of type {type(default).__name__}, like {default!r}") from err
         if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
         values[f.name] = tuple(value) if isinstance(default, tuple) else value
