@@ -33,7 +33,7 @@ STAMPS = VENV / "adrl-stamps"
 LOCK = ROOT / "requirements" / "lock.txt"
 INTERFACES = ROOT / "src" / "adrl_interfaces"
 BUILD = ROOT / "build" / "bootstrap"
-NODE_PACKAGES = ("adrl_ros", "adrl_env_node", "adrl_agent_node", "adrl_oracle_node")
+NODE_PACKAGES = ("adrl_ros", "adrl_env_node", "adrl_agent_node", "adrl_oracle_node", "adrl_recorder_node")
 REQUIRED_TOOLS = {
     "cmake": "cmake (Debian: apt-get install cmake)",
     "make": "make (Debian: apt-get install make)",

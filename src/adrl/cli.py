@@ -143,9 +143,9 @@ def launch_and_report(config: Any, config_dir: Path | None) -> Path:
     summary = write_run_report(out, "+".join(a.learner for a in config.agents), config.world.map,
                                window=max(1, min(100, config.episodes // 3)))
     print(format_summary(summary))
-    recording = out / "run.mcap"
-    if recording.exists():
-        print(f"recording: {recording}")
+    if result.recording is not None:
+        lost = ", ".join(f"{t}: {n}" for t, n in result.lost.items()) or "none"
+        print(f"recording: {result.recording}  (messages published but not recorded: {lost})")
     print(f"output folder: {out}  (episodes.csv, summary.json, figures/, logs/, params/)")
     return out
 

@@ -26,3 +26,18 @@ COST_BATCH_SERVICE = f"{NAMESPACE}/cost_batch"
 REGISTER_SERVICE = f"{NAMESPACE}/register"
 """adrl_interfaces/srv/Register: an agent joins under its configured id."""
 MAP_FRAME = "map"
+RUN_CONFIG_TOPIC = f"{NAMESPACE}/run_config"
+"""std_msgs/String: the run's resolved configuration and seed as JSON (written by the recorder)."""
+
+RECORDED_TOPICS: dict[str, tuple[str, str]] = {
+    STATE_TOPIC: ("adrl_interfaces/msg/StepState", "volatile"),
+    ACTION_TOPIC: ("adrl_interfaces/msg/ActionComponent", "volatile"),
+    JOINT_ACTION_TOPIC: ("adrl_interfaces/msg/Transition", "volatile"),
+    DISCOVERIES_TOPIC: ("adrl_interfaces/msg/Discoveries", "volatile"),
+    EPISODE_TOPIC: ("adrl_interfaces/msg/EpisodeSummary", "volatile"),
+    MAP_TOPIC: ("nav_msgs/msg/OccupancyGrid", "transient_local"),
+    PATH_TOPIC: ("visualization_msgs/msg/MarkerArray", "volatile"),
+    DIAGNOSTICS_TOPIC: ("diagnostic_msgs/msg/DiagnosticArray", "volatile"),
+}
+"""Every topic a run records: type and durability of its publishers."""
+RUN_CONFIG_TYPE = "std_msgs/msg/String"

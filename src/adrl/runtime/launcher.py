@@ -28,6 +28,7 @@ from ..learners.config import LearnerConfig
 from .launch_config import LaunchConfig
 
 BIN = Path(sys.executable).parent
+RECORDING = "run.mcap"
 LOCK_DIR = Path("/tmp/adrl-ros-domains")
 STOP_GRACE = 5.0
 
@@ -126,14 +127,21 @@ def node_commands(config: LaunchConfig, out: Path) -> list[NodeProcess]:
     logs = out / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     world = config.world
-    nodes = [
+    nodes = []
+    if config.record:
+        nodes.append(NodeProcess("recorder", [str(BIN / "recorder_node"), "--ros-args", "--params-file", str(
+            write_params(params / "recorder.yaml", {
+                "output": str(out / RECORDING), "seed": config.seed,
+                "run_config": json.dumps({"launch": config.to_dict()}, sort_keys=True),
+            }))], logs / "recorder.log"))
+    nodes += [
         NodeProcess("oracle", [str(BIN / "oracle_node"), "--ros-args", "--params-file",
                                str(write_params(params / "oracle.yaml", {"map": world.map}))], logs / "oracle.log"),
         NodeProcess("env", [str(BIN / "env_node"), "--ros-args", "--params-file", str(write_params(
             params / "env.yaml", {
                 "task": world.task, "map": world.map, "agent_ids": list(config.agent_ids),
                 "episodes": config.episodes, "max_decisions": world.max_decisions, "output_dir": str(out),
-                "resend_period": config.resend_period,
+                "resend_period": config.resend_period, "extra_subscribers": 1 if config.record else 0,
             }))], logs / "env.log"),
     ]
     for agent in config.agents:
@@ -171,6 +179,19 @@ class LaunchResult:
     out: Path
     domain: int
     wall_time: float
+    recording: Path | None = None
+    lost: dict[str, int] = field(default_factory=dict)
+    """Per topic, messages the environment published that the recording lacks (empty: none)."""
+
+
+def compare_counts(out: Path) -> dict[str, int]:
+    """Messages published by the environment but missing from the recording, per topic."""
+    try:
+        published = json.loads((out / "published.json").read_text())
+        recorded = json.loads((out / RECORDING).with_suffix(".counts.json").read_text())
+    except (OSError, json.JSONDecodeError) as err:
+        raise AdrlError(f"cannot compare published and recorded counts in {out}: {err}") from err
+    return {topic: n - recorded.get(topic, 0) for topic, n in published.items() if n != recorded.get(topic, 0)}
 
 
 def launch(
@@ -216,4 +237,8 @@ def launch(
         signal.signal(signal.SIGTERM, previous_handler)
         if lock is not None:
             lock.close()
-    return LaunchResult(out, domain, time.monotonic() - started)
+    result = LaunchResult(out, domain, time.monotonic() - started)
+    if config.record:
+        result.recording = out / RECORDING
+        result.lost = compare_counts(out)
+    return result

@@ -43,6 +43,8 @@ class EnvNodeConfig:
     """Seconds without an expected reply before the last request is published again."""
     start_timeout: float = 60.0
     """Seconds to wait for every agent to register and subscribe."""
+    extra_subscribers: int = 0
+    """Subscribers besides the agents (a recorder) that must be listening before the run starts."""
 
     def __post_init__(self) -> None:
         if self.task not in TASK_KINDS:
@@ -79,6 +81,7 @@ ENV_RANGES = {
     "max_decisions": Range(1, 10**9),
     "resend_period": Range(0.01, 3600.0),
     "start_timeout": Range(0.1, 3600.0),
+    "extra_subscribers": Range(0, 1000),
 }
 AGENT_RANGES = {
     "seed": Range(0, 2**31 - 1),
@@ -90,3 +93,21 @@ RANGES: dict[type, dict[str, Range]] = {
 }
 """Accepted ranges per node configuration (learner fields use LEARNER_RANGES)."""
 ALL_RANGES = {**ENV_RANGES, **AGENT_RANGES, **LEARNER_RANGES}
+
+
+@dataclass(frozen=True)
+class RecorderNodeConfig:
+    """Parameters of adrl_recorder."""
+
+    output: str = "run.mcap"
+    """The MCAP file to write."""
+    run_config: str = "{}"
+    """The run's resolved configuration as JSON (recorded as metadata and on /adrl/run_config)."""
+    seed: int = 0
+    """The run's root seed (recorded with the configuration)."""
+    flush_period: float = 0.5
+    """Seconds between chunk flushes: at most about this much of a run is lost on SIGKILL."""
+
+
+RECORDER_RANGES = {"flush_period": Range(0.01, 60.0), "seed": Range(0, 2**31 - 1)}
+RANGES[RecorderNodeConfig] = RECORDER_RANGES

@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import json
 import time
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -80,6 +81,7 @@ class EnvNode(Node):
         self._last_sent: Any = None
         self._last_sent_at = 0.0
         self._path: list[tuple[int, int]] = []
+        self.published: Counter[str] = Counter()
 
         self.state_pub = self.create_publisher(StepState, STATE_TOPIC, qos.STEP)
         self.joint_pub = self.create_publisher(Transition, JOINT_ACTION_TOPIC, qos.STEP)
@@ -90,7 +92,7 @@ class EnvNode(Node):
         self.create_service(Register, REGISTER_SERVICE, self.register_callback)
         self.create_timer(min(0.1, self.config.resend_period / 2), self.watchdog_callback)
         self._created = time.monotonic()
-        self.map_pub.publish(self._stamped(occupancy_grid(self.tile_map)))
+        self._publish(self.map_pub, self._stamped(occupancy_grid(self.tile_map)))
         self.get_logger().info(
             f"{self.config.task} on {self.tile_map.name}: waiting for agents {list(self.config.agent_ids)}"
         )
@@ -135,7 +137,7 @@ class EnvNode(Node):
         if result is None:
             return
         if result.joint is not None and before is not None and result.observation is not None:
-            self.joint_pub.publish(self._stamped(convert.transition_msg(
+            self._publish(self.joint_pub, self._stamped(convert.transition_msg(
                 before, result.joint, result.observation, self.protocol.env.last_distance)))
         if result.finished is not None:
             self._finish_episode(result.finished)
@@ -168,7 +170,9 @@ class EnvNode(Node):
 
     def _agents_subscribed(self) -> bool:
         n = len(self.config.agent_ids)
-        return self.state_pub.get_subscription_count() >= n and self.count_publishers(ACTION_TOPIC) >= n
+        listeners = n + self.config.extra_subscribers
+        return (self.state_pub.get_subscription_count() >= listeners and self.count_publishers(ACTION_TOPIC) >= n
+                and self.episode_pub.get_subscription_count() >= self.config.extra_subscribers)
 
     def _publish_state(self, obs) -> None:  # type: ignore[no-untyped-def]
         if obs.step == 0:
@@ -180,8 +184,8 @@ class EnvNode(Node):
         self.table.append(metrics)
         if self.config.output_dir and metrics.episode + 1 == self.config.episodes:
             (Path(self.config.output_dir) / "last_path.json").write_text(json.dumps([list(p) for p in self._path]))
-        self.episode_pub.publish(self._stamped(convert.summary_msg(metrics)))
-        self.path_pub.publish(path_markers(self._path, metrics.episode))
+        self._publish(self.episode_pub, self._stamped(convert.summary_msg(metrics)))
+        self._publish(self.path_pub, path_markers(self._path, metrics.episode))
         print(f"episode {metrics.episode + 1}/{self.config.episodes} path_length={metrics.path_length:.2f} "
               f"decisions={metrics.decisions} sample_complexity={metrics.sample_complexity} "
               f"new_actions={metrics.new_actions} truncated={metrics.truncated}", flush=True)
@@ -189,7 +193,17 @@ class EnvNode(Node):
     def _send(self, publisher: Any, msg: Any) -> None:
         self._last_sent = (publisher, self._stamped(msg))
         self._last_sent_at = time.monotonic()
+        self._publish(publisher, msg)
+
+    def _publish(self, publisher: Any, msg: Any) -> None:
         publisher.publish(msg)
+        self.published[publisher.topic_name] += 1
+
+    def write_published_counts(self) -> None:
+        """published.json: messages per topic, for the recorder's no-loss check."""
+        if self.config.output_dir:
+            (Path(self.config.output_dir) / "published.json").write_text(
+                json.dumps(dict(self.published), indent=1, sort_keys=True))
 
     def _stamped(self, msg: Any) -> Any:
         msg.header.stamp = self.get_clock().now().to_msg()
@@ -216,6 +230,7 @@ def main(args: list[str] | None = None) -> None:
         status = 130
     finally:
         node.table.close()
+        node.write_published_counts()
         node.destroy_node()
         rclpy.try_shutdown()
     raise SystemExit(status)

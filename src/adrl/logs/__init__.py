@@ -1,0 +1,1 @@
+"""Run logs: MCAP files in rosbag2's layout, written and read without ROS."""

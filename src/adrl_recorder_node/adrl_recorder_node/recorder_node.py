@@ -1,0 +1,110 @@
+"""Records every adrl topic to one MCAP file, like ``ros2 bag record`` in rosbag2's layout.
+
+Subscriptions are raw: messages arrive as CDR bytes and go to the file
+unchanged, so recording costs the learners nothing but the DDS fan-out. On
+SIGINT/SIGTERM the node drains what is in flight and finishes the file
+(summary, statistics, rosbag2 metadata); after SIGKILL the file still holds
+every chunk flushed up to then (``adrl repair`` rebuilds its summary).
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import time
+from pathlib import Path
+from typing import Any
+
+from adrl_ros.environment import ensure_ros_environment
+
+ensure_ros_environment()
+
+import rclpy  # noqa: E402
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.serialization import serialize_message  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+
+from adrl.errors import AdrlError  # noqa: E402
+from adrl.logs.recorder import McapRecorder, qos_yaml  # noqa: E402
+from adrl.names import RECORDED_TOPICS, RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE  # noqa: E402
+from adrl.runtime.node_configs import RECORDER_RANGES, RecorderNodeConfig  # noqa: E402
+from adrl_ros import qos  # noqa: E402
+from adrl_ros.params import declare_config  # noqa: E402
+from adrl_ros.types import message_class  # noqa: E402
+
+DRAIN_IDLE = 0.3
+
+
+class RecorderNode(Node):
+    """One raw subscription per recorded topic, all written to one McapRecorder."""
+
+    def __init__(self) -> None:
+        super().__init__("adrl_recorder")
+        self.config = declare_config(self, RecorderNodeConfig, RECORDER_RANGES)
+        try:
+            run_config = json.loads(self.config.run_config)
+        except json.JSONDecodeError as err:
+            raise AdrlError(f"run_config is not JSON: {err}") from err
+        self.recorder = McapRecorder(self.config.output, flush_period=self.config.flush_period)
+        self.recorder.add_run_metadata(run_config, self.config.seed)
+        self.last_message_at = time.monotonic()
+        for topic, (type_name, durability) in RECORDED_TOPICS.items():
+            profile = qos.LATCHED if durability == "transient_local" else qos.STEP
+            self.recorder.add_topic(topic, type_name, qos_yaml(durability=durability, depth=profile.depth))
+            self.create_subscription(message_class(type_name), topic, self._writer_for(topic), profile, raw=True)
+        self.recorder.add_topic(RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE, qos_yaml(durability="transient_local", depth=1))
+        now = time.time_ns()
+        payload = json.dumps({"config": run_config, "seed": self.config.seed}, sort_keys=True)
+        self.recorder.write(RUN_CONFIG_TOPIC, serialize_message(String(data=payload)), now, now)
+        self.create_timer(self.config.flush_period, self.flush_callback)
+        self.get_logger().info(f"recording {len(RECORDED_TOPICS) + 1} topics to {self.config.output}")
+
+    def _writer_for(self, topic: str) -> Any:
+        def message_callback(data: bytes, info: dict[str, int]) -> None:
+            self.recorder.write(topic, data, info.get("received_timestamp") or time.time_ns(),
+                                info.get("source_timestamp") or None)
+            self.last_message_at = time.monotonic()
+
+        return message_callback
+
+    def flush_callback(self) -> None:
+        self.recorder.maybe_flush()
+
+    def finish(self) -> dict[str, int]:
+        self.recorder.close()
+        counts = dict(self.recorder.counts)
+        Path(self.config.output).with_suffix(".counts.json").write_text(json.dumps(counts, indent=1, sort_keys=True))
+        return counts
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    stopping: list[int] = []
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda s, f: stopping.append(s))
+    try:
+        node = RecorderNode()
+    except AdrlError as err:
+        print(f"adrl_recorder: error: {err}", flush=True)
+        rclpy.try_shutdown()
+        raise SystemExit(2) from err
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while not stopping and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        # drain: keep taking messages until the topics have been quiet for a moment
+        while rclpy.ok() and time.monotonic() - node.last_message_at < DRAIN_IDLE:
+            executor.spin_once(timeout_sec=0.05)
+    except ExternalShutdownException:
+        pass
+    finally:
+        counts = node.finish()
+        print(f"recorded {sum(counts.values())} messages to {node.config.output}", flush=True)
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
