@@ -8,6 +8,11 @@ Commands:
   run         run maps x variants x runs in-process and write a run folder
   reproduce   regenerate the paper's figures (navigation or box-pushing) with its parameters
   map         check a map file and print it, or draw it
+  info        topics, types, counts, duration and the run record of an MCAP log
+  replay      publish a log's messages back on their topics with their original timing
+  plot        learning curves from the episode summaries of one or more logs
+  rerun       re-run a log's recorded configuration and seed; check the episodes match
+  repair      rebuild a truncated log (after a crash) from its complete chunks
 """
 
 from __future__ import annotations
@@ -186,6 +191,73 @@ def cmd_map(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_info(args: argparse.Namespace) -> int:
+    from .logs.reader import format_info, read_info
+
+    print(format_info(read_info(args.file)))
+    return 0
+
+
+def cmd_repair(args: argparse.Namespace) -> int:
+    from .logs.reader import repair
+
+    print(repair(args.file, args.output))
+    return 0
+
+
+def cmd_rerun(args: argparse.Namespace) -> int:
+    from .logs.rerun import rerun
+
+    report = rerun(args.file)
+    if report.matches:
+        print(f"match: all {report.episodes} recorded episodes are reproduced exactly")
+        return 0
+    print(f"MISMATCH at episode {report.mismatch} of {report.episodes}: {report.detail}")
+    return 1
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .logs.reader import read_episodes, read_info
+    from .plots import PANELS, plot_curves
+
+    groups: dict[str, list[list[Any]]] = {}
+    for file in args.files:
+        info = read_info(file)
+        team = info.run.get("launch", {}).get("agents", [])
+        label = "+".join(a.get("learner", "?") for a in team) or Path(file).stem
+        groups.setdefault(label, []).append(read_episodes(file))
+    curves = {}
+    for label, runs in groups.items():
+        length = min(len(r) for r in runs)
+        curves[label] = {m: np.array([[getattr(e, m) for e in r[:length]] for r in runs], dtype=float)
+                         for m, _ in PANELS}
+    window = args.window or max(1, min(900, length // 3))
+    out = plot_curves(curves, window, f"{len(args.files)} log(s)", Path(args.out))
+    print(f"wrote {out} ({', '.join(f'{k}: {len(v)} run(s)' for k, v in groups.items())}, window {window})")
+    return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    import os
+    import subprocess
+    import tempfile
+
+    from .logs.reader import read_info
+    from .runtime.launcher import BIN, write_params
+
+    read_info(args.file)
+    values = {"input": str(Path(args.file).resolve()), "rate": args.rate, "loop": args.loop,
+              "start_offset": args.start_offset, "topics": args.topics or [""]}
+    with tempfile.TemporaryDirectory() as tmp:
+        params = write_params(Path(tmp) / "replay.yaml", values)
+        env = dict(os.environ)
+        if args.domain_id is not None:
+            env["ROS_DOMAIN_ID"] = str(args.domain_id)
+        return subprocess.call([str(BIN / "replay_node"), "--ros-args", "--params-file", str(params)], env=env)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="adrl", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -227,6 +299,34 @@ def build_parser() -> argparse.ArgumentParser:
     lau.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")
     lau.add_argument("--no-record", action="store_true", help="do not record run.mcap")
     lau.set_defaults(func=cmd_launch)
+
+    info = sub.add_parser("info", help="what an MCAP log holds (like ros2 bag info)")
+    info.add_argument("file", help="an MCAP file written by adrl")
+    info.set_defaults(func=cmd_info)
+
+    rpl = sub.add_parser("replay", help="publish a log back on its topics (like ros2 bag play)")
+    rpl.add_argument("file", help="an MCAP file written by adrl")
+    rpl.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1.0)")
+    rpl.add_argument("--topics", nargs="+", help="play only these topics")
+    rpl.add_argument("--loop", action="store_true", help="start over at the end")
+    rpl.add_argument("--start-offset", type=float, default=0.0, help="seconds into the log to start from")
+    rpl.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID to play on (default: the environment's)")
+    rpl.set_defaults(func=cmd_replay)
+
+    plt_ = sub.add_parser("plot", help="learning curves from the episode summaries of logs")
+    plt_.add_argument("files", nargs="+", help="MCAP files; several runs of one team give 95%% bands")
+    plt_.add_argument("--out", default="curves.png", help="PNG file to write (default curves.png)")
+    plt_.add_argument("--window", type=int, help="moving-window length (default: a third of the episodes, <= 900)")
+    plt_.set_defaults(func=cmd_plot)
+
+    rr = sub.add_parser("rerun", help="re-run a log's configuration and seed; exit 1 unless the episodes match")
+    rr.add_argument("file", help="an MCAP file written by adrl")
+    rr.set_defaults(func=cmd_rerun)
+
+    rep_ = sub.add_parser("repair", help="rebuild a truncated log from its complete chunks")
+    rep_.add_argument("file", help="the damaged MCAP file")
+    rep_.add_argument("-o", "--output", help="where to write (default FILE.repaired.mcap)")
+    rep_.set_defaults(func=cmd_repair)
 
     mp = sub.add_parser("map", help="check a map (shipped name or file) and print it")
     mp.add_argument("map", help="g1, g2, box9, or a .map / map_server .yaml file")

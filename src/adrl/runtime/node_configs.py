@@ -111,3 +111,23 @@ class RecorderNodeConfig:
 
 RECORDER_RANGES = {"flush_period": Range(0.01, 60.0), "seed": Range(0, 2**31 - 1)}
 RANGES[RecorderNodeConfig] = RECORDER_RANGES
+
+
+@dataclass(frozen=True)
+class ReplayNodeConfig:
+    """Parameters of adrl_replay (like ``ros2 bag play``)."""
+
+    input: str = "run.mcap"
+    """The MCAP file to play."""
+    rate: float = 1.0
+    """Playback speed factor (2.0 plays twice as fast)."""
+    topics: tuple[str, ...] = ("",)
+    """Topics to play; [''] plays every topic."""
+    loop: bool = False
+    """Start over at the end, until stopped."""
+    start_offset: float = 0.0
+    """Seconds into the recording to start from."""
+
+
+REPLAY_RANGES = {"rate": Range(1e-3, 1e6), "start_offset": Range(0.0, 1e9)}
+RANGES[ReplayNodeConfig] = REPLAY_RANGES

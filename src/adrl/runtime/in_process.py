@@ -1,0 +1,16 @@
+"""A launch file's run without ROS: the reference the distributed run must match exactly."""
+
+from __future__ import annotations
+
+from ..experiments.episode import run_episode
+from ..experiments.runner import build_team_run
+from ..worlds.environment import EpisodeMetrics
+from .launch_config import LaunchConfig
+
+
+def run_in_process(config: LaunchConfig, episodes: int | None = None) -> list[EpisodeMetrics]:
+    """The per-episode metrics of ``config`` run in this process (first ``episodes`` only, if given)."""
+    members = [(a.learner, config.agent_learner_config(a)) for a in config.agents]
+    env, agents = build_team_run(config.world.task, config.world.map, config.world.max_decisions, members,
+                                 config.seed, config.run)
+    return [run_episode(env, agents) for _ in range(config.episodes if episodes is None else episodes)]
