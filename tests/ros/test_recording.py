@@ -1,0 +1,207 @@
+"""Recording runs to MCAP: other tools read every message; nothing is lost; crashes are survivable."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from adrl.cli import main
+from adrl.logs.errors import LogError
+from adrl.logs.reader import read_episodes, read_info, repair
+from adrl.logs.rerun import rerun
+from adrl.runtime.launcher import NodeDied, launch
+from tests.ros.runs import distributed_rows
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory) -> Path:
+    from adrl.runtime.launch_config import LaunchConfig
+
+    out = tmp_path_factory.mktemp("recorded")
+    base = LaunchConfig.load(Path(__file__).resolve().parents[2] / "launch" / "box_pushing.yaml")
+    config = dataclasses.replace(base, episodes=15, seed=2, record=True, domain_id=60 + (int(time.time()) % 30))
+    result = launch(config, out)
+    assert result.lost == {}, "every message the environment published is in the file"
+    return out
+
+
+def test_mcap_and_mcap_ros2_decode_every_message(recorded: Path):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    info = read_info(recorded / "run.mcap")
+    with open(recorded / "run.mcap", "rb") as handle:
+        reader = make_reader(handle, decoder_factories=[DecoderFactory()])
+        header = reader.get_header()
+        summary = reader.get_summary()
+        decoded = sum(1 for _ in reader.iter_decoded_messages())
+    assert header.profile == "ros2"
+    assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
+    assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
+    assert all("offered_qos_profiles" in c.metadata for c in summary.channels.values())
+    step_state = next(s for s in summary.schemas.values() if s.name == "adrl_interfaces/msg/StepState")
+    assert b"MSG: adrl_interfaces/DiscoveredAction" in step_state.data and b"MSG: std_msgs/Header" in step_state.data
+    assert decoded == info.message_count > 0
+
+
+def test_rosbags_decodes_every_message(recorded: Path):
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(recorded / "run.mcap") as reader:
+        types = {}
+        for connection in reader.connections:
+            types.update(get_types_from_msg(connection.msgdef.data, connection.msgtype))
+        typestore.register(types)
+        count = 0
+        episodes = []
+        for connection, _, raw in reader.messages():
+            msg = typestore.deserialize_cdr(raw, connection.msgtype)
+            count += 1
+            if connection.topic == "/adrl/episode":
+                episodes.append(msg.episode)
+    assert count == read_info(recorded / "run.mcap").message_count
+    assert episodes == list(range(15))
+
+
+def test_log_holds_the_run_record_and_the_viewer_topics(recorded: Path):
+    info = read_info(recorded / "run.mcap")
+    assert info.run["launch"]["seed"] == 2 and info.seed == 2
+    assert info.topics["/adrl/map"] == ("nav_msgs/msg/OccupancyGrid", 1)
+    assert info.topics["/adrl/path"][0] == "visualization_msgs/msg/MarkerArray"
+    assert info.topics["/adrl/run_config"][1] == 1
+    counts = json.loads((recorded / "published.json").read_text())
+    for topic, n in counts.items():
+        assert info.topics[topic][1] == n
+    assert info.topics["/adrl/action"][1] == 2 * info.topics["/adrl/state"][1], "lockstep: one answer per agent"
+    assert [tuple(m.__dict__.values()) for m in read_episodes(recorded / "run.mcap")] == distributed_rows(recorded)
+
+
+def test_rerun_reproduces_the_log(recorded: Path, capsys):
+    assert rerun(recorded / "run.mcap").matches
+    assert main(["rerun", str(recorded / "run.mcap")]) == 0
+    assert "all 15 recorded episodes are reproduced exactly" in capsys.readouterr().out
+
+
+def test_info_reads_like_ros2_bag_info(recorded: Path, capsys):
+    assert main(["info", str(recorded / "run.mcap")]) == 0
+    out = capsys.readouterr().out
+    assert "Topic: /adrl/state" in out and "Type: adrl_interfaces/msg/StepState" in out and "Run (seed 2)" in out
+
+
+def test_plot_rebuilds_curves_from_logs(recorded: Path, tmp_path: Path, capsys):
+    assert main(["plot", str(recorded / "run.mcap"), str(recorded / "run.mcap"), "--out", str(tmp_path / "c.png")]) == 0
+    assert (tmp_path / "c.png").stat().st_size > 10000
+    assert "2 run(s)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (None, "no such file"),
+        (b"hello, not a log", "not an MCAP file"),
+        ("truncate", "truncated MCAP file (no footer"),
+    ],
+)
+def test_bad_logs_get_one_line_errors(recorded: Path, tmp_path: Path, capsys, content, message):
+    path = tmp_path / "bad.mcap"
+    if content == "truncate":
+        path.write_bytes((recorded / "run.mcap").read_bytes()[:5000])
+    elif content is not None:
+        path.write_bytes(content)
+    with pytest.raises(LogError, match=re.escape(message)):
+        read_info(path)
+    assert main(["info", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_an_mcap_file_that_is_not_an_adrl_run_is_named(tmp_path: Path):
+    from mcap.writer import Writer
+
+    path = tmp_path / "other.mcap"
+    with open(path, "wb") as handle:
+        writer = Writer(handle)
+        writer.start(profile="ros2", library="someone else")
+        writer.finish()
+    with pytest.raises(LogError, match="not an adrl run"):
+        read_info(path)
+
+
+def test_replay_publishes_the_recorded_messages(recorded: Path, ros_env, monkeypatch):
+    import rclpy
+    from adrl_interfaces.msg import EpisodeSummary
+    from rclpy.executors import SingleThreadedExecutor
+
+    from adrl_ros import qos
+
+    for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
+        monkeypatch.setenv(key, ros_env[key])
+    rclpy.init()
+    node = rclpy.create_node("viewer")
+    received = []
+    node.create_subscription(EpisodeSummary, "/adrl/episode", lambda m: received.append(m.episode), qos.STEP)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    player = subprocess.Popen([sys.executable, "-m", "adrl.cli", "replay", str(recorded / "run.mcap"), "--rate", "20",
+                               "--topics", "/adrl/episode", "/adrl/state"], env=ros_env,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    deadline = time.monotonic() + 60
+    try:
+        while player.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.05)
+        output = player.communicate(timeout=10)[0]
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown()
+    assert player.returncode == 0, output
+    assert received == list(range(15))
+    info = read_info(recorded / "run.mcap")
+    assert f"replayed {info.topics['/adrl/episode'][1] + info.topics['/adrl/state'][1]} messages" in output
+
+
+def test_kill_9_loses_at_most_about_a_second(launch_config, tmp_path: Path):
+    config = dataclasses.replace(launch_config(episodes=100000), record=True)
+    killed = {}
+
+    def kill_recorder() -> None:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            pids = subprocess.run(["pgrep", "-f", f"recorder_node.*{tmp_path}"], capture_output=True,
+                                  text=True).stdout.split()
+            if pids and (tmp_path / "episodes.csv").exists():
+                time.sleep(3.0)
+                killed["at_ns"] = time.time_ns()
+                subprocess.run(["kill", "-9", pids[0]])
+                return
+            time.sleep(0.1)
+
+    thread = threading.Thread(target=kill_recorder, daemon=True)
+    thread.start()
+    with pytest.raises(NodeDied, match="node 'recorder' died"):
+        launch(config, tmp_path)
+    thread.join()
+    log = tmp_path / "run.mcap"
+    with pytest.raises(LogError, match="truncated"):
+        read_info(log)
+    report = repair(log)
+    assert not report.complete
+    survived = read_info(report.output)
+    assert survived.topics["/adrl/state"][1] > 100
+    lost_s = (killed["at_ns"] - survived.end_ns) / 1e9
+    assert lost_s < 1.5, f"{lost_s:.2f} s of the run was lost (flush period 0.5 s)"
+    assert rerun(report.output).matches, "what survived is exactly the start of the run"
