@@ -19,7 +19,8 @@ Step protocol (the same in-process and over ROS):
 from __future__ import annotations
 
 import math
-from itertools import product
+
+import numpy as np
 from typing import Callable
 
 from ..geometry import State
@@ -30,6 +31,7 @@ from ..worlds.environment import Discovery, StateObservation
 from ..worlds.tasks import Component, JointAction, Task, duration
 from .config import LearnerConfig
 from .discovery import discovered_value, passes_potential_test
+from .joint_table import JointTable
 
 CostFn = Callable[[State, State], float]
 
@@ -46,7 +48,7 @@ class JointActionLearner:
         self.cost = cost
         self.rng = rng
         self.sets = ActionSets(task)
-        self.q: dict[State, dict[JointAction, float]] = {}
+        self.q: dict[State, JointTable] = {}
         self.counts: dict[State, list[dict[Component, int]]] = {}
         self._others = [j for j in range(task.num_agents) if j != agent]
         self._reset_trajectory()
@@ -67,6 +69,10 @@ class JointActionLearner:
     def learn(self, joint: JointAction) -> list[Discovery]:
         """Back up the previous step with Q(s, joint); then test the window (s1, s2, s3)."""
         state = self._states[-1]
+        if not self.sets.has_joint(state, joint):
+            # another agent used a component it discovered this very step (its relay comes with
+            # the next state): what an agent is seen doing is part of its action set
+            self._grow(state, joint, value=None)
         self._joints.append(joint)
         for other in self._others:
             self.counts[state][other][joint[other]] += 1
@@ -97,25 +103,16 @@ class JointActionLearner:
     def expected_values(self, state: State) -> list[float]:
         """sum_{a_-i} Q(s, a_i, a_-i) P(a_-i | s) for each own component a_i."""
         self._ensure(state)
-        sets = self.sets.get(state)
         table = self.q[state]
         if not self._others:
-            return [table[(c,)] for c in sets[self.agent]]
+            return table.values.tolist()  # type: ignore[no-any-return]
+        sets = self.sets.get(state)
         marginals = []
         for other in self._others:
             counts = self.counts[state][other]
-            total = sum(counts[c] for c in sets[other])
-            marginals.append([(c, counts[c] / total) for c in sets[other]])
-        values = []
-        for own in sets[self.agent]:
-            value = 0.0
-            for combo in product(*marginals):
-                joint = list(c for c, _ in combo)
-                joint.insert(self.agent, own)
-                weight = math.prod(p for _, p in combo)
-                value += weight * table[tuple(joint)]
-            values.append(value)
-        return values
+            weights = np.array([counts[c] for c in sets[other]], dtype=float)
+            marginals.append(weights / weights.sum())
+        return table.expected_values(self.agent, marginals)
 
     def initial_value(self, state: State, joint: JointAction) -> float:
         """Q0 from Phi (SPEC.md option q_init)."""
@@ -156,7 +153,7 @@ class JointActionLearner:
         if state in self.q:
             return
         sets = self.sets.get(state)
-        self.q[state] = {joint: self.initial_value(state, joint) for joint in product(*sets)}
+        self.q[state] = JointTable(sets, lambda joint: self.initial_value(state, joint))
         self.counts[state] = [{c: 1 for c in own} for own in sets]
 
     def _discount(self, joint: JointAction) -> float:
@@ -204,10 +201,7 @@ class JointActionLearner:
         if not grown:
             return
         table = self.q[state]
-        sets = self.sets.get(state)
-        for cell in product(*sets):
-            if cell not in table:
-                table[cell] = self.initial_value(state, cell)
+        table.grow(self.sets.get(state), lambda cell: self.initial_value(state, cell))
         for agent in grown:
             if agent != self.agent:
                 self.counts[state][agent][joint[agent]] = 1

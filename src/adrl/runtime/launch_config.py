@@ -15,7 +15,9 @@ Example (``launch/box_pushing.yaml``)::
 from __future__ import annotations
 
 import dataclasses
+import os
 import re
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -134,6 +136,10 @@ class LaunchConfig:
 
     @classmethod
     def load(cls, path: str | Path) -> LaunchConfig:
+        """Read a launch file; learner plugins in its folder or the working directory become importable."""
+        for folder in (str(Path(path).resolve().parent), os.getcwd()):
+            if folder not in sys.path:
+                sys.path.insert(0, folder)
         try:
             data = yaml.safe_load(Path(path).read_text())
         except OSError as err:

@@ -122,13 +122,14 @@ class AgentNode(Node):
         return True
 
     def _check_previous(self, joint: tuple[tuple[int, ...], ...]) -> None:
-        """The previous joint action must hold this agent's own component and fit the action sets."""
+        """The previous joint action must be well formed and hold this agent's own component.
+
+        Other agents' components are not checked against this agent's sets: an agent may use a
+        component it discovered this very step, before the relay reaches the others.
+        """
         obs = self._obs
         if obs is None or joint[self.index] != self._sent or not self.task.contains(joint):
             raise ProtocolError(f"previous joint action {joint} does not hold this agent's action {self._sent}")
-        sets = getattr(self.learner, "sets", None)
-        if sets is not None and not sets.has_joint(obs.state, joint):
-            raise ProtocolError(f"previous joint action {joint} is not in the action sets at {obs.state}")
 
     def _register(self) -> Register.Response:
         client = self.create_client(Register, REGISTER_SERVICE)

@@ -1,0 +1,57 @@
+#!/usr/bin/env python3
+"""Core speed: decisions per second per variant, and the wall time of the paper reproductions.
+
+Usage: .venv/bin/python benchmarks/bench_core.py [--episodes N] [--full]
+
+Reference (issue 3): MushroomRL 1.10 tabular SARSA takes about 26 us per step on a
+21 x 21 GridWorld here; the target is 20x its steps per second (about 770,000/s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+from adrl.experiments.config import paper_box_pushing, paper_navigation
+from adrl.experiments.episode import run_episode
+from adrl.experiments.runner import build_run, run_experiment
+
+MUSHROOM_US_PER_STEP = 26.0
+
+
+def decisions_per_second(config, map_spec: str, variant: str, episodes: int) -> tuple[float, int]:
+    env, agents = build_run(config, map_spec, variant, 0)
+    started = time.perf_counter()
+    decisions = sum(run_episode(env, agents).decisions for _ in range(episodes))
+    return decisions / (time.perf_counter() - started), decisions
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=2000, help="episodes per variant (default 2000)")
+    parser.add_argument("--full", action="store_true", help="also time both full paper reproductions")
+    args = parser.parse_args()
+    target = 20 * 1e6 / MUSHROOM_US_PER_STEP
+    print(f"target: {target:,.0f} decisions/s (20x MushroomRL's {1e6 / MUSHROOM_US_PER_STEP:,.0f})")
+    nav = paper_navigation(runs=1)
+    for variant in nav.variants:
+        rate, n = decisions_per_second(nav, "g1", variant, args.episodes)
+        print(f"G1   {variant:<12} {rate:>12,.0f} decisions/s  ({n} decisions, {1e6 / rate:.2f} us each)")
+    box = paper_box_pushing(runs=1)
+    for variant in box.variants:
+        rate, n = decisions_per_second(box, "box9", variant, args.episodes)
+        print(f"box9 {variant:<12} {rate:>12,.0f} joint decisions/s ({n} joint decisions)")
+    if args.full:
+        for name, config in (("navigation", paper_navigation()), ("box pushing", paper_box_pushing())):
+            with tempfile.TemporaryDirectory() as tmp:
+                started = time.perf_counter()
+                run_experiment(config, Path(tmp), show_progress=False, figures=False)
+                print(f"full {name} reproduction ({config.runs} runs x {config.episodes} episodes x "
+                      f"{len(config.maps) * len(config.variants)} map-variants, {config.workers} workers): "
+                      f"{time.perf_counter() - started:.1f} s")
+
+
+if __name__ == "__main__":
+    main()
