@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from .errors import AdrlError
-from .experiments.config import ExperimentConfig, paper_box_pushing, paper_navigation
+from .experiments.config import ExperimentConfig, box_pushing_n, paper_box_pushing, paper_navigation
 from .learners.config import LearnerConfig, field_docs
 
 PRESETS = {"navigation": paper_navigation, "box-pushing": paper_box_pushing}
@@ -112,10 +112,20 @@ def run_and_report(config: ExperimentConfig, out: Path, figures: bool = True) ->
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    overrides: dict[str, Any] = {"runs": args.runs, "episodes": args.episodes, "workers": args.workers,
-                                 "seed": args.seed}
-    config = PRESETS[args.task](**overrides)
-    run_and_report(config, Path(args.out) if args.out else default_out(f"paper-{args.task}"))
+    overrides: dict[str, Any] = {"workers": args.workers, "seed": args.seed}
+    overrides.update({k: getattr(args, k) for k in ("runs", "episodes") if getattr(args, k) is not None})
+    out = Path(args.out) if args.out else default_out(f"paper-{args.task}")
+    if args.task != "box-pushing-n":
+        run_and_report(PRESETS[args.task](**overrides), out)
+        return 0
+    from .experiments.scaling import write_scaling_report
+
+    overrides.setdefault("runs", 10)
+    overrides.setdefault("episodes", 5000)
+    for n in args.agents:
+        print(f"--- {n} agents ---")
+        run_and_report(box_pushing_n(n, **overrides), out / f"n{n}")
+    print(write_scaling_report(out, args.agents))
     return 0
 
 
@@ -274,10 +284,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=cmd_run)
 
     rep = sub.add_parser("reproduce", help="regenerate the paper's figures for a task",
-                         description="The paper's parameters, 20 runs, 10,000 episodes per run by default.")
-    rep.add_argument("task", choices=sorted(PRESETS))
-    rep.add_argument("--runs", type=int, default=20)
-    rep.add_argument("--episodes", type=int, default=10000)
+                         description="The paper's parameters; 20 runs x 10,000 episodes by default "
+                                     "(box-pushing-n: 10 runs x 5,000 episodes for each number of agents).")
+    rep.add_argument("task", choices=sorted(PRESETS) + ["box-pushing-n"])
+    rep.add_argument("--runs", type=int, help="runs per map and variant (default 20; 10 for box-pushing-n)")
+    rep.add_argument("--episodes", type=int, help="episodes per run (default 10000; 5000 for box-pushing-n)")
+    rep.add_argument("--agents", type=int, nargs="+", default=[2, 3, 4], help="box-pushing-n: team sizes")
     rep.add_argument("--workers", type=int, default=2)
     rep.add_argument("--seed", type=int, default=0)
     rep.add_argument("--out", help="run folder (default runs/paper-TASK-TIMESTAMP)")

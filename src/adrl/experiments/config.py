@@ -99,3 +99,9 @@ def paper_box_pushing(**overrides: Any) -> ExperimentConfig:
     base = ExperimentConfig(task="box-pushing", maps=("box9",), variants=PAPER_BOX_VARIANTS, num_agents=2,
                             learner=LearnerConfig(alpha=0.25, gamma=0.9, epsilon=0.01, delta=0.1))
     return replace(base, **overrides)
+
+
+def box_pushing_n(num_agents: int, **overrides: Any) -> ExperimentConfig:
+    """Section 6's plan: n agents pushing along x or y (overlapping action spaces), JAL vs JAL-AD."""
+    base = paper_box_pushing(task="box-pushing-n", num_agents=num_agents)
+    return replace(base, **overrides)

@@ -1,0 +1,53 @@
+"""Does the advantage of discovery grow with the number of agents? (the paper's section 6)"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+METRICS = ("path_length", "sample_complexity", "new_actions")
+
+
+def write_scaling_report(out: Path, team_sizes: list[int]) -> str:
+    """scaling.csv, scaling.json and scaling.png from the n<k>/summary.json of each team size."""
+    rows = []
+    for n in team_sizes:
+        table = json.loads((out / f"n{n}" / "summary.json").read_text())
+        for map_spec, variants in table["maps"].items():
+            for variant, entry in variants.items():
+                row = {"agents": n, "map": map_spec, "variant": variant}
+                for metric in METRICS:
+                    row[metric] = entry[metric]["mean"]
+                    row[f"{metric}_ci95"] = entry[metric]["ci95"]
+                rows.append(row)
+    with open(out / "scaling.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+    (out / "scaling.json").write_text(json.dumps(rows, indent=2) + "\n")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, metric in zip(axes, ("path_length", "sample_complexity")):
+        for variant in dict.fromkeys(r["variant"] for r in rows):
+            sel = [r for r in rows if r["variant"] == variant]
+            ax.errorbar([r["agents"] for r in sel], [r[metric] for r in sel],
+                        yerr=[r[f"{metric}_ci95"] for r in sel], marker="o", capsize=4, label=variant)
+        ax.set_xlabel("agents")
+        ax.set_xticks(team_sizes)
+        ax.set_title(f"final-window {metric.replace('_', ' ')} (95% CI)")
+        ax.grid(alpha=0.3)
+    axes[0].legend()
+    fig.tight_layout()
+    fig.savefig(out / "scaling.png", dpi=110)
+    plt.close(fig)
+    lines = ["agents  variant       path length        sample complexity"]
+    for r in rows:
+        lines.append(f"{r['agents']:>6}  {r['variant']:<12} {r['path_length']:7.2f} +- {r['path_length_ci95']:5.2f}"
+                     f"   {r['sample_complexity']:8.2f} +- {r['sample_complexity_ci95']:6.2f}")
+    lines.append(f"wrote {out / 'scaling.csv'}, scaling.json and scaling.png")
+    return "\n".join(lines)
