@@ -31,7 +31,6 @@ RUN_CONFIG_TOPIC = f"{NAMESPACE}/run_config"
 
 RECORDED_TOPICS: dict[str, tuple[str, str]] = {
     STATE_TOPIC: ("adrl_interfaces/msg/StepState", "volatile"),
-    ACTION_TOPIC: ("adrl_interfaces/msg/ActionComponent", "volatile"),
     JOINT_ACTION_TOPIC: ("adrl_interfaces/msg/Transition", "volatile"),
     DISCOVERIES_TOPIC: ("adrl_interfaces/msg/Discoveries", "volatile"),
     EPISODE_TOPIC: ("adrl_interfaces/msg/EpisodeSummary", "volatile"),
@@ -39,5 +38,7 @@ RECORDED_TOPICS: dict[str, tuple[str, str]] = {
     PATH_TOPIC: ("visualization_msgs/msg/MarkerArray", "volatile"),
     DIAGNOSTICS_TOPIC: ("diagnostic_msgs/msg/DiagnosticArray", "volatile"),
 }
-"""Every topic a run records: type and durability of its publishers."""
+"""Every topic a run records: type and durability of its publishers. The agents' answers
+(/adrl/action) are left out: each Transition already holds the joint action, and recording
+two more messages a step costs the learners CPU on a small machine."""
 RUN_CONFIG_TYPE = "std_msgs/msg/String"

@@ -84,7 +84,7 @@ def test_log_holds_the_run_record_and_the_viewer_topics(recorded: Path):
     counts = json.loads((recorded / "published.json").read_text())
     for topic, n in counts.items():
         assert info.topics[topic][1] == n
-    assert info.topics["/adrl/action"][1] == 2 * info.topics["/adrl/state"][1], "lockstep: one answer per agent"
+    assert info.topics["/adrl/joint_action"][1] == info.topics["/adrl/state"][1] - 15, "one per non-final state"
     assert [tuple(m.__dict__.values()) for m in read_episodes(recorded / "run.mcap")] == distributed_rows(recorded)
 
 

@@ -19,7 +19,7 @@ ensure_ros_environment()
 import rclpy  # noqa: E402
 from adrl_interfaces.msg import ActionComponent, Discoveries, StepState  # noqa: E402
 from adrl_interfaces.srv import Register  # noqa: E402
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
+from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from adrl.errors import AdrlError, ProtocolError  # noqa: E402
@@ -33,6 +33,7 @@ from adrl.worlds.tasks import Task  # noqa: E402
 from adrl_agent_node.oracle_client import OracleClient  # noqa: E402
 from adrl_ros import convert, qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
+from adrl_ros.executors import make_executor  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 
 
@@ -136,11 +137,12 @@ class AgentNode(Node):
         if not client.wait_for_service(timeout_sec=self.config.register_timeout):
             raise RegistrationRefused(f"no environment answered on {REGISTER_SERVICE} "
                                       f"within {self.config.register_timeout} s")
-        executor = SingleThreadedExecutor()
+        executor = make_executor()
         executor.add_node(self)
         future = client.call_async(Register.Request(agent_id=self.config.agent_id, learner=self.config.learner))
         executor.spin_until_future_complete(future, timeout_sec=self.config.register_timeout)
         executor.remove_node(self)
+        executor.shutdown()
         response = future.result()
         if response is None:
             raise RegistrationRefused(f"registration of {self.config.agent_id!r} timed out")
@@ -156,7 +158,7 @@ def main(args: list[str] | None = None) -> None:
     status = 0
     try:
         node = AgentNode()
-        executor = SingleThreadedExecutor()
+        executor = make_executor()
         executor.add_node(node)
         while rclpy.ok() and not node.done:
             executor.spin_once(timeout_sec=0.1)

@@ -31,7 +31,7 @@ class OracleClient:
         self.node = Node(name)
         self.timeout = timeout
         self._client = self.node.create_client(CostBatch, COST_BATCH_SERVICE)
-        self._executor = SingleThreadedExecutor()
+        self._executor = SingleThreadedExecutor()  # thread-safe hand-off of call_async; the EventsExecutor is not
         self._executor.add_node(self.node)
         self._thread = threading.Thread(target=self._executor.spin, daemon=True)
         self._thread.start()

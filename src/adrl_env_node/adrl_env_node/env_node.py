@@ -21,7 +21,7 @@ import rclpy  # noqa: E402
 from adrl_interfaces.msg import ActionComponent, EpisodeSummary, StepState, Transition  # noqa: E402
 from adrl_interfaces.srv import Register  # noqa: E402
 from nav_msgs.msg import OccupancyGrid  # noqa: E402
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
+from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
@@ -36,6 +36,7 @@ from adrl.worlds.environment import METRIC_FIELDS, EpisodeMetrics, Environment  
 from adrl.worlds.tasks import Task  # noqa: E402
 from adrl_ros import convert, qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
+from adrl_ros.executors import make_executor  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.viz import occupancy_grid, path_markers  # noqa: E402
 
@@ -136,7 +137,8 @@ class EnvNode(Node):
             self.protocol.dropped.clear()
         if result is None:
             return
-        if result.joint is not None and before is not None and result.observation is not None:
+        if (result.joint is not None and before is not None and result.observation is not None
+                and self.joint_pub.get_subscription_count()):
             self._publish(self.joint_pub, self._stamped(convert.transition_msg(
                 before, result.joint, result.observation, self.protocol.env.last_distance)))
         if result.finished is not None:
@@ -219,7 +221,7 @@ def main(args: list[str] | None = None) -> None:
         rclpy.try_shutdown()
         raise SystemExit(2) from err
     status = 0
-    executor = SingleThreadedExecutor()
+    executor = make_executor()
     executor.add_node(node)
     try:
         while rclpy.ok() and not node.done:

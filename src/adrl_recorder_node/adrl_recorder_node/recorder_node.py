@@ -89,7 +89,7 @@ def main(args: list[str] | None = None) -> None:
         print(f"adrl_recorder: error: {err}", flush=True)
         rclpy.try_shutdown()
         raise SystemExit(2) from err
-    executor = SingleThreadedExecutor()
+    executor = SingleThreadedExecutor()  # the EventsExecutor does not take raw subscriptions
     executor.add_node(node)
     try:
         while not stopping and rclpy.ok():

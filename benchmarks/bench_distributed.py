@@ -1,0 +1,203 @@
+#!/usr/bin/env python3
+"""Distributed speed, measured in one run on this machine:
+
+1. the raw rclpy pub/sub round-trip rate between two processes (the bound);
+2. distributed two-agent box pushing: joint steps per second, without and with recording;
+3. cost-oracle service round trips with several executor set-ups (why Jazzy services are slow).
+
+Usage: .venv/bin/python benchmarks/bench_distributed.py [--steps N] [--calls N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ.setdefault("ROS_DOMAIN_ID", "97")
+
+import rclpy  # noqa: E402
+from adrl_interfaces.msg import EpisodeSummary  # noqa: E402
+from adrl_interfaces.srv import CostBatch  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from std_msgs.msg import Int64  # noqa: E402
+
+from adrl.names import COST_BATCH_SERVICE, EPISODE_TOPIC  # noqa: E402
+from adrl.runtime.launch_config import LaunchConfig  # noqa: E402
+from adrl.runtime.launcher import BIN, launch  # noqa: E402
+from adrl_ros import qos  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+PONG = """
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Int64
+rclpy.init()
+node = rclpy.create_node("pong")
+q = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+pub = node.create_publisher(Int64, "/bench/pong", q)
+node.create_subscription(Int64, "/bench/ping", lambda m: pub.publish(m), q)
+ex = SingleThreadedExecutor(); ex.add_node(node)
+try:
+    ex.spin()
+except (KeyboardInterrupt, ExternalShutdownException):
+    pass
+"""
+
+
+def pubsub_round_trips(rounds: int) -> float:
+    """Round trips per second of a std_msgs/Int64 ping-pong with another process."""
+    pong = subprocess.Popen([sys.executable, "-c", PONG])
+    node = rclpy.create_node("ping")
+    pub = node.create_publisher(Int64, "/bench/ping", RELIABLE)
+    got = threading.Event()
+    node.create_subscription(Int64, "/bench/pong", lambda m: got.set(), RELIABLE)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while pub.get_subscription_count() == 0 or node.count_publishers("/bench/pong") == 0:
+            executor.spin_once(timeout_sec=0.1)
+        for _ in range(50):  # warm up
+            got.clear()
+            pub.publish(Int64(data=0))
+            while not got.is_set():
+                executor.spin_once(timeout_sec=1.0)
+        started = time.perf_counter()
+        for i in range(rounds):
+            got.clear()
+            pub.publish(Int64(data=i))
+            while not got.is_set():
+                executor.spin_once(timeout_sec=1.0)
+        return rounds / (time.perf_counter() - started)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        pong.terminate()
+        pong.wait()
+
+
+def distributed_steps_per_second(episodes: int, record: bool) -> tuple[float, int]:
+    """Joint steps per second of the demo run, timed between its first and last episode summary."""
+    node = rclpy.create_node("bench_watch")
+    stamps: list[tuple[float, int]] = []
+    node.create_subscription(EpisodeSummary, EPISODE_TOPIC, lambda m: stamps.append((time.perf_counter(), m.steps)),
+                             qos.STEP)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    stop = threading.Event()
+    spinner = threading.Thread(target=lambda: [executor.spin_once(0.05) for _ in iter(stop.is_set, True)],
+                               daemon=True)
+    spinner.start()
+    config = LaunchConfig.load(ROOT / "launch" / "box_pushing.yaml")
+    config = dataclasses.replace(config, episodes=episodes, record=record,
+                                 domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            launch(config, Path(tmp))
+    finally:
+        stop.set()
+        spinner.join()
+        executor.shutdown()
+        node.destroy_node()
+    (t0, s0), (t1, s1) = stamps[0], stamps[-1]
+    return (s1 - s0) / (t1 - t0), s1 - s0
+
+
+def _timed_calls(name: str, calls: int, make_executor) -> float:  # type: ignore[no-untyped-def]
+    """Seconds per call for one executor set-up, on a fresh node and client."""
+    node = rclpy.create_node(f"bench_{name}")
+    client = node.create_client(CostBatch, COST_BATCH_SERVICE)
+    if not client.wait_for_service(timeout_sec=20):
+        raise RuntimeError("the oracle service did not come up")
+    request = CostBatch.Request(dim=2, from_states=[1, 1], to_states=[3, 2])
+    executor = make_executor()
+    if executor is not None:
+        executor.add_node(node)
+    try:
+        started = time.perf_counter()
+        for _ in range(calls):
+            future = client.call_async(request)
+            if executor is None:
+                rclpy.spin_until_future_complete(node, future, timeout_sec=5)
+            else:
+                executor.spin_until_future_complete(future, timeout_sec=5)
+            if not future.done():
+                raise RuntimeError(f"{name}: a call timed out")
+        return (time.perf_counter() - started) / calls
+    finally:
+        if executor is not None:
+            executor.remove_node(node)
+            executor.shutdown()
+        node.destroy_node()
+
+
+def service_round_trips(calls: int) -> dict[str, float]:
+    """Milliseconds per cost query with different client set-ups."""
+    from rclpy.experimental.events_executor import EventsExecutor
+
+    from adrl_agent_node.oracle_client import OracleClient
+
+    oracle = subprocess.Popen([str(BIN / "oracle_node"), "--ros-args", "-p", "map:=box9"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    results: dict[str, float] = {}
+    try:
+        results["global executor, spin_until_future_complete per call"] = _timed_calls("global", calls, lambda: None)
+        results["one SingleThreadedExecutor, node added once"] = _timed_calls("single", calls, SingleThreadedExecutor)
+        results["EventsExecutor (experimental)"] = _timed_calls("events", calls, EventsExecutor)
+        client = OracleClient("bench_oracle_client")
+        client.wait(20)
+        started = time.perf_counter()
+        for i in range(calls):
+            client.query([((1, 1), (3, 2 + i % 2))])
+        results["adrl OracleClient (executor thread, call_async + event)"] = (time.perf_counter() - started) / calls
+        client.close()
+    finally:
+        oracle.terminate()
+        oracle.wait()
+    return {k: v * 1000 for k, v in results.items()}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=400, help="episodes of the distributed run (default 400)")
+    parser.add_argument("--rounds", type=int, default=3000, help="pub/sub round trips (default 3000)")
+    parser.add_argument("--calls", type=int, default=200, help="service calls per set-up (default 200)")
+    parser.add_argument("--only", choices=("pubsub", "distributed", "services"), help="run one part only")
+    args = parser.parse_args()
+    rclpy.init()
+    try:
+        if args.only == "services":
+            for name, ms in service_round_trips(args.calls).items():
+                print(f"cost service round trip, {name}: {ms:.3f} ms")
+            return
+        bound = pubsub_round_trips(args.rounds)
+        print(f"raw rclpy pub/sub round trips (2 processes, Int64, reliable): {bound:,.0f}/s "
+              f"({1000 / bound:.3f} ms each)")
+        if args.only == "pubsub":
+            return
+        plain, steps = distributed_steps_per_second(args.episodes, record=False)
+        print(f"distributed box pushing, 2 JAL-AD agents (4 processes): {plain:,.0f} joint steps/s over {steps} steps "
+              f"= {100 * plain / bound:.0f}% of the round-trip rate (target >= 60%)")
+        recorded, steps = distributed_steps_per_second(args.episodes, record=True)
+        print(f"  the same run while recording to MCAP: {recorded:,.0f} joint steps/s over {steps} steps "
+              f"({100 * (plain - recorded) / plain:+.1f}% slower; target <= 5%)")
+        if args.only == "distributed":
+            return
+        for name, ms in service_round_trips(args.calls).items():
+            print(f"cost service round trip, {name}: {ms:.3f} ms")
+    finally:
+        rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,28 @@
+"""The executor every adrl node spins: the EventsExecutor unless ADRL_EXECUTOR=single.
+
+Measured here (benchmarks/bench_distributed.py): a Jazzy service round trip costs
+~4-5 ms with SingleThreadedExecutor.spin_until_future_complete but ~0.5 ms with
+the EventsExecutor (rclpy.experimental, backported to Jazzy in rclpy 7.1.4), and
+the per-callback overhead of the wait-set executors dominates the lockstep step.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+from rclpy.executors import SingleThreadedExecutor
+
+EXECUTOR_VARIABLE = "ADRL_EXECUTOR"
+
+
+def make_executor() -> Any:
+    """A fresh executor of the configured kind ('events', the default, or 'single')."""
+    kind = os.environ.get(EXECUTOR_VARIABLE, "events")
+    if kind == "single":
+        return SingleThreadedExecutor()
+    if kind != "events":
+        raise ValueError(f"{EXECUTOR_VARIABLE}={kind!r} is not accepted; use 'events' or 'single'")
+    from rclpy.experimental.events_executor import EventsExecutor
+
+    return EventsExecutor()
