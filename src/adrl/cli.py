@@ -141,8 +141,35 @@ def cmd_launch(args: argparse.Namespace) -> int:
         overrides["record"] = False
     if overrides:
         config = dataclasses.replace(config, **overrides)
-    launch_and_report(config, Path(args.config).resolve().parent)
+    if args.in_process:
+        run_in_process_and_report(config)
+    else:
+        launch_and_report(config, Path(args.config).resolve().parent)
     return 0
+
+
+def run_in_process_and_report(config: Any) -> Path:
+    """A launch file's run without ROS (same results), recorded to the same MCAP layout."""
+    from .logs.in_process import record_in_process
+    from .runtime.in_process import run_in_process
+    from .runtime.report import EpisodeTable, format_summary, write_run_report
+
+    out = Path(config.output) if config.output else default_out("in-process")
+    out.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    episodes = record_in_process(config, out / "run.mcap") if config.record else run_in_process(config)
+    table = EpisodeTable(out)
+    for metrics in episodes:
+        table.append(metrics)
+    table.close()
+    print(f"ran {config.episodes} episodes in-process in {time.perf_counter() - started:.1f} s")
+    summary = write_run_report(out, "+".join(a.learner for a in config.agents), config.world.map,
+                               window=max(1, min(100, config.episodes // 3)))
+    print(format_summary(summary))
+    if config.record:
+        print(f"recording: {out / 'run.mcap'}")
+    print(f"output folder: {out}")
+    return out
 
 
 def launch_and_report(config: Any, config_dir: Path | None) -> Path:
@@ -310,6 +337,8 @@ def build_parser() -> argparse.ArgumentParser:
     lau.add_argument("--seed", type=int, help="override the file's seed")
     lau.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")
     lau.add_argument("--no-record", action="store_true", help="do not record run.mcap")
+    lau.add_argument("--in-process", action="store_true",
+                     help="run the same team in this process, without ROS (identical results, recorded alike)")
     lau.set_defaults(func=cmd_launch)
 
     info = sub.add_parser("info", help="what an MCAP log holds (like ros2 bag info)")

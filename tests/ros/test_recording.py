@@ -205,3 +205,21 @@ def test_kill_9_loses_at_most_about_a_second(launch_config, tmp_path: Path):
     lost_s = (killed["at_ns"] - survived.end_ns) / 1e9
     assert lost_s < 1.5, f"{lost_s:.2f} s of the run was lost (flush period 0.5 s)"
     assert rerun(report.output).matches, "what survived is exactly the start of the run"
+
+
+def test_in_process_runs_record_alike(recorded: Path, tmp_path: Path):
+    from rosbags.rosbag2 import Reader
+
+    from adrl.logs.in_process import record_in_process
+    from adrl.runtime.launch_config import LaunchConfig
+
+    config = LaunchConfig.from_dict(read_info(recorded / "run.mcap").run["launch"])
+    record_in_process(config, tmp_path / "in_process.mcap")
+    info = read_info(tmp_path / "in_process.mcap")
+    assert info.run["runtime"] == "in-process"
+    distributed = read_info(recorded / "run.mcap")
+    for topic in ("/adrl/state", "/adrl/joint_action", "/adrl/episode", "/adrl/path", "/adrl/map"):
+        assert info.topics[topic] == distributed.topics[topic], topic
+    assert read_episodes(tmp_path / "in_process.mcap") == read_episodes(recorded / "run.mcap")
+    with Reader(tmp_path / "in_process.mcap") as reader:
+        assert reader.message_count == info.message_count

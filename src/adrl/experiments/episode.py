@@ -19,7 +19,21 @@ class Agent(Protocol):
     def finish(self, obs: StateObservation) -> list[Discovery]: ...
 
 
-def run_episode(env: Environment, agents: Sequence[Agent]) -> EpisodeMetrics:
+class EpisodeTap(Protocol):
+    """Sees what the distributed runtime would publish (for recording in-process runs)."""
+
+    def state(self, obs: StateObservation, previous: JointAction | None) -> None: ...
+
+    def answer(self, agent: int, obs: StateObservation, component: Component | None,
+               found: list[Discovery]) -> None: ...
+
+    def transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
+                   distance: float) -> None: ...
+
+    def episode(self, metrics: EpisodeMetrics) -> None: ...
+
+
+def run_episode(env: Environment, agents: Sequence[Agent], tap: EpisodeTap | None = None) -> EpisodeMetrics:
     """One episode, in exactly the order of the ROS step protocol (adrl.runtime.env_protocol).
 
     Each agent first learns from the previous joint action, then chooses (or, at
@@ -29,19 +43,28 @@ def run_episode(env: Environment, agents: Sequence[Agent]) -> EpisodeMetrics:
     obs = env.reset()
     joint: JointAction | None = None
     while True:
+        if tap is not None:
+            tap.state(obs, joint)
         ended = obs.terminal or obs.truncated
         components = []
-        for agent in agents:
+        for index, agent in enumerate(agents):
             found = agent.learn(joint) if joint is not None else []
             if ended:
                 found += agent.finish(obs)
             else:
                 components.append(agent.act(obs))
+            if tap is not None:
+                tap.answer(index, obs, None if ended else components[-1], found)
             env.report(found)
         if ended:
-            return env.end_episode()
+            metrics = env.end_episode()
+            if tap is not None:
+                tap.episode(metrics)
+            return metrics
         joint = tuple(components)
-        obs = env.step(joint)
+        before, obs = obs, env.step(joint)
+        if tap is not None:
+            tap.transition(before, joint, obs, env.last_distance)
 
 
 def run_episodes(

@@ -15,6 +15,28 @@ from ..worlds.environment import METRIC_FIELDS, EpisodeMetrics
 SUMMARY_METRICS = ("path_length", "decisions", "sample_complexity", "new_actions")
 
 
+class EpisodeTable:
+    """episodes.csv, one row per finished episode, flushed as it goes (nothing is lost on a crash)."""
+
+    def __init__(self, output_dir: str | Path) -> None:
+        self._file = None
+        if output_dir:
+            Path(output_dir).mkdir(parents=True, exist_ok=True)
+            self._file = open(Path(output_dir) / "episodes.csv", "w", newline="")
+            self._writer = csv.writer(self._file, lineterminator="\n")
+            self._writer.writerow(METRIC_FIELDS)
+            self._file.flush()
+
+    def append(self, metrics: EpisodeMetrics) -> None:
+        if self._file:
+            self._writer.writerow(int(v) if isinstance(v, bool) else v for v in metrics.as_row().values())
+            self._file.flush()
+
+    def close(self) -> None:
+        if self._file:
+            self._file.close()
+
+
 def read_episodes(path: Path) -> list[EpisodeMetrics]:
     """The per-episode metrics a run wrote (episodes.csv of an env node)."""
     try:

@@ -6,7 +6,6 @@ messages into protocol calls and protocol results into messages.
 
 from __future__ import annotations
 
-import csv
 import json
 import time
 from collections import Counter
@@ -32,36 +31,14 @@ from adrl.names import (  # noqa: E402
 )
 from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
-from adrl.worlds.environment import METRIC_FIELDS, EpisodeMetrics, Environment  # noqa: E402
+from adrl.runtime.report import EpisodeTable  # noqa: E402
+from adrl.worlds.environment import EpisodeMetrics, Environment  # noqa: E402
 from adrl.worlds.tasks import Task  # noqa: E402
 from adrl_ros import convert, qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import make_executor  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.viz import occupancy_grid, path_markers  # noqa: E402
-
-
-class EpisodeTable:
-    """episodes.csv, one row per finished episode, flushed as it goes (nothing is lost on a crash)."""
-
-    def __init__(self, output_dir: str) -> None:
-        self._file = None
-        if output_dir:
-            Path(output_dir).mkdir(parents=True, exist_ok=True)
-            self._file = open(Path(output_dir) / "episodes.csv", "w", newline="")
-            self._writer = csv.writer(self._file, lineterminator="\n")
-            self._writer.writerow(METRIC_FIELDS)
-            self._file.flush()
-
-    def append(self, metrics: EpisodeMetrics) -> None:
-        if self._file:
-            row = metrics.as_row()
-            self._writer.writerow(int(v) if isinstance(v, bool) else v for v in row.values())
-            self._file.flush()
-
-    def close(self) -> None:
-        if self._file:
-            self._file.close()
 
 
 class EnvNode(Node):
