@@ -16,15 +16,33 @@ from pathlib import Path
 
 from adrl.experiments.config import paper_box_pushing, paper_navigation
 from adrl.experiments.episode import run_episode
+import numpy as np
+
 from adrl.experiments.runner import build_run, run_experiment
+from adrl.learners import fast_sarsa
+from adrl.learners.variants import variant_config
+from adrl.maps import resolve_map
 
 MUSHROOM_US_PER_STEP = 26.0
 
 
 def decisions_per_second(config, map_spec: str, variant: str, episodes: int) -> tuple[float, int]:
+    """The readable reference learner, driven by the in-process step loop."""
     env, agents = build_run(config, map_spec, variant, 0)
     started = time.perf_counter()
     decisions = sum(run_episode(env, agents).decisions for _ in range(episodes))
+    return decisions / (time.perf_counter() - started), decisions
+
+
+def fast_decisions_per_second(config, map_spec: str, variant: str, episodes: int) -> tuple[float, int]:
+    """The compiled kernel (compiled before timing)."""
+    seed = np.random.SeedSequence(0)
+    tile_map = resolve_map(map_spec)
+    fast_sarsa.run_navigation(tile_map, variant_config(variant, config.learner), config.max_decisions, 2, seed)
+    started = time.perf_counter()
+    rows, _ = fast_sarsa.run_navigation(tile_map, variant_config(variant, config.learner), config.max_decisions,
+                                        episodes, np.random.SeedSequence(1))
+    decisions = sum(r[2] for r in rows)
     return decisions / (time.perf_counter() - started), decisions
 
 
@@ -38,7 +56,9 @@ def main() -> None:
     nav = paper_navigation(runs=1)
     for variant in nav.variants:
         rate, n = decisions_per_second(nav, "g1", variant, args.episodes)
-        print(f"G1   {variant:<12} {rate:>12,.0f} decisions/s  ({n} decisions, {1e6 / rate:.2f} us each)")
+        fast, m = fast_decisions_per_second(nav, "g1", variant, args.episodes * 10)
+        print(f"G1   {variant:<12} reference {rate:>10,.0f} decisions/s ({1e6 / rate:.2f} us each); "
+              f"compiled {fast:>12,.0f} decisions/s ({1e6 / fast:.3f} us each, {fast / target:.1f}x target)")
     box = paper_box_pushing(runs=1)
     for variant in box.variants:
         rate, n = decisions_per_second(box, "box9", variant, args.episodes)

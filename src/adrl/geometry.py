@@ -71,7 +71,7 @@ def segment_feasible(occupancy: Occupancy, start: State, end: State) -> bool:
 
 def distance(a: Sequence[float], b: Sequence[float]) -> float:
     """Euclidean distance between two points."""
-    return math.hypot(b[0] - a[0], b[1] - a[1])
+    return math.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2)  # correctly rounded, as in the kernel
 
 
 class CostOracle:

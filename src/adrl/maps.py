@@ -296,5 +296,5 @@ def load_map_server(path: Path) -> TileMap:
 
 def potential(state: State, goal: State) -> float:
     """Phi(s) = 1 / distance(s, goal); +inf at the goal."""
-    d = math.hypot(goal[0] - state[0], goal[1] - state[1])
+    d = math.sqrt((goal[0] - state[0]) ** 2 + (goal[1] - state[1]) ** 2)
     return math.inf if d == 0 else 1.0 / d

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -11,6 +12,7 @@ from adrl.cli import main
 from adrl.errors import ConfigError
 from adrl.experiments.config import ExperimentConfig, paper_box_pushing
 from adrl.experiments.runner import run_experiment
+from adrl.learners.config import LearnerConfig
 
 TINY = ExperimentConfig(maps=("g1",), variants=("sarsa", "sarsa-ad@0"), runs=2, episodes=30, window=10,
                         max_decisions=300, workers=2, seed=7)
@@ -94,3 +96,16 @@ def test_cli_map_check(tmp_path: Path, capsys):
     bad.write_text("start: 0 0\ngoal: 1 1\ngrid:\n.?\n")
     assert main(["map", str(bad)]) == 2
     assert "unknown grid symbol '?'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("map_spec", ["g1", "g2"])
+def test_compiled_kernel_matches_the_reference_learner(tmp_path: Path, map_spec):
+    from adrl.experiments.config import paper_navigation
+
+    base = paper_navigation(maps=(map_spec,), runs=2, episodes=150, window=10, max_decisions=400, seed=5,
+                            learner=LearnerConfig(alpha=0.125, epsilon=0.15, q_init="backup", test_final_window=True))
+    fast = run_experiment(base, tmp_path / "fast", show_progress=False, figures=False)
+    ref = run_experiment(dataclasses.replace(base, engine="reference"), tmp_path / "ref", show_progress=False,
+                         figures=False)
+    assert (fast / "episodes.csv").read_bytes() == (ref / "episodes.csv").read_bytes()
+    assert (fast / "paths.json").read_text() == (ref / "paths.json").read_text()

@@ -40,6 +40,9 @@ class ExperimentConfig:
     """Moving-window length of the learning-curve figures and final-window statistics."""
     workers: int = 2
     """Processes used to run jobs in parallel (>= 1)."""
+    engine: str = "fast"
+    """'fast': the compiled kernel for single-agent navigation runs (identical results);
+    'reference': the readable Python learner everywhere."""
     learner: LearnerConfig = field(default_factory=LearnerConfig)
     """Learner parameters shared by every variant (a variant sets discovery and delta)."""
 
@@ -52,6 +55,8 @@ class ExperimentConfig:
                 raise ConfigError(f"{name}={value!r} must be a whole number >= 1")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"seed={self.seed!r} must be a whole number >= 0")
+        if self.engine not in ("fast", "reference"):
+            raise ConfigError(f"engine={self.engine!r} is not accepted; use 'fast' or 'reference'")
         if not self.maps or not self.variants:
             raise ConfigError("an experiment needs at least one map and one variant")
         for variant in self.variants:

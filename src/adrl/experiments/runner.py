@@ -24,7 +24,9 @@ from ..geometry import State
 import numpy as np
 
 from ..learners.config import LearnerConfig
+from ..learners import fast_sarsa
 from ..learners.registry import build_team
+from ..learners.variants import variant_config
 from ..maps import resolve_map
 from ..rng import RandomStream, agent_seeds
 from ..worlds.environment import METRIC_FIELDS, Environment
@@ -80,8 +82,17 @@ def greedy_path(env: Environment, agents: list[Any], limit: int) -> list[State]:
     return path
 
 
+def uses_fast_kernel(config: ExperimentConfig) -> bool:
+    return config.engine == "fast" and config.task == "navigation" and fast_sarsa.available()
+
+
 def run_job(args: tuple[ExperimentConfig, Job]) -> JobResult:
     config, job = args
+    if uses_fast_kernel(config):
+        seed = agent_seeds(np.random.SeedSequence(config.seed, spawn_key=(job.run,)), 1)[0]
+        rows, path = fast_sarsa.run_navigation(resolve_map(job.map_spec), variant_config(job.variant, config.learner),
+                                               config.max_decisions, config.episodes, seed)
+        return JobResult(job, rows, path if job.run == 0 else [])
     env, agents = build_run(config, job.map_spec, job.variant, job.run)
     rows = []
     for _ in range(config.episodes):

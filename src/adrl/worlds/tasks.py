@@ -118,4 +118,4 @@ def duration(displacement: Displacement) -> float:
     Equal to c(s, s') when the move is feasible; for a blocked move the agent
     stays, and the duration stays the nominal length (SPEC.md).
     """
-    return math.hypot(displacement[0], displacement[1])
+    return math.sqrt(displacement[0] ** 2 + displacement[1] ** 2)
