@@ -24,7 +24,6 @@ from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
-from adrl.errors import AdrlError  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
 from adrl.names import (  # noqa: E402
     ACTION_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, MAP_TOPIC, PATH_TOPIC, REGISTER_SERVICE, STATE_TOPIC,
@@ -38,6 +37,7 @@ from adrl_ros import convert, qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import make_executor  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
+from adrl_ros.startup import create_or_exit  # noqa: E402
 from adrl_ros.viz import occupancy_grid, path_markers  # noqa: E402
 
 
@@ -191,12 +191,7 @@ class EnvNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
-    try:
-        node = EnvNode()
-    except AdrlError as err:
-        print(f"adrl_env: error: {err}", flush=True)
-        rclpy.try_shutdown()
-        raise SystemExit(2) from err
+    node = create_or_exit("adrl_env", EnvNode)
     status = 0
     executor = make_executor()
     executor.add_node(node)

@@ -10,15 +10,16 @@ ensure_ros_environment()
 
 import rclpy  # noqa: E402
 from adrl_interfaces.srv import Cost, CostBatch  # noqa: E402
-from rcl_interfaces.msg import ParameterDescriptor  # noqa: E402
 from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
-from adrl.errors import AdrlError  # noqa: E402
 from adrl.geometry import CostOracle  # noqa: E402
 from adrl.maps import TileMap, resolve_map  # noqa: E402
 from adrl.names import COST_BATCH_SERVICE, COST_SERVICE  # noqa: E402
+from adrl.runtime.node_configs import RANGES, OracleNodeConfig  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
+from adrl_ros.params import declare_config  # noqa: E402
+from adrl_ros.startup import create_or_exit  # noqa: E402
 
 
 def check_state(tile_map: TileMap, values: list[int]) -> tuple[int, int]:
@@ -36,10 +37,8 @@ class OracleNode(Node):
 
     def __init__(self) -> None:
         super().__init__("adrl_oracle")
-        map_spec = self.declare_parameter(
-            "map", "g1", ParameterDescriptor(description="shipped map name or map file path", read_only=True)
-        ).value
-        self.tile_map = resolve_map(str(map_spec))
+        self.config = declare_config(self, OracleNodeConfig, RANGES[OracleNodeConfig])
+        self.tile_map = resolve_map(self.config.map)
         self.oracle = CostOracle(self.tile_map)
         self.rejections = RejectionCounter(self)
         self.create_service(Cost, COST_SERVICE, self.cost_callback)
@@ -77,12 +76,7 @@ class OracleNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
-    try:
-        node = OracleNode()
-    except AdrlError as err:
-        print(f"adrl_oracle: error: {err}", flush=True)
-        rclpy.try_shutdown()
-        raise SystemExit(2) from err
+    node = create_or_exit("adrl_oracle", OracleNode)
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):

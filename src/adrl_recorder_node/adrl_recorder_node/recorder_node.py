@@ -31,6 +31,7 @@ from adrl.names import RECORDED_TOPICS, RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE  # noq
 from adrl.runtime.node_configs import RECORDER_RANGES, RecorderNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
+from adrl_ros.startup import create_or_exit  # noqa: E402
 from adrl_ros.types import message_class  # noqa: E402
 
 DRAIN_IDLE = 0.3
@@ -83,12 +84,7 @@ def main(args: list[str] | None = None) -> None:
     stopping: list[int] = []
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda s, f: stopping.append(s))
-    try:
-        node = RecorderNode()
-    except AdrlError as err:
-        print(f"adrl_recorder: error: {err}", flush=True)
-        rclpy.try_shutdown()
-        raise SystemExit(2) from err
+    node = create_or_exit("adrl_recorder", RecorderNode)
     executor = SingleThreadedExecutor()  # the EventsExecutor does not take raw subscriptions
     executor.add_node(node)
     try:
