@@ -144,5 +144,5 @@ def test_colcon_build_of_the_workspace(tmp_path: Path):
         timeout=600,
     )
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
-    assert "5 packages finished" in result.stdout
+    assert "6 packages finished" in result.stdout
     assert (tmp_path / "install" / "adrl_interfaces").is_dir()
