@@ -37,8 +37,11 @@ class LogTap:
         self.agent_ids = list(agent_ids)
         self._encoders: dict[str, Callable[[Any], bytes]] = {}
         for topic, (type_name, durability) in RECORDED_TOPICS.items():
-            recorder.add_topic(topic, type_name, qos_yaml(durability=durability))
-        recorder.add_topic(RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE, qos_yaml(durability="transient_local", depth=1))
+            latched = durability == "transient_local"
+            recorder.add_topic(topic, type_name, qos_yaml(durability=durability, depth=1 if latched else 1000,
+                                                          history="keep_last" if latched else "keep_all"))
+        recorder.add_topic(RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE,
+                           qos_yaml(durability="transient_local", depth=1, history="keep_last"))
         self._path: list[tuple[int, int]] = []
         self._write(MAP_TOPIC, {
             "header": self._header(), "info": {

@@ -32,10 +32,11 @@ ROSBAG2_METADATA = "rosbag2"
 DURATION_MAX = {"sec": 2147483647, "nsec": 4294967295}
 
 
-def qos_yaml(reliability: str = "reliable", durability: str = "volatile", depth: int = 100) -> str:
+def qos_yaml(reliability: str = "reliable", durability: str = "volatile", depth: int = 1000,
+             history: str = "keep_all") -> str:
     """offered_qos_profiles in the form rosbag2 (Jazzy) writes."""
     profile = {
-        "history": "keep_last", "depth": depth, "reliability": reliability, "durability": durability,
+        "history": history, "depth": depth, "reliability": reliability, "durability": durability,
         "deadline": DURATION_MAX, "lifespan": DURATION_MAX, "liveliness": "automatic",
         "liveliness_lease_duration": DURATION_MAX, "avoid_ros_namespace_conventions": False,
     }

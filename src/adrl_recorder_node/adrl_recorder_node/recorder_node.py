@@ -52,9 +52,12 @@ class RecorderNode(Node):
         self.last_message_at = time.monotonic()
         for topic, (type_name, durability) in RECORDED_TOPICS.items():
             profile = qos.LATCHED if durability == "transient_local" else qos.STEP
-            self.recorder.add_topic(topic, type_name, qos_yaml(durability=durability, depth=profile.depth))
+            history = "keep_all" if profile.history == qos.STEP.history else "keep_last"
+            self.recorder.add_topic(topic, type_name, qos_yaml(durability=durability, depth=profile.depth,
+                                                               history=history))
             self.create_subscription(message_class(type_name), topic, self._writer_for(topic), profile, raw=True)
-        self.recorder.add_topic(RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE, qos_yaml(durability="transient_local", depth=1))
+        self.recorder.add_topic(RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE,
+                                qos_yaml(durability="transient_local", depth=1, history="keep_last"))
         now = time.time_ns()
         payload = json.dumps({"config": run_config, "seed": self.config.seed}, sort_keys=True)
         self.recorder.write(RUN_CONFIG_TOPIC, serialize_message(String(data=payload)), now, now)

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-STEP = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
-"""Lockstep traffic: reliable, deep enough that nothing in flight is dropped."""
+STEP = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL)
+"""Lockstep traffic: reliable and keep-all, so a reader that falls behind (the recorder on a
+busy machine) still gets every message; with keep-last a writer would overwrite samples the
+slow reader had not acknowledged yet."""
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 """The map: late joiners (viewers, recorders) still get it."""
