@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import threading
+import time
 from pathlib import Path
 
 from adrl.runtime.in_process import run_in_process
@@ -16,3 +19,23 @@ def in_process_rows(config: LaunchConfig) -> list[tuple]:
 
 def distributed_rows(out: Path) -> list[tuple]:
     return metric_rows(read_episodes(out / "episodes.csv"))
+
+
+def kill_9_once_running(pattern: str, out: Path, delay: float) -> tuple[threading.Thread, dict[str, int]]:
+    """A thread that SIGKILLs the process matching ``pattern`` ``delay`` s after the run's first episode."""
+    killed: dict[str, int] = {}
+
+    def kill() -> None:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            pids = subprocess.run(["pgrep", "-f", pattern], capture_output=True, text=True).stdout.split()
+            if pids and (out / "episodes.csv").exists():
+                time.sleep(delay)
+                killed["at_ns"] = time.time_ns()
+                subprocess.run(["kill", "-9", pids[0]])
+                return
+            time.sleep(0.1)
+
+    thread = threading.Thread(target=kill, daemon=True)
+    thread.start()
+    return thread, killed

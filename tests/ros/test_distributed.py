@@ -6,7 +6,6 @@ import dataclasses
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -15,7 +14,7 @@ import pytest
 from adrl.runtime.launch_config import AgentSpec, LaunchConfig, WorldSpec
 from adrl.runtime.launcher import NodeDied, launch
 
-from tests.ros.runs import distributed_rows, in_process_rows
+from tests.ros.runs import distributed_rows, in_process_rows, kill_9_once_running
 
 pytestmark = pytest.mark.ros
 
@@ -38,25 +37,12 @@ def test_navigation_matches_in_process(launch_config, tmp_path: Path):
 
 def test_launcher_reports_which_node_died(launch_config, tmp_path: Path):
     config = launch_config(episodes=100000)
-    killer_done = threading.Event()
-
-    def kill_agent_y() -> None:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            found = subprocess.run(["pgrep", "-f", f"agent_node .*adrl_agent_y.*{tmp_path}"], capture_output=True,
-                                   text=True).stdout.split()
-            if found and (tmp_path / "episodes.csv").exists():
-                time.sleep(1.0)
-                subprocess.run(["kill", "-9", found[0]])
-                break
-            time.sleep(0.1)
-        killer_done.set()
-
-    threading.Thread(target=kill_agent_y, daemon=True).start()
+    killer, killed = kill_9_once_running(f"agent_node .*adrl_agent_y.*{tmp_path}", tmp_path, delay=1.0)
     started = time.monotonic()
     with pytest.raises(NodeDied, match=r"node 'agent y' died \(exit code -9\)") as info:
         launch(config, tmp_path)
-    assert killer_done.is_set()
+    killer.join()
+    assert "at_ns" in killed
     assert info.value.node == "agent y"
     assert time.monotonic() - started < 60
     leftover = subprocess.run(["pgrep", "-f", str(tmp_path)], capture_output=True, text=True).stdout.split()

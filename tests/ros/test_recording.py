@@ -7,7 +7,6 @@ import json
 import re
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -18,7 +17,7 @@ from adrl.logs.errors import LogError
 from adrl.logs.reader import read_episodes, read_info, repair
 from adrl.logs.rerun import rerun
 from adrl.runtime.launcher import NodeDied, launch
-from tests.ros.runs import distributed_rows
+from tests.ros.runs import distributed_rows, kill_9_once_running
 
 pytestmark = pytest.mark.ros
 
@@ -176,22 +175,7 @@ def test_replay_publishes_the_recorded_messages(recorded: Path, ros_env, monkeyp
 
 def test_kill_9_loses_at_most_about_a_second(launch_config, tmp_path: Path):
     config = dataclasses.replace(launch_config(episodes=100000), record=True)
-    killed = {}
-
-    def kill_recorder() -> None:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            pids = subprocess.run(["pgrep", "-f", f"recorder_node.*{tmp_path}"], capture_output=True,
-                                  text=True).stdout.split()
-            if pids and (tmp_path / "episodes.csv").exists():
-                time.sleep(3.0)
-                killed["at_ns"] = time.time_ns()
-                subprocess.run(["kill", "-9", pids[0]])
-                return
-            time.sleep(0.1)
-
-    thread = threading.Thread(target=kill_recorder, daemon=True)
-    thread.start()
+    thread, killed = kill_9_once_running(f"recorder_node.*{tmp_path}", tmp_path, delay=3.0)
     with pytest.raises(NodeDied, match="node 'recorder' died"):
         launch(config, tmp_path)
     thread.join()

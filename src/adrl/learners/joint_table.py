@@ -29,7 +29,12 @@ class JointTable:
             self.values[cell] = init(self._joint(cell))
 
     def _cell(self, joint: JointAction) -> tuple[int, ...]:
-        return tuple(index[c] for index, c in zip(self._index, joint))
+        index = self._index
+        if len(joint) == 1:
+            return (index[0][joint[0]],)
+        if len(joint) == 2:
+            return index[0][joint[0]], index[1][joint[1]]
+        return tuple(i[c] for i, c in zip(index, joint))
 
     def _joint(self, cell: tuple[int, ...]) -> JointAction:
         return tuple(own[k] for own, k in zip(self._components, cell))
@@ -73,6 +78,9 @@ class JointTable:
         ``marginals`` holds one probability vector per other agent, in agent order.
         """
         values = self.values
+        if values.ndim == 2:  # the paper's two agents: one matrix-vector product
+            (probabilities,) = marginals
+            return (values @ probabilities if agent == 0 else probabilities @ values).tolist()  # type: ignore[no-any-return]
         others = [a for a in range(values.ndim) if a != agent]
         for axis, probabilities in zip(reversed(others), reversed(list(marginals))):
             values = np.tensordot(values, probabilities, axes=([axis], [0]))
