@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -172,6 +173,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=400, help="episodes of the distributed run (default 400)")
     parser.add_argument("--rounds", type=int, default=3000, help="pub/sub round trips (default 3000)")
     parser.add_argument("--calls", type=int, default=200, help="service calls per set-up (default 200)")
+    parser.add_argument("--repeats", type=int, default=3, help="plain/recorded run pairs (default 3)")
     parser.add_argument("--only", choices=("pubsub", "distributed", "services"), help="run one part only")
     args = parser.parse_args()
     rclpy.init()
@@ -185,11 +187,17 @@ def main() -> None:
               f"({1000 / bound:.3f} ms each)")
         if args.only == "pubsub":
             return
-        plain, steps = distributed_steps_per_second(args.episodes, record=False)
-        print(f"distributed box pushing, 2 JAL-AD agents (4 processes): {plain:,.0f} joint steps/s over {steps} steps "
-              f"= {100 * plain / bound:.0f}% of the round-trip rate (target >= 60%)")
-        recorded, steps = distributed_steps_per_second(args.episodes, record=True)
-        print(f"  the same run while recording to MCAP: {recorded:,.0f} joint steps/s over {steps} steps "
+        # alternate plain and recorded runs and take medians: single runs vary by +-20% here
+        plain_rates, recorded_rates = [], []
+        for _ in range(args.repeats):
+            rate, steps = distributed_steps_per_second(args.episodes, record=False)
+            plain_rates.append(rate)
+            recorded_rates.append(distributed_steps_per_second(args.episodes, record=True)[0])
+        plain, recorded = statistics.median(plain_rates), statistics.median(recorded_rates)
+        print(f"distributed box pushing, 2 JAL-AD agents (4 processes): {plain:,.0f} joint steps/s "
+              f"(median of {args.repeats} runs of {steps} steps) = {100 * plain / bound:.0f}% of the round-trip rate "
+              f"(target >= 60%)")
+        print(f"  the same runs while recording to MCAP: {recorded:,.0f} joint steps/s "
               f"({100 * (plain - recorded) / plain:+.1f}% slower; target <= 5%)")
         if args.only == "distributed":
             return

@@ -10,6 +10,7 @@ every chunk flushed up to then (``adrl repair`` rebuilds its summary).
 from __future__ import annotations
 
 import json
+import os
 import signal
 import time
 from pathlib import Path
@@ -35,6 +36,7 @@ from adrl_ros.startup import create_or_exit  # noqa: E402
 from adrl_ros.types import message_class  # noqa: E402
 
 DRAIN_IDLE = 0.3
+RECORDER_NICENESS = 19
 
 
 class RecorderNode(Node):
@@ -83,6 +85,9 @@ class RecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
+    # a lower CPU priority: the recorder catches up in the learners' idle time (keep-all QoS
+    # holds what it has not taken yet) instead of competing with them on a small machine
+    os.nice(RECORDER_NICENESS)
     rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stopping: list[int] = []
     for signum in (signal.SIGINT, signal.SIGTERM):
