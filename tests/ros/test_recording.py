@@ -175,8 +175,8 @@ def test_replay_publishes_the_recorded_messages(recorded: Path, ros_env, monkeyp
 
 def test_kill_9_loses_at_most_about_a_second(launch_config, tmp_path: Path):
     config = dataclasses.replace(launch_config(episodes=100000), record=True)
-    thread, killed = kill_9_once_running(f"recorder_node.*{tmp_path}", tmp_path, delay=3.0)
-    with pytest.raises(NodeDied, match="node 'recorder' died"):
+    thread, killed = kill_9_once_running(f"env_node.*{tmp_path}", tmp_path, delay=3.0)
+    with pytest.raises(NodeDied, match="node 'env' died"):
         launch(config, tmp_path)
     thread.join()
     log = tmp_path / "run.mcap"
@@ -207,3 +207,26 @@ def test_in_process_runs_record_alike(recorded: Path, tmp_path: Path):
     assert read_episodes(tmp_path / "in_process.mcap") == read_episodes(recorded / "run.mcap")
     with Reader(tmp_path / "in_process.mcap") as reader:
         assert reader.message_count == info.message_count
+
+
+def test_the_standalone_recorder_records_a_run_like_ros2_bag_record(launch_config, tmp_path: Path):
+    import sys
+
+    from adrl.runtime.launcher import NodeProcess, write_params
+
+    config = launch_config(episodes=6)
+    bag = tmp_path / "bag.mcap"
+
+    def recorder(out: Path) -> list[NodeProcess]:
+        params = write_params(out / "recorder.yaml", {"output": str(bag), "run_config": '{"note": "standalone"}'})
+        return [NodeProcess("recorder", [str(Path(sys.executable).parent / "recorder_node"), "--ros-args",
+                                         "--params-file", str(params)], out / "recorder.log")]
+
+    env_params = dict(extra_subscribers=1)
+    launch(dataclasses.replace(config, resend_period=1.0), tmp_path / "out", extra_nodes=recorder,
+           env_overrides=env_params)
+    info = read_info(bag)
+    published = json.loads((tmp_path / "out" / "published.json").read_text())
+    assert info.run == {"note": "standalone"}
+    for topic in ("/adrl/state", "/adrl/episode", "/adrl/map"):
+        assert info.topics[topic][1] == published[topic], topic

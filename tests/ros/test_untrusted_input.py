@@ -51,7 +51,7 @@ def test_forged_actions_are_rejected_and_counted(launch_config, tmp_path: Path, 
     spinner = threading.Thread(target=lambda: [executor.spin_once(0.05) for _ in iter(stop.is_set, True)], daemon=True)
     spinner.start()
     try:
-        launch(config, tmp_path)
+        launch(config, tmp_path, env_overrides={"extra_subscribers": 1})  # wait for mallory to listen
         time.sleep(0.5)
     finally:
         stop.set()

@@ -2,7 +2,8 @@
 
 ROS ``launch`` is not installable here, so this is the project's own: it writes
 one ROS parameter file per node into the output folder, starts the nodes on a
-private ROS domain with localhost-only discovery, shows a live progress line,
+private ROS domain with localhost-only discovery (the environment records the run
+when asked), shows a live progress line,
 and stops everything cleanly when the environment finishes, on Ctrl-C, or when
 any node dies (naming it, with the tail of its log). It imports no ROS: the
 nodes are processes to it.
@@ -120,7 +121,7 @@ def learner_params(config: LearnerConfig) -> dict[str, Any]:
     return {k: v for k, v in config.__dict__.items()}
 
 
-def node_commands(config: LaunchConfig, out: Path) -> list[NodeProcess]:
+def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any] | None = None) -> list[NodeProcess]:
     """The processes of a run: oracle, environment, then the agents in joint-action order."""
     params = out / "params"
     params.mkdir(parents=True, exist_ok=True)
@@ -128,12 +129,6 @@ def node_commands(config: LaunchConfig, out: Path) -> list[NodeProcess]:
     logs.mkdir(parents=True, exist_ok=True)
     world = config.world
     nodes = []
-    if config.record:
-        nodes.append(NodeProcess("recorder", [str(BIN / "recorder_node"), "--ros-args", "--params-file", str(
-            write_params(params / "recorder.yaml", {
-                "output": str(out / RECORDING), "seed": config.seed,
-                "run_config": json.dumps({"launch": config.to_dict()}, sort_keys=True),
-            }))], logs / "recorder.log"))
     nodes += [
         NodeProcess("oracle", [str(BIN / "oracle_node"), "--ros-args", "--params-file",
                                str(write_params(params / "oracle.yaml", {"map": world.map}))], logs / "oracle.log"),
@@ -141,7 +136,10 @@ def node_commands(config: LaunchConfig, out: Path) -> list[NodeProcess]:
             params / "env.yaml", {
                 "task": world.task, "map": world.map, "agent_ids": list(config.agent_ids),
                 "episodes": config.episodes, "max_decisions": world.max_decisions, "output_dir": str(out),
-                "resend_period": config.resend_period, "extra_subscribers": 1 if config.record else 0,
+                "resend_period": config.resend_period,
+                "record": str(out / RECORDING) if config.record else "", "seed": config.seed,
+                "run_config": json.dumps({"launch": config.to_dict()}, sort_keys=True),
+                **(env_overrides or {}),
             }))], logs / "env.log"),
     ]
     for agent in config.agents:
@@ -198,12 +196,13 @@ def launch(
     config: LaunchConfig, out: Path, *, config_dir: Path | None = None,
     progress: Callable[[int, int, float], None] | None = None,
     extra_nodes: Callable[[Path], list[NodeProcess]] | None = None,
+    env_overrides: dict[str, Any] | None = None,
 ) -> LaunchResult:
     """Run the distributed system to the end; raises NodeDied naming a node that died."""
     out.mkdir(parents=True, exist_ok=True)
     (out / "launch.json").write_text(json.dumps(config.to_dict(), indent=2, sort_keys=True) + "\n")
     domain, lock = acquire_domain(config.domain_id)
-    nodes = node_commands(config, out)
+    nodes = node_commands(config, out, env_overrides)
     if extra_nodes is not None:
         nodes = extra_nodes(out) + nodes
     env = node_environment(domain, [p for p in (config_dir, Path.cwd()) if p is not None])
@@ -224,7 +223,7 @@ def launch(
                 break
             for node in nodes:
                 node_code = node.poll()
-                if node_code is not None and (node_code != 0 or not node.name.startswith("agent")):
+                if node_code is not None and (node_code != 0 or node.name in ("oracle", "recorder")):
                     raise NodeDied(node.name, node_code, node.tail())
             if progress is not None:
                 progress(episodes_done(out), config.episodes, time.monotonic() - started)

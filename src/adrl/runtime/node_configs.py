@@ -45,6 +45,14 @@ class EnvNodeConfig:
     """Seconds to wait for every agent to register and subscribe."""
     extra_subscribers: int = 0
     """Subscribers besides the agents (a recorder) that must be listening before the run starts."""
+    record: str = ""
+    """MCAP file the environment records the run to (empty: no recording)."""
+    run_config: str = "{}"
+    """The run's resolved configuration as JSON, stored in the recording."""
+    seed: int = 0
+    """The run's root seed, stored in the recording."""
+    flush_period: float = 0.5
+    """Seconds between chunk flushes of the recording: at most about this much is lost on SIGKILL."""
 
     def __post_init__(self) -> None:
         if self.task not in TASK_KINDS:
@@ -82,6 +90,8 @@ ENV_RANGES = {
     "resend_period": Range(0.01, 3600.0),
     "start_timeout": Range(0.1, 3600.0),
     "extra_subscribers": Range(0, 1000),
+    "seed": Range(0, 2**31 - 1),
+    "flush_period": Range(0.01, 60.0),
 }
 AGENT_RANGES = {
     "seed": Range(0, 2**31 - 1),

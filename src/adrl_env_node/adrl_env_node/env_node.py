@@ -24,6 +24,7 @@ from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
+from adrl.errors import AdrlError  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
 from adrl.names import (  # noqa: E402
     ACTION_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, MAP_TOPIC, PATH_TOPIC, REGISTER_SERVICE, STATE_TOPIC,
@@ -37,6 +38,7 @@ from adrl_ros import convert, qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import make_executor  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
+from adrl_ros.run_log import RunLog  # noqa: E402
 from adrl_ros.startup import create_or_exit  # noqa: E402
 from adrl_ros.viz import occupancy_grid, path_markers  # noqa: E402
 
@@ -60,6 +62,13 @@ class EnvNode(Node):
         self._last_sent_at = 0.0
         self._path: list[tuple[int, int]] = []
         self.published: Counter[str] = Counter()
+        self.log: RunLog | None = None
+        if self.config.record:
+            try:
+                run_config = json.loads(self.config.run_config)
+            except json.JSONDecodeError as err:
+                raise AdrlError(f"run_config is not JSON ({err}); expected the run's configuration") from err
+            self.log = RunLog(self, self.config.record, run_config, self.config.seed, self.config.flush_period)
 
         self.state_pub = self.create_publisher(StepState, STATE_TOPIC, qos.STEP)
         self.joint_pub = self.create_publisher(Transition, JOINT_ACTION_TOPIC, qos.STEP)
@@ -114,10 +123,8 @@ class EnvNode(Node):
             self.protocol.dropped.clear()
         if result is None:
             return
-        if (result.joint is not None and before is not None and result.observation is not None
-                and self.joint_pub.get_subscription_count()):
-            self._publish(self.joint_pub, self._stamped(convert.transition_msg(
-                before, result.joint, result.observation, self.protocol.env.last_distance)))
+        if result.joint is not None and before is not None and result.observation is not None:
+            self._publish_transition(before, result.joint, result.observation)
         if result.finished is not None:
             self._finish_episode(result.finished)
         if result.observation is None:
@@ -144,6 +151,8 @@ class EnvNode(Node):
             publisher, msg = self._last_sent
             self._send(publisher, msg)
         self.rejections.publish_if_changed()
+        if self.log is not None:
+            self.log.flush_if_due()
 
     # --- helpers ---------------------------------------------------------------------
 
@@ -174,9 +183,23 @@ class EnvNode(Node):
         self._last_sent_at = time.monotonic()
         self._publish(publisher, msg)
 
+    def _publish_transition(self, before: Any, joint: Any, after: Any) -> None:
+        """The transition record: published only when someone listens, always recorded."""
+        listened = self.joint_pub.get_subscription_count() > 0
+        if not listened and self.log is None:
+            return
+        msg = self._stamped(convert.transition_msg(before, joint, after, self.protocol.env.last_distance))
+        if listened:
+            self._publish(self.joint_pub, msg)
+        elif self.log is not None:
+            self.published[JOINT_ACTION_TOPIC] += 1
+            self.log.record(JOINT_ACTION_TOPIC, msg)
+
     def _publish(self, publisher: Any, msg: Any) -> None:
         publisher.publish(msg)
         self.published[publisher.topic_name] += 1
+        if self.log is not None:
+            self.log.record(publisher.topic_name, msg)
 
     def write_published_counts(self) -> None:
         """published.json: messages per topic, for the recorder's no-loss check."""
@@ -204,6 +227,8 @@ def main(args: list[str] | None = None) -> None:
         status = 130
     finally:
         node.table.close()
+        if node.log is not None:
+            node.log.close()
         node.write_published_counts()
         node.destroy_node()
         rclpy.try_shutdown()

@@ -1,0 +1,64 @@
+"""Recording a run from inside the environment node.
+
+The environment publishes almost everything a run records, so it writes those
+messages itself (serialised once, in C, as it publishes them) and subscribes
+only to the agents' low-volume topics (discoveries, diagnostics). Compared with
+a separate recorder process this costs the lockstep a few percent instead of a
+quarter on a 2-core machine (benchmarks/bench_distributed.py).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+from adrl_interfaces.msg import Discoveries
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from rclpy.serialization import serialize_message
+from std_msgs.msg import String
+
+from adrl.logs.recorder import McapRecorder, qos_yaml
+from adrl.names import DIAGNOSTICS_TOPIC, DISCOVERIES_TOPIC, RECORDED_TOPICS, RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE
+from adrl_ros import qos
+
+
+class RunLog:
+    """An MCAP file fed by the node's own publications and a few subscriptions."""
+
+    def __init__(self, node: Node, path: str, run_config: dict[str, Any], seed: int, flush_period: float) -> None:
+        self.path = Path(path)
+        self.recorder = McapRecorder(self.path, flush_period=flush_period)
+        self.recorder.add_run_metadata(run_config, seed)
+        for topic, (type_name, durability) in RECORDED_TOPICS.items():
+            latched = durability == "transient_local"
+            self.recorder.add_topic(topic, type_name, qos_yaml(
+                durability=durability, depth=1 if latched else qos.STEP.depth,
+                history="keep_last" if latched else "keep_all"))
+        self.recorder.add_topic(RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE,
+                                qos_yaml(durability="transient_local", depth=1, history="keep_last"))
+        self.record(RUN_CONFIG_TOPIC, String(data=json.dumps({"config": run_config, "seed": seed}, sort_keys=True)))
+        node.create_subscription(Discoveries, DISCOVERIES_TOPIC, self._recorder_of(DISCOVERIES_TOPIC), qos.STEP)
+        node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._recorder_of(DIAGNOSTICS_TOPIC), qos.STEP)
+
+    def record(self, topic: str, msg: Any) -> None:
+        now = time.time_ns()
+        self.recorder.write(topic, serialize_message(msg), now, now)
+
+    def _recorder_of(self, topic: str) -> Any:
+        def message_callback(msg: Any) -> None:
+            self.record(topic, msg)
+
+        return message_callback
+
+    def flush_if_due(self) -> None:
+        self.recorder.maybe_flush()
+
+    def close(self) -> dict[str, int]:
+        """Finish the file; writes <file>.counts.json beside it."""
+        self.recorder.close()
+        counts = dict(self.recorder.counts)
+        self.path.with_suffix(".counts.json").write_text(json.dumps(counts, indent=1, sort_keys=True))
+        return counts
