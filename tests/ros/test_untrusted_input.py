@@ -34,6 +34,8 @@ def test_forged_actions_are_rejected_and_counted(launch_config, tmp_path: Path, 
     def on_state(msg: StepState) -> None:
         if forged["count"] >= 3 or msg.step < 2:
             return
+        if forge.get_subscription_count() < 1 or forge_state.get_subscription_count() < 2:
+            return  # not every target has discovered mallory yet
         forged["count"] += 1
         for agent_id, action, step in (("mallory", [1], msg.step), ("x", [7], msg.step), ("y", [1], msg.step + 50)):
             forge.publish(ActionComponent(agent_id=agent_id, episode=msg.episode, step=step, action=action))
@@ -66,7 +68,8 @@ def test_forged_actions_are_rejected_and_counted(launch_config, tmp_path: Path, 
     # or (when it arrives after the step moved on) a wrong step
     others = sum(env_counts.get(k, 0) for k in ("wrong_step", "invalid_action", "duplicate"))
     assert others == 6 and env_counts.get("wrong_step", 0) >= 3, reports
-    agent_counts = [v for k, v in reports.items() if k.startswith("adrl_agent")]
-    assert any(c.get("wrong_step", 0) >= 1 for c in agent_counts), reports
+    agent_logs = [(tmp_path / "logs" / f"agent_{a}.log").read_text() for a in ("x", "y")]
+    assert all("rejected (wrong_step): got a state for episode 100" in log for log in agent_logs), \
+        "each agent refuses the forged state"
     assert "rejected (unknown_agent)" in (tmp_path / "logs" / "env.log").read_text()
     assert distributed_rows(tmp_path) == in_process_rows(config), "the run went on unchanged"

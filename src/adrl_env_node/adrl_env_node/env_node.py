@@ -143,7 +143,10 @@ class EnvNode(Node):
                 self._publish_state(self.protocol.start())
             elif time.monotonic() - self._created > self.config.start_timeout:
                 missing = [a for a in self.config.agent_ids if a not in self.registered]
-                self.get_logger().error(f"agents {missing} did not join within {self.config.start_timeout} s")
+                self.get_logger().error(
+                    f"the run did not start within {self.config.start_timeout} s: unregistered agents {missing}, "
+                    f"{self.state_pub.get_subscription_count()} of {len(self.config.agent_ids)} agents + "
+                    f"{self.config.extra_subscribers} extra subscribers listening on {STATE_TOPIC}")
                 self.done = True
             return
         if self._last_sent is not None and time.monotonic() - self._last_sent_at > self.config.resend_period:
@@ -159,8 +162,7 @@ class EnvNode(Node):
     def _agents_subscribed(self) -> bool:
         n = len(self.config.agent_ids)
         listeners = n + self.config.extra_subscribers
-        return (self.state_pub.get_subscription_count() >= listeners and self.count_publishers(ACTION_TOPIC) >= n
-                and self.episode_pub.get_subscription_count() >= self.config.extra_subscribers)
+        return self.state_pub.get_subscription_count() >= listeners and self.count_publishers(ACTION_TOPIC) >= n
 
     def _publish_state(self, obs) -> None:  # type: ignore[no-untyped-def]
         if obs.step == 0:

@@ -16,6 +16,7 @@ ensure_ros_environment()
 
 import rclpy  # noqa: E402
 from rclpy.executors import ExternalShutdownException  # noqa: E402
+from rclpy.duration import Duration  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from adrl.errors import AdrlError  # noqa: E402
@@ -60,6 +61,8 @@ class ReplayNode(Node):
                 time.sleep(delay)
             self.publishers_by_topic[topic].publish(data)
             self.sent += 1
+        for publisher in self.publishers_by_topic.values():  # deliver the tail before leaving
+            publisher.wait_for_all_acked(Duration(seconds=2.0))
 
 
 def main(args: list[str] | None = None) -> None:
