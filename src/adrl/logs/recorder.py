@@ -99,14 +99,16 @@ class McapRecorder:
     def add_run_metadata(self, config: dict[str, Any], seed: int) -> None:
         self._writer.add_metadata(ADRL_METADATA, {"config": json.dumps(config, sort_keys=True), "seed": str(seed)})
 
-    def close(self) -> None:
-        """Write the rosbag2 metadata record, the summary and the footer."""
-        if self._closed:
-            return
-        self._closed = True
-        self._writer.add_metadata(ROSBAG2_METADATA, {"serialized_metadata": self._rosbag2_metadata()})
-        self._writer.finish()
-        self._file.close()
+    def close(self) -> dict[str, int]:
+        """Write the rosbag2 metadata record, the summary and the footer; then <file>.counts.json
+        (messages per topic, for the no-loss check against what was published)."""
+        if not self._closed:
+            self._closed = True
+            self._writer.add_metadata(ROSBAG2_METADATA, {"serialized_metadata": self._rosbag2_metadata()})
+            self._writer.finish()
+            self._file.close()
+            self.path.with_suffix(".counts.json").write_text(json.dumps(dict(self.counts), indent=1, sort_keys=True))
+        return dict(self.counts)
 
     def _rosbag2_metadata(self) -> str:
         duration = max(0, self._last - self._first)

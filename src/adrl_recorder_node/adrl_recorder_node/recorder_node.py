@@ -13,7 +13,6 @@ import json
 import os
 import signal
 import time
-from pathlib import Path
 from typing import Any
 
 from adrl_ros.environment import ensure_ros_environment
@@ -78,10 +77,7 @@ class RecorderNode(Node):
         self.recorder.maybe_flush()
 
     def finish(self) -> dict[str, int]:
-        self.recorder.close()
-        counts = dict(self.recorder.counts)
-        Path(self.config.output).with_suffix(".counts.json").write_text(json.dumps(counts, indent=1, sort_keys=True))
-        return counts
+        return self.recorder.close()
 
 
 def main(args: list[str] | None = None) -> None:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import time
-from pathlib import Path
 from typing import Any
 
 from adrl_interfaces.msg import Discoveries
@@ -29,8 +28,7 @@ class RunLog:
     """An MCAP file fed by the node's own publications and a few subscriptions."""
 
     def __init__(self, node: Node, path: str, run_config: dict[str, Any], seed: int, flush_period: float) -> None:
-        self.path = Path(path)
-        self.recorder = McapRecorder(self.path, flush_period=flush_period)
+        self.recorder = McapRecorder(path, flush_period=flush_period)
         self.recorder.add_run_metadata(run_config, seed)
         for topic, (type_name, durability) in RECORDED_TOPICS.items():
             latched = durability == "transient_local"
@@ -57,8 +55,4 @@ class RunLog:
         self.recorder.maybe_flush()
 
     def close(self) -> dict[str, int]:
-        """Finish the file; writes <file>.counts.json beside it."""
-        self.recorder.close()
-        counts = dict(self.recorder.counts)
-        self.path.with_suffix(".counts.json").write_text(json.dumps(counts, indent=1, sort_keys=True))
-        return counts
+        return self.recorder.close()
