@@ -15,7 +15,8 @@ setup(
     zip_safe=True,
     maintainer="adrl maintainers",
     maintainer_email="maintainers@adrl.dev",
-    description="The environment of adrl (navigation or box pushing): steps the world, assembles joint actions, publishes states, transitions, the map and episode summaries.",
+    description=("The environment of adrl (navigation or box pushing): steps the world, assembles joint actions, "
+                 "publishes states, transitions, the map and episode summaries."),
     license="Apache-2.0",
     entry_points={"console_scripts": ["env_node = adrl_env_node.env_node:main"]},
 )

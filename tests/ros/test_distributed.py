@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from adrl.runtime.launch_config import AgentSpec, LaunchConfig, WorldSpec
+from adrl.runtime.launch_config import AgentSpec, WorldSpec
 from adrl.runtime.launcher import NodeDied, launch
 
 from tests.ros.runs import distributed_rows, in_process_rows, kill_9_once_running

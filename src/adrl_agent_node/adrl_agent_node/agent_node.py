@@ -10,7 +10,6 @@ stream never advances twice for one step.
 from __future__ import annotations
 
 import time
-from typing import Any
 
 from adrl_ros.environment import ensure_ros_environment
 
