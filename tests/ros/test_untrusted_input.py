@@ -21,7 +21,7 @@ pytestmark = pytest.mark.ros
 
 
 def test_forged_actions_are_rejected_and_counted(launch_config, tmp_path: Path, monkeypatch):
-    config = launch_config(episodes=30, seed=11)
+    config = launch_config(episodes=150, seed=11)  # long enough for mallory to be discovered first
     monkeypatch.setenv("ROS_DOMAIN_ID", str(config.domain_id))
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     rclpy.init()
