@@ -20,6 +20,7 @@ import rclpy  # noqa: E402
 from adrl_interfaces.msg import ActionComponent, EpisodeSummary, StepState, Transition  # noqa: E402
 from adrl_interfaces.srv import Register  # noqa: E402
 from nav_msgs.msg import OccupancyGrid  # noqa: E402
+from rclpy.duration import Duration  # noqa: E402
 from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
@@ -203,6 +204,11 @@ class EnvNode(Node):
         if self.log is not None:
             self.log.record(publisher.topic_name, msg)
 
+    def wait_for_delivery(self, timeout: float = 5.0) -> None:
+        """Let slow readers (a recorder) acknowledge everything before the publishers go away."""
+        for publisher in (self.state_pub, self.joint_pub, self.episode_pub, self.map_pub, self.path_pub):
+            publisher.wait_for_all_acked(Duration(seconds=timeout))
+
     def write_published_counts(self) -> None:
         """published.json: messages per topic, for the recorder's no-loss check."""
         if self.config.output_dir:
@@ -228,6 +234,7 @@ def main(args: list[str] | None = None) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         status = 130
     finally:
+        node.wait_for_delivery()
         node.table.close()
         if node.log is not None:
             node.log.close()

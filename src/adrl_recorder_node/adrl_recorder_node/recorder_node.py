@@ -34,7 +34,7 @@ from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.startup import create_or_exit  # noqa: E402
 from adrl_ros.types import message_class  # noqa: E402
 
-DRAIN_IDLE = 0.3
+DRAIN_IDLE_WAITS = 6
 RECORDER_NICENESS = 19
 
 
@@ -50,7 +50,7 @@ class RecorderNode(Node):
             raise AdrlError(f"run_config is not JSON: {err}") from err
         self.recorder = McapRecorder(self.config.output, flush_period=self.config.flush_period)
         self.recorder.add_run_metadata(run_config, self.config.seed)
-        self.last_message_at = time.monotonic()
+        self.messages = 0
         for topic, (type_name, durability) in RECORDED_TOPICS.items():
             profile = qos.LATCHED if durability == "transient_local" else qos.STEP
             history = "keep_all" if profile.history == qos.STEP.history else "keep_last"
@@ -69,7 +69,7 @@ class RecorderNode(Node):
         def message_callback(data: bytes, info: dict[str, int]) -> None:
             self.recorder.write(topic, data, info.get("received_timestamp") or time.time_ns(),
                                 info.get("source_timestamp") or None)
-            self.last_message_at = time.monotonic()
+            self.messages += 1
 
         return message_callback
 
@@ -94,9 +94,13 @@ def main(args: list[str] | None = None) -> None:
     try:
         while not stopping and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
-        # drain: keep taking messages until the topics have been quiet for a moment
-        while rclpy.ok() and time.monotonic() - node.last_message_at < DRAIN_IDLE:
+        # drain: keep taking messages until several waits in a row found nothing (counted in waits,
+        # not wall time, so a recorder starved of CPU still empties its queue)
+        idle_waits = 0
+        while rclpy.ok() and idle_waits < DRAIN_IDLE_WAITS:
+            before = node.messages
             executor.spin_once(timeout_sec=0.05)
+            idle_waits = idle_waits + 1 if node.messages == before else 0
     except ExternalShutdownException:
         pass
     finally:
