@@ -22,7 +22,6 @@ from collections import deque
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Iterable
 
 import yaml
 
@@ -69,9 +68,6 @@ class TileMap:
         if not (0 <= col < self.width and 0 <= row < self.height):
             return True
         return (col, row) in self._obstacles
-
-    def corners(self) -> Iterable[State]:
-        return ((x, y) for x in range(self.width + 1) for y in range(self.height + 1))
 
     def to_text(self) -> str:
         """The map in the text format (``parse_map`` reads it back unchanged)."""

@@ -9,7 +9,7 @@ one tensor contraction (JAL's action selection), whatever the number of agents.
 from __future__ import annotations
 
 from itertools import product
-from typing import Callable, Iterator, Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -45,15 +45,8 @@ class JointTable:
     def __setitem__(self, joint: JointAction, value: float) -> None:
         self.values[self._cell(joint)] = value
 
-    def __contains__(self, joint: object) -> bool:
-        return isinstance(joint, tuple) and len(joint) == len(self._index) and all(
-            c in index for index, c in zip(self._index, joint))
-
     def __len__(self) -> int:
         return int(self.values.size)
-
-    def __iter__(self) -> Iterator[JointAction]:
-        return (self._joint(cell) for cell in np.ndindex(self.values.shape))
 
     def grow(self, sets: Sequence[Sequence[Component]], init: InitFn) -> None:
         """Take the components appended to ``sets`` since the last call; new cells get ``init``."""

@@ -11,6 +11,7 @@ nodes are processes to it.
 
 from __future__ import annotations
 
+import dataclasses
 import fcntl
 import json
 import os
@@ -25,7 +26,6 @@ from typing import IO, Any, Callable
 import yaml
 
 from ..errors import AdrlError
-from ..learners.config import LearnerConfig
 from .launch_config import LaunchConfig
 
 BIN = Path(sys.executable).parent
@@ -117,10 +117,6 @@ class NodeProcess:
             self._log = None
 
 
-def learner_params(config: LearnerConfig) -> dict[str, Any]:
-    return {k: v for k, v in config.__dict__.items()}
-
-
 def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any] | None = None) -> list[NodeProcess]:
     """The processes of a run: oracle, environment, then the agents in joint-action order."""
     params = out / "params"
@@ -144,7 +140,7 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
     ]
     for agent in config.agents:
         values = {"agent_id": agent.id, "learner": agent.learner, "seed": config.seed, "run": config.run,
-                  **learner_params(config.agent_learner_config(agent))}
+                  **dataclasses.asdict(config.agent_learner_config(agent))}
         nodes.append(NodeProcess(
             f"agent {agent.id}",
             [str(BIN / "agent_node"), "--ros-args", "-r", f"adrl_agent:__node:=adrl_agent_{agent.id}", "--params-file",

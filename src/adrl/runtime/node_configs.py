@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..errors import ConfigError
-from ..learners.config import LEARNER_RANGES, Range, check_ranges
+from ..learners.config import Range, check_ranges
 from ..worlds.tasks import TASK_KINDS
 
 
@@ -102,7 +102,6 @@ RANGES: dict[type, dict[str, Range]] = {
     EnvNodeConfig: ENV_RANGES, AgentNodeConfig: AGENT_RANGES, OracleNodeConfig: {},
 }
 """Accepted ranges per node configuration (learner fields use LEARNER_RANGES)."""
-ALL_RANGES = {**ENV_RANGES, **AGENT_RANGES, **LEARNER_RANGES}
 
 
 @dataclass(frozen=True)

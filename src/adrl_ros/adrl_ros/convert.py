@@ -100,8 +100,3 @@ def summary_msg(m: EpisodeMetrics) -> EpisodeSummary:
         sample_complexity=m.sample_complexity, new_actions=m.new_actions,
         episode_return=float(m.episode_return), steps=m.steps, truncated=m.truncated,
     )
-
-
-def metrics_from_msg(msg: EpisodeSummary) -> EpisodeMetrics:
-    return EpisodeMetrics(msg.episode, msg.path_length, msg.decisions, msg.sample_complexity, msg.new_actions,
-                          msg.episode_return, msg.steps, msg.truncated)
