@@ -2,8 +2,14 @@
 """Distributed speed, measured in one run on this machine:
 
 1. the raw rclpy pub/sub round-trip rate between two processes (the bound);
-2. distributed two-agent box pushing: joint steps per second, without and with recording;
-3. cost-oracle service round trips with several executor set-ups (why Jazzy services are slow).
+2. the lockstep's transport ceiling: the same messages, QoS and executor as the nodes, with
+   two agents that answer at once (no world, no learning);
+3. distributed two-agent box pushing: joint steps per second, without and with recording;
+4. cost-oracle service round trips with several executor set-ups (why Jazzy services are slow).
+
+The bound, the ceiling and the runs are measured in turn, repeat after repeat, and each
+run is compared with the bound measured just before it: this machine's speed drifts by
++-30% over minutes, and adjacent measurements drift together.
 
 Usage: .venv/bin/python benchmarks/bench_distributed.py [--steps N] [--calls N]
 """
@@ -85,6 +91,76 @@ def pubsub_round_trips(rounds: int) -> float:
         node.destroy_node()
         pong.terminate()
         pong.wait()
+
+
+NULL_AGENT = """
+import sys, rclpy
+from adrl_interfaces.msg import ActionComponent, StepState
+from adrl_ros import qos
+from adrl_ros.executors import make_executor
+from rclpy.executors import ExternalShutdownException
+rclpy.init()
+node = rclpy.create_node("null_agent_" + sys.argv[1])
+pub = node.create_publisher(ActionComponent, "/bench/action", qos.STEP)
+node.create_subscription(StepState, "/bench/state", lambda m: pub.publish(
+    ActionComponent(agent_id=sys.argv[1], episode=m.episode, step=m.step, action=[0])), qos.STEP)
+executor = make_executor()
+executor.add_node(node)
+try:
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.1)
+except (KeyboardInterrupt, ExternalShutdownException):
+    pass
+"""
+
+
+def lockstep_ceiling(rounds: int, agents: int = 2) -> float:
+    """Steps per second of the lockstep exchange alone: a StepState out, every agent's ActionComponent back."""
+    from adrl_interfaces.msg import ActionComponent, StepState
+
+    from adrl_ros.executors import make_executor
+
+    processes = [subprocess.Popen([sys.executable, "-c", NULL_AGENT, f"a{i}"]) for i in range(agents)]
+    node = rclpy.create_node("null_env")
+    pub = node.create_publisher(StepState, "/bench/state", qos.STEP)
+    answered: set[str] = set()
+    step = [0]
+
+    def on_answer(msg: ActionComponent) -> None:
+        if msg.step == step[0]:
+            answered.add(msg.agent_id)
+        if len(answered) == agents:
+            answered.clear()
+            step[0] += 1
+            pub.publish(StepState(step=step[0], state=[1, 2]))
+
+    node.create_subscription(ActionComponent, "/bench/action", on_answer, qos.STEP)
+    executor = make_executor()
+    executor.add_node(node)
+    try:
+        while pub.get_subscription_count() < agents or node.count_publishers("/bench/action") < agents:
+            executor.spin_once(timeout_sec=0.1)
+        time.sleep(0.5)  # let the agents' publishers match this node's subscription too
+        started = None
+        pub.publish(StepState(step=0, state=[1, 2]))
+        progress = (0, time.monotonic())
+        while step[0] < rounds + 50:
+            executor.spin_once(timeout_sec=0.2)
+            if started is None and step[0] >= 50:  # warm up
+                started = time.perf_counter()
+            if step[0] != progress[0]:
+                progress = (step[0], time.monotonic())
+            elif time.monotonic() - progress[1] > 1.0:  # a reader matched late and missed it: ask again
+                pub.publish(StepState(step=step[0], state=[1, 2]))
+                progress = (step[0], time.monotonic())
+        return rounds / (time.perf_counter() - started)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        for process in processes:
+            process.terminate()
+        for process in processes:
+            process.wait()
 
 
 def distributed_steps_per_second(episodes: int, record: bool) -> tuple[float, int]:
@@ -182,21 +258,31 @@ def main() -> None:
             for name, ms in service_round_trips(args.calls).items():
                 print(f"cost service round trip, {name}: {ms:.3f} ms")
             return
-        bound = pubsub_round_trips(args.rounds)
-        print(f"raw rclpy pub/sub round trips (2 processes, Int64, reliable): {bound:,.0f}/s "
-              f"({1000 / bound:.3f} ms each)")
         if args.only == "pubsub":
+            bound = pubsub_round_trips(args.rounds)
+            print(f"raw rclpy pub/sub round trips (2 processes, Int64, reliable): {bound:,.0f}/s "
+                  f"({1000 / bound:.3f} ms each)")
             return
-        # alternate plain and recorded runs and take medians: single runs vary by +-20% here
-        plain_rates, recorded_rates = [], []
-        for _ in range(args.repeats):
+        bounds, ceilings, plain_rates, recorded_rates = [], [], [], []
+        for repeat in range(args.repeats):
+            bounds.append(pubsub_round_trips(args.rounds))
+            ceilings.append(lockstep_ceiling(args.rounds))
             rate, steps = distributed_steps_per_second(args.episodes, record=False)
             plain_rates.append(rate)
             recorded_rates.append(distributed_steps_per_second(args.episodes, record=True)[0])
-        plain, recorded = statistics.median(plain_rates), statistics.median(recorded_rates)
+            print(f"repeat {repeat + 1}/{args.repeats}: bound {bounds[-1]:,.0f}/s, ceiling {ceilings[-1]:,.0f}/s, "
+                  f"run {plain_rates[-1]:,.0f}/s ({100 * plain_rates[-1] / bounds[-1]:.0f}%), "
+                  f"recorded {recorded_rates[-1]:,.0f}/s", flush=True)
+        bound, plain, recorded = (statistics.median(v) for v in (bounds, plain_rates, recorded_rates))
+        ratio = statistics.median(p / b for p, b in zip(plain_rates, bounds))
+        ceiling_ratio = statistics.median(c / b for c, b in zip(ceilings, bounds))
+        print(f"raw rclpy pub/sub round trips (2 processes, Int64, reliable): {bound:,.0f}/s "
+              f"({1000 / bound:.3f} ms each; median of {args.repeats})")
+        print(f"lockstep transport ceiling (same messages, QoS, executor; 2 agents answering at once): "
+              f"{statistics.median(ceilings):,.0f} steps/s = {100 * ceiling_ratio:.0f}% of the round-trip rate")
         print(f"distributed box pushing, 2 JAL-AD agents (4 processes): {plain:,.0f} joint steps/s "
-              f"(median of {args.repeats} runs of {steps} steps) = {100 * plain / bound:.0f}% of the round-trip rate "
-              f"(target >= 60%)")
+              f"(median of {args.repeats} runs of {steps} steps) = {100 * ratio:.0f}% of the round-trip rate "
+              f"measured before each run (target >= 60%)")
         print(f"  the same runs while recording to MCAP: {recorded:,.0f} joint steps/s "
               f"({100 * (plain - recorded) / plain:+.1f}% slower; target <= 5%)")
         if args.only == "distributed":

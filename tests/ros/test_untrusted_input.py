@@ -20,6 +20,7 @@ from tests.ros.runs import distributed_rows, in_process_rows
 
 pytestmark = pytest.mark.ros
 FORGERIES = 20
+GARBAGE = b"\x00\x01\x00\x00\xff\xff\xff\x7fnot a message"
 
 
 def test_forged_actions_are_rejected_and_counted(launch_config, tmp_path: Path, monkeypatch):
@@ -41,6 +42,8 @@ def test_forged_actions_are_rejected_and_counted(launch_config, tmp_path: Path, 
         for agent_id, action, step in (("mallory", [1], msg.step), ("x", [7], msg.step), ("y", [1], msg.step + 50)):
             forge.publish(ActionComponent(agent_id=agent_id, episode=msg.episode, step=step, action=action))
         forge_state.publish(StepState(episode=msg.episode + 100, step=0, state=[1, 1]))
+        forge.publish(GARBAGE)  # bytes that are no message at all, on both lockstep topics
+        forge_state.publish(GARBAGE)
 
     def on_diagnostics(msg: DiagnosticArray) -> None:
         for status in msg.status:
@@ -74,4 +77,7 @@ def test_forged_actions_are_rejected_and_counted(launch_config, tmp_path: Path, 
     assert any(re.search(r"rejected \(wrong_step\): got a state for episode 1\d\d step 0", log) for log in agent_logs), \
         "the agents refuse the forged state"
     assert "rejected (unknown_agent)" in (tmp_path / "logs" / "env.log").read_text()
+    assert 1 <= env_counts.get("malformed", 0) <= FORGERIES, reports
+    assert any(re.search(r"rejected \(malformed\): StepState: \d+ bytes that are not a valid adrl_interfaces/msg/"
+                         r"StepState", log) for log in agent_logs), "the agents refuse bytes that are not a StepState"
     assert distributed_rows(tmp_path) == in_process_rows(config), "the run went on unchanged"

@@ -1,8 +1,9 @@
 """One learning agent per process: hosts a core learner and speaks the step protocol.
 
-The one callback translates a StepState into learner.learn (the previous joint
-action), then learner.act or, at the episode's end, learner.finish, and
-publishes the answer (component plus discoveries). A repeated request (the environment
+The one callback translates a StepState (raw CDR bytes, see ``adrl_ros.wire``)
+into learner.learn (the previous joint action), then learner.act or, at the
+episode's end, learner.finish, and publishes the answer (component plus
+discoveries). A repeated request (the environment
 resends after a timeout) gets the same cached reply, so the learner's random
 stream never advances twice for one step.
 """
@@ -34,6 +35,7 @@ from adrl_ros import convert, qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import make_executor  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
+from adrl_ros.wire import Wire  # noqa: E402
 
 
 class RegistrationRefused(AdrlError):
@@ -48,6 +50,7 @@ class AgentNode(Node):
         self.config = declare_config(self, AgentNodeConfig, AGENT_RANGES)
         self.learner_config = declare_config(self, LearnerConfig, LEARNER_RANGES)
         self.rejections = RejectionCounter(self)
+        self.wire = Wire()
         self.oracle = OracleClient(f"adrl_agent_{self.config.agent_id}_oracle")
         try:
             self.oracle.wait(self.config.register_timeout)
@@ -65,29 +68,33 @@ class AgentNode(Node):
         self.done = False
         self._expect: tuple[int, int] = (0, 0)
         self._last_key: tuple[int, int] | None = None
-        self._last_reply: ActionComponent | None = None
+        self._last_reply: bytes | None = None
         self._obs: StateObservation | None = None
         self._sent: tuple[int, ...] | None = None
 
         self.action_pub = self.create_publisher(ActionComponent, ACTION_TOPIC, qos.STEP)
         self.discoveries_pub = self.create_publisher(Discoveries, DISCOVERIES_TOPIC, qos.STEP)
-        self.create_subscription(StepState, STATE_TOPIC, self.state_callback, qos.STEP)
+        self.create_subscription(StepState, STATE_TOPIC, self.state_callback, qos.STEP, raw=True)
         self.get_logger().info(f"agent {self.config.agent_id!r} is agent {self.index} of {list(self.agent_ids)}, "
                                f"learner {self.config.learner}")
 
     # --- callbacks -------------------------------------------------------------------
 
-    def state_callback(self, msg: StepState) -> None:
-        if not self._accept(msg.episode, msg.step):
-            return
+    def state_callback(self, raw: bytes) -> None:
         try:
-            obs, previous = convert.observation_from_msg(msg, self.agent_ids, self.task.num_agents)
-            if previous is not None:
-                self._check_previous(previous)
+            obs, previous = self.wire.observation(raw, self.agent_ids, self.task.num_agents)
         except ProtocolError as err:
             self.rejections.reject("malformed", f"StepState: {err}")
-            self._last_key = None
             return
+        if not self._accept(obs.episode, obs.step):
+            return
+        if previous is not None:
+            try:
+                self._check_previous(previous)
+            except ProtocolError as err:
+                self.rejections.reject("malformed", f"StepState: {err}")
+                self._last_key = None
+                return
         found = self.learner.learn(previous) if previous is not None else []
         component = None
         if obs.terminal or obs.truncated:
@@ -98,10 +105,9 @@ class AgentNode(Node):
             component = self.learner.act(obs)
             self._expect = (obs.episode, obs.step + 1)
         self._obs, self._sent = obs, component
-        answer = convert.answer_msg(self.config.agent_id, obs, component, found, self.agent_ids)
-        answer.header.stamp = self.get_clock().now().to_msg()
-        self._last_reply = answer
+        answer = self.wire.answer(self.config.agent_id, obs, component, found, self.agent_ids)
         self.action_pub.publish(answer)
+        self._last_reply = answer
         if found:
             self.discoveries_pub.publish(
                 convert.discoveries_msg(self.config.agent_id, obs.episode, obs.step, found, self.agent_ids))

@@ -25,7 +25,7 @@ from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
-from adrl.errors import AdrlError  # noqa: E402
+from adrl.errors import AdrlError, ProtocolError  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
 from adrl.names import (  # noqa: E402
     ACTION_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, MAP_TOPIC, PATH_TOPIC, REGISTER_SERVICE, STATE_TOPIC,
@@ -33,7 +33,7 @@ from adrl.names import (  # noqa: E402
 from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
 from adrl.runtime.report import EpisodeTable  # noqa: E402
-from adrl.worlds.environment import EpisodeMetrics, Environment  # noqa: E402
+from adrl.worlds.environment import EpisodeMetrics, Environment, StateObservation  # noqa: E402
 from adrl.worlds.tasks import Task  # noqa: E402
 from adrl_ros import convert, qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
@@ -42,6 +42,7 @@ from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.run_log import RunLog  # noqa: E402
 from adrl_ros.startup import create_or_exit  # noqa: E402
 from adrl_ros.viz import occupancy_grid, path_markers  # noqa: E402
+from adrl_ros.wire import ANSWER_TYPE, Wire  # noqa: E402
 
 
 class EnvNode(Node):
@@ -56,10 +57,11 @@ class EnvNode(Node):
         self.protocol = EnvProtocol(env, self.config.agent_ids, self.config.episodes)
         self.table = EpisodeTable(self.config.output_dir)
         self.rejections = RejectionCounter(self)
+        self.wire = Wire()
         self.registered: dict[str, str] = {}
         self.started = False
         self.done = False
-        self._last_sent: Any = None
+        self._last_sent: bytes | None = None
         self._last_sent_at = 0.0
         self._path: list[tuple[int, int]] = []
         self.published: Counter[str] = Counter()
@@ -76,7 +78,7 @@ class EnvNode(Node):
         self.episode_pub = self.create_publisher(EpisodeSummary, EPISODE_TOPIC, qos.STEP)
         self.map_pub = self.create_publisher(OccupancyGrid, MAP_TOPIC, qos.LATCHED)
         self.path_pub = self.create_publisher(MarkerArray, PATH_TOPIC, qos.STEP)
-        self.create_subscription(ActionComponent, ACTION_TOPIC, self.action_callback, qos.STEP)
+        self.create_subscription(ActionComponent, ACTION_TOPIC, self.action_callback, qos.STEP, raw=True)
         self.create_service(Register, REGISTER_SERVICE, self.register_callback)
         self.create_timer(min(0.1, self.config.resend_period / 2), self.watchdog_callback)
         self._created = time.monotonic()
@@ -110,13 +112,18 @@ class EnvNode(Node):
             self.get_logger().info(f"agent {agent_id!r} ({request.learner}) registered")
         return response
 
-    def action_callback(self, msg: ActionComponent) -> None:
+    def action_callback(self, raw: bytes) -> None:
+        """One agent's answer; the next state goes out first, the bookkeeping after it."""
         before = self.protocol.observation
-        items = [(list(d.state), list(d.joint_action), d.component_length) for d in msg.discoveries]
         try:
-            result = self.protocol.offer(msg.agent_id, msg.episode, msg.step, list(msg.action), items)
+            msg = self.wire.decode(raw, ANSWER_TYPE)
+            items = [(d.state.tolist(), d.joint_action.tolist(), d.component_length) for d in msg.discoveries]
+            result = self.protocol.offer(msg.agent_id, msg.episode, msg.step, msg.action.tolist(), items)
         except RejectedInput as err:
             self.rejections.reject(err.reason, str(err))
+            return
+        except ProtocolError as err:
+            self.rejections.reject("malformed", f"ActionComponent: {err}")
             return
         finally:
             for dropped in self.protocol.dropped:
@@ -124,6 +131,8 @@ class EnvNode(Node):
             self.protocol.dropped.clear()
         if result is None:
             return
+        if result.observation is not None:
+            self._send_state(result.observation)
         if result.joint is not None and before is not None and result.observation is not None:
             self._publish_transition(before, result.joint, result.observation)
         if result.finished is not None:
@@ -132,7 +141,7 @@ class EnvNode(Node):
             self.done = True
             self.get_logger().info("all episodes done")
             return
-        self._publish_state(result.observation)
+        self._track_path(result.observation)
 
     def watchdog_callback(self) -> None:
         """Start once every agent is in; resend the last request when a reply is overdue."""
@@ -141,7 +150,9 @@ class EnvNode(Node):
         if not self.started:
             if len(self.registered) == len(self.config.agent_ids) and self._agents_subscribed():
                 self.started = True
-                self._publish_state(self.protocol.start())
+                obs = self.protocol.start()
+                self._send_state(obs)
+                self._track_path(obs)
             elif time.monotonic() - self._created > self.config.start_timeout:
                 missing = [a for a in self.config.agent_ids if a not in self.registered]
                 self.get_logger().error(
@@ -152,8 +163,7 @@ class EnvNode(Node):
             return
         if self._last_sent is not None and time.monotonic() - self._last_sent_at > self.config.resend_period:
             self.get_logger().warning(f"no reply in {self.config.resend_period} s, resending: {self.protocol.expected()}")
-            publisher, msg = self._last_sent
-            self._send(publisher, msg)
+            self._send(self._last_sent)
         self.rejections.publish_if_changed()
         if self.log is not None:
             self.log.flush_if_due()
@@ -165,11 +175,13 @@ class EnvNode(Node):
         listeners = n + self.config.extra_subscribers
         return self.state_pub.get_subscription_count() >= listeners and self.count_publishers(ACTION_TOPIC) >= n
 
-    def _publish_state(self, obs) -> None:  # type: ignore[no-untyped-def]
+    def _send_state(self, obs: StateObservation) -> None:
+        self._send(self.wire.state(obs, self.protocol.joint, self.config.agent_ids))
+
+    def _track_path(self, obs: StateObservation) -> None:
         if obs.step == 0:
             self._path = []
         self._path.append(obs.state)
-        self._send(self.state_pub, convert.state_msg(obs, self.protocol.joint, self.config.agent_ids))
 
     def _finish_episode(self, metrics: EpisodeMetrics) -> None:
         self.table.append(metrics)
@@ -181,10 +193,14 @@ class EnvNode(Node):
               f"decisions={metrics.decisions} sample_complexity={metrics.sample_complexity} "
               f"new_actions={metrics.new_actions} truncated={metrics.truncated}", flush=True)
 
-    def _send(self, publisher: Any, msg: Any) -> None:
-        self._last_sent = (publisher, self._stamped(msg))
+    def _send(self, raw: bytes) -> None:
+        """Publish StepState bytes (kept for a resend)."""
+        self._last_sent = raw
         self._last_sent_at = time.monotonic()
-        self._publish(publisher, msg)
+        self.state_pub.publish(raw)
+        self.published[STATE_TOPIC] += 1
+        if self.log is not None:
+            self.log.record_raw(STATE_TOPIC, raw)
 
     def _publish_transition(self, before: Any, joint: Any, after: Any) -> None:
         """The transition record: published only when someone listens, always recorded."""

@@ -1,11 +1,13 @@
-"""Message <-> core record conversions, with the checks untrusted input needs."""
+"""Message <-> core record conversions, with the checks untrusted input needs.
+
+The two per-step messages (StepState, ActionComponent) are coded in ``wire``.
+"""
 
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
-from adrl_interfaces.msg import ActionComponent, DiscoveredAction, Discoveries, EpisodeSummary, StepState, Transition
+from adrl_interfaces.msg import DiscoveredAction, Discoveries, EpisodeSummary, Transition
 
 from adrl.errors import ProtocolError
 from adrl.geometry import State
@@ -38,54 +40,12 @@ def discovery_msg(d: Discovery, agent_ids: Sequence[str]) -> DiscoveredAction:
                             joint_action=flat, component_length=length)
 
 
-def discovery_from_msg(msg: DiscoveredAction, agent_ids: Sequence[str], num_agents: int) -> Discovery:
-    agent = agent_ids.index(msg.agent_id) if msg.agent_id in agent_ids else -1
-    joint = unflatten(list(msg.joint_action), msg.component_length, num_agents)
-    return Discovery(agent, msg.episode, msg.step, to_state(list(msg.state)), joint)
-
-
-def state_msg(obs: StateObservation, previous: JointAction | None, agent_ids: Sequence[str]) -> StepState:
-    if not math.isfinite(obs.reward):
-        raise ProtocolError(f"reward {obs.reward} is not finite")
-    flat, length = flatten(previous) if previous else ([], 0)
-    return StepState(
-        episode=obs.episode, step=obs.step, state=list(obs.state), reward=float(obs.reward),
-        terminal=obs.terminal, truncated=obs.truncated, joint_action=flat, component_length=length,
-        discoveries=[discovery_msg(d, agent_ids) for d in obs.discoveries],
-    )
-
-
-def observation_from_msg(
-    msg: StepState, agent_ids: Sequence[str], num_agents: int
-) -> tuple[StateObservation, JointAction | None]:
-    """The observation and the previous joint action (None at step 0) of a StepState."""
-    if not math.isfinite(msg.reward):
-        raise ProtocolError(f"reward {msg.reward} is not finite")
-    previous = None
-    if msg.step > 0:
-        previous = unflatten(list(msg.joint_action), msg.component_length, num_agents)
-    elif len(msg.joint_action):
-        raise ProtocolError("step 0 carries no previous joint action")
-    obs = StateObservation(
-        msg.episode, msg.step, to_state(list(msg.state)), float(msg.reward), bool(msg.terminal),
-        bool(msg.truncated), tuple(discovery_from_msg(d, agent_ids, num_agents) for d in msg.discoveries),
-    )
-    return obs, previous
-
-
 def transition_msg(before: StateObservation, joint: JointAction, after: StateObservation,
                    distance: float) -> Transition:
     flat, length = flatten(joint)
     return Transition(episode=before.episode, step=before.step, state=list(before.state), joint_action=flat,
                       component_length=length, reward=float(after.reward), next_state=list(after.state),
                       terminal=after.terminal, distance=float(distance))
-
-
-def answer_msg(agent_id: str, obs: StateObservation, component: Sequence[int] | None,
-               found: Sequence[Discovery], agent_ids: Sequence[str]) -> ActionComponent:
-    return ActionComponent(agent_id=agent_id, episode=obs.episode, step=obs.step,
-                           action=list(component) if component is not None else [],
-                           discoveries=[discovery_msg(d, agent_ids) for d in found])
 
 
 def discoveries_msg(agent_id: str, episode: int, step: int, found: Sequence[Discovery],

@@ -42,8 +42,11 @@ class RunLog:
         node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._recorder_of(DIAGNOSTICS_TOPIC), qos.STEP)
 
     def record(self, topic: str, msg: Any) -> None:
+        self.record_raw(topic, serialize_message(msg))
+
+    def record_raw(self, topic: str, raw: bytes) -> None:
         now = time.time_ns()
-        self.recorder.write(topic, serialize_message(msg), now, now)
+        self.recorder.write(topic, raw, now, now)
 
     def _recorder_of(self, topic: str) -> Any:
         def message_callback(msg: Any) -> None:

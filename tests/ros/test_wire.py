@@ -1,0 +1,92 @@
+"""The hot-path codec speaks exactly rclpy's CDR, and refuses bytes that are not a message."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from rclpy.serialization import deserialize_message, serialize_message
+
+from adrl.errors import ProtocolError
+from adrl.worlds.environment import Discovery, StateObservation
+from adrl_interfaces.msg import ActionComponent, DiscoveredAction, StepState
+from adrl_ros.wire import ANSWER_TYPE, STATE_TYPE, Wire
+
+pytestmark = pytest.mark.ros
+AGENTS = ("x", "y")
+WIRE = Wire()
+
+coordinate = st.integers(0, 40)
+component = st.tuples(st.integers(-3, 3))
+joint = st.tuples(component, component)
+discovery = st.builds(Discovery, st.integers(0, 1), st.integers(0, 10**6), st.integers(0, 1000),
+                      st.tuples(coordinate, coordinate), joint)
+observation = st.builds(
+    StateObservation, st.integers(0, 10**6), st.integers(1, 1000), st.tuples(coordinate, coordinate),
+    st.floats(-1e6, 1e6), st.booleans(), st.booleans(), st.lists(discovery, max_size=3).map(tuple),
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(observation, joint)
+def test_state_bytes_are_the_stepstate_rclpy_reads_and_back(obs: StateObservation, previous):
+    raw = WIRE.state(obs, previous, AGENTS)
+    msg = deserialize_message(raw, StepState)
+    assert (msg.episode, msg.step, tuple(msg.state), msg.reward, msg.terminal, msg.truncated) == (
+        obs.episode, obs.step, obs.state, obs.reward, obs.terminal, obs.truncated)
+    assert (list(msg.joint_action), msg.component_length) == ([v for c in previous for v in c], 1)
+    assert [(d.agent_id, tuple(d.state)) for d in msg.discoveries] == [(AGENTS[d.agent], d.state) for d in
+                                                                      obs.discoveries]
+    assert msg.header.stamp.sec > 0
+    # what rclpy itself serialises decodes to the same observation
+    assert WIRE.observation(serialize_message(msg), AGENTS, 2) == (obs, previous)
+
+
+@settings(max_examples=60, deadline=None)
+@given(observation, st.one_of(st.none(), component), st.lists(discovery, max_size=3))
+def test_answer_bytes_are_the_actioncomponent_rclpy_reads_and_back(obs, action, found):
+    raw = WIRE.answer("y", obs, action, found, AGENTS)
+    msg = deserialize_message(raw, ActionComponent)
+    assert (msg.agent_id, msg.episode, msg.step, tuple(msg.action)) == ("y", obs.episode, obs.step, action or ())
+    assert [(d.agent_id, d.episode, d.step, tuple(d.state), list(d.joint_action)) for d in msg.discoveries] == [
+        (AGENTS[d.agent], d.episode, d.step, d.state, [v for c in d.joint for v in c]) for d in found]
+    decoded = WIRE.decode(serialize_message(msg), ANSWER_TYPE)
+    assert (decoded.agent_id, decoded.action.tolist()) == ("y", list(action or ()))
+
+
+def test_step_zero_has_no_previous_joint_action():
+    obs = StateObservation(4, 0, (1, 2), 0.0, False, False, ())
+    assert WIRE.observation(WIRE.state(obs, None, AGENTS), AGENTS, 2) == (obs, None)
+
+
+def _state_bytes() -> bytes:
+    return serialize_message(StepState(episode=1, step=3, state=[1, 2], joint_action=[1, -1], component_length=1,
+                                       discoveries=[DiscoveredAction(agent_id="x", state=[1, 1],
+                                                                     joint_action=[1, 1], component_length=1)]))
+
+
+@pytest.mark.parametrize("raw, why", [
+    (b"", "empty"),
+    (b"\x00\x01\x00\x00", "header only"),
+    (_state_bytes()[:-9], "truncated"),
+    (_state_bytes() + b"\x00" * 16, "trailing bytes"),
+    (b"\x00\x07\x00\x00" + _state_bytes()[4:], "unknown encapsulation"),
+    (_state_bytes()[:28] + (10**9).to_bytes(4, "little") + _state_bytes()[32:], "forged sequence length"),
+])
+def test_bytes_that_are_not_a_stepstate_are_refused_by_name(raw: bytes, why: str):
+    with pytest.raises(ProtocolError, match=rf"{len(raw)} bytes that are not a valid {STATE_TYPE}"):
+        WIRE.observation(raw, AGENTS, 2)
+
+
+@pytest.mark.parametrize("field, value, expected", [
+    ("reward", math.nan, "reward nan is not finite"),
+    ("state", [1, 2, 3], "a state has 2 coordinates"),
+    ("component_length", 2, "does not hold 2 components"),
+])
+def test_well_formed_but_wrong_stepstates_are_refused(field: str, value, expected: str):
+    msg = deserialize_message(_state_bytes(), StepState)
+    setattr(msg, field, value)
+    with pytest.raises(ProtocolError, match=expected):
+        WIRE.observation(serialize_message(msg), AGENTS, 2)
