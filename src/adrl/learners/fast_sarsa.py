@@ -22,8 +22,15 @@ from .config import LearnerConfig
 
 try:
     import numba
+
+    # module-level kernels: numba's on-disk cache keys closures per process, so kernels made
+    # inside a function were compiled anew (~7 s) in every worker and grew the cache each time
+    _njit = numba.njit(cache=True, nogil=True)
 except ImportError:  # pragma: no cover - numba is pinned in the lock file
     numba = None
+
+    def _njit(function: Any) -> Any:
+        return function
 
 CAPACITY = 512
 """Most actions one state may hold; a run that needs more stops with an error."""
@@ -34,229 +41,227 @@ def available() -> bool:
     return numba is not None
 
 
-def _kernels() -> Any:
-    njit = numba.njit(cache=True, nogil=True)
-
-    @njit
-    def blocked_point(obst, width, height, xs, ys, scale):
-        # tiles whose closure holds the point (xs/scale, ys/scale); blocked when all are obstacles
-        if xs % scale == 0:
-            c0, c1 = xs // scale - 1, xs // scale
-        else:
-            c0 = c1 = xs // scale
-        if ys % scale == 0:
-            r0, r1 = ys // scale - 1, ys // scale
-        else:
-            r0 = r1 = ys // scale
-        for c in (c0, c1):
-            for r in (r0, r1):
-                if 0 <= c < width and 0 <= r < height and not obst[r, c]:
-                    return False
-        return True
-
-    @njit
-    def feasible(obst, width, height, x0, y0, x1, y1):
-        if not (0 <= x1 <= width and 0 <= y1 <= height and 0 <= x0 <= width and 0 <= y0 <= height):
-            return False
-        dx, dy = x1 - x0, y1 - y0
-        scale = 2 * max(1, abs(dx)) * max(1, abs(dy))
-        # every breakpoint t = i/|dx| or j/|dy| and every midpoint between them is k/scale for some k
-        for k in range(scale + 1):
-            if blocked_point(obst, width, height, x0 * scale + dx * k, y0 * scale + dy * k, scale):
+@_njit
+def blocked_point(obst, width, height, xs, ys, scale):
+    # tiles whose closure holds the point (xs/scale, ys/scale); blocked when all are obstacles
+    if xs % scale == 0:
+        c0, c1 = xs // scale - 1, xs // scale
+    else:
+        c0 = c1 = xs // scale
+    if ys % scale == 0:
+        r0, r1 = ys // scale - 1, ys // scale
+    else:
+        r0 = r1 = ys // scale
+    for c in (c0, c1):
+        for r in (r0, r1):
+            if 0 <= c < width and 0 <= r < height and not obst[r, c]:
                 return False
-        return True
+    return True
 
-    @njit
-    def cost(obst, width, height, cache, a, b, stride):
-        x0, y0 = a // stride, a % stride
-        x1, y1 = b // stride, b % stride
-        key = min(a, b) * 2147483648 + max(a, b)
-        if key in cache:
-            return cache[key]
-        value = math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2) if feasible(obst, width, height, x0, y0, x1, y1) \
-            else math.inf
-        cache[key] = value
-        return value
 
-    @njit
-    def phi(x, y, gx, gy):
-        d = math.sqrt((gx - x) ** 2 + (gy - y) ** 2)
-        return math.inf if d == 0 else 1.0 / d
+@_njit
+def feasible(obst, width, height, x0, y0, x1, y1):
+    if not (0 <= x1 <= width and 0 <= y1 <= height and 0 <= x0 <= width and 0 <= y0 <= height):
+        return False
+    dx, dy = x1 - x0, y1 - y0
+    scale = 2 * max(1, abs(dx)) * max(1, abs(dy))
+    # every breakpoint t = i/|dx| or j/|dy| and every midpoint between them is k/scale for some k
+    for k in range(scale + 1):
+        if blocked_point(obst, width, height, x0 * scale + dx * k, y0 * scale + dy * k, scale):
+            return False
+    return True
 
-    @njit
-    def uniform(gen, block, pos):
-        if pos[0] == block.shape[0]:
-            block[:] = gen.random(block.shape[0])
-            pos[0] = 0
-        value = block[pos[0]]
-        pos[0] += 1
-        return value
 
-    @njit
-    def index(gen, block, pos, n):
-        return min(int(uniform(gen, block, pos) * n), n - 1)
+@_njit
+def cost(obst, width, height, cache, a, b, stride):
+    x0, y0 = a // stride, a % stride
+    x1, y1 = b // stride, b % stride
+    key = min(a, b) * 2147483648 + max(a, b)
+    if key in cache:
+        return cache[key]
+    value = math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2) if feasible(obst, width, height, x0, y0, x1, y1) \
+        else math.inf
+    cache[key] = value
+    return value
 
-    @njit
-    def run(obst, width, height, start, goal, atomic, alpha, gamma, epsilon, mode, delta, q_backup,
-            final_window, max_decisions, episodes, gen, block, pos, n_act, disp, q, seen, cache, out):
-        stride = height + 1
-        gx, gy = goal // stride, goal % stride
-        new_total = 0
-        total_steps = 0
-        states = np.empty(max_decisions + 2, np.int64)
-        acts = np.empty(max_decisions + 2, np.int64)
-        rewards = np.empty(max_decisions + 2, np.float64)
-        for episode in range(episodes):
-            s = start
-            n_states = 0
-            path = 0.0
-            decisions = 0
-            complexity = 0
-            ret = 0.0
-            truncated = False
-            last_reward = 0.0
-            while True:
-                # --- the agent observes s (first visit: A0 and Q0) ---
-                if not seen[s] and s != goal:
-                    seen[s] = True
-                    n_act[s] = atomic.shape[0]
-                    sx, sy = s // stride, s % stride
-                    for k in range(atomic.shape[0]):
-                        disp[s, k, 0], disp[s, k, 1] = atomic[k, 0], atomic[k, 1]
-                        if q_backup:
-                            tx, ty = sx + atomic[k, 0], sy + atomic[k, 1]
-                            t = tx * stride + ty
-                            inside = 0 <= tx <= width and 0 <= ty <= height
-                            outcome = t if inside and cost(obst, width, height, cache, s, t, stride) < math.inf else s
-                            if outcome == goal:
-                                q[s, k] = 1.0
-                            else:
-                                q[s, k] = gamma ** math.sqrt(atomic[k, 0] ** 2 + atomic[k, 1] ** 2) * phi(
-                                    outcome // stride, outcome % stride, gx, gy)
-                        else:
-                            q[s, k] = phi(sx, sy, gx, gy)
-                states[n_states] = s
-                if n_states > 0:
-                    rewards[n_states - 1] = last_reward
-                n_states += 1
-                ended = s == goal or truncated
-                if ended:
-                    if s == goal and n_states >= 2:
-                        ps, pa = states[n_states - 2], acts[n_states - 2]
-                        q[ps, pa] += alpha * (rewards[n_states - 2] - q[ps, pa])
-                        new_total += window(obst, width, height, cache, stride, states, acts, rewards, n_states - 2,
-                                            n_states - 2, mode, delta, gamma, gx, gy, n_act, disp, q, goal,
-                                            q_backup, atomic)
-                        if final_window:
-                            new_total += window(obst, width, height, cache, stride, states, acts, rewards,
-                                                n_states - 1, n_states - 2, mode, delta, gamma, gx, gy, n_act, disp,
-                                                q, goal, q_backup, atomic)
-                    break
-                # --- act: epsilon-greedy, random ties ---
-                n = n_act[s]
-                if uniform(gen, block, pos) < epsilon:
-                    a = index(gen, block, pos, n)
-                else:
-                    best = q[s, 0]
-                    for k in range(1, n):
-                        if q[s, k] > best:
-                            best = q[s, k]
-                    ties = 0
-                    for k in range(n):
-                        if q[s, k] == best:
-                            ties += 1
-                    pick = 0 if ties == 1 else index(gen, block, pos, ties)
-                    a = -1
-                    for k in range(n):
-                        if q[s, k] == best:
-                            if pick == 0:
-                                a = k
-                                break
-                            pick -= 1
-                acts[n_states - 1] = a
-                decisions += 1
-                complexity += n_act[s]
-                # --- learn: back up the previous step with Q(s, a), then the window test ---
-                if n_states >= 2:
-                    ps, pa = states[n_states - 2], acts[n_states - 2]
-                    ddx, ddy = disp[ps, pa, 0], disp[ps, pa, 1]
-                    target = rewards[n_states - 2] + gamma ** math.sqrt(ddx * ddx + ddy * ddy) * q[s, a]
-                    q[ps, pa] += alpha * (target - q[ps, pa])
-                    new_total += window(obst, width, height, cache, stride, states, acts, rewards, n_states - 2,
-                                        n_states - 1, mode, delta, gamma, gx, gy, n_act, disp, q, goal, q_backup,
-                                        atomic)
-                # --- the environment steps ---
-                dx, dy = disp[s, a, 0], disp[s, a, 1]
+
+@_njit
+def phi(x, y, gx, gy):
+    d = math.sqrt((gx - x) ** 2 + (gy - y) ** 2)
+    return math.inf if d == 0 else 1.0 / d
+
+
+@_njit
+def uniform(gen, block, pos):
+    if pos[0] == block.shape[0]:
+        block[:] = gen.random(block.shape[0])
+        pos[0] = 0
+    value = block[pos[0]]
+    pos[0] += 1
+    return value
+
+
+@_njit
+def index(gen, block, pos, n):
+    return min(int(uniform(gen, block, pos) * n), n - 1)
+
+
+@_njit
+def run(obst, width, height, start, goal, atomic, alpha, gamma, epsilon, mode, delta, q_backup,
+        final_window, max_decisions, episodes, gen, block, pos, n_act, disp, q, seen, cache, out):
+    stride = height + 1
+    gx, gy = goal // stride, goal % stride
+    new_total = 0
+    total_steps = 0
+    states = np.empty(max_decisions + 2, np.int64)
+    acts = np.empty(max_decisions + 2, np.int64)
+    rewards = np.empty(max_decisions + 2, np.float64)
+    for episode in range(episodes):
+        s = start
+        n_states = 0
+        path = 0.0
+        decisions = 0
+        complexity = 0
+        ret = 0.0
+        truncated = False
+        last_reward = 0.0
+        while True:
+            # --- the agent observes s (first visit: A0 and Q0) ---
+            if not seen[s] and s != goal:
+                seen[s] = True
+                n_act[s] = atomic.shape[0]
                 sx, sy = s // stride, s % stride
-                t = (sx + dx) * stride + (sy + dy)
-                reward = 0.0
-                if (dx != 0 or dy != 0) and 0 <= sx + dx <= width and 0 <= sy + dy <= height and \
-                        cost(obst, width, height, cache, s, t, stride) < math.inf:
-                    path += math.sqrt(dx * dx + dy * dy)
-                    s = t
-                    if t == goal:
-                        reward = 1.0
-                ret += reward
-                last_reward = reward
-                total_steps += 1
-                truncated = s != goal and decisions >= max_decisions
-            out[episode, 0] = episode
-            out[episode, 1] = path
-            out[episode, 2] = decisions
-            out[episode, 3] = complexity
-            out[episode, 4] = new_total
-            out[episode, 5] = ret
-            out[episode, 6] = total_steps
-            out[episode, 7] = 1.0 if s != goal else 0.0
+                for k in range(atomic.shape[0]):
+                    disp[s, k, 0], disp[s, k, 1] = atomic[k, 0], atomic[k, 1]
+                    if q_backup:
+                        tx, ty = sx + atomic[k, 0], sy + atomic[k, 1]
+                        t = tx * stride + ty
+                        inside = 0 <= tx <= width and 0 <= ty <= height
+                        outcome = t if inside and cost(obst, width, height, cache, s, t, stride) < math.inf else s
+                        if outcome == goal:
+                            q[s, k] = 1.0
+                        else:
+                            q[s, k] = gamma ** math.sqrt(atomic[k, 0] ** 2 + atomic[k, 1] ** 2) * phi(
+                                outcome // stride, outcome % stride, gx, gy)
+                    else:
+                        q[s, k] = phi(sx, sy, gx, gy)
+            states[n_states] = s
+            if n_states > 0:
+                rewards[n_states - 1] = last_reward
+            n_states += 1
+            ended = s == goal or truncated
+            if ended:
+                if s == goal and n_states >= 2:
+                    ps, pa = states[n_states - 2], acts[n_states - 2]
+                    q[ps, pa] += alpha * (rewards[n_states - 2] - q[ps, pa])
+                    new_total += window(obst, width, height, cache, stride, states, acts, rewards, n_states - 2,
+                                        n_states - 2, mode, delta, gamma, gx, gy, n_act, disp, q, goal,
+                                        q_backup, atomic)
+                    if final_window:
+                        new_total += window(obst, width, height, cache, stride, states, acts, rewards,
+                                            n_states - 1, n_states - 2, mode, delta, gamma, gx, gy, n_act, disp,
+                                            q, goal, q_backup, atomic)
+                break
+            # --- act: epsilon-greedy, random ties ---
+            n = n_act[s]
+            if uniform(gen, block, pos) < epsilon:
+                a = index(gen, block, pos, n)
+            else:
+                best = q[s, 0]
+                for k in range(1, n):
+                    if q[s, k] > best:
+                        best = q[s, k]
+                ties = 0
+                for k in range(n):
+                    if q[s, k] == best:
+                        ties += 1
+                pick = 0 if ties == 1 else index(gen, block, pos, ties)
+                a = -1
+                for k in range(n):
+                    if q[s, k] == best:
+                        if pick == 0:
+                            a = k
+                            break
+                        pick -= 1
+            acts[n_states - 1] = a
+            decisions += 1
+            complexity += n_act[s]
+            # --- learn: back up the previous step with Q(s, a), then the window test ---
+            if n_states >= 2:
+                ps, pa = states[n_states - 2], acts[n_states - 2]
+                ddx, ddy = disp[ps, pa, 0], disp[ps, pa, 1]
+                target = rewards[n_states - 2] + gamma ** math.sqrt(ddx * ddx + ddy * ddy) * q[s, a]
+                q[ps, pa] += alpha * (target - q[ps, pa])
+                new_total += window(obst, width, height, cache, stride, states, acts, rewards, n_states - 2,
+                                    n_states - 1, mode, delta, gamma, gx, gy, n_act, disp, q, goal, q_backup,
+                                    atomic)
+            # --- the environment steps ---
+            dx, dy = disp[s, a, 0], disp[s, a, 1]
+            sx, sy = s // stride, s % stride
+            t = (sx + dx) * stride + (sy + dy)
+            reward = 0.0
+            if (dx != 0 or dy != 0) and 0 <= sx + dx <= width and 0 <= sy + dy <= height and \
+                    cost(obst, width, height, cache, s, t, stride) < math.inf:
+                path += math.sqrt(dx * dx + dy * dy)
+                s = t
+                if t == goal:
+                    reward = 1.0
+            ret += reward
+            last_reward = reward
+            total_steps += 1
+            truncated = s != goal and decisions >= max_decisions
+        out[episode, 0] = episode
+        out[episode, 1] = path
+        out[episode, 2] = decisions
+        out[episode, 3] = complexity
+        out[episode, 4] = new_total
+        out[episode, 5] = ret
+        out[episode, 6] = total_steps
+        out[episode, 7] = 1.0 if s != goal else 0.0
+    return 0
+
+
+@_njit
+def window(obst, width, height, cache, stride, states, acts, rewards, end, q3_index, mode, delta, gamma,
+           gx, gy, n_act, disp, q, goal, q_backup, atomic):
+    # Algorithm 1 lines 16-18 on (s1, s2, s3) = states[end-2 .. end]; Q(s3, a3) = q[s3, acts[end]]
+    # when end <= q3_index (a3 was chosen), else 0 (s3 is the goal)
+    if mode == 0 or end < 2:
         return 0
-
-    @njit
-    def window(obst, width, height, cache, stride, states, acts, rewards, end, q3_index, mode, delta, gamma,
-               gx, gy, n_act, disp, q, goal, q_backup, atomic):
-        # Algorithm 1 lines 16-18 on (s1, s2, s3) = states[end-2 .. end]; Q(s3, a3) = q[s3, acts[end]]
-        # when end <= q3_index (a3 was chosen), else 0 (s3 is the goal)
-        if mode == 0 or end < 2:
+    s1, s2, s3 = states[end - 2], states[end - 1], states[end]
+    if s3 == s1:
+        return 0
+    c13 = cost(obst, width, height, cache, s1, s3, stride)
+    if c13 == math.inf:
+        return 0
+    dx, dy = s3 // stride - s1 // stride, s3 % stride - s1 % stride
+    for k in range(n_act[s1]):
+        if disp[s1, k, 0] == dx and disp[s1, k, 1] == dy:
             return 0
-        s1, s2, s3 = states[end - 2], states[end - 1], states[end]
-        if s3 == s1:
+    if mode == 2:
+        p3 = phi(s3 // stride, s3 % stride, gx, gy)
+        p2 = phi(s2 // stride, s2 % stride, gx, gy)
+        lhs = math.inf if p3 == math.inf else gamma ** c13 * p3
+        rhs = math.inf if p2 == math.inf else (1.0 + delta) * gamma ** cost(
+            obst, width, height, cache, s1, s2, stride) * p2
+        if not lhs > rhs:
             return 0
-        c13 = cost(obst, width, height, cache, s1, s3, stride)
-        if c13 == math.inf:
-            return 0
-        dx, dy = s3 // stride - s1 // stride, s3 % stride - s1 % stride
-        for k in range(n_act[s1]):
-            if disp[s1, k, 0] == dx and disp[s1, k, 1] == dy:
-                return 0
-        if mode == 2:
-            p3 = phi(s3 // stride, s3 % stride, gx, gy)
-            p2 = phi(s2 // stride, s2 % stride, gx, gy)
-            lhs = math.inf if p3 == math.inf else gamma ** c13 * p3
-            rhs = math.inf if p2 == math.inf else (1.0 + delta) * gamma ** cost(
-                obst, width, height, cache, s1, s2, stride) * p2
-            if not lhs > rhs:
-                return 0
-        q3 = 0.0 if (s3 == goal or end > q3_index) else q[s3, acts[end]]
-        k = n_act[s1]
-        if k == disp.shape[1]:
-            raise ValueError("a state ran out of action capacity")
-        disp[s1, k, 0], disp[s1, k, 1] = dx, dy
-        q[s1, k] = rewards[end - 2] + rewards[end - 1] + gamma ** c13 * q3
-        n_act[s1] = k + 1
-        return 1
-
-    return run
+    q3 = 0.0 if (s3 == goal or end > q3_index) else q[s3, acts[end]]
+    k = n_act[s1]
+    if k == disp.shape[1]:
+        raise ValueError("a state ran out of action capacity")
+    disp[s1, k, 0], disp[s1, k, 1] = dx, dy
+    q[s1, k] = rewards[end - 2] + rewards[end - 1] + gamma ** c13 * q3
+    n_act[s1] = k + 1
+    return 1
 
 
-_RUN = None
 
 
 def run_navigation(
     tile_map: TileMap, config: LearnerConfig, max_decisions: int, episodes: int, seed: np.random.SeedSequence
 ) -> tuple[list[tuple[Any, ...]], list[State]]:
     """Per-episode metric rows (METRIC_FIELDS order) and the final greedy path."""
-    global _RUN
-    if _RUN is None:
-        _RUN = _kernels()
     width, height = tile_map.width, tile_map.height
     stride = height + 1
     obst = np.array([[ch == "#" for ch in row] for row in tile_map.rows], dtype=np.bool_)
@@ -272,7 +277,7 @@ def run_navigation(
     pos = np.array([BLOCK], np.int64)
     start = tile_map.start[0] * stride + tile_map.start[1]
     goal = tile_map.goal[0] * stride + tile_map.goal[1]
-    _RUN(obst, width, height, start, goal, np.array(ATOMIC_MOVES, np.int64), config.alpha, config.gamma,
+    run(obst, width, height, start, goal, np.array(ATOMIC_MOVES, np.int64), config.alpha, config.gamma,
          config.epsilon, DISCOVERY_MODES[config.discovery], config.delta, config.q_init == "backup",
          config.test_final_window, max_decisions, episodes, gen, block, pos, n_act, disp, q, seen, cache, out)
     rows = [(int(r[0]), float(r[1]), int(r[2]), int(r[3]), int(r[4]), float(r[5]), int(r[6]), bool(r[7]))

@@ -89,7 +89,9 @@ def main(args: list[str] | None = None) -> None:
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda s, f: stopping.append(s))
     node = create_or_exit("adrl_recorder", RecorderNode)
-    executor = SingleThreadedExecutor()  # the EventsExecutor does not take raw subscriptions
+    # a wait-set executor: the drain below counts spin_once calls that took nothing, and a
+    # niced recorder gains nothing from a faster dispatch
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         while not stopping and rclpy.ok():
