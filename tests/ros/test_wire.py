@@ -1,4 +1,4 @@
-"""The hot-path codec speaks exactly rclpy's CDR, and refuses bytes that are not a message."""
+"""The per-step codec speaks exactly rclpy's CDR, and refuses bytes that are not a message."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from adrl.errors import ProtocolError
 from adrl.worlds.environment import Discovery, StateObservation
-from adrl_interfaces.msg import ActionComponent, DiscoveredAction, StepState
+from adrl_interfaces.msg import ActionComponent, DiscoveredAction, StepState, Transition
 from adrl_ros.wire import ANSWER_TYPE, STATE_TYPE, Wire
 
 pytestmark = pytest.mark.ros
@@ -54,6 +54,16 @@ def test_answer_bytes_are_the_actioncomponent_rclpy_reads_and_back(obs, action, 
         (AGENTS[d.agent], d.episode, d.step, d.state, [v for c in d.joint for v in c]) for d in found]
     decoded = WIRE.decode(serialize_message(msg), ANSWER_TYPE)
     assert (decoded.agent_id, decoded.action.tolist()) == ("y", list(action or ()))
+
+
+@settings(max_examples=30, deadline=None)
+@given(observation, joint, observation, st.floats(0, 100))
+def test_transition_bytes_are_the_transition_rclpy_reads(before, executed, after, distance):
+    msg = deserialize_message(WIRE.transition(before, executed, after, distance), Transition)
+    assert (msg.episode, msg.step, tuple(msg.state), list(msg.joint_action), msg.component_length) == (
+        before.episode, before.step, before.state, [v for c in executed for v in c], 1)
+    assert (msg.reward, tuple(msg.next_state), msg.terminal, msg.distance) == (
+        after.reward, after.state, after.terminal, distance)
 
 
 def test_step_zero_has_no_previous_joint_action():

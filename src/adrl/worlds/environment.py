@@ -75,7 +75,8 @@ class Environment:
     tile_map: TileMap
     task: Task
     max_decisions: int
-    oracle: CostOracle = field(default=None)  # type: ignore[assignment]
+    oracle: CostOracle = field(init=False)
+    """c(s, s') of this world: whether a joint action or a reported discovery is feasible."""
     sets: ActionSets = field(init=False)
     episode: int = field(init=False, default=-1)
     state: State = field(init=False)
@@ -86,8 +87,7 @@ class Environment:
     _pending: list[Discovery] = field(init=False, default_factory=list)
 
     def __post_init__(self) -> None:
-        if self.oracle is None:
-            self.oracle = CostOracle(self.tile_map)
+        self.oracle = CostOracle(self.tile_map)
         self.sets = ActionSets(self.task)
         self.state = self.tile_map.start
 

@@ -34,7 +34,7 @@ from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput  # noqa:
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
 from adrl.runtime.report import EpisodeTable  # noqa: E402
 from adrl.worlds.environment import EpisodeMetrics, Environment, StateObservation  # noqa: E402
-from adrl.worlds.tasks import Task  # noqa: E402
+from adrl.worlds.tasks import JointAction, Task  # noqa: E402
 from adrl_ros import convert, qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import make_executor  # noqa: E402
@@ -202,17 +202,17 @@ class EnvNode(Node):
         if self.log is not None:
             self.log.record_raw(STATE_TOPIC, raw)
 
-    def _publish_transition(self, before: Any, joint: Any, after: Any) -> None:
+    def _publish_transition(self, before: StateObservation, joint: JointAction, after: StateObservation) -> None:
         """The transition record: published only when someone listens, always recorded."""
         listened = self.joint_pub.get_subscription_count() > 0
         if not listened and self.log is None:
             return
-        msg = self._stamped(convert.transition_msg(before, joint, after, self.protocol.env.last_distance))
+        raw = self.wire.transition(before, joint, after, self.protocol.env.last_distance)
         if listened:
-            self._publish(self.joint_pub, msg)
-        elif self.log is not None:
-            self.published[JOINT_ACTION_TOPIC] += 1
-            self.log.record(JOINT_ACTION_TOPIC, msg)
+            self.joint_pub.publish(raw)
+        self.published[JOINT_ACTION_TOPIC] += 1
+        if self.log is not None:
+            self.log.record_raw(JOINT_ACTION_TOPIC, raw)
 
     def _publish(self, publisher: Any, msg: Any) -> None:
         publisher.publish(msg)

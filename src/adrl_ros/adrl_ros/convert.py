@@ -1,17 +1,17 @@
 """Message <-> core record conversions, with the checks untrusted input needs.
 
-The two per-step messages (StepState, ActionComponent) are coded in ``wire``.
+The per-step messages (StepState, ActionComponent, Transition) are coded in ``wire``.
 """
 
 from __future__ import annotations
 
 from typing import Sequence
 
-from adrl_interfaces.msg import DiscoveredAction, Discoveries, EpisodeSummary, Transition
+from adrl_interfaces.msg import DiscoveredAction, Discoveries, EpisodeSummary
 
 from adrl.errors import ProtocolError
 from adrl.geometry import State
-from adrl.worlds.environment import Discovery, EpisodeMetrics, StateObservation
+from adrl.worlds.environment import Discovery, EpisodeMetrics
 from adrl.worlds.tasks import JointAction
 
 
@@ -38,14 +38,6 @@ def discovery_msg(d: Discovery, agent_ids: Sequence[str]) -> DiscoveredAction:
     agent = agent_ids[d.agent] if 0 <= d.agent < len(agent_ids) else ""
     return DiscoveredAction(agent_id=agent, episode=d.episode, step=d.step, state=list(d.state),
                             joint_action=flat, component_length=length)
-
-
-def transition_msg(before: StateObservation, joint: JointAction, after: StateObservation,
-                   distance: float) -> Transition:
-    flat, length = flatten(joint)
-    return Transition(episode=before.episode, step=before.step, state=list(before.state), joint_action=flat,
-                      component_length=length, reward=float(after.reward), next_state=list(after.state),
-                      terminal=after.terminal, distance=float(distance))
 
 
 def discoveries_msg(agent_id: str, episode: int, step: int, found: Sequence[Discovery],

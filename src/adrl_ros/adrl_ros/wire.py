@@ -1,11 +1,12 @@
-"""The two per-step messages as raw CDR bytes, coded by rosbags instead of rclpy's message classes.
+"""The per-step messages as raw CDR bytes, coded by rosbags instead of rclpy's message classes.
 
 rclpy builds a received message out of Python objects through the generated
 classes' property setters: ~20 us for one StepState here, more than the learner's
 own work for that step. rosbags compiles a codec per type (~5 us each way), so the
 environment and agent nodes subscribe raw to the lockstep topics and code
-StepState and ActionComponent with it (benchmarks/bench_distributed.py). The bytes
-on the wire are the same CDR as rclpy's; other topics keep rclpy's classes.
+StepState and ActionComponent with it, and the environment its per-step Transition
+record (benchmarks/bench_distributed.py). The bytes on the wire are the same CDR as
+rclpy's; the per-episode and rarer messages keep rclpy's classes.
 
 Decoding is where untrusted bytes meet the node: anything rosbags cannot decode
 (truncated, a forged length field) becomes a ProtocolError naming the type.
@@ -28,7 +29,8 @@ from .convert import flatten, to_state, unflatten
 
 STATE_TYPE = "adrl_interfaces/msg/StepState"
 ANSWER_TYPE = "adrl_interfaces/msg/ActionComponent"
-_ADRL_TYPES = ("DiscoveredAction", "StepState", "ActionComponent")
+TRANSITION_TYPE = "adrl_interfaces/msg/Transition"
+_ADRL_TYPES = ("DiscoveredAction", "StepState", "ActionComponent", "Transition")
 
 
 def _int32(values: Sequence[int]) -> np.ndarray:
@@ -46,6 +48,7 @@ class Wire:
         self.store.register(types)
         self._state = self.store.types[STATE_TYPE]
         self._answer = self.store.types[ANSWER_TYPE]
+        self._transition = self.store.types[TRANSITION_TYPE]
         self._discovery = self.store.types["adrl_interfaces/msg/DiscoveredAction"]
         self._header = self.store.types["std_msgs/msg/Header"]
         self._time = self.store.types["builtin_interfaces/msg/Time"]
@@ -71,6 +74,16 @@ class Wire:
             discoveries=[self._discovery_msg(d, agent_ids) for d in found],
         )
         return bytes(self.store.serialize_cdr(msg, ANSWER_TYPE))
+
+    def transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
+                   distance: float) -> bytes:
+        flat, length = flatten(joint)
+        msg = self._transition(
+            header=self._stamp(), episode=before.episode, step=before.step, state=_int32(before.state),
+            joint_action=_int32(flat), component_length=length, reward=float(after.reward),
+            next_state=_int32(after.state), terminal=after.terminal, distance=float(distance),
+        )
+        return bytes(self.store.serialize_cdr(msg, TRANSITION_TYPE))
 
     # --- decoding --------------------------------------------------------------------
 
