@@ -2,8 +2,8 @@
 """Distributed speed, measured in one run on this machine:
 
 1. the raw rclpy pub/sub round-trip rate between two processes (the bound);
-2. the lockstep's transport ceiling: the same messages, QoS and executor as the nodes, with
-   two agents that answer at once (no world, no learning);
+2. the lockstep's transport ceiling: the same message types, QoS and executor as the nodes,
+   with two agents that answer at once (no world, no learning);
 3. distributed two-agent box pushing: joint steps per second, without and with recording;
 4. cost-oracle service round trips with several executor set-ups (why Jazzy services are slow).
 
@@ -11,7 +11,8 @@ The bound, the ceiling and the runs are measured in turn, repeat after repeat, a
 run is compared with the bound measured just before it: this machine's speed drifts by
 +-30% over minutes, and adjacent measurements drift together.
 
-Usage: .venv/bin/python benchmarks/bench_distributed.py [--steps N] [--calls N]
+Usage: .venv/bin/python benchmarks/bench_distributed.py [--episodes N] [--rounds N] [--repeats N]
+       [--calls N] [--only pubsub|distributed|services]
 """
 
 from __future__ import annotations
@@ -278,7 +279,7 @@ def main() -> None:
         ceiling_ratio = statistics.median(c / b for c, b in zip(ceilings, bounds))
         print(f"raw rclpy pub/sub round trips (2 processes, Int64, reliable): {bound:,.0f}/s "
               f"({1000 / bound:.3f} ms each; median of {args.repeats})")
-        print(f"lockstep transport ceiling (same messages, QoS, executor; 2 agents answering at once): "
+        print(f"lockstep transport ceiling (same message types, QoS, executor; 2 agents answering at once): "
               f"{statistics.median(ceilings):,.0f} steps/s = {100 * ceiling_ratio:.0f}% of the round-trip rate")
         print(f"distributed box pushing, 2 JAL-AD agents (4 processes): {plain:,.0f} joint steps/s "
               f"(median of {args.repeats} runs of {steps} steps) = {100 * ratio:.0f}% of the round-trip rate "
