@@ -38,7 +38,7 @@ def _int32(values: Sequence[int]) -> np.ndarray:
 
 
 class Wire:
-    """Encoder and decoder of StepState and ActionComponent CDR bytes."""
+    """Encoder and decoder of the per-step CDR bytes; header stamps are wall-clock time."""
 
     def __init__(self) -> None:
         self.store = get_typestore(Stores.ROS2_JAZZY)
