@@ -98,18 +98,15 @@ NULL_AGENT = """
 import sys, rclpy
 from adrl_interfaces.msg import ActionComponent, StepState
 from adrl_ros import qos
-from adrl_ros.executors import make_executor
+from adrl_ros.executors import spin_until_shutdown
 from rclpy.executors import ExternalShutdownException
 rclpy.init()
 node = rclpy.create_node("null_agent_" + sys.argv[1])
 pub = node.create_publisher(ActionComponent, "/bench/action", qos.STEP)
 node.create_subscription(StepState, "/bench/state", lambda m: pub.publish(
     ActionComponent(agent_id=sys.argv[1], episode=m.episode, step=m.step, action=[0])), qos.STEP)
-executor = make_executor()
-executor.add_node(node)
 try:
-    while rclpy.ok():
-        executor.spin_once(timeout_sec=0.1)
+    spin_until_shutdown(node)
 except (KeyboardInterrupt, ExternalShutdownException):
     pass
 """

@@ -18,7 +18,7 @@ from adrl.maps import TileMap, resolve_map  # noqa: E402
 from adrl.names import COST_BATCH_SERVICE, COST_SERVICE  # noqa: E402
 from adrl.runtime.node_configs import RANGES, OracleNodeConfig  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
-from adrl_ros.executors import make_executor  # noqa: E402
+from adrl_ros.executors import spin_until_shutdown  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.startup import create_or_exit  # noqa: E402
 
@@ -78,12 +78,8 @@ class OracleNode(Node):
 def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
     node = create_or_exit("adrl_oracle", OracleNode)
-    executor = make_executor()
-    executor.add_node(node)
     try:
-        # poll rclpy.ok(): a blocking spin() was seen to miss the wake-up of a first SIGTERM
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+        spin_until_shutdown(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -11,7 +11,9 @@ from __future__ import annotations
 import os
 from typing import Any
 
+import rclpy
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
 
 EXECUTOR_VARIABLE = "ADRL_EXECUTOR"
 
@@ -26,3 +28,15 @@ def make_executor() -> Any:
     from rclpy.experimental.events_executor import EventsExecutor
 
     return EventsExecutor()
+
+
+def spin_until_shutdown(node: Node) -> None:
+    """Spin ``node`` on a fresh executor until the context shuts down.
+
+    Polls rclpy.ok() every 0.1 s: a blocking spin() was once seen to miss the
+    wake-up of a first SIGTERM and never return.
+    """
+    executor = make_executor()
+    executor.add_node(node)
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.1)
