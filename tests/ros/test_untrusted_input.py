@@ -35,8 +35,11 @@ def test_forged_actions_are_rejected_and_counted(launch_config, tmp_path: Path, 
     forged = {"count": 0}
 
     def on_state(msg: StepState) -> None:
-        # forge on many steps: the first forgeries may go out before every target has discovered mallory
+        # forge only once both agents and the environment have matched mallory's publishers: a run is
+        # fast enough to pass many steps while discovery is still under way
         if forged["count"] >= FORGERIES or msg.step < 2:
+            return
+        if forge_state.get_subscription_count() < 2 or forge.get_subscription_count() < 1:
             return
         forged["count"] += 1
         for agent_id, action, step in (("mallory", [1], msg.step), ("x", [7], msg.step), ("y", [1], msg.step + 50)):
