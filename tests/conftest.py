@@ -23,9 +23,16 @@ def ros_env(worker_domain: int) -> dict[str, str]:
     return env
 
 
-_domains = iter(range(1 + os.getpid() % 50, 102))
+def hold_domain():
+    """A ROS domain id held (file lock) against every other adrl run and test suite on this machine."""
+    from adrl.runtime.launcher import acquire_domain
+
+    domain, lock = acquire_domain(None)
+    return domain, lock
 
 
 @pytest.fixture
-def worker_domain() -> int:
-    return next(_domains)
+def worker_domain():
+    domain, lock = hold_domain()
+    yield domain
+    lock.close()

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from .errors import AdrlError
+from .names import RECORDING_FILE
 from .experiments.config import ExperimentConfig, box_pushing_n, paper_box_pushing, paper_navigation
 from .learners.config import LearnerConfig, field_docs
 
@@ -152,19 +153,19 @@ def run_in_process_and_report(config: Any) -> Path:
     """A launch file's run without ROS (same results), recorded to the same MCAP layout."""
     from .logs.in_process import record_in_process
     from .runtime.in_process import run_in_process
-    from .runtime.report import EpisodeTable, format_summary, write_run_report
+    from .runtime.report import EpisodeTable, format_summary, summary_window, write_run_report
 
     out = Path(config.output) if config.output else default_out("in-process")
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
-    episodes = record_in_process(config, out / "run.mcap") if config.record else run_in_process(config)
+    episodes = record_in_process(config, out / RECORDING_FILE) if config.record else run_in_process(config)
     table = EpisodeTable(out)
     for metrics in episodes:
         table.append(metrics)
     table.close()
     print(f"ran {config.episodes} episodes in-process in {time.perf_counter() - started:.1f} s")
     summary = write_run_report(out, "+".join(a.learner for a in config.agents), config.world.map,
-                               window=max(1, min(100, config.episodes // 3)))
+                               window=summary_window(config.episodes))
     print(format_summary(summary))
     if config.record:
         print(f"recording: {out / 'run.mcap'}")
@@ -174,7 +175,7 @@ def run_in_process_and_report(config: Any) -> Path:
 
 def launch_and_report(config: Any, config_dir: Path | None) -> Path:
     from .runtime.launcher import launch
-    from .runtime.report import format_summary, write_run_report
+    from .runtime.report import format_summary, summary_window, write_run_report
 
     out = Path(config.output) if config.output else default_out("launch")
     team = ", ".join(f"{a.id}={a.learner}" for a in config.agents)
@@ -183,7 +184,7 @@ def launch_and_report(config: Any, config_dir: Path | None) -> Path:
     result = launch(config, out, config_dir=config_dir, progress=progress_line())
     print(f"\ndone in {result.wall_time:.1f} s on ROS domain {result.domain}")
     summary = write_run_report(out, "+".join(a.learner for a in config.agents), config.world.map,
-                               window=max(1, min(100, config.episodes // 3)))
+                               window=summary_window(config.episodes))
     print(format_summary(summary))
     if result.recording is not None:
         lost = ", ".join(f"{t}: {n}" for t, n in result.lost.items()) or "none"
@@ -286,7 +287,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
     read_info(args.file)
     values = {"input": str(Path(args.file).resolve()), "rate": args.rate, "loop": args.loop,
-              "start_offset": args.start_offset, "topics": args.topics or [""]}
+              "start_offset": args.start_offset, "topics": args.topics or [""],
+              "wait_for_subscribers": args.wait_for_subscribers, "wait_timeout": args.wait_timeout,
+              "delay": args.delay, "start_paused": args.start_paused}
     with tempfile.TemporaryDirectory() as tmp:
         params = write_params(Path(tmp) / "replay.yaml", values)
         env = dict(os.environ)
@@ -351,6 +354,13 @@ def build_parser() -> argparse.ArgumentParser:
     rpl.add_argument("--topics", nargs="+", help="play only these topics")
     rpl.add_argument("--loop", action="store_true", help="start over at the end")
     rpl.add_argument("--start-offset", type=float, default=0.0, help="seconds into the log to start from")
+    rpl.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
+                     help="before the first message, wait until N subscriptions are matched on the replayed topics")
+    rpl.add_argument("--wait-timeout", type=float, default=60.0, metavar="SECONDS",
+                     help="give up waiting for subscribers after this long (default 60)")
+    rpl.add_argument("--delay", type=float, default=0.0, metavar="SECONDS", help="sleep before the first message")
+    rpl.add_argument("--start-paused", action="store_true",
+                     help="start paused; Enter or a call of /adrl/replay/resume (std_srvs/srv/Trigger) plays")
     rpl.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID to play on (default: the environment's)")
     rpl.set_defaults(func=cmd_replay)
 

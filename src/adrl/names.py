@@ -25,6 +25,8 @@ COST_BATCH_SERVICE = f"{NAMESPACE}/cost_batch"
 """adrl_interfaces/srv/CostBatch: several c(s, s') in one call."""
 REGISTER_SERVICE = f"{NAMESPACE}/register"
 """adrl_interfaces/srv/Register: an agent joins under its configured id."""
+REPLAY_RESUME_SERVICE = f"{NAMESPACE}/replay/resume"
+"""std_srvs/srv/Trigger: starts a replay that was started paused."""
 MAP_FRAME = "map"
 RUN_CONFIG_TOPIC = f"{NAMESPACE}/run_config"
 """std_msgs/String: the run's resolved configuration and seed as JSON (written by the recorder)."""
@@ -42,3 +44,25 @@ RECORDED_TOPICS: dict[str, tuple[str, str]] = {
 (/adrl/action) are left out: each Transition already holds the joint action, and recording
 two more messages a step costs the learners CPU on a small machine."""
 RUN_CONFIG_TYPE = "std_msgs/msg/String"
+
+# --- the files of a run folder (adrl launch, adrl launch --in-process) ---
+RECORDING_FILE = "run.mcap"
+"""The run's MCAP recording (rosbag2 layout)."""
+RECORDED_COUNTS_SUFFIX = ".counts.json"
+"""Beside a recording: messages per topic it holds (written on close), for the no-loss check."""
+EPISODES_FILE = "episodes.csv"
+"""One row per finished episode (METRIC_FIELDS), flushed as it goes."""
+SUMMARY_FILE = "summary.json"
+"""Final-window means of the finished episodes and how the run ended."""
+PUBLISHED_COUNTS_FILE = "published.json"
+"""Messages the environment published per topic."""
+LAST_PATH_FILE = "last_path.json"
+"""The corners of the last episode's path, for the figure."""
+LAUNCH_FILE_COPY = "launch.json"
+"""The run's resolved launch configuration."""
+
+# --- between the launcher and its node processes ---
+LAUNCHER_PID_VARIABLE = "ADRL_LAUNCHER_PID"
+"""Set by the launcher for every node: a node whose parent is no longer this PID stops (adrl_ros.lifecycle)."""
+STOPPED_EXIT_CODE = 130
+"""A node's exit status when a signal stopped it before its work was done (128 + SIGINT, as shells report)."""

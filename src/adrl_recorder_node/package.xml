@@ -11,6 +11,7 @@
   <exec_depend>adrl_interfaces</exec_depend>
   <exec_depend>adrl_ros</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -17,6 +17,7 @@ from adrl.logs.errors import LogError
 from adrl.logs.reader import read_episodes, read_info, repair
 from adrl.logs.rerun import rerun
 from adrl.runtime.launcher import NodeDied, launch
+from tests.conftest import hold_domain
 from tests.ros.runs import distributed_rows, kill_9_once_running
 
 pytestmark = pytest.mark.ros
@@ -28,8 +29,12 @@ def recorded(tmp_path_factory) -> Path:
 
     out = tmp_path_factory.mktemp("recorded")
     base = LaunchConfig.load(Path(__file__).resolve().parents[2] / "launch" / "box_pushing.yaml")
-    config = dataclasses.replace(base, episodes=15, seed=2, record=True, domain_id=60 + (int(time.time()) % 30))
-    result = launch(config, out)
+    domain, lock = hold_domain()
+    config = dataclasses.replace(base, episodes=15, seed=2, record=True, domain_id=domain)
+    try:
+        result = launch(config, out)
+    finally:
+        lock.close()
     assert result.lost == {}, "every message the environment published is in the file"
     return out
 

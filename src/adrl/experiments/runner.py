@@ -28,6 +28,7 @@ from ..learners import fast_sarsa
 from ..learners.registry import build_team
 from ..learners.variants import variant_config
 from ..maps import resolve_map
+from ..names import EPISODES_FILE, SUMMARY_FILE
 from ..rng import RandomStream, agent_seeds
 from ..worlds.environment import METRIC_FIELDS, Environment
 from ..worlds.tasks import Task
@@ -148,9 +149,9 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool 
     total = len(jobs_of(config)) * config.episodes
     with tqdm(total=total, unit="ep", disable=not show_progress, desc="episodes", smoothing=0.1) as bar:
         results = run_jobs(config, progress=lambda r: bar.update(len(r.rows)))
-    (out_dir / "episodes.csv").write_text(episodes_csv(results))
+    (out_dir / EPISODES_FILE).write_text(episodes_csv(results))
     table = summary_mod.summarise(config, results)
-    (out_dir / "summary.json").write_text(json.dumps(table, indent=2, sort_keys=True) + "\n")
+    (out_dir / SUMMARY_FILE).write_text(json.dumps(table, indent=2, sort_keys=True) + "\n")
     paths = {f"{r.job.map_spec}/{r.job.variant}": [list(s) for s in r.greedy_path] for r in results if r.job.run == 0}
     (out_dir / "paths.json").write_text(json.dumps(paths, indent=1, sort_keys=True) + "\n")
     if figures:

@@ -23,6 +23,7 @@ from typing import IO, Any
 import yaml
 from mcap.writer import CompressionType, Writer
 
+from ..names import RECORDED_COUNTS_SUFFIX
 from .errors import LogError
 from .msgdefs import full_definition
 
@@ -107,7 +108,7 @@ class McapRecorder:
             self._writer.add_metadata(ROSBAG2_METADATA, {"serialized_metadata": self._rosbag2_metadata()})
             self._writer.finish()
             self._file.close()
-            self.path.with_suffix(".counts.json").write_text(json.dumps(dict(self.counts), indent=1, sort_keys=True))
+            self.path.with_suffix(RECORDED_COUNTS_SUFFIX).write_text(json.dumps(dict(self.counts), indent=1, sort_keys=True))
         return dict(self.counts)
 
     def _rosbag2_metadata(self) -> str:

@@ -13,11 +13,13 @@ from __future__ import annotations
 
 import dataclasses
 import fcntl
+import itertools
 import json
 import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,12 +28,17 @@ from typing import IO, Any, Callable
 import yaml
 
 from ..errors import AdrlError
+from ..names import (
+    EPISODES_FILE, LAUNCH_FILE_COPY, LAUNCHER_PID_VARIABLE, PUBLISHED_COUNTS_FILE, RECORDED_COUNTS_SUFFIX, RECORDING_FILE,
+    STOPPED_EXIT_CODE, SUMMARY_FILE,
+)
 from .launch_config import LaunchConfig
 
 BIN = Path(sys.executable).parent
-RECORDING = "run.mcap"
 LOCK_DIR = Path("/tmp/adrl-ros-domains")
-STOP_GRACE = 5.0
+STOP_GRACE = 10.0
+"""Seconds a node gets to stop after SIGINT before SIGKILL (the environment closes its files in them)."""
+
 
 
 class NodeDied(AdrlError):
@@ -41,6 +48,10 @@ class NodeDied(AdrlError):
         super().__init__(f"node {name!r} died (exit code {code}) before the run finished; last log lines:\n{tail}")
         self.node = name
         self.code = code
+
+
+class RunStopped(AdrlError):
+    """The run was stopped (a signal to the launcher or to the environment) before its last episode."""
 
 
 class _QuotedDumper(yaml.SafeDumper):
@@ -56,12 +67,15 @@ def write_params(path: Path, values: dict[str, Any]) -> Path:
     return path
 
 
+_DOMAIN_ROTATION = itertools.count()
+
+
 def acquire_domain(preferred: int | None) -> tuple[int, IO[str] | None]:
     """A ROS domain id no other adrl run on this machine holds (held by a file lock)."""
     if preferred is not None:
         return preferred, None
     LOCK_DIR.mkdir(parents=True, exist_ok=True)
-    start = os.getpid() % 90
+    start = os.getpid() % 90 + next(_DOMAIN_ROTATION)  # never the domain this process used last
     for offset in range(101):
         domain = 1 + (start + offset) % 101
         handle = open(LOCK_DIR / f"{domain}.lock", "w")
@@ -79,11 +93,14 @@ class NodeProcess:
     name: str
     command: list[str]
     log_path: Path
+    role: str = "agent"
+    """env (its end is the run's end), agent, or service (oracle, recorder: must outlive the run)."""
     process: subprocess.Popen[bytes] | None = None
     _log: IO[bytes] | None = field(default=None, repr=False)
 
     def start(self, env: dict[str, str]) -> None:
         self._log = open(self.log_path, "wb")
+        env = {**env, LAUNCHER_PID_VARIABLE: str(os.getpid())}  # the node stops when this process is gone
         self.process = subprocess.Popen(self.command, stdout=self._log, stderr=subprocess.STDOUT, env=env,
                                         start_new_session=True)
 
@@ -127,16 +144,17 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
     nodes = []
     nodes += [
         NodeProcess("oracle", [str(BIN / "oracle_node"), "--ros-args", "--params-file",
-                               str(write_params(params / "oracle.yaml", {"map": world.map}))], logs / "oracle.log"),
+                               str(write_params(params / "oracle.yaml", {"map": world.map}))], logs / "oracle.log",
+                    role="service"),
         NodeProcess("env", [str(BIN / "env_node"), "--ros-args", "--params-file", str(write_params(
             params / "env.yaml", {
                 "task": world.task, "map": world.map, "agent_ids": list(config.agent_ids),
                 "episodes": config.episodes, "max_decisions": world.max_decisions, "output_dir": str(out),
                 "resend_period": config.resend_period,
-                "record": str(out / RECORDING) if config.record else "", "seed": config.seed,
+                "record": str(out / RECORDING_FILE) if config.record else "", "seed": config.seed,
                 "run_config": json.dumps({"launch": config.to_dict()}, sort_keys=True),
                 **(env_overrides or {}),
-            }))], logs / "env.log"),
+            }))], logs / "env.log", role="env"),
     ]
     for agent in config.agents:
         values = {"agent_id": agent.id, "learner": agent.learner, "seed": config.seed, "run": config.run,
@@ -162,7 +180,7 @@ def node_environment(domain: int, extra_paths: list[Path]) -> dict[str, str]:
 
 def episodes_done(out: Path) -> int:
     try:
-        with open(out / "episodes.csv", "rb") as table:
+        with open(out / EPISODES_FILE, "rb") as table:
             return max(0, sum(1 for _ in table) - 1)
     except OSError:
         return 0
@@ -181,11 +199,49 @@ class LaunchResult:
 def compare_counts(out: Path) -> dict[str, int]:
     """Messages published by the environment but missing from the recording, per topic."""
     try:
-        published = json.loads((out / "published.json").read_text())
-        recorded = json.loads((out / RECORDING).with_suffix(".counts.json").read_text())
+        published = json.loads((out / PUBLISHED_COUNTS_FILE).read_text())
+        recorded = json.loads((out / RECORDING_FILE).with_suffix(RECORDED_COUNTS_SUFFIX).read_text())
     except (OSError, json.JSONDecodeError) as err:
         raise AdrlError(f"cannot compare published and recorded counts in {out}: {err}") from err
     return {topic: n - recorded.get(topic, 0) for topic, n in published.items() if n != recorded.get(topic, 0)}
+
+
+def kept_outputs(out: Path, record: bool) -> str:
+    """What a stopped or failed run left in its folder, in one line."""
+    from ..logs.errors import LogError
+    from ..logs.reader import read_info
+
+    kept = [f"{EPISODES_FILE} ({episodes_done(out)} episodes)"]
+    if (out / SUMMARY_FILE).exists():
+        kept.append(SUMMARY_FILE)
+    if record:
+        try:
+            info = read_info(out / RECORDING_FILE)
+            kept.append(f"{RECORDING_FILE} (closed, {info.message_count} messages)")
+        except LogError as err:
+            kept.append(f"{RECORDING_FILE} NOT closed ({err}; `adrl repair` keeps its complete chunks)")
+    return ", ".join(kept)
+
+
+class _StopSignals:
+    """SIGINT and SIGTERM to the launcher stop the run like Ctrl-C (also when SIGINT was inherited ignored)."""
+
+    def __init__(self) -> None:
+        self.received: str | None = None
+        self._previous: dict[int, Any] = {}
+
+    def __enter__(self) -> _StopSignals:
+        if threading.current_thread() is threading.main_thread():
+            for signum in (signal.SIGINT, signal.SIGTERM):
+                self._previous[signum] = signal.signal(signum, self._on_signal)
+        return self
+
+    def _on_signal(self, signum: int, frame: Any) -> None:
+        self.received = signal.Signals(signum).name
+
+    def __exit__(self, *exc: object) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
 
 
 def launch(
@@ -194,46 +250,70 @@ def launch(
     extra_nodes: Callable[[Path], list[NodeProcess]] | None = None,
     env_overrides: dict[str, Any] | None = None,
 ) -> LaunchResult:
-    """Run the distributed system to the end; raises NodeDied naming a node that died."""
+    """Run the distributed system to the end.
+
+    Raises RunStopped when a signal stopped it, NodeDied naming a node that died;
+    either way every node is stopped (the environment first, so it closes the
+    recording while the others still run) and the message says what was kept.
+    """
     out.mkdir(parents=True, exist_ok=True)
-    (out / "launch.json").write_text(json.dumps(config.to_dict(), indent=2, sort_keys=True) + "\n")
+    (out / LAUNCH_FILE_COPY).write_text(json.dumps(config.to_dict(), indent=2, sort_keys=True) + "\n")
     domain, lock = acquire_domain(config.domain_id)
     nodes = node_commands(config, out, env_overrides)
     if extra_nodes is not None:
         nodes = extra_nodes(out) + nodes
     env = node_environment(domain, [p for p in (config_dir, Path.cwd()) if p is not None])
     started = time.monotonic()
-    interrupted: list[int] = []
-    previous_handler = signal.signal(signal.SIGTERM, lambda signum, frame: interrupted.append(signum))
-    try:
-        for node in nodes:
-            node.start(env)
-        env_node = next(n for n in nodes if n.name == "env")
-        while True:
-            if interrupted:
-                raise KeyboardInterrupt
-            code = env_node.poll()
-            if code is not None:
-                if code != 0:
-                    raise NodeDied(env_node.name, code, env_node.tail())
-                break
+    failure: AdrlError | None = None
+    with _StopSignals() as signals:
+        try:
             for node in nodes:
-                node_code = node.poll()
-                if node_code is not None and (node_code != 0 or node.name in ("oracle", "recorder")):
-                    raise NodeDied(node.name, node_code, node.tail())
-            if progress is not None:
-                progress(episodes_done(out), config.episodes, time.monotonic() - started)
-            time.sleep(0.2)
-        if progress is not None:
-            progress(episodes_done(out), config.episodes, time.monotonic() - started)
-    finally:
-        for node in reversed(nodes):
-            node.stop()
-        signal.signal(signal.SIGTERM, previous_handler)
-        if lock is not None:
-            lock.close()
+                node.start(env)
+            failure = _watch(nodes, signals, out, config.episodes, started, progress)
+        except KeyboardInterrupt:  # a SIGINT that arrived before the handlers were in place
+            failure = RunStopped("interrupted")
+        finally:
+            _stop_all(nodes)
+            if lock is not None:
+                lock.close()
+    if failure is not None:
+        failure.args = (f"{failure.args[0]}\nkept: {kept_outputs(out, config.record)}",)
+        raise failure
     result = LaunchResult(out, domain, time.monotonic() - started)
     if config.record:
-        result.recording = out / RECORDING
+        result.recording = out / RECORDING_FILE
         result.lost = compare_counts(out)
     return result
+
+
+def _watch(nodes: list[NodeProcess], signals: _StopSignals, out: Path, episodes: int, started: float,
+           progress: Callable[[int, int, float], None] | None) -> AdrlError | None:
+    """Poll the nodes until the environment finishes; what went wrong, if anything."""
+    env_node = next(n for n in nodes if n.role == "env")
+    while True:
+        if signals.received:
+            return RunStopped(f"the launcher got {signals.received}")
+        code = env_node.poll()
+        if code is not None:
+            if code == STOPPED_EXIT_CODE:
+                return RunStopped("the environment node was stopped by a signal")
+            if code != 0:
+                return NodeDied(env_node.name, code, env_node.tail())
+            break
+        for node in nodes:
+            node_code = node.poll()
+            if node_code is not None and (node_code != 0 or node.role == "service"):
+                return NodeDied(node.name, node_code, node.tail())
+        if progress is not None:
+            progress(episodes_done(out), episodes, time.monotonic() - started)
+        time.sleep(0.2)
+    if progress is not None:
+        progress(episodes_done(out), episodes, time.monotonic() - started)
+    return None
+
+
+def _stop_all(nodes: list[NodeProcess]) -> None:
+    """The environment first (it closes the run's files), then agents, then the services they use."""
+    order = {"env": 0, "agent": 1, "service": 2}
+    for node in sorted(nodes, key=lambda n: order[n.role]):
+        node.stop()

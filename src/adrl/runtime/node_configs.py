@@ -136,7 +136,17 @@ class ReplayNodeConfig:
     """Start over at the end, until stopped."""
     start_offset: float = 0.0
     """Seconds into the recording to start from."""
+    wait_for_subscribers: int = 0
+    """Before the first message, wait until this many subscriptions are matched, counted over the
+    replayed topics (0: no wait beyond a short grace for discovery)."""
+    wait_timeout: float = 60.0
+    """Seconds to wait for those subscribers before giving up with an error."""
+    delay: float = 0.0
+    """Seconds to sleep before the first message (after any wait for subscribers)."""
+    start_paused: bool = False
+    """Wait for Enter on standard input, or a call of the REPLAY_RESUME_SERVICE, before playing."""
 
 
-REPLAY_RANGES = {"rate": Range(1e-3, 1e6), "start_offset": Range(0.0, 1e9)}
+REPLAY_RANGES = {"rate": Range(1e-3, 1e6), "start_offset": Range(0.0, 1e9), "wait_for_subscribers": Range(0, 10**6),
+                 "wait_timeout": Range(0.1, 1e6), "delay": Range(0.0, 1e6)}
 RANGES[ReplayNodeConfig] = REPLAY_RANGES

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import AdrlError
+from ..names import EPISODES_FILE, LAST_PATH_FILE, SUMMARY_FILE
 from ..worlds.environment import METRIC_FIELDS, EpisodeMetrics
 
 SUMMARY_METRICS = ("path_length", "decisions", "sample_complexity", "new_actions")
@@ -22,7 +23,7 @@ class EpisodeTable:
         self._file = None
         if output_dir:
             Path(output_dir).mkdir(parents=True, exist_ok=True)
-            self._file = open(Path(output_dir) / "episodes.csv", "w", newline="")
+            self._file = open(Path(output_dir) / EPISODES_FILE, "w", newline="")
             self._writer = csv.writer(self._file, lineterminator="\n")
             self._writer.writerow(METRIC_FIELDS)
             self._file.flush()
@@ -69,6 +70,18 @@ def summarise_run(episodes: list[EpisodeMetrics], window: int) -> dict[str, Any]
     return summary
 
 
+def summary_window(episodes: int) -> int:
+    """The final window a run's summary averages over: a third of the run, at most 100 episodes."""
+    return max(1, min(100, episodes // 3))
+
+
+def write_summary(out: Path, episodes: list[EpisodeMetrics], window: int, ended: str = "completed") -> dict[str, Any]:
+    """summary.json of the finished episodes; ``ended`` says how the run ended (completed, stopped by ...)."""
+    summary = {**summarise_run(episodes, window), "ended": ended}
+    (out / SUMMARY_FILE).write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
+
+
 def format_summary(summary: dict[str, Any]) -> str:
     return (f"last {summary['window']} of {summary['episodes']} episodes: "
             f"path length {summary['path_length']:.2f}, decisions {summary['decisions']:.1f}, "
@@ -81,16 +94,15 @@ def write_run_report(out: Path, label: str, map_spec: str, window: int) -> dict[
     from ..maps import resolve_map
     from ..plots import PANELS, plot_curves, plot_map
 
-    episodes = read_episodes(out / "episodes.csv")
+    episodes = read_episodes(out / EPISODES_FILE)
     if not episodes:
-        raise AdrlError(f"{out / 'episodes.csv'} holds no finished episode")
-    summary = summarise_run(episodes, window)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        raise AdrlError(f"{out / EPISODES_FILE} holds no finished episode")
+    summary = write_summary(out, episodes, window)
     curves = {label: {m: np.array([[getattr(e, m) for e in episodes]], dtype=float) for m, _ in PANELS}}
     tile_map = resolve_map(map_spec)
     figures = out / "figures"
     plot_curves(curves, min(window, len(episodes)), f"{tile_map.name}: distributed run", figures / "curves.png")
-    path_file = out / "last_path.json"
+    path_file = out / LAST_PATH_FILE
     if path_file.exists():
         path = [tuple(p) for p in json.loads(path_file.read_text())]
         plot_map(tile_map, {"last episode": path}, figures / "last_path.png")

@@ -34,6 +34,7 @@ from adrl_agent_node.oracle_client import OracleClient  # noqa: E402
 from adrl_ros import convert, qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import make_executor  # noqa: E402
+from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, init_node_process, wait_until  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.wire import Wire  # noqa: E402
 
@@ -42,18 +43,23 @@ class RegistrationRefused(AdrlError):
     """The environment refused this agent's id."""
 
 
+class Stopped(Exception):
+    """A stop was requested before the agent had joined the run."""
+
+
 class AgentNode(Node):
     """Registers under its id, then answers every StepState in lockstep."""
 
-    def __init__(self) -> None:
+    def __init__(self, stop: StopRequest | None = None) -> None:
         super().__init__("adrl_agent")
+        self.stop = stop
         self.config = declare_config(self, AgentNodeConfig, AGENT_RANGES)
         self.learner_config = declare_config(self, LearnerConfig, LEARNER_RANGES)
         self.rejections = RejectionCounter(self)
         self.wire = Wire()
         self.oracle = OracleClient(f"adrl_agent_{self.config.agent_id}_oracle")
         try:
-            self.oracle.wait(self.config.register_timeout)
+            self.oracle.wait(self.config.register_timeout, stop)
             reply = self._register()
         except AdrlError:
             self.oracle.close()
@@ -139,15 +145,18 @@ class AgentNode(Node):
 
     def _register(self) -> Register.Response:
         client = self.create_client(Register, REGISTER_SERVICE)
-        if not client.wait_for_service(timeout_sec=self.config.register_timeout):
-            raise RegistrationRefused(f"no environment answered on {REGISTER_SERVICE} "
-                                      f"within {self.config.register_timeout} s")
+        timeout = self.config.register_timeout
+        if not wait_until(lambda t: client.wait_for_service(timeout_sec=t), timeout, self.stop):
+            self._raise_if_stopped()
+            raise RegistrationRefused(f"no environment answered on {REGISTER_SERVICE} within {timeout} s")
         executor = make_executor()
         executor.add_node(self)
         future = client.call_async(Register.Request(agent_id=self.config.agent_id, learner=self.config.learner))
-        executor.spin_until_future_complete(future, timeout_sec=self.config.register_timeout)
+        wait_until(lambda t: executor.spin_until_future_complete(future, timeout_sec=t) or future.done(),
+                   timeout, self.stop)
         executor.remove_node(self)
         executor.shutdown()
+        self._raise_if_stopped()
         response = future.result()
         if response is None:
             raise RegistrationRefused(f"registration of {self.config.agent_id!r} timed out")
@@ -156,25 +165,31 @@ class AgentNode(Node):
         self.destroy_client(client)
         return response
 
+    def _raise_if_stopped(self) -> None:
+        if self.stop is not None and self.stop.requested:
+            raise Stopped(self.stop.reason or "stopped")
+
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
+    stop = init_node_process(args)
     node = None
     status = 0
     try:
-        node = AgentNode()
+        node = AgentNode(stop)
         executor = make_executor()
         executor.add_node(node)
-        while rclpy.ok() and not node.done:
+        while rclpy.ok() and not node.done and not stop.requested:
             executor.spin_once(timeout_sec=0.1)
         linger = time.monotonic() + 0.5  # answer a last resend, if any
-        while rclpy.ok() and time.monotonic() < linger:
+        while rclpy.ok() and time.monotonic() < linger and not stop.requested:
             executor.spin_once(timeout_sec=0.05)
+        if stop.requested:
+            status = STOPPED_EXIT_CODE
     except AdrlError as err:
         print(f"adrl_agent: error: {err}", flush=True)
         status = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        status = 130
+    except (Stopped, ExternalShutdownException):
+        status = STOPPED_EXIT_CODE
     finally:
         if node is not None:
             node.oracle.close()

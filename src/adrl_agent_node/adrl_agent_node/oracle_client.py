@@ -18,6 +18,7 @@ from rclpy.node import Node
 from adrl.errors import AdrlError
 from adrl.geometry import State
 from adrl.names import COST_BATCH_SERVICE
+from adrl_ros.lifecycle import StopRequest, wait_until
 
 
 class OracleUnavailable(AdrlError):
@@ -38,8 +39,10 @@ class OracleClient:
         self._cache: dict[tuple[State, State], float] = {}
         self.service_calls = 0
 
-    def wait(self, timeout: float) -> None:
-        if not self._client.wait_for_service(timeout_sec=timeout):
+    def wait(self, timeout: float, stop: StopRequest | None = None) -> None:
+        if not wait_until(lambda t: self._client.wait_for_service(timeout_sec=t), timeout, stop):
+            if stop is not None and stop.requested:
+                return
             raise OracleUnavailable(f"cost oracle service {COST_BATCH_SERVICE} not available after {timeout} s")
 
     def __call__(self, start: State, end: State) -> float:

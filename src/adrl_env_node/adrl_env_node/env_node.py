@@ -10,7 +10,7 @@ import json
 import time
 from collections import Counter
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from adrl_ros.environment import ensure_ros_environment
 
@@ -28,16 +28,18 @@ from visualization_msgs.msg import MarkerArray  # noqa: E402
 from adrl.errors import AdrlError, ProtocolError  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
 from adrl.names import (  # noqa: E402
-    ACTION_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, MAP_TOPIC, PATH_TOPIC, REGISTER_SERVICE, STATE_TOPIC,
+    ACTION_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, LAST_PATH_FILE, MAP_TOPIC, PATH_TOPIC, PUBLISHED_COUNTS_FILE,
+    REGISTER_SERVICE, STATE_TOPIC, SUMMARY_FILE,
 )
 from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
-from adrl.runtime.report import EpisodeTable  # noqa: E402
+from adrl.runtime.report import EpisodeTable, summary_window, write_summary  # noqa: E402
 from adrl.worlds.environment import EpisodeMetrics, Environment, StateObservation  # noqa: E402
 from adrl.worlds.tasks import JointAction, Task  # noqa: E402
 from adrl_ros import convert, qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import make_executor  # noqa: E402
+from adrl_ros.lifecycle import STOPPED_EXIT_CODE, init_node_process  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.run_log import RunLog  # noqa: E402
 from adrl_ros.startup import create_or_exit  # noqa: E402
@@ -65,6 +67,9 @@ class EnvNode(Node):
         self._last_sent_at = 0.0
         self._path: list[tuple[int, int]] = []
         self.published: Counter[str] = Counter()
+        self.finished: list[EpisodeMetrics] = []
+        self.failure: str | None = None
+        """Why the run cannot go on (set with ``done``), when it stops before its last episode."""
         self.log: RunLog | None = None
         if self.config.record:
             try:
@@ -159,6 +164,7 @@ class EnvNode(Node):
                     f"the run did not start within {self.config.start_timeout} s: unregistered agents {missing}, "
                     f"{self.state_pub.get_subscription_count()} of {len(self.config.agent_ids)} agents + "
                     f"{self.config.extra_subscribers} extra subscribers listening on {STATE_TOPIC}")
+                self.failure = "the team did not assemble in time"
                 self.done = True
             return
         if self._last_sent is not None and time.monotonic() - self._last_sent_at > self.config.resend_period:
@@ -185,8 +191,9 @@ class EnvNode(Node):
 
     def _finish_episode(self, metrics: EpisodeMetrics) -> None:
         self.table.append(metrics)
+        self.finished.append(metrics)
         if self.config.output_dir and metrics.episode + 1 == self.config.episodes:
-            (Path(self.config.output_dir) / "last_path.json").write_text(json.dumps([list(p) for p in self._path]))
+            (Path(self.config.output_dir) / LAST_PATH_FILE).write_text(json.dumps([list(p) for p in self._path]))
         self._publish(self.episode_pub, self._stamped(convert.summary_msg(metrics)))
         self._publish(self.path_pub, path_markers(self._path, metrics.episode))
         print(f"episode {metrics.episode + 1}/{self.config.episodes} path_length={metrics.path_length:.2f} "
@@ -220,16 +227,43 @@ class EnvNode(Node):
         if self.log is not None:
             self.log.record(publisher.topic_name, msg)
 
-    def wait_for_delivery(self, timeout: float = 5.0) -> None:
-        """Let slow readers (a recorder) acknowledge everything before the publishers go away."""
-        for publisher in (self.state_pub, self.joint_pub, self.episode_pub, self.map_pub, self.path_pub):
-            publisher.wait_for_all_acked(Duration(seconds=timeout))
+    def wait_for_delivery(self, timeout: float) -> None:
+        """Let slow readers (a recorder) acknowledge everything before the publishers go away.
 
-    def write_published_counts(self) -> None:
-        """published.json: messages per topic, for the recorder's no-loss check."""
-        if self.config.output_dir:
-            (Path(self.config.output_dir) / "published.json").write_text(
-                json.dumps(dict(self.published), indent=1, sort_keys=True))
+        One deadline for all publishers: a reader that died is still matched until its
+        lease runs out, and must not hold the exit up for long.
+        """
+        deadline = time.monotonic() + timeout
+        for publisher in (self.state_pub, self.joint_pub, self.episode_pub, self.map_pub, self.path_pub):
+            left = deadline - time.monotonic()
+            if left <= 0 or not publisher.wait_for_all_acked(Duration(seconds=left)):
+                log = self.get_logger().warning if self.protocol.phase == Phase.DONE else self.get_logger().info
+                log(f"readers of {publisher.topic_name} did not acknowledge everything within {timeout} s")
+                return
+
+    def close_outputs(self, ended: str) -> None:
+        """Close what the run wrote, each step on its own: none needs ROS, and one failing keeps the rest.
+
+        Order: the episode table, the recording (summary, statistics, footer and
+        counts file), published.json, summary.json of the finished episodes.
+        """
+        out = Path(self.config.output_dir) if self.config.output_dir else None
+        steps: list[tuple[str, Callable[[], object]]] = [("episode table", self.table.close)]
+        if self.log is not None:
+            steps.append(("recording", self.log.close))
+        if out is not None:
+            steps.append((PUBLISHED_COUNTS_FILE, lambda: (out / PUBLISHED_COUNTS_FILE).write_text(
+                json.dumps(dict(self.published), indent=1, sort_keys=True))))
+            if self.finished:
+                steps.append((SUMMARY_FILE, lambda: write_summary(
+                    out, self.finished, summary_window(self.config.episodes), ended)))
+        for what, close in steps:
+            try:
+                close()
+            except Exception as err:  # keep closing the others; say what could not be kept
+                self.get_logger().error(f"could not close the {what}: {type(err).__name__}: {err}")
+        self.get_logger().info(f"run {ended} after {len(self.finished)} of {self.config.episodes} episodes; "
+                               f"outputs closed")
 
     def _stamped(self, msg: Any) -> Any:
         msg.header.stamp = self.get_clock().now().to_msg()
@@ -237,27 +271,23 @@ class EnvNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
+    stop = init_node_process(args)
     node = create_or_exit("adrl_env", EnvNode)
-    status = 0
     executor = make_executor()
     executor.add_node(node)
     try:
-        while rclpy.ok() and not node.done:
+        while rclpy.ok() and not node.done and not stop.requested:
             executor.spin_once(timeout_sec=0.1)
-        if node.protocol.phase != Phase.DONE:
-            status = 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        status = 130
-    finally:
-        node.wait_for_delivery()
-        node.table.close()
-        if node.log is not None:
-            node.log.close()
-        node.write_published_counts()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    raise SystemExit(status)
+    except ExternalShutdownException:
+        stop.reason = stop.reason or "the ROS context was shut down"
+    completed = node.protocol.phase == Phase.DONE
+    ended = "completed" if completed else (stop.reason or node.failure or "stopped")
+    node.close_outputs(ended)
+    if rclpy.ok():
+        node.wait_for_delivery(timeout=5.0 if completed else 1.0)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    raise SystemExit(0 if completed else STOPPED_EXIT_CODE if stop.requested else 1)
 
 
 if __name__ == "__main__":

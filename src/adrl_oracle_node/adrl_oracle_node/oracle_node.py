@@ -19,6 +19,7 @@ from adrl.names import COST_BATCH_SERVICE, COST_SERVICE  # noqa: E402
 from adrl.runtime.node_configs import RANGES, OracleNodeConfig  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import spin_until_shutdown  # noqa: E402
+from adrl_ros.lifecycle import init_node_process  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.startup import create_or_exit  # noqa: E402
 
@@ -76,11 +77,11 @@ class OracleNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
+    stop = init_node_process(args)
     node = create_or_exit("adrl_oracle", OracleNode)
     try:
-        spin_until_shutdown(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        spin_until_shutdown(node, stop)
+    except ExternalShutdownException:
         pass
     finally:
         node.destroy_node()

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import time
 from typing import Any
 
@@ -30,6 +29,7 @@ from adrl.logs.recorder import McapRecorder, qos_yaml  # noqa: E402
 from adrl.names import RECORDED_TOPICS, RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE  # noqa: E402
 from adrl.runtime.node_configs import RECORDER_RANGES, RecorderNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
+from adrl_ros.lifecycle import init_node_process  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.startup import create_or_exit  # noqa: E402
 from adrl_ros.types import message_class  # noqa: E402
@@ -84,17 +84,14 @@ def main(args: list[str] | None = None) -> None:
     # a lower CPU priority: the recorder catches up in the learners' idle time (keep-all QoS
     # holds what it has not taken yet) instead of competing with them on a small machine
     os.nice(RECORDER_NICENESS)
-    rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    stopping: list[int] = []
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda s, f: stopping.append(s))
+    stop = init_node_process(args)
     node = create_or_exit("adrl_recorder", RecorderNode)
     # a wait-set executor: the drain below counts spin_once calls that took nothing, and a
     # niced recorder gains nothing from a faster dispatch
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        while not stopping and rclpy.ok():
+        while not stop.requested and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
         # drain: keep taking messages until several waits in a row found nothing (counted in waits,
         # not wall time, so a recorder starved of CPU still empties its queue)

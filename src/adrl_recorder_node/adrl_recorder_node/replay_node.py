@@ -1,12 +1,21 @@
 """Plays an adrl MCAP file back on its topics with the original relative timing.
 
-Like ``ros2 bag play``: a rate factor, a topic filter, looping and a start
-offset. Messages are published as the recorded CDR bytes, so any node (a
-viewer, an agent in observe mode) receives exactly what was recorded.
+Like ``ros2 bag play``: a rate factor, a topic filter, looping, a start
+offset, a delay, a wait for subscribers and a paused start. Messages are
+published as the recorded CDR bytes, so any node (a viewer, an agent in observe
+mode) receives exactly what was recorded.
+
+No loss to a subscriber that starts with the replay: with
+``wait_for_subscribers`` the first message goes out only once the publishers
+have matched that many subscriptions, and the lockstep topics are reliable and
+keep-all, so a matched reader gets every sample even if its own side of the
+match completes a little later.
 """
 
 from __future__ import annotations
 
+import sys
+import threading
 import time
 from typing import Any
 
@@ -18,12 +27,15 @@ import rclpy  # noqa: E402
 from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.duration import Duration  # noqa: E402
 from rclpy.node import Node  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
 
 from adrl.errors import AdrlError  # noqa: E402
 from adrl.logs.reader import iter_raw, read_info  # noqa: E402
-from adrl.names import RECORDED_TOPICS  # noqa: E402
+from adrl.names import RECORDED_TOPICS, REPLAY_RESUME_SERVICE  # noqa: E402
 from adrl.runtime.node_configs import REPLAY_RANGES, ReplayNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
+from adrl_ros.executors import make_executor  # noqa: E402
+from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, init_node_process, wait_until  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.types import message_class  # noqa: E402
 
@@ -48,17 +60,65 @@ class ReplayNode(Node):
                 message_class(type_name), topic, qos.LATCHED if latched else qos.STEP)
         self.start_ns = info.start_ns
         self.sent = 0
+        self.resume = threading.Event()
+        self.create_service(Trigger, REPLAY_RESUME_SERVICE, self._resume_callback)
 
-    def play(self) -> None:
+    def _resume_callback(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        response.success, response.message = not self.resume.is_set(), "playing"
+        self.resume.set()
+        return response
+
+    def matched(self) -> int:
+        """Subscriptions matched by the replay's publishers, summed over its topics."""
+        return sum(p.get_subscription_count() for p in self.publishers_by_topic.values())
+
+    def get_ready(self, stop: StopRequest) -> None:
+        """Wait for subscribers, a resume and the delay, as configured; AdrlError when the wait times out."""
+        config = self.config
+        executor = make_executor()
+        executor.add_node(self)
+
+        def spin_for(seconds: float) -> None:
+            executor.spin_once(timeout_sec=seconds)
+
+        if config.wait_for_subscribers:
+            wanted = config.wait_for_subscribers
+            print(f"waiting for {wanted} subscription(s) on {sorted(self.topics)}", flush=True)
+            if not wait_until(lambda t: spin_for(t) or self.matched() >= wanted, config.wait_timeout, stop):
+                if not stop.requested:
+                    raise AdrlError(f"only {self.matched()} of {wanted} subscriptions matched on {sorted(self.topics)} "
+                                    f"within wait_timeout={config.wait_timeout} s")
+        else:
+            wait_until(lambda t: spin_for(t) and False, 0.5, stop)  # a short grace for discovery
+        if config.start_paused:
+            print(f"paused: press Enter, or call {REPLAY_RESUME_SERVICE} (std_srvs/srv/Trigger), to play",
+                  flush=True)
+            threading.Thread(target=self._resume_on_enter, daemon=True).start()
+            while not self.resume.is_set() and not stop.requested:
+                spin_for(0.1)
+        wait_until(lambda t: spin_for(t) and False, config.delay, stop)
+        executor.remove_node(self)
+        executor.shutdown()
+
+    def _resume_on_enter(self) -> None:
+        try:
+            if sys.stdin is not None and sys.stdin.readline():
+                self.resume.set()
+        except (OSError, ValueError):  # no usable standard input: the service still resumes
+            pass
+
+    def play(self, stop: StopRequest) -> None:
         offset_ns = int(self.config.start_offset * 1e9)
         started = time.monotonic()
         for topic, _, log_time, _, data in iter_raw(self.config.input, self.topics):
+            if stop.requested:
+                return
             since_start = log_time - self.start_ns - offset_ns
             if since_start < 0:
                 continue
             delay = since_start / 1e9 / self.config.rate - (time.monotonic() - started)
             if delay > 0:
-                time.sleep(delay)
+                wait_until(lambda t: time.sleep(t) or False, delay, stop)
             self.publishers_by_topic[topic].publish(data)
             self.sent += 1
         for publisher in self.publishers_by_topic.values():  # deliver the tail before leaving
@@ -66,22 +126,24 @@ class ReplayNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
+    stop = init_node_process(args)
     status = 0
     node = None
     try:
         node = ReplayNode()
-        time.sleep(0.5)  # let subscribers discover the publishers
-        while True:
-            node.play()
+        node.get_ready(stop)
+        while not stop.requested:
+            node.play(stop)
             print(f"replayed {node.sent} messages from {node.config.input}", flush=True)
             if not node.config.loop:
                 break
+        if stop.requested:
+            status = STOPPED_EXIT_CODE
     except AdrlError as err:
         print(f"adrl_replay: error: {err}", flush=True)
         status = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        status = 130
+    except ExternalShutdownException:
+        status = STOPPED_EXIT_CODE
     finally:
         if node is not None:
             node.destroy_node()

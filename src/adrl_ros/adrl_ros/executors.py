@@ -15,6 +15,8 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
+from .lifecycle import StopRequest
+
 EXECUTOR_VARIABLE = "ADRL_EXECUTOR"
 
 
@@ -30,13 +32,13 @@ def make_executor() -> Any:
     return EventsExecutor()
 
 
-def spin_until_shutdown(node: Node) -> None:
-    """Spin ``node`` on a fresh executor until the context shuts down.
+def spin_until_shutdown(node: Node, stop: StopRequest | None = None) -> None:
+    """Spin ``node`` on a fresh executor until the context shuts down or ``stop`` is requested.
 
-    Polls rclpy.ok() every 0.1 s: a blocking spin() was once seen to miss the
-    wake-up of a first SIGTERM and never return.
+    Polls every 0.1 s: a blocking spin() was once seen to miss the wake-up of a
+    first SIGTERM and never return.
     """
     executor = make_executor()
     executor.add_node(node)
-    while rclpy.ok():
+    while rclpy.ok() and not (stop is not None and stop.requested):
         executor.spin_once(timeout_sec=0.1)
