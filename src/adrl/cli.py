@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from .errors import AdrlError
+from .runtime.launcher import RunStopped
 from .names import RECORDING_FILE
 from .experiments.config import ExperimentConfig, box_pushing_n, paper_box_pushing, paper_navigation
 from .learners.config import LearnerConfig, field_docs
@@ -390,6 +391,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
+    except RunStopped as err:
+        print(f"adrl: {err}", file=sys.stderr)
+        return 130
     except AdrlError as err:
         print(f"adrl: error: {err}", file=sys.stderr)
         return 2

@@ -6,6 +6,7 @@ import subprocess
 import threading
 import time
 from pathlib import Path
+from typing import Callable
 
 from adrl.runtime.in_process import run_in_process
 from adrl.runtime.launch_config import LaunchConfig
@@ -39,3 +40,12 @@ def kill_9_once_running(pattern: str, out: Path, delay: float) -> tuple[threadin
     thread = threading.Thread(target=kill, daemon=True)
     thread.start()
     return thread, killed
+
+
+def wait_for(condition: Callable[[], bool], timeout: float, what: str, period: float = 0.1) -> None:
+    """Poll ``condition`` until it holds; fail naming ``what`` after ``timeout`` s (a bound, not a guess)."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(period)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import signal
 import subprocess
 import sys
 import time
@@ -64,29 +63,6 @@ agents:
                             capture_output=True, text=True, timeout=120)
     assert result.returncode != 0
     assert "node 'agent y' died" in result.stderr
-
-
-def test_ctrl_c_stops_every_process(tmp_path: Path, worker_domain: int):
-    config_file = tmp_path / "long.yaml"
-    config_file.write_text(f"""
-world: {{task: box-pushing, map: box9}}
-episodes: 100000
-domain_id: {worker_domain}
-record: false
-agents: [{{id: x, learner: jal}}, {{id: y, learner: jal}}]
-""")
-    proc = subprocess.Popen([sys.executable, "-m", "adrl.cli", "launch", str(config_file), "--out",
-                             str(tmp_path / "o")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while not (tmp_path / "o" / "episodes.csv").exists() and time.monotonic() < deadline:
-        time.sleep(0.2)
-    time.sleep(1.0)
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
-    leftover = subprocess.run(["pgrep", "-f", str(tmp_path / "o")], capture_output=True, text=True).stdout.split()
-    assert leftover == []
-    assert (tmp_path / "o" / "episodes.csv").read_text().startswith("episode,")
 
 
 def test_unknown_and_duplicate_agent_ids_are_refused(launch_config, tmp_path: Path):

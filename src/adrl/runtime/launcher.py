@@ -271,7 +271,7 @@ def launch(
                 node.start(env)
             failure = _watch(nodes, signals, out, config.episodes, started, progress)
         except KeyboardInterrupt:  # a SIGINT that arrived before the handlers were in place
-            failure = RunStopped("interrupted")
+            failure = RunStopped("run stopped: interrupted")
         finally:
             _stop_all(nodes)
             if lock is not None:
@@ -292,11 +292,11 @@ def _watch(nodes: list[NodeProcess], signals: _StopSignals, out: Path, episodes:
     env_node = next(n for n in nodes if n.role == "env")
     while True:
         if signals.received:
-            return RunStopped(f"the launcher got {signals.received}")
+            return RunStopped(f"run stopped: the launcher got {signals.received}")
         code = env_node.poll()
         if code is not None:
             if code == STOPPED_EXIT_CODE:
-                return RunStopped("the environment node was stopped by a signal")
+                return RunStopped("run stopped: the environment node was stopped by a signal")
             if code != 0:
                 return NodeDied(env_node.name, code, env_node.tail())
             break
