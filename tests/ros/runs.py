@@ -13,9 +13,9 @@ from adrl.runtime.launch_config import LaunchConfig
 from adrl.runtime.report import metric_rows, read_episodes
 
 
-def in_process_rows(config: LaunchConfig) -> list[tuple]:
-    """The same run as ``config`` in-process: what the nodes must reproduce exactly."""
-    return metric_rows(run_in_process(config))
+def in_process_rows(config: LaunchConfig, episodes: int | None = None) -> list[tuple]:
+    """The same run as ``config`` in-process (its first ``episodes``): what the nodes must reproduce exactly."""
+    return metric_rows(run_in_process(config, episodes))
 
 
 def distributed_rows(out: Path) -> list[tuple]:

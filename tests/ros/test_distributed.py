@@ -13,7 +13,7 @@ import pytest
 from adrl.runtime.launch_config import AgentSpec, WorldSpec
 from adrl.runtime.launcher import NodeDied, launch
 
-from tests.ros.runs import distributed_rows, in_process_rows, kill_9_once_running
+from tests.ros.runs import distributed_rows, in_process_rows, kill_9_once_running, wait_for
 
 pytestmark = pytest.mark.ros
 
@@ -66,26 +66,38 @@ agents:
 
 
 def test_unknown_and_duplicate_agent_ids_are_refused(launch_config, tmp_path: Path):
-    config = launch_config(episodes=2)
+    """Intruders are answered while the run is held: it cannot start before the configured team is in."""
+    from adrl.runtime.launcher import NodeProcess, node_commands, node_environment, write_params
+
+    config = launch_config(episodes=3)
+    nodes = {n.name: n for n in node_commands(config, tmp_path)}
     bin_dir = Path(sys.executable).parent
-    intruders = []
-
-    def extra(out: Path):
-        from adrl.runtime.launcher import NodeProcess, write_params
-        nodes = []
-        for name, agent_id in (("intruder", "z"), ("twin", "x")):
-            params = write_params(out / f"{name}.yaml", {"agent_id": agent_id, "register_timeout": 20.0})
-            nodes.append(NodeProcess(f"agent {name}", [str(bin_dir / "agent_node"), "--ros-args", "-r",
-                                                        f"adrl_agent:__node:=adrl_{name}", "--params-file", str(params)],
-                                     out / f"{name}.log"))
-        intruders.extend(nodes)
-        return nodes
-
-    with pytest.raises(NodeDied) as info:
-        launch(config, tmp_path, extra_nodes=extra)
-    logs = {n.name: n.log_path.read_text() for n in intruders}
-    refused = [text for text in logs.values() if "registration refused" in text]
-    assert refused, logs
-    assert info.value.code == 2, "a refused agent exits with a usage error, not a crash"
-    assert "agent id 'z' is not configured; configured ids are ['x', 'y']" in logs["agent intruder"] or \
-        "already registered (duplicate agent)" in logs["agent twin"]
+    for name, agent_id in (("intruder", "z"), ("twin", "x")):
+        params = write_params(tmp_path / f"{name}.yaml", {"agent_id": agent_id, "register_timeout": 60.0})
+        nodes[name] = NodeProcess(name, [str(bin_dir / "agent_node"), "--ros-args", "-r",
+                                         f"adrl_agent:__node:=adrl_{name}", "--params-file", str(params)],
+                                  tmp_path / f"{name}.log")
+    env = node_environment(config.domain_id, [])
+    env_log = tmp_path / "logs" / "env.log"
+    try:
+        for name in ("oracle", "env", "agent x"):
+            nodes[name].start(env)
+        wait_for(lambda: "agent 'x' (jal-ad@0.1) registered" in env_log.read_text(), 60, "agent x to register")
+        nodes["intruder"].start(env)
+        nodes["twin"].start(env)
+        wait_for(lambda: nodes["intruder"].poll() is not None and nodes["twin"].poll() is not None, 60,
+                 "both intruders to be answered")
+        assert env_log.read_text().count("rejected (registration)") == 2
+        assert nodes["intruder"].poll() == 2 and nodes["twin"].poll() == 2, "a refused agent exits with a usage error"
+        assert "registration refused: agent id 'z' is not configured; configured ids are ['x', 'y']" in \
+            nodes["intruder"].log_path.read_text()
+        assert "registration refused: agent id 'x' is already registered (duplicate agent)" in \
+            nodes["twin"].log_path.read_text()
+        assert distributed_rows(tmp_path) == [], "the run is held until the configured team is in"
+        nodes["agent y"].start(env)
+        wait_for(lambda: nodes["env"].poll() is not None, 120, "the run to finish")
+        assert nodes["env"].poll() == 0
+    finally:
+        for node in nodes.values():
+            node.stop()
+    assert distributed_rows(tmp_path) == in_process_rows(config)

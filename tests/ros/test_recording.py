@@ -143,39 +143,56 @@ def test_an_mcap_file_that_is_not_an_adrl_run_is_named(tmp_path: Path):
         read_info(path)
 
 
-def test_replay_publishes_the_recorded_messages(recorded: Path, ros_env, monkeypatch):
+@pytest.mark.parametrize("attempt", range(3))
+def test_replay_waits_for_a_subscriber_that_starts_with_it(recorded: Path, ros_env, monkeypatch, attempt):
+    """A subscriber started at the same moment as `adrl replay --wait-for-subscribers 1` gets every message."""
     import rclpy
-    from adrl_interfaces.msg import EpisodeSummary
+    from adrl_interfaces.msg import EpisodeSummary, StepState
     from rclpy.executors import SingleThreadedExecutor
 
     from adrl_ros import qos
 
     for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
         monkeypatch.setenv(key, ros_env[key])
+    player = subprocess.Popen([sys.executable, "-m", "adrl.cli", "replay", str(recorded / "run.mcap"), "--rate", "20",
+                               "--wait-for-subscribers", "2", "--topics", "/adrl/episode", "/adrl/state"],
+                              env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     rclpy.init()
     node = rclpy.create_node("viewer")
-    received = []
-    node.create_subscription(EpisodeSummary, "/adrl/episode", lambda m: received.append(m.episode), qos.STEP)
+    episodes, states = [], []
+    node.create_subscription(EpisodeSummary, "/adrl/episode", lambda m: episodes.append(m.episode), qos.STEP)
+    node.create_subscription(StepState, "/adrl/state", lambda m: states.append((m.episode, m.step)), qos.STEP)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    player = subprocess.Popen([sys.executable, "-m", "adrl.cli", "replay", str(recorded / "run.mcap"), "--rate", "20",
-                               "--topics", "/adrl/episode", "/adrl/state"], env=ros_env,
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    info = read_info(recorded / "run.mcap")
     deadline = time.monotonic() + 60
     try:
-        while player.poll() is None and time.monotonic() < deadline:
+        while len(states) < info.topics["/adrl/state"][1] or len(episodes) < 15:
             executor.spin_once(timeout_sec=0.05)
-        for _ in range(20):
-            executor.spin_once(timeout_sec=0.05)
-        output = player.communicate(timeout=10)[0]
+            assert time.monotonic() < deadline, f"got {len(states)} states and {len(episodes)} episodes"
+        output = player.communicate(timeout=30)[0]
     finally:
         executor.shutdown()
         node.destroy_node()
         rclpy.shutdown()
+        player.kill()
     assert player.returncode == 0, output
-    assert received == list(range(15))
-    info = read_info(recorded / "run.mcap")
+    assert episodes == list(range(15))
+    assert len(states) == info.topics["/adrl/state"][1] and states[0] == (0, 0)
     assert f"replayed {info.topics['/adrl/episode'][1] + info.topics['/adrl/state'][1]} messages" in output
+
+
+def test_replay_starts_paused_until_resumed(recorded: Path, ros_env, tmp_path: Path):
+    player = subprocess.Popen([sys.executable, "-m", "adrl.cli", "replay", str(recorded / "run.mcap"), "--rate", "50",
+                               "--start-paused", "--topics", "/adrl/episode"], env=ros_env, stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    assert player.stdout is not None and player.stdin is not None
+    assert "paused: press Enter" in player.stdout.readline()
+    assert player.poll() is None, "it waits"
+    player.stdin.write("\n")
+    player.stdin.flush()
+    output = player.communicate(timeout=60)[0]
+    assert player.returncode == 0 and "replayed 15 messages" in output, output
 
 
 def test_kill_9_loses_at_most_about_a_second(launch_config, tmp_path: Path):

@@ -283,6 +283,7 @@ def main(args: list[str] | None = None) -> None:
     completed = node.protocol.phase == Phase.DONE
     ended = "completed" if completed else (stop.reason or node.failure or "stopped")
     node.close_outputs(ended)
+    stop.ignore_further()
     if rclpy.ok():
         node.wait_for_delivery(timeout=5.0 if completed else 1.0)
     node.destroy_node()

@@ -44,6 +44,12 @@ class StopRequest:
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
         self.reason = f"stopped by {signal.Signals(signum).name}"
 
+    def ignore_further(self) -> None:
+        """From here on the node only tears down: a repeated signal must not kill it half-way
+        (rclpy's shutdown may restore the default handlers)."""
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, signal.SIG_IGN)
+
     @property
     def requested(self) -> bool:
         if self.reason is None and self._launcher is not None and os.getppid() != self._launcher:
