@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Callable, Protocol, Sequence
 
 from ..worlds.environment import Discovery, EpisodeMetrics, Environment, StateObservation
+from ..runtime.env_protocol import EnvProtocol
 from ..worlds.tasks import Component, JointAction
 
 
@@ -34,37 +35,48 @@ class EpisodeTap(Protocol):
 
 
 def run_episode(env: Environment, agents: Sequence[Agent], tap: EpisodeTap | None = None) -> EpisodeMetrics:
-    """One episode, in exactly the order of the ROS step protocol (adrl.runtime.env_protocol).
+    """One episode through the environment's step protocol (adrl.runtime.env_protocol), as the ROS
+    runtime drives it, without transport.
 
     Each agent first learns from the previous joint action, then chooses (or, at
-    the episode's end, makes its final update); its discoveries are reported
-    before the joint action is executed and relayed with the next state.
+    the episode's end, makes its final update), and its answer goes to the
+    protocol, which checks it and grants its discoveries exactly as it does for a
+    message; once every agent has answered, the joint action is executed and the
+    discoveries are relayed with the next state. An answer the protocol refuses
+    is a disagreement between a learner and the environment: ProtocolError.
     """
-    obs = env.reset()
+    ids = tuple(str(i) for i in range(len(agents)))
+    protocol = EnvProtocol(env, ids, episodes=env.episode + 2)  # exactly one more episode of this env
+    obs: StateObservation | None = protocol.start()
     joint: JointAction | None = None
-    while True:
+    while obs is not None:
         if tap is not None:
             tap.state(obs, joint)
         ended = obs.terminal or obs.truncated
-        components = []
-        for index, agent in enumerate(agents):
+        result = None
+        for agent_id, agent in zip(ids, agents):
             found = agent.learn(joint) if joint is not None else []
+            component = None
             if ended:
-                found += agent.finish(obs)
+                found = found + agent.finish(obs)
             else:
-                components.append(agent.act(obs))
+                component = agent.act(obs)
             if tap is not None:
-                tap.answer(index, obs, None if ended else components[-1], found)
-            env.report(found)
-        if ended:
-            metrics = env.end_episode()
+                tap.answer(int(agent_id), obs, component, found)
+            result = protocol.offer(agent_id, obs.episode, obs.step, component or (), [
+                (d.state, [v for c in d.joint for v in c], len(d.joint[0])) for d in found])
+            if protocol.dropped:
+                raise protocol.dropped[0]
+        assert result is not None
+        if result.finished is not None:
             if tap is not None:
-                tap.episode(metrics)
-            return metrics
-        joint = tuple(components)
-        before, obs = obs, env.step(joint)
+                tap.episode(result.finished)
+            return result.finished
+        before, obs, joint = obs, result.observation, result.joint
         if tap is not None:
+            assert joint is not None and obs is not None
             tap.transition(before, joint, obs, env.last_distance)
+    raise AssertionError("the protocol ended without closing the episode")
 
 
 def run_episodes(

@@ -17,6 +17,10 @@ outside the agent's set raises RejectedInput with a short reason; the caller
 counts and logs it, and the run goes on. A malformed or infeasible discovery is
 dropped from its answer (and listed in ``dropped``); the rest counts. A
 repeated identical answer is ignored, so resending after a timeout is safe.
+
+What an agent may do is granted here and nowhere else: its set at the state
+(the ledger, grown by every earlier discovery of any agent, relayed to all)
+plus what its own answer reports discovering (docs/agent-contract.md).
 """
 
 from __future__ import annotations
@@ -96,17 +100,19 @@ class EnvProtocol:
             if previous[0] == component:
                 return None
             raise RejectedInput("duplicate", f"agent {agent_id!r} sent a second, different action for step {step}")
-        if not ended:
-            try:
-                self.env.check_component(index, component)
-            except ProtocolError as err:
-                raise RejectedInput("invalid_action", f"agent {agent_id!r}: {err}") from err
         accepted = []
         for item in discoveries:
             try:
                 accepted.append(self._discovery(agent_id, episode, step, *item))
             except RejectedInput as err:
                 self.dropped.append(err)
+        if not ended:
+            # an agent may use at once what it discovered while learning from the previous step: its
+            # own discoveries in this answer are granted to it before its action is checked
+            try:
+                self.env.check_component(index, component, granted=accepted)
+            except ProtocolError as err:
+                raise RejectedInput("invalid_action", f"agent {agent_id!r}: {err}") from err
         self._answers[agent_id] = (component, accepted)
         if len(self._answers) < len(self.agent_ids):
             return None
@@ -117,7 +123,7 @@ class EnvProtocol:
         if ended:
             return self._next_episode()
         self.joint = tuple(component for component, _ in answers)
-        self.observation = self.env.step(self.joint)
+        self.observation = self.env.step(self.joint)  # every component was checked as it came in
         return StepResult(self.observation, joint=self.joint)
 
     def expected(self) -> str:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import NamedTuple, Sequence
 
 from ..errors import ProtocolError
 from ..geometry import CostOracle, State
@@ -98,21 +98,21 @@ class Environment:
         self.metrics = EpisodeMetrics(self.episode)
         return self._observe(0.0, terminal=False, truncated=False)
 
-    def check_component(self, agent: int, component: Component) -> None:
-        """Refuse a component that is not in the agent's current set at this state."""
+    def check_component(self, agent: int, component: Component, granted: Sequence[Discovery] = ()) -> None:
+        """Refuse a component that is not in the agent's set at this state, nor in ``granted``
+        (discoveries reported with the same answer, not yet in the ledger)."""
         if not 0 <= agent < self.task.num_agents:
             raise ProtocolError(f"agent index {agent} is unknown; this run has agents 0..{self.task.num_agents - 1}")
         own = self.sets.get(self.state)[agent]
-        if component not in own:
+        if component not in own and not any(d.state == self.state and d.joint[agent] == component for d in granted):
             raise ProtocolError(
                 f"action {list(component)} of agent {agent} is not in its set at state {self.state}; "
                 f"accepted are {[list(c) for c in own]}"
             )
 
     def step(self, joint: JointAction) -> StateObservation:
-        """Execute a joint action chosen at the current state."""
-        for agent, component in enumerate(joint):
-            self.check_component(agent, component)
+        """Execute a joint action chosen at the current state (checked by the step protocol, which
+        is the only caller: adrl.runtime.env_protocol)."""
         m = self.metrics
         m.decisions += 1
         m.sample_complexity += self.sets.size(self.state)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 
 from adrl_interfaces.srv import CostBatch
 from rclpy.executors import SingleThreadedExecutor
@@ -19,6 +20,10 @@ from adrl.errors import AdrlError
 from adrl.geometry import State
 from adrl.names import COST_BATCH_SERVICE
 from adrl_ros.lifecycle import StopRequest, wait_until
+
+
+RETRY_AFTER = 0.5
+"""Seconds to wait for a cost answer before asking again (doubling each time, up to the timeout)."""
 
 
 class OracleUnavailable(AdrlError):
@@ -38,6 +43,7 @@ class OracleClient:
         self._thread.start()
         self._cache: dict[tuple[State, State], float] = {}
         self.service_calls = 0
+        self.retries = 0
 
     def wait(self, timeout: float, stop: StopRequest | None = None) -> None:
         if not wait_until(lambda t: self._client.wait_for_service(timeout_sec=t), timeout, stop):
@@ -56,18 +62,33 @@ class OracleClient:
         """Ask the service for several pairs in one call, and cache the answers."""
         request = CostBatch.Request(dim=2, from_states=[v for a, _ in pairs for v in a],
                                     to_states=[v for _, b in pairs for v in b])
-        done = threading.Event()
-        future = self._client.call_async(request)
-        future.add_done_callback(lambda _: done.set())
-        if not done.wait(self.timeout) or future.result() is None:
-            raise OracleUnavailable(f"cost oracle did not answer within {self.timeout} s")
-        costs = list(future.result().costs)
+        response = self._call(request)
+        costs = list(response.costs)
         if len(costs) != len(pairs) or any(c != c or c < 0 for c in costs):
             raise OracleUnavailable(f"cost oracle answered {costs!r} for {len(pairs)} pairs")
         self.service_calls += 1
         for (a, b), cost in zip(pairs, costs):
             self._cache[(a, b) if a <= b else (b, a)] = cost if math.isfinite(cost) else math.inf
         return costs
+
+    def _call(self, request: CostBatch.Request) -> CostBatch.Response:
+        """One answer, asking again when one is overdue: a Jazzy service drops its response when the
+        client's response reader is not matched yet (a client that just started, a busy machine), and
+        queries are idempotent, so a repeat is safe."""
+        deadline = time.monotonic() + self.timeout
+        patience = RETRY_AFTER
+        while True:
+            done = threading.Event()
+            future = self._client.call_async(request)
+            future.add_done_callback(lambda _: done.set())
+            left = deadline - time.monotonic()
+            if done.wait(min(patience, max(left, 0.0))) and future.result() is not None:
+                return future.result()
+            self._client.remove_pending_request(future)
+            if time.monotonic() >= deadline:
+                raise OracleUnavailable(f"cost oracle did not answer within {self.timeout} s")
+            self.retries += 1
+            patience *= 2
 
     def close(self) -> None:
         """Stop the executor thread before the node goes (a live thread at exit aborts the process)."""

@@ -47,6 +47,11 @@ from adrl_ros.viz import occupancy_grid, path_markers  # noqa: E402
 from adrl_ros.wire import ANSWER_TYPE, Wire  # noqa: E402
 
 
+DISAGREE_AFTER = 2
+"""Resends of one step after which an invalid answer is taken for a disagreement: a learner that
+follows the protocol answers every resend the same (docs/agent-contract.md), a forger rarely keeps up."""
+
+
 class EnvNode(Node):
     """Publishes states, collects every agent's answer, steps, publishes transitions and summaries."""
 
@@ -69,6 +74,8 @@ class EnvNode(Node):
         self.published: Counter[str] = Counter()
         self.finished: list[EpisodeMetrics] = []
         self.failure: str | None = None
+        self._resends: tuple[tuple[int, int], int] = ((-1, -1), 0)
+        """(episode, step) of the last resend and how often that step was resent."""
         """Why the run cannot go on (set with ``done``), when it stops before its last episode."""
         self.log: RunLog | None = None
         if self.config.record:
@@ -126,6 +133,8 @@ class EnvNode(Node):
             result = self.protocol.offer(msg.agent_id, msg.episode, msg.step, msg.action.tolist(), items)
         except RejectedInput as err:
             self.rejections.reject(err.reason, str(err))
+            if err.reason == "invalid_action" and before is not None and self._resends_of(before) >= DISAGREE_AFTER:
+                self._disagree(str(err))
             return
         except ProtocolError as err:
             self.rejections.reject("malformed", f"ActionComponent: {err}")
@@ -147,6 +156,17 @@ class EnvNode(Node):
             self.get_logger().info("all episodes done")
             return
         self._track_path(result.observation)
+
+    def _resends_of(self, obs: StateObservation) -> int:
+        return self._resends[1] if self._resends[0] == (obs.episode, obs.step) else 0
+
+    def _disagree(self, detail: str) -> None:
+        """An agent answered a resend with an action outside the set the environment granted it: the
+        two disagree about the action sets, and resending cannot change that, so the run stops."""
+        self.failure = f"an agent and the environment disagree about its action set: {detail}"
+        self.get_logger().error(self.failure)
+        print(f"adrl_env: error: {self.failure}", flush=True)
+        self.done = True
 
     def watchdog_callback(self) -> None:
         """Start once every agent is in; resend the last request when a reply is overdue."""
@@ -170,6 +190,10 @@ class EnvNode(Node):
         if self._last_sent is not None and time.monotonic() - self._last_sent_at > self.config.resend_period:
             self.get_logger().warning(f"no reply in {self.config.resend_period} s, resending: {self.protocol.expected()}")
             self._send(self._last_sent)
+            obs = self.protocol.observation
+            if obs is not None:
+                key = (obs.episode, obs.step)
+                self._resends = (key, self._resends[1] + 1 if self._resends[0] == key else 1)
         self.rejections.publish_if_changed()
         if self.log is not None:
             self.log.flush_if_due()

@@ -14,7 +14,7 @@ from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from adrl.geometry import CostOracle  # noqa: E402
-from adrl.maps import TileMap, resolve_map  # noqa: E402
+from adrl.maps import resolve_map  # noqa: E402
 from adrl.names import COST_BATCH_SERVICE, COST_SERVICE  # noqa: E402
 from adrl.runtime.node_configs import RANGES, OracleNodeConfig  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
@@ -24,14 +24,15 @@ from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.startup import create_or_exit  # noqa: E402
 
 
-def check_state(tile_map: TileMap, values: list[int]) -> tuple[int, int]:
-    """A state from a request, or ValueError naming what is accepted."""
+def check_state(values: list[int]) -> tuple[int, int]:
+    """A state from a request, or ValueError naming what is accepted.
+
+    Only the shape is checked: a corner off the map is a fair question, and the
+    core's c(s, s') answers it (+inf), as it does in-process (adrl.geometry).
+    """
     if len(values) != 2:
         raise ValueError(f"a state has 2 coordinates (x, y), got {len(values)}: {values}")
-    x, y = int(values[0]), int(values[1])
-    if not (0 <= x <= tile_map.width and 0 <= y <= tile_map.height):
-        raise ValueError(f"state ({x}, {y}) is off the map; accepted 0..{tile_map.width} x 0..{tile_map.height}")
-    return x, y
+    return int(values[0]), int(values[1])
 
 
 class OracleNode(Node):
@@ -49,8 +50,7 @@ class OracleNode(Node):
 
     def cost_callback(self, request: Cost.Request, response: Cost.Response) -> Cost.Response:
         try:
-            cost = self.oracle(check_state(self.tile_map, list(request.from_state)),
-                               check_state(self.tile_map, list(request.to_state)))
+            cost = self.oracle(check_state(list(request.from_state)), check_state(list(request.to_state)))
         except ValueError as err:
             self.rejections.reject("bad_state", str(err))
             cost = math.inf
@@ -64,15 +64,8 @@ class OracleNode(Node):
                 "bad_batch", f"dim must be 2 and both state lists of equal even length, got dim={request.dim}, "
                 f"{len(starts)} and {len(ends)} values")
             return response
-        costs = []
-        for i in range(0, len(starts), 2):
-            try:
-                costs.append(self.oracle(check_state(self.tile_map, starts[i:i + 2]),
-                                         check_state(self.tile_map, ends[i:i + 2])))
-            except ValueError as err:
-                self.rejections.reject("bad_state", str(err))
-                costs.append(math.inf)
-        response.costs = costs
+        response.costs = [self.oracle((starts[i], starts[i + 1]), (ends[i], ends[i + 1]))
+                          for i in range(0, len(starts), 2)]
         return response
 
 
