@@ -74,8 +74,11 @@ def test_two_nodes_exchange_cost_queries(ros_env, monkeypatch):
     try:
         client.wait(20.0)
         reference = CostOracle(shipped_map("g1"))
-        pairs = [((1, 1), (4, 3)), ((0, 0), (20, 20)), ((3, 3), (3, 3)), ((5, 5), (6, 5))]
+        # off the map is a fair question with the core's answer, +inf (one definition for both runtimes)
+        pairs = [((1, 1), (4, 3)), ((0, 0), (20, 20)), ((3, 3), (3, 3)), ((5, 5), (6, 5)), ((3, -1), (4, -2)),
+                 ((0, 0), (-1, 5))]
         assert client.query(pairs) == [reference(a, b) for a, b in pairs]
+        assert client.query([((3, -1), (4, -2))]) == [math.inf]
         assert client((1, 1), (4, 3)) == math.hypot(3, 2) and client.service_calls == 1, "answers are cached"
     finally:
         client.close()

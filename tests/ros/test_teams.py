@@ -91,3 +91,52 @@ def test_mixed_team_runs_and_is_recorded(launch_config, tmp_path: Path):
     info = read_info(tmp_path / "run.mcap")
     assert info.topics["/adrl/episode"][1] == 12
     assert [a["learner"] for a in info.run["launch"]["agents"]] == ["jal-ad@0.1", "independent"]
+
+
+OUT_OF_SET = '''
+"""A learner that breaks the contract: it answers a push its set does not hold."""
+from adrl.worlds.action_sets import ActionSets
+
+
+class OutOfSet:
+    def __init__(self, task, agent, config, cost, rng):
+        self.sets = ActionSets(task)
+
+    def act(self, obs):
+        return (2,)
+
+    def learn(self, joint):
+        return []
+
+    def finish(self, obs):
+        return []
+
+    def apply(self, discovery):
+        pass
+'''
+
+
+def test_an_agent_that_disagrees_about_its_set_stops_the_run_in_one_line(tmp_path: Path, worker_domain: int):
+    import subprocess
+    import sys
+
+    (tmp_path / "bad_learners.py").write_text(textwrap.dedent(OUT_OF_SET))
+    launch_file = tmp_path / "team.yaml"
+    launch_file.write_text(f"""
+world: {{task: box-pushing, map: box9}}
+episodes: 3
+domain_id: {worker_domain}
+resend_period: 0.2
+record: true
+agents: [{{id: x, learner: jal-ad}}, {{id: y, learner: "bad_learners:OutOfSet"}}]
+""")
+    said = "action [2] of agent 1 is not in its set at state (1, 1); accepted are [[-1], [0], [1]]"
+    in_process = subprocess.run([sys.executable, "-m", "adrl.cli", "launch", str(launch_file), "--in-process",
+                                 "--out", str(tmp_path / "ip")], capture_output=True, text=True, timeout=120)
+    assert in_process.returncode == 2 and f"agent 'y': {said}" in in_process.stderr
+    assert "Traceback" not in in_process.stderr
+    distributed = subprocess.run([sys.executable, "-m", "adrl.cli", "launch", str(launch_file), "--out",
+                                  str(tmp_path / "d")], capture_output=True, text=True, timeout=120)
+    assert distributed.returncode != 0
+    assert f"disagree about its action set: agent 'y': {said}" in distributed.stderr, distributed.stderr
+    assert "run.mcap (closed," in distributed.stderr, "the recording is closed"

@@ -34,7 +34,8 @@ class EpisodeTap(Protocol):
     def episode(self, metrics: EpisodeMetrics) -> None: ...
 
 
-def run_episode(env: Environment, agents: Sequence[Agent], tap: EpisodeTap | None = None) -> EpisodeMetrics:
+def run_episode(env: Environment, agents: Sequence[Agent], tap: EpisodeTap | None = None,
+                agent_ids: Sequence[str] | None = None) -> EpisodeMetrics:
     """One episode through the environment's step protocol (adrl.runtime.env_protocol), as the ROS
     runtime drives it, without transport.
 
@@ -45,7 +46,7 @@ def run_episode(env: Environment, agents: Sequence[Agent], tap: EpisodeTap | Non
     discoveries are relayed with the next state. An answer the protocol refuses
     is a disagreement between a learner and the environment: ProtocolError.
     """
-    ids = tuple(str(i) for i in range(len(agents)))
+    ids = tuple(agent_ids) if agent_ids is not None else tuple(str(i) for i in range(len(agents)))
     protocol = EnvProtocol(env, ids, episodes=env.episode + 2)  # exactly one more episode of this env
     obs: StateObservation | None = protocol.start()
     joint: JointAction | None = None
@@ -62,7 +63,7 @@ def run_episode(env: Environment, agents: Sequence[Agent], tap: EpisodeTap | Non
             else:
                 component = agent.act(obs)
             if tap is not None:
-                tap.answer(int(agent_id), obs, component, found)
+                tap.answer(ids.index(agent_id), obs, component, found)
             result = protocol.offer(agent_id, obs.episode, obs.step, component or (), [
                 (d.state, [v for c in d.joint for v in c], len(d.joint[0])) for d in found])
             if protocol.dropped:

@@ -139,6 +139,6 @@ def record_in_process(config: Any, path: Path) -> list[EpisodeMetrics]:
     tap = LogTap(recorder, env.tile_map, config.agent_ids)
     tap.write_run_config(json.dumps({"config": {"launch": config.to_dict()}, "seed": config.seed}, sort_keys=True))
     try:
-        return [run_episode(env, agents, tap) for _ in range(config.episodes)]
+        return [run_episode(env, agents, tap, config.agent_ids) for _ in range(config.episodes)]
     finally:
         recorder.close()

@@ -13,4 +13,5 @@ def run_in_process(config: LaunchConfig, episodes: int | None = None) -> list[Ep
     members = [(a.learner, config.agent_learner_config(a)) for a in config.agents]
     env, agents = build_team_run(config.world.task, config.world.map, config.world.max_decisions, members,
                                  config.seed, config.run)
-    return [run_episode(env, agents) for _ in range(config.episodes if episodes is None else episodes)]
+    count = config.episodes if episodes is None else episodes
+    return [run_episode(env, agents, agent_ids=config.agent_ids) for _ in range(count)]

@@ -1,0 +1,48 @@
+"""Distributed equals in-process for every team: the issue's mixed teams and generated cases, byte for byte."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from adrl.names import EPISODES_FILE
+from tests.ros.differential import check_case
+
+pytestmark = pytest.mark.ros
+
+MIXED_TEAM = """
+world: {{task: box-pushing-n, map: box9, max_decisions: 1000}}
+episodes: {episodes}
+seed: {seed}
+domain_id: {domain}
+learner: {{alpha: 0.25, gamma: 0.9, epsilon: 0.05, delta: 0.1, q_init: {q_init}}}
+agents:
+  - {{id: a, learner: jal-ad@0.1}}
+  - {{id: b, learner: jal-ad@0.1}}
+  - {{id: c, learner: jal}}
+record: true
+"""
+
+
+@pytest.mark.parametrize("q_init, seed, episodes", [("backup", 3, 40), ("state", 1, 60), ("state", 2, 60)])
+def test_a_mixed_three_agent_team_matches_in_process(tmp_path: Path, worker_domain: int, q_init, seed, episodes):
+    """Once the agents' Q initialisation asked about off-map states and died, or a JAL-AD member used its
+    own fresh discovery and the environment refused it forever; now both runs match exactly."""
+    launch_file = tmp_path / "mixed.yaml"
+    launch_file.write_text(MIXED_TEAM.format(episodes=episodes, seed=seed, domain=worker_domain, q_init=q_init))
+    for flags, out in (([], "distributed"), (["--in-process"], "in_process")):
+        subprocess.run([sys.executable, "-m", "adrl.cli", "launch", str(launch_file), "--out", str(tmp_path / out),
+                        *flags], check=True, capture_output=True, timeout=300)
+    distributed = (tmp_path / "distributed" / EPISODES_FILE).read_bytes()
+    assert distributed.count(b"\n") == episodes + 1
+    assert distributed == (tmp_path / "in_process" / EPISODES_FILE).read_bytes()
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_generated_cases_match_in_process(seed: int, worker_domain: int):
+    """A bounded handful of scripts/differential's cases (random maps, teams, Q initialisations)."""
+    case, same = check_case(seed, worker_domain)
+    assert same, case.describe()
