@@ -26,9 +26,8 @@ plus what its own answer reports discovering (docs/agent-contract.md).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from enum import Enum
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 from ..errors import ProtocolError
 from ..worlds.environment import Discovery, EpisodeMetrics, Environment, StateObservation
@@ -48,9 +47,8 @@ class RejectedInput(ProtocolError):
         self.reason = reason
 
 
-@dataclass(frozen=True)
-class StepResult:
-    """What to publish after the last acknowledgement of a step."""
+class StepResult(NamedTuple):
+    """What to publish after the last acknowledgement of a step (a NamedTuple: built once a step)."""
 
     observation: StateObservation | None
     """The next StepState (None when the run is over)."""
@@ -119,7 +117,8 @@ class EnvProtocol:
         answers = [self._answers[a] for a in self.agent_ids]
         self._answers = {}
         for _, found in answers:
-            self.env.report(found)
+            if found:
+                self.env.report(found)
         if ended:
             return self._next_episode()
         self.joint = tuple(component for component, _ in answers)
@@ -166,7 +165,7 @@ class EnvProtocol:
             raise RejectedInput(
                 "malformed", f"agent {agent_id!r}: an action has {length} entries, got {len(values)}: {list(values)}"
             )
-        return tuple(int(v) for v in values)
+        return tuple(map(int, values))
 
     def _discovery(
         self, agent_id: str, episode: int, step: int, state: Sequence[int], flat: Sequence[int], length: int
