@@ -78,8 +78,8 @@ def test_two_nodes_exchange_cost_queries(ros_env, monkeypatch):
         pairs = [((1, 1), (4, 3)), ((0, 0), (20, 20)), ((3, 3), (3, 3)), ((5, 5), (6, 5)), ((3, -1), (4, -2)),
                  ((0, 0), (-1, 5))]
         assert client.query(pairs) == [reference(a, b) for a, b in pairs]
-        assert client.query([((3, -1), (4, -2))]) == [math.inf]
         assert client((1, 1), (4, 3)) == math.hypot(3, 2) and client.service_calls == 1, "answers are cached"
+        assert client((3, -1), (4, -2)) == math.inf and client.service_calls == 1
     finally:
         client.close()
         rclpy.shutdown()
