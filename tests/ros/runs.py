@@ -10,6 +10,7 @@ from typing import Callable
 
 from adrl.runtime.in_process import run_in_process
 from adrl.runtime.launch_config import LaunchConfig
+from adrl.runtime.launcher import episodes_done
 from adrl.runtime.report import metric_rows, read_episodes
 
 
@@ -22,20 +23,15 @@ def distributed_rows(out: Path) -> list[tuple]:
     return metric_rows(read_episodes(out / "episodes.csv"))
 
 
-def kill_9_once_running(pattern: str, out: Path, delay: float) -> tuple[threading.Thread, dict[str, int]]:
-    """A thread that SIGKILLs the process matching ``pattern`` ``delay`` s after the run's first episode."""
+def kill_9_once_running(pattern: str, out: Path, episodes: int) -> tuple[threading.Thread, dict[str, int]]:
+    """A thread that SIGKILLs the process matching ``pattern`` once the run has finished ``episodes`` episodes."""
     killed: dict[str, int] = {}
 
     def kill() -> None:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            pids = subprocess.run(["pgrep", "-f", pattern], capture_output=True, text=True).stdout.split()
-            if pids and (out / "episodes.csv").exists():
-                time.sleep(delay)
-                killed["at_ns"] = time.time_ns()
-                subprocess.run(["kill", "-9", pids[0]])
-                return
-            time.sleep(0.1)
+        wait_for(lambda: episodes_done(out) >= episodes, timeout=120, what=f"{episodes} finished episodes")
+        pids = subprocess.run(["pgrep", "-f", pattern], capture_output=True, text=True).stdout.split()
+        killed["at_ns"] = time.time_ns()
+        subprocess.run(["kill", "-9", pids[0]])
 
     thread = threading.Thread(target=kill, daemon=True)
     thread.start()

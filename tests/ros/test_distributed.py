@@ -36,7 +36,7 @@ def test_navigation_matches_in_process(launch_config, tmp_path: Path):
 
 def test_launcher_reports_which_node_died(launch_config, tmp_path: Path):
     config = launch_config(episodes=100000)
-    killer, killed = kill_9_once_running(f"agent_node .*adrl_agent_y.*{tmp_path}", tmp_path, delay=1.0)
+    killer, killed = kill_9_once_running(f"agent_node .*adrl_agent_y.*{tmp_path}", tmp_path, episodes=3)
     started = time.monotonic()
     with pytest.raises(NodeDied, match=r"node 'agent y' died \(exit code -9\)") as info:
         launch(config, tmp_path)
