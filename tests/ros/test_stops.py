@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 
 from adrl.logs.reader import read_episodes, read_info
+from adrl.runtime.launcher import compare_counts
 from adrl.runtime.report import read_episodes as read_table
 from tests.ros.runs import wait_for
 
@@ -62,7 +63,7 @@ def _assert_closed_and_summarised(out: Path) -> None:
     assert read_episodes(out / "run.mcap") == finished, "the recording holds exactly the finished episodes"
     summary = json.loads((out / "summary.json").read_text())
     assert summary["episodes"] == len(finished) and summary["ended"] != "completed"
-    assert not (out / "run.mcap").with_suffix(".counts.json").read_text() == ""
+    assert compare_counts(out) == {}, "everything the environment published is in the recording"
     for log in (out / "logs").glob("*.log"):
         assert "Traceback" not in log.read_text(), f"{log.name} holds a traceback"
 

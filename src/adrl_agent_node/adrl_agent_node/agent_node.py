@@ -61,8 +61,8 @@ class AgentNode(Node):
         try:
             self.oracle.wait(self.config.register_timeout, stop)
             reply = self._register()
-        except AdrlError:
-            self.oracle.close()
+        except (AdrlError, Stopped):
+            self.oracle.close()  # its executor thread must not outlive the process
             raise
         self.agent_ids = tuple(reply.agent_ids)
         self.index = reply.index
