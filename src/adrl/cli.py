@@ -18,6 +18,7 @@ Commands:
 from __future__ import annotations
 
 import argparse
+import os
 import dataclasses
 import json
 import sys
@@ -267,9 +268,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
         team = info.run.get("launch", {}).get("agents", [])
         label = "+".join(a.get("learner", "?") for a in team) or Path(file).stem
         groups.setdefault(label, []).append(read_episodes(file))
+    lengths = sorted({len(r) for runs in groups.values() for r in runs})
+    length = lengths[0]
+    if len(lengths) > 1:
+        print(f"note: the logs hold {', '.join(map(str, lengths))} episodes; plotting the first {length} of each")
     curves = {}
     for label, runs in groups.items():
-        length = min(len(r) for r in runs)
         curves[label] = {m: np.array([[getattr(e, m) for e in r[:length]] for r in runs], dtype=float)
                          for m, _ in PANELS}
     window = args.window or max(1, min(900, length // 3))
@@ -400,6 +404,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("adrl: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `adrl info run.mcap | head`: the reader left, which is no error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

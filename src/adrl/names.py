@@ -31,6 +31,9 @@ MAP_FRAME = "map"
 RUN_CONFIG_TOPIC = f"{NAMESPACE}/run_config"
 """std_msgs/String: the run's resolved configuration and seed as JSON (written by the recorder)."""
 
+STEP_QUEUE_DEPTH = 1000
+"""Queue depth of the keep-all lockstep topics (adrl_ros.qos.STEP), also written in recordings' QoS."""
+
 RECORDED_TOPICS: dict[str, tuple[str, str]] = {
     STATE_TOPIC: ("adrl_interfaces/msg/StepState", "volatile"),
     JOINT_ACTION_TOPIC: ("adrl_interfaces/msg/Transition", "volatile"),

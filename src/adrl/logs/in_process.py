@@ -20,7 +20,7 @@ from ..names import (
 from ..worlds.environment import Discovery, EpisodeMetrics, StateObservation
 from ..worlds.tasks import Component, JointAction
 from .msgdefs import full_definition
-from .recorder import McapRecorder, qos_yaml
+from .recorder import McapRecorder
 
 
 def _flat(joint: JointAction | None) -> tuple[list[int], int]:
@@ -36,12 +36,7 @@ class LogTap:
         self.recorder = recorder
         self.agent_ids = list(agent_ids)
         self._encoders: dict[str, Callable[[Any], bytes]] = {}
-        for topic, (type_name, durability) in RECORDED_TOPICS.items():
-            latched = durability == "transient_local"
-            recorder.add_topic(topic, type_name, qos_yaml(durability=durability, depth=1 if latched else 1000,
-                                                          history="keep_last" if latched else "keep_all"))
-        recorder.add_topic(RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE,
-                           qos_yaml(durability="transient_local", depth=1, history="keep_last"))
+        recorder.add_run_topics()
         self._path: list[tuple[int, int]] = []
         self._write(MAP_TOPIC, {
             "header": self._header(), "info": {

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 from collections import Counter
 from dataclasses import dataclass, field
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -24,9 +25,16 @@ from mcap_ros2.decoder import DecoderFactory
 from ..names import EPISODE_TOPIC
 from ..worlds.environment import EpisodeMetrics
 from .errors import LogError
+from . import rosbag2
 from .recorder import ADRL_METADATA
 
 MAGIC = b"\x89MCAP0\r\n"
+
+
+def describe(err: BaseException) -> str:
+    """An exception in a few words: its type, and its text when it has one."""
+    text = str(err).strip()
+    return f"{type(err).__name__}: {text}" if text else type(err).__name__
 
 
 def check_file(path: Path) -> None:
@@ -90,7 +98,7 @@ def read_info(path: str | Path) -> LogInfo:
             }
             run, seed = run_record(reader.iter_metadata())
     except McapError as err:
-        raise LogError(f"{path}: unreadable MCAP file ({err})") from err
+        raise LogError(f"{path}: unreadable MCAP file ({describe(err)})") from err
     if header.profile != "ros2":
         raise LogError(f"{path}: MCAP profile {header.profile!r}; expected 'ros2' (an adrl recording)")
     if not run:
@@ -106,10 +114,21 @@ def run_record(metadata: Iterator[Metadata]) -> tuple[dict[str, Any], int | None
 
 
 def format_info(info: LogInfo) -> str:
+    def stamp(ns: int) -> str:
+        when = datetime.fromtimestamp(ns / 1e9, tz=timezone.utc)
+        seconds, fraction = divmod(ns, 1_000_000_000)
+        return f"{when:%b %d %Y %H:%M:%S}.{fraction:09d} UTC ({seconds}.{fraction:09d})"
+
+    size = info.path.stat().st_size
     lines = [
         f"Files:             {info.path}",
+        f"Bag size:          {size / 2**20:.1f} MiB ({size} bytes)",
+        "Storage id:        mcap",
         f"Profile:           {info.profile}",
-        f"Duration:          {info.duration_s:.3f}s",
+        "ROS Distro:        jazzy",
+        f"Duration:          {info.duration_s:.9f}s",
+        f"Start:             {stamp(info.start_ns)}",
+        f"End:               {stamp(info.end_ns)}",
         f"Messages:          {info.message_count}",
         "Topic information:",
     ]
@@ -155,6 +174,10 @@ def repair(source: str | Path, output: str | Path | None = None) -> RepairReport
     source = Path(source)
     if not source.exists():
         raise LogError(f"{source}: no such file (expected an MCAP file to repair)")
+    if source.is_dir():
+        candidates = sorted(source.glob("*.mcap"))
+        raise LogError(f"{source} is a folder; pass the MCAP file to repair"
+                       + (f", e.g. {candidates[0]}" if candidates else " (it holds none)"))
     with open(source, "rb") as handle:
         if handle.read(8) != MAGIC:
             raise LogError(f"{source}: not an MCAP file (it does not start with the MCAP magic bytes)")
@@ -167,7 +190,15 @@ def repair(source: str | Path, output: str | Path | None = None) -> RepairReport
     channels: dict[int, int] = {}
     topics: dict[int, str] = {}
     profile = "ros2"
-    with open(source, "rb") as src, open(output, "wb") as dst:
+    types: dict[int, str] = {}
+    channel_types: dict[int, str] = {}
+    qos: dict[int, str] = {}
+    first = last = 0
+    try:
+        dst = open(output, "wb")
+    except OSError as err:
+        raise LogError(f"cannot write the repaired file {output}: {err.strerror}") from err
+    with open(source, "rb") as src, dst:
         writer = Writer(dst, compression=CompressionType.ZSTD)
         started = False
         try:
@@ -178,21 +209,34 @@ def repair(source: str | Path, output: str | Path | None = None) -> RepairReport
                     started = True
                 if isinstance(record, Schema) and record.id not in schemas:
                     schemas[record.id] = writer.register_schema(record.name, record.encoding, record.data)
+                    types[record.id] = record.name
                 elif isinstance(record, Channel) and record.id not in channels:
                     channels[record.id] = writer.register_channel(record.topic, record.message_encoding,
                                                                   schemas.get(record.schema_id, 0), record.metadata)
                     topics[record.id] = record.topic
+                    channel_types[record.id] = types.get(record.schema_id, "")
+                    qos[record.id] = record.metadata.get("offered_qos_profiles", "")
                 elif isinstance(record, Message) and record.channel_id in channels:
                     writer.add_message(channels[record.channel_id], record.log_time, record.data,
                                        record.publish_time, record.sequence)
                     kept[topics[record.channel_id]] += 1
-                elif isinstance(record, Metadata):
+                    first = record.log_time if not first else min(first, record.log_time)
+                    last = max(last, record.log_time)
+                elif isinstance(record, Metadata) and record.name != rosbag2.RECORD_NAME:
                     writer.add_metadata(record.name, record.metadata)
         except Exception as err:  # noqa: BLE001 - a cut record can fail in any of the decoder's layers
-            complete, error = False, f"{type(err).__name__}: {err}"
+            complete, error = False, describe(err)
         if not started:
             writer.start(profile=profile, library="adrl repair")
+        # the rosbag2 record of what was kept (a cut file never got one; a complete one's is rebuilt)
+        bag = [rosbag2.TopicRecord(topics[c], channel_types[c], qos[c], rosbag2.type_hash(channel_types[c]),
+                                   kept[topics[c]]) for c in channels]
+        writer.add_metadata(rosbag2.RECORD_NAME, {"serialized_metadata": rosbag2.record_text(
+            rosbag2.bag_metadata(output.name, bag, first, last))})
         writer.finish()
+    if not kept:
+        raise LogError(f"{source}: no complete message could be recovered ({error or 'the file holds none'}); "
+                       f"wrote an empty {output}")
     return RepairReport(source, output, kept, complete, error)
 
 

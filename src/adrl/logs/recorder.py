@@ -2,9 +2,9 @@
 
 rosbag2 layout: profile ``ros2``; one schema per type with encoding
 ``ros2msg`` and the full definition (dependencies concatenated); channels
-with message encoding ``cdr`` and ``offered_qos_profiles`` metadata; a
-``rosbag2`` metadata record (``serialized_metadata``) written at close; log and
-publish times in nanoseconds.
+with message encoding ``cdr``, ``offered_qos_profiles`` and ``topic_type_hash``
+metadata; the ``rosbag2`` metadata record written at close, and metadata.yaml
+beside the file (``rosbag2.py``); log and publish times in nanoseconds.
 
 Crash safety: the writer closes its chunk and flushes the file at least every
 ``flush_period`` seconds (and whenever a chunk fills), so after SIGKILL the file
@@ -20,28 +20,17 @@ from collections import Counter
 from pathlib import Path
 from typing import IO, Any
 
-import yaml
 from mcap.writer import CompressionType, Writer
 
-from ..names import RECORDED_COUNTS_SUFFIX
+from ..names import RECORDED_COUNTS_SUFFIX, RECORDED_TOPICS, RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE, STEP_QUEUE_DEPTH
 from .errors import LogError
 from .msgdefs import full_definition
+from .rosbag2 import RECORD_NAME, TopicRecord, bag_metadata, qos_yaml, record_text, type_hash, write_bag_directory_file
+
+__all__ = ["ADRL_METADATA", "McapRecorder", "qos_yaml"]
 
 ADRL_METADATA = "adrl_run"
 """Name of the metadata record that holds the run's configuration and seed."""
-ROSBAG2_METADATA = "rosbag2"
-DURATION_MAX = {"sec": 2147483647, "nsec": 4294967295}
-
-
-def qos_yaml(reliability: str = "reliable", durability: str = "volatile", depth: int = 1000,
-             history: str = "keep_all") -> str:
-    """offered_qos_profiles in the form rosbag2 (Jazzy) writes."""
-    profile = {
-        "history": history, "depth": depth, "reliability": reliability, "durability": durability,
-        "deadline": DURATION_MAX, "lifespan": DURATION_MAX, "liveliness": "automatic",
-        "liveliness_lease_duration": DURATION_MAX, "avoid_ros_namespace_conventions": False,
-    }
-    return yaml.safe_dump([profile], sort_keys=False)
 
 
 class McapRecorder:
@@ -72,9 +61,19 @@ class McapRecorder:
             self._schemas[type_name] = schema
         self._qos[topic] = qos or qos_yaml()
         self._channels[topic] = self._writer.register_channel(
-            topic, "cdr", schema, metadata={"offered_qos_profiles": self._qos[topic]}
+            topic, "cdr", schema,
+            metadata={"offered_qos_profiles": self._qos[topic], "topic_type_hash": type_hash(type_name)},
         )
         self._types[topic] = type_name
+
+    def add_run_topics(self) -> None:
+        """Every topic an adrl run records, with the QoS its publishers offer (adrl.names)."""
+        for topic, (type_name, durability) in RECORDED_TOPICS.items():
+            latched = durability == "transient_local"
+            self.add_topic(topic, type_name, qos_yaml(durability=durability, depth=1 if latched else STEP_QUEUE_DEPTH,
+                                                      history="keep_last" if latched else "keep_all"))
+        self.add_topic(RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE,
+                       qos_yaml(durability="transient_local", depth=1, history="keep_last"))
 
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int | None = None) -> None:
         """One serialized (CDR) message; times in nanoseconds since the epoch."""
@@ -105,27 +104,15 @@ class McapRecorder:
         (messages per topic, for the no-loss check against what was published)."""
         if not self._closed:
             self._closed = True
-            self._writer.add_metadata(ROSBAG2_METADATA, {"serialized_metadata": self._rosbag2_metadata()})
+            metadata = self._bag_metadata()
+            self._writer.add_metadata(RECORD_NAME, {"serialized_metadata": record_text(metadata)})
             self._writer.finish()
             self._file.close()
+            write_bag_directory_file(self.path, metadata)
             self.path.with_suffix(RECORDED_COUNTS_SUFFIX).write_text(json.dumps(dict(self.counts), indent=1, sort_keys=True))
         return dict(self.counts)
 
-    def _rosbag2_metadata(self) -> str:
-        duration = max(0, self._last - self._first)
-        info = {"rosbag2_bagfile_information": {
-            "version": 9, "storage_identifier": "mcap", "duration": {"nanoseconds": duration},
-            "starting_time": {"nanoseconds_since_epoch": self._first},
-            "message_count": sum(self.counts.values()),
-            "topics_with_message_count": [
-                {"topic_metadata": {"name": topic, "type": self._types[topic], "serialization_format": "cdr",
-                                    "offered_qos_profiles": self._qos[topic], "type_description_hash": ""},
-                 "message_count": self.counts[topic]}
-                for topic in self._channels
-            ],
-            "compression_format": "", "compression_mode": "", "relative_file_paths": [self.path.name],
-            "files": [{"path": self.path.name, "starting_time": {"nanoseconds_since_epoch": self._first},
-                       "duration": {"nanoseconds": duration}, "message_count": sum(self.counts.values())}],
-            "custom_data": {}, "ros_distro": "jazzy",
-        }}
-        return yaml.safe_dump(info, sort_keys=False)
+    def _bag_metadata(self) -> dict[str, Any]:
+        topics = [TopicRecord(topic, self._types[topic], self._qos[topic], type_hash(self._types[topic]),
+                              self.counts[topic]) for topic in self._channels]
+        return bag_metadata(self.path.name, topics, self._first, self._last)

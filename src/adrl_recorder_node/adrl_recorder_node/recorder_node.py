@@ -25,8 +25,8 @@ from rclpy.serialization import serialize_message  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
 from adrl.errors import AdrlError  # noqa: E402
-from adrl.logs.recorder import McapRecorder, qos_yaml  # noqa: E402
-from adrl.names import RECORDED_TOPICS, RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE  # noqa: E402
+from adrl.logs.recorder import McapRecorder  # noqa: E402
+from adrl.names import RECORDED_TOPICS, RUN_CONFIG_TOPIC  # noqa: E402
 from adrl.runtime.node_configs import RECORDER_RANGES, RecorderNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 from adrl_ros.lifecycle import init_node_process  # noqa: E402
@@ -51,14 +51,10 @@ class RecorderNode(Node):
         self.recorder = McapRecorder(self.config.output, flush_period=self.config.flush_period)
         self.recorder.add_run_metadata(run_config, self.config.seed)
         self.messages = 0
+        self.recorder.add_run_topics()
         for topic, (type_name, durability) in RECORDED_TOPICS.items():
             profile = qos.LATCHED if durability == "transient_local" else qos.STEP
-            history = "keep_all" if profile.history == qos.STEP.history else "keep_last"
-            self.recorder.add_topic(topic, type_name, qos_yaml(durability=durability, depth=profile.depth,
-                                                               history=history))
             self.create_subscription(message_class(type_name), topic, self._writer_for(topic), profile, raw=True)
-        self.recorder.add_topic(RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE,
-                                qos_yaml(durability="transient_local", depth=1, history="keep_last"))
         now = time.time_ns()
         payload = json.dumps({"config": run_config, "seed": self.config.seed}, sort_keys=True)
         self.recorder.write(RUN_CONFIG_TOPIC, serialize_message(String(data=payload)), now, now)

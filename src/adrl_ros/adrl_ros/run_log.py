@@ -19,8 +19,8 @@ from rclpy.node import Node
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
-from adrl.logs.recorder import McapRecorder, qos_yaml
-from adrl.names import DIAGNOSTICS_TOPIC, DISCOVERIES_TOPIC, RECORDED_TOPICS, RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE
+from adrl.logs.recorder import McapRecorder
+from adrl.names import DIAGNOSTICS_TOPIC, DISCOVERIES_TOPIC, RUN_CONFIG_TOPIC
 from adrl_ros import qos
 
 
@@ -30,13 +30,7 @@ class RunLog:
     def __init__(self, node: Node, path: str, run_config: dict[str, Any], seed: int, flush_period: float) -> None:
         self.recorder = McapRecorder(path, flush_period=flush_period)
         self.recorder.add_run_metadata(run_config, seed)
-        for topic, (type_name, durability) in RECORDED_TOPICS.items():
-            latched = durability == "transient_local"
-            self.recorder.add_topic(topic, type_name, qos_yaml(
-                durability=durability, depth=1 if latched else qos.STEP.depth,
-                history="keep_last" if latched else "keep_all"))
-        self.recorder.add_topic(RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE,
-                                qos_yaml(durability="transient_local", depth=1, history="keep_last"))
+        self.recorder.add_run_topics()
         self.record(RUN_CONFIG_TOPIC, String(data=json.dumps({"config": run_config, "seed": seed}, sort_keys=True)))
         node.create_subscription(Discoveries, DISCOVERIES_TOPIC, self._recorder_of(DISCOVERIES_TOPIC), qos.STEP)
         node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._recorder_of(DIAGNOSTICS_TOPIC), qos.STEP)
