@@ -66,6 +66,8 @@ class EnvProtocol:
             raise ProtocolError(f"{len(agent_ids)} agent ids for a task of {env.task.num_agents} agents")
         self.env = env
         self.agent_ids = tuple(agent_ids)
+        self._positions = {agent_id: i for i, agent_id in enumerate(self.agent_ids)}
+        self._length = env.task.component_length
         self.episodes = episodes
         self.phase = Phase.ACTIONS
         self.observation: StateObservation | None = None
@@ -144,10 +146,10 @@ class EnvProtocol:
         return StepResult(self.start(), finished=metrics)
 
     def _index(self, agent_id: str) -> int:
-        try:
-            return self.agent_ids.index(agent_id)
-        except ValueError:
-            raise RejectedInput("unknown_agent", f"agent id {agent_id!r} is not one of {list(self.agent_ids)}") from None
+        index = self._positions.get(agent_id)
+        if index is None:
+            raise RejectedInput("unknown_agent", f"agent id {agent_id!r} is not one of {list(self.agent_ids)}")
+        return index
 
     def _expect(self, agent_id: str, episode: int, step: int) -> None:
         obs = self.observation
@@ -160,7 +162,7 @@ class EnvProtocol:
             )
 
     def _component(self, agent_id: str, values: Sequence[int], ended: bool) -> Component:
-        length = 0 if ended else self.env.task.component_length
+        length = 0 if ended else self._length
         if len(values) != length:
             raise RejectedInput(
                 "malformed", f"agent {agent_id!r}: an action has {length} entries, got {len(values)}: {list(values)}"
