@@ -1,4 +1,4 @@
-"""The cost oracle c(s, s') of SPEC.md: straight-segment feasibility on a tile map.
+"""The cost oracle c(s, s') (docs/design.md, "Geometry"): straight-segment feasibility on a tile map.
 
 States are tile corners (x, y) with 0 <= x <= W and 0 <= y <= H. A segment is
 feasible when no point of it lies in the open interior of the obstacles. The

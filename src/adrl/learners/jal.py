@@ -115,7 +115,7 @@ class JointActionLearner:
         return table.expected_values(self.agent, marginals)
 
     def initial_value(self, state: State, joint: JointAction) -> float:
-        """Q0 from Phi (SPEC.md option q_init)."""
+        """Q0 from Phi (docs/design.md, "Q initialisation")."""
         goal = self.task.goal
         if self.config.q_init == "state":
             return potential(state, goal)

@@ -41,7 +41,7 @@ class StateObservation(NamedTuple):
 
 @dataclass
 class EpisodeMetrics:
-    """The per-episode figures of merit of SPEC.md."""
+    """The per-episode figures of merit (docs/design.md and the README's results)."""
 
     episode: int
     path_length: float = 0.0

@@ -116,6 +116,6 @@ def duration(displacement: Displacement) -> float:
     """Execution time of an action for SMDP discounting: its nominal length.
 
     Equal to c(s, s') when the move is feasible; for a blocked move the agent
-    stays, and the duration stays the nominal length (SPEC.md).
+    stays, and the duration stays the nominal length (docs/design.md, "Moves, rewards and discounting").
     """
     return math.sqrt(displacement[0] ** 2 + displacement[1] ** 2)

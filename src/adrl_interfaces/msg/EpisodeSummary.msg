@@ -1,4 +1,4 @@
-# The per-episode figures of merit (SPEC.md): environment -> anyone.
+# The per-episode figures of merit (docs/design.md): environment -> anyone.
 std_msgs/Header header
 uint32 episode
 # Euclidean distance actually travelled, in tiles.
