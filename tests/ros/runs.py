@@ -8,10 +8,11 @@ import time
 from pathlib import Path
 from typing import Callable
 
+from adrl.names import EPISODES_FILE
 from adrl.runtime.in_process import run_in_process
 from adrl.runtime.launch_config import LaunchConfig
 from adrl.runtime.launcher import episodes_done
-from adrl.runtime.report import metric_rows, read_episodes
+from adrl.runtime.report import metric_rows, read_episode_table
 
 
 def in_process_rows(config: LaunchConfig, episodes: int | None = None) -> list[tuple]:
@@ -20,7 +21,7 @@ def in_process_rows(config: LaunchConfig, episodes: int | None = None) -> list[t
 
 
 def distributed_rows(out: Path) -> list[tuple]:
-    return metric_rows(read_episodes(out / "episodes.csv"))
+    return metric_rows(read_episode_table(out / EPISODES_FILE))
 
 
 def kill_9_once_running(pattern: str, out: Path, episodes: int) -> tuple[threading.Thread, dict[str, int]]:

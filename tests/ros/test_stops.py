@@ -19,7 +19,7 @@ import pytest
 
 from adrl.logs.reader import read_episodes, read_info
 from adrl.runtime.launcher import compare_counts
-from adrl.runtime.report import read_episodes as read_table
+from adrl.runtime.report import read_episode_table as read_table
 from tests.ros.runs import wait_for
 
 pytestmark = pytest.mark.ros

@@ -18,6 +18,7 @@ import numpy as np
 from ..geometry import State
 from ..maps import ATOMIC_MOVES, TileMap
 from ..rng import BLOCK
+from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
 from .config import LearnerConfig
 
 try:
@@ -35,6 +36,10 @@ except ImportError:  # pragma: no cover - numba is pinned in the lock file
 CAPACITY = 512
 """Most actions one state may hold; a run that needs more stops with an error."""
 DISCOVERY_MODES = {"none": 0, "all": 1, "potential": 2}
+EPISODE, PATH_LENGTH, DECISIONS, SAMPLE_COMPLEXITY, NEW_ACTIONS, EPISODE_RETURN, STEPS, TRUNCATED = (
+    METRIC_FIELDS.index(name) for name in ("episode", "path_length", "decisions", "sample_complexity",
+                                           "new_actions", "episode_return", "steps", "truncated"))
+"""The kernel's metric columns, named after EpisodeMetrics' fields (compile-time constants to numba)."""
 
 
 def available() -> bool:
@@ -210,14 +215,14 @@ def run(obst, width, height, start, goal, atomic, alpha, gamma, epsilon, mode, d
             last_reward = reward
             total_steps += 1
             truncated = s != goal and decisions >= max_decisions
-        out[episode, 0] = episode
-        out[episode, 1] = path
-        out[episode, 2] = decisions
-        out[episode, 3] = complexity
-        out[episode, 4] = new_total
-        out[episode, 5] = ret
-        out[episode, 6] = total_steps
-        out[episode, 7] = 1.0 if s != goal else 0.0
+        out[episode, EPISODE] = episode
+        out[episode, PATH_LENGTH] = path
+        out[episode, DECISIONS] = decisions
+        out[episode, SAMPLE_COMPLEXITY] = complexity
+        out[episode, NEW_ACTIONS] = new_total
+        out[episode, EPISODE_RETURN] = ret
+        out[episode, STEPS] = total_steps
+        out[episode, TRUNCATED] = 1.0 if s != goal else 0.0
     return 0
 
 
@@ -271,7 +276,7 @@ def run_navigation(
     q = np.zeros((n_states, CAPACITY), np.float64)
     seen = np.zeros(n_states, np.bool_)
     cache = numba.typed.Dict.empty(numba.types.int64, numba.types.float64)
-    out = np.zeros((episodes, 8), np.float64)
+    out = np.zeros((episodes, len(METRIC_FIELDS)), np.float64)
     gen = np.random.Generator(np.random.PCG64(seed))
     block = np.empty(BLOCK, np.float64)
     pos = np.array([BLOCK], np.int64)
@@ -280,8 +285,7 @@ def run_navigation(
     run(obst, width, height, start, goal, np.array(ATOMIC_MOVES, np.int64), config.alpha, config.gamma,
          config.epsilon, DISCOVERY_MODES[config.discovery], config.delta, config.q_init == "backup",
          config.test_final_window, max_decisions, episodes, gen, block, pos, n_act, disp, q, seen, cache, out)
-    rows = [(int(r[0]), float(r[1]), int(r[2]), int(r[3]), int(r[4]), float(r[5]), int(r[6]), bool(r[7]))
-            for r in out]
+    rows = [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
     return rows, _greedy_path(tile_map, n_act, disp, q, max_decisions)
 
 

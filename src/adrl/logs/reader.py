@@ -23,7 +23,7 @@ from mcap.writer import CompressionType, Writer
 from mcap_ros2.decoder import DecoderFactory
 
 from ..names import EPISODE_TOPIC
-from ..worlds.environment import EpisodeMetrics
+from ..worlds.environment import METRIC_FIELDS, EpisodeMetrics
 from .errors import LogError
 from . import rosbag2
 from .recorder import ADRL_METADATA
@@ -148,8 +148,7 @@ def read_episodes(path: str | Path) -> list[EpisodeMetrics]:
     with open(path, "rb") as handle:
         reader = make_reader(handle, decoder_factories=[DecoderFactory()])
         for _, _, _, msg in reader.iter_decoded_messages(topics=[EPISODE_TOPIC]):
-            result.append(EpisodeMetrics(msg.episode, msg.path_length, msg.decisions, msg.sample_complexity,
-                                         msg.new_actions, msg.episode_return, msg.steps, msg.truncated))
+            result.append(EpisodeMetrics(**{name: getattr(msg, name) for name in METRIC_FIELDS}))
     result.sort(key=lambda m: m.episode)
     return result
 

@@ -5,15 +5,19 @@ from __future__ import annotations
 import csv
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
 from ..errors import AdrlError
 from ..names import EPISODES_FILE, LAST_PATH_FILE, SUMMARY_FILE
-from ..worlds.environment import METRIC_FIELDS, EpisodeMetrics
+from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES, EpisodeMetrics
 
 SUMMARY_METRICS = ("path_length", "decisions", "sample_complexity", "new_actions")
+METRIC_PARSERS: dict[str, Callable[[str], Any]] = {
+    name: (lambda text: text in ("1", "True")) if kind is bool else kind for name, kind in METRIC_TYPES.items()
+}
+"""How each episodes.csv column reads back (booleans are written as 0/1)."""
 
 
 class EpisodeTable:
@@ -38,20 +42,14 @@ class EpisodeTable:
             self._file.close()
 
 
-def read_episodes(path: Path) -> list[EpisodeMetrics]:
-    """The per-episode metrics a run wrote (episodes.csv of an env node)."""
+def read_episode_table(path: Path) -> list[EpisodeMetrics]:
+    """The per-episode metrics a run wrote (episodes.csv of an env node), by column name."""
     try:
         with open(path, newline="") as table:
             rows = list(csv.DictReader(table))
     except OSError as err:
         raise AdrlError(f"cannot read episode table {path}: {err.strerror}") from err
-    result = []
-    for row in rows:
-        result.append(EpisodeMetrics(
-            int(row["episode"]), float(row["path_length"]), int(row["decisions"]), int(row["sample_complexity"]),
-            int(row["new_actions"]), float(row["episode_return"]), int(row["steps"]), row["truncated"] in ("1", "True"),
-        ))
-    return result
+    return [EpisodeMetrics(**{name: parse(row[name]) for name, parse in METRIC_PARSERS.items()}) for row in rows]
 
 
 def metric_rows(episodes: list[EpisodeMetrics]) -> list[tuple[Any, ...]]:
@@ -94,7 +92,7 @@ def write_run_report(out: Path, label: str, map_spec: str, window: int) -> dict[
     from ..maps import resolve_map
     from ..plots import PANELS, plot_curves, plot_map
 
-    episodes = read_episodes(out / EPISODES_FILE)
+    episodes = read_episode_table(out / EPISODES_FILE)
     if not episodes:
         raise AdrlError(f"{out / EPISODES_FILE} holds no finished episode")
     summary = write_summary(out, episodes, window)

@@ -6,6 +6,7 @@ the two paths cannot differ in anything but transport.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import NamedTuple, Sequence
@@ -60,6 +61,10 @@ METRIC_FIELDS: tuple[str, ...] = (
     "episode", "path_length", "decisions", "sample_complexity", "new_actions",
     "episode_return", "steps", "truncated",
 )
+METRIC_TYPES: dict[str, type] = {
+    f.name: {"int": int, "float": float, "bool": bool}[str(f.type)] for f in dataclasses.fields(EpisodeMetrics)
+}
+"""Each metric's Python type, from the dataclass: how a table column or an array cell reads back."""
 
 
 @dataclass
