@@ -161,10 +161,9 @@ def run_in_process_and_report(config: Any) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     episodes = record_in_process(config, out / RECORDING_FILE) if config.record else run_in_process(config)
-    table = EpisodeTable(out)
-    for metrics in episodes:
-        table.append(metrics)
-    table.close()
+    with EpisodeTable(out) as table:
+        for metrics in episodes:
+            table.append(metrics)
     print(f"ran {config.episodes} episodes in-process in {time.perf_counter() - started:.1f} s")
     summary = write_run_report(out, "+".join(a.learner for a in config.agents), config.world.map,
                                window=summary_window(config.episodes))

@@ -118,10 +118,9 @@ def run_case(case: Case, out: Path, domain_id: int | None = None) -> tuple[bytes
     config = dataclasses.replace(case.config, domain_id=domain_id)
     launch(config, out / "distributed")
     reference = out / "in_process"
-    table = EpisodeTable(reference)
-    for metrics in run_in_process(config):
-        table.append(metrics)
-    table.close()
+    with EpisodeTable(reference) as table:
+        for metrics in run_in_process(config):
+            table.append(metrics)
     return (out / "distributed" / EPISODES_FILE).read_bytes(), (reference / EPISODES_FILE).read_bytes()
 
 

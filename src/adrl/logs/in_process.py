@@ -123,17 +123,12 @@ def record_in_process(config: Any, path: Path) -> list[EpisodeMetrics]:
     """Run a LaunchConfig in this process and record it like a distributed run."""
     import json
 
-    from ..experiments.episode import run_episode
-    from ..experiments.runner import build_team_run
+    from ..maps import resolve_map
+    from ..runtime.in_process import run_in_process
 
-    members = [(a.learner, config.agent_learner_config(a)) for a in config.agents]
-    env, agents = build_team_run(config.world.task, config.world.map, config.world.max_decisions, members,
-                                 config.seed, config.run)
-    recorder = McapRecorder(path)
-    recorder.add_run_metadata({"launch": config.to_dict(), "runtime": "in-process"}, config.seed)
-    tap = LogTap(recorder, env.tile_map, config.agent_ids)
-    tap.write_run_config(json.dumps({"config": {"launch": config.to_dict()}, "seed": config.seed}, sort_keys=True))
-    try:
-        return [run_episode(env, agents, tap, config.agent_ids) for _ in range(config.episodes)]
-    finally:
-        recorder.close()
+    with McapRecorder(path) as recorder:
+        recorder.add_run_metadata({"launch": config.to_dict(), "runtime": "in-process"}, config.seed)
+        tap = LogTap(recorder, resolve_map(config.world.map), config.agent_ids)
+        tap.write_run_config(json.dumps({"config": {"launch": config.to_dict()}, "seed": config.seed},
+                                        sort_keys=True))
+        return run_in_process(config, tap=tap)

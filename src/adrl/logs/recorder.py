@@ -99,6 +99,12 @@ class McapRecorder:
     def add_run_metadata(self, config: dict[str, Any], seed: int) -> None:
         self._writer.add_metadata(ADRL_METADATA, {"config": json.dumps(config, sort_keys=True), "seed": str(seed)})
 
+    def __enter__(self) -> McapRecorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()  # also after an error: what was recorded stays readable
+
     def close(self) -> dict[str, int]:
         """Write the rosbag2 metadata record, the summary and the footer; then <file>.counts.json
         (messages per topic, for the no-loss check against what was published)."""

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
-from ..experiments.episode import run_episode
+from ..experiments.episode import EpisodeTap, run_episode
 from ..experiments.runner import build_team_run
 from ..worlds.environment import EpisodeMetrics
 from .launch_config import LaunchConfig
 
 
-def run_in_process(config: LaunchConfig, episodes: int | None = None) -> list[EpisodeMetrics]:
-    """The per-episode metrics of ``config`` run in this process (first ``episodes`` only, if given)."""
+def run_in_process(config: LaunchConfig, episodes: int | None = None,
+                   tap: EpisodeTap | None = None) -> list[EpisodeMetrics]:
+    """The per-episode metrics of ``config`` run in this process (first ``episodes`` only, if given);
+    ``tap`` sees what the distributed runtime would publish."""
     members = [(a.learner, config.agent_learner_config(a)) for a in config.agents]
     env, agents = build_team_run(config.world.task, config.world.map, config.world.max_decisions, members,
                                  config.seed, config.run)
     count = config.episodes if episodes is None else episodes
-    return [run_episode(env, agents, agent_ids=config.agent_ids) for _ in range(count)]
+    return [run_episode(env, agents, tap, config.agent_ids) for _ in range(count)]

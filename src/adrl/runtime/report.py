@@ -41,6 +41,12 @@ class EpisodeTable:
         if self._file:
             self._file.close()
 
+    def __enter__(self) -> EpisodeTable:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
 
 def read_episode_table(path: Path) -> list[EpisodeMetrics]:
     """The per-episode metrics a run wrote (episodes.csv of an env node), by column name."""
