@@ -317,17 +317,17 @@ def build_parser() -> argparse.ArgumentParser:
     add_config_flags(run)
     run.set_defaults(func=cmd_run)
 
-    rep = sub.add_parser("reproduce", help="regenerate the paper's figures for a task",
+    reproduce_cmd = sub.add_parser("reproduce", help="regenerate the paper's figures for a task",
                          description="The paper's parameters; 20 runs x 10,000 episodes by default "
                                      "(box-pushing-n: 10 runs x 5,000 episodes for each number of agents).")
-    rep.add_argument("task", choices=sorted(PRESETS) + ["box-pushing-n"])
-    rep.add_argument("--runs", type=int, help="runs per map and variant (default 20; 10 for box-pushing-n)")
-    rep.add_argument("--episodes", type=int, help="episodes per run (default 10000; 5000 for box-pushing-n)")
-    rep.add_argument("--agents", type=int, nargs="+", default=[2, 3, 4], help="box-pushing-n: team sizes")
-    rep.add_argument("--workers", type=int, default=2)
-    rep.add_argument("--seed", type=int, default=0)
-    rep.add_argument("--out", help="run folder (default runs/paper-TASK-TIMESTAMP)")
-    rep.set_defaults(func=cmd_reproduce)
+    reproduce_cmd.add_argument("task", choices=sorted(PRESETS) + ["box-pushing-n"])
+    reproduce_cmd.add_argument("--runs", type=int, help="runs per map and variant (default 20; 10 for box-pushing-n)")
+    reproduce_cmd.add_argument("--episodes", type=int, help="episodes per run (default 10000; 5000 for box-pushing-n)")
+    reproduce_cmd.add_argument("--agents", type=int, nargs="+", default=[2, 3, 4], help="box-pushing-n: team sizes")
+    reproduce_cmd.add_argument("--workers", type=int, default=2)
+    reproduce_cmd.add_argument("--seed", type=int, default=0)
+    reproduce_cmd.add_argument("--out", help="run folder (default runs/paper-TASK-TIMESTAMP)")
+    reproduce_cmd.set_defaults(func=cmd_reproduce)
 
     demo = sub.add_parser("demo", help="the main job: distributed box pushing, two JAL-AD agents",
                           description="Start the env, the oracle and two JAL-AD agents as four ROS 2 processes "
@@ -336,52 +336,52 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")
     demo.set_defaults(func=cmd_demo)
 
-    lau = sub.add_parser("launch", help="run a launch file: env, oracle and agents as separate processes",
+    launch_cmd = sub.add_parser("launch", help="run a launch file: env, oracle and agents as separate processes",
                          description="Start every node of a launch YAML file as its own process on a private ROS "
                                      "domain, run to the end, stop everything (also on Ctrl-C or when a node dies).")
-    lau.add_argument("config", help="launch YAML file (see launch/*.yaml)")
-    lau.add_argument("--episodes", type=int, help="override the file's episodes")
-    lau.add_argument("--seed", type=int, help="override the file's seed")
-    lau.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")
-    lau.add_argument("--no-record", action="store_true", help="do not record run.mcap")
-    lau.add_argument("--in-process", action="store_true",
+    launch_cmd.add_argument("config", help="launch YAML file (see launch/*.yaml)")
+    launch_cmd.add_argument("--episodes", type=int, help="override the file's episodes")
+    launch_cmd.add_argument("--seed", type=int, help="override the file's seed")
+    launch_cmd.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")
+    launch_cmd.add_argument("--no-record", action="store_true", help="do not record run.mcap")
+    launch_cmd.add_argument("--in-process", action="store_true",
                      help="run the same team in this process, without ROS (identical results, recorded alike)")
-    lau.set_defaults(func=cmd_launch)
+    launch_cmd.set_defaults(func=cmd_launch)
 
     info = sub.add_parser("info", help="what an MCAP log holds (like ros2 bag info)")
     info.add_argument("file", help="an MCAP file written by adrl")
     info.set_defaults(func=cmd_info)
 
-    rpl = sub.add_parser("replay", help="publish a log back on its topics (like ros2 bag play)")
-    rpl.add_argument("file", help="an MCAP file written by adrl")
-    rpl.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1.0)")
-    rpl.add_argument("--topics", nargs="+", help="play only these topics")
-    rpl.add_argument("--loop", action="store_true", help="start over at the end")
-    rpl.add_argument("--start-offset", type=float, default=0.0, help="seconds into the log to start from")
-    rpl.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
+    replay_cmd = sub.add_parser("replay", help="publish a log back on its topics (like ros2 bag play)")
+    replay_cmd.add_argument("file", help="an MCAP file written by adrl")
+    replay_cmd.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1.0)")
+    replay_cmd.add_argument("--topics", nargs="+", help="play only these topics")
+    replay_cmd.add_argument("--loop", action="store_true", help="start over at the end")
+    replay_cmd.add_argument("--start-offset", type=float, default=0.0, help="seconds into the log to start from")
+    replay_cmd.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
                      help="before the first message, wait until N subscriptions are matched on the replayed topics")
-    rpl.add_argument("--wait-timeout", type=float, default=60.0, metavar="SECONDS",
+    replay_cmd.add_argument("--wait-timeout", type=float, default=60.0, metavar="SECONDS",
                      help="give up waiting for subscribers after this long (default 60)")
-    rpl.add_argument("--delay", type=float, default=0.0, metavar="SECONDS", help="sleep before the first message")
-    rpl.add_argument("--start-paused", action="store_true",
+    replay_cmd.add_argument("--delay", type=float, default=0.0, metavar="SECONDS", help="sleep before the first message")
+    replay_cmd.add_argument("--start-paused", action="store_true",
                      help="start paused; Enter or a call of /adrl/replay/resume (std_srvs/srv/Trigger) plays")
-    rpl.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID to play on (default: the environment's)")
-    rpl.set_defaults(func=cmd_replay)
+    replay_cmd.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID to play on (default: the environment's)")
+    replay_cmd.set_defaults(func=cmd_replay)
 
-    plt_ = sub.add_parser("plot", help="learning curves from the episode summaries of logs")
-    plt_.add_argument("files", nargs="+", help="MCAP files; several runs of one team give 95%% bands")
-    plt_.add_argument("--out", default="curves.png", help="PNG file to write (default curves.png)")
-    plt_.add_argument("--window", type=int, help="moving-window length (default: a third of the episodes, <= 900)")
-    plt_.set_defaults(func=cmd_plot)
+    plot_cmd = sub.add_parser("plot", help="learning curves from the episode summaries of logs")
+    plot_cmd.add_argument("files", nargs="+", help="MCAP files; several runs of one team give 95%% bands")
+    plot_cmd.add_argument("--out", default="curves.png", help="PNG file to write (default curves.png)")
+    plot_cmd.add_argument("--window", type=int, help="moving-window length (default: a third of the episodes, <= 900)")
+    plot_cmd.set_defaults(func=cmd_plot)
 
-    rr = sub.add_parser("rerun", help="re-run a log's configuration and seed; exit 1 unless the episodes match")
-    rr.add_argument("file", help="an MCAP file written by adrl")
-    rr.set_defaults(func=cmd_rerun)
+    rerun_cmd = sub.add_parser("rerun", help="re-run a log's configuration and seed; exit 1 unless the episodes match")
+    rerun_cmd.add_argument("file", help="an MCAP file written by adrl")
+    rerun_cmd.set_defaults(func=cmd_rerun)
 
-    rep_ = sub.add_parser("repair", help="rebuild a truncated log from its complete chunks")
-    rep_.add_argument("file", help="the damaged MCAP file")
-    rep_.add_argument("-o", "--output", help="where to write (default FILE.repaired.mcap)")
-    rep_.set_defaults(func=cmd_repair)
+    repair_cmd = sub.add_parser("repair", help="rebuild a truncated log from its complete chunks")
+    repair_cmd.add_argument("file", help="the damaged MCAP file")
+    repair_cmd.add_argument("-o", "--output", help="where to write (default FILE.repaired.mcap)")
+    repair_cmd.set_defaults(func=cmd_repair)
 
     mp = sub.add_parser("map", help="check a map (shipped name or file) and print it")
     mp.add_argument("map", help="g1, g2, box9, or a .map / map_server .yaml file")

@@ -8,7 +8,7 @@ from typing import Literal
 from ..errors import ConfigError
 
 QInit = Literal["state", "backup"]
-Discovery = Literal["none", "all", "potential"]
+DiscoveryMode = Literal["none", "all", "potential"]
 
 
 @dataclass(frozen=True)
@@ -21,7 +21,7 @@ class LearnerConfig:
     """Discount per unit of distance (SMDP: gamma ** c(s, s')), in (0, 1)."""
     epsilon: float = 0.15
     """Exploration probability of epsilon-greedy, in [0, 1]."""
-    discovery: Discovery = "potential"
+    discovery: DiscoveryMode = "potential"
     """'none' (plain Sarsa/JAL), 'all' (no potential test), 'potential' (Sarsa-AD)."""
     delta: float = 0.0
     """Slack of the potential test (line 16), >= 0; the paper uses 0 and 1 (0.1 for JAL)."""
