@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import subprocess
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -15,8 +17,10 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 
 from adrl.names import ACTION_TOPIC, DIAGNOSTICS_TOPIC, STATE_TOPIC
+from adrl.runtime.launch_config import LaunchConfig
 from adrl.runtime.launcher import RunStopped, episodes_done, launch
 from adrl_ros import qos
+from tests.conftest import hold_domain
 from tests.ros.runs import distributed_rows, in_process_rows
 
 pytestmark = pytest.mark.ros
@@ -24,12 +28,35 @@ FORGERIES = 20
 GARBAGE = b"\x00\x01\x00\x00\xff\xff\xff\x7fnot a message"
 
 
-def test_forged_actions_are_rejected_and_counted(launch_config, tmp_path: Path, monkeypatch):
-    # a run that goes on until mallory has forged and every refusal is seen; then it is stopped and
-    # its finished episodes are compared with the same episodes in-process
-    config = launch_config(episodes=10**6, seed=11)
-    monkeypatch.setenv("ROS_DOMAIN_ID", str(config.domain_id))
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+@dataclass
+class ForgedRun:
+    config: LaunchConfig
+    out: Path
+    forged: int
+    env_counts: dict[str, int]
+
+    def agent_log(self, agent: str) -> str:
+        return (self.out / "logs" / f"agent_{agent}.log").read_text()
+
+
+@pytest.fixture(scope="module")
+def forged_run(tmp_path_factory) -> ForgedRun:
+    """A run that goes on until mallory has forged and every refusal is seen; then it is stopped and its
+    finished episodes can be compared with the same episodes in-process."""
+    tmp_path = tmp_path_factory.mktemp("forged")
+    domain, lock = hold_domain()
+    base = LaunchConfig.load(Path(__file__).resolve().parents[2] / "launch" / "box_pushing.yaml")
+    config = dataclasses.replace(base, domain_id=domain, record=False, episodes=10**6, seed=11)
+    with pytest.MonkeyPatch.context() as monkeypatch:
+        monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
+        monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        try:
+            return _forge_during_a_run(config, tmp_path)
+        finally:
+            lock.close()
+
+
+def _forge_during_a_run(config: LaunchConfig, tmp_path: Path) -> ForgedRun:
     rclpy.init()
     node = rclpy.create_node("mallory")
     forge = node.create_publisher(ActionComponent, ACTION_TOPIC, qos.STEP)
@@ -56,14 +83,12 @@ def test_forged_actions_are_rejected_and_counted(launch_config, tmp_path: Path, 
         for status in msg.status:
             reports[status.name] = {kv.key: int(kv.value) for kv in status.values}
 
-    def agent_logs() -> list[str]:
-        return [(logs / f"agent_{a}.log").read_text() for a in ("x", "y")]
-
     def everything_refused() -> bool:
-        env_counts = reports.get("adrl_env: rejected messages", {})
+        env_counts = reports.get(ENV_REPORT, {})
+        agent_logs = [(logs / f"agent_{a}.log").read_text() for a in ("x", "y")]
         return forged["count"] == FORGERIES and all(env_counts.get(k, 0) >= 1 for k in (
             "unknown_agent", "wrong_step", "malformed")) and all(
-            STATE_REFUSAL.search(log) and GARBAGE_REFUSAL.search(log) for log in agent_logs())
+            STATE_REFUSAL.search(log) and GARBAGE_REFUSAL.search(log) for log in agent_logs)
 
     node.create_subscription(StepState, STATE_TOPIC, on_state, qos.STEP)
     node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, 100)
@@ -92,17 +117,37 @@ def test_forged_actions_are_rejected_and_counted(launch_config, tmp_path: Path, 
         node.destroy_node()
         rclpy.shutdown()
     assert everything_refused(), (forged, reports)
-    env_counts = reports["adrl_env: rejected messages"]
-    # every forgery that arrived is refused under its reason: mallory is unknown, y's step+50 is a wrong
-    # step, x's bad action is invalid, a duplicate of x's own answer, or (late) a wrong step
-    assert env_counts["unknown_agent"] <= FORGERIES and env_counts["malformed"] <= FORGERIES, reports
-    assert env_counts["unknown_agent"] + env_counts["wrong_step"] + env_counts.get(
-        "invalid_action", 0) + env_counts.get("duplicate", 0) <= 3 * FORGERIES, reports
-    assert "rejected (unknown_agent)" in (logs / "env.log").read_text()
-    rows = distributed_rows(tmp_path)
-    assert len(rows) >= 5 and rows == in_process_rows(config, len(rows)), "the run went on unchanged"
+    return ForgedRun(config, tmp_path, forged["count"], reports[ENV_REPORT])
 
 
+def test_each_kind_of_forged_answer_is_refused_under_its_reason(forged_run: ForgedRun):
+    # mallory is unknown, y's step + 50 is a wrong step, the garbage is malformed
+    assert {k: forged_run.env_counts.get(k, 0) >= 1 for k in ("unknown_agent", "wrong_step", "malformed")} == \
+        {"unknown_agent": True, "wrong_step": True, "malformed": True}
+    assert "rejected (unknown_agent): agent id 'mallory' is not one of ['x', 'y']" in \
+        (forged_run.out / "logs" / "env.log").read_text()
+
+
+def test_refusals_never_outnumber_the_forgeries(forged_run: ForgedRun):
+    counts = forged_run.env_counts
+    assert counts["unknown_agent"] <= FORGERIES and counts["malformed"] <= FORGERIES
+    # three forged answers a round: mallory's (unknown), x's (invalid, a duplicate of x's own answer, or a
+    # wrong step once late) and y's (a wrong step)
+    assert sum(counts.get(k, 0) for k in ("unknown_agent", "wrong_step", "invalid_action", "duplicate")) \
+        <= 3 * FORGERIES, counts
+
+
+def test_the_agents_refuse_forged_and_malformed_states(forged_run: ForgedRun):
+    for agent in ("x", "y"):
+        assert STATE_REFUSAL.search(forged_run.agent_log(agent)) and GARBAGE_REFUSAL.search(forged_run.agent_log(agent))
+
+
+def test_the_run_goes_on_unchanged(forged_run: ForgedRun):
+    rows = distributed_rows(forged_run.out)
+    assert len(rows) >= 5 and rows == in_process_rows(forged_run.config, len(rows))
+
+
+ENV_REPORT = "adrl_env: rejected messages"
 STATE_REFUSAL = re.compile(r"rejected \(wrong_step\): got a state for episode \d+ step 0")
 GARBAGE_REFUSAL = re.compile(r"rejected \(malformed\): StepState: \d+ bytes that are not a valid "
                              r"adrl_interfaces/msg/StepState")
