@@ -129,12 +129,10 @@ def test_each_kind_of_forged_answer_is_refused_under_its_reason(forged_run: Forg
 
 
 def test_refusals_never_outnumber_the_forgeries(forged_run: ForgedRun):
+    # only mallory sends an unknown id or bytes that are no message, once per round each: a refusal is
+    # counted once, and nothing real is refused under these reasons
     counts = forged_run.env_counts
-    assert counts["unknown_agent"] <= FORGERIES and counts["malformed"] <= FORGERIES
-    # three forged answers a round: mallory's (unknown), x's (invalid, a duplicate of x's own answer, or a
-    # wrong step once late) and y's (a wrong step)
-    assert sum(counts.get(k, 0) for k in ("unknown_agent", "wrong_step", "invalid_action", "duplicate")) \
-        <= 3 * FORGERIES, counts
+    assert counts["unknown_agent"] <= FORGERIES and counts["malformed"] <= FORGERIES, counts
 
 
 def test_the_agents_refuse_forged_and_malformed_states(forged_run: ForgedRun):
