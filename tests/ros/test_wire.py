@@ -12,7 +12,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from adrl.errors import ProtocolError
 from adrl.worlds.environment import Discovery, StateObservation
 from adrl_interfaces.msg import ActionComponent, DiscoveredAction, StepState, Transition
-from adrl_ros.wire import ANSWER_TYPE, STATE_TYPE, Wire
+from adrl.messages import ANSWER_TYPE, STATE_TYPE, Wire
 
 pytestmark = pytest.mark.ros
 AGENTS = ("x", "y")
@@ -100,3 +100,32 @@ def test_well_formed_but_wrong_stepstates_are_refused(field: str, value, expecte
     setattr(msg, field, value)
     with pytest.raises(ProtocolError, match=expected):
         WIRE.observation(serialize_message(msg), AGENTS, 2)
+
+
+def test_every_recorded_message_is_what_rclpy_reads():
+    """The rarer messages come from the same codec as the per-step ones: rclpy reads each one back."""
+    from adrl_interfaces.msg import Discoveries, EpisodeSummary
+    from nav_msgs.msg import OccupancyGrid
+    from std_msgs.msg import String
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    from adrl.maps import shipped_map
+    from adrl.worlds.environment import EpisodeMetrics
+
+    metrics = EpisodeMetrics(4, 12.5, 9, 81, 3, 1.0, 120, False)
+    summary = deserialize_message(WIRE.episode_summary(metrics), EpisodeSummary)
+    assert (summary.episode, summary.path_length, summary.decisions, summary.sample_complexity, summary.new_actions,
+            summary.episode_return, summary.steps, summary.truncated) == (4, 12.5, 9, 81, 3, 1.0, 120, False)
+    found = [Discovery(1, 4, 7, (2, 3), ((1,), (2,)))]
+    relayed = deserialize_message(WIRE.discoveries("y", 4, 7, found, AGENTS), Discoveries)
+    assert relayed.agent_id == "y" and [(tuple(d.state), list(d.joint_action)) for d in relayed.actions] == \
+        [((2, 3), [1, 2])]
+    tile_map = shipped_map("box9")
+    grid = deserialize_message(WIRE.occupancy_grid(tile_map), OccupancyGrid)
+    assert (grid.header.frame_id, grid.info.width, grid.info.height, grid.info.resolution) == ("map", 9, 9, 1.0)
+    assert list(grid.data).count(100) == sum(row.count("#") for row in tile_map.rows)
+    markers = deserialize_message(WIRE.path_markers([(1, 1), (2, 2)], 4), MarkerArray)
+    (marker,) = markers.markers
+    assert marker.type == Marker.LINE_STRIP and [(p.x, p.y) for p in marker.points] == [(1.0, 1.0), (2.0, 2.0)]
+    assert marker.text == "episode 4" and marker.header.frame_id == "map"
+    assert deserialize_message(WIRE.run_config('{"seed": 1}'), String).data == '{"seed": 1}'

@@ -1,6 +1,6 @@
 """One learning agent per process: hosts a core learner and speaks the step protocol.
 
-The one callback translates a StepState (raw CDR bytes, see ``adrl_ros.wire``)
+The one callback translates a StepState (raw CDR bytes, see ``adrl.messages``)
 into learner.learn (the previous joint action), then learner.act or, at the
 episode's end, learner.finish, and publishes the answer (component plus
 discoveries). A repeated request (the environment
@@ -25,18 +25,18 @@ from rclpy.node import Node  # noqa: E402
 from adrl.errors import AdrlError, ProtocolError  # noqa: E402
 from adrl.learners.config import LEARNER_RANGES, LearnerConfig  # noqa: E402
 from adrl.learners.registry import build_learner  # noqa: E402
+from adrl.messages import Wire, to_state  # noqa: E402
 from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, REGISTER_SERVICE, STATE_TOPIC  # noqa: E402
 from adrl.rng import stream_for  # noqa: E402
 from adrl.runtime.node_configs import AGENT_RANGES, AgentNodeConfig  # noqa: E402
 from adrl.worlds.environment import StateObservation  # noqa: E402
 from adrl.worlds.tasks import Task  # noqa: E402
 from adrl_agent_node.oracle_client import OracleClient  # noqa: E402
-from adrl_ros import convert, qos  # noqa: E402
+from adrl_ros import qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import make_executor  # noqa: E402
 from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, init_node_process, wait_until  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
-from adrl_ros.wire import Wire  # noqa: E402
 
 
 class RegistrationRefused(AdrlError):
@@ -67,7 +67,7 @@ class AgentNode(Node):
         self.agent_ids = tuple(reply.agent_ids)
         self.index = reply.index
         self.episodes = reply.episodes
-        task = Task(reply.task, convert.to_state(list(reply.goal)), len(self.agent_ids))  # type: ignore[arg-type]
+        task = Task(reply.task, to_state(list(reply.goal)), len(self.agent_ids))  # type: ignore[arg-type]
         self.task = task
         rng = stream_for(self.config.seed, self.config.run, self.index, task.num_agents)
         self.learner = build_learner(self.config.learner, task, self.index, self.learner_config, self.oracle, rng)
@@ -116,7 +116,7 @@ class AgentNode(Node):
         self._last_reply = answer
         if found:
             self.discoveries_pub.publish(
-                convert.discoveries_msg(self.config.agent_id, obs.episode, obs.step, found, self.agent_ids))
+                self.wire.discoveries(self.config.agent_id, obs.episode, obs.step, found, self.agent_ids))
 
     # --- helpers ---------------------------------------------------------------------
 

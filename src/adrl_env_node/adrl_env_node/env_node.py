@@ -27,6 +27,7 @@ from visualization_msgs.msg import MarkerArray  # noqa: E402
 
 from adrl.errors import AdrlError, ProtocolError  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
+from adrl.messages import ANSWER_TYPE, Wire  # noqa: E402
 from adrl.names import (  # noqa: E402
     ACTION_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, LAST_PATH_FILE, MAP_TOPIC, PATH_TOPIC, PUBLISHED_COUNTS_FILE,
     REGISTER_SERVICE, STATE_TOPIC, SUMMARY_FILE,
@@ -36,15 +37,13 @@ from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
 from adrl.runtime.report import EpisodeTable, summary_window, write_summary  # noqa: E402
 from adrl.worlds.environment import EpisodeMetrics, Environment, StateObservation  # noqa: E402
 from adrl.worlds.tasks import JointAction, Task  # noqa: E402
-from adrl_ros import convert, qos  # noqa: E402
+from adrl_ros import qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import make_executor  # noqa: E402
 from adrl_ros.lifecycle import STOPPED_EXIT_CODE, init_node_process  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.run_log import RunLog  # noqa: E402
 from adrl_ros.startup import create_or_exit  # noqa: E402
-from adrl_ros.viz import occupancy_grid, path_markers  # noqa: E402
-from adrl_ros.wire import ANSWER_TYPE, Wire  # noqa: E402
 
 
 DISAGREE_AFTER = 2
@@ -83,7 +82,8 @@ class EnvNode(Node):
                 run_config = json.loads(self.config.run_config)
             except json.JSONDecodeError as err:
                 raise AdrlError(f"run_config is not JSON ({err}); expected the run's configuration") from err
-            self.log = RunLog(self, self.config.record, run_config, self.config.seed, self.config.flush_period)
+            self.log = RunLog(self, self.wire, self.config.record, run_config, self.config.seed,
+                              self.config.flush_period)
 
         self.state_pub = self.create_publisher(StepState, STATE_TOPIC, qos.STEP)
         self.joint_pub = self.create_publisher(Transition, JOINT_ACTION_TOPIC, qos.STEP)
@@ -94,7 +94,7 @@ class EnvNode(Node):
         self.create_service(Register, REGISTER_SERVICE, self.register_callback)
         self.create_timer(min(0.1, self.config.resend_period / 2), self.watchdog_callback)
         self._created = time.monotonic()
-        self._publish(self.map_pub, self._stamped(occupancy_grid(self.tile_map)))
+        self._publish(self.map_pub, self.wire.occupancy_grid(self.tile_map))
         self.get_logger().info(
             f"{self.config.task} on {self.tile_map.name}: waiting for agents {list(self.config.agent_ids)}"
         )
@@ -218,8 +218,8 @@ class EnvNode(Node):
         self.finished.append(metrics)
         if self.config.output_dir and metrics.episode + 1 == self.config.episodes:
             (Path(self.config.output_dir) / LAST_PATH_FILE).write_text(json.dumps([list(p) for p in self._path]))
-        self._publish(self.episode_pub, self._stamped(convert.summary_msg(metrics)))
-        self._publish(self.path_pub, path_markers(self._path, metrics.episode))
+        self._publish(self.episode_pub, self.wire.episode_summary(metrics))
+        self._publish(self.path_pub, self.wire.path_markers(self._path, metrics.episode))
         print(f"episode {metrics.episode + 1}/{self.config.episodes} path_length={metrics.path_length:.2f} "
               f"decisions={metrics.decisions} sample_complexity={metrics.sample_complexity} "
               f"new_actions={metrics.new_actions} truncated={metrics.truncated}", flush=True)
@@ -245,11 +245,12 @@ class EnvNode(Node):
         if self.log is not None:
             self.log.record_raw(JOINT_ACTION_TOPIC, raw)
 
-    def _publish(self, publisher: Any, msg: Any) -> None:
-        publisher.publish(msg)
+    def _publish(self, publisher: Any, raw: bytes) -> None:
+        """Publish and record message bytes (adrl.messages)."""
+        publisher.publish(raw)
         self.published[publisher.topic_name] += 1
         if self.log is not None:
-            self.log.record(publisher.topic_name, msg)
+            self.log.record_raw(publisher.topic_name, raw)
 
     def wait_for_delivery(self, timeout: float) -> None:
         """Let slow readers (a recorder) acknowledge everything before the publishers go away.
@@ -289,9 +290,6 @@ class EnvNode(Node):
         self.get_logger().info(f"run {ended} after {len(self.finished)} of {self.config.episodes} episodes; "
                                f"outputs closed")
 
-    def _stamped(self, msg: Any) -> Any:
-        msg.header.stamp = self.get_clock().now().to_msg()
-        return msg
 
 
 def main(args: list[str] | None = None) -> None:

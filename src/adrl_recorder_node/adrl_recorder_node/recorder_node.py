@@ -21,11 +21,10 @@ ensure_ros_environment()
 import rclpy  # noqa: E402
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from rclpy.serialization import serialize_message  # noqa: E402
-from std_msgs.msg import String  # noqa: E402
 
 from adrl.errors import AdrlError  # noqa: E402
 from adrl.logs.recorder import McapRecorder  # noqa: E402
+from adrl.messages import Wire  # noqa: E402
 from adrl.names import RECORDED_TOPICS, RUN_CONFIG_TOPIC  # noqa: E402
 from adrl.runtime.node_configs import RECORDER_RANGES, RecorderNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
@@ -57,7 +56,7 @@ class RecorderNode(Node):
             self.create_subscription(message_class(type_name), topic, self._writer_for(topic), profile, raw=True)
         now = time.time_ns()
         payload = json.dumps({"config": run_config, "seed": self.config.seed}, sort_keys=True)
-        self.recorder.write(RUN_CONFIG_TOPIC, serialize_message(String(data=payload)), now, now)
+        self.recorder.write(RUN_CONFIG_TOPIC, Wire().run_config(payload), now, now)
         self.create_timer(self.config.flush_period, self.flush_callback)
         self.get_logger().info(f"recording {len(RECORDED_TOPICS) + 1} topics to {self.config.output}")
 

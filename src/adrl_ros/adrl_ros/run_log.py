@@ -16,35 +16,33 @@ from typing import Any
 from adrl_interfaces.msg import Discoveries
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
-from rclpy.serialization import serialize_message
-from std_msgs.msg import String
 
 from adrl.logs.recorder import McapRecorder
+from adrl.messages import Wire
 from adrl.names import DIAGNOSTICS_TOPIC, DISCOVERIES_TOPIC, RUN_CONFIG_TOPIC
 from adrl_ros import qos
 
 
 class RunLog:
-    """An MCAP file fed by the node's own publications and a few subscriptions."""
+    """An MCAP file fed by the node's own publications and a few raw subscriptions."""
 
-    def __init__(self, node: Node, path: str, run_config: dict[str, Any], seed: int, flush_period: float) -> None:
+    def __init__(self, node: Node, wire: Wire, path: str, run_config: dict[str, Any], seed: int,
+                 flush_period: float) -> None:
         self.recorder = McapRecorder(path, flush_period=flush_period)
         self.recorder.add_run_metadata(run_config, seed)
         self.recorder.add_run_topics()
-        self.record(RUN_CONFIG_TOPIC, String(data=json.dumps({"config": run_config, "seed": seed}, sort_keys=True)))
-        node.create_subscription(Discoveries, DISCOVERIES_TOPIC, self._recorder_of(DISCOVERIES_TOPIC), qos.STEP)
-        node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._recorder_of(DIAGNOSTICS_TOPIC), qos.STEP)
-
-    def record(self, topic: str, msg: Any) -> None:
-        self.record_raw(topic, serialize_message(msg))
+        self.record_raw(RUN_CONFIG_TOPIC, wire.run_config(json.dumps({"config": run_config, "seed": seed},
+                                                                      sort_keys=True)))
+        for topic, kind in ((DISCOVERIES_TOPIC, Discoveries), (DIAGNOSTICS_TOPIC, DiagnosticArray)):
+            node.create_subscription(kind, topic, self._recorder_of(topic), qos.STEP, raw=True)
 
     def record_raw(self, topic: str, raw: bytes) -> None:
         now = time.time_ns()
         self.recorder.write(topic, raw, now, now)
 
     def _recorder_of(self, topic: str) -> Any:
-        def message_callback(msg: Any) -> None:
-            self.record(topic, msg)
+        def message_callback(raw: bytes) -> None:
+            self.record_raw(topic, raw)
 
         return message_callback
 

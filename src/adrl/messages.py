@@ -1,0 +1,200 @@
+"""Every message adrl publishes or records, built in one place and coded as CDR bytes.
+
+One codec for both runtimes: the environment and agent nodes publish these bytes
+(rclpy publishes ``bytes`` as they are) and record them, the in-process recorder
+records the same bytes, and the agents decode the per-step messages with it. Each
+message's shape is written once, in one function below.
+
+rosbags compiles a codec per type (~5 us each way, ~4x cheaper than building
+rclpy's message classes through their property setters), and needs no ROS
+runtime, so this module belongs to the core. The bytes are the standard CDR of
+the generated types (tested against rclpy's own codec, tests/ros/test_wire.py).
+Header stamps are wall-clock time; the frame is ``map`` (states are map corners).
+
+Decoding is where untrusted bytes meet a node: anything rosbags cannot decode
+(truncated, a forged length field) becomes a ProtocolError naming the type.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Sequence
+
+import numpy as np
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from .errors import ProtocolError
+from .geometry import State
+from .logs.msgdefs import msg_text
+from .maps import OBSTACLE, TileMap
+from .names import MAP_FRAME
+from .worlds.environment import Discovery, EpisodeMetrics, StateObservation
+from .worlds.tasks import JointAction
+
+STATE_TYPE = "adrl_interfaces/msg/StepState"
+ANSWER_TYPE = "adrl_interfaces/msg/ActionComponent"
+TRANSITION_TYPE = "adrl_interfaces/msg/Transition"
+DISCOVERIES_TYPE = "adrl_interfaces/msg/Discoveries"
+SUMMARY_TYPE = "adrl_interfaces/msg/EpisodeSummary"
+_ADRL_TYPES = ("DiscoveredAction", "StepState", "ActionComponent", "Transition", "Discoveries", "EpisodeSummary")
+
+
+def to_state(values: Sequence[int]) -> State:
+    if len(values) != 2:
+        raise ProtocolError(f"a state has 2 coordinates (x, y), got {len(values)}: {list(values)}")
+    return int(values[0]), int(values[1])
+
+
+def flatten(joint: JointAction | None) -> tuple[list[int], int]:
+    """A joint action as the messages carry it: components concatenated, and their length."""
+    if not joint:
+        return [], 0
+    return [v for component in joint for v in component], len(joint[0])
+
+
+def unflatten(values: Sequence[int], length: int, num_agents: int) -> JointAction:
+    if length < 1 or len(values) != length * num_agents:
+        raise ProtocolError(
+            f"joint action {list(values)} with component length {length} does not hold {num_agents} components"
+        )
+    return tuple(tuple(int(v) for v in values[i : i + length]) for i in range(0, len(values), length))
+
+
+def _int32(values: Sequence[int]) -> np.ndarray:
+    return np.array(values, dtype=np.int32)
+
+
+class Wire:
+    """Encoder and decoder of adrl's messages (one per process: building the codecs takes ~50 ms)."""
+
+    def __init__(self) -> None:
+        self.store = get_typestore(Stores.ROS2_JAZZY)
+        types: dict[str, Any] = {}
+        for name in _ADRL_TYPES:
+            types.update(get_types_from_msg(msg_text("adrl_interfaces", name), f"adrl_interfaces/msg/{name}"))
+        self.store.register(types)
+        self._t = self.store.types
+
+    # --- the per-step messages ---------------------------------------------------------
+
+    def state(self, obs: StateObservation, previous: JointAction | None, agent_ids: Sequence[str]) -> bytes:
+        if not np.isfinite(obs.reward):
+            raise ProtocolError(f"reward {obs.reward} is not finite")
+        flat, length = flatten(previous)
+        return self._encode(STATE_TYPE, header=self._header(), episode=obs.episode, step=obs.step,
+                            state=_int32(obs.state), reward=float(obs.reward), terminal=obs.terminal,
+                            truncated=obs.truncated, joint_action=_int32(flat), component_length=length,
+                            discoveries=[self._discovery(d, agent_ids) for d in obs.discoveries])
+
+    def answer(self, agent_id: str, obs: StateObservation, component: Sequence[int] | None,
+               found: Sequence[Discovery], agent_ids: Sequence[str]) -> bytes:
+        return self._encode(ANSWER_TYPE, header=self._header(), agent_id=agent_id, episode=obs.episode,
+                            step=obs.step, action=_int32(component if component is not None else []),
+                            discoveries=[self._discovery(d, agent_ids) for d in found])
+
+    def transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
+                   distance: float) -> bytes:
+        flat, length = flatten(joint)
+        return self._encode(TRANSITION_TYPE, header=self._header(), episode=before.episode, step=before.step,
+                            state=_int32(before.state), joint_action=_int32(flat), component_length=length,
+                            reward=float(after.reward), next_state=_int32(after.state), terminal=after.terminal,
+                            distance=float(distance))
+
+    # --- the rarer messages ------------------------------------------------------------
+
+    def discoveries(self, agent_id: str, episode: int, step: int, found: Sequence[Discovery],
+                    agent_ids: Sequence[str]) -> bytes:
+        return self._encode(DISCOVERIES_TYPE, header=self._header(), agent_id=agent_id, episode=episode, step=step,
+                            actions=[self._discovery(d, agent_ids) for d in found])
+
+    def episode_summary(self, m: EpisodeMetrics) -> bytes:
+        return self._encode(SUMMARY_TYPE, header=self._header(), episode=m.episode, path_length=float(m.path_length),
+                            decisions=m.decisions, sample_complexity=m.sample_complexity, new_actions=m.new_actions,
+                            episode_return=float(m.episode_return), steps=m.steps, truncated=bool(m.truncated))
+
+    def occupancy_grid(self, tile_map: TileMap) -> bytes:
+        """The map for viewers: one cell per tile, 1 m resolution, origin at corner (0, 0); 100 = obstacle."""
+        t = self._t
+        info = t["nav_msgs/msg/MapMetaData"](
+            map_load_time=self._time(0), resolution=1.0, width=tile_map.width, height=tile_map.height,
+            origin=self._pose(0.0, 0.0, 0.0))
+        data = np.array([100 if ch == OBSTACLE else 0 for row in tile_map.rows for ch in row], dtype=np.int8)
+        return self._encode("nav_msgs/msg/OccupancyGrid", header=self._header(), info=info, data=data)
+
+    def path_markers(self, states: Sequence[State], episode: int) -> bytes:
+        """A path for viewers: a line strip through the visited corners, labelled with its episode."""
+        t = self._t
+        header = self._header()
+        marker = t["visualization_msgs/msg/Marker"](
+            header=header, ns="adrl_path", id=0, type=4, action=0,  # LINE_STRIP, ADD
+            pose=self._pose(0.0, 0.0, 0.0), scale=t["geometry_msgs/msg/Vector3"](x=0.1, y=0.0, z=0.0),
+            color=t["std_msgs/msg/ColorRGBA"](r=0.1, g=0.4, b=0.9, a=1.0), lifetime=self._duration(0),
+            frame_locked=False, points=[t["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=0.05) for x, y in states],
+            colors=[], texture_resource="",
+            texture=t["sensor_msgs/msg/CompressedImage"](header=header, format="", data=np.array([], dtype=np.uint8)),
+            uv_coordinates=[], text=f"episode {episode}", mesh_resource="",
+            mesh_file=t["visualization_msgs/msg/MeshFile"](filename="", data=np.array([], dtype=np.uint8)),
+            mesh_use_embedded_materials=False)
+        return self._encode("visualization_msgs/msg/MarkerArray", markers=[marker])
+
+    def run_config(self, payload: str) -> bytes:
+        """/adrl/run_config: the run's configuration and seed as JSON text."""
+        return self._encode("std_msgs/msg/String", data=payload)
+
+    # --- decoding --------------------------------------------------------------------
+
+    def decode(self, raw: bytes, type_name: str) -> Any:
+        """The message in ``raw``; ProtocolError for bytes that are not a valid ``type_name``."""
+        try:
+            return self.store.deserialize_cdr(raw, type_name)
+        except Exception as err:  # rosbags raises struct, index and value errors alike
+            raise ProtocolError(f"{len(raw)} bytes that are not a valid {type_name} ({type(err).__name__}: {err})"
+                                ) from None
+
+    def observation(self, raw: bytes, agent_ids: Sequence[str],
+                    num_agents: int) -> tuple[StateObservation, JointAction | None]:
+        """The observation and the previous joint action (None at step 0) of StepState bytes."""
+        msg = self.decode(raw, STATE_TYPE)
+        if not np.isfinite(msg.reward):
+            raise ProtocolError(f"reward {msg.reward} is not finite")
+        previous = None
+        if msg.step > 0:
+            previous = unflatten(msg.joint_action.tolist(), msg.component_length, num_agents)
+        elif len(msg.joint_action):
+            raise ProtocolError("step 0 carries no previous joint action")
+        discoveries = tuple(
+            Discovery(agent_ids.index(d.agent_id) if d.agent_id in agent_ids else -1, d.episode, d.step,
+                      to_state(d.state.tolist()), unflatten(d.joint_action.tolist(), d.component_length, num_agents))
+            for d in msg.discoveries
+        )
+        obs = StateObservation(msg.episode, msg.step, to_state(msg.state.tolist()), float(msg.reward),
+                               bool(msg.terminal), bool(msg.truncated), discoveries)
+        return obs, previous
+
+    # --- internals -------------------------------------------------------------------
+
+    def _encode(self, type_name: str, **fields: Any) -> bytes:
+        return bytes(self.store.serialize_cdr(self._t[type_name](**fields), type_name))
+
+    def _discovery(self, d: Discovery, agent_ids: Sequence[str]) -> Any:
+        flat, length = flatten(d.joint)
+        agent = agent_ids[d.agent] if 0 <= d.agent < len(agent_ids) else ""
+        return self._t["adrl_interfaces/msg/DiscoveredAction"](
+            agent_id=agent, episode=d.episode, step=d.step, state=_int32(d.state), joint_action=_int32(flat),
+            component_length=length)
+
+    def _time(self, ns: int) -> Any:
+        sec, nanosec = divmod(ns, 1_000_000_000)
+        return self._t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
+
+    def _duration(self, ns: int) -> Any:
+        sec, nanosec = divmod(ns, 1_000_000_000)
+        return self._t["builtin_interfaces/msg/Duration"](sec=sec, nanosec=nanosec)
+
+    def _header(self) -> Any:
+        return self._t["std_msgs/msg/Header"](stamp=self._time(time.time_ns()), frame_id=MAP_FRAME)
+
+    def _pose(self, x: float, y: float, z: float) -> Any:
+        t = self._t
+        return t["geometry_msgs/msg/Pose"](position=t["geometry_msgs/msg/Point"](x=x, y=y, z=z),
+                                           orientation=t["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0))
