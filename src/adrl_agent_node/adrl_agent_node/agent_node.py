@@ -19,7 +19,6 @@ ensure_ros_environment()
 import rclpy  # noqa: E402
 from adrl_interfaces.msg import ActionComponent, Discoveries, StepState  # noqa: E402
 from adrl_interfaces.srv import Register  # noqa: E402
-from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from adrl.errors import AdrlError, ProtocolError  # noqa: E402
@@ -35,16 +34,13 @@ from adrl_agent_node.oracle_client import OracleClient  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import make_executor  # noqa: E402
-from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, init_node_process, wait_until  # noqa: E402
+from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, wait_until  # noqa: E402
+from adrl_ros.startup import Stopped, run_node  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 
 
 class RegistrationRefused(AdrlError):
     """The environment refused this agent's id."""
-
-
-class Stopped(Exception):
-    """A stop was requested before the agent had joined the run."""
 
 
 class AgentNode(Node):
@@ -57,13 +53,13 @@ class AgentNode(Node):
         self.learner_config = declare_config(self, LearnerConfig, LEARNER_RANGES)
         self.rejections = RejectionCounter(self)
         self.wire = Wire()
-        self.oracle = OracleClient(f"adrl_agent_{self.config.agent_id}_oracle")
-        try:
-            self.oracle.wait(self.config.register_timeout, stop)
-            reply = self._register()
-        except (AdrlError, Stopped):
-            self.oracle.close()  # its executor thread must not outlive the process
-            raise
+        self.oracle = OracleClient(f"adrl_agent_{self.config.agent_id}_oracle", stop=stop)
+        self.done = False
+
+    def join(self) -> None:
+        """Wait for the oracle, register with the environment, build the learner, start listening."""
+        self.oracle.wait(self.config.register_timeout)
+        reply = self._register()
         self.agent_ids = tuple(reply.agent_ids)
         self.index = reply.index
         self.episodes = reply.episodes
@@ -71,7 +67,6 @@ class AgentNode(Node):
         self.task = task
         rng = stream_for(self.config.seed, self.config.run, self.index, task.num_agents)
         self.learner = build_learner(self.config.learner, task, self.index, self.learner_config, self.oracle, rng)
-        self.done = False
         self._expect: tuple[int, int] = (0, 0)
         self._last_key: tuple[int, int] | None = None
         self._last_reply: bytes | None = None
@@ -87,6 +82,13 @@ class AgentNode(Node):
     # --- callbacks -------------------------------------------------------------------
 
     def state_callback(self, raw: bytes) -> None:
+        try:
+            self._answer(raw)
+        except Stopped:  # a stop came while the learner waited for the oracle: no answer, the loop ends
+            pass
+
+    def _answer(self, raw: bytes) -> None:
+        """Learn from the previous joint action, then act (or finish the episode), and publish the answer."""
         try:
             obs, previous = self.wire.observation(raw, self.agent_ids, self.task.num_agents)
         except ProtocolError as err:
@@ -170,32 +172,21 @@ class AgentNode(Node):
             raise Stopped(self.stop.reason or "stopped")
 
 
+def answer(node: AgentNode, stop: StopRequest) -> int:
+    node.join()
+    executor = make_executor()
+    executor.add_node(node)
+    while rclpy.ok() and not node.done and not stop.requested:
+        executor.spin_once(timeout_sec=0.1)
+    linger = time.monotonic() + 0.5  # answer a last resend, if any
+    while rclpy.ok() and time.monotonic() < linger and not stop.requested:
+        executor.spin_once(timeout_sec=0.05)
+    return STOPPED_EXIT_CODE if stop.requested else 0
+
+
 def main(args: list[str] | None = None) -> None:
-    stop = init_node_process(args)
-    node = None
-    status = 0
-    try:
-        node = AgentNode(stop)
-        executor = make_executor()
-        executor.add_node(node)
-        while rclpy.ok() and not node.done and not stop.requested:
-            executor.spin_once(timeout_sec=0.1)
-        linger = time.monotonic() + 0.5  # answer a last resend, if any
-        while rclpy.ok() and time.monotonic() < linger and not stop.requested:
-            executor.spin_once(timeout_sec=0.05)
-        if stop.requested:
-            status = STOPPED_EXIT_CODE
-    except AdrlError as err:
-        print(f"adrl_agent: error: {err}", flush=True)
-        status = 2
-    except (Stopped, ExternalShutdownException):
-        status = STOPPED_EXIT_CODE
-    finally:
-        if node is not None:
-            node.oracle.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    raise SystemExit(status)
+    # the oracle client's executor thread must not outlive the process
+    run_node("adrl_agent", AgentNode, answer, args, close=lambda node: node.oracle.close())
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ from adrl.errors import AdrlError
 from adrl.geometry import State
 from adrl.names import COST_BATCH_SERVICE
 from adrl_ros.lifecycle import StopRequest, wait_until
+from adrl_ros.startup import Stopped
 
 
 RETRY_AFTER = 0.5
@@ -33,9 +34,11 @@ class OracleUnavailable(AdrlError):
 class OracleClient:
     """c(s, s') over ROS, with a cache; call ``close`` when done."""
 
-    def __init__(self, name: str, timeout: float = 10.0) -> None:
+    def __init__(self, name: str, timeout: float = 10.0, stop: StopRequest | None = None) -> None:
         self.node = Node(name)
         self.timeout = timeout
+        self.stop = stop
+        """A stop request ends a wait for an answer at once (Stopped)."""
         self._client = self.node.create_client(CostBatch, COST_BATCH_SERVICE)
         self._executor = SingleThreadedExecutor()  # thread-safe hand-off of call_async; the EventsExecutor is not
         self._executor.add_node(self.node)
@@ -45,10 +48,10 @@ class OracleClient:
         self.service_calls = 0
         self.retries = 0
 
-    def wait(self, timeout: float, stop: StopRequest | None = None) -> None:
-        if not wait_until(lambda t: self._client.wait_for_service(timeout_sec=t), timeout, stop):
-            if stop is not None and stop.requested:
-                return
+    def wait(self, timeout: float) -> None:
+        if not wait_until(lambda t: self._client.wait_for_service(timeout_sec=t), timeout, self.stop):
+            if self.stop is not None and self.stop.requested:
+                raise Stopped(self.stop.reason or "stopped")
             raise OracleUnavailable(f"cost oracle service {COST_BATCH_SERVICE} not available after {timeout} s")
 
     def __call__(self, start: State, end: State) -> float:
@@ -82,8 +85,11 @@ class OracleClient:
             future = self._client.call_async(request)
             future.add_done_callback(lambda _: done.set())
             left = deadline - time.monotonic()
-            if done.wait(min(patience, max(left, 0.0))) and future.result() is not None:
+            if wait_until(lambda t: done.wait(t), min(patience, max(left, 0.0)), self.stop) and \
+                    future.result() is not None:
                 return future.result()
+            if self.stop is not None and self.stop.requested:
+                raise Stopped(self.stop.reason or "stopped")  # the oracle may be gone already
             self._client.remove_pending_request(future)
             if time.monotonic() >= deadline:
                 raise OracleUnavailable(f"cost oracle did not answer within {self.timeout} s")

@@ -40,10 +40,10 @@ from adrl.worlds.tasks import JointAction, Task  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import make_executor  # noqa: E402
-from adrl_ros.lifecycle import STOPPED_EXIT_CODE, init_node_process  # noqa: E402
+from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.run_log import RunLog  # noqa: E402
-from adrl_ros.startup import create_or_exit  # noqa: E402
+from adrl_ros.startup import run_node  # noqa: E402
 
 
 DISAGREE_AFTER = 2
@@ -292,9 +292,9 @@ class EnvNode(Node):
 
 
 
-def main(args: list[str] | None = None) -> None:
-    stop = init_node_process(args)
-    node = create_or_exit("adrl_env", EnvNode)
+def run(node: EnvNode, stop: StopRequest) -> int:
+    """Step until the run is over or a stop is requested; then close the run's files, and only then wait
+    a moment for readers' acknowledgements (docs/agent-contract.md, "Stopping")."""
     executor = make_executor()
     executor.add_node(node)
     try:
@@ -303,14 +303,15 @@ def main(args: list[str] | None = None) -> None:
     except ExternalShutdownException:
         stop.reason = stop.reason or "the ROS context was shut down"
     completed = node.protocol.phase == Phase.DONE
-    ended = "completed" if completed else (stop.reason or node.failure or "stopped")
-    node.close_outputs(ended)
+    node.close_outputs("completed" if completed else (stop.reason or node.failure or "stopped"))
     stop.ignore_further()
     if rclpy.ok():
         node.wait_for_delivery(timeout=5.0 if completed else 1.0)
-    node.destroy_node()
-    rclpy.try_shutdown()
-    raise SystemExit(0 if completed else STOPPED_EXIT_CODE if stop.requested else 1)
+    return 0 if completed else STOPPED_EXIT_CODE if stop.requested else 1
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node("adrl_env", lambda stop: EnvNode(), run, args)
 
 
 if __name__ == "__main__":

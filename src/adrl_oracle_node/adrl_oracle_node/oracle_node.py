@@ -8,9 +8,7 @@ from adrl_ros.environment import ensure_ros_environment
 
 ensure_ros_environment()
 
-import rclpy  # noqa: E402
 from adrl_interfaces.srv import Cost, CostBatch  # noqa: E402
-from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from adrl.geometry import CostOracle  # noqa: E402
@@ -19,9 +17,9 @@ from adrl.names import COST_BATCH_SERVICE, COST_SERVICE  # noqa: E402
 from adrl.runtime.node_configs import RANGES, OracleNodeConfig  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import spin_until_shutdown  # noqa: E402
-from adrl_ros.lifecycle import init_node_process  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
-from adrl_ros.startup import create_or_exit  # noqa: E402
+from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest  # noqa: E402
+from adrl_ros.startup import run_node  # noqa: E402
 
 
 def check_state(values: list[int]) -> tuple[int, int]:
@@ -70,15 +68,11 @@ class OracleNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    stop = init_node_process(args)
-    node = create_or_exit("adrl_oracle", OracleNode)
-    try:
+    def serve(node: OracleNode, stop: StopRequest) -> int:
         spin_until_shutdown(node, stop)
-    except ExternalShutdownException:
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+        return STOPPED_EXIT_CODE if stop.requested else 0
+
+    run_node("adrl_oracle", lambda stop: OracleNode(), serve, args)
 
 
 if __name__ == "__main__":

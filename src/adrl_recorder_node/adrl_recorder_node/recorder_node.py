@@ -28,9 +28,9 @@ from adrl.messages import Wire  # noqa: E402
 from adrl.names import RECORDED_TOPICS, RUN_CONFIG_TOPIC  # noqa: E402
 from adrl.runtime.node_configs import RECORDER_RANGES, RecorderNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
-from adrl_ros.lifecycle import init_node_process  # noqa: E402
+from adrl_ros.lifecycle import StopRequest  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
-from adrl_ros.startup import create_or_exit  # noqa: E402
+from adrl_ros.startup import run_node  # noqa: E402
 from adrl_ros.types import message_class  # noqa: E402
 
 DRAIN_IDLE_WAITS = 6
@@ -75,12 +75,7 @@ class RecorderNode(Node):
         return self.recorder.close()
 
 
-def main(args: list[str] | None = None) -> None:
-    # a lower CPU priority: the recorder catches up in the learners' idle time (keep-all QoS
-    # holds what it has not taken yet) instead of competing with them on a small machine
-    os.nice(RECORDER_NICENESS)
-    stop = init_node_process(args)
-    node = create_or_exit("adrl_recorder", RecorderNode)
+def record(node: RecorderNode, stop: StopRequest) -> int:
     # a wait-set executor: the drain below counts spin_once calls that took nothing, and a
     # niced recorder gains nothing from a faster dispatch
     executor = SingleThreadedExecutor()
@@ -97,11 +92,19 @@ def main(args: list[str] | None = None) -> None:
             idle_waits = idle_waits + 1 if node.messages == before else 0
     except ExternalShutdownException:
         pass
-    finally:
-        counts = node.finish()
-        print(f"recorded {sum(counts.values())} messages to {node.config.output}", flush=True)
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return 0
+
+
+def close(node: RecorderNode) -> None:
+    counts = node.finish()
+    print(f"recorded {sum(counts.values())} messages to {node.config.output}", flush=True)
+
+
+def main(args: list[str] | None = None) -> None:
+    # a lower CPU priority: the recorder catches up in the learners' idle time (keep-all QoS
+    # holds what it has not taken yet) instead of competing with them on a small machine
+    os.nice(RECORDER_NICENESS)
+    run_node("adrl_recorder", lambda stop: RecorderNode(), record, args, close=close)
 
 
 if __name__ == "__main__":

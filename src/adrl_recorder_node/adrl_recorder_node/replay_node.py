@@ -23,8 +23,6 @@ from adrl_ros.environment import ensure_ros_environment
 
 ensure_ros_environment()
 
-import rclpy  # noqa: E402
-from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.duration import Duration  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
@@ -35,7 +33,8 @@ from adrl.names import RECORDED_TOPICS, REPLAY_RESUME_SERVICE  # noqa: E402
 from adrl.runtime.node_configs import REPLAY_RANGES, ReplayNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 from adrl_ros.executors import make_executor  # noqa: E402
-from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, init_node_process, wait_until  # noqa: E402
+from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, wait_until  # noqa: E402
+from adrl_ros.startup import run_node  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.types import message_class  # noqa: E402
 
@@ -125,30 +124,18 @@ class ReplayNode(Node):
             publisher.wait_for_all_acked(Duration(seconds=2.0))
 
 
+def play(node: ReplayNode, stop: StopRequest) -> int:
+    node.get_ready(stop)
+    while not stop.requested:
+        node.play(stop)
+        print(f"replayed {node.sent} messages from {node.config.input}", flush=True)
+        if not node.config.loop:
+            break
+    return STOPPED_EXIT_CODE if stop.requested else 0
+
+
 def main(args: list[str] | None = None) -> None:
-    stop = init_node_process(args)
-    status = 0
-    node = None
-    try:
-        node = ReplayNode()
-        node.get_ready(stop)
-        while not stop.requested:
-            node.play(stop)
-            print(f"replayed {node.sent} messages from {node.config.input}", flush=True)
-            if not node.config.loop:
-                break
-        if stop.requested:
-            status = STOPPED_EXIT_CODE
-    except AdrlError as err:
-        print(f"adrl_replay: error: {err}", flush=True)
-        status = 2
-    except ExternalShutdownException:
-        status = STOPPED_EXIT_CODE
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    raise SystemExit(status)
+    run_node("adrl_replay", lambda stop: ReplayNode(), play, args)
 
 
 if __name__ == "__main__":

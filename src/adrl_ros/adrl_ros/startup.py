@@ -1,21 +1,47 @@
-"""Node start-up shared by the adrl nodes: a bad configuration is one line and exit code 2."""
+"""The one ``main`` of every adrl node: start-up, the node's work, and a clean exit.
+
+A bad configuration is one line and exit status 2 (no traceback); a stop request
+(adrl_ros.lifecycle) ends the node's work and gives status 130; the node is
+destroyed and rclpy shut down however the work ended.
+"""
 
 from __future__ import annotations
 
-from typing import Callable, TypeVar
+from typing import Callable, NoReturn, TypeVar
 
 import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
 
 from adrl.errors import AdrlError
 
-T = TypeVar("T")
+from .lifecycle import STOPPED_EXIT_CODE, StopRequest, init_node_process
+
+N = TypeVar("N", bound=Node)
 
 
-def create_or_exit(node_name: str, factory: Callable[[], T]) -> T:
-    """Build the node; on a configuration error print it (no traceback) and exit with status 2."""
+class Stopped(Exception):
+    """A stop was requested while the node was still getting ready (waiting for a service, say)."""
+
+
+def run_node(name: str, factory: Callable[[StopRequest], N], work: Callable[[N, StopRequest], int],
+             args: list[str] | None = None, close: Callable[[N], None] | None = None) -> NoReturn:
+    """Build the node, do its work (which returns the exit status), then tear down."""
+    stop = init_node_process(args)
+    node: N | None = None
+    status = 0
     try:
-        return factory()
+        node = factory(stop)
+        status = work(node, stop)
     except AdrlError as err:
-        print(f"{node_name}: error: {err}", flush=True)
+        print(f"{name}: error: {err}", flush=True)
+        status = 2
+    except (Stopped, ExternalShutdownException):
+        status = STOPPED_EXIT_CODE
+    finally:
+        if node is not None:
+            if close is not None:
+                close(node)
+            node.destroy_node()
         rclpy.try_shutdown()
-        raise SystemExit(2) from err
+    raise SystemExit(status)
