@@ -132,7 +132,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-REPO_LAUNCH = Path(__file__).resolve().parents[2] / "launch"
+SHIPPED_LAUNCH = Path(__file__).resolve().parent / "data" / "launch"
+"""The shipped launch files (package data; `launch/` at the top of a checkout links here)."""
 
 
 def cmd_launch(args: argparse.Namespace) -> int:
@@ -211,7 +212,7 @@ def progress_line() -> Any:
 def cmd_demo(args: argparse.Namespace) -> int:
     from .runtime.launch_config import LaunchConfig
 
-    config = LaunchConfig.load(REPO_LAUNCH / "box_pushing.yaml")
+    config = LaunchConfig.load(SHIPPED_LAUNCH / "box_pushing.yaml")
     config = dataclasses.replace(config, episodes=args.episodes, output=args.out or "")
     launch_and_report(config, None)
     return 0
