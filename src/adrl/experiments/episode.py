@@ -66,17 +66,18 @@ def run_episode(env: Environment, agents: Sequence[Agent], tap: EpisodeTap | Non
                 tap.answer(ids.index(agent_id), obs, component, found)
             result = protocol.offer(agent_id, obs.episode, obs.step, component or (), [
                 (d.state, [v for c in d.joint for v in c], len(d.joint[0])) for d in found])
-            if protocol.dropped:
-                raise protocol.dropped[0]
+            dropped = protocol.take_dropped()
+            if dropped:
+                raise dropped[0]
         assert result is not None
         if result.finished is not None:
             if tap is not None:
                 tap.episode(result.finished)
             return result.finished
-        before, obs, joint = obs, result.observation, result.joint
+        obs, joint = result.observation, result.joint
         if tap is not None:
-            assert joint is not None and obs is not None
-            tap.transition(before, joint, obs, env.last_distance)
+            assert joint is not None and obs is not None and result.before is not None
+            tap.transition(result.before, joint, obs, result.distance)
     raise AssertionError("the protocol ended without closing the episode")
 
 

@@ -56,6 +56,10 @@ class StepResult(NamedTuple):
     """The summary of the episode that just ended, if one did."""
     joint: JointAction | None = None
     """The joint action just executed (None when an episode ended)."""
+    before: StateObservation | None = None
+    """The state that joint action was taken at."""
+    distance: float = 0.0
+    """How far it moved the agent or the box (0 when blocked or not moving)."""
 
 
 class EnvProtocol:
@@ -125,7 +129,12 @@ class EnvProtocol:
             return self._next_episode()
         self.joint = tuple(component for component, _ in answers)
         self.observation = self.env.step(self.joint)  # every component was checked as it came in
-        return StepResult(self.observation, joint=self.joint)
+        return StepResult(self.observation, joint=self.joint, before=obs, distance=self.env.last_distance)
+
+    def take_dropped(self) -> list[RejectedInput]:
+        """The discoveries refused since the last call (each a RejectedInput naming why)."""
+        dropped, self.dropped = self.dropped, []
+        return dropped
 
     def expected(self) -> str:
         """What the protocol is waiting for, and from whom (for logs and timeouts)."""

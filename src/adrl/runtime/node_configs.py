@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from ..errors import ConfigError
 from ..learners.config import Range, check_ranges
+from ..names import RECORDING_FILE
 from ..worlds.tasks import TASK_KINDS
 
 
@@ -108,7 +109,7 @@ RANGES: dict[type, dict[str, Range]] = {
 class RecorderNodeConfig:
     """Parameters of adrl_recorder."""
 
-    output: str = "run.mcap"
+    output: str = RECORDING_FILE
     """The MCAP file to write."""
     run_config: str = "{}"
     """The run's resolved configuration as JSON (recorded as metadata and on /adrl/run_config)."""
@@ -126,7 +127,7 @@ RANGES[RecorderNodeConfig] = RECORDER_RANGES
 class ReplayNodeConfig:
     """Parameters of adrl_replay (like ``ros2 bag play``)."""
 
-    input: str = "run.mcap"
+    input: str = RECORDING_FILE
     """The MCAP file to play."""
     rate: float = 1.0
     """Playback speed factor (2.0 plays twice as fast)."""

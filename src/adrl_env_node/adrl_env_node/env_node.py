@@ -140,15 +140,14 @@ class EnvNode(Node):
             self.rejections.reject("malformed", f"ActionComponent: {err}")
             return
         finally:
-            for dropped in self.protocol.dropped:
+            for dropped in self.protocol.take_dropped():
                 self.rejections.reject(dropped.reason, str(dropped))
-            self.protocol.dropped.clear()
         if result is None:
             return
         if result.observation is not None:
-            self._send_state(result.observation)
-        if result.joint is not None and before is not None and result.observation is not None:
-            self._publish_transition(before, result.joint, result.observation)
+            self._send_state(result.observation, result.joint)
+        if result.joint is not None and result.before is not None and result.observation is not None:
+            self._publish_transition(result.before, result.joint, result.observation, result.distance)
         if result.finished is not None:
             self._finish_episode(result.finished)
         if result.observation is None:
@@ -176,7 +175,7 @@ class EnvNode(Node):
             if len(self.registered) == len(self.config.agent_ids) and self._agents_subscribed():
                 self.started = True
                 obs = self.protocol.start()
-                self._send_state(obs)
+                self._send_state(obs, None)
                 self._track_path(obs)
             elif time.monotonic() - self._created > self.config.start_timeout:
                 missing = [a for a in self.config.agent_ids if a not in self.registered]
@@ -205,8 +204,8 @@ class EnvNode(Node):
         listeners = n + self.config.extra_subscribers
         return self.state_pub.get_subscription_count() >= listeners and self.count_publishers(ACTION_TOPIC) >= n
 
-    def _send_state(self, obs: StateObservation) -> None:
-        self._send(self.wire.state(obs, self.protocol.joint, self.config.agent_ids))
+    def _send_state(self, obs: StateObservation, previous: JointAction | None) -> None:
+        self._send(self.wire.state(obs, previous, self.config.agent_ids))
 
     def _track_path(self, obs: StateObservation) -> None:
         if obs.step == 0:
@@ -233,12 +232,13 @@ class EnvNode(Node):
         if self.log is not None:
             self.log.record_raw(STATE_TOPIC, raw)
 
-    def _publish_transition(self, before: StateObservation, joint: JointAction, after: StateObservation) -> None:
+    def _publish_transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
+                            distance: float) -> None:
         """The transition record: published only when someone listens, always recorded."""
         listened = self.joint_pub.get_subscription_count() > 0
         if not listened and self.log is None:
             return
-        raw = self.wire.transition(before, joint, after, self.protocol.env.last_distance)
+        raw = self.wire.transition(before, joint, after, distance)
         if listened:
             self.joint_pub.publish(raw)
         self.published[JOINT_ACTION_TOPIC] += 1
