@@ -242,7 +242,7 @@ def test_the_standalone_recorder_records_a_run_like_ros2_bag_record(launch_confi
     def recorder(out: Path) -> list[NodeProcess]:
         params = write_params(out / "recorder.yaml", {"output": str(bag), "run_config": '{"note": "standalone"}'})
         return [NodeProcess("recorder", [str(Path(sys.executable).parent / "recorder_node"), "--ros-args",
-                                         "--params-file", str(params)], out / "recorder.log")]
+                                         "--params-file", str(params)], out / "recorder.log", role="service")]
 
     env_params = dict(extra_subscribers=1)
     launch(dataclasses.replace(config, resend_period=1.0), tmp_path / "out", extra_nodes=recorder,

@@ -40,7 +40,6 @@ STOP_GRACE = 10.0
 """Seconds a node gets to stop after SIGINT before SIGKILL (the environment closes its files in them)."""
 
 
-
 class NodeDied(AdrlError):
     """A node process exited before the run was complete."""
 

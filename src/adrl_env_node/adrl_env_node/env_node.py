@@ -73,9 +73,9 @@ class EnvNode(Node):
         self.published: Counter[str] = Counter()
         self.finished: list[EpisodeMetrics] = []
         self.failure: str | None = None
+        """Why the run cannot go on (set with ``done``), when it stops before its last episode."""
         self._resends: tuple[tuple[int, int], int] = ((-1, -1), 0)
         """(episode, step) of the last resend and how often that step was resent."""
-        """Why the run cannot go on (set with ``done``), when it stops before its last episode."""
         self.log: RunLog | None = None
         if self.config.record:
             try:
