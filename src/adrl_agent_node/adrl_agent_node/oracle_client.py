@@ -42,7 +42,8 @@ class OracleClient:
         self._client = self.node.create_client(CostBatch, COST_BATCH_SERVICE)
         self._executor = SingleThreadedExecutor()  # thread-safe hand-off of call_async; the EventsExecutor is not
         self._executor.add_node(self.node)
-        self._thread = threading.Thread(target=self._executor.spin, daemon=True)
+        self._closing = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
         self._cache: dict[tuple[State, State], float] = {}
         self.service_calls = 0
@@ -96,8 +97,14 @@ class OracleClient:
             self.retries += 1
             patience *= 2
 
+    def _spin(self) -> None:
+        while not self._closing.is_set():
+            self._executor.spin_once(timeout_sec=0.1)
+
     def close(self) -> None:
-        """Stop the executor thread before the node goes (a live thread at exit aborts the process)."""
-        self._executor.shutdown(timeout_sec=2.0)
+        """Stop the executor thread, then the executor, then the node (a live thread at exit aborts the
+        process, and an executor shut down under a spinning thread fails in that thread)."""
+        self._closing.set()
         self._thread.join(timeout=2.0)
+        self._executor.shutdown(timeout_sec=2.0)
         self.node.destroy_node()
