@@ -219,11 +219,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_map(args: argparse.Namespace) -> int:
+    from .headroom import headroom
     from .maps import resolve_map
 
     tile_map = resolve_map(args.map)
     print(tile_map.to_text(), end="")
     print(f"# ok: {tile_map.width} x {tile_map.height} tiles, start {tile_map.start}, goal {tile_map.goal}")
+    print(f"# headroom (for the agent, or the box): {headroom(tile_map)}")
     if args.draw:
         from .plots import plot_map
 
