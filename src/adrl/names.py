@@ -51,6 +51,8 @@ RUN_CONFIG_TYPE = "std_msgs/msg/String"
 # --- the files of a run folder (adrl launch, adrl launch --in-process) ---
 RECORDING_FILE = "run.mcap"
 """The run's MCAP recording (rosbag2 layout)."""
+BAG_METADATA_FILE = "metadata.yaml"
+"""Beside a recording: rosbag2's metadata, so the run folder is a bag directory (logs/rosbag2.py)."""
 RECORDED_COUNTS_SUFFIX = ".counts.json"
 """Beside a recording: messages per topic it holds (written on close), for the no-loss check."""
 EPISODES_FILE = "episodes.csv"

@@ -23,12 +23,14 @@ from typing import Any
 
 import yaml
 
+from ..names import BAG_METADATA_FILE
 from .msgdefs import normalise, prefixes
+
+__all__ = ["BAG_METADATA_FILE", "RECORD_NAME", "TopicRecord", "bag_metadata", "qos_yaml", "record_text", "type_hash"]
 
 RECORD_NAME = "rosbag2"
 """Name of the MCAP metadata record rosbag2 reads."""
 METADATA_VERSION = 9
-BAG_METADATA_FILE = "metadata.yaml"
 DURATION_INFINITE = {"sec": 9223372036, "nsec": 854775807}
 """RMW_DURATION_INFINITE as rosbag2 writes it."""
 NO_MESSAGES_START = 9223372036854775807
