@@ -26,8 +26,6 @@ import yaml
 from ..names import BAG_METADATA_FILE
 from .msgdefs import normalise, prefixes
 
-__all__ = ["BAG_METADATA_FILE", "RECORD_NAME", "TopicRecord", "bag_metadata", "qos_yaml", "record_text", "type_hash"]
-
 RECORD_NAME = "rosbag2"
 """Name of the MCAP metadata record rosbag2 reads."""
 METADATA_VERSION = 9
