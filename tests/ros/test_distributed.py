@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import signal
 import subprocess
 import sys
 import time
@@ -11,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from adrl.runtime.launch_config import AgentSpec, WorldSpec
-from adrl.runtime.launcher import NodeDied, launch
+from adrl.runtime.launcher import NodeDied, episodes_done, launch
 
 from tests.ros.runs import distributed_rows, in_process_rows, kill_9_once_running, wait_for
 
@@ -100,4 +101,48 @@ def test_unknown_and_duplicate_agent_ids_are_refused(launch_config, tmp_path: Pa
     finally:
         for node in nodes.values():
             node.stop()
+    assert distributed_rows(tmp_path) == in_process_rows(config)
+
+
+VIEWER = """
+import rclpy
+from adrl_interfaces.msg import StepState
+from adrl_ros import qos
+rclpy.init()
+node = rclpy.create_node("slow_viewer")
+node.create_subscription(StepState, "/adrl/state", lambda msg: None, qos.STEP)
+rclpy.spin(node)
+"""
+
+
+def test_a_stalled_reader_slows_the_run_down_instead_of_ending_it(launch_config, tmp_path: Path, ros_env):
+    """A viewer frozen with SIGSTOP stops acknowledging; once it is 1000 states behind, the environment
+    waits for it (the topics are keep-all) and the run goes on, unchanged, when the viewer resumes."""
+    import threading
+
+    config = launch_config(episodes=400, seed=8)
+    viewer = subprocess.Popen([sys.executable, "-c", VIEWER], env=ros_env)
+    env_log = tmp_path / "logs" / "env.log"
+    outcome: dict[str, object] = {}
+
+    def freeze_then_thaw() -> None:
+        wait_for(lambda: episodes_done(tmp_path) >= 3, 120, "three finished episodes")
+        viewer.send_signal(signal.SIGSTOP)
+        wait_for(lambda: "a reader is too far behind" in env_log.read_text(), 120, "the environment to wait")
+        outcome["held_at"] = episodes_done(tmp_path)
+        time.sleep(0.5)  # the run stays held while the viewer is frozen (checked below)
+        outcome["still_at"] = episodes_done(tmp_path)
+        viewer.send_signal(signal.SIGCONT)
+
+    thread = threading.Thread(target=freeze_then_thaw, daemon=True)
+    thread.start()
+    try:
+        launch(config, tmp_path, env_overrides={"extra_subscribers": 1})  # wait for the viewer to listen
+    finally:
+        viewer.send_signal(signal.SIGCONT)
+        viewer.kill()
+        viewer.wait()
+    thread.join(5)
+    assert outcome["held_at"] == outcome["still_at"] < config.episodes, outcome
+    assert "caught up" in env_log.read_text()
     assert distributed_rows(tmp_path) == in_process_rows(config)

@@ -97,11 +97,13 @@ def _forge_during_a_run(config: LaunchConfig, tmp_path: Path) -> ForgedRun:
     stop = threading.Event()
 
     def spin_then_stop_the_run() -> None:
-        deadline, stopping = time.monotonic() + 240, False
+        deadline, stopping, checked = time.monotonic() + 240, False, 0.0
         while not stop.is_set():
             executor.spin_once(0.05)
-            if not stopping and (time.monotonic() > deadline or (logs.exists() and everything_refused()
-                                                              and episodes_done(tmp_path) >= 5)):
+            if stopping or time.monotonic() - checked < 0.5:  # keep reading states; look at the logs now and then
+                continue
+            checked = time.monotonic()
+            if checked > deadline or (logs.exists() and everything_refused() and episodes_done(tmp_path) >= 5):
                 subprocess.run(["pkill", "-INT", "-f", f"env_node .*{tmp_path}"])
                 stopping = True
 

@@ -38,6 +38,7 @@ from adrl.runtime.report import EpisodeTable, summary_window, write_summary  # n
 from adrl.worlds.environment import EpisodeMetrics, Environment, StateObservation  # noqa: E402
 from adrl.worlds.tasks import JointAction, Task  # noqa: E402
 from adrl_ros import qos  # noqa: E402
+from adrl_ros.backpressure import publish_patiently  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import make_executor  # noqa: E402
 from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest  # noqa: E402
@@ -54,8 +55,9 @@ follows the protocol answers every resend the same (docs/agent-contract.md), a f
 class EnvNode(Node):
     """Publishes states, collects every agent's answer, steps, publishes transitions and summaries."""
 
-    def __init__(self) -> None:
+    def __init__(self, stop: StopRequest | None = None) -> None:
         super().__init__("adrl_env")
+        self.stop = stop
         self.config = declare_config(self, EnvNodeConfig, ENV_RANGES)
         self.tile_map = resolve_map(self.config.map)
         task = Task(self.config.task, self.tile_map.goal, len(self.config.agent_ids))  # type: ignore[arg-type]
@@ -227,7 +229,7 @@ class EnvNode(Node):
         """Publish StepState bytes (kept for a resend)."""
         self._last_sent = raw
         self._last_sent_at = time.monotonic()
-        self.state_pub.publish(raw)
+        publish_patiently(self.state_pub, raw, self.stop, self.get_logger())
         self.published[STATE_TOPIC] += 1
         if self.log is not None:
             self.log.record_raw(STATE_TOPIC, raw)
@@ -240,14 +242,14 @@ class EnvNode(Node):
             return
         raw = self.wire.transition(before, joint, after, distance)
         if listened:
-            self.joint_pub.publish(raw)
+            publish_patiently(self.joint_pub, raw, self.stop, self.get_logger())
         self.published[JOINT_ACTION_TOPIC] += 1
         if self.log is not None:
             self.log.record_raw(JOINT_ACTION_TOPIC, raw)
 
     def _publish(self, publisher: Any, raw: bytes) -> None:
         """Publish and record message bytes (adrl.messages)."""
-        publisher.publish(raw)
+        publish_patiently(publisher, raw, self.stop, self.get_logger())
         self.published[publisher.topic_name] += 1
         if self.log is not None:
             self.log.record_raw(publisher.topic_name, raw)
@@ -311,7 +313,7 @@ def run(node: EnvNode, stop: StopRequest) -> int:
 
 
 def main(args: list[str] | None = None) -> None:
-    run_node("adrl_env", lambda stop: EnvNode(), run, args)
+    run_node("adrl_env", EnvNode, run, args)
 
 
 if __name__ == "__main__":
