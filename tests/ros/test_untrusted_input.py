@@ -15,6 +15,7 @@ import rclpy
 from adrl_interfaces.msg import ActionComponent, StepState
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from adrl.names import ACTION_TOPIC, DIAGNOSTICS_TOPIC, STATE_TOPIC
 from adrl.runtime.launch_config import LaunchConfig
@@ -90,7 +91,10 @@ def _forge_during_a_run(config: LaunchConfig, tmp_path: Path) -> ForgedRun:
             "unknown_agent", "wrong_step", "malformed")) and all(
             STATE_REFUSAL.search(log) and GARBAGE_REFUSAL.search(log) for log in agent_logs)
 
-    node.create_subscription(StepState, STATE_TOPIC, on_state, qos.STEP)
+    # mallory listens best-effort: it needs only some states to forge from, and a reliable reader that
+    # falls behind would (rightly) hold the run up
+    node.create_subscription(StepState, STATE_TOPIC, on_state, QoSProfile(
+        depth=10, reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST))
     node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, 100)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
@@ -99,7 +103,11 @@ def _forge_during_a_run(config: LaunchConfig, tmp_path: Path) -> ForgedRun:
     def spin_then_stop_the_run() -> None:
         deadline, stopping, checked = time.monotonic() + 240, False, 0.0
         while not stop.is_set():
-            executor.spin_once(0.05)
+            try:
+                executor.spin_once(0.05)
+            except Exception as err:  # noqa: BLE001 - stop the run at once and say why, instead of hanging
+                reports["mallory failed"] = {repr(err): 1}
+                checked = deadline = 0.0
             if stopping or time.monotonic() - checked < 0.5:  # keep reading states; look at the logs now and then
                 continue
             checked = time.monotonic()
