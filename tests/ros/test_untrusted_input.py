@@ -12,12 +12,11 @@ from pathlib import Path
 
 import pytest
 import rclpy
-from adrl_interfaces.msg import ActionComponent, StepState, Transition
+from adrl_interfaces.msg import ActionComponent, StepState
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from adrl.names import ACTION_TOPIC, DIAGNOSTICS_TOPIC, JOINT_ACTION_TOPIC, STATE_TOPIC
+from adrl.names import ACTION_TOPIC, DIAGNOSTICS_TOPIC, STATE_TOPIC
 from adrl.runtime.launch_config import LaunchConfig
 from adrl.runtime.launcher import RunStopped, episodes_done, launch
 from adrl_ros import qos
@@ -66,19 +65,16 @@ def _forge_during_a_run(config: LaunchConfig, tmp_path: Path) -> ForgedRun:
     forged = {"count": 0}
     logs = tmp_path / "logs"
 
-    def on_step(msg: Transition) -> None:
-        # mallory follows the run on the transition record (so it is no reader of the state topic, whose
-        # matched readers are then exactly the two agents) and forges for the step that follows; only
-        # once both agents and the environment have matched its publishers: until then a forgery could
-        # simply not arrive
-        if forged["count"] >= FORGERIES or msg.step < 1:
+    def on_state(msg: StepState) -> None:
+        # forge only once both agents (and mallory's own subscription) and the environment have matched
+        # mallory's publishers: until then a forgery could simply not arrive
+        if forged["count"] >= FORGERIES or msg.step < 2:
             return
-        if forge_state.get_subscription_count() < 2 or forge.get_subscription_count() < 1:
+        if forge_state.get_subscription_count() < 3 or forge.get_subscription_count() < 1:
             return
         forged["count"] += 1
-        step = msg.step + 1
-        for agent_id, action, at in (("mallory", [1], step), ("x", [7], step), ("y", [1], step + 50)):
-            forge.publish(ActionComponent(agent_id=agent_id, episode=msg.episode, step=at, action=action))
+        for agent_id, action, step in (("mallory", [1], msg.step), ("x", [7], msg.step), ("y", [1], msg.step + 50)):
+            forge.publish(ActionComponent(agent_id=agent_id, episode=msg.episode, step=step, action=action))
         forge_state.publish(StepState(episode=msg.episode + 100, step=0, state=[1, 1]))
         forge.publish(GARBAGE)  # bytes that are no message at all, on both lockstep topics
         forge_state.publish(GARBAGE)
@@ -94,10 +90,8 @@ def _forge_during_a_run(config: LaunchConfig, tmp_path: Path) -> ForgedRun:
             "unknown_agent", "wrong_step", "malformed")) and all(
             STATE_REFUSAL.search(log) and GARBAGE_REFUSAL.search(log) for log in agent_logs)
 
-    # mallory listens best-effort: it needs only some steps to forge from, and a reliable reader that
-    # falls behind would (rightly) hold the run up
-    node.create_subscription(Transition, JOINT_ACTION_TOPIC, on_step, QoSProfile(
-        depth=10, reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST))
+    # a reliable reader of the states: if mallory falls behind, the environment waits for it
+    node.create_subscription(StepState, STATE_TOPIC, on_state, qos.STEP)
     node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, 100)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
@@ -122,7 +116,7 @@ def _forge_during_a_run(config: LaunchConfig, tmp_path: Path) -> ForgedRun:
     spinner.start()
     try:
         with pytest.raises(RunStopped):
-            launch(config, tmp_path)
+            launch(config, tmp_path, env_overrides={"extra_subscribers": 1})  # wait for mallory to listen
     finally:
         stop.set()
         spinner.join(5)
@@ -143,7 +137,7 @@ def test_each_kind_of_forged_answer_is_refused_under_its_reason(forged_run: Forg
 
 def test_refusals_never_outnumber_the_forgeries(forged_run: ForgedRun):
     # only mallory sends an unknown id (once a round), and only mallory sends malformed answers: its
-    # garbage, and x's push when that step ends an episode (an answer there carries no action); a refusal
+    # garbage, and x's push when the step it forges for ends an episode (an answer there carries no action); a refusal
     # is counted once, and nothing real is refused under these reasons
     counts = forged_run.env_counts
     assert counts["unknown_agent"] <= FORGERIES and counts["malformed"] <= 2 * FORGERIES, counts
