@@ -104,6 +104,42 @@ def test_unknown_and_duplicate_agent_ids_are_refused(launch_config, tmp_path: Pa
     assert distributed_rows(tmp_path) == in_process_rows(config)
 
 
+REGISTRAR = """
+import sys
+import rclpy
+from adrl_interfaces.srv import Register
+from adrl_ros.service_calls import call_patiently
+rclpy.init()
+node = rclpy.create_node("registrar")
+client = node.create_client(Register, "/adrl/register")
+assert client.wait_for_service(timeout_sec=60.0)
+for session in sys.argv[1:]:
+    response, _ = call_patiently(client, Register.Request(agent_id="x", learner="jal", session=session), 60.0,
+                                 None, lambda f, t: rclpy.spin_until_future_complete(node, f, timeout_sec=t) or f.done())
+    print(session, response.accepted, response.index, response.message, flush=True)
+"""
+
+
+def test_a_repeated_registration_is_answered_again(launch_config, tmp_path: Path, ros_env):
+    """An agent whose registration answer was lost asks again under its session token and is let in
+    again (same index); another process under the same id is still a duplicate."""
+    from adrl.runtime.launcher import node_commands
+
+    nodes = {n.name: n for n in node_commands(launch_config(episodes=2), tmp_path)}
+    try:
+        nodes["env"].start(ros_env)
+        answers = subprocess.run([sys.executable, "-c", REGISTRAR, "first", "first", "other"], env=ros_env,
+                                 capture_output=True, text=True, timeout=180)
+    finally:
+        nodes["env"].stop()
+    assert answers.returncode == 0, answers.stderr
+    lines = answers.stdout.splitlines()
+    assert [line.split()[:3] for line in lines] == [["first", "True", "0"], ["first", "True", "0"],
+                                                     ["other", "False", "0"]]
+    assert "is already registered (duplicate agent)" in lines[2]
+    assert (tmp_path / "logs" / "env.log").read_text().count("agent 'x' (jal) registered") == 1
+
+
 VIEWER = """
 import rclpy
 from adrl_interfaces.msg import StepState

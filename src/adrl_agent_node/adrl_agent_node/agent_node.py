@@ -11,6 +11,7 @@ stream never advances twice for one step.
 from __future__ import annotations
 
 import time
+import uuid
 
 from adrl_ros.environment import ensure_ros_environment
 
@@ -37,6 +38,7 @@ from adrl_ros.executors import make_executor  # noqa: E402
 from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, wait_until  # noqa: E402
 from adrl_ros.startup import Stopped, run_node  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
+from adrl_ros.service_calls import call_patiently  # noqa: E402
 
 
 class RegistrationRefused(AdrlError):
@@ -53,6 +55,9 @@ class AgentNode(Node):
         self.learner_config = declare_config(self, LearnerConfig, LEARNER_RANGES)
         self.rejections = RejectionCounter(self)
         self.wire = Wire()
+        self.session = uuid.uuid4().hex
+        """Names this process to the environment: a repeated registration (its answer was lost) is
+        answered again, another process under the same id is refused."""
         self.oracle = OracleClient(f"adrl_agent_{self.config.agent_id}_oracle", stop=stop)
         self.done = False
 
@@ -153,15 +158,15 @@ class AgentNode(Node):
             raise RegistrationRefused(f"no environment answered on {REGISTER_SERVICE} within {timeout} s")
         executor = make_executor()
         executor.add_node(self)
-        future = client.call_async(Register.Request(agent_id=self.config.agent_id, learner=self.config.learner))
-        wait_until(lambda t: executor.spin_until_future_complete(future, timeout_sec=t) or future.done(),
-                   timeout, self.stop)
+        request = Register.Request(agent_id=self.config.agent_id, learner=self.config.learner, session=self.session)
+        response, _ = call_patiently(
+            client, request, timeout, self.stop,
+            lambda future, t: executor.spin_until_future_complete(future, timeout_sec=t) or future.done())
         executor.remove_node(self)
         executor.shutdown()
         self._raise_if_stopped()
-        response = future.result()
         if response is None:
-            raise RegistrationRefused(f"registration of {self.config.agent_id!r} timed out")
+            raise RegistrationRefused(f"registration of {self.config.agent_id!r} got no answer within {timeout} s")
         if not response.accepted:
             raise RegistrationRefused(f"registration refused: {response.message}")
         self.destroy_client(client)

@@ -10,21 +10,18 @@ from __future__ import annotations
 
 import math
 import threading
-import time
 
 from adrl_interfaces.srv import CostBatch
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.task import Future
 
 from adrl.errors import AdrlError
 from adrl.geometry import State
 from adrl.names import COST_BATCH_SERVICE
 from adrl_ros.lifecycle import StopRequest, wait_until
+from adrl_ros.service_calls import call_patiently
 from adrl_ros.startup import Stopped
-
-
-RETRY_AFTER = 0.5
-"""Seconds to wait for a cost answer before asking again (doubling each time, up to the timeout)."""
 
 
 class OracleUnavailable(AdrlError):
@@ -76,26 +73,21 @@ class OracleClient:
         return costs
 
     def _call(self, request: CostBatch.Request) -> CostBatch.Response:
-        """One answer, asking again when one is overdue: a Jazzy service drops its response when the
-        client's response reader is not matched yet (a client that just started, a busy machine), and
-        queries are idempotent, so a repeat is safe."""
-        deadline = time.monotonic() + self.timeout
-        patience = RETRY_AFTER
-        while True:
+        """One answer, asking again when one is overdue (adrl_ros.service_calls); queries are pure."""
+        def wait_done(future: Future, slice_: float) -> bool:  # the executor thread completes the future
+            if future.done():
+                return True
             done = threading.Event()
-            future = self._client.call_async(request)
             future.add_done_callback(lambda _: done.set())
-            left = deadline - time.monotonic()
-            if wait_until(lambda t: done.wait(t), min(patience, max(left, 0.0)), self.stop) and \
-                    future.result() is not None:
-                return future.result()
-            if self.stop is not None and self.stop.requested:
-                raise Stopped(self.stop.reason or "stopped")  # the oracle may be gone already
-            self._client.remove_pending_request(future)
-            if time.monotonic() >= deadline:
-                raise OracleUnavailable(f"cost oracle did not answer within {self.timeout} s")
-            self.retries += 1
-            patience *= 2
+            return done.wait(slice_)
+
+        response, retries = call_patiently(self._client, request, self.timeout, self.stop, wait_done)
+        self.retries += retries
+        if response is not None:
+            return response
+        if self.stop is not None and self.stop.requested:
+            raise Stopped(self.stop.reason or "stopped")  # the oracle may be gone already
+        raise OracleUnavailable(f"cost oracle did not answer within {self.timeout} s")
 
     def _spin(self) -> None:
         while not self._closing.is_set():

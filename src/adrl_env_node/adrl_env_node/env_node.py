@@ -67,6 +67,8 @@ class EnvNode(Node):
         self.rejections = RejectionCounter(self)
         self.wire = Wire()
         self.registered: dict[str, str] = {}
+        self._sessions: dict[str, str] = {}
+        """Each registered agent's session token (Register.srv): a repeat from it is answered again."""
         self.started = False
         self.done = False
         self._last_sent: bytes | None = None
@@ -105,14 +107,16 @@ class EnvNode(Node):
 
     def register_callback(self, request: Register.Request, response: Register.Response) -> Register.Response:
         agent_id = request.agent_id
+        repeated = bool(request.session) and self._sessions.get(agent_id) == request.session
         if agent_id not in self.config.agent_ids:
             response.accepted = False
             response.message = f"agent id {agent_id!r} is not configured; configured ids are {list(self.config.agent_ids)}"
-        elif agent_id in self.registered:
+        elif agent_id in self.registered and not repeated:
             response.accepted = False
             response.message = f"agent id {agent_id!r} is already registered (duplicate agent)"
         else:
             self.registered[agent_id] = request.learner
+            self._sessions[agent_id] = request.session
             response.accepted = True
             response.message = f"{self.config.task} on {self.tile_map.name}, {self.config.episodes} episodes"
             response.index = self.config.agent_ids.index(agent_id)
@@ -122,7 +126,7 @@ class EnvNode(Node):
         response.episodes = self.config.episodes
         if not response.accepted:
             self.rejections.reject("registration", response.message)
-        else:
+        elif not repeated:
             self.get_logger().info(f"agent {agent_id!r} ({request.learner}) registered")
         return response
 
