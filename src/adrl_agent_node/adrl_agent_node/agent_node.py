@@ -34,7 +34,7 @@ from adrl.worlds.tasks import Task  # noqa: E402
 from adrl_agent_node.oracle_client import OracleClient  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
-from adrl_ros.executors import make_executor  # noqa: E402
+from adrl_ros.executors import spinning  # noqa: E402
 from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, wait_until  # noqa: E402
 from adrl_ros.startup import Stopped, run_node  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
@@ -156,14 +156,11 @@ class AgentNode(Node):
         if not wait_until(lambda t: client.wait_for_service(timeout_sec=t), timeout, self.stop):
             self._raise_if_stopped()
             raise RegistrationRefused(f"no environment answered on {REGISTER_SERVICE} within {timeout} s")
-        executor = make_executor()
-        executor.add_node(self)
         request = Register.Request(agent_id=self.config.agent_id, learner=self.config.learner, session=self.session)
-        response, _ = call_patiently(
-            client, request, timeout, self.stop,
-            lambda future, t: executor.spin_until_future_complete(future, timeout_sec=t) or future.done())
-        executor.remove_node(self)
-        executor.shutdown()
+        with spinning(self) as executor:
+            response, _ = call_patiently(
+                client, request, timeout, self.stop,
+                lambda future, t: executor.spin_until_future_complete(future, timeout_sec=t) or future.done())
         self._raise_if_stopped()
         if response is None:
             raise RegistrationRefused(f"registration of {self.config.agent_id!r} got no answer within {timeout} s")
@@ -179,13 +176,12 @@ class AgentNode(Node):
 
 def answer(node: AgentNode, stop: StopRequest) -> int:
     node.join()
-    executor = make_executor()
-    executor.add_node(node)
-    while rclpy.ok() and not node.done and not stop.requested:
-        executor.spin_once(timeout_sec=0.1)
-    linger = time.monotonic() + 0.5  # answer a last resend, if any
-    while rclpy.ok() and time.monotonic() < linger and not stop.requested:
-        executor.spin_once(timeout_sec=0.05)
+    with spinning(node) as executor:
+        while rclpy.ok() and not node.done and not stop.requested:
+            executor.spin_once(timeout_sec=0.1)
+        linger = time.monotonic() + 0.5  # answer a last resend, if any
+        while rclpy.ok() and time.monotonic() < linger and not stop.requested:
+            executor.spin_once(timeout_sec=0.05)
     return STOPPED_EXIT_CODE if stop.requested else 0
 
 

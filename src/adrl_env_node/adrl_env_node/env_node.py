@@ -40,7 +40,7 @@ from adrl.worlds.tasks import JointAction, Task  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 from adrl_ros.backpressure import publish_patiently  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
-from adrl_ros.executors import make_executor  # noqa: E402
+from adrl_ros.executors import spinning  # noqa: E402
 from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.run_log import RunLog  # noqa: E402
@@ -301,13 +301,12 @@ class EnvNode(Node):
 def run(node: EnvNode, stop: StopRequest) -> int:
     """Step until the run is over or a stop is requested; then close the run's files, and only then wait
     a moment for readers' acknowledgements (docs/agent-contract.md, "Stopping")."""
-    executor = make_executor()
-    executor.add_node(node)
-    try:
-        while rclpy.ok() and not node.done and not stop.requested:
-            executor.spin_once(timeout_sec=0.1)
-    except ExternalShutdownException:
-        stop.reason = stop.reason or "the ROS context was shut down"
+    with spinning(node) as executor:
+        try:
+            while rclpy.ok() and not node.done and not stop.requested:
+                executor.spin_once(timeout_sec=0.1)
+        except ExternalShutdownException:
+            stop.reason = stop.reason or "the ROS context was shut down"
     completed = node.protocol.phase == Phase.DONE
     node.close_outputs("completed" if completed else (stop.reason or node.failure or "stopped"))
     stop.ignore_further()

@@ -29,6 +29,7 @@ from adrl.names import RECORDED_TOPICS, RUN_CONFIG_TOPIC  # noqa: E402
 from adrl.runtime.node_configs import RECORDER_RANGES, RecorderNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 from adrl_ros.lifecycle import StopRequest  # noqa: E402
+from adrl_ros.executors import spinning  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.startup import run_node  # noqa: E402
 from adrl_ros.types import message_class  # noqa: E402
@@ -78,20 +79,19 @@ class RecorderNode(Node):
 def record(node: RecorderNode, stop: StopRequest) -> int:
     # a wait-set executor: the drain below counts spin_once calls that took nothing, and a
     # niced recorder gains nothing from a faster dispatch
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        while not stop.requested and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-        # drain: keep taking messages until several waits in a row found nothing (counted in waits,
-        # not wall time, so a recorder starved of CPU still empties its queue)
-        idle_waits = 0
-        while rclpy.ok() and idle_waits < DRAIN_IDLE_WAITS:
-            before = node.messages
-            executor.spin_once(timeout_sec=0.05)
-            idle_waits = idle_waits + 1 if node.messages == before else 0
-    except ExternalShutdownException:
-        pass
+    with spinning(node, SingleThreadedExecutor()) as executor:
+        try:
+            while not stop.requested and rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
+            # drain: keep taking messages until several waits in a row found nothing (counted in waits,
+            # not wall time, so a recorder starved of CPU still empties its queue)
+            idle_waits = 0
+            while rclpy.ok() and idle_waits < DRAIN_IDLE_WAITS:
+                before = node.messages
+                executor.spin_once(timeout_sec=0.05)
+                idle_waits = idle_waits + 1 if node.messages == before else 0
+        except ExternalShutdownException:
+            pass
     return 0
 
 

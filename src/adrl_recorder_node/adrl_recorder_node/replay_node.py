@@ -32,7 +32,7 @@ from adrl.logs.reader import iter_raw, read_info  # noqa: E402
 from adrl.names import RECORDED_TOPICS, REPLAY_RESUME_SERVICE  # noqa: E402
 from adrl.runtime.node_configs import REPLAY_RANGES, ReplayNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
-from adrl_ros.executors import make_executor  # noqa: E402
+from adrl_ros.executors import spinning  # noqa: E402
 from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, wait_until  # noqa: E402
 from adrl_ros.startup import run_node  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
@@ -74,30 +74,27 @@ class ReplayNode(Node):
     def get_ready(self, stop: StopRequest) -> None:
         """Wait for subscribers, a resume and the delay, as configured; AdrlError when the wait times out."""
         config = self.config
-        executor = make_executor()
-        executor.add_node(self)
+        with spinning(self) as executor:
 
-        def spin_for(seconds: float) -> None:
-            executor.spin_once(timeout_sec=seconds)
+            def spin_for(seconds: float) -> None:
+                executor.spin_once(timeout_sec=seconds)
 
-        if config.wait_for_subscribers:
-            wanted = config.wait_for_subscribers
-            print(f"waiting for {wanted} subscription(s) on {sorted(self.topics)}", flush=True)
-            if not wait_until(lambda t: spin_for(t) or self.matched() >= wanted, config.wait_timeout, stop):
-                if not stop.requested:
-                    raise AdrlError(f"only {self.matched()} of {wanted} subscriptions matched on {sorted(self.topics)} "
-                                    f"within wait_timeout={config.wait_timeout} s")
-        else:
-            wait_until(lambda t: spin_for(t) and False, 0.5, stop)  # a short grace for discovery
-        if config.start_paused:
-            print(f"paused: press Enter, or call {REPLAY_RESUME_SERVICE} (std_srvs/srv/Trigger), to play",
-                  flush=True)
-            threading.Thread(target=self._resume_on_enter, daemon=True).start()
-            while not self.resume.is_set() and not stop.requested:
-                spin_for(0.1)
-        wait_until(lambda t: spin_for(t) and False, config.delay, stop)
-        executor.remove_node(self)
-        executor.shutdown()
+            if config.wait_for_subscribers:
+                wanted = config.wait_for_subscribers
+                print(f"waiting for {wanted} subscription(s) on {sorted(self.topics)}", flush=True)
+                if not wait_until(lambda t: spin_for(t) or self.matched() >= wanted, config.wait_timeout, stop):
+                    if not stop.requested:
+                        raise AdrlError(f"only {self.matched()} of {wanted} subscriptions matched on "
+                                        f"{sorted(self.topics)} within wait_timeout={config.wait_timeout} s")
+            else:
+                wait_until(lambda t: spin_for(t) and False, 0.5, stop)  # a short grace for discovery
+            if config.start_paused:
+                print(f"paused: press Enter, or call {REPLAY_RESUME_SERVICE} (std_srvs/srv/Trigger), to play",
+                      flush=True)
+                threading.Thread(target=self._resume_on_enter, daemon=True).start()
+                while not self.resume.is_set() and not stop.requested:
+                    spin_for(0.1)
+            wait_until(lambda t: spin_for(t) and False, config.delay, stop)
 
     def _resume_on_enter(self) -> None:
         try:

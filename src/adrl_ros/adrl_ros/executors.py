@@ -9,7 +9,8 @@ the per-callback overhead of the wait-set executors dominates the lockstep step.
 from __future__ import annotations
 
 import os
-from typing import Any
+from contextlib import contextmanager
+from typing import Any, Iterator
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -32,13 +33,30 @@ def make_executor() -> Any:
     return EventsExecutor()
 
 
+@contextmanager
+def spinning(node: Node, executor: Any | None = None) -> Iterator[Any]:
+    """``executor`` (default: a fresh one of the configured kind) with ``node`` added; on leaving, the
+    node is removed and the executor shut down.
+
+    Always leave through here before ``destroy_node``: a node still added to an
+    (uncollected) EventsExecutor is "in use", and ``destroy_node`` then waits for it
+    at 100 % CPU forever (seen once at an environment's exit after a completed run).
+    """
+    executor = make_executor() if executor is None else executor
+    executor.add_node(node)
+    try:
+        yield executor
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()
+
+
 def spin_until_shutdown(node: Node, stop: StopRequest | None = None) -> None:
     """Spin ``node`` on a fresh executor until the context shuts down or ``stop`` is requested.
 
     Polls every 0.1 s: a blocking spin() was once seen to miss the wake-up of a
     first SIGTERM and never return.
     """
-    executor = make_executor()
-    executor.add_node(node)
-    while rclpy.ok() and not (stop is not None and stop.requested):
-        executor.spin_once(timeout_sec=0.1)
+    with spinning(node) as executor:
+        while rclpy.ok() and not (stop is not None and stop.requested):
+            executor.spin_once(timeout_sec=0.1)
