@@ -24,7 +24,7 @@ import json
 import sys
 import time
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, NoReturn, Sequence
 
 from .errors import AdrlError
 from .runtime.launcher import RunStopped
@@ -139,6 +139,7 @@ SHIPPED_LAUNCH = Path(__file__).resolve().parent / "data" / "launch"
 
 def cmd_launch(args: argparse.Namespace) -> int:
     from .runtime.launch_config import LaunchConfig
+    from .runtime.preflight import check_run
 
     config = LaunchConfig.load(args.config)
     overrides = {k: v for k, v in (("episodes", args.episodes), ("seed", args.seed), ("output", args.out)) if v is not None}
@@ -147,6 +148,7 @@ def cmd_launch(args: argparse.Namespace) -> int:
     if overrides:
         config = dataclasses.replace(config, **overrides)
     if args.in_process:
+        check_run(config, Path(config.output) if config.output else None)
         run_in_process_and_report(config)
     else:
         launch_and_report(config, Path(args.config).resolve().parent)
@@ -219,6 +221,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+HEADROOM_MAX_TILES = 10_000
+"""`adrl map` computes the headroom (adrl.headroom) by default only up to this size (100 x 100)."""
+
+
 def cmd_map(args: argparse.Namespace) -> int:
     from .headroom import headroom
     from .maps import resolve_map
@@ -226,7 +232,10 @@ def cmd_map(args: argparse.Namespace) -> int:
     tile_map = resolve_map(args.map)
     print(tile_map.to_text(), end="")
     print(f"# ok: {tile_map.width} x {tile_map.height} tiles, start {tile_map.start}, goal {tile_map.goal}")
-    print(f"# headroom (for the agent, or the box): {headroom(tile_map)}")
+    if args.headroom or tile_map.width * tile_map.height <= HEADROOM_MAX_TILES:
+        print(f"# headroom (for the agent, or the box): {headroom(tile_map)}")
+    else:  # the visibility-graph search grows with the square of the obstacle corners
+        print(f"# headroom: not computed for a map over {HEADROOM_MAX_TILES} tiles (--headroom computes it)")
     if args.draw:
         from .plots import plot_map
 
@@ -234,8 +243,15 @@ def cmd_map(args: argparse.Namespace) -> int:
     return 0
 
 
+class OneLineErrors(argparse.ArgumentParser):
+    """An argument error is one line on stderr (argparse prints the usage too); --help has the usage."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineErrors(
         prog="adrl", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -318,6 +334,8 @@ def build_parser() -> argparse.ArgumentParser:
     mp = sub.add_parser("map", help="check a map (shipped name or file) and print it")
     mp.add_argument("map", help="g1, g2, box9, or a .map / map_server .yaml file")
     mp.add_argument("--draw", metavar="PNG", help="also draw it to this PNG file")
+    mp.add_argument("--headroom", action="store_true",
+                    help=f"compute the headroom also on a map over {HEADROOM_MAX_TILES} tiles (slow)")
     mp.set_defaults(func=cmd_map)
     return parser
 
@@ -338,6 +356,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # `adrl info run.mcap | head`: the reader left, which is no error
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as err:  # a file the user named cannot be written or read (a folder, no permission)
+        print(f"adrl: error: {err.filename or ''}: {err.strerror or err}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -92,3 +92,68 @@ def test_map_server_truncated_image_is_named(tmp_path: Path):
     (tmp_path / "m.pgm").write_bytes(b"P5\n2 2\n255\n\xfe\xfe")
     with pytest.raises(MapError, match=r"PGM has 2 pixels, header says 2 x 2 = 4"):
         load_map(path)
+
+
+def test_map_server_modes_follow_map_server(tmp_path: Path):
+    """Pixels 0, 100, 128, 254, 255 (maxval 255) in each mode; a tile is free exactly where map_server's
+    cell value is 0 (occupied, unknown and in-between values are obstacles)."""
+    expected = {
+        ("trinary", 0): "###..",  # occ = 1 - p/255: free below 0.25
+        ("trinary", 1): ".####",  # negate: occ = p/255
+        ("scale", 0): "###..",    # the same ends; between the thresholds a value 1..99, not free
+        ("raw", 0): ".####",      # the value is p itself: 0 free, 100 occupied, over 100 unknown
+        ("raw", 1): ".####",      # raw ignores negate, as in map_server
+    }
+    (tmp_path / "m.pgm").write_bytes(b"P5\n5 1\n255\n" + bytes([0, 100, 128, 254, 255]))
+    for (mode, negate), tiles in expected.items():
+        corners = "start: [3, 0]\ngoal: [5, 1]" if tiles.endswith("..") else "start: [0, 0]\ngoal: [1, 1]"
+        (tmp_path / "m.yaml").write_text(f"image: m.pgm\nresolution: 0.1\nmode: {mode}\nnegate: {negate}\n"
+                                         f"occupied_thresh: 0.65\nfree_thresh: 0.25\n{corners}\n")
+        assert load_map(tmp_path / "m.yaml").rows == (tiles,), (mode, negate)
+
+
+def test_a_16_bit_pgm_reads_like_its_8_bit_twin(tmp_path: Path):
+    eight = [[254, 254, 254], [254, 0, 205], [254, 254, 254]]
+    path = write_map_server(tmp_path, eight, start="[0, 0]", goal="[3, 3]")
+    sixteen = b"".join(int(v * 257).to_bytes(2, "big") for v in sum(eight, []))
+    (tmp_path / "m.pgm").write_bytes(b"P5\n# sixteen bit\n3 3\n65535\n" + sixteen)
+    assert load_map(path).rows == ("...", ".##", "...")
+
+
+def test_a_2000_by_2000_map_validates(tmp_path: Path):
+    rows = ["." * 2000] + ["." * 1999 + "#"] * 1999
+    m = parse_map("start: 0 0\ngoal: 2000 2000\ngrid:\n" + "\n".join(rows) + "\n")
+    assert (m.width, m.height) == (2000, 2000)
+    walled = ["." * 1000 + "##" + "." * 998] * 2000  # a wall two tiles thick, top to bottom
+    with pytest.raises(MapError, match=r"goal \(2000, 2000\) cannot be reached from start \(0, 0\)"):
+        parse_map("start: 0 0\ngoal: 2000 2000\ngrid:\n" + "\n".join(walled) + "\n")
+
+
+def test_compiled_reachability_agrees_with_the_exact_segment_test():
+    """The whole-map move masks + compiled search give the corners a search with geometry.segment_feasible
+    (the cost oracle's own test) gives, on random maps with walls."""
+    import random
+    from collections import deque
+
+    from adrl.geometry import segment_feasible
+    from adrl.maps import ATOMIC_MOVES, TileMap
+
+    rng = random.Random(7)
+    for _ in range(60):
+        width, height = rng.randint(1, 9), rng.randint(1, 9)
+        rows = tuple("".join("#" if rng.random() < 0.4 else "." for _ in range(width)) for _ in range(height))
+        m = TileMap("r", rows, (0, 0), (width, height))
+        free = [(x, y) for x in range(width + 1) for y in range(height + 1)
+                if not all(m.is_obstacle(c, r) for c in (x - 1, x) for r in (y - 1, y))]
+        if not free:
+            continue
+        start = rng.choice(free)
+        seen, frontier = {start}, deque([start])
+        while frontier:
+            x, y = frontier.popleft()
+            for dx, dy in ATOMIC_MOVES:
+                nxt = (x + dx, y + dy)
+                if nxt not in seen and segment_feasible(m, (x, y), nxt):
+                    seen.add(nxt)
+                    frontier.append(nxt)
+        assert reachable(m, start) == seen, rows

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
 from ..learners.config import LearnerConfig
 from ..learners.variants import variant_config
+from ..validation import STRICT, parse, read_yaml
 from ..worlds.tasks import TASK_KINDS, Task
 
 PAPER_NAVIGATION_VARIANTS = ("sarsa", "all-actions", "sarsa-ad@0", "sarsa-ad@1")
@@ -19,6 +20,8 @@ PAPER_BOX_VARIANTS = ("jal", "jal-ad@0.1")
 @dataclass(frozen=True)
 class ExperimentConfig:
     """Maps x variants x runs of one task, each run seeded from one root seed."""
+
+    __pydantic_config__ = STRICT
 
     task: str = "navigation"
     """navigation, box-pushing (the paper's two agents) or box-pushing-n (section 6)."""
@@ -67,29 +70,14 @@ class ExperimentConfig:
         return json.dumps(asdict(self), indent=2, sort_keys=True)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> ExperimentConfig:
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"unknown experiment keys {unknown}; accepted are {sorted(known)}")
-        data = dict(data)
-        learner_data = data.pop("learner", {}) or {}
-        learner_known = {f.name for f in fields(LearnerConfig)}
-        bad = sorted(set(learner_data) - learner_known)
-        if bad:
-            raise ConfigError(f"unknown learner keys {bad}; accepted are {sorted(learner_known)}")
-        for key in ("maps", "variants"):
-            if key in data:
-                data[key] = tuple(data[key])
-        return cls(learner=LearnerConfig(**learner_data), **data)
+    def from_dict(cls, data: dict[str, Any], source: str = "experiment configuration") -> ExperimentConfig:
+        """Strictly typed (adrl.validation): unknown keys, wrong types and out-of-range values are refused."""
+        return parse(cls, data, source)
 
     @classmethod
     def load(cls, path: str | Path) -> ExperimentConfig:
-        try:
-            data = json.loads(Path(path).read_text())
-        except (OSError, json.JSONDecodeError) as err:
-            raise ConfigError(f"cannot read experiment configuration {path}: {err}") from err
-        return cls.from_dict(data)
+        """An experiment file: the JSON a run folder records (config.json), or the same keys in YAML."""
+        return cls.from_dict(read_yaml(path, "experiment configuration"), str(path))
 
 
 def paper_navigation(**overrides: Any) -> ExperimentConfig:

@@ -6,6 +6,7 @@ from dataclasses import dataclass, fields
 from typing import Literal
 
 from ..errors import ConfigError
+from ..validation import STRICT
 
 QInit = Literal["state", "backup"]
 DiscoveryMode = Literal["none", "all", "potential"]
@@ -14,6 +15,8 @@ DiscoveryMode = Literal["none", "all", "potential"]
 @dataclass(frozen=True)
 class LearnerConfig:
     """Parameters of Sarsa / Sarsa-AD / JAL / JAL-AD (the paper's Algorithm 1)."""
+
+    __pydantic_config__ = STRICT
 
     alpha: float = 0.125
     """Learning rate, in (0, 1]."""

@@ -22,19 +22,23 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from ..errors import ConfigError
-from ..learners.config import LearnerConfig
+from ..learners.config import LearnerConfig, Range, check_range, check_ranges
 from ..learners.registry import check_spec
+from ..validation import STRICT, parse, read_yaml
 from ..worlds.tasks import TASK_KINDS, Task
+from .node_configs import AGENT_RANGES, ENV_RANGES
 
 AGENT_ID = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+DOMAIN_IDS = Range(0, 101)
+"""ROS_DOMAIN_ID values that are safe on Linux."""
 
 
 @dataclass(frozen=True)
 class AgentSpec:
     """One member of the team."""
+
+    __pydantic_config__ = STRICT
 
     id: str
     """Agent id (letters, digits, underscore; it becomes part of the node name)."""
@@ -46,6 +50,7 @@ class AgentSpec:
 
 @dataclass(frozen=True)
 class WorldSpec:
+    __pydantic_config__ = STRICT
     task: str = "box-pushing"
     """navigation, box-pushing or box-pushing-n."""
     map: str = "box9"
@@ -57,6 +62,8 @@ class WorldSpec:
 @dataclass(frozen=True)
 class LaunchConfig:
     """Everything one distributed run needs; saved in its output folder."""
+
+    __pydantic_config__ = STRICT
 
     world: WorldSpec = field(default_factory=WorldSpec)
     agents: tuple[AgentSpec, ...] = (AgentSpec("x"), AgentSpec("y"))
@@ -91,24 +98,18 @@ class LaunchConfig:
         for agent in self.agents:
             check_spec(agent.learner)
             self.agent_learner_config(agent)
-        for name in ("episodes",):
-            if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
-                raise ConfigError(f"{name}={getattr(self, name)!r} must be a whole number >= 1")
-        if not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"seed={self.seed!r} must be a whole number >= 0")
-        if self.domain_id is not None and not (0 <= self.domain_id <= 101):
-            raise ConfigError(f"domain_id={self.domain_id} is out of range; accepted is 0..101 (or omit it)")
+        check_ranges(self, LAUNCH_RANGES)
+        check_range("world.max_decisions", self.world.max_decisions, ENV_RANGES["max_decisions"])
+        if self.domain_id is not None:
+            check_range("domain_id", self.domain_id, DOMAIN_IDS)
 
     @property
     def agent_ids(self) -> tuple[str, ...]:
         return tuple(a.id for a in self.agents)
 
     def agent_learner_config(self, agent: AgentSpec) -> LearnerConfig:
-        known = {f.name for f in dataclasses.fields(LearnerConfig)}
-        bad = sorted(set(agent.params) - known)
-        if bad:
-            raise ConfigError(f"agent {agent.id!r}: unknown learner params {bad}; accepted are {sorted(known)}")
-        return dataclasses.replace(self.learner, **agent.params)
+        """The team's learner parameters with this agent's overrides (validated as strictly as the file)."""
+        return parse(LearnerConfig, {**dataclasses.asdict(self.learner), **agent.params}, f"agent {agent.id!r} params")
 
     def to_dict(self) -> dict[str, Any]:
         data = dataclasses.asdict(self)
@@ -117,22 +118,10 @@ class LaunchConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "<config>") -> LaunchConfig:
-        if not isinstance(data, dict):
-            raise ConfigError(f"{source}: expected a mapping at the top level, got {type(data).__name__}")
-        data = dict(data)
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"{source}: unknown keys {unknown}; accepted are {sorted(known)}")
-        try:
-            world = WorldSpec(**(data.pop("world", None) or {}))
-            agents = tuple(AgentSpec(**a) for a in data.pop("agents", None) or [])
-            learner = LearnerConfig(**(data.pop("learner", None) or {}))
-        except TypeError as err:
-            raise ConfigError(f"{source}: {err}") from err
-        if not agents:
+        """Strictly typed (adrl.validation): unknown keys, wrong types and out-of-range values are refused."""
+        if isinstance(data, dict) and not data.get("agents"):
             raise ConfigError(f"{source}: 'agents' must list at least one agent ({{id: ..., learner: ...}})")
-        return cls(world=world, agents=agents, learner=learner, **data)
+        return parse(cls, data, source)
 
     @classmethod
     def load(cls, path: str | Path) -> LaunchConfig:
@@ -140,10 +129,11 @@ class LaunchConfig:
         for folder in (str(Path(path).resolve().parent), os.getcwd()):
             if folder not in sys.path:
                 sys.path.insert(0, folder)
-        try:
-            data = yaml.safe_load(Path(path).read_text())
-        except OSError as err:
-            raise ConfigError(f"cannot read launch file {path}: {err.strerror}") from err
-        except yaml.YAMLError as err:
-            raise ConfigError(f"{path}: not valid YAML: {err}") from err
-        return cls.from_dict(data, str(path))
+        return cls.from_dict(read_yaml(path, "launch file"), str(path))
+
+
+LAUNCH_RANGES = {
+    "episodes": ENV_RANGES["episodes"], "seed": AGENT_RANGES["seed"], "run": AGENT_RANGES["run"],
+    "resend_period": ENV_RANGES["resend_period"],
+}
+"""The launch file's ranges: those of the node parameters they become."""

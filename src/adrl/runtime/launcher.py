@@ -33,6 +33,7 @@ from ..names import (
     STOPPED_EXIT_CODE, SUMMARY_FILE,
 )
 from .launch_config import LaunchConfig
+from .preflight import check_run
 
 BIN = Path(sys.executable).parent
 LOCK_DIR = Path("/tmp/adrl-ros-domains")
@@ -254,7 +255,9 @@ def launch(
     Raises RunStopped when a signal stopped it, NodeDied naming a node that died;
     either way every node is stopped (the environment first, so it closes the
     recording while the others still run) and the message says what was kept.
+    A configuration that cannot run is refused first, before any process starts (preflight).
     """
+    check_run(config, out)
     out.mkdir(parents=True, exist_ok=True)
     (out / LAUNCH_FILE_COPY).write_text(json.dumps(config.to_dict(), indent=2, sort_keys=True) + "\n")
     domain, lock = acquire_domain(config.domain_id)

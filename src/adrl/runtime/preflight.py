@@ -1,0 +1,64 @@
+"""Everything about a run that can be checked before a process starts (docs/design.md, "Bad input").
+
+A launch file that types well can still name a map that does not load, a
+plugin that is no learner, or a learner whose first action is outside its own
+set; found after four processes started, that is "node 'agent x' died" and a
+log tail. Here it is one line, before anything starts.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+from ..errors import AdrlError, ConfigError
+from ..experiments.runner import build_team_run
+from .launch_config import LaunchConfig
+
+LEARNER_METHODS = ("act", "learn", "finish")
+"""The learner contract's methods (adrl.experiments.episode.Agent); the environment calls nothing else."""
+
+
+def check_run(config: LaunchConfig, out: Path | None = None) -> None:
+    """Load the map, build the team as every runtime builds it, and let each learner act once at the start."""
+    if out is not None:
+        check_output_folder(out)
+    members = [(a.learner, config.agent_learner_config(a)) for a in config.agents]
+    try:
+        env, agents = build_team_run(config.world.task, config.world.map, config.world.max_decisions, members,
+                                     config.seed, config.run)
+    except AdrlError:
+        raise
+    except Exception as err:  # noqa: BLE001 - a plugin's constructor: name it, never a traceback
+        raise ConfigError(f"a learner of the team could not be built: {type(err).__name__}: {err}") from None
+    obs = env.reset()
+    for index, (spec, learner) in enumerate(zip(config.agents, agents)):
+        who = f"agent {spec.id!r} (learner {spec.learner!r})"
+        missing = [m for m in LEARNER_METHODS if not callable(getattr(learner, m, None))]
+        if missing:
+            raise ConfigError(f"{who} is not a learner: it lacks {', '.join(missing)}; a learner has "
+                              f"{', '.join(LEARNER_METHODS)} (docs/agent-contract.md)")
+        try:
+            component = learner.act(obs)
+        except Exception as err:  # noqa: BLE001 - the plugin's own failure, in one line
+            raise ConfigError(f"{who}: act() at the start state raised {type(err).__name__}: {err}") from None
+        try:
+            env.check_component(index, _as_component(component))
+        except AdrlError as err:
+            raise ConfigError(f"{who}: its first action is refused: {err}") from None
+
+
+def check_output_folder(out: Path) -> None:
+    """The run folder must be a folder this process can write (it is created if missing)."""
+    existing = next((p for p in (out, *out.parents) if p.exists()), None)
+    if existing is not None and not existing.is_dir():
+        raise ConfigError(f"output folder {out}: {existing} is a file; give a folder path")
+    if existing is not None and not os.access(existing, os.W_OK | os.X_OK):
+        raise ConfigError(f"output folder {out}: {existing} is not writable")
+
+
+def _as_component(value: Any) -> tuple[int, ...]:
+    if isinstance(value, tuple) and all(isinstance(v, int) and not isinstance(v, bool) for v in value):
+        return value
+    raise ConfigError(f"an action is a tuple of ints, got {value!r} ({type(value).__name__})")

@@ -1,0 +1,247 @@
+"""The hostile corpus: bad maps, map_server files, launch files, plugins and CLI arguments.
+
+Each case is files to write into an empty folder, the ``adrl`` arguments to run
+there (``{dir}`` is that folder), the exit status (2 for a refusal, 0 for an
+awkward input that is accepted) and, for refusals, a pattern the one stderr
+line must match: it names the bad value and what is accepted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+TINY_MAP = "name: tiny\nstart: 0 0\ngoal: 3 2\ngrid:\n....\n.#..\n"
+LAUNCH = """world: {task: box-pushing, map: box9, max_decisions: 50}
+episodes: 2
+seed: 0
+record: false
+learner: {alpha: 0.25, gamma: 0.9, epsilon: 0.01, delta: 0.1}
+agents:
+  - {id: x, learner: jal-ad@0.1}
+  - {id: y, learner: jal-ad@0.1}
+"""
+MAP_SERVER = """image: m.pgm
+resolution: 0.05
+origin: [0.0, 0.0, 0.0]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.196
+start: [0, 0]
+goal: [3, 3]
+"""
+FREE_3X3 = b"P5\n3 3\n255\n" + bytes([254] * 9)
+
+
+def swap(text: str, old: str, new: str) -> str:
+    assert old in text, old
+    return text.replace(old, new)
+
+
+def plugin(body: str) -> str:
+    return f"""class Learner:
+    def __init__(self, task, agent, config, cost, rng):
+        self.task, self.agent = task, agent
+{body}
+"""
+
+
+ACTS_WELL = """    def act(self, obs):
+        return (0,)
+    def learn(self, joint):
+        return []
+    def finish(self, obs):
+        return []
+"""
+
+
+@dataclass(frozen=True)
+class Case:
+    id: str
+    args: tuple[str, ...]
+    files: dict[str, str | bytes] = field(default_factory=dict)
+    status: int = 2
+    message: str = ""
+    """A regular expression the single stderr line must match (refusals only)."""
+    shell: str = ""
+    """Run this shell pipeline instead of ``adrl ARGS`` (``adrl`` is the CLI)."""
+
+
+def with_launch(case_id: str, text: str, message: str, extra: dict[str, str | bytes] | None = None) -> Case:
+    return Case(case_id, ("launch", "{dir}/run.yaml", "--out", "{dir}/out"), {"run.yaml": text, **(extra or {})},
+                message=message)
+
+
+CASES: list[Case] = [
+    # --- text maps --------------------------------------------------------------------------------------------
+    Case("map-not-utf8", ("map", "{dir}/m.map"), {"m.map": TINY_MAP.encode() + b"\xff\xfe"},
+         message=r"m\.map: not UTF-8 text \(byte 0xff at offset 48\)"),
+    Case("map-nul-bytes", ("map", "{dir}/m.map"), {"m.map": swap(TINY_MAP, ".#..", ".\x00..")},
+         message=r"unknown grid symbol '\\x00'; accepted are '\.' \(free\) and '#' \(obstacle\)"),
+    Case("map-tab-in-grid", ("map", "{dir}/m.map"), {"m.map": swap(TINY_MAP, ".#..", ".#\t..")},
+         message=r"unknown grid symbol '\\t'"),
+    Case("map-repeated-start", ("map", "{dir}/m.map"), {"m.map": swap(TINY_MAP, "goal:", "start: 1 1\ngoal:")},
+         message=r":3: 'start:' repeats line 2; each key appears once"),
+    Case("map-start-double-minus", ("map", "{dir}/m.map"), {"m.map": swap(TINY_MAP, "start: 0 0", "start: --1 0")},
+         message=r"'start' must be two integers 'x y', got '--1 0'"),
+    Case("map-start-off-map", ("map", "{dir}/m.map"), {"m.map": swap(TINY_MAP, "start: 0 0", "start: 0 99")},
+         message=r"start \(0, 99\) is off the map; corners run over 0 <= x <= 4, 0 <= y <= 2"),
+    Case("map-ragged", ("map", "{dir}/m.map"), {"m.map": swap(TINY_MAP, ".#..", ".#.")},
+         message=r"ragged grid, row has 3 tiles but the first row has 4"),
+    Case("map-is-a-directory", ("map", "{dir}"), message=r"it is a directory, expected a file"),
+    Case("map-missing", ("map", "{dir}/nope.map"), message=r"map file not found: .*nope\.map"),
+    Case("map-over-the-size-limit", ("map", "{dir}/big.map"),
+         {"big.map": "start: 0 0\ngoal: 1 1\ngrid:\n" + ("." * 2001 + "\n") * 2000},
+         message=r"the map is 2001 x 2000 = 4002000 tiles, over the limit of 4000000 \(ADRL_MAX_MAP_TILES"),
+    Case("map-2000x2000-validates", ("map", "{dir}/big.map"),
+         {"big.map": "start: 0 0\ngoal: 2000 2000\ngrid:\n" + "." * 2000 + "\n" + ("." * 1999 + "#\n") * 1999},
+         status=0),
+    # --- PGM images and map_server YAML -----------------------------------------------------------------------
+    Case("pgm-maxval-0", ("map", "{dir}/m.yaml"), {"m.yaml": MAP_SERVER, "m.pgm": b"P5\n3 3\n0\n" + bytes(9)},
+         message=r"PGM maxval 0 is not accepted; it must be 1\.\.65535"),
+    Case("pgm-0x0", ("map", "{dir}/m.yaml"), {"m.yaml": MAP_SERVER, "m.pgm": b"P5\n0 0\n255\n"},
+         message=r"the map is 0 x 0; a map needs at least 1 x 1 tiles"),
+    Case("pgm-p2-bad-token", ("map", "{dir}/m.yaml"),
+         {"m.yaml": MAP_SERVER, "m.pgm": b"P2\n3 3\n255\n254 254 254\n254 x 254\n254 254 254\n"},
+         message=r"P2 pixel value b'x' is not a whole number 0\.\.255"),
+    Case("pgm-value-over-maxval", ("map", "{dir}/m.yaml"),
+         {"m.yaml": MAP_SERVER, "m.pgm": b"P2\n3 3\n15\n15 15 15\n15 99 15\n15 15 15\n"},
+         message=r"a pixel value 99 exceeds the PGM maxval 15"),
+    Case("pgm-truncated", ("map", "{dir}/m.yaml"), {"m.yaml": MAP_SERVER, "m.pgm": b"P5\n3 3\n255\n\xfe\xfe"},
+         message=r"PGM has 2 pixels, header says 3 x 3 = 9"),
+    Case("pgm-bad-header", ("map", "{dir}/m.yaml"), {"m.yaml": MAP_SERVER, "m.pgm": b"P5\n3 three\n255\n"},
+         message=r"PGM height b'three' is not a whole number"),
+    Case("pgm-is-png", ("map", "{dir}/m.yaml"), {"m.yaml": MAP_SERVER, "m.pgm": b"\x89PNG\r\n\x1a\n"},
+         message=r"not a PGM image \(magic b'\\x89P'; accepted are P2 and P5\)"),
+    Case("pgm-16-bit-with-comments", ("map", "{dir}/m.yaml"),
+         {"m.yaml": MAP_SERVER, "m.pgm": b"P5\n# 16 bit\n3 3 # size\n65535\n" + b"\xff\xfe" * 9}, status=0),
+    Case("pgm-p2-ascii", ("map", "{dir}/m.yaml"),
+         {"m.yaml": MAP_SERVER, "m.pgm": b"P2\n3 3\n255\n254 254 254\n254 254 254\n254 254 254\n"}, status=0),
+    Case("pgm-image-missing", ("map", "{dir}/m.yaml"), {"m.yaml": MAP_SERVER},
+         message=r"cannot read map image .*m\.pgm: No such file or directory"),
+    Case("yaml-occupied-thresh-high", ("map", "{dir}/m.yaml"),
+         {"m.yaml": swap(MAP_SERVER, "occupied_thresh: 0.65", "occupied_thresh: high"), "m.pgm": FREE_3X3},
+         message=r"'occupied_thresh' must be a number, got 'high'"),
+    Case("yaml-negate-yes", ("map", "{dir}/m.yaml"),
+         {"m.yaml": swap(MAP_SERVER, "negate: 0", "negate: yes"), "m.pgm": FREE_3X3},
+         message=r"'negate' must be 0 or 1, got True"),  # YAML 1.1 reads yes as true
+    Case("yaml-negate-true", ("map", "{dir}/m.yaml"),
+         {"m.yaml": swap(MAP_SERVER, "negate: 0", "negate: true"), "m.pgm": FREE_3X3},
+         message=r"'negate' must be 0 or 1, got True"),
+    Case("yaml-mode-bogus", ("map", "{dir}/m.yaml"),
+         {"m.yaml": MAP_SERVER + "mode: bogus\n", "m.pgm": FREE_3X3},
+         message=r"'mode' 'bogus' is not accepted; accepted are trinary, scale, raw"),
+    Case("yaml-resolution-missing", ("map", "{dir}/m.yaml"),
+         {"m.yaml": swap(MAP_SERVER, "resolution: 0.05\n", ""), "m.pgm": FREE_3X3},
+         message=r"missing key 'resolution'"),
+    Case("yaml-resolution-negative", ("map", "{dir}/m.yaml"),
+         {"m.yaml": swap(MAP_SERVER, "resolution: 0.05", "resolution: -0.05"), "m.pgm": FREE_3X3},
+         message=r"'resolution' must be > 0 \(metres per pixel\), got -0\.05"),
+    Case("yaml-start-bool", ("map", "{dir}/m.yaml"),
+         {"m.yaml": swap(MAP_SERVER, "start: [0, 0]", "start: [true, 1]"), "m.pgm": FREE_3X3},
+         message=r"'start' must be a corner \[x, y\] of integers, got \[True, 1\]"),
+    Case("yaml-origin-short", ("map", "{dir}/m.yaml"),
+         {"m.yaml": swap(MAP_SERVER, "origin: [0.0, 0.0, 0.0]", "origin: [0.0]"), "m.pgm": FREE_3X3},
+         message=r"'origin' must be \[x, y, yaw\] numbers, got \[0\.0\]"),
+    Case("yaml-unknown-key", ("map", "{dir}/m.yaml"), {"m.yaml": MAP_SERVER + "colour: red\n", "m.pgm": FREE_3X3},
+         message=r"unknown key 'colour'; accepted are image, resolution"),
+    Case("yaml-repeated-key", ("map", "{dir}/m.yaml"), {"m.yaml": MAP_SERVER + "negate: 1\n", "m.pgm": FREE_3X3},
+         message=r"not valid YAML at line 9, column 1: key 'negate' appears twice"),
+    Case("yaml-not-utf8", ("map", "{dir}/m.yaml"), {"m.yaml": MAP_SERVER.encode() + b"# \xc3\x28\n", "m.pgm": FREE_3X3},
+         message=r"not UTF-8 text \(byte 0xc3 at offset"),
+    Case("yaml-syntax-error", ("map", "{dir}/m.yaml"), {"m.yaml": MAP_SERVER + "start: [0, 0\n", "m.pgm": FREE_3X3},
+         message=r"not valid YAML at line \d+, column \d+"),
+    Case("yaml-a-list", ("map", "{dir}/m.yaml"), {"m.yaml": "- image: m.pgm\n", "m.pgm": FREE_3X3},
+         message=r"expected a map_server YAML mapping with 'image', got list"),
+    # --- launch files -----------------------------------------------------------------------------------------
+    with_launch("launch-record-maybe", swap(LAUNCH, "record: false", "record: maybe"),
+                r"record: input should be a valid boolean, got 'maybe'"),
+    with_launch("launch-domain-id-string", LAUNCH + 'domain_id: "5"\n', r"domain_id: .*got '5'"),
+    with_launch("launch-domain-id-500", LAUNCH + "domain_id: 500\n",
+                r"domain_id=500 is out of range; accepted is \[0, 101\]"),
+    with_launch("launch-agent-params-3", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y",
+                                             "learner: jal-ad@0.1, params: 3}\n  - {id: y"),
+                r"agents\.0\.params: input should be an object, got 3"),
+    with_launch("launch-agent-params-unknown", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y",
+                                                    "learner: jal-ad@0.1, params: {speed: 2}}\n  - {id: y"),
+                r"agent 'x' params: unknown key 'speed'; accepted there are alpha, gamma, epsilon"),
+    with_launch("launch-agent-params-string", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y",
+                                                   "learner: jal-ad@0.1, params: {epsilon: '0.1'}}\n  - {id: y"),
+                r"agent 'x' params: epsilon: input should be a valid number, got '0\.1'"),
+    with_launch("launch-seed-huge", swap(LAUNCH, "seed: 0", "seed: 1099511627776"),
+                r"seed=1099511627776 is out of range; accepted is \[0, 2147483647\]"),
+    with_launch("launch-max-decisions-negative", swap(LAUNCH, "max_decisions: 50", "max_decisions: -1"),
+                r"world\.max_decisions=-1 is out of range; accepted is \[1, 1000000000\]"),
+    with_launch("launch-run-negative", LAUNCH + "run: -1\n", r"run=-1 is out of range; accepted is \[0, 1000000\]"),
+    with_launch("launch-episodes-zero", swap(LAUNCH, "episodes: 2", "episodes: 0"), r"episodes=0 is out of range"),
+    with_launch("launch-epsilon-too-big", swap(LAUNCH, "epsilon: 0.01", "epsilon: 1.5"),
+                r"epsilon=1\.5 is out of range; accepted is \[0\.0, 1\.0\]"),
+    with_launch("launch-alpha-string", swap(LAUNCH, "alpha: 0.25", "alpha: '0.25'"),
+                r"learner\.alpha: input should be a valid number, got '0\.25'"),
+    with_launch("launch-q-init-bogus", swap(LAUNCH, "delta: 0.1}", "delta: 0.1, q_init: maybe}"),
+                r"learner\.q_init: input should be 'state' or 'backup', got 'maybe'"),
+    with_launch("launch-unknown-key", LAUNCH + "colour: red\n", r"unknown key 'colour'; accepted there are world, agents"),
+    with_launch("launch-unknown-world-key", swap(LAUNCH, "max_decisions: 50}", "max_decisions: 50, size: 3}"),
+                r"unknown key 'world\.size'; accepted there are task, map, max_decisions"),
+    with_launch("launch-task-unknown", swap(LAUNCH, "task: box-pushing", "task: juggling"),
+                r"world\.task='juggling' is unknown; accepted are navigation, box-pushing"),
+    with_launch("launch-map-missing", swap(LAUNCH, "map: box9", "map: nowhere.map"),
+                r"map file not found: nowhere\.map"),
+    with_launch("launch-map-malformed", swap(LAUNCH, "map: box9", "map: {dir}/bad.map"),
+                r"bad\.map:6, column 2: unknown grid symbol 'x'", {"bad.map": swap(TINY_MAP, ".#..", ".x..")}),
+    with_launch("launch-no-agents", LAUNCH.split("agents:")[0] + "agents: []\n", r"'agents' must list at least one"),
+    with_launch("launch-agent-id-space", swap(LAUNCH, "{id: x,", "{id: 'x y',"),
+                r"agent id 'x y' is not accepted; use letters, digits and '_'"),
+    with_launch("launch-duplicate-ids", swap(LAUNCH, "{id: y,", "{id: x,"), r"agent ids \['x', 'x'\] are not distinct"),
+    with_launch("launch-unknown-learner", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y", "learner: telepathy}\n  - {id: y"),
+                r"unknown learner 'telepathy'; accepted are"),
+    with_launch("launch-plugin-module-missing", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y",
+                                                     "learner: 'nomodule:Learner'}\n  - {id: y"),
+                r"learner 'nomodule:Learner': cannot import module 'nomodule'"),
+    with_launch("launch-yaml-syntax", LAUNCH + "agents: [\n", r"run\.yaml: not valid YAML at line \d+, column \d+"),
+    with_launch("launch-yaml-repeated-key", LAUNCH + "episodes: 5\n", r"key 'episodes' appears twice"),
+    with_launch("launch-a-list", "- world: {}\n", r"expected a mapping of keys at the top level, got \[\{'world'"),
+    with_launch("launch-a-date", LAUNCH + "output: 2024-01-01\n", r"value datetime\.date\(2024, 1, 1\) \(date\) is not accepted"),
+    Case("launch-not-utf8", ("launch", "{dir}/run.yaml"), {"run.yaml": LAUNCH.encode() + b"# \xff\n"},
+         message=r"run\.yaml: not UTF-8 text \(byte 0xff at offset \d+\); a launch file must be UTF-8"),
+    Case("launch-file-missing", ("launch", "{dir}/none.yaml"),
+         message=r"cannot read launch file .*none\.yaml: No such file or directory"),
+    Case("launch-output-is-a-file", ("launch", "{dir}/run.yaml", "--out", "{dir}/taken"),
+         {"run.yaml": LAUNCH, "taken": "a file"}, message=r"output folder .*taken: .*taken is a file; give a folder"),
+    Case("launch-in-process-output-is-a-file", ("launch", "{dir}/run.yaml", "--in-process", "--out", "{dir}/taken"),
+         {"run.yaml": LAUNCH, "taken": "a file"}, message=r"taken is a file; give a folder"),
+    # --- plugins ----------------------------------------------------------------------------------------------
+    with_launch("plugin-not-a-learner", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y", "learner: 'mine:Learner'}\n  - {id: y"),
+                r"agent 'x' \(learner 'mine:Learner'\) is not a learner: it lacks act, learn, finish",
+                {"mine.py": plugin("    pass")}),
+    with_launch("plugin-not-a-class", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y", "learner: 'mine:LIMIT'}\n  - {id: y"),
+                r"could not be built: TypeError: 'int' object is not callable", {"mine.py": "LIMIT = 5\n"}),
+    with_launch("plugin-constructor-raises", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y",
+                                                  "learner: 'mine:Learner'}\n  - {id: y"),
+                r"could not be built: RuntimeError: no GPU here",
+                {"mine.py": "class Learner:\n    def __init__(self, *args):\n        raise RuntimeError('no GPU here')\n"}),
+    with_launch("plugin-act-raises", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y", "learner: 'mine:Learner'}\n  - {id: y"),
+                r"agent 'x' \(learner 'mine:Learner'\): act\(\) at the start state raised ZeroDivisionError",
+                {"mine.py": plugin(ACTS_WELL.replace("return (0,)", "return 1 / 0"))}),
+    with_launch("plugin-act-outside-its-set", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y",
+                                                   "learner: 'mine:Learner'}\n  - {id: y"),
+                r"its first action is refused: action \[7\] of agent 0 is not in its set at state \(\d+, \d+\); "
+                r"accepted are", {"mine.py": plugin(ACTS_WELL.replace("return (0,)", "return (7,)"))}),
+    with_launch("plugin-act-returns-a-list", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y",
+                                                  "learner: 'mine:Learner'}\n  - {id: y"),
+                r"an action is a tuple of ints, got \[0\] \(list\)",
+                {"mine.py": plugin(ACTS_WELL.replace("return (0,)", "return [0]"))}),
+    # --- CLI arguments ----------------------------------------------------------------------------------------
+    Case("cli-episodes-not-a-number", ("launch", "--episodes", "many", "{dir}/run.yaml"), {"run.yaml": LAUNCH},
+         message=r"adrl launch: error: argument --episodes: invalid int value: 'many' \(see adrl launch --help\)"),
+    Case("cli-episodes-negative", ("launch", "--episodes", "-3", "{dir}/run.yaml"), {"run.yaml": LAUNCH},
+         message=r"episodes=-3 is out of range; accepted is \[1, 1000000000\]"),
+    Case("cli-unknown-command", ("juggle",), message=r"adrl: error: argument COMMAND: invalid choice: 'juggle'"),
+    Case("cli-unknown-shipped-map", ("map", "g7"), message=r"map file not found: g7"),
+    Case("cli-draw-under-a-file", ("map", "g1", "--draw", "{dir}/taken/g1.png"), {"taken": "a file"},
+         message=r"adrl: error: .*taken"),
+    Case("cli-info-not-mcap", ("info", "{dir}/run.mcap"), {"run.mcap": b"not an mcap file at all"},
+         message=r"run\.mcap"),
+    Case("cli-info-truncated", ("info", "{dir}/run.mcap"), {"run.mcap": b"\x89MCAP0\r\n" + b"\x01" * 40},
+         message=r"truncated MCAP file"),
+    Case("cli-map-into-closed-pipe", (), shell="adrl map g1 | head -c 10 > /dev/null", status=0),
+]
