@@ -49,7 +49,32 @@ def test_launcher_reports_which_node_died(launch_config, tmp_path: Path):
     assert leftover == [], "the launcher stops every other node"
 
 
+CRASHES_LATER = """
+import os
+
+
+class Learner:
+    \"\"\"Acts well at the start (the preflight lets it in), then its process dies in the middle of a step.\"\"\"
+
+    def __init__(self, task, agent, config, cost, rng):
+        self.calls = 0
+
+    def act(self, obs):
+        self.calls += 1
+        if self.calls > 3:
+            os._exit(3)
+        return (0,)
+
+    def learn(self, joint):
+        return []
+
+    def finish(self, obs):
+        return []
+"""
+
+
 def test_cli_launch_exits_non_zero_naming_the_node(tmp_path: Path, worker_domain: int):
+    (tmp_path / "crashing.py").write_text(CRASHES_LATER)
     bad = tmp_path / "bad.yaml"
     bad.write_text(f"""
 world: {{task: box-pushing, map: box9}}
@@ -58,12 +83,12 @@ domain_id: {worker_domain}
 record: false
 agents:
   - {{id: x, learner: jal-ad}}
-  - {{id: y, learner: "adrl.learners.observer:Observer"}}
+  - {{id: y, learner: "crashing:Learner"}}
 """)
     result = subprocess.run([sys.executable, "-m", "adrl.cli", "launch", str(bad), "--out", str(tmp_path / "o")],
                             capture_output=True, text=True, timeout=120)
     assert result.returncode != 0
-    assert "node 'agent y' died" in result.stderr
+    assert "node 'agent y' died (exit code 3)" in result.stderr, result.stderr
 
 
 def test_unknown_and_duplicate_agent_ids_are_refused(launch_config, tmp_path: Path):

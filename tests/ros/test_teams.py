@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 import textwrap
 from pathlib import Path
 
@@ -99,11 +100,15 @@ from adrl.worlds.action_sets import ActionSets
 
 
 class OutOfSet:
+    """Acts in its set at the start (so the launch's preflight lets it in), outside it afterwards."""
+
     def __init__(self, task, agent, config, cost, rng):
         self.sets = ActionSets(task)
+        self.calls = 0
 
     def act(self, obs):
-        return (2,)
+        self.calls += 1
+        return (0,) if self.calls == 1 else (2,)
 
     def learn(self, joint):
         return []
@@ -130,13 +135,13 @@ resend_period: 0.2
 record: true
 agents: [{{id: x, learner: jal-ad}}, {{id: y, learner: "bad_learners:OutOfSet"}}]
 """)
-    said = "action [2] of agent 1 is not in its set at state (1, 1); accepted are [[-1], [0], [1]]"
+    said = r"action \[2\] of agent 1 is not in its set at state \(\d+, \d+\); accepted are \[\[-1\], \[0\], \[1\]\]"
     in_process = subprocess.run([sys.executable, "-m", "adrl.cli", "launch", str(launch_file), "--in-process",
                                  "--out", str(tmp_path / "ip")], capture_output=True, text=True, timeout=120)
-    assert in_process.returncode == 2 and f"agent 'y': {said}" in in_process.stderr
+    assert in_process.returncode == 2 and re.search(f"agent 'y': {said}", in_process.stderr), in_process.stderr
     assert "Traceback" not in in_process.stderr
     distributed = subprocess.run([sys.executable, "-m", "adrl.cli", "launch", str(launch_file), "--out",
                                   str(tmp_path / "d")], capture_output=True, text=True, timeout=120)
     assert distributed.returncode != 0
-    assert f"disagree about its action set: agent 'y': {said}" in distributed.stderr, distributed.stderr
+    assert re.search(f"disagree about its action set: agent 'y': {said}", distributed.stderr), distributed.stderr
     assert "run.mcap (closed," in distributed.stderr, "the recording is closed"

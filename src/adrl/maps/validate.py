@@ -3,7 +3,7 @@
 Reachability is a breadth-first search over the corner graph whose edges are
 the feasible atomic moves (docs/design.md, "Geometry"), compiled with numba
 and fed with the moves' feasibility computed for the whole map at once with
-numpy, so a 2000 x 2000 map validates in about a second instead of minutes.
+numpy, so a 2000 x 2000 map validates in a quarter of a second instead of minutes.
 """
 
 from __future__ import annotations
@@ -18,9 +18,12 @@ from .tile_map import TileMap
 
 MAX_TILES_VARIABLE = "ADRL_MAX_MAP_TILES"
 DEFAULT_MAX_TILES = 4_000_000
-"""Largest map accepted (width x height) unless ADRL_MAX_MAP_TILES says otherwise: 2000 x 2000
-loads and validates in ~2 s and ~60 MB here (benchmarks/bench_maps.py); learning on such a map is
-another matter."""
+"""Largest map accepted (width x height) unless ADRL_MAX_MAP_TILES says otherwise. Measured here
+(benchmarks/bench_maps.py): 2000 x 2000 loads and validates in 0.25 s and peaks at 206 MB (the
+interpreter with numpy and numba alone: ~140 MB), 3000 x 3000 in 0.5 s and 282 MB. Loading is not
+what limits: the map goes out as one OccupancyGrid (1 byte a tile) and into every recording, and the
+learners' tables grow with the states visited, so the default stops at the 2000 x 2000 the issue asked
+to validate in seconds."""
 
 try:
     import numba
