@@ -1,8 +1,45 @@
-"""The discovery test of Algorithm 1 (lines 16-18), as pure functions."""
+"""The discovery test of Algorithm 1 (lines 16-18), as pure functions.
+
+``discover_joint`` is the whole rule for one window of three states: every party
+that discovers (the learners, and the Gymnasium/PettingZoo environments that
+discover on their agents' behalf) calls it, so the rule is written once.
+"""
 
 from __future__ import annotations
 
 import math
+from typing import Callable
+
+from ..geometry import State
+from ..maps import potential
+from ..worlds.action_sets import ActionSets
+from ..worlds.tasks import JointAction, Task
+
+
+
+def discover_joint(
+    task: Task, sets: ActionSets, cost: Callable[[State, State], float], mode: str, gamma: float, delta: float,
+    states: tuple[State, State, State], joints: tuple[JointAction, JointAction],
+) -> tuple[JointAction, float] | None:
+    """(the joint action s1 -> s3, c(s1, s3)) when the window s1 -> s2 -> s3 discovers one, else None.
+
+    Discovered: s3 != s1, the straight move s1 -> s3 is feasible, the task can express it as a
+    joint action (``Task.combine``) not yet in A(s1), and, in 'potential' mode, it passes the
+    potential test (line 16) with slack ``delta``.
+    """
+    s1, s2, s3 = states
+    if mode == "none" or s3 == s1:
+        return None
+    cost_13 = cost(s1, s3)
+    if not math.isfinite(cost_13):
+        return None
+    joint = task.combine(joints[0], joints[1], (s3[0] - s1[0], s3[1] - s1[1]))
+    if joint is None or sets.has_joint(s1, joint):
+        return None
+    if mode == "potential" and not passes_potential_test(
+            gamma, delta, cost_13, potential(s3, task.goal), cost(s1, s2), potential(s2, task.goal)):
+        return None
+    return joint, cost_13
 
 
 def passes_potential_test(

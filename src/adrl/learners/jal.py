@@ -30,7 +30,7 @@ from ..worlds.action_sets import ActionSets
 from ..worlds.environment import Discovery, StateObservation
 from ..worlds.tasks import Component, JointAction, Task, duration
 from .config import LearnerConfig
-from .discovery import discovered_value, passes_potential_test
+from .discovery import discover_joint, discovered_value
 from .joint_table import JointTable
 
 CostFn = Callable[[State, State], float]
@@ -168,27 +168,15 @@ class JointActionLearner:
 
     def _test_window(self, offset: int) -> list[Discovery]:
         """Lines 16-18 on the window whose third state is ``offset`` steps before the latest."""
-        if self.config.discovery == "none":
-            return []
         end = len(self._states) - 1 - offset
         if end < 2:
             return []
         s1, s2, s3 = self._states[end - 2 : end + 1]
-        if s3 == s1:
+        found = discover_joint(self.task, self.sets, self.cost, self.config.discovery, self.config.gamma,
+                               self.config.delta, (s1, s2, s3), (self._joints[end - 2], self._joints[end - 1]))
+        if found is None:
             return []
-        cost_13 = self.cost(s1, s3)
-        if not math.isfinite(cost_13):
-            return []
-        joint = self.task.combine(self._joints[end - 2], self._joints[end - 1], (s3[0] - s1[0], s3[1] - s1[1]))
-        if joint is None or self.sets.has_joint(s1, joint):
-            return []
-        if self.config.discovery == "potential":
-            goal = self.task.goal
-            if not passes_potential_test(
-                self.config.gamma, self.config.delta, cost_13, potential(s3, goal),
-                self.cost(s1, s2), potential(s2, goal),
-            ):
-                return []
+        joint, cost_13 = found
         q_3 = self._q(s3, self._joints[end]) if end < len(self._joints) else 0.0
         value = discovered_value(self._rewards[end - 2], self._rewards[end - 1], self.config.gamma, cost_13, q_3)
         self._grow(s1, joint, value)

@@ -1,0 +1,11 @@
+"""adrl's worlds for other RL libraries: ``import adrl.envs`` registers ``adrl/Navigation-v0`` with
+Gymnasium; ``adrl.envs.box_pushing_v0.parallel_env(...)`` is box pushing as a PettingZoo ParallelEnv."""
+
+from __future__ import annotations
+
+import gymnasium
+
+NAVIGATION_ID = "adrl/Navigation-v0"
+
+if NAVIGATION_ID not in gymnasium.registry:
+    gymnasium.register(id=NAVIGATION_ID, entry_point="adrl.envs.navigation:NavigationEnv")
