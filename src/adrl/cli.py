@@ -28,12 +28,11 @@ from typing import Any, NoReturn, Sequence
 
 from .errors import AdrlError
 from .runtime.launcher import RunStopped
-from .names import RECORDING_FILE
-from .experiments.config import ExperimentConfig, box_pushing_n, paper_box_pushing, paper_navigation
+from .api import default_out
+from .experiments.config import PRESETS, ExperimentConfig, box_pushing_n
 from .learners.config import LearnerConfig, field_docs
 from .log_commands import cmd_info, cmd_plot, cmd_repair, cmd_replay, cmd_rerun
 
-PRESETS = {"navigation": paper_navigation, "box-pushing": paper_box_pushing}
 LIST_FIELDS = ("maps", "variants")
 
 
@@ -74,10 +73,6 @@ def config_from_args(args: argparse.Namespace, base: ExperimentConfig) -> Experi
     data = dataclasses.asdict(base)
     data.update({k: dataclasses.asdict(v) if k == "learner" else v for k, v in overrides.items()})
     return ExperimentConfig.from_dict(data)
-
-
-def default_out(name: str) -> Path:
-    return Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 
 def print_summary(out_dir: Path) -> None:
@@ -139,7 +134,6 @@ SHIPPED_LAUNCH = Path(__file__).resolve().parent / "data" / "launch"
 
 def cmd_launch(args: argparse.Namespace) -> int:
     from .runtime.launch_config import LaunchConfig
-    from .runtime.preflight import check_run
 
     config = LaunchConfig.load(args.config)
     overrides = {k: v for k, v in (("episodes", args.episodes), ("seed", args.seed), ("output", args.out)) if v is not None}
@@ -147,54 +141,33 @@ def cmd_launch(args: argparse.Namespace) -> int:
         overrides["record"] = False
     if overrides:
         config = dataclasses.replace(config, **overrides)
-    if args.in_process:
-        check_run(config, Path(config.output) if config.output else None)
-        run_in_process_and_report(config)
-    else:
-        launch_and_report(config, Path(args.config).resolve().parent)
+    launch_and_report(config, in_process=args.in_process, config_dir=Path(args.config).resolve().parent)
     return 0
 
 
-def run_in_process_and_report(config: Any) -> Path:
-    """A launch file's run without ROS (same results), recorded to the same MCAP layout."""
-    from .logs.in_process import record_in_process
-    from .runtime.in_process import run_in_process
-    from .runtime.report import EpisodeTable, format_summary, summary_window, write_run_report
+def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | None = None) -> Path:
+    """Run a launch configuration (adrl.api.launch) and print what it did and where it put it."""
+    from .api import launch
+    from .runtime.report import format_summary
 
-    out = Path(config.output) if config.output else default_out("in-process")
-    out.mkdir(parents=True, exist_ok=True)
-    started = time.perf_counter()
-    episodes = record_in_process(config, out / RECORDING_FILE) if config.record else run_in_process(config)
-    with EpisodeTable(out) as table:
-        for metrics in episodes:
-            table.append(metrics)
-    print(f"ran {config.episodes} episodes in-process in {time.perf_counter() - started:.1f} s")
-    summary = write_run_report(out, "+".join(a.learner for a in config.agents), config.world.map,
-                               window=summary_window(config.episodes))
-    print(format_summary(summary))
-    if config.record:
-        print(f"recording: {out / 'run.mcap'}")
-    print(f"output folder: {out}")
-    return out
-
-
-def launch_and_report(config: Any, config_dir: Path | None) -> Path:
-    from .runtime.launcher import launch
-    from .runtime.report import format_summary, summary_window, write_run_report
-
-    out = Path(config.output) if config.output else default_out("launch")
+    out = Path(config.output) if config.output else default_out("in-process" if in_process else "launch")
+    config = dataclasses.replace(config, output=str(out))
     team = ", ".join(f"{a.id}={a.learner}" for a in config.agents)
-    print(f"launching {config.world.task} on {config.world.map}: oracle, env and {len(config.agents)} agent(s) "
-          f"[{team}] as separate processes; {config.episodes} episodes; output {out}", flush=True)
-    result = launch(config, out, config_dir=config_dir, progress=progress_line())
-    print(f"\ndone in {result.wall_time:.1f} s on ROS domain {result.domain}")
-    summary = write_run_report(out, "+".join(a.learner for a in config.agents), config.world.map,
-                               window=summary_window(config.episodes))
-    print(format_summary(summary))
+    if in_process:
+        print(f"running {config.world.task} on {config.world.map} in-process [{team}]; {config.episodes} episodes; "
+              f"output {out}", flush=True)
+        result = launch(config, in_process=True, config_dir=config_dir)
+        print(f"ran {config.episodes} episodes in-process in {result.wall_time:.1f} s")
+    else:
+        print(f"launching {config.world.task} on {config.world.map}: oracle, env and {len(config.agents)} agent(s) "
+              f"[{team}] as separate processes; {config.episodes} episodes; output {out}", flush=True)
+        result = launch(config, progress=progress_line(), config_dir=config_dir)
+        print(f"\ndone in {result.wall_time:.1f} s on ROS domain {result.domain}")
+    print(format_summary(result.summary))
     if result.recording is not None:
         lost = ", ".join(f"{t}: {n}" for t, n in result.lost.items()) or "none"
-        print(f"recording: {result.recording}  (messages published but not recorded: {lost})")
-    print(f"output folder: {out}  (episodes.csv, summary.json, figures/, logs/, params/)")
+        print(f"recording: {result.recording}" + ("" if in_process else f"  (messages published but not recorded: {lost})"))
+    print(f"output folder: {out}  (episodes.csv, summary.json, figures/" + ("" if in_process else ", logs/, params/") + ")")
     return out
 
 
@@ -217,7 +190,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     config = LaunchConfig.load(SHIPPED_LAUNCH / "box_pushing.yaml")
     config = dataclasses.replace(config, episodes=args.episodes, output=args.out or "")
-    launch_and_report(config, None)
+    launch_and_report(config)
     return 0
 
 

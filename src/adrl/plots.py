@@ -57,7 +57,7 @@ def plot_curves(
 def plot_map(tile_map: TileMap, paths: dict[str, Sequence[State]], path: Path) -> Path:
     """The tiles, start and goal, and one greedy path per variant."""
     fig, ax = plt.subplots(figsize=(6, 6 * tile_map.height / tile_map.width + 0.3))
-    grid = np.array([[1 if ch == "#" else 0 for ch in row] for row in tile_map.rows])
+    grid = tile_map.obstacle_grid().astype(np.uint8)
     ax.imshow(grid, cmap="Greys", origin="lower", extent=(0, tile_map.width, 0, tile_map.height), vmin=0, vmax=1.4)
     styles = ["-", "--", ":", "-."]
     for i, (name, states) in enumerate(paths.items()):
@@ -65,13 +65,15 @@ def plot_map(tile_map: TileMap, paths: dict[str, Sequence[State]], path: Path) -
         ax.plot(xs, ys, styles[i % len(styles)], marker="o", markersize=3, linewidth=2, label=name)
     ax.plot(*tile_map.start, "s", color="tab:green", markersize=10, label="start")
     ax.plot(*tile_map.goal, "*", color="tab:red", markersize=14, label="goal")
-    ax.set_xticks(range(tile_map.width + 1))
-    ax.set_yticks(range(tile_map.height + 1))
+    step = max(1, max(tile_map.width, tile_map.height) // 40)  # at most ~40 labelled ticks an axis
+    ax.set_xticks(range(0, tile_map.width + 1, step))
+    ax.set_yticks(range(0, tile_map.height + 1, step))
     ax.tick_params(labelsize=6)
     ax.grid(alpha=0.3)
     ax.set_xlim(0, tile_map.width)
     ax.set_ylim(0, tile_map.height)
-    ax.set_title(f"{tile_map.name}: greedy paths after learning")
+    ax.set_title(f"{tile_map.name}: greedy paths after learning" if paths else f"{tile_map.name}: "
+                 f"{tile_map.width} x {tile_map.height} tiles")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)

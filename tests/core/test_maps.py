@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from adrl.errors import MapError
@@ -157,3 +158,34 @@ def test_compiled_reachability_agrees_with_the_exact_segment_test():
                     seen.add(nxt)
                     frontier.append(nxt)
         assert reachable(m, start) == seen, rows
+
+
+def test_a_map_saver_png_at_half_metre_tiles(tmp_path: Path):
+    """A 400 x 300-cell trinary PNG as map_saver writes it (254 free, 0 occupied, 205 unknown, 0.05 m) at
+    tile_size 0.5: 40 x 30 tiles, an obstacle wherever a 10 x 10 block holds an occupied or unknown cell."""
+    from PIL import Image
+
+    from adrl.cli import main
+
+    cells = np.full((300, 400), 205, dtype=np.uint8)
+    cells[5:295, 5:395] = 254          # free inside a 5-cell unknown border: the border tiles are obstacles
+    cells[100:103, 0:250] = 0          # a wall 3 cells thick in image rows 100-102 (tile row 10 from the top)
+    Image.fromarray(cells, mode="L").save(tmp_path / "room.png")
+    (tmp_path / "room.yaml").write_text("image: room.png\nmode: trinary\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n"
+                                        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\ntile_size: 0.5\n"
+                                        "start_xy: [1.0, 1.0]\ngoal_xy: [19.0, 14.0]\n")
+    m = load_map(tmp_path / "room.yaml")
+    assert (m.width, m.height, m.start, m.goal) == (40, 30, (2, 2), (38, 28))
+    border = 2 * 40 + 2 * 28
+    wall = 25 - 1  # tiles 0-24 of tile row 19 from the bottom, less the border tile 0 already counted
+    assert sum(row.count("#") for row in m.rows) == border + wall
+    assert m.rows[19] == "#" * 25 + "." * 14 + "#"
+    assert main(["map", str(tmp_path / "room.yaml"), "--draw", str(tmp_path / "room_tiles.png")]) == 0
+    assert Image.open(tmp_path / "room_tiles.png").size[0] > 300
+
+
+def test_tile_size_must_be_a_multiple_of_the_resolution(tmp_path: Path):
+    path = write_map_server(tmp_path, [[254] * 4] * 4, start="[0, 0]", goal="[1, 1]")
+    path.write_text(path.read_text() + "tile_size: 0.07\n")
+    with pytest.raises(MapError, match=r"'tile_size' 0.07 m must be a whole multiple of the resolution 0.05 m"):
+        load_map(path)

@@ -98,3 +98,7 @@ def box_pushing_n(num_agents: int, **overrides: Any) -> ExperimentConfig:
     """Section 6's plan: n agents pushing along x or y (overlapping action spaces), JAL vs JAL-AD."""
     base = paper_box_pushing(task="box-pushing-n", num_agents=num_agents)
     return replace(base, **overrides)
+
+
+PRESETS = {"navigation": paper_navigation, "box-pushing": paper_box_pushing}
+"""The paper's two experiments by name (``adrl run --preset``, ``adrl reproduce``, adrl.api.run_experiment)."""

@@ -1,0 +1,177 @@
+"""adrl from Python: what a script imports to run things and get their results back.
+
+    import adrl.api as adrl
+
+    result = adrl.launch("launch/box_pushing.yaml", episodes=20)        # four ROS 2 processes
+    result = adrl.launch("launch/box_pushing.yaml", in_process=True)    # the same run, no ROS
+    print(result.summary["path_length"], result.recording)
+    experiment = adrl.run_experiment("navigation", runs=2, episodes=200)
+    for episode in adrl.open_log(result.recording).episodes(): ...
+
+The CLI (``adrl launch``, ``adrl run``, ``adrl info``) is a thin layer over these
+functions, so a script gets exactly what the commands produce: the same run
+folder, the same summary and figures, the same recording.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+from .experiments.config import ExperimentConfig
+from .names import EPISODES_FILE, RECORDING_FILE, SUMMARY_FILE
+from .runtime.launch_config import LaunchConfig
+from .worlds.environment import EpisodeMetrics
+
+__all__ = ["Log", "RunResult", "ExperimentResult", "launch", "load_launch", "open_log", "run_experiment"]
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """One run's outputs: its folder and what is in it."""
+
+    out: Path
+    config: LaunchConfig
+    episodes: list[EpisodeMetrics]
+    """Per-episode metrics, as in episodes.csv."""
+    summary: dict[str, Any]
+    """summary.json: the final window's means and the totals."""
+    recording: Path | None
+    figures: list[Path]
+    wall_time: float
+    in_process: bool
+    domain: int | None = None
+    """The ROS domain the nodes used (None in-process)."""
+    lost: dict[str, int] = field(default_factory=dict)
+    """Per topic, messages published but not recorded (empty: none lost)."""
+
+
+@dataclass(frozen=True)
+class ExperimentResult:
+    out: Path
+    config: ExperimentConfig
+    summary: dict[str, Any]
+    """summary.json: per map and variant, final-window means and 95% intervals over the runs."""
+    episodes_csv: Path
+    figures: list[Path]
+
+
+def load_launch(path: str | Path) -> LaunchConfig:
+    """A launch file, strictly validated (its folder's learner plugins become importable)."""
+    return LaunchConfig.load(path)
+
+
+def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, in_process: bool = False,
+           progress: Callable[[int, int, float], None] | None = None, config_dir: Path | None = None,
+           **overrides: Any) -> RunResult:
+    """Run a launch file or config to the end, as nodes (default) or in this process, and return its outputs.
+
+    ``overrides`` replace top-level fields (``episodes=20``, ``seed=3``, ``record=False``);
+    ``config_dir`` (default: the launch file's folder) is put on the nodes' import path, for plugins.
+    Raises adrl.errors.AdrlError subclasses for bad input (before anything starts), RunStopped or NodeDied.
+    """
+    if config_dir is None and isinstance(config, (str, Path)):
+        config_dir = Path(config).resolve().parent
+    cfg = load_launch(config) if isinstance(config, (str, Path)) else config
+    if overrides:
+        cfg = dataclasses.replace(cfg, **overrides)
+    folder = Path(out) if out is not None else Path(cfg.output) if cfg.output else default_out(
+        "in-process" if in_process else "launch")
+    cfg = dataclasses.replace(cfg, output=str(folder))
+    if in_process:
+        return _run_in_process(cfg, folder)
+    from .runtime.launcher import launch as launch_nodes
+
+    result = launch_nodes(cfg, folder, config_dir=config_dir, progress=progress)
+    return _collect(cfg, folder, result.wall_time, False, result.recording, result.domain, result.lost)
+
+
+def run_experiment(config: ExperimentConfig | str | Path, out: str | Path | None = None, *,
+                   show_progress: bool = False, **overrides: Any) -> ExperimentResult:
+    """Maps x variants x runs in-process: a preset name (navigation, box-pushing, box-pushing-n4), an
+    experiment file, or a config; ``overrides`` replace fields (``runs=2, episodes=200``)."""
+    from .experiments.config import PRESETS
+    from .experiments.runner import run_experiment as run
+
+    if isinstance(config, str) and config in PRESETS:
+        cfg = PRESETS[config]()
+    elif isinstance(config, (str, Path)):
+        cfg = ExperimentConfig.load(config)
+    else:
+        cfg = config
+    if overrides:
+        cfg = ExperimentConfig.from_dict({**dataclasses.asdict(cfg), **overrides}, "run_experiment overrides")
+    folder = run(cfg, Path(out) if out is not None else default_out("run"), show_progress=show_progress)
+    return ExperimentResult(folder, cfg, json.loads((folder / SUMMARY_FILE).read_text()), folder / EPISODES_FILE,
+                            sorted((folder / "figures").glob("*.png")))
+
+
+class Log:
+    """An MCAP recording of a run (distributed or in-process): its record, episodes and messages."""
+
+    def __init__(self, path: str | Path) -> None:
+        from .logs.reader import check_file, read_info
+
+        self.path = Path(path)
+        check_file(self.path)
+        self.info = read_info(self.path)
+        """Topics, types, counts, duration and the run record (``info.run``: configuration and seed)."""
+
+    def episodes(self) -> list[EpisodeMetrics]:
+        """Every episode's metrics, from the recorded episode summaries."""
+        from .logs.reader import read_episodes
+
+        return read_episodes(self.path)
+
+    def messages(self, topics: set[str] | None = None) -> Iterator[tuple[str, int, Any]]:
+        """(topic, log time in ns, decoded message) in log order, optionally only some topics."""
+        from .logs.reader import iter_raw
+        from .messages import Wire
+
+        wire = Wire()
+        for topic, type_name, log_time, _, data in iter_raw(self.path, topics):
+            yield topic, log_time, wire.decode(data, type_name)
+
+    def launch_config(self) -> LaunchConfig:
+        """The recorded configuration, ready to run again (``launch(log.launch_config())``)."""
+        return LaunchConfig.from_dict(self.info.run["launch"], f"{self.path} (run record)")
+
+
+def open_log(path: str | Path) -> Log:
+    return Log(path)
+
+
+def default_out(name: str) -> Path:
+    """runs/NAME-TIMESTAMP: where a run goes when no folder is given."""
+    return Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def _run_in_process(config: LaunchConfig, out: Path) -> RunResult:
+    from .logs.in_process import record_in_process
+    from .runtime.in_process import run_in_process
+    from .runtime.preflight import check_run
+    from .runtime.report import EpisodeTable
+
+    check_run(config, out)
+    out.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    recording = out / RECORDING_FILE
+    episodes = record_in_process(config, recording) if config.record else run_in_process(config)
+    with EpisodeTable(out) as table:
+        for metrics in episodes:
+            table.append(metrics)
+    return _collect(config, out, time.perf_counter() - started, True, recording if config.record else None)
+
+
+def _collect(config: LaunchConfig, out: Path, wall_time: float, in_process: bool, recording: Path | None,
+             domain: int | None = None, lost: dict[str, int] | None = None) -> RunResult:
+    from .runtime.report import read_episode_table, summary_window, write_run_report
+
+    summary = write_run_report(out, "+".join(a.learner for a in config.agents), config.world.map,
+                               window=summary_window(config.episodes))
+    return RunResult(out, config, read_episode_table(out / EPISODES_FILE), summary, recording,
+                     sorted((out / "figures").glob("*.png")), wall_time, in_process, domain, lost or {})
