@@ -6,18 +6,8 @@ from typing import Callable, Protocol, Sequence
 
 from ..worlds.environment import Discovery, EpisodeMetrics, Environment, StateObservation
 from ..runtime.env_protocol import EnvProtocol
+from ..learners.contract import Learner
 from ..worlds.tasks import Component, JointAction
-
-
-class Agent(Protocol):
-    """The small interface an agent node hosts (see learners.jal for the protocol)."""
-
-    def act(self, obs: StateObservation) -> Component: ...
-
-    def learn(self, joint: JointAction) -> list[Discovery]: ...
-
-
-    def finish(self, obs: StateObservation) -> list[Discovery]: ...
 
 
 class EpisodeTap(Protocol):
@@ -34,7 +24,7 @@ class EpisodeTap(Protocol):
     def episode(self, metrics: EpisodeMetrics) -> None: ...
 
 
-def run_episode(env: Environment, agents: Sequence[Agent], tap: EpisodeTap | None = None,
+def run_episode(env: Environment, agents: Sequence[Learner], tap: EpisodeTap | None = None,
                 agent_ids: Sequence[str] | None = None) -> EpisodeMetrics:
     """One episode through the environment's step protocol (adrl.runtime.env_protocol), as the ROS
     runtime drives it, without transport.
@@ -82,7 +72,7 @@ def run_episode(env: Environment, agents: Sequence[Agent], tap: EpisodeTap | Non
 
 
 def run_episodes(
-    env: Environment, agents: Sequence[Agent], episodes: int,
+    env: Environment, agents: Sequence[Learner], episodes: int,
     progress: Callable[[int], None] | None = None,
 ) -> list[EpisodeMetrics]:
     results = []

@@ -6,7 +6,7 @@ A learner spec is one of
     a dotted path 'package.module:Class'
     the name of an entry point in the 'adrl.learners' group
 Every learner class is built as ``cls(task, agent_index, config, cost, rng)`` and
-implements the step protocol of ``adrl.experiments.episode.Agent``.
+implements the learner contract ``adrl.learners.contract.Learner`` (check it with ``check_learner``).
 """
 
 from __future__ import annotations
@@ -50,9 +50,11 @@ def load_class(spec: str) -> type:
 
 
 def build_learner(
-    spec: str, task: Task, agent: int, base: LearnerConfig, cost: CostFn, rng: RandomStream
+    spec: str | type, task: Task, agent: int, base: LearnerConfig, cost: CostFn, rng: RandomStream
 ) -> Any:
-    """One agent's learner from its spec."""
+    """One agent's learner from its spec (or from a class, for check_learner)."""
+    if isinstance(spec, type):
+        return spec(task, agent, replace(base), cost, rng)
     name = spec.partition("@")[0]
     if name in VARIANTS:
         return JointActionLearner(task, agent, variant_config(spec, base), cost, rng)

@@ -10,14 +10,12 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
 
 from ..errors import AdrlError, ConfigError
 from ..experiments.runner import build_team_run
+from ..learners.contract import LEARNER_METHODS, as_component
 from .launch_config import LaunchConfig
 
-LEARNER_METHODS = ("act", "learn", "finish")
-"""The learner contract's methods (adrl.experiments.episode.Agent); the environment calls nothing else."""
 
 
 def check_run(config: LaunchConfig, out: Path | None = None) -> None:
@@ -38,13 +36,13 @@ def check_run(config: LaunchConfig, out: Path | None = None) -> None:
         missing = [m for m in LEARNER_METHODS if not callable(getattr(learner, m, None))]
         if missing:
             raise ConfigError(f"{who} is not a learner: it lacks {', '.join(missing)}; a learner has "
-                              f"{', '.join(LEARNER_METHODS)} (docs/agent-contract.md)")
+                              f"{', '.join(LEARNER_METHODS)} (adrl.learners.contract, docs/agent-contract.md)")
         try:
             component = learner.act(obs)
         except Exception as err:  # noqa: BLE001 - the plugin's own failure, in one line
             raise ConfigError(f"{who}: act() at the start state raised {type(err).__name__}: {err}") from None
         try:
-            env.check_component(index, _as_component(component))
+            env.check_component(index, as_component(component))
         except AdrlError as err:
             raise ConfigError(f"{who}: its first action is refused: {err}") from None
 
@@ -56,9 +54,3 @@ def check_output_folder(out: Path) -> None:
         raise ConfigError(f"output folder {out}: {existing} is a file; give a folder path")
     if existing is not None and not os.access(existing, os.W_OK | os.X_OK):
         raise ConfigError(f"output folder {out}: {existing} is not writable")
-
-
-def _as_component(value: Any) -> tuple[int, ...]:
-    if isinstance(value, tuple) and all(isinstance(v, int) and not isinstance(v, bool) for v in value):
-        return value
-    raise ConfigError(f"an action is a tuple of ints, got {value!r} ({type(value).__name__})")

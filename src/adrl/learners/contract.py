@@ -1,0 +1,90 @@
+"""The learner contract: the one Protocol every runtime drives, and ``check_learner`` for plugin authors.
+
+docs/agent-contract.md explains it in prose; the in-process loop
+(adrl.experiments.episode), the agent node and the launch preflight all call
+exactly these methods. ``check_learner`` is to a learner what PettingZoo's API
+tests are to an environment: it builds the class as adrl would, runs a few
+short episodes with it in a team through the real step protocol, and says in
+one line what is wrong, or that the contract is kept.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol, runtime_checkable
+
+from ..errors import AdrlError, ConfigError
+from ..worlds.environment import Discovery, StateObservation
+from ..worlds.tasks import TASKS, Component, JointAction
+
+LEARNER_METHODS = ("act", "learn", "finish")
+"""What the environment's side of a step calls; ``apply`` (relayed discoveries) is the learner's own business."""
+DEFAULT_MAPS = {"navigation": "g1", "box-pushing": "box9", "box-pushing-n": "box9"}
+
+
+@runtime_checkable
+class Learner(Protocol):
+    """Built as ``cls(task, agent_index, config, cost, rng)``; then, per step of every episode:
+
+    ``learn(joint)`` the previous joint action (from step 1 on) -> discoveries;
+    ``act(obs)`` -> this agent's component at ``obs.state`` (one of its set there, or of its
+    discoveries in this answer), or at the episode's end ``finish(obs)`` -> discoveries.
+    """
+
+    def act(self, obs: StateObservation) -> Component: ...
+
+    def learn(self, joint: JointAction) -> list[Discovery]: ...
+
+    def finish(self, obs: StateObservation) -> list[Discovery]: ...
+
+
+class ContractBroken(ConfigError):
+    """A learner class does not keep the learner contract."""
+
+
+def check_learner(learner: type | str, task: str = "navigation", agent: int = 0, num_agents: int | None = None,
+                  map: str | None = None, episodes: int = 3, max_decisions: int = 150, seed: int = 0) -> str:
+    """Run ``learner`` (a class, or a learner spec) as agent ``agent`` of a short run; ContractBroken in one
+    line if it breaks the contract, else a one-line report. The other agents are JAL-AD."""
+    from ..experiments.episode import run_episode
+    from ..experiments.runner import build_team_run
+    from ..learners.config import LearnerConfig
+
+    name = learner if isinstance(learner, str) else f"{learner.__module__}:{learner.__qualname__}"
+    if task not in TASKS:
+        raise ConfigError(f"task={task!r} is unknown; accepted are {', '.join(TASKS)}")
+    low, high = TASKS[task].agents
+    n = num_agents or min(max(2, low), high)
+    members: list[tuple[str | type, LearnerConfig]] = [(learner if i == agent else "jal-ad", LearnerConfig())
+                                                       for i in range(n)]
+    try:
+        env, team = build_team_run(task, map or DEFAULT_MAPS.get(task, "g1"), max_decisions, members, seed, 0)
+    except AdrlError:
+        raise
+    except Exception as err:  # noqa: BLE001 - the class's own failure, named
+        raise ContractBroken(f"{name}: building it as cls(task, agent, config, cost, rng) raised "
+                             f"{type(err).__name__}: {err}") from None
+    built = team[agent]
+    if getattr(built, "observes_only", False):
+        missing = [m for m in ("observe", "learn", "finish") if not callable(getattr(built, m, None))]
+        if missing:
+            raise ContractBroken(f"{name}: an observer needs {', '.join(missing)}")
+        return f"{name} is an observer: it watches runs (never a team member)"
+    missing = [m for m in LEARNER_METHODS if not callable(getattr(built, m, None))]
+    if missing:
+        raise ContractBroken(f"{name}: it lacks {', '.join(missing)}; a learner has {', '.join(LEARNER_METHODS)}")
+    for episode in range(episodes):
+        try:
+            run_episode(env, team)
+        except AdrlError as err:
+            raise ContractBroken(f"{name}: episode {episode}: {err}") from None
+        except Exception as err:  # noqa: BLE001
+            raise ContractBroken(f"{name}: episode {episode}: {type(err).__name__}: {err}") from None
+    return (f"{name} keeps the learner contract: {episodes} episodes of {task} on {env.tile_map.name} as agent "
+            f"{agent} of {n}")
+
+
+def as_component(value: Any) -> tuple[int, ...]:
+    """An action as the protocol takes it: a tuple of ints (ConfigError naming what came instead)."""
+    if isinstance(value, tuple) and all(isinstance(v, int) and not isinstance(v, bool) for v in value):
+        return value
+    raise ConfigError(f"an action is a tuple of ints, got {value!r} ({type(value).__name__})")
