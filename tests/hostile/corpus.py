@@ -99,7 +99,7 @@ CASES: list[Case] = [
     Case("pgm-maxval-0", ("map", "{dir}/m.yaml"), {"m.yaml": MAP_SERVER, "m.pgm": b"P5\n3 3\n0\n" + bytes(9)},
          message=r"PGM maxval 0 is not accepted; it must be 1\.\.65535"),
     Case("pgm-0x0", ("map", "{dir}/m.yaml"), {"m.yaml": MAP_SERVER, "m.pgm": b"P5\n0 0\n255\n"},
-         message=r"the map is 0 x 0; a map needs at least 1 x 1 tiles"),
+         message=r"the image is 0 x 0; a map needs at least 1 x 1 cells"),
     Case("pgm-p2-bad-token", ("map", "{dir}/m.yaml"),
          {"m.yaml": MAP_SERVER, "m.pgm": b"P2\n3 3\n255\n254 254 254\n254 x 254\n254 254 254\n"},
          message=r"P2 pixel value b'x' is not a whole number 0\.\.255"),

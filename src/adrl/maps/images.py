@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import MapError
 from .pgm import read_pgm
-from .validate import check_size
+from .validate import check_image_size
 
 PILLOW_SUFFIXES = (".png", ".bmp")
 SUFFIXES = (".pgm",) + PILLOW_SUFFIXES
@@ -33,7 +33,7 @@ def read_image(path: Path) -> tuple[int, np.ndarray, np.ndarray]:
 
     try:
         with Image.open(path) as image:
-            check_size(image.width, image.height, str(path))
+            check_image_size(image.width, image.height, str(path))
             return _samples(image)
     except FileNotFoundError:
         raise MapError(f"cannot read map image {path}: No such file or directory") from None

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MapError
-from .validate import check_size
+from .validate import check_image_size
 
 MAGICS = (b"P2", b"P5")
 MAX_MAXVAL = 65535
@@ -35,7 +35,7 @@ def read_pgm(path: Path) -> tuple[int, np.ndarray]:
     width, height, maxval = fields
     if not 1 <= maxval <= MAX_MAXVAL:
         raise MapError(f"{path}: PGM maxval {maxval} is not accepted; it must be 1..{MAX_MAXVAL}")
-    check_size(width, height, str(path))
+    check_image_size(width, height, str(path))
     count = width * height
     if magic == b"P5":
         pos += 1  # the single whitespace byte after maxval

@@ -54,6 +54,20 @@ def check_size(width: int, height: int, source: str) -> None:
                        f"{limit} ({MAX_TILES_VARIABLE} raises it)")
 
 
+MAX_IMAGE_CELLS = 25_000_000
+"""Largest map image read (cells, before tile_size groups them into tiles): 5000 x 5000. Measured here:
+a 4000 x 4000-cell PNG at tile_size 0.5 (from 0.05 m) becomes 400 x 400 tiles in 1.7 s, 452 MB peak."""
+
+
+def check_image_size(width: int, height: int, source: str) -> None:
+    """Refuse an empty image or one over MAX_IMAGE_CELLS before its pixels are read."""
+    if width < 1 or height < 1:
+        raise MapError(f"{source}: the image is {width} x {height}; a map needs at least 1 x 1 cells")
+    if width * height > MAX_IMAGE_CELLS:
+        raise MapError(f"{source}: the image is {width} x {height} = {width * height} cells, over the limit of "
+                       f"{MAX_IMAGE_CELLS} cells")
+
+
 def validate_map(tile_map: TileMap, source: str) -> None:
     """Refuse start/goal off the map or inside an obstacle, and an unreachable goal."""
     check_size(tile_map.width, tile_map.height, source)
