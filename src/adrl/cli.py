@@ -29,6 +29,7 @@ from typing import Any, NoReturn, Sequence
 from .errors import AdrlError
 from .runtime.launcher import RunStopped
 from .api import default_out
+from .experiments.claims import format_test
 from .experiments.config import PRESETS, ExperimentConfig, box_pushing_n
 from .learners.config import LearnerConfig, field_docs
 from .log_commands import cmd_info, cmd_plot, cmd_repair, cmd_replay, cmd_rerun
@@ -85,6 +86,15 @@ def print_summary(out_dir: Path) -> None:
                      for m in ("path_length", "sample_complexity", "new_actions")]
             print(f"  {map_spec:<8}{variant:<14}{cells[0]:>20}{cells[1]:>24}{cells[2]:>20}"
                   f"{entry['truncated_episodes']:>11}")
+    tests = [(map_spec, variant, key, entry) for map_spec, variants in table["maps"].items()
+             for variant, entry in variants.items() for key in entry["path_length"] if key.startswith("vs_")]
+    if tests:
+        print(f"against {tests[0][2].removeprefix('vs_')} (difference, Welch's two-sided p, Hedges' g; "
+              "significant: p < 0.05):")
+        print(f"  {'map':<8}{'variant':<14}{'path length':>30}{'sample complexity':>32}")
+        for map_spec, variant, key, entry in tests:
+            print(f"  {map_spec:<8}{variant:<14}{format_test(entry['path_length'][key]):>30}"
+                  f"{format_test(entry['sample_complexity'][key]):>32}")
     print(f"run folder: {out_dir}  (config.json, episodes.csv, summary.json, figures/)")
 
 

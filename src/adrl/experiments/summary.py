@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..worlds.environment import METRIC_FIELDS
+from .claims import welch
 
 if TYPE_CHECKING:
     from .config import ExperimentConfig
@@ -41,18 +42,29 @@ def metric_matrix(results: list[JobResult], map_spec: str, variant: str, metric:
     return np.array([[row[col] for row in r.rows] for r in rows], dtype=float)
 
 
+def final_window(results: list[JobResult], config: ExperimentConfig, map_spec: str, variant: str,
+                 metric: str) -> np.ndarray:
+    """One value per run: the mean of the metric over the run's last ``window`` episodes."""
+    return moving_window(metric_matrix(results, map_spec, variant, metric), config.window)[:, -1]
+
+
 def summarise(config: ExperimentConfig, results: list[JobResult]) -> dict[str, Any]:
-    """Final-window mean and 95% CI per map, variant and metric, plus truncation counts."""
+    """Final-window mean and 95% CI per map, variant and metric, each variant's Welch test against the
+    first variant (adrl.experiments.claims), plus truncation counts."""
     table: dict[str, Any] = {"window": min(config.window, config.episodes), "runs": config.runs,
                              "episodes": config.episodes, "maps": {}}
+    baseline = config.variants[0]
     for map_spec in config.maps:
         per_variant: dict[str, Any] = {}
         for variant in config.variants:
             entry: dict[str, Any] = {}
             for metric in CURVE_METRICS:
-                final = moving_window(metric_matrix(results, map_spec, variant, metric), config.window)[:, -1]
+                final = final_window(results, config, map_spec, variant, metric)
                 mean, half = band(final[:, None])
                 entry[metric] = {"mean": float(mean[0]), "ci95": float(half[0])}
+                if variant != baseline:  # the claim: this variant against the first (the paper's baseline)
+                    entry[metric][f"vs_{baseline}"] = welch(final, final_window(results, config, map_spec,
+                                                                                  baseline, metric))
             truncated = metric_matrix(results, map_spec, variant, "truncated")
             entry["truncated_episodes"] = int(truncated.sum())
             per_variant[variant] = entry

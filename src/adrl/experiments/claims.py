@@ -1,0 +1,49 @@
+"""Tests of the paper's comparisons: Welch's t-test and Hedges' g over the runs' final-window values.
+
+A claim such as "Sarsa-AD finds shorter paths than Sarsa" compares two groups of
+independent runs (one final-window mean per run). Welch's test does not assume
+equal variances (a larger action set often changes the spread); Hedges' g is the
+standardised difference with the small-sample correction, so "how much" is
+reported beside "how sure". "Significant" means p < ALPHA (two-sided).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from scipy import stats
+
+ALPHA = 0.05
+
+
+def welch(treatment: np.ndarray, baseline: np.ndarray) -> dict[str, Any]:
+    """Treatment minus baseline: mean difference, Welch's t, its degrees of freedom, two-sided p, Hedges' g."""
+    a, b = np.asarray(treatment, dtype=float), np.asarray(baseline, dtype=float)
+    diff = float(a.mean() - b.mean())
+    if len(a) < 2 or len(b) < 2:
+        return {"diff": diff, "t": math.nan, "df": math.nan, "p": math.nan, "hedges_g": math.nan,
+                "significant": False}
+    va, vb = a.var(ddof=1), b.var(ddof=1)
+    if va == 0 and vb == 0:  # identical constants: no spread to test against
+        p = 1.0 if diff == 0 else 0.0
+        return {"diff": diff, "t": math.nan, "df": math.nan, "p": p, "hedges_g": math.nan,
+                "significant": p < ALPHA}
+    result = stats.ttest_ind(a, b, equal_var=False)
+    df = (va / len(a) + vb / len(b)) ** 2 / (
+        (va / len(a)) ** 2 / (len(a) - 1) + (vb / len(b)) ** 2 / (len(b) - 1))
+    pooled = math.sqrt(((len(a) - 1) * va + (len(b) - 1) * vb) / (len(a) + len(b) - 2))
+    correction = 1 - 3 / (4 * (len(a) + len(b)) - 9)
+    g = diff / pooled * correction if pooled > 0 else math.nan
+    p = float(result.pvalue)
+    return {"diff": diff, "t": float(result.statistic), "df": float(df), "p": p, "hedges_g": float(g),
+            "significant": bool(p < ALPHA)}
+
+
+def format_test(test: dict[str, Any]) -> str:
+    """'-1.23 (p = 0.004, g = -0.95)': the difference, its p-value and effect size."""
+    p = test["p"]
+    shown = "n/a" if math.isnan(p) else "< 0.001" if p < 0.001 else f"= {p:.3f}"
+    g = "n/a" if math.isnan(test["hedges_g"]) else f"{test['hedges_g']:.2f}"
+    return f"{test['diff']:+.2f} (p {shown}, g = {g})"
