@@ -50,3 +50,25 @@ def test_adrl_map_prints_the_headroom_of_every_shipped_map(capsys):
         assert main(["map", name]) == 0
         line = next(text for text in capsys.readouterr().out.splitlines() if text.startswith("# headroom"))
         assert all(n in line for n in numbers), line
+
+
+BOUND = 100 * (1 - 1 / math.sqrt(4 - 2 * math.sqrt(2)))
+"""Max of octile/Euclid is sqrt(4 - 2 sqrt 2) = 1.0824, at slope tan 22.5 = sqrt 2 - 1: headroom 7.612%."""
+
+
+@settings(max_examples=80, deadline=None)
+@given(maps)
+def test_no_map_has_more_headroom_than_a_leg_at_22_5_degrees(drawn):
+    """Issue #14 asks for maps with >= 8% headroom; on unit tiles none exists: every straight leg is matched by an
+    atomic staircase at most octile/Euclid = 1.0824 times longer, so headroom < 1 - 1/1.0824 = 7.61%."""
+    rows, start, goal = drawn
+    tile_map = TileMap("random", tuple(rows), start, goal)
+    room = headroom(tile_map)
+    if math.isfinite(room.atomic) and room.any_segment > 0:
+        assert room.percent <= BOUND + 1e-9
+
+
+def test_the_bound_is_nearly_reached_on_an_open_map():
+    """A 12 x 5 displacement (slope 0.417, close to tan 22.5 = 0.414) on an empty map: 7.6%."""
+    room = headroom(TileMap("open", ("." * 12,) * 5, (0, 0), (12, 5)))
+    assert math.isclose(room.any_segment, 13.0) and BOUND - 0.01 < room.percent <= BOUND
