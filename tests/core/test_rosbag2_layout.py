@@ -1,4 +1,4 @@
-"""adrl's recordings against a bag written by rosbag2 itself (../shared/fixtures/rosbag2-jazzy)."""
+"""adrl's recordings against a bag written by rosbag2 itself (tests/fixtures/rosbag2-jazzy, copied unchanged)."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from adrl.logs.rosbag2 import BAG_METADATA_FILE, DURATION_INFINITE, RECORD_NAME
 from adrl.runtime.launch_config import LaunchConfig
 
 ROOT = Path(__file__).resolve().parents[2]
-FIXTURE = ROOT.parent / "shared" / "fixtures" / "rosbag2-jazzy" / "only_topics.mcap"
+FIXTURE = ROOT / "tests" / "fixtures" / "rosbag2-jazzy" / "only_topics.mcap"
 POLICIES = {
     "history": {"system_default", "keep_last", "keep_all"},
     "reliability": {"system_default", "reliable", "best_effort"},
