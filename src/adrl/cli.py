@@ -294,6 +294,8 @@ def build_parser() -> argparse.ArgumentParser:
     replay_cmd.add_argument("--wait-timeout", type=float, default=60.0, metavar="SECONDS",
                      help="give up waiting for subscribers after this long (default 60)")
     replay_cmd.add_argument("--delay", type=float, default=0.0, metavar="SECONDS", help="sleep before the first message")
+    replay_cmd.add_argument("--ack-timeout", type=float, default=30.0, metavar="SECONDS",
+                            help="after the last message, wait this long for readers to acknowledge all (default 30)")
     replay_cmd.add_argument("--start-paused", action="store_true",
                      help="start paused; Enter or a call of /adrl/replay/resume (std_srvs/srv/Trigger) plays")
     replay_cmd.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID to play on (default: the environment's)")

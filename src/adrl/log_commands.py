@@ -73,7 +73,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     values = {"input": str(Path(args.file).resolve()), "rate": args.rate, "loop": args.loop,
               "start_offset": args.start_offset, "topics": args.topics or [""],
               "wait_for_subscribers": args.wait_for_subscribers, "wait_timeout": args.wait_timeout,
-              "delay": args.delay, "start_paused": args.start_paused}
+              "delay": args.delay, "start_paused": args.start_paused, "ack_timeout": args.ack_timeout}
     with tempfile.TemporaryDirectory() as tmp:
         params = write_params(Path(tmp) / "replay.yaml", values)
         env = dict(os.environ)

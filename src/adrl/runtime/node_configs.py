@@ -146,8 +146,11 @@ class ReplayNodeConfig:
     """Seconds to sleep before the first message (after any wait for subscribers)."""
     start_paused: bool = False
     """Wait for Enter on standard input, or a call of the REPLAY_RESUME_SERVICE, before playing."""
+    ack_timeout: float = 30.0
+    """After the last message, seconds to wait for every matched reader to acknowledge everything
+    (a slow reader still gets the tail)."""
 
 
 REPLAY_RANGES = {"rate": Range(1e-3, 1e6), "start_offset": Range(0.0, 1e9), "wait_for_subscribers": Range(0, 10**6),
-                 "wait_timeout": Range(0.1, 1e6), "delay": Range(0.0, 1e6)}
+                 "wait_timeout": Range(0.1, 1e6), "delay": Range(0.0, 1e6), "ack_timeout": Range(0.0, 1e6)}
 RANGES[ReplayNodeConfig] = REPLAY_RANGES

@@ -117,8 +117,19 @@ class ReplayNode(Node):
                 wait_until(lambda t: time.sleep(t) or False, delay, stop)
             self.publishers_by_topic[topic].publish(data)
             self.sent += 1
-        for publisher in self.publishers_by_topic.values():  # deliver the tail before leaving
-            publisher.wait_for_all_acked(Duration(seconds=2.0))
+        self.deliver_tail(stop)
+
+    def deliver_tail(self, stop: StopRequest) -> None:
+        """Stay until every matched reader acknowledged everything (keep-all, reliable): a reader that
+        is slow, or matched this writer late, still gets the tail; bounded by ack_timeout."""
+        deadline = time.monotonic() + self.config.ack_timeout
+        for topic, publisher in self.publishers_by_topic.items():
+            left = deadline - time.monotonic()
+            if not wait_until(lambda t: publisher.wait_for_all_acked(Duration(seconds=t)), max(left, 0.0), stop):
+                if not stop.requested:
+                    print(f"adrl_replay: warning: readers of {topic} did not acknowledge every message within "
+                          f"ack_timeout={self.config.ack_timeout} s", flush=True)
+                return
 
 
 def play(node: ReplayNode, stop: StopRequest) -> int:
