@@ -11,7 +11,9 @@ Steps:
 3. install the pinned dependencies (``requirements/lock.txt``);
 4. repair the CMake exports of the ROS wheels (they point at the wheel
    builder's Python and numpy include directories);
-5. build ``src/adrl_interfaces`` with CMake and install it into the venv;
+5. build the interface packages with CMake and install them into the venv:
+   ``src/adrl_interfaces``, and ``third_party/tf2_msgs`` (Jazzy has it, its
+   wheels do not; third_party/README.md);
 6. install the core (``adrl``) and the node packages, editable.
 
 Uses only the standard library: it runs before anything is installed.
@@ -31,7 +33,8 @@ ROOT = Path(__file__).resolve().parent.parent
 VENV = ROOT / ".venv"
 STAMPS = VENV / "adrl-stamps"
 LOCK = ROOT / "requirements" / "lock.txt"
-INTERFACES = ROOT / "src" / "adrl_interfaces"
+INTERFACES = (ROOT / "src" / "adrl_interfaces", ROOT / "third_party" / "tf2_msgs")
+"""Interface packages built into the venv, in dependency order."""
 BUILD = ROOT / "build" / "bootstrap"
 NODE_PACKAGES = ("adrl_ros", "adrl_env_node", "adrl_agent_node", "adrl_oracle_node", "adrl_recorder_node")
 REQUIRED_TOOLS = {
@@ -152,25 +155,31 @@ def ros_environment() -> dict[str, str]:
 
 
 def build_interfaces(quiet: bool) -> None:
-    stamp = fingerprint(INTERFACES, LOCK)
-    if up_to_date("interfaces", stamp):
+    for source in INTERFACES:
+        build_interface(source, quiet)
+
+
+def build_interface(source: Path, quiet: bool) -> None:
+    name = source.name
+    stamp = fingerprint(source, LOCK)
+    if up_to_date(f"interfaces-{name}", stamp):
         return
-    log("building adrl_interfaces")
-    build_dir = BUILD / "adrl_interfaces"
+    log(f"building {name}")
+    build_dir = BUILD / name
     if build_dir.exists():
         shutil.rmtree(build_dir)
     build_dir.mkdir(parents=True)
     env = ros_environment()
     run(
         [
-            "cmake", str(INTERFACES), f"-DCMAKE_PREFIX_PATH={VENV}", f"-DCMAKE_INSTALL_PREFIX={VENV}",
+            "cmake", str(source), f"-DCMAKE_PREFIX_PATH={VENV}", f"-DCMAKE_INSTALL_PREFIX={VENV}",
             f"-DPython3_EXECUTABLE={venv_python()}", "-DBUILD_TESTING=OFF",
         ],
         quiet, cwd=build_dir, env=env,
     )
     run(["make", f"-j{os.cpu_count() or 2}"], quiet, cwd=build_dir, env=env)
     run(["make", "install"], quiet, cwd=build_dir, env=env)
-    mark_done("interfaces", stamp)
+    mark_done(f"interfaces-{name}", stamp)
 
 
 def install_packages(quiet: bool) -> None:
