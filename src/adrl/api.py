@@ -67,11 +67,12 @@ def load_launch(path: str | Path) -> LaunchConfig:
 
 def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, in_process: bool = False,
            progress: Callable[[int, int, float], None] | None = None, config_dir: Path | None = None,
-           **overrides: Any) -> RunResult:
+           foxglove: str = "", **overrides: Any) -> RunResult:
     """Run a launch file or config to the end, as nodes (default) or in this process, and return its outputs.
 
     ``overrides`` replace top-level fields (``episodes=20``, ``seed=3``, ``record=False``);
     ``config_dir`` (default: the launch file's folder) is put on the nodes' import path, for plugins.
+    ``foxglove`` ([HOST:]PORT) also serves the run live over the Foxglove WebSocket protocol (adrl/logs/live.py).
     Raises adrl.errors.AdrlError subclasses for bad input (before anything starts), RunStopped or NodeDied.
     """
     if config_dir is None and isinstance(config, (str, Path)):
@@ -83,10 +84,11 @@ def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, 
         "in-process" if in_process else "launch")
     cfg = dataclasses.replace(cfg, output=str(folder))
     if in_process:
-        return _run_in_process(cfg, folder)
+        return _run_in_process(cfg, folder, foxglove)
     from .runtime.launcher import launch as launch_nodes
 
-    result = launch_nodes(cfg, folder, config_dir=config_dir, progress=progress)
+    result = launch_nodes(cfg, folder, config_dir=config_dir, progress=progress,
+                          env_overrides={"foxglove": foxglove} if foxglove else None)
     return _collect(cfg, folder, result.wall_time, False, result.recording, result.domain, result.lost)
 
 
@@ -150,7 +152,7 @@ def default_out(name: str) -> Path:
     return Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 
-def _run_in_process(config: LaunchConfig, out: Path) -> RunResult:
+def _run_in_process(config: LaunchConfig, out: Path, foxglove: str = "") -> RunResult:
     from .logs.in_process import record_in_process
     from .runtime.in_process import run_in_process
     from .runtime.preflight import check_run
@@ -160,7 +162,10 @@ def _run_in_process(config: LaunchConfig, out: Path) -> RunResult:
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     recording = out / RECORDING_FILE
-    episodes = record_in_process(config, recording) if config.record else run_in_process(config)
+    if config.record or foxglove:
+        episodes = record_in_process(config, recording if config.record else None, foxglove)
+    else:
+        episodes = run_in_process(config)
     with EpisodeTable(out) as table:
         for metrics in episodes:
             table.append(metrics)

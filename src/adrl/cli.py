@@ -32,6 +32,7 @@ from .api import default_out
 from .experiments.claims import format_test
 from .experiments.config import PRESETS, ExperimentConfig, box_pushing_n
 from .learners.config import LearnerConfig, field_docs
+from .logs.live import DEFAULT_PORT as DEFAULT_FOXGLOVE_PORT, parse_address, url_of
 from .log_commands import cmd_info, cmd_plot, cmd_repair, cmd_replay, cmd_rerun
 
 LIST_FIELDS = ("maps", "variants")
@@ -151,11 +152,13 @@ def cmd_launch(args: argparse.Namespace) -> int:
         overrides["record"] = False
     if overrides:
         config = dataclasses.replace(config, **overrides)
-    launch_and_report(config, in_process=args.in_process, config_dir=Path(args.config).resolve().parent)
+    launch_and_report(config, in_process=args.in_process, config_dir=Path(args.config).resolve().parent,
+                      foxglove=args.foxglove)
     return 0
 
 
-def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | None = None) -> Path:
+def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | None = None,
+                      foxglove: str = "") -> Path:
     """Run a launch configuration (adrl.api.launch) and print what it did and where it put it."""
     from .api import launch
     from .runtime.report import format_summary
@@ -166,12 +169,14 @@ def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | 
     if in_process:
         print(f"running {config.world.task} on {config.world.map} in-process [{team}]; {config.episodes} episodes; "
               f"output {out}", flush=True)
-        result = launch(config, in_process=True, config_dir=config_dir)
+        result = launch(config, in_process=True, config_dir=config_dir, foxglove=foxglove)
         print(f"ran {config.episodes} episodes in-process in {result.wall_time:.1f} s")
     else:
         print(f"launching {config.world.task} on {config.world.map}: oracle, env and {len(config.agents)} agent(s) "
               f"[{team}] as separate processes; {config.episodes} episodes; output {out}", flush=True)
-        result = launch(config, progress=progress_line(), config_dir=config_dir)
+        if foxglove:
+            print(f"Foxglove: open a Foxglove WebSocket connection to {url_of(*parse_address(foxglove))}", flush=True)
+        result = launch(config, progress=progress_line(), config_dir=config_dir, foxglove=foxglove)
         print(f"\ndone in {result.wall_time:.1f} s on ROS domain {result.domain}")
     print(format_summary(result.summary))
     if result.recording is not None:
@@ -275,6 +280,9 @@ def build_parser() -> argparse.ArgumentParser:
     launch_cmd.add_argument("--seed", type=int, help="override the file's seed")
     launch_cmd.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")
     launch_cmd.add_argument("--no-record", action="store_true", help="do not record run.mcap")
+    launch_cmd.add_argument("--foxglove", nargs="?", const=str(DEFAULT_FOXGLOVE_PORT), default="", metavar="[HOST:]PORT",
+                            help="also serve the run live to Foxglove over WebSocket (default port "
+                                 f"{DEFAULT_FOXGLOVE_PORT}, this machine only; 0.0.0.0:PORT for every interface)"),
     launch_cmd.add_argument("--in-process", action="store_true",
                      help="run the same team in this process, without ROS (identical results, recorded alike)")
     launch_cmd.set_defaults(func=cmd_launch)

@@ -9,7 +9,8 @@ rosbags compiles a codec per type (~5 us each way, ~4x cheaper than building
 rclpy's message classes through their property setters), and needs no ROS
 runtime, so this module belongs to the core. The bytes are the standard CDR of
 the generated types (tested against rclpy's own codec, tests/ros/test_wire.py).
-Header stamps are wall-clock time; the frame is ``map`` (states are map corners).
+Every header carries the step's time (``begin_step``; adrl/views.py), in frame
+``map`` (states are map corners): one clock for a whole run.
 
 Decoding is where untrusted bytes meet a node: anything rosbags cannot decode
 (truncated, a forged length field) becomes a ProtocolError naming the type.
@@ -17,6 +18,7 @@ Decoding is where untrusted bytes meet a node: anything rosbags cannot decode
 
 from __future__ import annotations
 
+import struct
 import time
 from typing import Any, Sequence
 
@@ -60,6 +62,48 @@ def unflatten(values: Sequence[int], length: int, num_agents: int) -> JointActio
     return tuple(tuple(int(v) for v in values[i : i + length]) for i in range(0, len(values), length))
 
 
+_CDR_HEADER = b"\x00\x01\x00\x00"
+"""The CDR encapsulation header of a little-endian message, as rclpy and rosbags write it."""
+_CLOCK = struct.Struct("<4siI")
+_STAMP = struct.Struct("<iI")
+_XY = struct.Struct("<dd")
+
+
+class _TfLayout:
+    """The CDR bytes of a TFMessage with fixed (parent, child) frames: a template with the frame
+    names, the padding and the identity rotations in place, and the offsets of what changes (the
+    stamps and the x, y of each translation)."""
+
+    def __init__(self, pairs: Sequence[tuple[str, str]]) -> None:
+        body = bytearray(struct.pack("<I", len(pairs)))
+        self.stamps: list[int] = []
+        self.translations: list[int] = []
+
+        def pad(size: int) -> None:
+            body.extend(b"\x00" * (-len(body) % size))
+
+        for parent, child in pairs:
+            pad(4)
+            self.stamps.append(4 + len(body))
+            body.extend(bytes(8))
+            for name in (parent, child):
+                pad(4)
+                text = name.encode() + b"\x00"
+                body.extend(struct.pack("<I", len(text)) + text)
+            pad(8)
+            self.translations.append(4 + len(body))
+            body.extend(struct.pack("<7d", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0))
+        self.template = bytes(_CDR_HEADER + body)
+
+    def pack(self, sec: int, nanosec: int, transforms: Sequence[Any]) -> bytes:
+        out = bytearray(self.template)
+        for at, tr in zip(self.stamps, transforms):
+            _STAMP.pack_into(out, at, sec, nanosec)
+        for at, tr in zip(self.translations, transforms):
+            _XY.pack_into(out, at, tr.x, tr.y)
+        return bytes(out)
+
+
 def _int32(values: Sequence[int]) -> np.ndarray:
     return np.array(values, dtype=np.int32)
 
@@ -74,6 +118,14 @@ class Wire:
             types.update(get_types_from_msg(msg_text("adrl_interfaces", name), f"adrl_interfaces/msg/{name}"))
         self.store.register(types)
         self._t = self.store.types
+        self._tf_layouts: dict[tuple[tuple[str, str], ...], _TfLayout] = {}
+        self.stamp_ns = time.time_ns()
+        """The time in every header built now: the current step's (wall-clock ns when it began)."""
+
+    def begin_step(self) -> int:
+        """A new step's time: now, and never earlier than the last step's (the clock only goes forward)."""
+        self.stamp_ns = max(time.time_ns(), self.stamp_ns + 1)
+        return self.stamp_ns
 
     # --- the per-step messages ---------------------------------------------------------
 
@@ -116,7 +168,7 @@ class Wire:
         """The map for viewers: one cell per tile, 1 m resolution, origin at corner (0, 0); 100 = obstacle."""
         t = self._t
         info = t["nav_msgs/msg/MapMetaData"](
-            map_load_time=self._time(0), resolution=1.0, width=tile_map.width, height=tile_map.height,
+            map_load_time=self._time(self.stamp_ns), resolution=1.0, width=tile_map.width, height=tile_map.height,
             origin=self._pose(0.0, 0.0, 0.0))
         data = np.array([100 if ch == OBSTACLE else 0 for row in tile_map.rows for ch in row], dtype=np.int8)
         return self._encode("nav_msgs/msg/OccupancyGrid", header=self._header(), info=info, data=data)
@@ -137,6 +189,21 @@ class Wire:
             mesh_use_embedded_materials=False)
         return self._encode("visualization_msgs/msg/MarkerArray", markers=[marker])
 
+    def tf(self, transforms: Sequence[Any]) -> bytes:
+        """A tf2_msgs/TFMessage of adrl.views.Transform's, stamped with the step's time.
+
+        Packed with a layout precomputed per frame set (it is sent at every step); the
+        bytes equal the generic encoder's (tests/core/test_views.py)."""
+        pairs = tuple((tr.parent, tr.child) for tr in transforms)
+        layout = self._tf_layouts.get(pairs)
+        if layout is None:
+            layout = self._tf_layouts[pairs] = _TfLayout(pairs)
+        return layout.pack(*divmod(self.stamp_ns, 1_000_000_000), transforms)
+
+    def clock(self) -> bytes:
+        """A rosgraph_msgs/Clock at the step's time."""
+        return _CLOCK.pack(_CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000))
+
     def run_config(self, payload: str) -> bytes:
         """/adrl/run_config: the run's configuration and seed as JSON text."""
         return self._encode("std_msgs/msg/String", data=payload)
@@ -155,6 +222,7 @@ class Wire:
                     num_agents: int) -> tuple[StateObservation, JointAction | None]:
         """The observation and the previous joint action (None at step 0) of StepState bytes."""
         msg = self.decode(raw, STATE_TYPE)
+        self.stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec  # answer at the step's time
         if not np.isfinite(msg.reward):
             raise ProtocolError(f"reward {msg.reward} is not finite")
         previous = None
@@ -192,7 +260,7 @@ class Wire:
         return self._t["builtin_interfaces/msg/Duration"](sec=sec, nanosec=nanosec)
 
     def _header(self) -> Any:
-        return self._t["std_msgs/msg/Header"](stamp=self._time(time.time_ns()), frame_id=MAP_FRAME)
+        return self._t["std_msgs/msg/Header"](stamp=self._time(self.stamp_ns), frame_id=MAP_FRAME)
 
     def _pose(self, x: float, y: float, z: float) -> Any:
         t = self._t

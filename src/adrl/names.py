@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 NAMESPACE = "/adrl"
 STATE_TOPIC = f"{NAMESPACE}/state"
 """adrl_interfaces/StepState: environment -> agents, one per step."""
@@ -17,6 +19,14 @@ MAP_TOPIC = f"{NAMESPACE}/map"
 """nav_msgs/OccupancyGrid in frame MAP_FRAME, latched (transient local)."""
 PATH_TOPIC = f"{NAMESPACE}/path"
 """visualization_msgs/MarkerArray: the agent's or box's path of the last episode."""
+TF_TOPIC = "/tf"
+"""tf2_msgs/TFMessage: the moving frames (agents, box) at every step (adrl/views.py)."""
+TF_STATIC_TOPIC = "/tf_static"
+"""tf2_msgs/TFMessage, latched: map -> goal and map -> start."""
+CLOCK_TOPIC = "/clock"
+"""rosgraph_msgs/Clock: the step's time at every step, so a player can run on sim time."""
+ROSOUT_TOPIC = "/rosout"
+"""rcl_interfaces/Log: the nodes' log lines (rclpy publishes them; the environment records them)."""
 DIAGNOSTICS_TOPIC = "/diagnostics"
 """diagnostic_msgs/DiagnosticArray: counts of rejected messages, per node."""
 COST_SERVICE = f"{NAMESPACE}/cost"
@@ -34,18 +44,39 @@ RUN_CONFIG_TOPIC = f"{NAMESPACE}/run_config"
 STEP_QUEUE_DEPTH = 1000
 """Queue depth of the keep-all lockstep topics (adrl_ros.qos.STEP), also written in recordings' QoS."""
 
-RECORDED_TOPICS: dict[str, tuple[str, str]] = {
-    STATE_TOPIC: ("adrl_interfaces/msg/StepState", "volatile"),
-    JOINT_ACTION_TOPIC: ("adrl_interfaces/msg/Transition", "volatile"),
-    DISCOVERIES_TOPIC: ("adrl_interfaces/msg/Discoveries", "volatile"),
-    EPISODE_TOPIC: ("adrl_interfaces/msg/EpisodeSummary", "volatile"),
-    MAP_TOPIC: ("nav_msgs/msg/OccupancyGrid", "transient_local"),
-    PATH_TOPIC: ("visualization_msgs/msg/MarkerArray", "volatile"),
-    DIAGNOSTICS_TOPIC: ("diagnostic_msgs/msg/DiagnosticArray", "volatile"),
+
+
+@dataclass(frozen=True)
+class RecordedTopic:
+    """A recorded topic's type and the QoS its publishers offer (adrl_ros.qos builds the profile)."""
+
+    type: str
+    durability: str = "volatile"
+    history: str = "keep_all"
+    depth: int = STEP_QUEUE_DEPTH
+
+
+LATCHED_TOPIC = dict(durability="transient_local", history="keep_last", depth=1)
+"""Late joiners still get the last message: the map, /tf_static, the run record."""
+
+RECORDED_TOPICS: dict[str, RecordedTopic] = {
+    STATE_TOPIC: RecordedTopic("adrl_interfaces/msg/StepState"),
+    JOINT_ACTION_TOPIC: RecordedTopic("adrl_interfaces/msg/Transition"),
+    DISCOVERIES_TOPIC: RecordedTopic("adrl_interfaces/msg/Discoveries"),
+    EPISODE_TOPIC: RecordedTopic("adrl_interfaces/msg/EpisodeSummary"),
+    MAP_TOPIC: RecordedTopic("nav_msgs/msg/OccupancyGrid", **LATCHED_TOPIC),
+    PATH_TOPIC: RecordedTopic("visualization_msgs/msg/MarkerArray"),
+    DIAGNOSTICS_TOPIC: RecordedTopic("diagnostic_msgs/msg/DiagnosticArray"),
+    TF_TOPIC: RecordedTopic("tf2_msgs/msg/TFMessage"),
+    TF_STATIC_TOPIC: RecordedTopic("tf2_msgs/msg/TFMessage", **LATCHED_TOPIC),
+    CLOCK_TOPIC: RecordedTopic("rosgraph_msgs/msg/Clock"),
+    ROSOUT_TOPIC: RecordedTopic("rcl_interfaces/msg/Log", durability="transient_local", history="keep_last",
+                                depth=1000),
 }
-"""Every topic a run records: type and durability of its publishers. The agents' answers
-(/adrl/action) are left out: each Transition already holds the joint action, and recording
-two more messages a step costs the learners CPU on a small machine."""
+"""Every topic a run records (besides RUN_CONFIG_TOPIC). The agents' answers (/adrl/action) are
+left out: each Transition already holds the joint action, and recording two more messages a
+step costs the learners CPU on a small machine. /rosout has rcl's own QoS (keep last 1000,
+transient local), so a late subscriber still gets a node's first lines."""
 RUN_CONFIG_TYPE = "std_msgs/msg/String"
 
 # --- the files of a run folder (adrl launch, adrl launch --in-process) ---

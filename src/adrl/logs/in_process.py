@@ -7,27 +7,32 @@ this needs no ROS runtime and cannot drift from what the nodes write.
 from __future__ import annotations
 
 import time
+from contextlib import closing
 from pathlib import Path
 from typing import Any, Sequence
 
 from ..maps import TileMap
 from ..messages import Wire
-from ..names import DISCOVERIES_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, MAP_TOPIC, PATH_TOPIC, RUN_CONFIG_TOPIC, STATE_TOPIC
+from ..names import DISCOVERIES_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, RUN_CONFIG_TOPIC, STATE_TOPIC
+from ..views import RunViews
 from ..worlds.environment import Discovery, EpisodeMetrics, StateObservation
-from ..worlds.tasks import Component, JointAction
+from ..worlds.tasks import Component, JointAction, Task
+from .live import LiveServer
 from .recorder import McapRecorder
+from .sinks import MessageSink, Tee, add_run_topics
 
 
 class LogTap:
-    """An EpisodeTap that writes every would-be message to an McapRecorder."""
+    """An EpisodeTap that writes every would-be message to a sink (the recording, a live server, or both)."""
 
-    def __init__(self, recorder: McapRecorder, tile_map: TileMap, agent_ids: Sequence[str]) -> None:
-        self.recorder = recorder
+    def __init__(self, sink: MessageSink, tile_map: TileMap, task: Task, agent_ids: Sequence[str]) -> None:
+        self.sink = sink
         self.agent_ids = list(agent_ids)
         self.wire = Wire()
-        recorder.add_run_topics()
-        self._path: list[tuple[int, int]] = []
-        self._write(MAP_TOPIC, self.wire.occupancy_grid(tile_map))
+        self.views = RunViews(self.wire, tile_map, task, agent_ids)
+        add_run_topics(sink)
+        for topic, raw in self.views.latched():
+            self._write(topic, raw)
 
     def write_run_config(self, payload: str) -> None:
         self._write(RUN_CONFIG_TOPIC, self.wire.run_config(payload))
@@ -35,9 +40,8 @@ class LogTap:
     # --- EpisodeTap --------------------------------------------------------------------
 
     def state(self, obs: StateObservation, previous: JointAction | None) -> None:
-        if obs.step == 0:
-            self._path = []
-        self._path.append(obs.state)
+        for topic, raw in self.views.step(obs, previous):
+            self._write(topic, raw)
         self._write(STATE_TOPIC, self.wire.state(obs, previous, self.agent_ids))
 
     def answer(self, agent: int, obs: StateObservation, component: Component | None, found: list[Discovery]) -> None:
@@ -51,23 +55,33 @@ class LogTap:
 
     def episode(self, m: EpisodeMetrics) -> None:
         self._write(EPISODE_TOPIC, self.wire.episode_summary(m))
-        self._write(PATH_TOPIC, self.wire.path_markers(self._path, m.episode))
+        self._write(*self.views.episode_end(m))
 
     def _write(self, topic: str, raw: bytes) -> None:
         now = time.time_ns()
-        self.recorder.write(topic, raw, now, now)
+        self.sink.write(topic, raw, now, now)
 
 
-def record_in_process(config: Any, path: Path) -> list[EpisodeMetrics]:
-    """Run a LaunchConfig in this process and record it like a distributed run."""
+def record_in_process(config: Any, path: Path | None, foxglove: str = "") -> list[EpisodeMetrics]:
+    """Run a LaunchConfig in this process and record it like a distributed run (to ``path``, and live to a
+    Foxglove server on ``foxglove``, [HOST:]PORT, when given)."""
     import json
 
     from ..maps import resolve_map
     from ..runtime.in_process import run_in_process
 
-    with McapRecorder(path) as recorder:
+    sinks: list[MessageSink] = []
+    if path is not None:
+        recorder = McapRecorder(path)
         recorder.add_run_metadata({"launch": config.to_dict(), "runtime": "in-process"}, config.seed)
-        tap = LogTap(recorder, resolve_map(config.world.map), config.agent_ids)
+        sinks.append(recorder)
+    if foxglove:
+        live = LiveServer(foxglove)
+        print(f"serving Foxglove on {live.url}", flush=True)
+        sinks.append(live)
+    with closing(Tee(sinks)) as sink:
+        tile_map = resolve_map(config.world.map)
+        tap = LogTap(sink, tile_map, Task(config.world.task, tile_map.goal, len(config.agent_ids)), config.agent_ids)
         tap.write_run_config(json.dumps({"config": {"launch": config.to_dict()}, "seed": config.seed},
                                         sort_keys=True))
         return run_in_process(config, tap=tap)

@@ -22,7 +22,7 @@ from typing import IO, Any
 
 from mcap.writer import CompressionType, Writer
 
-from ..names import RECORDED_COUNTS_SUFFIX, RECORDED_TOPICS, RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE, STEP_QUEUE_DEPTH
+from ..names import RECORDED_COUNTS_SUFFIX
 from .errors import LogError
 from .msgdefs import full_definition
 from .rosbag2 import RECORD_NAME, TopicRecord, bag_metadata, qos_yaml, record_text, type_hash, write_bag_directory_file
@@ -65,15 +65,6 @@ class McapRecorder:
             metadata={"offered_qos_profiles": self._qos[topic], "topic_type_hash": type_hash(type_name)},
         )
         self._types[topic] = type_name
-
-    def add_run_topics(self) -> None:
-        """Every topic an adrl run records, with the QoS its publishers offer (adrl.names)."""
-        for topic, (type_name, durability) in RECORDED_TOPICS.items():
-            latched = durability == "transient_local"
-            self.add_topic(topic, type_name, qos_yaml(durability=durability, depth=1 if latched else STEP_QUEUE_DEPTH,
-                                                      history="keep_last" if latched else "keep_all"))
-        self.add_topic(RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE,
-                       qos_yaml(durability="transient_local", depth=1, history="keep_last"))
 
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int | None = None) -> None:
         """One serialized (CDR) message; times in nanoseconds since the epoch."""

@@ -54,6 +54,8 @@ class EnvNodeConfig:
     """The run's root seed, stored in the recording."""
     flush_period: float = 0.5
     """Seconds between chunk flushes of the recording: at most about this much is lost on SIGKILL."""
+    foxglove: str = ""
+    """[HOST:]PORT to serve the run live over the Foxglove WebSocket protocol (empty: no server)."""
 
     def __post_init__(self) -> None:
         if self.task not in TASK_KINDS:
@@ -61,6 +63,10 @@ class EnvNodeConfig:
         if not self.agent_ids or len(set(self.agent_ids)) != len(self.agent_ids) or not all(self.agent_ids):
             raise ConfigError(f"agent_ids={list(self.agent_ids)!r} must be non-empty, distinct, non-empty strings")
         check_ranges(self, ENV_RANGES)
+        if self.foxglove:
+            from ..logs.live import parse_address
+
+            parse_address(self.foxglove)
 
 
 @dataclass(frozen=True)

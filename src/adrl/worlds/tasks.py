@@ -37,6 +37,8 @@ class TaskRules(Protocol):
     component_length: int
     blocked_reward: float
     """Reward when the joint action is infeasible and nothing moves."""
+    mover: str
+    """What the state is the position of: ``agent`` (navigation) or ``box`` (the viewers' frames, adrl/views.py)."""
 
     def initial_components(self, agent: int) -> tuple[Component, ...]:
         """A0 of one agent (the same in every state)."""

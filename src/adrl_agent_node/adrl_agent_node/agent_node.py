@@ -53,8 +53,8 @@ class AgentNode(Node):
         self.stop = stop
         self.config = declare_config(self, AgentNodeConfig, AGENT_RANGES)
         self.learner_config = declare_config(self, LearnerConfig, LEARNER_RANGES)
-        self.rejections = RejectionCounter(self)
         self.wire = Wire()
+        self.rejections = RejectionCounter(self, lambda: self.wire.stamp_ns)
         self.session = uuid.uuid4().hex
         """Names this process to the environment: a repeated registration (its answer was lost) is
         answered again, another process under the same id is refused."""

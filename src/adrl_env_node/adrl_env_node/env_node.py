@@ -20,21 +20,27 @@ import rclpy  # noqa: E402
 from adrl_interfaces.msg import ActionComponent, EpisodeSummary, StepState, Transition  # noqa: E402
 from adrl_interfaces.srv import Register  # noqa: E402
 from nav_msgs.msg import OccupancyGrid  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from tf2_msgs.msg import TFMessage  # noqa: E402
 from rclpy.duration import Duration  # noqa: E402
 from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
 from adrl.errors import AdrlError, ProtocolError  # noqa: E402
+from adrl.logs.live import LiveServer  # noqa: E402
+from adrl.logs.recorder import McapRecorder  # noqa: E402
+from adrl.logs.sinks import MessageSink  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
 from adrl.messages import ANSWER_TYPE, Wire  # noqa: E402
 from adrl.names import (  # noqa: E402
-    ACTION_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, LAST_PATH_FILE, MAP_TOPIC, PATH_TOPIC, PUBLISHED_COUNTS_FILE,
-    REGISTER_SERVICE, STATE_TOPIC, SUMMARY_FILE,
+    ACTION_TOPIC, CLOCK_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, LAST_PATH_FILE, MAP_TOPIC, PATH_TOPIC,
+    PUBLISHED_COUNTS_FILE, RECORDED_TOPICS, REGISTER_SERVICE, STATE_TOPIC, SUMMARY_FILE, TF_STATIC_TOPIC, TF_TOPIC,
 )
 from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
 from adrl.runtime.report import EpisodeTable, summary_window, write_summary  # noqa: E402
+from adrl.views import RunViews  # noqa: E402
 from adrl.worlds.environment import EpisodeMetrics, Environment, StateObservation  # noqa: E402
 from adrl.worlds.tasks import JointAction, Task  # noqa: E402
 from adrl_ros import qos  # noqa: E402
@@ -64,8 +70,8 @@ class EnvNode(Node):
         env = Environment(self.tile_map, task, self.config.max_decisions)
         self.protocol = EnvProtocol(env, self.config.agent_ids, self.config.episodes)
         self.table = EpisodeTable(self.config.output_dir)
-        self.rejections = RejectionCounter(self)
         self.wire = Wire()
+        self.rejections = RejectionCounter(self, lambda: self.wire.stamp_ns)
         self.registered: dict[str, str] = {}
         self._sessions: dict[str, str] = {}
         """Each registered agent's session token (Register.srv): a repeat from it is answered again."""
@@ -73,32 +79,31 @@ class EnvNode(Node):
         self.done = False
         self._last_sent: bytes | None = None
         self._last_sent_at = 0.0
-        self._path: list[tuple[int, int]] = []
+        self.views = RunViews(self.wire, self.tile_map, task, self.config.agent_ids)
         self.published: Counter[str] = Counter()
         self.finished: list[EpisodeMetrics] = []
         self.failure: str | None = None
         """Why the run cannot go on (set with ``done``), when it stops before its last episode."""
         self._resends: tuple[tuple[int, int], int] = ((-1, -1), 0)
         """(episode, step) of the last resend and how often that step was resent."""
-        self.log: RunLog | None = None
-        if self.config.record:
-            try:
-                run_config = json.loads(self.config.run_config)
-            except json.JSONDecodeError as err:
-                raise AdrlError(f"run_config is not JSON ({err}); expected the run's configuration") from err
-            self.log = RunLog(self, self.wire, self.config.record, run_config, self.config.seed,
-                              self.config.flush_period)
+        self.log = self._open_log()
 
         self.state_pub = self.create_publisher(StepState, STATE_TOPIC, qos.STEP)
         self.joint_pub = self.create_publisher(Transition, JOINT_ACTION_TOPIC, qos.STEP)
         self.episode_pub = self.create_publisher(EpisodeSummary, EPISODE_TOPIC, qos.STEP)
         self.map_pub = self.create_publisher(OccupancyGrid, MAP_TOPIC, qos.LATCHED)
         self.path_pub = self.create_publisher(MarkerArray, PATH_TOPIC, qos.STEP)
+        self.view_pubs = {TF_TOPIC: self.create_publisher(TFMessage, TF_TOPIC, qos.STEP),
+                          CLOCK_TOPIC: self.create_publisher(Clock, CLOCK_TOPIC, qos.STEP),
+                          TF_STATIC_TOPIC: self.create_publisher(
+                              TFMessage, TF_STATIC_TOPIC, qos.profile_of(RECORDED_TOPICS[TF_STATIC_TOPIC])),
+                          MAP_TOPIC: self.map_pub}
         self.create_subscription(ActionComponent, ACTION_TOPIC, self.action_callback, qos.STEP, raw=True)
         self.create_service(Register, REGISTER_SERVICE, self.register_callback)
         self.create_timer(min(0.1, self.config.resend_period / 2), self.watchdog_callback)
         self._created = time.monotonic()
-        self._publish(self.map_pub, self.wire.occupancy_grid(self.tile_map))
+        for topic, raw in self.views.latched():
+            self._publish(self.view_pubs[topic], raw)
         self.get_logger().info(
             f"{self.config.task} on {self.tile_map.name}: waiting for agents {list(self.config.agent_ids)}"
         )
@@ -159,8 +164,6 @@ class EnvNode(Node):
         if result.observation is None:
             self.done = True
             self.get_logger().info("all episodes done")
-            return
-        self._track_path(result.observation)
 
     def _resends_of(self, obs: StateObservation) -> int:
         return self._resends[1] if self._resends[0] == (obs.episode, obs.step) else 0
@@ -180,9 +183,7 @@ class EnvNode(Node):
         if not self.started:
             if len(self.registered) == len(self.config.agent_ids) and self._agents_subscribed():
                 self.started = True
-                obs = self.protocol.start()
-                self._send_state(obs, None)
-                self._track_path(obs)
+                self._send_state(self.protocol.start(), None)
             elif time.monotonic() - self._created > self.config.start_timeout:
                 missing = [a for a in self.config.agent_ids if a not in self.registered]
                 self.get_logger().error(
@@ -210,21 +211,38 @@ class EnvNode(Node):
         listeners = n + self.config.extra_subscribers
         return self.state_pub.get_subscription_count() >= listeners and self.count_publishers(ACTION_TOPIC) >= n
 
-    def _send_state(self, obs: StateObservation, previous: JointAction | None) -> None:
-        self._send(self.wire.state(obs, previous, self.config.agent_ids))
+    def _open_log(self) -> RunLog | None:
+        """The run's sinks: the recording (``record``) and a live Foxglove server (``foxglove``), or None."""
+        sinks: list[MessageSink] = []
+        try:
+            run_config = json.loads(self.config.run_config)
+        except json.JSONDecodeError as err:
+            raise AdrlError(f"run_config is not JSON ({err}); expected the run's configuration") from err
+        if self.config.record:
+            recorder = McapRecorder(self.config.record, flush_period=self.config.flush_period)
+            recorder.add_run_metadata(run_config, self.config.seed)
+            sinks.append(recorder)
+        if self.config.foxglove:
+            live = LiveServer(self.config.foxglove)
+            sinks.append(live)
+            self.get_logger().info(f"serving Foxglove on {live.url}")
+            print(f"adrl_env: serving Foxglove on {live.url}", flush=True)
+        return RunLog(self, self.wire, sinks, run_config, self.config.seed) if sinks else None
 
-    def _track_path(self, obs: StateObservation) -> None:
-        if obs.step == 0:
-            self._path = []
-        self._path.append(obs.state)
+    def _send_state(self, obs: StateObservation, previous: JointAction | None) -> None:
+        """A new step: its clock and frames (published when someone listens, always recorded), then the state."""
+        for topic, raw in self.views.step(obs, previous):
+            self._publish_if_listened(self.view_pubs[topic], raw)
+        self._send(self.wire.state(obs, previous, self.config.agent_ids))
 
     def _finish_episode(self, metrics: EpisodeMetrics) -> None:
         self.table.append(metrics)
         self.finished.append(metrics)
         if self.config.output_dir and metrics.episode + 1 == self.config.episodes:
-            (Path(self.config.output_dir) / LAST_PATH_FILE).write_text(json.dumps([list(p) for p in self._path]))
+            path = self.views.path_of(metrics.episode)
+            (Path(self.config.output_dir) / LAST_PATH_FILE).write_text(json.dumps([list(p) for p in path]))
         self._publish(self.episode_pub, self.wire.episode_summary(metrics))
-        self._publish(self.path_pub, self.wire.path_markers(self._path, metrics.episode))
+        self._publish(self.path_pub, self.views.episode_end(metrics)[1])
         print(f"episode {metrics.episode + 1}/{self.config.episodes} path_length={metrics.path_length:.2f} "
               f"decisions={metrics.decisions} sample_complexity={metrics.sample_complexity} "
               f"new_actions={metrics.new_actions} truncated={metrics.truncated}", flush=True)
@@ -241,15 +259,16 @@ class EnvNode(Node):
     def _publish_transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
                             distance: float) -> None:
         """The transition record: published only when someone listens, always recorded."""
-        listened = self.joint_pub.get_subscription_count() > 0
-        if not listened and self.log is None:
-            return
-        raw = self.wire.transition(before, joint, after, distance)
-        if listened:
-            publish_patiently(self.joint_pub, raw, self.stop, self.get_logger())
-        self.published[JOINT_ACTION_TOPIC] += 1
+        if self.log is not None or self.joint_pub.get_subscription_count() > 0:
+            self._publish_if_listened(self.joint_pub, self.wire.transition(before, joint, after, distance))
+
+    def _publish_if_listened(self, publisher: Any, raw: bytes) -> None:
+        """Per-step records nobody may be reading: sent only to listeners, always recorded (and counted)."""
+        if publisher.get_subscription_count() > 0:
+            publish_patiently(publisher, raw, self.stop, self.get_logger())
+        self.published[publisher.topic_name] += 1
         if self.log is not None:
-            self.log.record_raw(JOINT_ACTION_TOPIC, raw)
+            self.log.record_raw(publisher.topic_name, raw)
 
     def _publish(self, publisher: Any, raw: bytes) -> None:
         """Publish and record message bytes (adrl.messages)."""
@@ -265,7 +284,7 @@ class EnvNode(Node):
         lease runs out, and must not hold the exit up for long.
         """
         deadline = time.monotonic() + timeout
-        for publisher in (self.state_pub, self.joint_pub, self.episode_pub, self.map_pub, self.path_pub):
+        for publisher in (self.state_pub, self.joint_pub, self.episode_pub, self.path_pub, *self.view_pubs.values()):
             left = deadline - time.monotonic()
             if left <= 0 or not publisher.wait_for_all_acked(Duration(seconds=left)):
                 log = self.get_logger().warning if self.protocol.phase == Phase.DONE else self.get_logger().info

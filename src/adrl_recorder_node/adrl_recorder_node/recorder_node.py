@@ -24,6 +24,7 @@ from rclpy.node import Node  # noqa: E402
 
 from adrl.errors import AdrlError  # noqa: E402
 from adrl.logs.recorder import McapRecorder  # noqa: E402
+from adrl.logs.sinks import add_run_topics  # noqa: E402
 from adrl.messages import Wire  # noqa: E402
 from adrl.names import RECORDED_TOPICS, RUN_CONFIG_TOPIC  # noqa: E402
 from adrl.runtime.node_configs import RECORDER_RANGES, RecorderNodeConfig  # noqa: E402
@@ -51,10 +52,10 @@ class RecorderNode(Node):
         self.recorder = McapRecorder(self.config.output, flush_period=self.config.flush_period)
         self.recorder.add_run_metadata(run_config, self.config.seed)
         self.messages = 0
-        self.recorder.add_run_topics()
-        for topic, (type_name, durability) in RECORDED_TOPICS.items():
-            profile = qos.LATCHED if durability == "transient_local" else qos.STEP
-            self.create_subscription(message_class(type_name), topic, self._writer_for(topic), profile, raw=True)
+        add_run_topics(self.recorder)
+        for topic, spec in RECORDED_TOPICS.items():
+            self.create_subscription(message_class(spec.type), topic, self._writer_for(topic), qos.profile_of(spec),
+                                     raw=True)
         now = time.time_ns()
         payload = json.dumps({"config": run_config, "seed": self.config.seed}, sort_keys=True)
         self.recorder.write(RUN_CONFIG_TOPIC, Wire().run_config(payload), now, now)

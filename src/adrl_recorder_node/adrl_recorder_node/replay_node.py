@@ -29,7 +29,7 @@ from std_srvs.srv import Trigger  # noqa: E402
 
 from adrl.errors import AdrlError  # noqa: E402
 from adrl.logs.reader import iter_raw, read_info  # noqa: E402
-from adrl.names import RECORDED_TOPICS, REPLAY_RESUME_SERVICE  # noqa: E402
+from adrl.names import RECORDED_TOPICS, REPLAY_RESUME_SERVICE, RecordedTopic  # noqa: E402
 from adrl.runtime.node_configs import REPLAY_RANGES, ReplayNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 from adrl_ros.executors import spinning  # noqa: E402
@@ -54,9 +54,8 @@ class ReplayNode(Node):
         self.publishers_by_topic: dict[str, Any] = {}
         for topic in sorted(self.topics):
             type_name = info.topics[topic][0]
-            latched = RECORDED_TOPICS.get(topic, ("", "volatile"))[1] == "transient_local"
-            self.publishers_by_topic[topic] = self.create_publisher(
-                message_class(type_name), topic, qos.LATCHED if latched else qos.STEP)
+            spec = RECORDED_TOPICS.get(topic, RecordedTopic(type_name))
+            self.publishers_by_topic[topic] = self.create_publisher(message_class(type_name), topic, qos.profile_of(spec))
         self.start_ns = info.start_ns
         self.sent = 0
         self.resume = threading.Event()

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import time
 from collections import Counter
+from typing import Callable
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
@@ -12,10 +14,14 @@ from adrl.names import DIAGNOSTICS_TOPIC
 
 
 class RejectionCounter:
-    """Logs every rejected message and publishes the counts per reason."""
+    """Logs every rejected message and publishes the counts per reason.
 
-    def __init__(self, node: Node) -> None:
+    ``stamp_ns`` gives the header's time: the run's step time where the node has one
+    (adrl/views.py, one clock for every header), else the node's clock."""
+
+    def __init__(self, node: Node, stamp_ns: Callable[[], int] | None = None) -> None:
         self._node = node
+        self._stamp_ns = stamp_ns or (lambda: node.get_clock().now().nanoseconds)
         self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self.counts: Counter[str] = Counter()
         self._published_at = 0.0
@@ -44,5 +50,6 @@ class RejectionCounter:
             values=[KeyValue(key=k, value=str(v)) for k, v in sorted(self.counts.items())],
         )
         msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self._node.get_clock().now().to_msg()
+        sec, nanosec = divmod(self._stamp_ns(), 1_000_000_000)
+        msg.header.stamp = Time(sec=sec, nanosec=nanosec)
         self._publisher.publish(msg)

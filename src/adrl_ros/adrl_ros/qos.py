@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from adrl.names import STEP_QUEUE_DEPTH
+from adrl.names import STEP_QUEUE_DEPTH, RecordedTopic
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 STEP = QoSProfile(depth=STEP_QUEUE_DEPTH, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL)
@@ -12,3 +12,11 @@ slow reader had not acknowledged yet."""
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 """The map: late joiners (viewers, recorders) still get it."""
+
+
+def profile_of(topic: RecordedTopic) -> QoSProfile:
+    """The QoS a recorded topic's publishers offer (adrl.names.RECORDED_TOPICS), for subscribing or publishing."""
+    return QoSProfile(depth=topic.depth, reliability=ReliabilityPolicy.RELIABLE,
+                      history=HistoryPolicy.KEEP_ALL if topic.history == "keep_all" else HistoryPolicy.KEEP_LAST,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if topic.durability == "transient_local"
+                      else DurabilityPolicy.VOLATILE)

@@ -1,44 +1,48 @@
-"""Recording a run from inside the environment node.
+"""Recording (and serving live) a run from inside the environment node.
 
 The environment publishes almost everything a run records, so it writes those
 messages itself (serialised once, in C, as it publishes them) and subscribes
-only to the agents' low-volume topics (discoveries, diagnostics). Compared with
-a separate recorder process this costs the lockstep a few percent instead of a
-quarter on a 2-core machine (benchmarks/bench_distributed.py).
+only to the low-volume topics of the others (the agents' discoveries and
+diagnostics, every node's /rosout). Compared with a separate recorder process
+this costs the lockstep a few percent instead of a quarter on a 2-core machine
+(benchmarks/bench_distributed.py). The messages go to the run's sinks: the MCAP
+recording, a live Foxglove server, or both (adrl/logs/sinks.py).
 """
 
 from __future__ import annotations
 
 import json
 import time
-from typing import Any
+from typing import Any, Sequence
 
 from adrl_interfaces.msg import Discoveries
 from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import Log
 from rclpy.node import Node
 
-from adrl.logs.recorder import McapRecorder
+from adrl.logs.sinks import MessageSink, Tee, add_run_topics
 from adrl.messages import Wire
-from adrl.names import DIAGNOSTICS_TOPIC, DISCOVERIES_TOPIC, RUN_CONFIG_TOPIC
+from adrl.names import DIAGNOSTICS_TOPIC, DISCOVERIES_TOPIC, RECORDED_TOPICS, ROSOUT_TOPIC, RUN_CONFIG_TOPIC
 from adrl_ros import qos
 
 
 class RunLog:
-    """An MCAP file fed by the node's own publications and a few raw subscriptions."""
+    """The run's sinks, fed by the node's own publications and a few raw subscriptions."""
 
-    def __init__(self, node: Node, wire: Wire, path: str, run_config: dict[str, Any], seed: int,
-                 flush_period: float) -> None:
-        self.recorder = McapRecorder(path, flush_period=flush_period)
-        self.recorder.add_run_metadata(run_config, seed)
-        self.recorder.add_run_topics()
+    def __init__(self, node: Node, wire: Wire, sinks: Sequence[MessageSink], run_config: dict[str, Any],
+                 seed: int) -> None:
+        self.sink = Tee(sinks)
+        add_run_topics(self.sink)
         self.record_raw(RUN_CONFIG_TOPIC, wire.run_config(json.dumps({"config": run_config, "seed": seed},
                                                                       sort_keys=True)))
-        for topic, kind in ((DISCOVERIES_TOPIC, Discoveries), (DIAGNOSTICS_TOPIC, DiagnosticArray)):
-            node.create_subscription(kind, topic, self._recorder_of(topic), qos.STEP, raw=True)
+        for topic, kind in ((DISCOVERIES_TOPIC, Discoveries), (DIAGNOSTICS_TOPIC, DiagnosticArray),
+                            (ROSOUT_TOPIC, Log)):
+            node.create_subscription(kind, topic, self._recorder_of(topic), qos.profile_of(RECORDED_TOPICS[topic]),
+                                     raw=True)
 
     def record_raw(self, topic: str, raw: bytes) -> None:
         now = time.time_ns()
-        self.recorder.write(topic, raw, now, now)
+        self.sink.write(topic, raw, now, now)
 
     def _recorder_of(self, topic: str) -> Any:
         def message_callback(raw: bytes) -> None:
@@ -47,7 +51,7 @@ class RunLog:
         return message_callback
 
     def flush_if_due(self) -> None:
-        self.recorder.maybe_flush()
+        self.sink.maybe_flush()
 
-    def close(self) -> dict[str, int]:
-        return self.recorder.close()
+    def close(self) -> None:
+        self.sink.close()

@@ -16,6 +16,7 @@ class BoxPushing:
     name: str = "box-pushing"
     agents: tuple[int, int] = (2, 2)
     component_length: int = 1
+    mover: str = "box"
     blocked_reward: float = -1.0
 
     def initial_components(self, agent: int) -> tuple[Component, ...]:

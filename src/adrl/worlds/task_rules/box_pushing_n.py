@@ -21,6 +21,7 @@ class BoxPushingN:
     name: str = "box-pushing-n"
     agents: tuple[int, int] = (1, 16)
     component_length: int = 2
+    mover: str = "box"
     blocked_reward: float = -1.0
 
     def initial_components(self, agent: int) -> tuple[Component, ...]:

@@ -16,6 +16,7 @@ class Navigation:
     name: str = "navigation"
     agents: tuple[int, int] = (1, 1)
     component_length: int = 2
+    mover: str = "agent"
     blocked_reward: float = 0.0
 
     def initial_components(self, agent: int) -> tuple[Component, ...]:

@@ -1,0 +1,122 @@
+"""What a run shows to viewers (Foxglove, RViz, ``ros2 bag play``): frames, the clock, the map and paths.
+
+Built once here for both runtimes: the environment node publishes and records
+these bytes, the in-process recorder records the same ones, and a live
+Foxglove server is fed from either (docs/design.md, "Frames and the clock").
+
+Frames: ``map`` is the root (one metre per tile, corner (0, 0) at the origin).
+``/tf_static`` holds map -> ``goal`` and map -> ``start``. ``/tf`` holds, at
+every step, map -> ``agent_<id>`` in navigation, and map -> ``box`` with
+box -> ``agent_<id>`` in box pushing: each agent stands on the side of the box
+it last pushed from (a ring around the box until it pushes).
+
+Clock: every message of a step carries the step's time, taken once when the
+environment produced the state (``Wire.begin_step``); ``/clock`` carries the
+same time, so a player can run on sim time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+from .geometry import State
+from .maps import TileMap
+from .messages import Wire
+from .names import CLOCK_TOPIC, MAP_FRAME, MAP_TOPIC, PATH_TOPIC, TF_STATIC_TOPIC, TF_TOPIC
+from .worlds.environment import EpisodeMetrics, StateObservation
+from .worlds.tasks import JointAction, Task
+
+GOAL_FRAME = "goal"
+START_FRAME = "start"
+BOX_FRAME = "box"
+PUSH_OFFSET = 0.35
+"""How far (in tiles) an agent's frame stands from the box it pushes."""
+
+
+def agent_frame(agent_id: str) -> str:
+    return f"agent_{agent_id}"
+
+
+@dataclass(frozen=True)
+class Transform:
+    """A child frame's position in its parent frame (no rotation: the grid has none)."""
+
+    parent: str
+    child: str
+    x: float
+    y: float
+
+
+def static_frames(tile_map: TileMap) -> list[Transform]:
+    return [Transform(MAP_FRAME, GOAL_FRAME, *map(float, tile_map.goal)),
+            Transform(MAP_FRAME, START_FRAME, *map(float, tile_map.start))]
+
+
+class BodyFrames:
+    """The moving frames of a run, step by step; remembers where each box pusher stands."""
+
+    def __init__(self, task: Task, agent_ids: Sequence[str]) -> None:
+        self.task = task
+        self.frames = [agent_frame(a) for a in agent_ids]
+        n = len(self.frames)
+        self._ring = [(PUSH_OFFSET * math.cos(math.pi * (1.25 + 2 * i / n)),
+                       PUSH_OFFSET * math.sin(math.pi * (1.25 + 2 * i / n))) for i in range(n)]
+        self._sides = list(self._ring)
+
+    def at(self, state: State, previous: JointAction | None) -> list[Transform]:
+        x, y = float(state[0]), float(state[1])
+        if self.task.rules.mover == "agent":
+            return [Transform(MAP_FRAME, frame, x, y) for frame in self.frames]
+        if previous is None:
+            self._sides = list(self._ring)
+        else:
+            for agent, push in enumerate(self._own_pushes(previous)):
+                length = math.hypot(*push)
+                if length:
+                    self._sides[agent] = (-PUSH_OFFSET * push[0] / length + 0.0, -PUSH_OFFSET * push[1] / length + 0.0)
+        return [Transform(MAP_FRAME, BOX_FRAME, x, y)] + [
+            Transform(BOX_FRAME, frame, *side) for frame, side in zip(self.frames, self._sides)]
+
+    def _own_pushes(self, joint: JointAction) -> list[tuple[int, int]]:
+        """Each agent's own share of the box's displacement: the joint action with the others idle."""
+        idle = (0,) * self.task.component_length
+        return [self.task.displacement(tuple(c if i == agent else idle for i, c in enumerate(joint)))
+                for agent in range(len(joint))]
+
+
+class RunViews:
+    """The viewer messages of one run, as (topic, CDR bytes), in the order they are published."""
+
+    def __init__(self, wire: Wire, tile_map: TileMap, task: Task, agent_ids: Sequence[str]) -> None:
+        self.wire = wire
+        self.tile_map = tile_map
+        self.bodies = BodyFrames(task, agent_ids)
+        self.path: list[State] = []
+        """The corners of the current episode so far."""
+        self._episode = -1
+        self._previous: tuple[int, list[State]] = (-1, [])
+        """The episode before and its corners: its end is sent after the next episode's first state."""
+
+    def latched(self) -> list[tuple[str, bytes]]:
+        """Sent once at the start, kept for late joiners: the map and the static frames."""
+        return [(MAP_TOPIC, self.wire.occupancy_grid(self.tile_map)),
+                (TF_STATIC_TOPIC, self.wire.tf(static_frames(self.tile_map)))]
+
+    def step(self, obs: StateObservation, previous: JointAction | None) -> list[tuple[str, bytes]]:
+        """A new state: starts the step's time (every message until the next state carries it)."""
+        self.wire.begin_step()
+        if obs.episode != self._episode:
+            self._previous = (self._episode, self.path)
+            self._episode, self.path = obs.episode, []
+        self.path.append(obs.state)
+        return [(CLOCK_TOPIC, self.wire.clock()), (TF_TOPIC, self.wire.tf(self.bodies.at(obs.state, previous)))]
+
+    def path_of(self, episode: int) -> list[State]:
+        """The corners of the current or the previous episode."""
+        return self.path if episode == self._episode else self._previous[1] if episode == self._previous[0] else []
+
+    def episode_end(self, metrics: EpisodeMetrics) -> tuple[str, bytes]:
+        """The path of a finished episode, a line strip in the map."""
+        return PATH_TOPIC, self.wire.path_markers(self.path_of(metrics.episode), metrics.episode)
