@@ -92,6 +92,38 @@ def test_log_holds_the_run_record_and_the_viewer_topics(recorded: Path):
     assert [tuple(m.__dict__.values()) for m in read_episodes(recorded / "run.mcap")] == distributed_rows(recorded)
 
 
+def test_the_log_holds_what_foxglove_users_look_for(recorded: Path):
+    """Frames on /tf_static and /tf, /clock at every step, one clock for the headers of every process,
+    and each node's log lines on /rosout."""
+    from mcap.reader import make_reader
+
+    from adrl.maps import resolve_map
+    from adrl.messages import Wire
+    from tests.core.test_views import assert_one_clock
+
+    info = read_info(recorded / "run.mcap")
+    states = info.topics["/adrl/state"][1]
+    assert info.topics["/tf"] == ("tf2_msgs/msg/TFMessage", states)
+    assert info.topics["/clock"] == ("rosgraph_msgs/msg/Clock", states)
+    assert info.topics["/adrl/discoveries"][1] > 0, "the agents' own messages are checked against the clock too"
+    assert_one_clock(recorded / "run.mcap")
+    wire, box9 = Wire(), resolve_map("box9")
+    with open(recorded / "run.mcap", "rb") as handle:
+        messages = [(c.topic, m.data) for _, c, m in make_reader(handle).iter_messages()
+                    if c.topic in ("/tf_static", "/tf", "/rosout")]
+    static = wire.decode(next(d for t, d in messages if t == "/tf_static"), "tf2_msgs/msg/TFMessage")
+    assert {(t.header.frame_id, t.child_frame_id, t.transform.translation.x, t.transform.translation.y)
+            for t in static.transforms} == {("map", "goal", *map(float, box9.goal)),
+                                            ("map", "start", *map(float, box9.start))}
+    first = wire.decode(next(d for t, d in messages if t == "/tf"), "tf2_msgs/msg/TFMessage")
+    assert [(t.header.frame_id, t.child_frame_id) for t in first.transforms] == [
+        ("map", "box"), ("box", "agent_x"), ("box", "agent_y")]
+    assert (first.transforms[0].transform.translation.x, first.transforms[0].transform.translation.y) == tuple(
+        map(float, box9.start))
+    loggers = {wire.decode(d, "rcl_interfaces/msg/Log").name for t, d in messages if t == "/rosout"}
+    assert {"adrl_env", "adrl_oracle", "adrl_agent_x", "adrl_agent_y"} <= loggers
+
+
 def test_rerun_reproduces_the_log(recorded: Path, capsys):
     assert rerun(recorded / "run.mcap").matches
     assert main(["rerun", str(recorded / "run.mcap")]) == 0
@@ -224,7 +256,8 @@ def test_in_process_runs_record_alike(recorded: Path, tmp_path: Path):
     info = read_info(tmp_path / "in_process.mcap")
     assert info.run["runtime"] == "in-process"
     distributed = read_info(recorded / "run.mcap")
-    for topic in ("/adrl/state", "/adrl/joint_action", "/adrl/episode", "/adrl/path", "/adrl/map"):
+    for topic in ("/adrl/state", "/adrl/joint_action", "/adrl/episode", "/adrl/path", "/adrl/map", "/tf", "/tf_static",
+                  "/clock"):
         assert info.topics[topic] == distributed.topics[topic], topic
     assert read_episodes(tmp_path / "in_process.mcap") == read_episodes(recorded / "run.mcap")
     with Reader(tmp_path / "in_process.mcap") as reader:

@@ -51,18 +51,28 @@ def latched(topic: str) -> bool:
 
 
 class _Subscriptions:
-    """Notes which latched topics a viewer subscribed to (a foxglove.websocket.ServerListener; called
-    on the SDK's threads)."""
+    """The latched topics viewers subscribed to since the run last looked (noted on the SDK's threads)."""
 
     def __init__(self) -> None:
         self.lock = threading.Lock()
         self.pending: set[str] = set()
 
-    def on_subscribe(self, client: object, channel: object) -> None:
-        topic = getattr(channel, "topic", "")
+    def note(self, topic: str) -> None:
         if latched(topic):
             with self.lock:
                 self.pending.add(topic)
+
+    def listener(self) -> Any:
+        """A foxglove.websocket.ServerListener that notes subscriptions here."""
+        from foxglove.websocket import ServerListener
+
+        subscriptions = self
+
+        class Listener(ServerListener):  # type: ignore[misc]
+            def on_subscribe(self, client: Any, channel: Any) -> None:
+                subscriptions.note(channel.topic)
+
+        return Listener()
 
 
 class LiveServer:
@@ -77,7 +87,7 @@ class LiveServer:
         self._context = foxglove.Context()
         try:
             self._server = foxglove.start_server(name="adrl", host=self.host, port=requested, context=self._context,
-                                                 server_listener=self._subscriptions)
+                                                 server_listener=self._subscriptions.listener())
         except Exception as err:  # the SDK raises its own error types for a taken or forbidden address
             raise LogError(f"cannot serve Foxglove on {self.host}:{requested} ({err}); "
                            f"pass another port, e.g. --foxglove {requested + 1}") from None

@@ -1,0 +1,146 @@
+"""What viewers see: frames, one clock, and their bytes (adrl/views.py, messages.py)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from adrl.maps import resolve_map
+from adrl.messages import Wire
+from adrl.views import BodyFrames, RunViews, Transform, static_frames
+from adrl.worlds.environment import StateObservation
+from adrl.worlds.tasks import Task
+
+def generic_tf(wire: Wire, transforms: list[Transform]) -> bytes:
+    """The TFMessage through rosbags' generic encoder: what the packed layout must equal."""
+    t = wire._t
+    return wire._encode("tf2_msgs/msg/TFMessage", transforms=[t["geometry_msgs/msg/TransformStamped"](
+        header=t["std_msgs/msg/Header"](stamp=wire._time(wire.stamp_ns), frame_id=tr.parent), child_frame_id=tr.child,
+        transform=t["geometry_msgs/msg/Transform"](
+            translation=t["geometry_msgs/msg/Vector3"](x=tr.x, y=tr.y, z=0.0),
+            rotation=t["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0))) for tr in transforms])
+
+
+@pytest.mark.parametrize("transforms", [
+    [],
+    [Transform("map", "a", 1.5, -2.0)],
+    [Transform("map", "box", 3.0, 4.0), Transform("box", "agent_x", -0.35, 0.0), Transform("box", "agent_yy", 0.0, 0.35)],
+    [Transform("map", "abcdefg", 0.1, 0.2), Transform("abcdefg", "h" * 13, 1e9, -1e-9)],
+])
+def test_packed_tf_and_clock_bytes_equal_the_generic_encoders(transforms):
+    wire = Wire()
+    wire.begin_step()
+    assert wire.tf(transforms) == generic_tf(wire, transforms)
+    assert wire.clock() == wire._encode("rosgraph_msgs/msg/Clock", clock=wire._time(wire.stamp_ns))
+
+
+def test_the_clock_only_goes_forward():
+    wire = Wire()
+    stamps = [wire.begin_step() for _ in range(1000)]
+    assert all(a < b for a, b in zip(stamps, stamps[1:]))
+
+
+def test_navigation_puts_the_agent_frame_on_the_state():
+    frames = BodyFrames(Task("navigation", (5, 5), 1), ["walker"])
+    assert frames.at((2, 3), None) == [Transform("map", "agent_walker", 2.0, 3.0)]
+    assert frames.at((4, 3), ((2, 0),)) == [Transform("map", "agent_walker", 4.0, 3.0)]
+
+
+def test_box_pushers_stand_on_the_side_they_pushed_from():
+    frames = BodyFrames(Task("box-pushing", (5, 5), 2), ["x", "y"])
+    start = frames.at((1, 1), None)
+    assert start[0] == Transform("map", "box", 1.0, 1.0)
+    assert {t.parent for t in start[1:]} == {"box"} and len({(t.x, t.y) for t in start[1:]}) == 2
+    pushed = frames.at((2, 0), ((1,), (-1,)))
+    assert pushed[1:] == [Transform("box", "agent_x", -0.35, 0.0), Transform("box", "agent_y", 0.0, 0.35)]
+    idle_x = frames.at((2, 1), ((0,), (1,)))
+    assert idle_x[1] == pushed[1], "an agent that did not push stays where it stood"
+    assert idle_x[2] == Transform("box", "agent_y", 0.0, -0.35)
+
+
+def test_box_pushing_n_pushers_follow_their_own_push():
+    frames = BodyFrames(Task("box-pushing-n", (5, 5), 3), ["a", "b", "c"])
+    frames.at((1, 1), None)
+    moved = frames.at((2, 2), ((1, 0), (0, 1), (0, 0)))
+    assert moved[1] == Transform("box", "agent_a", -0.35, 0.0)
+    assert moved[2] == Transform("box", "agent_b", 0.0, -0.35)
+
+
+def test_static_frames_hold_the_goal_and_the_start():
+    tile_map = resolve_map("box9")
+    assert static_frames(tile_map) == [Transform("map", "goal", *map(float, tile_map.goal)),
+                                       Transform("map", "start", *map(float, tile_map.start))]
+
+
+def test_the_path_of_a_finished_episode_survives_the_next_episodes_first_state():
+    tile_map = resolve_map("g1")
+    views = RunViews(Wire(), tile_map, Task("navigation", tile_map.goal, 1), ["agent"])
+    for step, state in enumerate([(0, 0), (1, 1), (2, 1)]):
+        views.step(StateObservation(0, step, state, 0.0, False, False, ()), None)
+    views.step(StateObservation(1, 0, (0, 0), 0.0, False, False, ()), None)
+    assert views.path_of(0) == [(0, 0), (1, 1), (2, 1)]
+    assert views.path_of(1) == [(0, 0)]
+
+
+def read_stamps(path: Path) -> list[tuple[str, list[int]]]:
+    """(topic, every header stamp in ns) per message in log order."""
+    from mcap.reader import make_reader
+
+    wire = Wire()
+    types = {}
+    with open(path, "rb") as handle:
+        reader = make_reader(handle)
+        for channel in reader.get_summary().channels.values():
+            types[channel.topic] = reader.get_summary().schemas[channel.schema_id].name
+        out = []
+        for _, channel, message in reader.iter_messages(log_time_order=False):
+            msg = wire.decode(message.data, types[channel.topic])
+            if channel.topic in ("/tf", "/tf_static"):
+                stamps = [t.header.stamp for t in msg.transforms]
+            elif channel.topic == "/clock":
+                stamps = [msg.clock]
+            elif channel.topic == "/adrl/path":
+                stamps = [m.header.stamp for m in msg.markers]
+            elif channel.topic == "/diagnostics" or hasattr(msg, "header"):
+                stamps = [msg.header.stamp]
+            else:
+                stamps = []
+            out.append((channel.topic, [s.sec * 1_000_000_000 + s.nanosec for s in stamps]))
+    return out
+
+
+def assert_one_clock(path: Path) -> None:
+    """Every header of the run is a step's time (a /clock value), or, for what was sent before the
+    first step (the map, the static frames), earlier; /clock only goes forward; each state and its
+    frames carry the /clock value just before them."""
+    messages = read_stamps(path)
+    clock = [s[0] for topic, s in messages if topic == "/clock"]
+    assert clock and all(a < b for a, b in zip(clock, clock[1:]))
+    ticks = set(clock)
+    last_clock = None
+    for topic, stamps in messages:
+        if topic == "/clock":
+            last_clock = stamps[0]
+        elif topic == "/rosout":
+            continue  # rcl's logger stamps its own lines
+        else:
+            assert all(s in ticks or s <= clock[0] for s in stamps), f"{topic} header {stamps} is not a step's time"
+        if topic in ("/tf", "/adrl/state"):
+            assert set(stamps) == {last_clock}, f"{topic} carries the step's time"
+
+
+def test_an_in_process_recording_has_one_clock_and_every_frame(tmp_path: Path):
+    from adrl.logs.in_process import record_in_process
+    from adrl.logs.reader import read_info
+    from adrl.runtime.launch_config import LaunchConfig
+
+    config = LaunchConfig.load(Path(__file__).resolve().parents[2] / "launch" / "box_pushing.yaml")
+    config = config.__class__.from_dict({**config.to_dict(), "episodes": 5})
+    record_in_process(config, tmp_path / "run.mcap")
+    info = read_info(tmp_path / "run.mcap")
+    states = info.topics["/adrl/state"][1]
+    assert info.topics["/tf"] == ("tf2_msgs/msg/TFMessage", states)
+    assert info.topics["/clock"] == ("rosgraph_msgs/msg/Clock", states)
+    assert info.topics["/tf_static"] == ("tf2_msgs/msg/TFMessage", 1)
+    assert_one_clock(tmp_path / "run.mcap")
