@@ -18,8 +18,7 @@ same time, so a player can run on sim time.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 from .geometry import State
 from .maps import TileMap
@@ -39,9 +38,8 @@ def agent_frame(agent_id: str) -> str:
     return f"agent_{agent_id}"
 
 
-@dataclass(frozen=True)
-class Transform:
-    """A child frame's position in its parent frame (no rotation: the grid has none)."""
+class Transform(NamedTuple):
+    """A child frame's position in its parent frame (no rotation: the grid has none); a tuple, built per step."""
 
     parent: str
     child: str
@@ -64,26 +62,32 @@ class BodyFrames:
         self._ring = [(PUSH_OFFSET * math.cos(math.pi * (1.25 + 2 * i / n)),
                        PUSH_OFFSET * math.sin(math.pi * (1.25 + 2 * i / n))) for i in range(n)]
         self._sides = list(self._ring)
+        self._side_of: dict[tuple[int, tuple[int, ...]], tuple[float, float] | None] = {}
+        """(agent, component) -> where the agent stands after pushing with it (None: it did not push)."""
+        self._moves_agent = task.rules.mover == "agent"
 
     def at(self, state: State, previous: JointAction | None) -> list[Transform]:
         x, y = float(state[0]), float(state[1])
-        if self.task.rules.mover == "agent":
+        if self._moves_agent:
             return [Transform(MAP_FRAME, frame, x, y) for frame in self.frames]
         if previous is None:
             self._sides = list(self._ring)
         else:
-            for agent, push in enumerate(self._own_pushes(previous)):
-                length = math.hypot(*push)
-                if length:
-                    self._sides[agent] = (-PUSH_OFFSET * push[0] / length + 0.0, -PUSH_OFFSET * push[1] / length + 0.0)
+            for agent, component in enumerate(previous):
+                key = (agent, component)
+                side = self._side_of[key] if key in self._side_of else self._side_of.setdefault(
+                    key, self._side(agent, previous))
+                if side is not None:
+                    self._sides[agent] = side
         return [Transform(MAP_FRAME, BOX_FRAME, x, y)] + [
             Transform(BOX_FRAME, frame, *side) for frame, side in zip(self.frames, self._sides)]
 
-    def _own_pushes(self, joint: JointAction) -> list[tuple[int, int]]:
-        """Each agent's own share of the box's displacement: the joint action with the others idle."""
+    def _side(self, agent: int, joint: JointAction) -> tuple[float, float] | None:
+        """Opposite the agent's own share of the box's displacement (the joint action with the others idle)."""
         idle = (0,) * self.task.component_length
-        return [self.task.displacement(tuple(c if i == agent else idle for i, c in enumerate(joint)))
-                for agent in range(len(joint))]
+        push = self.task.displacement(tuple(c if i == agent else idle for i, c in enumerate(joint)))
+        length = math.hypot(*push)
+        return (-PUSH_OFFSET * push[0] / length + 0.0, -PUSH_OFFSET * push[1] / length + 0.0) if length else None
 
 
 class RunViews:

@@ -112,22 +112,17 @@ def read_stamps(path: Path) -> list[tuple[str, list[int]]]:
 
 def assert_one_clock(path: Path) -> None:
     """Every header of the run is a step's time (a /clock value), or, for what was sent before the
-    first step (the map, the static frames), earlier; /clock only goes forward; each state and its
-    frames carry the /clock value just before them."""
+    first step (the map, the static frames, an agent's first diagnostics), earlier; /clock only goes
+    forward, once per state, and each state and its frames carry their step's /clock value."""
     messages = read_stamps(path)
     clock = [s[0] for topic, s in messages if topic == "/clock"]
     assert clock and all(a < b for a, b in zip(clock, clock[1:]))
     ticks = set(clock)
-    last_clock = None
     for topic, stamps in messages:
-        if topic == "/clock":
-            last_clock = stamps[0]
-        elif topic == "/rosout":
-            continue  # rcl's logger stamps its own lines
-        else:
+        if topic != "/rosout":  # rcl's logger stamps its own lines
             assert all(s in ticks or s <= clock[0] for s in stamps), f"{topic} header {stamps} is not a step's time"
-        if topic in ("/tf", "/adrl/state"):
-            assert set(stamps) == {last_clock}, f"{topic} carries the step's time"
+    assert sorted(s[0] for topic, s in messages if topic == "/adrl/state") == clock
+    assert sorted(s[0] for topic, s in messages if topic == "/tf") == clock
 
 
 def test_an_in_process_recording_has_one_clock_and_every_frame(tmp_path: Path):

@@ -19,7 +19,7 @@ from ..worlds.environment import Discovery, EpisodeMetrics, StateObservation
 from ..worlds.tasks import Component, JointAction, Task
 from .live import LiveServer
 from .recorder import McapRecorder
-from .sinks import MessageSink, Tee, add_run_topics
+from .sinks import MessageSink, add_run_topics, joined
 
 
 class LogTap:
@@ -79,7 +79,7 @@ def record_in_process(config: Any, path: Path | None, foxglove: str = "") -> lis
         live = LiveServer(foxglove)
         print(f"serving Foxglove on {live.url}", flush=True)
         sinks.append(live)
-    with closing(Tee(sinks)) as sink:
+    with closing(joined(sinks)) as sink:
         tile_map = resolve_map(config.world.map)
         tap = LogTap(sink, tile_map, Task(config.world.task, tile_map.goal, len(config.agent_ids)), config.agent_ids)
         tap.write_run_config(json.dumps({"config": {"launch": config.to_dict()}, "seed": config.seed},

@@ -50,6 +50,8 @@ class McapRecorder:
         self.counts: Counter[str] = Counter()
         self._first = self._last = 0
         self._flushed_at = time.monotonic()
+        self._flush_due = time.time_ns() + int(flush_period * 1e9)
+        """Wall-clock ns from which a write checks whether a flush is due (log times are wall-clock)."""
         self._closed = False
 
     def add_topic(self, topic: str, type_name: str, qos: str | None = None) -> None:
@@ -67,16 +69,21 @@ class McapRecorder:
         self._types[topic] = type_name
 
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int | None = None) -> None:
-        """One serialized (CDR) message; times in nanoseconds since the epoch."""
+        """One serialized (CDR) message; times in nanoseconds since the epoch. On the run's critical path:
+        kept to the writer's own work plus a few comparisons."""
         channel = self._channels.get(topic)
         if channel is None:
             raise LogError(f"topic {topic!r} was not added to the recording")
-        self._writer.add_message(channel, log_time, data, publish_time if publish_time is not None else log_time,
-                                 sequence=self.counts[topic])
-        self.counts[topic] += 1
-        self._first = log_time if not self._first else min(self._first, log_time)
-        self._last = max(self._last, log_time)
-        self.maybe_flush()
+        sequence = self.counts[topic]
+        self._writer.add_message(channel, log_time, data, log_time if publish_time is None else publish_time,
+                                 sequence=sequence)
+        self.counts[topic] = sequence + 1
+        if log_time < self._first or not self._first:
+            self._first = log_time
+        if log_time > self._last:
+            self._last = log_time
+        if log_time >= self._flush_due:
+            self.maybe_flush()
 
     def maybe_flush(self) -> None:
         if time.monotonic() - self._flushed_at >= self.flush_period:
@@ -86,6 +93,7 @@ class McapRecorder:
         """Close the open chunk and push everything to the operating system."""
         self._writer.flush()
         self._flushed_at = time.monotonic()
+        self._flush_due = time.time_ns() + int(self.flush_period * 1e9)
 
     def add_run_metadata(self, config: dict[str, Any], seed: int) -> None:
         self._writer.add_metadata(ADRL_METADATA, {"config": json.dumps(config, sort_keys=True), "seed": str(seed)})

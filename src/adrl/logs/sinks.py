@@ -23,6 +23,11 @@ class MessageSink(Protocol):
     def close(self) -> object: ...
 
 
+def joined(sinks: Sequence[MessageSink]) -> MessageSink:
+    """One sink for several: the sink itself when there is one (a write is on the run's critical path)."""
+    return sinks[0] if len(sinks) == 1 else Tee(sinks)
+
+
 def add_run_topics(sink: MessageSink) -> None:
     """Every topic an adrl run records, with the QoS its publishers offer (adrl.names)."""
     for topic, spec in RECORDED_TOPICS.items():

@@ -98,6 +98,8 @@ class EnvNode(Node):
                           TF_STATIC_TOPIC: self.create_publisher(
                               TFMessage, TF_STATIC_TOPIC, qos.profile_of(RECORDED_TOPICS[TF_STATIC_TOPIC])),
                           MAP_TOPIC: self.map_pub}
+        self._optional_pubs = (self.joint_pub, self.view_pubs[TF_TOPIC], self.view_pubs[CLOCK_TOPIC])
+        self._check_listeners()
         self.create_subscription(ActionComponent, ACTION_TOPIC, self.action_callback, qos.STEP, raw=True)
         self.create_service(Register, REGISTER_SERVICE, self.register_callback)
         self.create_timer(min(0.1, self.config.resend_period / 2), self.watchdog_callback)
@@ -176,10 +178,15 @@ class EnvNode(Node):
         print(f"adrl_env: error: {self.failure}", flush=True)
         self.done = True
 
+    def _check_listeners(self) -> None:
+        """Whether anyone reads the per-step records, asked 10 times a second rather than at every message."""
+        self._listened = {p.topic_name: p.get_subscription_count() > 0 for p in self._optional_pubs}
+
     def watchdog_callback(self) -> None:
         """Start once every agent is in; resend the last request when a reply is overdue."""
         if self.done:
             return
+        self._check_listeners()
         if not self.started:
             if len(self.registered) == len(self.config.agent_ids) and self._agents_subscribed():
                 self.started = True
@@ -230,10 +237,12 @@ class EnvNode(Node):
         return RunLog(self, self.wire, sinks, run_config, self.config.seed) if sinks else None
 
     def _send_state(self, obs: StateObservation, previous: JointAction | None) -> None:
-        """A new step: its clock and frames (published when someone listens, always recorded), then the state."""
-        for topic, raw in self.views.step(obs, previous):
-            self._publish_if_listened(self.view_pubs[topic], raw)
+        """A new step: the state goes out first, then its clock and frames (sent when someone listens, always
+        recorded) while the agents think."""
+        views = self.views.step(obs, previous)
         self._send(self.wire.state(obs, previous, self.config.agent_ids))
+        for topic, raw in views:
+            self._publish_if_listened(self.view_pubs[topic], raw)
 
     def _finish_episode(self, metrics: EpisodeMetrics) -> None:
         self.table.append(metrics)
@@ -259,12 +268,12 @@ class EnvNode(Node):
     def _publish_transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
                             distance: float) -> None:
         """The transition record: published only when someone listens, always recorded."""
-        if self.log is not None or self.joint_pub.get_subscription_count() > 0:
+        if self.log is not None or self._listened[JOINT_ACTION_TOPIC]:
             self._publish_if_listened(self.joint_pub, self.wire.transition(before, joint, after, distance))
 
     def _publish_if_listened(self, publisher: Any, raw: bytes) -> None:
         """Per-step records nobody may be reading: sent only to listeners, always recorded (and counted)."""
-        if publisher.get_subscription_count() > 0:
+        if self._listened[publisher.topic_name]:
             publish_patiently(publisher, raw, self.stop, self.get_logger())
         self.published[publisher.topic_name] += 1
         if self.log is not None:

@@ -20,7 +20,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Log
 from rclpy.node import Node
 
-from adrl.logs.sinks import MessageSink, Tee, add_run_topics
+from adrl.logs.sinks import MessageSink, add_run_topics, joined
 from adrl.messages import Wire
 from adrl.names import DIAGNOSTICS_TOPIC, DISCOVERIES_TOPIC, RECORDED_TOPICS, ROSOUT_TOPIC, RUN_CONFIG_TOPIC
 from adrl_ros import qos
@@ -31,7 +31,7 @@ class RunLog:
 
     def __init__(self, node: Node, wire: Wire, sinks: Sequence[MessageSink], run_config: dict[str, Any],
                  seed: int) -> None:
-        self.sink = Tee(sinks)
+        self.sink = joined(sinks)
         add_run_topics(self.sink)
         self.record_raw(RUN_CONFIG_TOPIC, wire.run_config(json.dumps({"config": run_config, "seed": seed},
                                                                       sort_keys=True)))
