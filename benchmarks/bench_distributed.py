@@ -4,7 +4,10 @@
 1. the raw rclpy pub/sub round-trip rate between two processes (the bound);
 2. the lockstep's transport ceiling: the same message types, QoS and executor as the nodes,
    with two agents that answer at once (no world, no learning);
-3. distributed two-agent box pushing: joint steps per second, without and with recording;
+3. distributed two-agent box pushing: joint steps per second, without recording, with
+   recording, and with recording plus a live Foxglove server that one viewer subscribed to
+   every topic watches (each repeat runs the three in a rotating order; the costs are the
+   medians of the per-repeat ratios, so the machine's drift cancels);
 4. cost-oracle service round trips with several executor set-ups (why Jazzy services are slow).
 
 The bound, the ceiling and the runs are measured in turn, repeat after repeat, and each
@@ -161,7 +164,43 @@ def lockstep_ceiling(rounds: int, agents: int = 2) -> float:
             process.wait()
 
 
-def distributed_steps_per_second(episodes: int, record: bool) -> tuple[float, int]:
+def watch_live(port: int, stop: threading.Event) -> None:
+    """A Foxglove viewer: subscribes to every advertised channel and reads until told to stop."""
+    import json
+
+    from websockets.sync.client import connect
+
+    while not stop.is_set():
+        try:
+            connection = connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], open_timeout=5).__enter__()
+            break
+        except OSError:
+            time.sleep(0.1)
+    else:
+        return
+    subscribed = 0
+    with connection:
+        while not stop.is_set():
+            try:
+                frame = connection.recv(timeout=0.2)
+            except TimeoutError:
+                continue
+            if isinstance(frame, str) and json.loads(frame).get("op") == "advertise":
+                channels = json.loads(frame)["channels"]
+                connection.send(json.dumps({"op": "subscribe", "subscriptions": [
+                    {"id": subscribed + i + 1, "channelId": c["id"]} for i, c in enumerate(channels)]}))
+                subscribed += len(channels)
+
+
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+
+
+def distributed_steps_per_second(episodes: int, record: bool, live: bool = False) -> tuple[float, int]:
     """Joint steps per second of the demo run, timed between its first and last episode summary."""
     node = rclpy.create_node("bench_watch")
     stamps: list[tuple[float, int]] = []
@@ -176,12 +215,18 @@ def distributed_steps_per_second(episodes: int, record: bool) -> tuple[float, in
     config = LaunchConfig.load(ROOT / "launch" / "box_pushing.yaml")
     config = dataclasses.replace(config, episodes=episodes, record=record,
                                  domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    port = free_port()
+    viewer = threading.Thread(target=watch_live, args=(port, stop), daemon=True)
+    if live:
+        viewer.start()
     try:
         with tempfile.TemporaryDirectory() as tmp:
-            launch(config, Path(tmp))
+            launch(config, Path(tmp), env_overrides={"foxglove": f"127.0.0.1:{port}"} if live else None)
     finally:
         stop.set()
         spinner.join()
+        if live:
+            viewer.join()
         executor.shutdown()
         node.destroy_node()
     (t0, s0), (t1, s1) = stamps[0], stamps[-1]
@@ -261,17 +306,24 @@ def main() -> None:
             print(f"raw rclpy pub/sub round trips (2 processes, Int64, reliable): {bound:,.0f}/s "
                   f"({1000 / bound:.3f} ms each)")
             return
-        bounds, ceilings, plain_rates, recorded_rates = [], [], [], []
+        bounds, ceilings, plain_rates, recorded_rates, live_rates = [], [], [], [], []
+        variants = [("plain", dict(record=False)), ("recorded", dict(record=True)),
+                    ("live", dict(record=True, live=True))]
         for repeat in range(args.repeats):
             bounds.append(pubsub_round_trips(args.rounds))
             ceilings.append(lockstep_ceiling(args.rounds))
-            rate, steps = distributed_steps_per_second(args.episodes, record=False)
-            plain_rates.append(rate)
-            recorded_rates.append(distributed_steps_per_second(args.episodes, record=True)[0])
+            rates = {}
+            for name, kwargs in variants[repeat % 3:] + variants[:repeat % 3]:
+                rates[name], steps = distributed_steps_per_second(args.episodes, **kwargs)
+            plain_rates.append(rates["plain"])
+            recorded_rates.append(rates["recorded"])
+            live_rates.append(rates["live"])
             print(f"repeat {repeat + 1}/{args.repeats}: bound {bounds[-1]:,.0f}/s, ceiling {ceilings[-1]:,.0f}/s, "
                   f"run {plain_rates[-1]:,.0f}/s ({100 * plain_rates[-1] / bounds[-1]:.0f}%), "
-                  f"recorded {recorded_rates[-1]:,.0f}/s", flush=True)
-        bound, plain, recorded = (statistics.median(v) for v in (bounds, plain_rates, recorded_rates))
+                  f"recorded {recorded_rates[-1]:,.0f}/s, recorded + live viewer {live_rates[-1]:,.0f}/s", flush=True)
+        bound, plain = (statistics.median(v) for v in (bounds, plain_rates))
+        recording_cost = statistics.median(1 - r / p for r, p in zip(recorded_rates, plain_rates))
+        live_cost = statistics.median(1 - r / p for r, p in zip(live_rates, plain_rates))
         ratio = statistics.median(p / b for p, b in zip(plain_rates, bounds))
         ceiling_ratio = statistics.median(c / b for c, b in zip(ceilings, bounds))
         print(f"raw rclpy pub/sub round trips (2 processes, Int64, reliable): {bound:,.0f}/s "
@@ -281,8 +333,10 @@ def main() -> None:
         print(f"distributed box pushing, 2 JAL-AD agents (4 processes): {plain:,.0f} joint steps/s "
               f"(median of {args.repeats} runs of {steps} steps) = {100 * ratio:.0f}% of the round-trip rate "
               f"measured before each run (target >= 60%)")
-        print(f"  the same runs while recording to MCAP: {recorded:,.0f} joint steps/s "
-              f"({100 * (plain - recorded) / plain:+.1f}% slower; target <= 5%)")
+        print(f"  the same runs while recording to MCAP: {statistics.median(recorded_rates):,.0f} joint steps/s, "
+              f"{100 * recording_cost:+.1f}% slower (median of the per-repeat ratios; target <= 5%)")
+        print(f"  recording and served live to one Foxglove viewer subscribed to every topic: "
+              f"{statistics.median(live_rates):,.0f} joint steps/s, {100 * live_cost:+.1f}% slower")
         if args.only == "distributed":
             return
         for name, ms in service_round_trips(args.calls).items():

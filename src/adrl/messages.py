@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import struct
 import time
+from functools import lru_cache
 from typing import Any, Sequence
 
 import numpy as np
@@ -104,6 +105,49 @@ class _TfLayout:
         return bytes(out)
 
 
+def _cdr_struct(fields: Sequence[str]) -> struct.Struct:
+    """A struct for a CDR message whose fields are struct codes ('I', 'i', 'd', '?'), 'S<n>' for a string
+    of n bytes with its NUL (its length is a field), and '#<n>i' for a sequence of n int32 (its length
+    too): the padding comes from CDR's alignment (to each field's size, from the end of the
+    4-byte encapsulation header), so the bytes equal a generic encoder's."""
+    fmt, offset = ["<4s"], 0
+
+    def put(code: str, size: int, count: int = 1) -> None:
+        nonlocal offset
+        pad = -offset % size
+        fmt.append(f"{pad}x{count if count != 1 else ''}{code}" if pad else f"{count if count != 1 else ''}{code}")
+        offset += pad + size * count
+
+    for field in fields:
+        if field.startswith("S"):
+            put("I", 4)
+            n = int(field[1:])
+            fmt.append(f"{n}s")
+            offset += n
+        elif field.startswith("#"):
+            put("I", 4)
+            n = int(field[1:-1])
+            if n:
+                put("i", 4, n)
+        else:
+            put(field, struct.calcsize(field))
+    return struct.Struct("".join(fmt))
+
+
+_FRAME = MAP_FRAME.encode() + b"\x00"
+
+
+@lru_cache(maxsize=64)
+def _transition_struct(joint_values: int) -> struct.Struct:
+    return _cdr_struct(["i", "I", f"S{len(_FRAME)}", "I", "I", "#2i", f"#{joint_values}i", "I", "d", "#2i", "?", "d"])
+
+
+@lru_cache(maxsize=64)
+def _plain_state_struct(joint_values: int) -> struct.Struct:
+    """A StepState that relays no discoveries (most steps)."""
+    return _cdr_struct(["i", "I", f"S{len(_FRAME)}", "I", "I", "#2i", "d", "?", "?", f"#{joint_values}i", "I", "I"])
+
+
 def _int32(values: Sequence[int]) -> np.ndarray:
     return np.array(values, dtype=np.int32)
 
@@ -133,6 +177,10 @@ class Wire:
         if not np.isfinite(obs.reward):
             raise ProtocolError(f"reward {obs.reward} is not finite")
         flat, length = flatten(previous)
+        if not obs.discoveries:  # packed: the same bytes, a fifth of the time (tests/core/test_views.py)
+            return _plain_state_struct(len(flat)).pack(
+                _CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(_FRAME), _FRAME, obs.episode, obs.step,
+                2, *obs.state, float(obs.reward), obs.terminal, obs.truncated, len(flat), *flat, length, 0)
         return self._encode(STATE_TYPE, header=self._header(), episode=obs.episode, step=obs.step,
                             state=_int32(obs.state), reward=float(obs.reward), terminal=obs.terminal,
                             truncated=obs.truncated, joint_action=_int32(flat), component_length=length,
@@ -147,10 +195,10 @@ class Wire:
     def transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
                    distance: float) -> bytes:
         flat, length = flatten(joint)
-        return self._encode(TRANSITION_TYPE, header=self._header(), episode=before.episode, step=before.step,
-                            state=_int32(before.state), joint_action=_int32(flat), component_length=length,
-                            reward=float(after.reward), next_state=_int32(after.state), terminal=after.terminal,
-                            distance=float(distance))
+        return _transition_struct(len(flat)).pack(  # packed: the generic encoder's bytes (tests/core/test_views.py)
+            _CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(_FRAME), _FRAME, before.episode, before.step,
+            2, *before.state, len(flat), *flat, length, float(after.reward), 2, *after.state, after.terminal,
+            float(distance))
 
     # --- the rarer messages ------------------------------------------------------------
 

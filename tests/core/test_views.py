@@ -139,3 +139,31 @@ def test_an_in_process_recording_has_one_clock_and_every_frame(tmp_path: Path):
     assert info.topics["/clock"] == ("rosgraph_msgs/msg/Clock", states)
     assert info.topics["/tf_static"] == ("tf2_msgs/msg/TFMessage", 1)
     assert_one_clock(tmp_path / "run.mcap")
+
+
+def generic(wire: Wire, type_name: str, **fields) -> bytes:
+    return wire._encode(type_name, header=wire._header(), **fields)
+
+
+@pytest.mark.parametrize("previous", [None, ((1,), (-1,)), ((1, 0), (0, -1), (0, 0)), ((3, -2),)])
+@pytest.mark.parametrize("terminal", [False, True])
+def test_packed_states_and_transitions_equal_the_generic_encoder(previous, terminal):
+    import numpy as np
+
+    from adrl.messages import flatten
+
+    wire = Wire()
+    wire.begin_step()
+    obs = StateObservation(7, 0 if previous is None else 12, (3, -4), 1.0 if terminal else -0.5, terminal,
+                           not terminal, ())
+    flat, length = flatten(previous)
+    as_int32 = lambda values: np.array(values, dtype=np.int32)  # noqa: E731
+    assert wire.state(obs, previous, ["x", "y"]) == generic(
+        wire, "adrl_interfaces/msg/StepState", episode=7, step=obs.step, state=as_int32(obs.state), reward=obs.reward,
+        terminal=terminal, truncated=not terminal, joint_action=as_int32(flat), component_length=length, discoveries=[])
+    if previous is not None:
+        after = StateObservation(7, 13, (5, 6), 2.5, terminal, False, ())
+        assert wire.transition(obs, previous, after, 1.4142) == generic(
+            wire, "adrl_interfaces/msg/Transition", episode=7, step=12, state=as_int32(obs.state),
+            joint_action=as_int32(flat), component_length=length, reward=2.5, next_state=as_int32((5, 6)),
+            terminal=terminal, distance=1.4142)
