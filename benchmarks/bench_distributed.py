@@ -168,6 +168,7 @@ def watch_live(port: int, stop: threading.Event) -> None:
     """A Foxglove viewer: subscribes to every advertised channel and reads until told to stop."""
     import json
 
+    from websockets.exceptions import ConnectionClosed
     from websockets.sync.client import connect
 
     while not stop.is_set():
@@ -185,6 +186,8 @@ def watch_live(port: int, stop: threading.Event) -> None:
                 frame = connection.recv(timeout=0.2)
             except TimeoutError:
                 continue
+            except ConnectionClosed:  # the run ended and its server with it
+                return
             if isinstance(frame, str) and json.loads(frame).get("op") == "advertise":
                 channels = json.loads(frame)["channels"]
                 connection.send(json.dumps({"op": "subscribe", "subscriptions": [
