@@ -9,6 +9,7 @@ WORKDIR /adrl
 COPY requirements/ requirements/
 COPY scripts/ scripts/
 COPY src/ src/
+COPY third_party/ third_party/
 COPY pyproject.toml README.md adrl ./
 COPY docker/params/ docker/params/
 RUN python3 scripts/bootstrap.py

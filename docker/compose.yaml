@@ -16,7 +16,10 @@ services:
     command: ["oracle_node", "--ros-args", "--params-file", "/adrl/docker/params/box_pushing.yaml"]
   env:
     <<: *adrl
-    command: ["env_node", "--ros-args", "--params-file", "/adrl/docker/params/box_pushing.yaml"]
+    # -p foxglove:=0.0.0.0:8765 serves the run live; open ws://localhost:8765 in Foxglove
+    command: ["env_node", "--ros-args", "--params-file", "/adrl/docker/params/box_pushing.yaml",
+              "-p", "foxglove:=0.0.0.0:8765"]
+    ports: ["8765:8765"]
     depends_on: [oracle]
   agent_x:
     <<: *adrl
