@@ -4,7 +4,8 @@ Commands:
   demo        the main job: distributed two-agent box pushing (env, oracle, two JAL-AD
               agents as four processes), with its summary, figures and recording
   launch      start the environment, the oracle and every agent of a launch file as
-              separate ROS 2 processes and run them to the end
+              separate ROS 2 processes and run them to the end (--only NODE: this host's part)
+  discovery-server  a Fast DDS discovery server for runs across hosts (network: discovery: server)
   run         run maps x variants x runs in-process and write a run folder
   reproduce   regenerate the paper's figures (navigation or box-pushing) with its parameters
   map         check a map file and print it, or draw it
@@ -21,6 +22,7 @@ import argparse
 import os
 import dataclasses
 import json
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -33,6 +35,7 @@ from .experiments.claims import format_test
 from .experiments.config import PRESETS, ExperimentConfig, box_pushing_n
 from .learners.config import LearnerConfig, field_docs
 from .logs.live import DEFAULT_PORT as DEFAULT_FOXGLOVE_PORT, parse_address, url_of
+from .runtime.network import DISCOVERY_SERVER_PORT
 from .log_commands import cmd_info, cmd_plot, cmd_repair, cmd_replay, cmd_rerun
 
 LIST_FIELDS = ("maps", "variants")
@@ -152,13 +155,28 @@ def cmd_launch(args: argparse.Namespace) -> int:
         overrides["record"] = False
     if overrides:
         config = dataclasses.replace(config, **overrides)
+    if args.only and args.in_process:
+        raise AdrlError("--only starts some of a run's nodes on this host; --in-process runs the whole team here")
     launch_and_report(config, in_process=args.in_process, config_dir=Path(args.config).resolve().parent,
-                      foxglove=args.foxglove)
+                      foxglove=args.foxglove, only=tuple(args.only or ()))
     return 0
 
 
+def cmd_discovery_server(args: argparse.Namespace) -> int:
+    """Run Fast DDS's discovery server (shipped with the ROS wheels) in the foreground."""
+    import shutil
+
+    binary = shutil.which("fast-discovery-server", path=os.pathsep.join([str(Path(sys.executable).parent),
+                                                                        os.environ.get("PATH", "")]))
+    if binary is None:
+        raise AdrlError("fast-discovery-server is not installed (it comes with the ROS 2 Jazzy wheels: ./adrl sets them up)")
+    print(f"discovery server on {args.listen}:{args.port} (network: {{discovery: server, server: HOST:{args.port}}})",
+          flush=True)
+    return subprocess.call([binary, "-i", "0", "-l", args.listen, "-p", str(args.port)])
+
+
 def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | None = None,
-                      foxglove: str = "") -> Path:
+                      foxglove: str = "", only: tuple[str, ...] = ()) -> Path:
     """Run a launch configuration (adrl.api.launch) and print what it did and where it put it."""
     from .api import launch
     from .runtime.report import format_summary
@@ -171,6 +189,15 @@ def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | 
               f"output {out}", flush=True)
         result = launch(config, in_process=True, config_dir=config_dir, foxglove=foxglove)
         print(f"ran {config.episodes} episodes in-process in {result.wall_time:.1f} s")
+    elif only:
+        print(f"launching {', '.join(only)} of {config.world.task} on {config.world.map} [{team}] on this host "
+              f"({config.network.discovery} discovery, ROS domain {config.domain_id}); output {out}", flush=True)
+        result = launch(config, config_dir=config_dir, foxglove=foxglove, only=only,
+                        progress=progress_line() if "env" in only else None)
+        print(f"\nthis host's nodes finished in {result.wall_time:.1f} s")
+        if "env" not in only:
+            print(f"node logs: {out / 'logs'}  (the results are on the environment's host)")
+            return out
     else:
         print(f"launching {config.world.task} on {config.world.map}: oracle, env and {len(config.agents)} agent(s) "
               f"[{team}] as separate processes; {config.episodes} episodes; output {out}", flush=True)
@@ -283,9 +310,19 @@ def build_parser() -> argparse.ArgumentParser:
     launch_cmd.add_argument("--foxglove", nargs="?", const=str(DEFAULT_FOXGLOVE_PORT), default="", metavar="[HOST:]PORT",
                             help="also serve the run live to Foxglove over WebSocket (default port "
                                  f"{DEFAULT_FOXGLOVE_PORT}, this machine only; 0.0.0.0:PORT for every interface)"),
+    launch_cmd.add_argument("--only", action="append", metavar="NODE",
+                            help="start only this node of the run here (oracle, env or agent:ID; repeatable): one "
+                                 "host's part of a multi-host run, with the parameters a full launch gives it")
     launch_cmd.add_argument("--in-process", action="store_true",
                      help="run the same team in this process, without ROS (identical results, recorded alike)")
     launch_cmd.set_defaults(func=cmd_launch)
+
+    server = sub.add_parser("discovery-server", help="run a Fast DDS discovery server (network: {discovery: server})",
+                            description="Run Fast DDS's discovery server in the foreground, for runs whose launch "
+                                        "file says network: {discovery: server, server: HOST:PORT}.")
+    server.add_argument("--port", type=int, default=DISCOVERY_SERVER_PORT, help="UDP port (default 11811)")
+    server.add_argument("--listen", default="0.0.0.0", help="address to listen on (default every interface)")
+    server.set_defaults(func=cmd_discovery_server)
 
     info = sub.add_parser("info", help="what an MCAP log holds (like ros2 bag info)")
     info.add_argument("file", help="an MCAP file written by adrl")

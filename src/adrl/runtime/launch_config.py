@@ -10,6 +10,7 @@ Example (``launch/box_pushing.yaml``)::
       - {id: x, learner: jal-ad@0.1}
       - {id: y, learner: jal-ad@0.1, params: {epsilon: 0.05}}
     record: true
+    network: {discovery: localhost}   # or subnet, static (peers: [...]), server (server: HOST:PORT)
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from ..learners.config import LearnerConfig, Range, check_range, check_ranges
 from ..learners.registry import check_spec
 from ..validation import STRICT, parse, read_yaml
 from ..worlds.tasks import TASK_KINDS, Task
+from .network import NetworkSpec
 from .node_configs import AGENT_RANGES, ENV_RANGES
 
 AGENT_ID = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -83,6 +85,8 @@ class LaunchConfig:
     """ROS_DOMAIN_ID; None: a free one is picked (so parallel runs never cross-talk)."""
     resend_period: float = 1.0
     """Seconds before the environment resends an unanswered state."""
+    network: NetworkSpec = field(default_factory=NetworkSpec)
+    """How the nodes find each other, on one host or several (adrl/runtime/network.py)."""
 
     def __post_init__(self) -> None:
         if self.world.task not in TASK_KINDS:

@@ -2,8 +2,9 @@
 
 ROS ``launch`` is not installable here, so this is the project's own: it writes
 one ROS parameter file per node into the output folder, starts the nodes on a
-private ROS domain with localhost-only discovery (the environment records the run
-when asked), shows a live progress line,
+private ROS domain with the launch file's discovery (localhost-only unless its
+``network:`` says otherwise; all of them, or those ``--only`` names), the
+environment recording the run when asked, shows a live progress line,
 and stops everything cleanly when the environment finishes, on Ctrl-C, or when
 any node dies (naming it, with the tail of its log). It imports no ROS: the
 nodes are processes to it.
@@ -27,12 +28,13 @@ from typing import IO, Any, Callable
 
 import yaml
 
-from ..errors import AdrlError
+from ..errors import AdrlError, ConfigError
 from ..names import (
     EPISODES_FILE, LAUNCH_FILE_COPY, LAUNCHER_PID_VARIABLE, PUBLISHED_COUNTS_FILE, RECORDED_COUNTS_SUFFIX, RECORDING_FILE,
     STOPPED_EXIT_CODE, SUMMARY_FILE,
 )
 from .launch_config import LaunchConfig
+from .network import CLEARED_VARIABLES, NetworkSpec, discovery_environment, node_names
 from .preflight import check_run
 
 BIN = Path(sys.executable).parent
@@ -143,14 +145,14 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
     world = config.world
     nodes = []
     nodes += [
-        NodeProcess("oracle", [str(BIN / "oracle_node"), "--ros-args", "--params-file",
-                               str(write_params(params / "oracle.yaml", {"map": world.map}))], logs / "oracle.log",
+        NodeProcess("oracle", [str(BIN / "oracle_node"), "--ros-args", "--params-file", str(write_params(
+            params / "oracle.yaml", {"map": world.map, "episodes": config.episodes}))], logs / "oracle.log",
                     role="service"),
         NodeProcess("env", [str(BIN / "env_node"), "--ros-args", "--params-file", str(write_params(
             params / "env.yaml", {
                 "task": world.task, "map": world.map, "agent_ids": list(config.agent_ids),
                 "episodes": config.episodes, "max_decisions": world.max_decisions, "output_dir": str(out),
-                "resend_period": config.resend_period,
+                "resend_period": config.resend_period, "start_timeout": config.network.start_timeout,
                 "record": str(out / RECORDING_FILE) if config.record else "", "seed": config.seed,
                 "run_config": json.dumps({"launch": config.to_dict()}, sort_keys=True),
                 **(env_overrides or {}),
@@ -167,10 +169,12 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
     return nodes
 
 
-def node_environment(domain: int, extra_paths: list[Path]) -> dict[str, str]:
-    env = dict(os.environ)
+def node_environment(domain: int, extra_paths: list[Path], network: NetworkSpec = NetworkSpec()) -> dict[str, str]:
+    """The node processes' variables: the domain, the run's discovery (it replaces inherited settings),
+    the import path for plugins."""
+    env = {k: v for k, v in os.environ.items() if k not in CLEARED_VARIABLES}
     env["ROS_DOMAIN_ID"] = str(domain)
-    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env.update(discovery_environment(network))
     env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
     env["PYTHONUNBUFFERED"] = "1"
     paths = [str(p) for p in extra_paths] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
@@ -249,6 +253,7 @@ def launch(
     progress: Callable[[int, int, float], None] | None = None,
     extra_nodes: Callable[[Path], list[NodeProcess]] | None = None,
     env_overrides: dict[str, Any] | None = None,
+    only: tuple[str, ...] = (),
 ) -> LaunchResult:
     """Run the distributed system to the end.
 
@@ -256,15 +261,22 @@ def launch(
     either way every node is stopped (the environment first, so it closes the
     recording while the others still run) and the message says what was kept.
     A configuration that cannot run is refused first, before any process starts (preflight).
+    ``only`` (oracle, env, agent:ID) starts just those nodes, with the parameters a full launch
+    gives them: each host of a multi-host run starts its part from the same file.
     """
     check_run(config, out)
+    chosen = node_names(only, config.agent_ids) if only else None
+    if chosen is not None and config.domain_id is None:
+        raise ConfigError("--only needs domain_id in the launch file: every host must join the same ROS domain")
     out.mkdir(parents=True, exist_ok=True)
     (out / LAUNCH_FILE_COPY).write_text(json.dumps(config.to_dict(), indent=2, sort_keys=True) + "\n")
     domain, lock = acquire_domain(config.domain_id)
     nodes = node_commands(config, out, env_overrides)
+    if chosen is not None:
+        nodes = [n for n in nodes if n.name in chosen]
     if extra_nodes is not None:
         nodes = extra_nodes(out) + nodes
-    env = node_environment(domain, [p for p in (config_dir, Path.cwd()) if p is not None])
+    env = node_environment(domain, [p for p in (config_dir, Path.cwd()) if p is not None], config.network)
     started = time.monotonic()
     failure: AdrlError | None = None
     with _StopSignals() as signals:
@@ -279,10 +291,12 @@ def launch(
             if lock is not None:
                 lock.close()
     if failure is not None:
-        failure.args = (f"{failure.args[0]}\nkept: {kept_outputs(out, config.record)}",)
+        has_env = any(n.role == "env" for n in nodes)
+        failure.args = (f"{failure.args[0]}\nkept: " + (kept_outputs(out, config.record) if has_env
+                                                          else f"the node logs in {out / 'logs'}"),)
         raise failure
     result = LaunchResult(out, domain, time.monotonic() - started)
-    if config.record:
+    if config.record and any(n.role == "env" for n in nodes):
         result.recording = out / RECORDING_FILE
         result.lost = compare_counts(out)
     return result
@@ -290,23 +304,30 @@ def launch(
 
 def _watch(nodes: list[NodeProcess], signals: _StopSignals, out: Path, episodes: int, started: float,
            progress: Callable[[int, int, float], None] | None) -> AdrlError | None:
-    """Poll the nodes until the environment finishes; what went wrong, if anything."""
-    env_node = next(n for n in nodes if n.role == "env")
+    """Poll the nodes until the environment finishes (on a host without it, until every node here has
+    finished: agents and the oracle leave after the last episode); what went wrong, if anything."""
+    env_node = next((n for n in nodes if n.role == "env"), None)
     while True:
         if signals.received:
             return RunStopped(f"run stopped: the launcher got {signals.received}")
-        code = env_node.poll()
-        if code is not None:
-            if code == STOPPED_EXIT_CODE:
-                return RunStopped("run stopped: the environment node was stopped by a signal")
-            if code != 0:
-                return NodeDied(env_node.name, code, env_node.tail())
-            break
-        for node in nodes:
-            node_code = node.poll()
-            if node_code is not None and (node_code != 0 or node.role == "service"):
+        if env_node is not None:
+            code = env_node.poll()
+            if code is not None:
+                if code == STOPPED_EXIT_CODE:
+                    return RunStopped("run stopped: the environment node was stopped by a signal")
+                if code != 0:
+                    return NodeDied(env_node.name, code, env_node.tail())
+                break
+        codes = [node.poll() for node in nodes]
+        for node, node_code in zip(nodes, codes):
+            if node_code is None or node is env_node:
+                continue
+            early = node.role == "service" and env_node is not None and episodes_done(out) < episodes
+            if node_code != 0 or early:
                 return NodeDied(node.name, node_code, node.tail())
-        if progress is not None:
+        if env_node is None and all(code == 0 for code in codes):
+            return None
+        if progress is not None and env_node is not None:
             progress(episodes_done(out), episodes, time.monotonic() - started)
         time.sleep(0.2)
     if progress is not None:

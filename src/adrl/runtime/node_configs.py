@@ -22,6 +22,8 @@ class OracleNodeConfig:
 
     map: str = "g1"
     """Shipped map name (g1, g2, box9) or a .map / map_server .yaml path."""
+    episodes: int = 0
+    """The run's episodes: the oracle leaves once the environment reports the last one (0: serve until stopped)."""
 
 
 @dataclass(frozen=True)
@@ -106,7 +108,7 @@ AGENT_RANGES = {
     "register_timeout": Range(0.1, 3600.0),
 }
 RANGES: dict[type, dict[str, Range]] = {
-    EnvNodeConfig: ENV_RANGES, AgentNodeConfig: AGENT_RANGES, OracleNodeConfig: {},
+    EnvNodeConfig: ENV_RANGES, AgentNodeConfig: AGENT_RANGES, OracleNodeConfig: {"episodes": Range(0, 10**9)},
 }
 """Accepted ranges per node configuration (learner fields use LEARNER_RANGES)."""
 

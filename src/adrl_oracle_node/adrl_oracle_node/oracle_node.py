@@ -1,4 +1,8 @@
-"""The cost oracle c(s, s') as ROS 2 services: one query, or a batch of them."""
+"""The cost oracle c(s, s') as ROS 2 services: one query, or a batch of them.
+
+Given the run's ``episodes``, it leaves (exit 0) once the environment reports the last
+one, so a host that serves only the oracle ends with the run (``adrl launch --only oracle``).
+"""
 
 from __future__ import annotations
 
@@ -8,15 +12,18 @@ from adrl_ros.environment import ensure_ros_environment
 
 ensure_ros_environment()
 
+from adrl_interfaces.msg import EpisodeSummary  # noqa: E402
 from adrl_interfaces.srv import Cost, CostBatch  # noqa: E402
+import rclpy  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from adrl.geometry import CostOracle  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
-from adrl.names import COST_BATCH_SERVICE, COST_SERVICE  # noqa: E402
+from adrl.names import COST_BATCH_SERVICE, COST_SERVICE, EPISODE_TOPIC  # noqa: E402
 from adrl.runtime.node_configs import RANGES, OracleNodeConfig  # noqa: E402
+from adrl_ros import qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
-from adrl_ros.executors import spin_until_shutdown  # noqa: E402
+from adrl_ros.executors import spinning  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest  # noqa: E402
 from adrl_ros.startup import run_node  # noqa: E402
@@ -44,7 +51,16 @@ class OracleNode(Node):
         self.rejections = RejectionCounter(self)
         self.create_service(Cost, COST_SERVICE, self.cost_callback)
         self.create_service(CostBatch, COST_BATCH_SERVICE, self.cost_batch_callback)
+        self.run_over = False
+        if self.config.episodes:
+            self.create_subscription(EpisodeSummary, EPISODE_TOPIC, self.episode_callback, qos.STEP)
         self.get_logger().info(f"serving c(s, s') on {COST_SERVICE} for map {self.tile_map.name}")
+
+    def episode_callback(self, summary: EpisodeSummary) -> None:
+        if summary.episode + 1 >= self.config.episodes:
+            self.get_logger().info(f"the environment finished episode {summary.episode + 1} of "
+                                   f"{self.config.episodes}: the run is over")
+            self.run_over = True
 
     def cost_callback(self, request: Cost.Request, response: Cost.Response) -> Cost.Response:
         try:
@@ -69,7 +85,11 @@ class OracleNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     def serve(node: OracleNode, stop: StopRequest) -> int:
-        spin_until_shutdown(node, stop)
+        """Until the run is over (or, with episodes=0, until stopped). Polls every 0.1 s: a blocking
+        spin() was once seen to miss the wake-up of a first SIGTERM and never return."""
+        with spinning(node) as executor:
+            while rclpy.ok() and not stop.requested and not node.run_over:
+                executor.spin_once(timeout_sec=0.1)
         return STOPPED_EXIT_CODE if stop.requested else 0
 
     run_node("adrl_oracle", lambda stop: OracleNode(), serve, args)
