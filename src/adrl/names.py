@@ -100,5 +100,7 @@ LAUNCH_FILE_COPY = "launch.json"
 # --- between the launcher and its node processes ---
 LAUNCHER_PID_VARIABLE = "ADRL_LAUNCHER_PID"
 """Set by the launcher for every node: a node whose parent is no longer this PID stops (adrl_ros.lifecycle)."""
+HOST_VARIABLE = "ADRL_HOST"
+"""The name a node's host goes by in the environment's messages (default: the host name)."""
 STOPPED_EXIT_CODE = 130
 """A node's exit status when a signal stopped it before its work was done (128 + SIGINT, as shells report)."""

@@ -18,6 +18,8 @@ from typing import Any
 
 import pytest
 
+from adrl.names import HOST_VARIABLE
+
 
 def require_root_networking() -> None:
     if os.geteuid() != 0:
@@ -78,10 +80,11 @@ class SimulatedHosts:
         subprocess.run(["ip", "link", "del", self.bridge], capture_output=True)
 
     def start(self, host: str, command: list[str], log: Path, **kwargs: Any) -> subprocess.Popen[str]:
-        """A process on ``host`` (in its namespace), output to ``log``."""
+        """A process on ``host`` (in its namespace, going by the host's name: ADRL_HOST), output to ``log``."""
         handle = open(log, "w")
+        env = {**os.environ, HOST_VARIABLE: host}
         return subprocess.Popen(["ip", "netns", "exec", self.hosts[host].namespace, *command], stdout=handle,
-                                stderr=subprocess.STDOUT, text=True, **kwargs)
+                                stderr=subprocess.STDOUT, text=True, env=env, **kwargs)
 
     def cut(self, host: str) -> None:
         ip("link", "set", self.hosts[host].link, "down")

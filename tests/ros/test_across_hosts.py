@@ -5,15 +5,18 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 import yaml
 
+from adrl.logs.reader import read_info
 from adrl.runtime.launch_config import LaunchConfig
+from adrl.runtime.launcher import episodes_done
 from adrl.runtime.network import DISCOVERY_SERVER_PORT
 from tests.ros.hosts import SimulatedHosts
-from tests.ros.runs import distributed_rows, in_process_rows
+from tests.ros.runs import distributed_rows, in_process_rows, wait_for
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]
@@ -77,3 +80,59 @@ def test_a_run_across_four_hosts_equals_the_in_process_run(mode: str, tmp_path: 
     assert (tmp_path / "env" / "run.mcap").exists() and not (tmp_path / "x" / "run.mcap").exists(), \
         "the environment's host writes the recording, the others keep their logs"
     assert (tmp_path / "x" / "logs" / "agent_x.log").exists()
+
+
+def diagnostics_notes(recording: Path) -> dict[str, str]:
+    from mcap.reader import make_reader
+
+    from adrl.messages import Wire
+
+    wire, notes = Wire(), {}
+    with open(recording, "rb") as handle:
+        for _, channel, message in make_reader(handle).iter_messages(topics=["/diagnostics"]):
+            for status in wire.decode(message.data, "diagnostic_msgs/msg/DiagnosticArray").status:
+                notes.update({kv.key: kv.value for kv in status.values})
+    return notes
+
+
+def test_a_three_second_partition_of_an_agent_is_survived_and_reported(tmp_path: Path, worker_domain: int):
+    with SimulatedHosts(list(PARTS)) as hosts:
+        launch_file = write_launch(tmp_path, {"discovery": "subnet"}, worker_domain, episodes=60)
+        parts = start_parts(hosts, launch_file, tmp_path)
+        wait_for(lambda: episodes_done(tmp_path / "env") >= 5, timeout=120, what="5 episodes before the cut")
+        hosts.cut("x")
+        time.sleep(3.0)
+        hosts.restore("x")
+        wait_all(parts, tmp_path, timeout=300)
+    config = LaunchConfig.load(launch_file)
+    assert distributed_rows(tmp_path / "env") == in_process_rows(config), "the same results as without the cut"
+    said = (tmp_path / "env.out").read_text()
+    assert "agent 'x' on x was silent for" in said, "the launcher names the agent, its host and the silence"
+    silence = diagnostics_notes(tmp_path / "env" / "run.mcap")["silence of agent x"]
+    assert silence.endswith("s (on x)") and 2.5 <= float(silence.split()[0]) <= 30, silence
+
+
+def test_a_partition_beyond_peer_timeout_stops_the_run_cleanly(tmp_path: Path, worker_domain: int):
+    peer_timeout = 4.0
+    with SimulatedHosts(list(PARTS)) as hosts:
+        launch_file = write_launch(tmp_path, {"discovery": "subnet", "peer_timeout": peer_timeout}, worker_domain,
+                                   episodes=100000)
+        parts = start_parts(hosts, launch_file, tmp_path)
+        try:
+            wait_for(lambda: episodes_done(tmp_path / "env") >= 5, timeout=120, what="5 episodes before the cut")
+            hosts.cut("y")
+            cut_at = time.monotonic()
+            wait_for(lambda: "has been silent" in (tmp_path / "env.out").read_text(), timeout=peer_timeout + 30,
+                     what="the environment to notice", period=0.05)
+            noticed = time.monotonic() - cut_at
+            assert parts["env"].wait(timeout=120) != 0, "the run did not complete: the launcher says so"
+        finally:
+            for process in parts.values():
+                if process.poll() is None:
+                    process.terminate()
+                    process.wait(timeout=60)
+    said = (tmp_path / "env.out").read_text()
+    assert "agent 'y' on y has been silent for" in said and f"peer_timeout {peer_timeout} s" in said
+    assert noticed <= peer_timeout + 2.0, f"noticed {noticed:.1f} s after the cut (peer_timeout {peer_timeout} s)"
+    assert read_info(tmp_path / "env" / "run.mcap").topics["/adrl/episode"][1] == episodes_done(tmp_path / "env"), \
+        "the recording is closed, readable, and holds every finished episode"

@@ -136,9 +136,13 @@ class EnvProtocol:
         dropped, self.dropped = self.dropped, []
         return dropped
 
+    def missing(self) -> list[str]:
+        """The agents whose answer to the current state has not come yet."""
+        return [a for a in self.agent_ids if a not in self._answers]
+
     def expected(self) -> str:
         """What the protocol is waiting for, and from whom (for logs and timeouts)."""
-        missing = [a for a in self.agent_ids if a not in self._answers]
+        missing = self.missing()
         obs = self.observation
         where = f"episode {obs.episode} step {obs.step}" if obs else "start"
         return f"{self.phase.value} from {missing} at {where}"

@@ -90,6 +90,10 @@ def acquire_domain(preferred: int | None) -> tuple[int, IO[str] | None]:
     raise AdrlError(f"no free ROS domain id in 1..101 (locks in {LOCK_DIR})")
 
 
+NOTICE_PREFIXES = ("adrl_env: ", "adrl_agent: ")
+"""Lines of a node's log the launcher shows as they come."""
+
+
 @dataclass
 class NodeProcess:
     name: str
@@ -99,6 +103,7 @@ class NodeProcess:
     """env (its end is the run's end), agent, or service (oracle, recorder: must outlive the run)."""
     process: subprocess.Popen[bytes] | None = None
     _log: IO[bytes] | None = field(default=None, repr=False)
+    _read_to: int = field(default=0, repr=False)
 
     def start(self, env: dict[str, str]) -> None:
         self._log = open(self.log_path, "wb")
@@ -109,6 +114,19 @@ class NodeProcess:
     def poll(self) -> int | None:
         assert self.process is not None
         return self.process.poll()
+
+    def notices(self) -> list[str]:
+        """New lines the node printed for the person running it (``adrl_env: ...``, ``adrl_agent: ...``:
+        a silent agent, a Foxglove address, an error), since the last call."""
+        try:
+            with open(self.log_path, "rb") as log:
+                log.seek(self._read_to)
+                chunk = log.read()
+        except OSError:
+            return []
+        complete = chunk[: chunk.rfind(b"\n") + 1]
+        self._read_to += len(complete)
+        return [line for line in complete.decode(errors="replace").splitlines() if line.startswith(NOTICE_PREFIXES)]
 
     def tail(self, lines: int = 12) -> str:
         try:
@@ -153,6 +171,7 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
                 "task": world.task, "map": world.map, "agent_ids": list(config.agent_ids),
                 "episodes": config.episodes, "max_decisions": world.max_decisions, "output_dir": str(out),
                 "resend_period": config.resend_period, "start_timeout": config.network.start_timeout,
+                "peer_timeout": config.network.peer_timeout,
                 "record": str(out / RECORDING_FILE) if config.record else "", "seed": config.seed,
                 "run_config": json.dumps({"launch": config.to_dict()}, sort_keys=True),
                 **(env_overrides or {}),
@@ -160,6 +179,7 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
     ]
     for agent in config.agents:
         values = {"agent_id": agent.id, "learner": agent.learner, "seed": config.seed, "run": config.run,
+                  "peer_timeout": config.network.peer_timeout,
                   **dataclasses.asdict(config.agent_learner_config(agent))}
         nodes.append(NodeProcess(
             f"agent {agent.id}",
@@ -318,6 +338,9 @@ def _watch(nodes: list[NodeProcess], signals: _StopSignals, out: Path, episodes:
                 if code != 0:
                     return NodeDied(env_node.name, code, env_node.tail())
                 break
+        for node in nodes:
+            for line in node.notices():
+                print(f"\n{line}", flush=True)
         codes = [node.poll() for node in nodes]
         for node, node_code in zip(nodes, codes):
             if node_code is None or node is env_node:

@@ -28,6 +28,7 @@ DISCOVERY_MODES = ("localhost", "subnet", "static", "server")
 NODE_KINDS = "oracle, env or agent:ID"
 HOST_PORT = re.compile(r"^(?P<host>[A-Za-z0-9][A-Za-z0-9.\-]*):(?P<port>\d{1,5})$")
 PEER = re.compile(r"^[A-Za-z0-9][A-Za-z0-9.\-]*$")
+PEER_TIMEOUTS = Range(1.0, 86400.0)
 DISCOVERY_SERVER_PORT = 11811
 """Fast DDS's default discovery-server port."""
 
@@ -46,6 +47,9 @@ class NetworkSpec:
     """server: the discovery server as HOST:PORT."""
     start_timeout: float = 60.0
     """Seconds the environment waits for the whole team (it names who is missing)."""
+    peer_timeout: float = 10.0
+    """Seconds an agent may stay silent (or an agent may hear nothing from the environment) before the
+    run stops cleanly, naming who fell silent and on which host; shorter silences are reported and survived."""
 
     def __post_init__(self) -> None:
         if self.discovery not in DISCOVERY_MODES:
@@ -67,6 +71,7 @@ class NetworkSpec:
         elif self.server:
             raise ConfigError(f"network.server is only read with discovery: server, not {self.discovery}")
         check_range("network.start_timeout", self.start_timeout, Range(0.1, 86400.0))
+        check_range("network.peer_timeout", self.peer_timeout, PEER_TIMEOUTS)
 
 
 def discovery_environment(network: NetworkSpec) -> dict[str, str]:

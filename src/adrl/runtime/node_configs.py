@@ -58,6 +58,8 @@ class EnvNodeConfig:
     """Seconds between chunk flushes of the recording: at most about this much is lost on SIGKILL."""
     foxglove: str = ""
     """[HOST:]PORT to serve the run live over the Foxglove WebSocket protocol (empty: no server)."""
+    peer_timeout: float = 10.0
+    """Seconds an agent may stay silent before the run stops, naming it and its host."""
 
     def __post_init__(self) -> None:
         if self.task not in TASK_KINDS:
@@ -86,6 +88,9 @@ class AgentNodeConfig:
     """Run index under the root seed."""
     register_timeout: float = 60.0
     """Seconds to wait for the environment's registration service."""
+    peer_timeout: float = 10.0
+    """Seconds without any state from the environment (it resends at least every resend_period) after
+    which the agent stops, saying so."""
 
     def __post_init__(self) -> None:
         if not self.agent_id:
@@ -94,6 +99,7 @@ class AgentNodeConfig:
 
 
 ENV_RANGES = {
+    "peer_timeout": Range(1.0, 86400.0),
     "episodes": Range(1, 10**9),
     "max_decisions": Range(1, 10**9),
     "resend_period": Range(0.01, 3600.0),
@@ -106,6 +112,7 @@ AGENT_RANGES = {
     "seed": Range(0, 2**31 - 1),
     "run": Range(0, 10**6),
     "register_timeout": Range(0.1, 3600.0),
+    "peer_timeout": Range(1.0, 86400.0),
 }
 RANGES: dict[type, dict[str, Range]] = {
     EnvNodeConfig: ENV_RANGES, AgentNodeConfig: AGENT_RANGES, OracleNodeConfig: {"episodes": Range(0, 10**9)},

@@ -10,6 +10,8 @@ stream never advances twice for one step.
 
 from __future__ import annotations
 
+import os
+import socket
 import time
 import uuid
 
@@ -26,7 +28,7 @@ from adrl.errors import AdrlError, ProtocolError  # noqa: E402
 from adrl.learners.config import LEARNER_RANGES, LearnerConfig  # noqa: E402
 from adrl.learners.registry import build_learner  # noqa: E402
 from adrl.messages import Wire, to_state  # noqa: E402
-from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, REGISTER_SERVICE, STATE_TOPIC  # noqa: E402
+from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, HOST_VARIABLE, REGISTER_SERVICE, STATE_TOPIC  # noqa: E402
 from adrl.rng import stream_for  # noqa: E402
 from adrl.runtime.node_configs import AGENT_RANGES, AgentNodeConfig  # noqa: E402
 from adrl.worlds.environment import StateObservation  # noqa: E402
@@ -60,6 +62,10 @@ class AgentNode(Node):
         answered again, another process under the same id is refused."""
         self.oracle = OracleClient(f"adrl_agent_{self.config.agent_id}_oracle", stop=stop)
         self.done = False
+        self.heard_at: float | None = None
+        """When the environment was last heard (any state; None before the first): once the run has started
+        it resends at least every resend_period, so a silence beyond peer_timeout means it is gone or cut off.
+        Before the first state the environment is waiting for the team (its start_timeout)."""
 
     def join(self) -> None:
         """Wait for the oracle, register with the environment, build the learner, start listening."""
@@ -87,6 +93,7 @@ class AgentNode(Node):
     # --- callbacks -------------------------------------------------------------------
 
     def state_callback(self, raw: bytes) -> None:
+        self.heard_at = time.monotonic()
         try:
             self._answer(raw)
         except Stopped:  # a stop came while the learner waited for the oracle: no answer, the loop ends
@@ -156,7 +163,8 @@ class AgentNode(Node):
         if not wait_until(lambda t: client.wait_for_service(timeout_sec=t), timeout, self.stop):
             self._raise_if_stopped()
             raise RegistrationRefused(f"no environment answered on {REGISTER_SERVICE} within {timeout} s")
-        request = Register.Request(agent_id=self.config.agent_id, learner=self.config.learner, session=self.session)
+        request = Register.Request(agent_id=self.config.agent_id, learner=self.config.learner, session=self.session,
+                                   host=os.environ.get(HOST_VARIABLE) or socket.gethostname())
         with spinning(self) as executor:
             response, _ = call_patiently(
                 client, request, timeout, self.stop,
@@ -176,9 +184,17 @@ class AgentNode(Node):
 
 def answer(node: AgentNode, stop: StopRequest) -> int:
     node.join()
+    timeout = node.config.peer_timeout
     with spinning(node) as executor:
         while rclpy.ok() and not node.done and not stop.requested:
             executor.spin_once(timeout_sec=0.1)
+            silent = 0.0 if node.heard_at is None else time.monotonic() - node.heard_at
+            if silent > timeout:
+                message = (f"the environment has been silent for {silent:.1f} s (peer_timeout {timeout} s): "
+                           f"agent {node.config.agent_id!r} stops")
+                node.get_logger().error(message)
+                print(f"adrl_agent: error: {message}", flush=True)
+                return 1
         linger = time.monotonic() + 0.5  # answer a last resend, if any
         while rclpy.ok() and time.monotonic() < linger and not stop.requested:
             executor.spin_once(timeout_sec=0.05)

@@ -53,6 +53,10 @@ from adrl_ros.run_log import RunLog  # noqa: E402
 from adrl_ros.startup import run_node  # noqa: E402
 
 
+SILENCE_NOTICE = 1.0
+"""Seconds without an answer from an agent after which its silence is reported once it speaks again
+(a healthy agent answers within milliseconds; resends come every resend_period)."""
+
 DISAGREE_AFTER = 2
 """Resends of one step after which an invalid answer is taken for a disagreement: a learner that
 follows the protocol answers every resend the same (docs/agent-contract.md), a forger rarely keeps up."""
@@ -75,6 +79,14 @@ class EnvNode(Node):
         self.registered: dict[str, str] = {}
         self._sessions: dict[str, str] = {}
         """Each registered agent's session token (Register.srv): a repeat from it is answered again."""
+        self.hosts: dict[str, str] = {}
+        """Each registered agent's host, to name it when it falls silent."""
+        self._heard: dict[str, float] = {}
+        """When each agent was last heard (any message under its id), monotonic seconds."""
+        self._asked_at = 0.0
+        """When the current state was first sent: an agent is silent from then, or from when it last spoke."""
+        self._silent: dict[str, float] = {}
+        """Agents silent beyond SILENCE_NOTICE, and since when."""
         self.started = False
         self.done = False
         self._last_sent: bytes | None = None
@@ -124,6 +136,7 @@ class EnvNode(Node):
         else:
             self.registered[agent_id] = request.learner
             self._sessions[agent_id] = request.session
+            self.hosts[agent_id] = request.host or "an unnamed host"
             response.accepted = True
             response.message = f"{self.config.task} on {self.tile_map.name}, {self.config.episodes} episodes"
             response.index = self.config.agent_ids.index(agent_id)
@@ -134,7 +147,7 @@ class EnvNode(Node):
         if not response.accepted:
             self.rejections.reject("registration", response.message)
         elif not repeated:
-            self.get_logger().info(f"agent {agent_id!r} ({request.learner}) registered")
+            self.get_logger().info(f"agent {agent_id!r} ({request.learner}) registered from {self.hosts[agent_id]}")
         return response
 
     def action_callback(self, raw: bytes) -> None:
@@ -142,6 +155,7 @@ class EnvNode(Node):
         before = self.protocol.observation
         try:
             msg = self.wire.decode(raw, ANSWER_TYPE)
+            self._heard_from(msg.agent_id)
             items = [(d.state.tolist(), d.joint_action.tolist(), d.component_length) for d in msg.discoveries]
             result = self.protocol.offer(msg.agent_id, msg.episode, msg.step, msg.action.tolist(), items)
         except RejectedInput as err:
@@ -166,6 +180,36 @@ class EnvNode(Node):
         if result.observation is None:
             self.done = True
             self.get_logger().info("all episodes done")
+
+    def _heard_from(self, agent_id: str) -> None:
+        """An agent spoke: if it had been silent long enough to notice, say for how long (log, launcher, /diagnostics)."""
+        if agent_id not in self.registered:
+            return
+        now = time.monotonic()
+        self._heard[agent_id] = now
+        since = self._silent.pop(agent_id, None)
+        if since is not None:
+            notice = (f"agent {agent_id!r} on {self.hosts[agent_id]} was silent for {now - since:.1f} s; "
+                      f"the run goes on")
+            self.get_logger().warning(notice)
+            print(f"adrl_env: {notice}", flush=True)
+            self.rejections.notes[f"silence of agent {agent_id}"] = f"{now - since:.1f} s (on {self.hosts[agent_id]})"
+            self.rejections.publish()
+
+    def _check_silence(self) -> None:
+        """Agents the current state still waits for: note a silence, stop the run beyond peer_timeout."""
+        now = time.monotonic()
+        for agent_id in self.protocol.missing():
+            since = max(self._asked_at, self._heard.get(agent_id, 0.0))
+            if now - since >= SILENCE_NOTICE:
+                self._silent.setdefault(agent_id, since)
+            if now - since > self.config.peer_timeout:
+                self.failure = (f"agent {agent_id!r} on {self.hosts.get(agent_id, 'an unknown host')} has been silent "
+                                f"for {now - since:.1f} s (peer_timeout {self.config.peer_timeout} s): the run stops")
+                self.get_logger().error(self.failure)
+                print(f"adrl_env: error: {self.failure}", flush=True)
+                self.done = True
+                return
 
     def _resends_of(self, obs: StateObservation) -> int:
         return self._resends[1] if self._resends[0] == (obs.episode, obs.step) else 0
@@ -199,6 +243,9 @@ class EnvNode(Node):
                     f"{self.config.extra_subscribers} extra subscribers listening on {STATE_TOPIC}")
                 self.failure = "the team did not assemble in time"
                 self.done = True
+            return
+        self._check_silence()
+        if self.done:
             return
         if self._last_sent is not None and time.monotonic() - self._last_sent_at > self.config.resend_period:
             self.get_logger().warning(f"no reply in {self.config.resend_period} s, resending: {self.protocol.expected()}")
@@ -240,6 +287,7 @@ class EnvNode(Node):
         """A new step: the state goes out first, then its clock and frames (sent when someone listens, always
         recorded) while the agents think."""
         views = self.views.step(obs, previous)
+        self._asked_at = time.monotonic()
         self._send(self.wire.state(obs, previous, self.config.agent_ids))
         for topic, raw in views:
             self._publish_if_listened(self.view_pubs[topic], raw)

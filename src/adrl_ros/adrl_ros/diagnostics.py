@@ -24,6 +24,8 @@ class RejectionCounter:
         self._stamp_ns = stamp_ns or (lambda: node.get_clock().now().nanoseconds)
         self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self.counts: Counter[str] = Counter()
+        self.notes: dict[str, str] = {}
+        """Other facts for /diagnostics besides the counts (e.g. how long an agent was silent)."""
         self._published_at = 0.0
 
     def reject(self, reason: str, detail: str) -> None:
@@ -47,7 +49,8 @@ class RejectionCounter:
             name=f"{self._node.get_name()}: rejected messages",
             message=f"{self.total} rejected",
             hardware_id="adrl",
-            values=[KeyValue(key=k, value=str(v)) for k, v in sorted(self.counts.items())],
+            values=[KeyValue(key=k, value=str(v)) for k, v in sorted(self.counts.items())]
+            + [KeyValue(key=k, value=v) for k, v in sorted(self.notes.items())],
         )
         msg = DiagnosticArray(status=[status])
         sec, nanosec = divmod(self._stamp_ns(), 1_000_000_000)
