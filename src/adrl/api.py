@@ -67,12 +67,14 @@ def load_launch(path: str | Path) -> LaunchConfig:
 
 def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, in_process: bool = False,
            progress: Callable[[int, int, float], None] | None = None, config_dir: Path | None = None,
-           foxglove: str = "", only: tuple[str, ...] = (), **overrides: Any) -> RunResult:
+           foxglove: str = "", only: tuple[str, ...] = (), secret: str | Path | None = None,
+           **overrides: Any) -> RunResult:
     """Run a launch file or config to the end, as nodes (default) or in this process, and return its outputs.
 
     ``overrides`` replace top-level fields (``episodes=20``, ``seed=3``, ``record=False``);
     ``config_dir`` (default: the launch file's folder) is put on the nodes' import path, for plugins.
-    ``only`` (oracle, env, agent:ID) starts just those nodes, for one host of a multi-host run.
+    ``only`` (oracle, env, agent:ID) starts just those nodes, for one host of a multi-host run; every host
+    passes the same ``secret`` file (a full launch writes its own into the run folder).
     ``foxglove`` ([HOST:]PORT) also serves the run live over the Foxglove WebSocket protocol (adrl/logs/live.py).
     Raises adrl.errors.AdrlError subclasses for bad input (before anything starts), RunStopped or NodeDied.
     """
@@ -89,6 +91,7 @@ def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, 
     from .runtime.launcher import launch as launch_nodes
 
     result = launch_nodes(cfg, folder, config_dir=config_dir, progress=progress, only=only,
+                          secret=Path(secret) if secret is not None else None,
                           env_overrides={"foxglove": foxglove} if foxglove else None)
     if only and "env" not in only:
         return RunResult(folder, cfg, [], {}, None, [], result.wall_time, False, result.domain)

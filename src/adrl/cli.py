@@ -6,6 +6,7 @@ Commands:
   launch      start the environment, the oracle and every agent of a launch file as
               separate ROS 2 processes and run them to the end (--only NODE: this host's part)
   discovery-server  a Fast DDS discovery server for runs across hosts (network: discovery: server)
+  secret      write the shared secret of a multi-host run (agents' answers are tagged with it)
   run         run maps x variants x runs in-process and write a run folder
   reproduce   regenerate the paper's figures (navigation or box-pushing) with its parameters
   map         check a map file and print it, or draw it
@@ -158,7 +159,20 @@ def cmd_launch(args: argparse.Namespace) -> int:
     if args.only and args.in_process:
         raise AdrlError("--only starts some of a run's nodes on this host; --in-process runs the whole team here")
     launch_and_report(config, in_process=args.in_process, config_dir=Path(args.config).resolve().parent,
-                      foxglove=args.foxglove, only=tuple(args.only or ()))
+                      foxglove=args.foxglove, only=tuple(args.only or ()), secret=args.secret)
+    return 0
+
+
+def cmd_secret(args: argparse.Namespace) -> int:
+    """A new run secret for a multi-host run (mode 0600); an existing file is kept."""
+    from .runtime.auth import create_secret, read_secret
+
+    path = Path(args.file)
+    existed = path.exists()
+    create_secret(path)
+    read_secret(path)
+    print(f"{'kept the existing' if existed else 'wrote a new'} secret {path} (mode 600): copy it to every host "
+          f"of the run and pass --secret {path} with --only")
     return 0
 
 
@@ -176,7 +190,7 @@ def cmd_discovery_server(args: argparse.Namespace) -> int:
 
 
 def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | None = None,
-                      foxglove: str = "", only: tuple[str, ...] = ()) -> Path:
+                      foxglove: str = "", only: tuple[str, ...] = (), secret: str | None = None) -> Path:
     """Run a launch configuration (adrl.api.launch) and print what it did and where it put it."""
     from .api import launch
     from .runtime.report import format_summary
@@ -192,7 +206,7 @@ def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | 
     elif only:
         print(f"launching {', '.join(only)} of {config.world.task} on {config.world.map} [{team}] on this host "
               f"({config.network.discovery} discovery, ROS domain {config.domain_id}); output {out}", flush=True)
-        result = launch(config, config_dir=config_dir, foxglove=foxglove, only=only,
+        result = launch(config, config_dir=config_dir, foxglove=foxglove, only=only, secret=secret,
                         progress=progress_line() if "env" in only else None)
         print(f"\nthis host's nodes finished in {result.wall_time:.1f} s")
         if "env" not in only:
@@ -313,6 +327,8 @@ def build_parser() -> argparse.ArgumentParser:
     launch_cmd.add_argument("--only", action="append", metavar="NODE",
                             help="start only this node of the run here (oracle, env or agent:ID; repeatable): one "
                                  "host's part of a multi-host run, with the parameters a full launch gives it")
+    launch_cmd.add_argument("--secret", metavar="FILE",
+                            help="the run's secret (with --only; the same file on every host: `adrl secret FILE`)")
     launch_cmd.add_argument("--in-process", action="store_true",
                      help="run the same team in this process, without ROS (identical results, recorded alike)")
     launch_cmd.set_defaults(func=cmd_launch)
@@ -323,6 +339,13 @@ def build_parser() -> argparse.ArgumentParser:
     server.add_argument("--port", type=int, default=DISCOVERY_SERVER_PORT, help="UDP port (default 11811)")
     server.add_argument("--listen", default="0.0.0.0", help="address to listen on (default every interface)")
     server.set_defaults(func=cmd_discovery_server)
+
+    secret_cmd = sub.add_parser("secret", help="write a run secret for a multi-host run (mode 600)",
+                                description="Write a random secret to FILE, readable by its owner only. Every host "
+                                            "of a multi-host run passes the same file: adrl launch FILE --only NODE "
+                                            "--secret SECRET. Agents tag what they send with keys derived from it.")
+    secret_cmd.add_argument("file", help="where to write it (kept if it exists)")
+    secret_cmd.set_defaults(func=cmd_secret)
 
     info = sub.add_parser("info", help="what an MCAP log holds (like ros2 bag info)")
     info.add_argument("file", help="an MCAP file written by adrl")

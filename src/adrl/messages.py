@@ -27,6 +27,7 @@ import numpy as np
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from .errors import ProtocolError
+from .runtime.auth import TAG_LENGTH, sign_answer
 from .geometry import State
 from .logs.msgdefs import msg_text
 from .maps import OBSTACLE, TileMap
@@ -187,10 +188,13 @@ class Wire:
                             discoveries=[self._discovery(d, agent_ids) for d in obs.discoveries])
 
     def answer(self, agent_id: str, obs: StateObservation, component: Sequence[int] | None,
-               found: Sequence[Discovery], agent_ids: Sequence[str]) -> bytes:
-        return self._encode(ANSWER_TYPE, header=self._header(), agent_id=agent_id, episode=obs.episode,
-                            step=obs.step, action=_int32(component if component is not None else []),
-                            discoveries=[self._discovery(d, agent_ids) for d in found])
+               found: Sequence[Discovery], agent_ids: Sequence[str], key: bytes | None = None) -> bytes:
+        """An agent's answer, tagged with its key when the run has a secret (adrl/runtime/auth.py)."""
+        raw = self._encode(ANSWER_TYPE, header=self._header(), agent_id=agent_id, episode=obs.episode,
+                           step=obs.step, action=_int32(component if component is not None else []),
+                           discoveries=[self._discovery(d, agent_ids) for d in found],
+                           tag=np.zeros(TAG_LENGTH if key is not None else 0, dtype=np.uint8))
+        return sign_answer(key, raw) if key is not None else raw
 
     def transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
                    distance: float) -> bytes:

@@ -94,6 +94,8 @@ PUBLISHED_COUNTS_FILE = "published.json"
 """Messages the environment published per topic."""
 LAST_PATH_FILE = "last_path.json"
 """The corners of the last episode's path, for the figure."""
+SECRET_FILE = "run.secret"
+"""The run's secret (mode 0600): the key of every agent is derived from it (adrl/runtime/auth.py)."""
 LAUNCH_FILE_COPY = "launch.json"
 """The run's resolved launch configuration."""
 

@@ -1,5 +1,10 @@
 """Mallory: a process that forges answers and states during a run, then stops the run once every refusal is seen.
 
+Besides junk and unknown ids it makes the three attacks a tester on the same domain made before
+answers were tagged (adrl/runtime/auth.py), all under agent x's valid id and with a made-up tag:
+the valid empty answer plus two feasible fake discoveries at each episode's end, an answer for x at
+every step, and answers for x's next step before it comes.
+
 Run as ``python -m tests.ros.mallory RUN_FOLDER FORGERIES`` in the run's ROS domain. It is a process
 of its own (not a thread of pytest), so nothing in the test process competes with its spinning. It
 prints one JSON line: how many rounds it forged and the environment's last rejection report.
@@ -8,6 +13,7 @@ prints one JSON line: how many rounds it forged and the environment's last rejec
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -15,7 +21,7 @@ import time
 from pathlib import Path
 
 import rclpy
-from adrl_interfaces.msg import ActionComponent, StepState
+from adrl_interfaces.msg import ActionComponent, DiscoveredAction, StepState
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 
@@ -45,7 +51,22 @@ def main(out: Path, forgeries: int) -> None:
         # forge only once both agents (and mallory's own subscription) and the environment have matched
         # mallory's publishers: until then a forgery could simply not arrive
         nonlocal forged
-        if forged >= forgeries or msg.step < 2:
+        if forged >= forgeries:
+            return
+        if forge.get_subscription_count() >= 1:  # the attacks under x's id, on every state
+            made_up = list(os.urandom(32))
+            if msg.terminal or msg.truncated:
+                fakes = [DiscoveredAction(agent_id="x", episode=msg.episode, step=max(0, msg.step - 2),
+                                          state=list(msg.state), joint_action=[1, 0], component_length=1)
+                         for _ in range(2)]
+                forge.publish(ActionComponent(agent_id="x", episode=msg.episode, step=msg.step, action=[],
+                                              discoveries=fakes, tag=made_up))
+            else:
+                forge.publish(ActionComponent(agent_id="x", episode=msg.episode, step=msg.step, action=[1],
+                                              tag=made_up))
+                forge.publish(ActionComponent(agent_id="x", episode=msg.episode, step=msg.step + 1, action=[-1],
+                                              tag=made_up))
+        if msg.step < 2:
             return
         if forge_state.get_subscription_count() < 3 or forge.get_subscription_count() < 1:
             return
@@ -64,7 +85,7 @@ def main(out: Path, forgeries: int) -> None:
         env_counts = reports.get(ENV_REPORT, {})
         agent_logs = [(logs / f"agent_{a}.log").read_text() for a in ("x", "y")]
         return forged == forgeries and all(env_counts.get(k, 0) >= 1 for k in (
-            "unknown_agent", "wrong_step", "malformed")) and all(
+            "unknown_agent", "missing_tag", "bad_tag", "malformed")) and all(
             STATE_REFUSAL.search(log) and GARBAGE_REFUSAL.search(log) for log in agent_logs)
 
     # a reliable reader of the states (the run waits for it to listen, and for it when it falls behind)

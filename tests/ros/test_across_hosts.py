@@ -12,6 +12,7 @@ import pytest
 import yaml
 
 from adrl.logs.reader import read_info
+from adrl.runtime.auth import create_secret
 from adrl.runtime.launch_config import LaunchConfig
 from adrl.runtime.launcher import episodes_done
 from adrl.runtime.network import DISCOVERY_SERVER_PORT
@@ -34,9 +35,11 @@ def write_launch(folder: Path, network: dict, domain: int, episodes: int, **extr
 
 
 def start_parts(hosts: SimulatedHosts, launch_file: Path, folder: Path) -> dict[str, subprocess.Popen[str]]:
-    """Every host starts its part from the same launch file."""
-    return {host: hosts.start(host, [ADRL, "launch", str(launch_file), "--only", node, "--out", str(folder / host)],
-                              folder / f"{host}.out")
+    """Every host starts its part from the same launch file and the same secret."""
+    secret = folder / "run.secret"
+    create_secret(secret)
+    return {host: hosts.start(host, [ADRL, "launch", str(launch_file), "--only", node, "--out", str(folder / host),
+                                     "--secret", str(secret)], folder / f"{host}.out")
             for host, node in PARTS.items()}
 
 

@@ -58,9 +58,11 @@ def forged_run(tmp_path_factory) -> ForgedRun:
 
 
 def test_each_kind_of_forged_answer_is_refused_under_its_reason(forged_run: ForgedRun):
-    # mallory is unknown, y's step + 50 is a wrong step, the garbage is malformed
-    assert {k: forged_run.env_counts.get(k, 0) >= 1 for k in ("unknown_agent", "wrong_step", "malformed")} == \
-        {"unknown_agent": True, "wrong_step": True, "malformed": True}
+    # mallory is unknown; its answers under x's and y's ids carry no tag or a made-up one (it has no key:
+    # the end-of-episode discoveries, the every-step and the next-step answers); the garbage is malformed
+    kinds = ("unknown_agent", "missing_tag", "bad_tag", "malformed")
+    assert {k: forged_run.env_counts.get(k, 0) >= 1 for k in kinds} == dict.fromkeys(kinds, True)
+    assert "rejected (bad_tag): an answer under agent id 'x'" in (forged_run.out / "logs" / "env.log").read_text()
     assert "rejected (unknown_agent): agent id 'mallory' is not one of ['x', 'y']" in \
         (forged_run.out / "logs" / "env.log").read_text()
 

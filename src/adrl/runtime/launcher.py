@@ -31,9 +31,10 @@ import yaml
 from ..errors import AdrlError, ConfigError
 from ..names import (
     EPISODES_FILE, LAUNCH_FILE_COPY, LAUNCHER_PID_VARIABLE, PUBLISHED_COUNTS_FILE, RECORDED_COUNTS_SUFFIX, RECORDING_FILE,
-    STOPPED_EXIT_CODE, SUMMARY_FILE,
+    SECRET_FILE, STOPPED_EXIT_CODE, SUMMARY_FILE,
 )
 from .launch_config import LaunchConfig
+from .auth import create_secret, read_secret
 from .network import CLEARED_VARIABLES, NetworkSpec, discovery_environment, node_names
 from .preflight import check_run
 
@@ -154,8 +155,11 @@ class NodeProcess:
             self._log = None
 
 
-def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any] | None = None) -> list[NodeProcess]:
-    """The processes of a run: oracle, environment, then the agents in joint-action order."""
+def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any] | None = None,
+                  secret: Path | None = None) -> list[NodeProcess]:
+    """The processes of a run: oracle, environment, then the agents in joint-action order; with ``secret``,
+    the environment takes only answers tagged with keys derived from it, and the agents tag theirs."""
+    secret_file = str(secret.resolve()) if secret is not None else ""
     params = out / "params"
     params.mkdir(parents=True, exist_ok=True)
     logs = out / "logs"
@@ -171,7 +175,7 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
                 "task": world.task, "map": world.map, "agent_ids": list(config.agent_ids),
                 "episodes": config.episodes, "max_decisions": world.max_decisions, "output_dir": str(out),
                 "resend_period": config.resend_period, "start_timeout": config.network.start_timeout,
-                "peer_timeout": config.network.peer_timeout,
+                "peer_timeout": config.network.peer_timeout, "secret_file": secret_file,
                 "record": str(out / RECORDING_FILE) if config.record else "", "seed": config.seed,
                 "run_config": json.dumps({"launch": config.to_dict()}, sort_keys=True),
                 **(env_overrides or {}),
@@ -179,7 +183,7 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
     ]
     for agent in config.agents:
         values = {"agent_id": agent.id, "learner": agent.learner, "seed": config.seed, "run": config.run,
-                  "peer_timeout": config.network.peer_timeout,
+                  "peer_timeout": config.network.peer_timeout, "secret_file": secret_file,
                   **dataclasses.asdict(config.agent_learner_config(agent))}
         nodes.append(NodeProcess(
             f"agent {agent.id}",
@@ -274,6 +278,7 @@ def launch(
     extra_nodes: Callable[[Path], list[NodeProcess]] | None = None,
     env_overrides: dict[str, Any] | None = None,
     only: tuple[str, ...] = (),
+    secret: Path | None = None,
 ) -> LaunchResult:
     """Run the distributed system to the end.
 
@@ -282,16 +287,24 @@ def launch(
     recording while the others still run) and the message says what was kept.
     A configuration that cannot run is refused first, before any process starts (preflight).
     ``only`` (oracle, env, agent:ID) starts just those nodes, with the parameters a full launch
-    gives them: each host of a multi-host run starts its part from the same file.
+    gives them: each host of a multi-host run starts its part from the same file, and the same
+    ``secret`` (a full launch writes a new one into the run folder, adrl/runtime/auth.py).
     """
     check_run(config, out)
     chosen = node_names(only, config.agent_ids) if only else None
     if chosen is not None and config.domain_id is None:
         raise ConfigError("--only needs domain_id in the launch file: every host must join the same ROS domain")
+    if chosen is not None and secret is None:
+        raise ConfigError("--only needs the run's secret (--secret FILE): make it once with `adrl secret FILE` "
+                          "and copy it to every host")
     out.mkdir(parents=True, exist_ok=True)
+    if secret is None:
+        secret = out / SECRET_FILE
+        create_secret(secret)
+    read_secret(secret)  # refused here, in one line, rather than by every node
     (out / LAUNCH_FILE_COPY).write_text(json.dumps(config.to_dict(), indent=2, sort_keys=True) + "\n")
     domain, lock = acquire_domain(config.domain_id)
-    nodes = node_commands(config, out, env_overrides)
+    nodes = node_commands(config, out, env_overrides, secret)
     if chosen is not None:
         nodes = [n for n in nodes if n.name in chosen]
     if extra_nodes is not None:

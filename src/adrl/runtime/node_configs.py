@@ -60,6 +60,9 @@ class EnvNodeConfig:
     """[HOST:]PORT to serve the run live over the Foxglove WebSocket protocol (empty: no server)."""
     peer_timeout: float = 10.0
     """Seconds an agent may stay silent before the run stops, naming it and its host."""
+    secret_file: str = ""
+    """The run's secret (mode 0600): registrations and answers must carry their agent's tag
+    (adrl/runtime/auth.py). Empty: untagged answers are accepted."""
 
     def __post_init__(self) -> None:
         if self.task not in TASK_KINDS:
@@ -91,6 +94,9 @@ class AgentNodeConfig:
     peer_timeout: float = 10.0
     """Seconds without any state from the environment (it resends at least every resend_period) after
     which the agent stops, saying so."""
+    secret_file: str = ""
+    """The run's secret (mode 0600): this agent tags its registration and answers with the key derived
+    from it. Empty: no tags (for an environment without a secret)."""
 
     def __post_init__(self) -> None:
         if not self.agent_id:

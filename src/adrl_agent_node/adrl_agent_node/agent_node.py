@@ -28,6 +28,7 @@ from adrl.errors import AdrlError, ProtocolError  # noqa: E402
 from adrl.learners.config import LEARNER_RANGES, LearnerConfig  # noqa: E402
 from adrl.learners.registry import build_learner  # noqa: E402
 from adrl.messages import Wire, to_state  # noqa: E402
+from adrl.runtime.auth import agent_key, read_secret, registration_tag  # noqa: E402
 from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, HOST_VARIABLE, REGISTER_SERVICE, STATE_TOPIC  # noqa: E402
 from adrl.rng import stream_for  # noqa: E402
 from adrl.runtime.node_configs import AGENT_RANGES, AgentNodeConfig  # noqa: E402
@@ -57,6 +58,9 @@ class AgentNode(Node):
         self.learner_config = declare_config(self, LearnerConfig, LEARNER_RANGES)
         self.wire = Wire()
         self.rejections = RejectionCounter(self, lambda: self.wire.stamp_ns)
+        self.key = agent_key(read_secret(self.config.secret_file), self.config.agent_id) \
+            if self.config.secret_file else None
+        """This agent's key: it tags the registration and every answer (adrl/runtime/auth.py)."""
         self.session = uuid.uuid4().hex
         """Names this process to the environment: a repeated registration (its answer was lost) is
         answered again, another process under the same id is refused."""
@@ -125,7 +129,7 @@ class AgentNode(Node):
             component = self.learner.act(obs)
             self._expect = (obs.episode, obs.step + 1)
         self._obs, self._sent = obs, component
-        answer = self.wire.answer(self.config.agent_id, obs, component, found, self.agent_ids)
+        answer = self.wire.answer(self.config.agent_id, obs, component, found, self.agent_ids, self.key)
         self.action_pub.publish(answer)
         self._last_reply = answer
         if found:
@@ -165,6 +169,9 @@ class AgentNode(Node):
             raise RegistrationRefused(f"no environment answered on {REGISTER_SERVICE} within {timeout} s")
         request = Register.Request(agent_id=self.config.agent_id, learner=self.config.learner, session=self.session,
                                    host=os.environ.get(HOST_VARIABLE) or socket.gethostname())
+        if self.key is not None:
+            request.tag = list(registration_tag(self.key, request.agent_id, request.learner, request.session,
+                                                request.host))
         with spinning(self) as executor:
             response, _ = call_patiently(
                 client, request, timeout, self.stop,

@@ -37,6 +37,7 @@ from adrl.names import (  # noqa: E402
     ACTION_TOPIC, CLOCK_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, LAST_PATH_FILE, MAP_TOPIC, PATH_TOPIC,
     PUBLISHED_COUNTS_FILE, RECORDED_TOPICS, REGISTER_SERVICE, STATE_TOPIC, SUMMARY_FILE, TF_STATIC_TOPIC, TF_TOPIC,
 )
+from adrl.runtime.auth import agent_keys, answer_tag_problem, read_secret, registration_tag_problem  # noqa: E402
 from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
 from adrl.runtime.report import EpisodeTable, summary_window, write_summary  # noqa: E402
@@ -79,6 +80,9 @@ class EnvNode(Node):
         self.registered: dict[str, str] = {}
         self._sessions: dict[str, str] = {}
         """Each registered agent's session token (Register.srv): a repeat from it is answered again."""
+        self.keys = agent_keys(read_secret(self.config.secret_file), self.config.agent_ids) \
+            if self.config.secret_file else None
+        """Each agent's key (None: the run has no secret and takes untagged answers)."""
         self.hosts: dict[str, str] = {}
         """Each registered agent's host, to name it when it falls silent."""
         self._heard: dict[str, float] = {}
@@ -127,9 +131,17 @@ class EnvNode(Node):
     def register_callback(self, request: Register.Request, response: Register.Response) -> Register.Response:
         agent_id = request.agent_id
         repeated = bool(request.session) and self._sessions.get(agent_id) == request.session
+        problem = None
+        if self.keys is not None and agent_id in self.keys:
+            problem = registration_tag_problem(self.keys[agent_id], bytes(request.tag), agent_id, request.learner,
+                                               request.session, request.host)
         if agent_id not in self.config.agent_ids:
             response.accepted = False
             response.message = f"agent id {agent_id!r} is not configured; configured ids are {list(self.config.agent_ids)}"
+        elif problem is not None:
+            response.accepted = False
+            response.message = (f"registration of {agent_id!r} refused ({problem}): it must carry the tag of the "
+                                f"agent's key, derived from the run's secret")
         elif agent_id in self.registered and not repeated:
             response.accepted = False
             response.message = f"agent id {agent_id!r} is already registered (duplicate agent)"
@@ -145,7 +157,7 @@ class EnvNode(Node):
         response.goal = list(self.tile_map.goal)
         response.episodes = self.config.episodes
         if not response.accepted:
-            self.rejections.reject("registration", response.message)
+            self.rejections.reject(problem or "registration", response.message)
         elif not repeated:
             self.get_logger().info(f"agent {agent_id!r} ({request.learner}) registered from {self.hosts[agent_id]}")
         return response
@@ -155,6 +167,12 @@ class EnvNode(Node):
         before = self.protocol.observation
         try:
             msg = self.wire.decode(raw, ANSWER_TYPE)
+            if self.keys is not None and msg.agent_id in self.keys:
+                problem = answer_tag_problem(self.keys[msg.agent_id], raw)
+                if problem is not None:
+                    self.rejections.reject(problem, f"an answer under agent id {msg.agent_id!r} for episode "
+                                           f"{msg.episode} step {msg.step} without its key's tag")
+                    return
             self._heard_from(msg.agent_id)
             items = [(d.state.tolist(), d.joint_action.tolist(), d.component_length) for d in msg.discoveries]
             result = self.protocol.offer(msg.agent_id, msg.episode, msg.step, msg.action.tolist(), items)

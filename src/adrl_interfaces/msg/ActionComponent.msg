@@ -10,3 +10,7 @@ int32[] action
 # What the agent discovered while learning from the previous joint action
 # (and, at the episode's end, from its final update).
 DiscoveredAction[] discoveries
+# HMAC-SHA256 over every byte of the serialized message before this field's length (the CDR
+# encapsulation header included), with the agent's key (docs/agent-contract.md, "Who may answer");
+# empty when the run has no secret. It must be the last field.
+uint8[] tag
