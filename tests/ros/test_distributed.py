@@ -165,6 +165,26 @@ def test_a_repeated_registration_is_answered_again(launch_config, tmp_path: Path
     assert (tmp_path / "logs" / "env.log").read_text().count("agent 'x' (jal) registered") == 1
 
 
+def test_with_a_secret_an_untagged_registration_is_refused(launch_config, tmp_path: Path, ros_env):
+    """A process that knows a valid agent id but not the run's secret cannot join (adrl/runtime/auth.py)."""
+    from adrl.runtime.auth import create_secret
+    from adrl.runtime.launcher import node_commands
+
+    secret = tmp_path / "run.secret"
+    create_secret(secret)
+    nodes = {n.name: n for n in node_commands(launch_config(episodes=2), tmp_path, secret=secret)}
+    try:
+        nodes["env"].start(ros_env)
+        answers = subprocess.run([sys.executable, "-c", REGISTRAR, "intruder"], env=ros_env,
+                                 capture_output=True, text=True, timeout=180)
+    finally:
+        nodes["env"].stop()
+    assert answers.returncode == 0, answers.stderr
+    assert answers.stdout.split()[:2] == ["intruder", "False"]
+    assert "registration of 'x' refused (missing_tag)" in answers.stdout
+    assert "rejected (missing_tag)" in (tmp_path / "logs" / "env.log").read_text()
+
+
 VIEWER = """
 import rclpy
 from adrl_interfaces.msg import StepState

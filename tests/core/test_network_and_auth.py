@@ -1,0 +1,123 @@
+"""The launch file's network section, --only, and the run secret: what is accepted, and one-line refusals."""
+
+from __future__ import annotations
+
+import os
+import struct
+from pathlib import Path
+
+import pytest
+
+from adrl.errors import ConfigError
+from adrl.messages import Wire
+from adrl.runtime.auth import (
+    AuthError, agent_key, answer_tag_problem, create_secret, read_secret, registration_tag, registration_tag_problem,
+)
+from adrl.runtime.launch_config import LaunchConfig
+from adrl.runtime.network import NetworkSpec, discovery_environment, node_names
+from adrl.worlds.environment import StateObservation
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize("network, said", [
+    ({"discovery": "multicast"}, "network.discovery='multicast' is not accepted; accepted are localhost, subnet, "
+                                 "static, server"),
+    ({"discovery": "static"}, "network.discovery=static needs network.peers"),
+    ({"discovery": "static", "peers": ["10.0.0.1", "bad host!"]}, "network.peers entry 'bad host!'"),
+    ({"discovery": "subnet", "peers": ["10.0.0.1"]}, "network.peers is only read with discovery: static"),
+    ({"discovery": "server", "server": "10.0.0.1"}, "network.server='10.0.0.1' is not HOST:PORT"),
+    ({"discovery": "server", "server": "10.0.0.1:70000"}, "is not HOST:PORT"),
+    ({"discovery": "localhost", "server": "h:1"}, "network.server is only read with discovery: server"),
+    ({"peer_timeout": 0.1}, "network.peer_timeout=0.1 is out of range"),
+    ({"transport": "shm"}, "transport"),
+])
+def test_a_bad_network_section_is_refused_in_one_line(network, said):
+    data = {"agents": [{"id": "x"}, {"id": "y"}], "network": network}
+    with pytest.raises(ConfigError) as refused:
+        LaunchConfig.from_dict(data)
+    assert said in str(refused.value) and "\n" not in str(refused.value)
+
+
+def test_each_discovery_mode_sets_jazzys_variables_and_udp_off_one_host():
+    assert discovery_environment(NetworkSpec()) == {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    assert discovery_environment(NetworkSpec("subnet")) == {
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET", "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+    assert discovery_environment(NetworkSpec("static", peers=("a", "10.0.0.2"))) == {
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_STATIC_PEERS": "a;10.0.0.2",
+        "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+    assert discovery_environment(NetworkSpec("server", server="ds:11811")) == {
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "SYSTEM_DEFAULT", "ROS_DISCOVERY_SERVER": "ds:11811",
+        "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+
+
+def test_the_launcher_replaces_inherited_discovery_settings(monkeypatch):
+    from adrl.runtime.launcher import node_environment
+
+    monkeypatch.setenv("ROS_STATIC_PEERS", "elsewhere")
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET")
+    env = node_environment(5, [], NetworkSpec())
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST" and "ROS_STATIC_PEERS" not in env
+    assert env["ROS_DOMAIN_ID"] == "5"
+
+
+def test_only_names_nodes_of_the_run():
+    assert node_names(["oracle", "env", "agent:y"], ("x", "y")) == {"oracle", "env", "agent y"}
+    with pytest.raises(ConfigError, match="--only 'agent:z' is not a node of this run; accepted are oracle, env or "
+                                          r"agent:ID with ID one of \['x', 'y'\]"):
+        node_names(["agent:z"], ("x", "y"))
+
+
+@pytest.mark.parametrize("what", ["domain", "secret"])
+def test_only_needs_the_shared_domain_and_secret(tmp_path: Path, what: str):
+    from adrl.runtime.launcher import launch
+
+    config = LaunchConfig.load(ROOT / "launch" / "box_pushing.yaml")
+    if what == "secret":
+        config = config.__class__.from_dict({**config.to_dict(), "domain_id": 7})
+    with pytest.raises(ConfigError, match="--only needs domain_id" if what == "domain" else "--only needs the run's secret"):
+        launch(config, tmp_path / "out", only=("agent:x",))
+
+
+def test_secrets_are_private_and_well_formed(tmp_path: Path):
+    secret = tmp_path / "run.secret"
+    create_secret(secret)
+    assert secret.stat().st_mode & 0o777 == 0o600 and len(read_secret(secret)) == 32
+    first = secret.read_text()
+    create_secret(secret)
+    assert secret.read_text() == first, "an existing secret is kept"
+    os.chmod(secret, 0o644)
+    with pytest.raises(AuthError, match=r"is open to others \(mode 644\); accepted is 600"):
+        read_secret(secret)
+    short = tmp_path / "short.secret"
+    short.write_text("abcd\n")
+    os.chmod(short, 0o600)
+    with pytest.raises(AuthError, match="is not at least 32 hex digits"):
+        read_secret(short)
+    with pytest.raises(AuthError, match="cannot read the run's secret"):
+        read_secret(tmp_path / "missing")
+
+
+def test_an_answer_is_accepted_only_with_its_own_agents_tag():
+    wire, secret = Wire(), bytes(range(32))
+    key_x, key_y = agent_key(secret, "x"), agent_key(secret, "y")
+    obs = StateObservation(3, 4, (1, 2), 0.0, False, False, ())
+    tagged = wire.answer("x", obs, (1,), [], ["x", "y"], key_x)
+    assert answer_tag_problem(key_x, tagged) is None
+    assert wire.decode(tagged, "adrl_interfaces/msg/ActionComponent").action.tolist() == [1]
+    assert answer_tag_problem(key_y, tagged) == "bad_tag", "another agent's key"
+    assert answer_tag_problem(key_x, wire.answer("x", obs, (1,), [], ["x", "y"])) == "missing_tag"
+    forged = bytearray(tagged)
+    forged[30] ^= 1  # any change to the content
+    assert answer_tag_problem(key_x, bytes(forged)) == "bad_tag"
+    assert answer_tag_problem(key_x, tagged[:-32] + os.urandom(32)) == "bad_tag"
+    assert answer_tag_problem(key_x, b"\x00\x01\x00\x00") == "missing_tag"
+    assert struct.unpack("<I", tagged[-36:-32]) == (32,)
+
+
+def test_a_registration_is_accepted_only_with_its_tag():
+    key = agent_key(bytes(32), "x")
+    tag = registration_tag(key, "x", "jal", "s1", "h")
+    assert registration_tag_problem(key, tag, "x", "jal", "s1", "h") is None
+    assert registration_tag_problem(key, b"", "x", "jal", "s1", "h") == "missing_tag"
+    assert registration_tag_problem(key, tag, "x", "jal", "s2", "h") == "bad_tag", "another session"
