@@ -131,6 +131,28 @@ def test_docker_files_run_real_entry_points_and_copy_real_files():
         assert service["environment"]["ROS_DOMAIN_ID"] == "42"
 
 
+
+def test_the_multi_host_compose_file_starts_each_part_of_the_shipped_launch_file():
+    """docker/compose.hosts.yaml: host networking, and every node of launch/across_hosts.yaml as a service
+    that runs `adrl launch ... --only NODE --secret ...` (the launch file parses and needs no edits to load)."""
+    from adrl.cli import build_parser
+    from adrl.runtime.launch_config import LaunchConfig
+
+    compose = yaml.safe_load((ROOT / "docker" / "compose.hosts.yaml").read_text())
+    config = LaunchConfig.load(ROOT / "launch" / "across_hosts.yaml")
+    assert config.network.discovery == "static" and config.domain_id is not None
+    parts = set()
+    for name, service in compose["services"].items():
+        assert service["network_mode"] == "host", name
+        command = service["command"]
+        assert command[0] == "adrl"
+        args = build_parser().parse_args(command[1:])
+        if command[1] == "launch":
+            assert Path(args.config).name == "across_hosts.yaml" and args.secret
+            parts.update(args.only)
+    assert parts == {"oracle", "env", "agent:x", "agent:y"}
+
+
 @pytest.mark.slow
 def test_colcon_build_of_the_workspace(tmp_path: Path):
     venv = Path(sys.prefix)
