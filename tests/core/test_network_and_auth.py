@@ -121,3 +121,30 @@ def test_a_registration_is_accepted_only_with_its_tag():
     assert registration_tag_problem(key, tag, "x", "jal", "s1", "h") is None
     assert registration_tag_problem(key, b"", "x", "jal", "s1", "h") == "missing_tag"
     assert registration_tag_problem(key, tag, "x", "jal", "s2", "h") == "bad_tag", "another session"
+
+
+def test_adrl_secret_writes_a_private_secret_and_keeps_an_existing_one(tmp_path: Path, capsys):
+    from adrl.cli import main
+
+    path = tmp_path / "hosts" / "run.secret"
+    assert main(["secret", str(path)]) == 0
+    assert "wrote a new secret" in capsys.readouterr().out and path.stat().st_mode & 0o777 == 0o600
+    first = path.read_text()
+    assert main(["secret", str(path)]) == 0
+    assert "kept the existing secret" in capsys.readouterr().out and path.read_text() == first
+
+
+def test_only_and_in_process_do_not_mix(capsys):
+    from adrl.cli import main
+
+    assert main(["launch", str(ROOT / "launch" / "box_pushing.yaml"), "--only", "env", "--in-process"]) != 0
+    assert "--only starts some of a run's nodes on this host" in capsys.readouterr().err
+
+
+def test_an_in_process_launch_can_be_watched_live(tmp_path: Path, capsys):
+    from adrl.cli import main
+
+    assert main(["launch", str(ROOT / "launch" / "navigation.yaml"), "--in-process", "--episodes", "2",
+                 "--foxglove", "127.0.0.1:0", "--out", str(tmp_path / "run")]) == 0
+    said = capsys.readouterr().out
+    assert "serving Foxglove on ws://127.0.0.1:" in said and (tmp_path / "run" / "run.mcap").exists()
