@@ -83,8 +83,7 @@ def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, 
     cfg = load_launch(config) if isinstance(config, (str, Path)) else config
     if overrides:
         cfg = dataclasses.replace(cfg, **overrides)
-    folder = Path(out) if out is not None else Path(cfg.output) if cfg.output else default_out(
-        "in-process" if in_process else "launch")
+    folder = run_folder(cfg, out, in_process)
     cfg = dataclasses.replace(cfg, output=str(folder))
     if in_process:
         return _run_in_process(cfg, folder, foxglove)
@@ -156,6 +155,13 @@ def open_log(path: str | Path) -> Log:
 def default_out(name: str) -> Path:
     """runs/NAME-TIMESTAMP: where a run goes when no folder is given."""
     return Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def run_folder(config: LaunchConfig, out: str | Path | None = None, in_process: bool = False) -> Path:
+    """A launch's folder: ``out``, else the config's ``output``, else runs/launch-… (runs/in-process-…)."""
+    if out is not None:
+        return Path(out)
+    return Path(config.output) if config.output else default_out("in-process" if in_process else "launch")
 
 
 def _run_in_process(config: LaunchConfig, out: Path, foxglove: str = "") -> RunResult:

@@ -31,7 +31,7 @@ from typing import Any, NoReturn, Sequence
 
 from .errors import AdrlError
 from .runtime.launcher import RunStopped
-from .api import default_out
+from .api import default_out, run_folder
 from .experiments.claims import format_test
 from .experiments.config import PRESETS, ExperimentConfig, box_pushing_n
 from .learners.config import LearnerConfig, field_docs
@@ -195,7 +195,7 @@ def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | 
     from .api import launch
     from .runtime.report import format_summary
 
-    out = Path(config.output) if config.output else default_out("in-process" if in_process else "launch")
+    out = run_folder(config, in_process=in_process)
     config = dataclasses.replace(config, output=str(out))
     team = ", ".join(f"{a.id}={a.learner}" for a in config.agents)
     if in_process:
