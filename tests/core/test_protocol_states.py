@@ -44,12 +44,12 @@ def hostile_offer(protocol: EnvProtocol, kind: str, agent_id: str, genuine: tupl
         if not answered:
             return
         if kind == "identical_duplicate":
-            assert protocol.offer(agent_id, obs.episode, obs.step, genuine) is None
+            assert EnvProtocol.offer(protocol, agent_id, obs.episode, obs.step, genuine) is None
             return
         if kind == "bad_discovery":
             # a repeat that carries a discovery: the repeat is ignored, and so is what it carries
             before = protocol.env.sets.get(obs.state)
-            assert protocol.offer(agent_id, obs.episode, obs.step, genuine, [([0, 0], [1] * 9, 1)]) is None
+            assert EnvProtocol.offer(protocol, agent_id, obs.episode, obs.step, genuine, [([0, 0], [1] * 9, 1)]) is None
             protocol.take_dropped()
             assert protocol.env.sets.get(obs.state) == before
             return
@@ -63,54 +63,58 @@ def hostile_offer(protocol: EnvProtocol, kind: str, agent_id: str, genuine: tupl
         return
     who, episode, step, action, reason = offers[kind]
     with pytest.raises(RejectedInput) as refused:
-        protocol.offer(who, episode, step, action)
+        EnvProtocol.offer(protocol, who, episode, step, action)
     accepted_reasons = {reason} | ({"duplicate"} if answered else set())  # a second answer is a duplicate first
     assert refused.value.reason in accepted_reasons, (kind, refused.value)
 
 
-def run(task: str, variant: str, hostile_seed: int | None) -> list[EpisodeMetrics]:
-    """A real team run through the protocol; with ``hostile_seed``, hostile messages come before and
-    after every genuine answer, in a random order of kinds."""
-    members = [(variant, LearnerConfig(delta=0.1))] * 2
-    env, agents = build_team_run(task, "box9", 60, members, seed=3, run=0)
-    ids = ("x", "y")
-    protocol = EnvProtocol(env, ids, EPISODES)
-    chaos = random.Random(hostile_seed)
-    finished: list[EpisodeMetrics] = []
-    obs, joint = protocol.start(), None
-    while obs is not None:
+class HostileProtocol(EnvProtocol):
+    """The real protocol, with hostile messages offered before and after every genuine answer."""
+
+    chaos: random.Random
+
+    def offer(self, agent_id, episode, step, action, discoveries=()):  # type: ignore[no-untyped-def]
+        genuine = tuple(action)
+        for kind in self.chaos.sample(HOSTILE, 3):
+            hostile_offer(self, kind, agent_id, genuine, answered=False)
+        last = len(self._answers) == len(self.agent_ids) - 1
+        result = super().offer(agent_id, episode, step, action, discoveries)
+        if not last:  # the step has not moved on: hostile repeats of the answer just taken
+            for kind in self.chaos.sample(HOSTILE, 3):
+                hostile_offer(self, kind, agent_id, genuine, answered=True)
+        return result
+
+
+def run(task: str, variant: str, hostile_seed: int | None, monkeypatch: pytest.MonkeyPatch) -> list[EpisodeMetrics]:
+    """A real team run through the in-process step loop; with ``hostile_seed``, through HostileProtocol."""
+    from adrl.experiments import episode
+
+    with monkeypatch.context() as patch:
+        if hostile_seed is not None:
+            patch.setattr(HostileProtocol, "chaos", random.Random(hostile_seed), raising=False)
+            patch.setattr(episode, "EnvProtocol", HostileProtocol)
+        members = [(variant, LearnerConfig(delta=0.1))] * 2
+        env, agents = build_team_run(task, "box9", 60, members, seed=3, run=0)
+        return episode.run_episodes(env, agents, EPISODES)
+
+
+def test_after_the_run_nothing_is_taken():
+    env, _ = build_team_run("box-pushing", "box9", 60, [("jal", LearnerConfig())] * 2, seed=0, run=0)
+    protocol = EnvProtocol(env, ("x", "y"), 1)
+    obs = protocol.start()
+    while protocol.phase != Phase.DONE:
         ended = obs.terminal or obs.truncated
-        result = None
-        for i, (agent_id, agent) in enumerate(zip(ids, agents)):
-            found = agent.learn(joint) if joint is not None else []
-            component = None
-            if ended:
-                found = found + agent.finish(obs)
-            else:
-                component = agent.act(obs)
-            genuine = tuple(component or ())
-            if hostile_seed is not None:
-                for kind in chaos.sample(HOSTILE, 3):
-                    hostile_offer(protocol, kind, agent_id, genuine, answered=False)
-            result = protocol.offer(agent_id, obs.episode, obs.step, genuine, [
-                (d.state, [v for c in d.joint for v in c], len(d.joint[0])) for d in found])
-            assert not protocol.take_dropped()
-            if hostile_seed is not None and i < len(ids) - 1:
-                for kind in chaos.sample(HOSTILE, 3):
-                    hostile_offer(protocol, kind, agent_id, genuine, answered=True)
-        assert result is not None
-        if result.finished is not None:
-            finished.append(result.finished)
-        obs, joint = result.observation, result.joint
-    assert protocol.phase == Phase.DONE
+        action = () if ended else (0,)
+        protocol.offer("x", obs.episode, obs.step, action)
+        result = protocol.offer("y", obs.episode, obs.step, action)
+        obs = result.observation
     with pytest.raises(RejectedInput) as late:
-        protocol.offer("x", EPISODES, 0, ())
-    assert late.value.reason == "unexpected", "after the run, nothing is taken"
-    return finished
+        protocol.offer("x", 1, 0, ())
+    assert late.value.reason == "unexpected"
 
 
 @pytest.mark.parametrize("task, variant", [("box-pushing", "jal-ad"), ("box-pushing", "jal"),
                                            ("box-pushing-n", "jal-ad")])
 @pytest.mark.parametrize("hostile_seed", [0, 1, 2])
-def test_hostile_messages_at_every_state_change_nothing(task: str, variant: str, hostile_seed: int):
-    assert run(task, variant, hostile_seed) == run(task, variant, None)
+def test_hostile_messages_at_every_state_change_nothing(task: str, variant: str, hostile_seed: int, monkeypatch):
+    assert run(task, variant, hostile_seed, monkeypatch) == run(task, variant, None, monkeypatch)
