@@ -148,3 +148,23 @@ def test_an_in_process_launch_can_be_watched_live(tmp_path: Path, capsys):
                  "--foxglove", "127.0.0.1:0", "--out", str(tmp_path / "run")]) == 0
     said = capsys.readouterr().out
     assert "serving Foxglove on ws://127.0.0.1:" in said and (tmp_path / "run" / "run.mcap").exists()
+
+
+def test_each_host_gets_exactly_the_parameters_of_a_full_launch(tmp_path: Path):
+    """--only filters the nodes of one node_commands call: a host's params file is byte for byte the one a
+    full launch writes, so hosts started from the same file cannot drift apart."""
+    from adrl.runtime.launcher import node_commands
+
+    config = LaunchConfig.load(ROOT / "launch" / "across_hosts.yaml")
+    secret = tmp_path / "run.secret"
+    create_secret(secret)
+    node_commands(config, tmp_path / "full", secret=secret)
+    for host in ("x", "env"):
+        node_commands(config, tmp_path / host, secret=secret)
+    for name in ("agent_x.yaml", "env.yaml", "oracle.yaml"):
+        full = (tmp_path / "full" / "params" / name).read_text().replace(str(tmp_path / "full"), "OUT")
+        for host in ("x", "env"):
+            assert (tmp_path / host / "params" / name).read_text().replace(str(tmp_path / host), "OUT") == full
+    env_params = (tmp_path / "full" / "params" / "env.yaml").read_text()
+    assert '"peer_timeout": 10.0' in env_params and '"start_timeout": 300.0' in env_params
+    assert secret.read_text().strip() not in env_params, "nodes get the secret's path, never its content"
