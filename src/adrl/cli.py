@@ -33,6 +33,7 @@ from .errors import AdrlError
 from .runtime.launcher import RunStopped
 from .api import default_out, run_folder
 from .experiments.claims import format_test
+from .names import SUMMARY_FILE
 from .experiments.config import PRESETS, ExperimentConfig, box_pushing_n
 from .learners.config import LearnerConfig, field_docs
 from .logs.live import DEFAULT_PORT as DEFAULT_FOXGLOVE_PORT, parse_address, url_of
@@ -104,6 +105,8 @@ def print_summary(out_dir: Path) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    if args.resume:
+        return resume_run(Path(args.resume), figures=not args.no_figures)
     if args.config:
         base = ExperimentConfig.load(args.config)
     elif args.preset:
@@ -116,11 +119,26 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def run_and_report(config: ExperimentConfig, out: Path, figures: bool = True) -> None:
+def resume_run(out: Path, figures: bool = True) -> int:
+    """Go on with an interrupted `adrl run` from its folder: its config.json and checkpoints."""
+    from .experiments.checkpoints import FOLDER
+
+    if not (out / "config.json").is_file():
+        raise AdrlError(f"{out} is not a run folder of `adrl run` (no config.json); pass the folder a run wrote")
+    if (out / SUMMARY_FILE).exists() and not (out / FOLDER).exists():
+        print(f"{out} is complete: nothing to resume")
+        return 0
+    config = ExperimentConfig.load(out / "config.json")
+    print(f"resuming {out}: finished runs are kept, the others go on from their checkpoints", flush=True)
+    run_and_report(config, out, figures=figures, resume=True)
+    return 0
+
+
+def run_and_report(config: ExperimentConfig, out: Path, figures: bool = True, resume: bool = False) -> None:
     from .experiments.runner import run_experiment
 
     started = time.perf_counter()
-    run_experiment(config, out, figures=figures)
+    run_experiment(config, out, figures=figures, resume=resume)
     print(f"done in {time.perf_counter() - started:.1f} s")
     print_summary(out)
 
@@ -290,6 +308,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--preset", choices=sorted(PRESETS), help="start from the paper's settings for a task")
     run.add_argument("--config", help="re-run a run folder's config.json (flags still override it)")
     run.add_argument("--out", help="run folder (default runs/TASK-TIMESTAMP)")
+    run.add_argument("--resume", metavar="RUNDIR",
+                     help="go on with an interrupted run from its folder (its config.json and checkpoints)")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     add_config_flags(run)
     run.set_defaults(func=cmd_run)

@@ -14,6 +14,7 @@ import csv
 import io
 import json
 import multiprocessing
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, NamedTuple
@@ -32,6 +33,7 @@ from ..names import EPISODES_FILE, SUMMARY_FILE
 from ..rng import RandomStream, agent_seeds
 from ..worlds.environment import METRIC_FIELDS, Environment
 from ..worlds.tasks import Task
+from .checkpoints import FOLDER as CHECKPOINTS, CheckpointStore
 from .config import ExperimentConfig
 from .episode import run_episode
 
@@ -87,19 +89,43 @@ def uses_fast_kernel(config: ExperimentConfig) -> bool:
     return config.engine == "fast" and config.task == "navigation" and fast_sarsa.available()
 
 
-def run_job(args: tuple[ExperimentConfig, Job]) -> JobResult:
-    config, job = args
+def run_job(args: tuple[ExperimentConfig, Job, CheckpointStore | None]) -> JobResult:
+    """One run to its end; with a checkpoint store, from its last checkpoint, saving one every
+    ``checkpoint_every`` episodes (the state is saved whole, so the rows are those of an unbroken run)."""
+    config, job, store = args
+    saved = store.load(job) if store is not None else None
+    if saved is not None and saved.finished:
+        return JobResult(job, saved.payload["rows"], saved.payload["path"])
+    rows: list[tuple[Any, ...]] = list(saved.payload["rows"]) if saved is not None else []
     if uses_fast_kernel(config):
         seed = agent_seeds(np.random.SeedSequence(config.seed, spawn_key=(job.run,)), 1)[0]
-        rows, path = fast_sarsa.run_navigation(resolve_map(job.map_spec), variant_config(job.variant, config.learner),
-                                               config.max_decisions, config.episodes, seed)
-        return JobResult(job, rows, path if job.run == 0 else [])
-    env, agents = build_run(config, job.map_spec, job.variant, job.run)
-    rows = []
-    for _ in range(config.episodes):
-        metrics = run_episode(env, agents)
-        rows.append(tuple(getattr(metrics, name) for name in METRIC_FIELDS))
-    path = greedy_path(env, agents, config.max_decisions) if job.run == 0 else []
+        kernel = fast_sarsa.NavigationKernel(resolve_map(job.map_spec), variant_config(job.variant, config.learner),
+                                             config.max_decisions, seed)
+        if saved is not None:
+            kernel.restore(saved.payload["kernel"])
+        advance, snapshot, greedy = kernel.advance, lambda: {"kernel": kernel.state()}, kernel.greedy_path
+    else:
+        env, agents = saved.payload["team"] if saved is not None else build_run(config, job.map_spec, job.variant,
+                                                                                job.run)
+
+        def advance(n: int) -> list[tuple[Any, ...]]:
+            return [tuple(getattr(m, name) for name in METRIC_FIELDS) for m in (run_episode(env, agents)
+                                                                                for _ in range(n))]
+
+        def snapshot() -> dict[str, Any]:
+            return {"team": (env, agents)}
+
+        def greedy() -> list[State]:
+            return greedy_path(env, agents, config.max_decisions)
+
+    every = config.checkpoint_every if store is not None and config.checkpoint_every else config.episodes
+    while len(rows) < config.episodes:
+        rows += advance(min(every, config.episodes - len(rows)))
+        if store is not None and len(rows) < config.episodes:
+            store.save(job, len(rows), False, {"rows": rows, **snapshot()})
+    path = greedy() if job.run == 0 else []
+    if store is not None:
+        store.save(job, len(rows), True, {"rows": rows, "path": path})
     return JobResult(job, rows, path)
 
 
@@ -108,11 +134,12 @@ def jobs_of(config: ExperimentConfig) -> list[Job]:
 
 
 def run_jobs(
-    config: ExperimentConfig, progress: Callable[[JobResult], None] | None = None
+    config: ExperimentConfig, progress: Callable[[JobResult], None] | None = None,
+    store: CheckpointStore | None = None,
 ) -> list[JobResult]:
     """All jobs of an experiment, in a fixed order whatever the parallelism."""
     jobs = jobs_of(config)
-    args = [(config, job) for job in jobs]
+    args = [(config, job, store) for job in jobs]
     results: dict[Job, JobResult] = {}
     if config.workers == 1 or len(jobs) == 1:
         outputs: Iterable[JobResult] = map(run_job, args)
@@ -140,15 +167,21 @@ def episodes_csv(results: list[JobResult]) -> str:
     return out.getvalue()
 
 
-def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool = True, figures: bool = True) -> Path:
-    """Run everything, write the run folder, return its path."""
+def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool = True, figures: bool = True,
+                   resume: bool = False) -> Path:
+    """Run everything, write the run folder, return its path. With ``resume``, the folder's runs go on from
+    their checkpoints (finished ones are kept); the checkpoints are removed once the outputs are written."""
     from . import summary as summary_mod
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "config.json").write_text(config.to_json() + "\n")
+    config_json = config.to_json()
+    if not resume:
+        (out_dir / "config.json").write_text(config_json + "\n")
+        shutil.rmtree(out_dir / CHECKPOINTS, ignore_errors=True)  # a fresh run never continues an old one
+    store = CheckpointStore(out_dir, config_json) if config.checkpoint_every else None
     total = len(jobs_of(config)) * config.episodes
     with tqdm(total=total, unit="ep", disable=not show_progress, desc="episodes", smoothing=0.1) as bar:
-        results = run_jobs(config, progress=lambda r: bar.update(len(r.rows)))
+        results = run_jobs(config, progress=lambda r: bar.update(len(r.rows)), store=store)
     (out_dir / EPISODES_FILE).write_text(episodes_csv(results))
     table = summary_mod.summarise(config, results)
     (out_dir / SUMMARY_FILE).write_text(json.dumps(table, indent=2, sort_keys=True) + "\n")
@@ -158,4 +191,5 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool 
         from ..plots import write_figures
 
         write_figures(config, results, out_dir / "figures")
+    shutil.rmtree(out_dir / CHECKPOINTS, ignore_errors=True)
     return out_dir

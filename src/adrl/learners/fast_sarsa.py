@@ -113,11 +113,14 @@ def index(gen, block, pos, n):
 
 @_njit
 def run(obst, width, height, start, goal, atomic, alpha, gamma, epsilon, mode, delta, q_backup,
-        final_window, max_decisions, episodes, gen, block, pos, n_act, disp, q, seen, cache, out):
+        final_window, max_decisions, first_episode, episodes, counters, gen, block, pos, n_act, disp, q, seen, cache,
+        out):
+    """Episodes first_episode .. first_episode + episodes - 1; the run's counters (new actions, steps) come in
+    and go out through ``counters``, so a run can go on in parts (checkpoints) with the same numbers."""
     stride = height + 1
     gx, gy = goal // stride, goal % stride
-    new_total = 0
-    total_steps = 0
+    new_total = counters[0]
+    total_steps = counters[1]
     states = np.empty(max_decisions + 2, np.int64)
     acts = np.empty(max_decisions + 2, np.int64)
     rewards = np.empty(max_decisions + 2, np.float64)
@@ -215,7 +218,7 @@ def run(obst, width, height, start, goal, atomic, alpha, gamma, epsilon, mode, d
             last_reward = reward
             total_steps += 1
             truncated = s != goal and decisions >= max_decisions
-        out[episode, EPISODE] = episode
+        out[episode, EPISODE] = first_episode + episode
         out[episode, PATH_LENGTH] = path
         out[episode, DECISIONS] = decisions
         out[episode, SAMPLE_COMPLEXITY] = complexity
@@ -223,6 +226,8 @@ def run(obst, width, height, start, goal, atomic, alpha, gamma, epsilon, mode, d
         out[episode, EPISODE_RETURN] = ret
         out[episode, STEPS] = total_steps
         out[episode, TRUNCATED] = 1.0 if s != goal else 0.0
+    counters[0] = new_total
+    counters[1] = total_steps
     return 0
 
 
@@ -263,30 +268,66 @@ def window(obst, width, height, cache, stride, states, acts, rewards, end, q3_in
 
 
 
+class NavigationKernel:
+    """One compiled navigation run that goes on in parts: its whole state is these arrays and the
+    generator, so ``state()`` / ``restore()`` make a checkpoint (adrl/experiments/checkpoints.py)."""
+
+    def __init__(self, tile_map: TileMap, config: LearnerConfig, max_decisions: int,
+                 seed: np.random.SeedSequence) -> None:
+        self.tile_map, self.config, self.max_decisions = tile_map, config, max_decisions
+        width, height = tile_map.width, tile_map.height
+        self.stride = height + 1
+        self.obst = np.array([[ch == "#" for ch in row] for row in tile_map.rows], dtype=np.bool_)
+        n_states = (width + 1) * self.stride
+        self.n_act = np.zeros(n_states, np.int64)
+        self.disp = np.zeros((n_states, CAPACITY, 2), np.int64)
+        self.q = np.zeros((n_states, CAPACITY), np.float64)
+        self.seen = np.zeros(n_states, np.bool_)
+        self.cache = numba.typed.Dict.empty(numba.types.int64, numba.types.float64)
+        self.gen = np.random.Generator(np.random.PCG64(seed))
+        self.block = np.empty(BLOCK, np.float64)
+        self.pos = np.array([BLOCK], np.int64)
+        self.counters = np.zeros(2, np.int64)
+        self.episodes = 0
+
+    def advance(self, episodes: int) -> list[tuple[Any, ...]]:
+        """The next ``episodes`` episodes' metric rows (METRIC_FIELDS order)."""
+        tile_map, config = self.tile_map, self.config
+        out = np.zeros((episodes, len(METRIC_FIELDS)), np.float64)
+        start = tile_map.start[0] * self.stride + tile_map.start[1]
+        goal = tile_map.goal[0] * self.stride + tile_map.goal[1]
+        run(self.obst, tile_map.width, tile_map.height, start, goal, np.array(ATOMIC_MOVES, np.int64), config.alpha,
+            config.gamma, config.epsilon, DISCOVERY_MODES[config.discovery], config.delta, config.q_init == "backup",
+            config.test_final_window, self.max_decisions, self.episodes, episodes, self.counters, self.gen,
+            self.block, self.pos, self.n_act, self.disp, self.q, self.seen, self.cache, out)
+        self.episodes += episodes
+        return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
+
+    def greedy_path(self) -> list[State]:
+        return _greedy_path(self.tile_map, self.n_act, self.disp, self.q, self.max_decisions)
+
+    def state(self) -> dict[str, Any]:
+        arrays = {name: getattr(self, name).copy() for name in ("n_act", "disp", "q", "seen", "block", "pos", "counters")}
+        keys = np.array(list(self.cache.keys()), np.int64)
+        values = np.array([self.cache[k] for k in keys], np.float64)
+        return {**arrays, "cache": (keys, values), "generator": self.gen.bit_generator.state, "episodes": self.episodes}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        for name in ("n_act", "disp", "q", "seen", "block", "pos", "counters"):
+            getattr(self, name)[...] = state[name]
+        for key, value in zip(*state["cache"]):
+            self.cache[int(key)] = float(value)
+        self.gen.bit_generator.state = state["generator"]
+        self.episodes = int(state["episodes"])
+
+
 def run_navigation(
     tile_map: TileMap, config: LearnerConfig, max_decisions: int, episodes: int, seed: np.random.SeedSequence
 ) -> tuple[list[tuple[Any, ...]], list[State]]:
     """Per-episode metric rows (METRIC_FIELDS order) and the final greedy path."""
-    width, height = tile_map.width, tile_map.height
-    stride = height + 1
-    obst = np.array([[ch == "#" for ch in row] for row in tile_map.rows], dtype=np.bool_)
-    n_states = (width + 1) * stride
-    n_act = np.zeros(n_states, np.int64)
-    disp = np.zeros((n_states, CAPACITY, 2), np.int64)
-    q = np.zeros((n_states, CAPACITY), np.float64)
-    seen = np.zeros(n_states, np.bool_)
-    cache = numba.typed.Dict.empty(numba.types.int64, numba.types.float64)
-    out = np.zeros((episodes, len(METRIC_FIELDS)), np.float64)
-    gen = np.random.Generator(np.random.PCG64(seed))
-    block = np.empty(BLOCK, np.float64)
-    pos = np.array([BLOCK], np.int64)
-    start = tile_map.start[0] * stride + tile_map.start[1]
-    goal = tile_map.goal[0] * stride + tile_map.goal[1]
-    run(obst, width, height, start, goal, np.array(ATOMIC_MOVES, np.int64), config.alpha, config.gamma,
-         config.epsilon, DISCOVERY_MODES[config.discovery], config.delta, config.q_init == "backup",
-         config.test_final_window, max_decisions, episodes, gen, block, pos, n_act, disp, q, seen, cache, out)
-    rows = [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
-    return rows, _greedy_path(tile_map, n_act, disp, q, max_decisions)
+    kernel = NavigationKernel(tile_map, config, max_decisions, seed)
+    rows = kernel.advance(episodes)
+    return rows, kernel.greedy_path()
 
 
 def _greedy_path(tile_map: TileMap, n_act: np.ndarray, disp: np.ndarray, q: np.ndarray, limit: int) -> list[State]:

@@ -1,0 +1,133 @@
+"""`adrl run --resume`: an in-process experiment killed at any moment (SIGKILL of its process group)
+goes on from its checkpoints to the same episodes.csv; bad checkpoints are refused in one line."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from adrl.experiments.checkpoints import FOLDER, CheckpointStore
+from adrl.experiments.config import ExperimentConfig
+from adrl.experiments.runner import Job, jobs_of, run_experiment
+from adrl.names import EPISODES_FILE
+
+ADRL = str(Path(sys.executable).parent / "adrl")
+CASES = {
+    "box pushing, reference learners": ["--preset", "box-pushing", "--runs", "2", "--episodes", "600",
+                                        "--variants", "jal-ad@0.1", "--checkpoint-every", "40", "--workers", "1"],
+    "navigation, compiled kernel": ["--preset", "navigation", "--runs", "6", "--episodes", "3000",
+                                    "--checkpoint-every", "200", "--workers", "2"],
+}
+
+
+def headers(folder: Path) -> list[dict]:
+    found = []
+    for path in sorted((folder / FOLDER).glob("*.ckpt")):
+        try:
+            found.append(json.loads(path.read_bytes().partition(b"\n")[0]))
+        except (OSError, ValueError):
+            pass  # being replaced right now
+    return found
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_a_killed_run_resumes_to_the_same_episodes(case: str, tmp_path: Path):
+    out = tmp_path / "killed"
+    run = subprocess.Popen([ADRL, "run", *CASES[case], "--out", str(out), "--no-figures"], start_new_session=True,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 300
+    while not any(not h["finished"] for h in headers(out)):
+        assert run.poll() is None, "the run ended before a checkpoint of an unfinished job was seen"
+        assert time.monotonic() < deadline, "no checkpoint within 300 s"
+        time.sleep(0.02)
+    os.killpg(run.pid, signal.SIGKILL)  # the CLI and its workers, mid-run
+    run.wait()
+    assert not (out / EPISODES_FILE).exists()
+    resumed = subprocess.run([ADRL, "run", "--resume", str(out), "--no-figures"], capture_output=True, text=True,
+                             timeout=600)
+    assert resumed.returncode == 0, resumed.stderr
+    assert "resuming" in resumed.stdout and not (out / FOLDER).exists(), "checkpoints are removed once done"
+    config = ExperimentConfig.load(out / "config.json")
+    whole = run_experiment(config, tmp_path / "whole", show_progress=False, figures=False)
+    assert (out / EPISODES_FILE).read_bytes() == (whole / EPISODES_FILE).read_bytes()
+    again = subprocess.run([ADRL, "run", "--resume", str(out)], capture_output=True, text=True, timeout=60)
+    assert again.returncode == 0 and "is complete: nothing to resume" in again.stdout
+
+
+def small_config() -> ExperimentConfig:
+    return ExperimentConfig(task="box-pushing", maps=("box9",), variants=("jal",), runs=1, episodes=60,
+                            num_agents=2, workers=1, engine="reference", checkpoint_every=20, window=10)
+
+
+def spoil(path: Path, how: str) -> None:
+    raw = path.read_bytes()
+    line, _, data = raw.partition(b"\n")
+    header = json.loads(line)
+    if how == "truncated":
+        path.write_bytes(raw[: len(raw) - 100])
+    elif how == "corrupt":
+        path.write_bytes(line + b"\n" + data[:50] + bytes([data[50] ^ 1]) + data[51:])
+    elif how == "other configuration":
+        path.write_bytes(json.dumps({**header, "config": "0" * 16}).encode() + b"\n" + data)
+    elif how == "other version":
+        path.write_bytes(json.dumps({**header, "version": 99}).encode() + b"\n" + data)
+    elif how == "not a checkpoint":
+        path.write_bytes(b"hello\n" + data)
+
+
+REFUSALS = {"truncated": "truncated (", "corrupt": "corrupt (its payload does not match its SHA-256)",
+            "other configuration": "written for another configuration", "other version": "version 99, this adrl reads",
+            "not a checkpoint": "not an adrl checkpoint"}
+
+
+@pytest.mark.parametrize("how", list(REFUSALS))
+def test_a_bad_checkpoint_is_refused_in_one_line_and_the_previous_one_is_used(how: str, tmp_path: Path, capsys):
+    from adrl.experiments import runner
+
+    config = small_config()
+    job: Job = jobs_of(config)[0]
+    whole = runner.run_job((config, job, None))
+    store = CheckpointStore(tmp_path, config.to_json())
+    saves = []
+    original = CheckpointStore.save
+
+    def save_then_stop(self, job, episodes, finished, payload):  # type: ignore[no-untyped-def]
+        original(self, job, episodes, finished, payload)
+        saves.append(episodes)
+        if episodes == 40:
+            raise KeyboardInterrupt  # stands for the kill: the run ends right after its second checkpoint
+
+    CheckpointStore.save = save_then_stop  # type: ignore[method-assign]
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            runner.run_job((config, job, store))
+    finally:
+        CheckpointStore.save = original  # type: ignore[method-assign]
+    assert saves == [20, 40]
+    newest = store.path(job)
+    assert newest.with_suffix(".ckpt.prev").exists(), "the 20-episode checkpoint is kept as the previous one"
+    spoil(newest, how)
+    capsys.readouterr()
+    resumed = runner.run_job((config, job, store))
+    said = capsys.readouterr().err.strip().splitlines()
+    assert len(said) == 1 and str(newest) in said[0] and REFUSALS[how] in said[0] and "using the previous one" in said[0]
+    assert resumed.rows == whole.rows, "resumed from the previous (20-episode) checkpoint to the same rows"
+
+
+def test_with_no_good_checkpoint_the_run_starts_over(tmp_path: Path, capsys):
+    from adrl.experiments import runner
+
+    config = small_config()
+    job = jobs_of(config)[0]
+    store = CheckpointStore(tmp_path, config.to_json())
+    store.folder.mkdir(parents=True)
+    store.path(job).write_bytes(b"garbage")
+    assert runner.run_job((config, job, store)).rows == runner.run_job((config, job, None)).rows
+    assert "not an adrl checkpoint" in capsys.readouterr().err
