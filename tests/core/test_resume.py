@@ -21,9 +21,9 @@ from adrl.names import EPISODES_FILE
 ADRL = str(Path(sys.executable).parent / "adrl")
 CASES = {
     "box pushing, reference learners": ["--preset", "box-pushing", "--runs", "2", "--episodes", "600",
-                                        "--variants", "jal-ad@0.1", "--checkpoint-every", "40", "--workers", "1"],
+                                        "--variants", "jal-ad@0.1", "--checkpoint-period", "0.0001", "--workers", "1"],
     "navigation, compiled kernel": ["--preset", "navigation", "--runs", "6", "--episodes", "3000",
-                                    "--checkpoint-every", "200", "--workers", "2"],
+                                    "--checkpoint-period", "0.0001", "--workers", "2"],
 }
 
 
@@ -63,7 +63,7 @@ def test_a_killed_run_resumes_to_the_same_episodes(case: str, tmp_path: Path):
 
 def small_config() -> ExperimentConfig:
     return ExperimentConfig(task="box-pushing", maps=("box9",), variants=("jal",), runs=1, episodes=60,
-                            num_agents=2, workers=1, engine="reference", checkpoint_every=20, window=10)
+                            num_agents=2, workers=1, engine="reference", checkpoint_period=0.0001, window=10)
 
 
 def spoil(path: Path, how: str) -> None:

@@ -48,9 +48,10 @@ class ExperimentConfig:
     'reference': the readable Python learner everywhere."""
     learner: LearnerConfig = field(default_factory=LearnerConfig)
     """Learner parameters shared by every variant (a variant sets discovery and delta)."""
-    checkpoint_every: int = 2000
-    """Episodes between checkpoints of each run in RUNDIR/checkpoints (0: none), so `adrl run --resume`
-    goes on after a kill (adrl/experiments/checkpoints.py; benchmarks/bench_checkpoints.py measures the cost)."""
+    checkpoint_period: float = 10.0
+    """Seconds between checkpoints of each run in RUNDIR/checkpoints, taken at the next episode boundary
+    (0: none), so `adrl run --resume` goes on after a kill; a run shorter than this is simply re-run.
+    At 20-45 ms a checkpoint (benchmarks/bench_checkpoints.py) this costs well under 1% of run time."""
 
     def __post_init__(self) -> None:
         if self.task not in TASK_KINDS:
@@ -59,9 +60,10 @@ class ExperimentConfig:
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ConfigError(f"{name}={value!r} must be a whole number >= 1")
-        if not isinstance(self.checkpoint_every, int) or isinstance(self.checkpoint_every, bool) \
-                or self.checkpoint_every < 0:
-            raise ConfigError(f"checkpoint_every={self.checkpoint_every!r} must be a whole number >= 0 (0: none)")
+        if not isinstance(self.checkpoint_period, (int, float)) or isinstance(self.checkpoint_period, bool) \
+                or not 0 <= self.checkpoint_period <= 86400:
+            raise ConfigError(f"checkpoint_period={self.checkpoint_period!r} is out of range; accepted is 0..86400 "
+                              "seconds (0: no checkpoints)")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"seed={self.seed!r} must be a whole number >= 0")
         if self.engine not in ("fast", "reference"):

@@ -15,6 +15,7 @@ import io
 import json
 import multiprocessing
 import shutil
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, NamedTuple
@@ -89,9 +90,14 @@ def uses_fast_kernel(config: ExperimentConfig) -> bool:
     return config.engine == "fast" and config.task == "navigation" and fast_sarsa.available()
 
 
+CHUNK = {"kernel": 500, "reference": 20}
+"""Episodes between looks at the clock for a checkpoint (adrl/experiments/checkpoints.py)."""
+
+
 def run_job(args: tuple[ExperimentConfig, Job, CheckpointStore | None]) -> JobResult:
-    """One run to its end; with a checkpoint store, from its last checkpoint, saving one every
-    ``checkpoint_every`` episodes (the state is saved whole, so the rows are those of an unbroken run)."""
+    """One run to its end; with a checkpoint store, from its last checkpoint, saving one at the first
+    episode boundary ``checkpoint_period`` seconds after the last (the state is saved whole, so the rows
+    are those of an unbroken run). A run that never reached a checkpoint leaves none: it is re-run."""
     config, job, store = args
     saved = store.load(job) if store is not None else None
     if saved is not None and saved.finished:
@@ -104,7 +110,9 @@ def run_job(args: tuple[ExperimentConfig, Job, CheckpointStore | None]) -> JobRe
         if saved is not None:
             kernel.restore(saved.payload["kernel"])
         advance, snapshot, greedy = kernel.advance, lambda: {"kernel": kernel.state()}, kernel.greedy_path
+        chunk = CHUNK["kernel"]
     else:
+        chunk = CHUNK["reference"]
         env, agents = saved.payload["team"] if saved is not None else build_run(config, job.map_spec, job.variant,
                                                                                 job.run)
 
@@ -118,14 +126,18 @@ def run_job(args: tuple[ExperimentConfig, Job, CheckpointStore | None]) -> JobRe
         def greedy() -> list[State]:
             return greedy_path(env, agents, config.max_decisions)
 
-    every = config.checkpoint_every if store is not None and config.checkpoint_every else config.episodes
+    period = config.checkpoint_period if store is not None else 0.0
+    if not period:
+        chunk = config.episodes
+    saved_at, checkpointed = time.monotonic(), saved is not None
     while len(rows) < config.episodes:
-        rows += advance(min(every, config.episodes - len(rows)))
-        if store is not None and len(rows) < config.episodes:
-            store.save(job, len(rows), False, {"rows": rows, **snapshot()})
+        rows += advance(min(chunk, config.episodes - len(rows)))
+        if period and len(rows) < config.episodes and time.monotonic() - saved_at >= period:
+            store.save(job, len(rows), False, {"rows": rows, **snapshot()})  # type: ignore[union-attr]
+            saved_at, checkpointed = time.monotonic(), True
     path = greedy() if job.run == 0 else []
-    if store is not None:
-        store.save(job, len(rows), True, {"rows": rows, "path": path})
+    if period and (checkpointed or time.monotonic() - saved_at >= period):
+        store.save(job, len(rows), True, {"rows": rows, "path": path})  # type: ignore[union-attr]
     return JobResult(job, rows, path)
 
 
@@ -178,7 +190,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool 
     if not resume:
         (out_dir / "config.json").write_text(config_json + "\n")
         shutil.rmtree(out_dir / CHECKPOINTS, ignore_errors=True)  # a fresh run never continues an old one
-    store = CheckpointStore(out_dir, config_json) if config.checkpoint_every else None
+    store = CheckpointStore(out_dir, config_json) if config.checkpoint_period else None
     total = len(jobs_of(config)) * config.episodes
     with tqdm(total=total, unit="ep", disable=not show_progress, desc="episodes", smoothing=0.1) as bar:
         results = run_jobs(config, progress=lambda r: bar.update(len(r.rows)), store=store)

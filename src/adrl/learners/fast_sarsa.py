@@ -307,16 +307,18 @@ class NavigationKernel:
         return _greedy_path(self.tile_map, self.n_act, self.disp, self.q, self.max_decisions)
 
     def state(self) -> dict[str, Any]:
-        arrays = {name: getattr(self, name).copy() for name in ("n_act", "disp", "q", "seen", "block", "pos", "counters")}
-        keys = np.array(list(self.cache.keys()), np.int64)
-        values = np.array([self.cache[k] for k in keys], np.float64)
-        return {**arrays, "cache": (keys, values), "generator": self.gen.bit_generator.state, "episodes": self.episodes}
+        """Everything the next episodes depend on. Not the cost cache: it memoises a pure function, so an
+        empty one gives the same numbers; and the action tables only as far as any state uses them."""
+        used = max(1, int(self.n_act.max()))
+        arrays = {name: getattr(self, name).copy() for name in ("n_act", "seen", "block", "pos", "counters")}
+        return {**arrays, "disp": self.disp[:, :used].copy(), "q": self.q[:, :used].copy(),
+                "generator": self.gen.bit_generator.state, "episodes": self.episodes}
 
     def restore(self, state: dict[str, Any]) -> None:
-        for name in ("n_act", "disp", "q", "seen", "block", "pos", "counters"):
+        for name in ("n_act", "seen", "block", "pos", "counters"):
             getattr(self, name)[...] = state[name]
-        for key, value in zip(*state["cache"]):
-            self.cache[int(key)] = float(value)
+        used = state["q"].shape[1]
+        self.disp[:, :used], self.q[:, :used] = state["disp"], state["q"]
         self.gen.bit_generator.state = state["generator"]
         self.episodes = int(state["episodes"])
 
