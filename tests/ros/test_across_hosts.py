@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from adrl.api import launch
 from adrl.logs.reader import read_info
 from adrl.runtime.auth import create_secret
 from adrl.runtime.launch_config import LaunchConfig
@@ -79,7 +80,8 @@ def test_a_run_across_four_hosts_equals_the_in_process_run(mode: str, tmp_path: 
                 server.terminate()
                 server.wait(timeout=30)
     config = LaunchConfig.load(launch_file)
-    assert distributed_rows(tmp_path / "env") == in_process_rows(config)
+    in_process = launch(config, tmp_path / "in-process", in_process=True)
+    assert (tmp_path / "env" / "episodes.csv").read_bytes() == (in_process.out / "episodes.csv").read_bytes()
     assert (tmp_path / "env" / "run.mcap").exists() and not (tmp_path / "x" / "run.mcap").exists(), \
         "the environment's host writes the recording, the others keep their logs"
     assert (tmp_path / "x" / "logs" / "agent_x.log").exists()
