@@ -154,9 +154,14 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     overrides.setdefault("runs", 10)
     overrides.setdefault("episodes", 5000)
+    from .experiments.scaling import joint_table_entries, peak_memory_mb
+
     for n in args.agents:
-        print(f"--- {n} agents ---")
+        entries = joint_table_entries(n)
+        print(f"--- {n} agents: each JAL agent's joint table holds {entries:,} values per state "
+              f"({entries * 8 / 1024:,.1f} KiB as float64) before any discovery ---")
         run_and_report(box_pushing_n(n, **overrides), out / f"n{n}")
+        print(f"peak memory so far: {peak_memory_mb():,.0f} MB (the largest process: this one or a worker)")
     print(write_scaling_report(out, args.agents))
     return 0
 

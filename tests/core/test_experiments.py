@@ -109,3 +109,14 @@ def test_compiled_kernel_matches_the_reference_learner(tmp_path: Path, map_spec)
                          figures=False)
     assert (fast / "episodes.csv").read_bytes() == (ref / "episodes.csv").read_bytes()
     assert (fast / "paths.json").read_text() == (ref / "paths.json").read_text()
+
+
+def test_reproduce_box_pushing_n_prints_table_sizes_and_peak_memory(tmp_path, capsys):
+    from adrl.cli import main
+
+    assert main(["reproduce", "box-pushing-n", "--runs", "1", "--episodes", "3", "--agents", "2", "3",
+                 "--workers", "1", "--out", str(tmp_path)]) == 0
+    said = capsys.readouterr().out
+    assert "2 agents: each JAL agent's joint table holds 25 values per state" in said
+    assert "3 agents: each JAL agent's joint table holds 125 values per state" in said
+    assert said.count("peak memory so far: ") == 2 and (tmp_path / "scaling.csv").exists()

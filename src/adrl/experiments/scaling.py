@@ -14,6 +14,20 @@ import matplotlib.pyplot as plt  # noqa: E402
 METRICS = ("path_length", "sample_complexity", "new_actions")
 
 
+def joint_table_entries(num_agents: int) -> int:
+    """Values per state in one JAL agent's dense joint Q table of box-pushing-n: |A0|^n (A0: 5 pushes)."""
+    from ..worlds.task_rules.box_pushing_n import ORIENTED_PUSHES
+
+    return len(ORIENTED_PUSHES) ** num_agents
+
+
+def peak_memory_mb() -> float:
+    """The peak resident memory of this process or of any finished worker, in MB (Linux: ru_maxrss in KiB)."""
+    import resource
+
+    return max(resource.getrusage(who).ru_maxrss for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)) / 1024
+
+
 def write_scaling_report(out: Path, team_sizes: list[int]) -> str:
     """scaling.csv, scaling.json and scaling.png from the n<k>/summary.json of each team size."""
     rows = []
