@@ -18,6 +18,7 @@ Decoding is where untrusted bytes meet a node: anything rosbags cannot decode
 
 from __future__ import annotations
 
+import math
 import struct
 import time
 from functools import lru_cache
@@ -125,11 +126,11 @@ def _cdr_struct(fields: Sequence[str]) -> struct.Struct:
             n = int(field[1:])
             fmt.append(f"{n}s")
             offset += n
-        elif field.startswith("#"):
+        elif field.startswith("#"):  # '#<n>i' (int32) or '#<n>B' (uint8)
             put("I", 4)
-            n = int(field[1:-1])
+            n, code = int(field[1:-1]), field[-1]
             if n:
-                put("i", 4, n)
+                put(code, struct.calcsize(code), n)
         else:
             put(field, struct.calcsize(field))
     return struct.Struct("".join(fmt))
@@ -147,6 +148,111 @@ def _transition_struct(joint_values: int) -> struct.Struct:
 def _plain_state_struct(joint_values: int) -> struct.Struct:
     """A StepState that relays no discoveries (most steps)."""
     return _cdr_struct(["i", "I", f"S{len(_FRAME)}", "I", "I", "#2i", "d", "?", "?", f"#{joint_values}i", "I", "I"])
+
+
+@lru_cache(maxsize=256)
+def _plain_answer_struct(agent_id_bytes: int, action_values: int, tag_bytes: int) -> struct.Struct:
+    """An ActionComponent that reports no discoveries (most answers)."""
+    return _cdr_struct(["i", "I", f"S{len(_FRAME)}", f"S{agent_id_bytes}", "I", "I", f"#{action_values}i", "I",
+                        f"#{tag_bytes}B"])
+
+
+class _NotPlain(Exception):
+    """Bytes the fast readers leave to the generic decoder (which then accepts them or says what is wrong)."""
+
+
+class _Reader:
+    """Reads little-endian CDR field by field, aligned as CDR aligns (from the end of the 4-byte
+    encapsulation header); anything unexpected is _NotPlain, never a wrong value."""
+
+    def __init__(self, raw: bytes) -> None:
+        if len(raw) < 4 or raw[:2] != _CDR_HEADER[:2]:
+            raise _NotPlain
+        self.raw, self.at = raw, 4
+
+    def _align(self, size: int) -> None:
+        self.at += -(self.at - 4) % size
+
+    def take(self, code: str) -> Any:
+        size = struct.calcsize(code)
+        self._align(size)
+        try:
+            (value,) = struct.unpack_from("<" + code, self.raw, self.at)
+        except struct.error:
+            raise _NotPlain from None
+        self.at += size
+        return value
+
+    def flag(self) -> bool:
+        value = self.take("B")
+        if value > 1:
+            raise _NotPlain
+        return bool(value)
+
+    def int32s(self) -> tuple[int, ...]:
+        count = self.take("I")
+        if count * 4 > len(self.raw) - self.at:
+            raise _NotPlain
+        values = struct.unpack_from(f"<{count}i", self.raw, self.at)
+        self.at += 4 * count
+        return values
+
+    def text(self) -> str:
+        size = self.take("I")
+        end = self.at + size
+        if size < 1 or end > len(self.raw) or self.raw[end - 1] != 0:
+            raise _NotPlain
+        try:
+            value = self.raw[self.at:end - 1].decode()
+        except UnicodeDecodeError:
+            raise _NotPlain from None
+        self.at = end
+        return value
+
+    def skip_bytes(self) -> int:
+        count = self.take("I")
+        if count > len(self.raw) - self.at:
+            raise _NotPlain
+        self.at += count
+        return count
+
+    def done(self) -> None:
+        if self.at != len(self.raw):
+            raise _NotPlain
+
+
+def read_plain_state(raw: bytes) -> tuple[int, int, int, tuple[int, ...], float, bool, bool, tuple[int, ...], int]:
+    """(stamp ns, episode, step, state, reward, terminal, truncated, joint values, component length) of a
+    StepState that relays no discoveries; _NotPlain for anything else."""
+    read = _Reader(raw)
+    stamp = read.take("i") * 1_000_000_000 + read.take("I")
+    read.text()
+    episode, step = read.take("I"), read.take("I")
+    state = read.int32s()
+    reward = read.take("d")
+    terminal, truncated = read.flag(), read.flag()
+    joint = read.int32s()
+    length = read.take("I")
+    if read.take("I") != 0:
+        raise _NotPlain
+    read.done()
+    return stamp, episode, step, state, reward, terminal, truncated, joint, length
+
+
+def read_plain_answer(raw: bytes) -> tuple[str, int, int, list[int]]:
+    """(agent id, episode, step, action) of an ActionComponent that reports no discoveries (its tag, if
+    any, is checked by adrl/runtime/auth.py on the raw bytes); _NotPlain for anything else."""
+    read = _Reader(raw)
+    read.take("i"), read.take("I")
+    read.text()
+    agent_id = read.text()
+    episode, step = read.take("I"), read.take("I")
+    action = list(read.int32s())
+    if read.take("I") != 0:
+        raise _NotPlain
+    read.skip_bytes()
+    read.done()
+    return agent_id, episode, step, action
 
 
 def _int32(values: Sequence[int]) -> np.ndarray:
@@ -190,6 +296,14 @@ class Wire:
     def answer(self, agent_id: str, obs: StateObservation, component: Sequence[int] | None,
                found: Sequence[Discovery], agent_ids: Sequence[str], key: bytes | None = None) -> bytes:
         """An agent's answer, tagged with its key when the run has a secret (adrl/runtime/auth.py)."""
+        if not found:  # packed: the generic encoder's bytes (tests/core/test_views.py)
+            values = list(component) if component is not None else []
+            name = agent_id.encode() + b"\x00"
+            tag_bytes = TAG_LENGTH if key is not None else 0
+            raw = _plain_answer_struct(len(name), len(values), tag_bytes).pack(
+                _CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(_FRAME), _FRAME, len(name), name,
+                obs.episode, obs.step, len(values), *values, 0, tag_bytes, *bytes(tag_bytes))
+            return sign_answer(key, raw) if key is not None else raw
         raw = self._encode(ANSWER_TYPE, header=self._header(), agent_id=agent_id, episode=obs.episode,
                            step=obs.step, action=_int32(component if component is not None else []),
                            discoveries=[self._discovery(d, agent_ids) for d in found],
@@ -273,6 +387,33 @@ class Wire:
     def observation(self, raw: bytes, agent_ids: Sequence[str],
                     num_agents: int) -> tuple[StateObservation, JointAction | None]:
         """The observation and the previous joint action (None at step 0) of StepState bytes."""
+        try:
+            stamp, episode, step, state, reward, terminal, truncated, joint, length = read_plain_state(raw)
+        except _NotPlain:
+            return self._observation(raw, agent_ids, num_agents)
+        self.stamp_ns = stamp
+        if not math.isfinite(reward):
+            raise ProtocolError(f"reward {reward} is not finite")
+        previous = None
+        if step > 0:
+            previous = unflatten(joint, length, num_agents)
+        elif joint:
+            raise ProtocolError("step 0 carries no previous joint action")
+        return StateObservation(episode, step, to_state(state), reward, terminal, truncated, ()), previous
+
+    def answer_fields(self, raw: bytes) -> tuple[str, int, int, list[int], list[tuple[list[int], list[int], int]]]:
+        """(agent id, episode, step, action, discoveries as (state, joint values, component length)) of
+        ActionComponent bytes; ProtocolError for bytes that are not one."""
+        try:
+            return (*read_plain_answer(raw), [])
+        except _NotPlain:
+            msg = self.decode(raw, ANSWER_TYPE)
+        return (msg.agent_id, msg.episode, msg.step, msg.action.tolist(),
+                [(d.state.tolist(), d.joint_action.tolist(), d.component_length) for d in msg.discoveries])
+
+    def _observation(self, raw: bytes, agent_ids: Sequence[str],
+                     num_agents: int) -> tuple[StateObservation, JointAction | None]:
+        """The generic decoder's reading of a StepState (the one that relays discoveries, and anything odd)."""
         msg = self.decode(raw, STATE_TYPE)
         self.stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec  # answer at the step's time
         if not np.isfinite(msg.reward):

@@ -167,3 +167,65 @@ def test_packed_states_and_transitions_equal_the_generic_encoder(previous, termi
             wire, "adrl_interfaces/msg/Transition", episode=7, step=12, state=as_int32(obs.state),
             joint_action=as_int32(flat), component_length=length, reward=2.5, next_state=as_int32((5, 6)),
             terminal=terminal, distance=1.4142)
+
+
+@pytest.mark.parametrize("component", [None, (1,), (2, -1), (0, 0, 1)])
+@pytest.mark.parametrize("agent_id", ["x", "agent_long_name"])
+@pytest.mark.parametrize("keyed", [False, True])
+def test_packed_answers_equal_the_generic_encoder(component, agent_id, keyed):
+    import numpy as np
+
+    from adrl.runtime.auth import TAG_LENGTH, agent_key, sign_answer
+
+    wire = Wire()
+    wire.begin_step()
+    key = agent_key(bytes(32), agent_id) if keyed else None
+    obs = StateObservation(4, 9, (1, 1), 0.0, False, False, ())
+    generic = wire._encode("adrl_interfaces/msg/ActionComponent", header=wire._header(), agent_id=agent_id,
+                           episode=4, step=9, action=np.array(component or [], dtype=np.int32), discoveries=[],
+                           tag=np.zeros(TAG_LENGTH if keyed else 0, dtype=np.uint8))
+    expected = sign_answer(key, generic) if key is not None else generic
+    assert wire.answer(agent_id, obs, component, [], ["x"], key) == expected
+
+
+def test_the_fast_readers_agree_with_the_generic_decoder_on_valid_truncated_and_flipped_bytes():
+    """The fast readers take only plain, well-formed messages; whatever they take reads exactly as rosbags
+    reads it, and everything else goes to rosbags (which accepts it or says what is wrong)."""
+    import random
+
+    from adrl.messages import _NotPlain, read_plain_answer, read_plain_state
+    from adrl.worlds.environment import Discovery
+
+    wire, chaos = Wire(), random.Random(5)
+    samples = []
+    for i in range(60):
+        wire.begin_step()
+        n = chaos.choice([1, 2, 3])
+        joint = tuple((chaos.randint(-2, 2),) for _ in range(n)) if i % 3 else None
+        found = (Discovery(0, 1, 2, (1, 1), ((1,), (0,))),) if i % 7 == 0 else ()
+        obs = StateObservation(i, 0 if joint is None else i + 1, (chaos.randint(0, 9), chaos.randint(0, 9)),
+                               chaos.choice([0.0, -1.0, 1.0]), i % 5 == 0, i % 11 == 0, found)
+        samples.append(("state", wire.state(obs, joint, ["x", "y"])))
+        samples.append(("answer", wire.answer(chaos.choice(["x", "yy"]), obs, (1,) if i % 2 else None,
+                                              list(found), ["x", "y"], bytes(32) if i % 4 else None)))
+    spoiled = []
+    for kind, raw in samples:
+        spoiled += [(kind, raw[:cut]) for cut in (4, 9, len(raw) // 2, len(raw) - 1)]
+        for _ in range(5):
+            at = chaos.randrange(len(raw))
+            spoiled.append((kind, raw[:at] + bytes([raw[at] ^ (1 << chaos.randrange(8))]) + raw[at + 1:]))
+    taken = 0
+    for kind, raw in samples + spoiled:
+        try:
+            fast = read_plain_state(raw) if kind == "state" else read_plain_answer(raw)
+        except _NotPlain:
+            continue
+        taken += 1
+        msg = wire.decode(raw, f"adrl_interfaces/msg/{'StepState' if kind == 'state' else 'ActionComponent'}")
+        if kind == "state":
+            assert fast == (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, msg.episode, msg.step,
+                            tuple(msg.state.tolist()), msg.reward, msg.terminal, msg.truncated,
+                            tuple(msg.joint_action.tolist()), msg.component_length) and not len(msg.discoveries)
+        else:
+            assert fast == (msg.agent_id, msg.episode, msg.step, msg.action.tolist()) and not len(msg.discoveries)
+    assert taken > len(samples) // 2, "the common messages do take the fast way"

@@ -32,7 +32,7 @@ from adrl.logs.live import LiveServer  # noqa: E402
 from adrl.logs.recorder import McapRecorder  # noqa: E402
 from adrl.logs.sinks import MessageSink  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
-from adrl.messages import ANSWER_TYPE, Wire  # noqa: E402
+from adrl.messages import Wire  # noqa: E402
 from adrl.names import (  # noqa: E402
     ACTION_TOPIC, CLOCK_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, LAST_PATH_FILE, MAP_TOPIC, PATH_TOPIC,
     PUBLISHED_COUNTS_FILE, RECORDED_TOPICS, REGISTER_SERVICE, STATE_TOPIC, SUMMARY_FILE, TF_STATIC_TOPIC, TF_TOPIC,
@@ -166,16 +166,15 @@ class EnvNode(Node):
         """One agent's answer; the next state goes out first, the bookkeeping after it."""
         before = self.protocol.observation
         try:
-            msg = self.wire.decode(raw, ANSWER_TYPE)
-            if self.keys is not None and msg.agent_id in self.keys:
-                problem = answer_tag_problem(self.keys[msg.agent_id], raw)
+            agent_id, episode, step, action, items = self.wire.answer_fields(raw)
+            if self.keys is not None and agent_id in self.keys:
+                problem = answer_tag_problem(self.keys[agent_id], raw)
                 if problem is not None:
-                    self.rejections.reject(problem, f"an answer under agent id {msg.agent_id!r} for episode "
-                                           f"{msg.episode} step {msg.step} without its key's tag")
+                    self.rejections.reject(problem, f"an answer under agent id {agent_id!r} for episode "
+                                           f"{episode} step {step} without its key's tag")
                     return
-            self._heard_from(msg.agent_id)
-            items = [(d.state.tolist(), d.joint_action.tolist(), d.component_length) for d in msg.discoveries]
-            result = self.protocol.offer(msg.agent_id, msg.episode, msg.step, msg.action.tolist(), items)
+            self._heard_from(agent_id)
+            result = self.protocol.offer(agent_id, episode, step, action, items)
         except RejectedInput as err:
             self.rejections.reject(err.reason, str(err))
             if err.reason == "invalid_action" and before is not None and self._resends_of(before) >= DISAGREE_AFTER:
