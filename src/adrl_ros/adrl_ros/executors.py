@@ -12,9 +12,11 @@ import os
 from contextlib import contextmanager
 from typing import Any, Iterator
 
+import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
+from .lifecycle import StopRequest
 
 EXECUTOR_VARIABLE = "ADRL_EXECUTOR"
 
@@ -47,3 +49,14 @@ def spinning(node: Node, executor: Any | None = None) -> Iterator[Any]:
     finally:
         executor.remove_node(node)
         executor.shutdown()
+
+
+def spin_until_shutdown(node: Node, stop: StopRequest | None = None) -> None:
+    """Spin ``node`` on a fresh executor until the context shuts down or ``stop`` is requested.
+
+    Polls every 0.1 s: a blocking spin() was once seen to miss the wake-up of a
+    first SIGTERM and never return.
+    """
+    with spinning(node) as executor:
+        while rclpy.ok() and not (stop is not None and stop.requested):
+            executor.spin_once(timeout_sec=0.1)
