@@ -14,7 +14,6 @@ ensure_ros_environment()
 
 from adrl_interfaces.msg import EpisodeSummary  # noqa: E402
 from adrl_interfaces.srv import Cost, CostBatch  # noqa: E402
-import rclpy  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from adrl.geometry import CostOracle  # noqa: E402
@@ -23,7 +22,7 @@ from adrl.names import COST_BATCH_SERVICE, COST_SERVICE, EPISODE_TOPIC  # noqa: 
 from adrl.runtime.node_configs import RANGES, OracleNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
-from adrl_ros.executors import spinning  # noqa: E402
+from adrl_ros.executors import spin_until_shutdown  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest  # noqa: E402
 from adrl_ros.startup import run_node  # noqa: E402
@@ -85,11 +84,8 @@ class OracleNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     def serve(node: OracleNode, stop: StopRequest) -> int:
-        """Until the run is over (or, with episodes=0, until stopped). Polls every 0.1 s: a blocking
-        spin() was once seen to miss the wake-up of a first SIGTERM and never return."""
-        with spinning(node) as executor:
-            while rclpy.ok() and not stop.requested and not node.run_over:
-                executor.spin_once(timeout_sec=0.1)
+        """Until the run is over (or, with episodes=0, until stopped)."""
+        spin_until_shutdown(node, stop, until=lambda: node.run_over)
         return STOPPED_EXIT_CODE if stop.requested else 0
 
     run_node("adrl_oracle", lambda stop: OracleNode(), serve, args)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 from contextlib import contextmanager
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -51,12 +51,12 @@ def spinning(node: Node, executor: Any | None = None) -> Iterator[Any]:
         executor.shutdown()
 
 
-def spin_until_shutdown(node: Node, stop: StopRequest | None = None) -> None:
-    """Spin ``node`` on a fresh executor until the context shuts down or ``stop`` is requested.
+def spin_until_shutdown(node: Node, stop: StopRequest | None = None, until: Callable[[], bool] | None = None) -> None:
+    """Spin ``node`` on a fresh executor until the context shuts down, ``stop`` is requested or ``until()``.
 
     Polls every 0.1 s: a blocking spin() was once seen to miss the wake-up of a
     first SIGTERM and never return.
     """
     with spinning(node) as executor:
-        while rclpy.ok() and not (stop is not None and stop.requested):
+        while rclpy.ok() and not (stop is not None and stop.requested) and not (until is not None and until()):
             executor.spin_once(timeout_sec=0.1)
