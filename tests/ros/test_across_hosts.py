@@ -113,8 +113,9 @@ def test_a_three_second_partition_of_an_agent_is_survived_and_reported(tmp_path:
     assert distributed_rows(tmp_path / "env") == in_process_rows(config), "the same results as without the cut"
     said = (tmp_path / "env.out").read_text()
     assert "agent 'x' on x was silent for" in said, "the launcher names the agent, its host and the silence"
-    silence = diagnostics_notes(tmp_path / "env" / "run.mcap")["silence of agent x"]
-    assert silence.endswith("s (on x)") and 2.5 <= float(silence.split()[0]) <= 30, silence
+    silence = diagnostics_notes(tmp_path / "env" / "run.mcap")["silence of agent x"]  # "longest 3.1 s of 1 (on x)"
+    assert silence.startswith("longest ") and silence.endswith("(on x)") and 2.5 <= float(silence.split()[1]) <= 30, \
+        silence
 
 
 def test_a_partition_beyond_peer_timeout_stops_the_run_cleanly(tmp_path: Path, worker_domain: int):

@@ -91,6 +91,8 @@ class EnvNode(Node):
         """When the current state was first sent: an agent is silent from then, or from when it last spoke."""
         self._silent: dict[str, float] = {}
         """Agents silent beyond SILENCE_NOTICE, and since when."""
+        self._silences: dict[str, tuple[int, float]] = {}
+        """Per agent, how many silences ended and the longest (for /diagnostics)."""
         self.started = False
         self.done = False
         self._last_sent: bytes | None = None
@@ -210,7 +212,10 @@ class EnvNode(Node):
                       f"the run goes on")
             self.get_logger().warning(notice)
             print(f"adrl_env: {notice}", flush=True)
-            self.rejections.notes[f"silence of agent {agent_id}"] = f"{now - since:.1f} s (on {self.hosts[agent_id]})"
+            count, longest = self._silences.get(agent_id, (0, 0.0))
+            self._silences[agent_id] = count + 1, max(longest, now - since)
+            self.rejections.notes[f"silence of agent {agent_id}"] = (
+                f"longest {self._silences[agent_id][1]:.1f} s of {count + 1} (on {self.hosts[agent_id]})")
             self.rejections.publish()
 
     def _check_silence(self) -> None:
