@@ -23,7 +23,6 @@ import argparse
 import os
 import dataclasses
 import json
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -31,13 +30,14 @@ from typing import Any, NoReturn, Sequence
 
 from .errors import AdrlError
 from .runtime.launcher import RunStopped
-from .api import default_out, run_folder
+from .api import default_out
 from .experiments.claims import format_test
 from .names import SUMMARY_FILE
 from .experiments.config import PRESETS, ExperimentConfig, box_pushing_n
 from .learners.config import LearnerConfig, field_docs
-from .logs.live import DEFAULT_PORT as DEFAULT_FOXGLOVE_PORT, parse_address, url_of
+from .logs.live import DEFAULT_PORT as DEFAULT_FOXGLOVE_PORT
 from .runtime.network import DISCOVERY_SERVER_PORT
+from .launch_commands import cmd_demo, cmd_discovery_server, cmd_launch, cmd_secret
 from .log_commands import cmd_info, cmd_plot, cmd_repair, cmd_replay, cmd_rerun
 
 LIST_FIELDS = ("maps", "variants")
@@ -163,113 +163,6 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         run_and_report(box_pushing_n(n, **overrides), out / f"n{n}")
         print(f"peak memory so far: {peak_memory_mb():,.0f} MB (the largest process: this one or a worker)")
     print(write_scaling_report(out, args.agents))
-    return 0
-
-
-SHIPPED_LAUNCH = Path(__file__).resolve().parent / "data" / "launch"
-"""The shipped launch files (package data; `launch/` at the top of a checkout links here)."""
-
-
-def cmd_launch(args: argparse.Namespace) -> int:
-    from .runtime.launch_config import LaunchConfig
-
-    config = LaunchConfig.load(args.config)
-    overrides = {k: v for k, v in (("episodes", args.episodes), ("seed", args.seed), ("output", args.out)) if v is not None}
-    if args.no_record:
-        overrides["record"] = False
-    if overrides:
-        config = dataclasses.replace(config, **overrides)
-    if args.only and args.in_process:
-        raise AdrlError("--only starts some of a run's nodes on this host; --in-process runs the whole team here")
-    launch_and_report(config, in_process=args.in_process, config_dir=Path(args.config).resolve().parent,
-                      foxglove=args.foxglove, only=tuple(args.only or ()), secret=args.secret)
-    return 0
-
-
-def cmd_secret(args: argparse.Namespace) -> int:
-    """A new run secret for a multi-host run (mode 0600); an existing file is kept."""
-    from .runtime.auth import create_secret, read_secret
-
-    path = Path(args.file)
-    existed = path.exists()
-    create_secret(path)
-    read_secret(path)
-    print(f"{'kept the existing' if existed else 'wrote a new'} secret {path} (mode 600): copy it to every host "
-          f"of the run and pass --secret {path} with --only")
-    return 0
-
-
-def cmd_discovery_server(args: argparse.Namespace) -> int:
-    """Run Fast DDS's discovery server (shipped with the ROS wheels) in the foreground."""
-    import shutil
-
-    binary = shutil.which("fast-discovery-server", path=os.pathsep.join([str(Path(sys.executable).parent),
-                                                                        os.environ.get("PATH", "")]))
-    if binary is None:
-        raise AdrlError("fast-discovery-server is not installed (it comes with the ROS 2 Jazzy wheels: ./adrl sets them up)")
-    print(f"discovery server on {args.listen}:{args.port} (network: {{discovery: server, server: HOST:{args.port}}})",
-          flush=True)
-    return subprocess.call([binary, "-i", "0", "-l", args.listen, "-p", str(args.port)])
-
-
-def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | None = None,
-                      foxglove: str = "", only: tuple[str, ...] = (), secret: str | None = None) -> Path:
-    """Run a launch configuration (adrl.api.launch) and print what it did and where it put it."""
-    from .api import launch
-    from .runtime.report import format_summary
-
-    out = run_folder(config, in_process=in_process)
-    config = dataclasses.replace(config, output=str(out))
-    team = ", ".join(f"{a.id}={a.learner}" for a in config.agents)
-    if in_process:
-        print(f"running {config.world.task} on {config.world.map} in-process [{team}]; {config.episodes} episodes; "
-              f"output {out}", flush=True)
-        result = launch(config, in_process=True, config_dir=config_dir, foxglove=foxglove)
-        print(f"ran {config.episodes} episodes in-process in {result.wall_time:.1f} s")
-    elif only:
-        print(f"launching {', '.join(only)} of {config.world.task} on {config.world.map} [{team}] on this host "
-              f"({config.network.discovery} discovery, ROS domain {config.domain_id}); output {out}", flush=True)
-        result = launch(config, config_dir=config_dir, foxglove=foxglove, only=only, secret=secret,
-                        progress=progress_line() if "env" in only else None)
-        print(f"\nthis host's nodes finished in {result.wall_time:.1f} s")
-        if "env" not in only:
-            print(f"node logs: {out / 'logs'}  (the results are on the environment's host)")
-            return out
-    else:
-        print(f"launching {config.world.task} on {config.world.map}: oracle, env and {len(config.agents)} agent(s) "
-              f"[{team}] as separate processes; {config.episodes} episodes; output {out}", flush=True)
-        if foxglove:
-            print(f"Foxglove: open a Foxglove WebSocket connection to {url_of(*parse_address(foxglove))}", flush=True)
-        result = launch(config, progress=progress_line(), config_dir=config_dir, foxglove=foxglove)
-        print(f"\ndone in {result.wall_time:.1f} s on ROS domain {result.domain}")
-    print(format_summary(result.summary))
-    if result.recording is not None:
-        lost = ", ".join(f"{t}: {n}" for t, n in result.lost.items()) or "none"
-        print(f"recording: {result.recording}" + ("" if in_process else f"  (messages published but not recorded: {lost})"))
-    print(f"output folder: {out}  (episodes.csv, summary.json, figures/" + ("" if in_process else ", logs/, params/") + ")")
-    return out
-
-
-def progress_line() -> Any:
-    """A live progress line on a terminal; a line every 10% elsewhere."""
-    shown = {"last": -1}
-
-    def show(done: int, total: int, elapsed: float) -> None:
-        if sys.stdout.isatty():
-            print(f"\r  episode {done}/{total}  {elapsed:6.1f} s", end="", flush=True)
-        elif done * 10 // max(total, 1) > shown["last"]:
-            shown["last"] = done * 10 // max(total, 1)
-            print(f"  episode {done}/{total}  {elapsed:6.1f} s", flush=True)
-
-    return show
-
-
-def cmd_demo(args: argparse.Namespace) -> int:
-    from .runtime.launch_config import LaunchConfig
-
-    config = LaunchConfig.load(SHIPPED_LAUNCH / "box_pushing.yaml")
-    config = dataclasses.replace(config, episodes=args.episodes, output=args.out or "")
-    launch_and_report(config)
     return 0
 
 

@@ -19,15 +19,17 @@ Decoding is where untrusted bytes meet a node: anything rosbags cannot decode
 from __future__ import annotations
 
 import math
-import struct
 import time
-from functools import lru_cache
 from typing import Any, Sequence
 
 import numpy as np
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from .errors import ProtocolError
+from .cdr_layouts import (
+    CDR_HEADER, CLOCK, FRAME, NotPlain, TfLayout, plain_answer_struct, plain_state_struct, read_plain_answer,
+    read_plain_state, transition_struct,
+)
 from .runtime.auth import TAG_LENGTH, sign_answer
 from .geometry import State
 from .logs.msgdefs import msg_text
@@ -65,196 +67,6 @@ def unflatten(values: Sequence[int], length: int, num_agents: int) -> JointActio
     return tuple(tuple(int(v) for v in values[i : i + length]) for i in range(0, len(values), length))
 
 
-_CDR_HEADER = b"\x00\x01\x00\x00"
-"""The CDR encapsulation header of a little-endian message, as rclpy and rosbags write it."""
-_CLOCK = struct.Struct("<4siI")
-_STAMP = struct.Struct("<iI")
-_XY = struct.Struct("<dd")
-
-
-class _TfLayout:
-    """The CDR bytes of a TFMessage with fixed (parent, child) frames: a template with the frame
-    names, the padding and the identity rotations in place, and the offsets of what changes (the
-    stamps and the x, y of each translation)."""
-
-    def __init__(self, pairs: Sequence[tuple[str, str]]) -> None:
-        body = bytearray(struct.pack("<I", len(pairs)))
-        self.stamps: list[int] = []
-        self.translations: list[int] = []
-
-        def pad(size: int) -> None:
-            body.extend(b"\x00" * (-len(body) % size))
-
-        for parent, child in pairs:
-            pad(4)
-            self.stamps.append(4 + len(body))
-            body.extend(bytes(8))
-            for name in (parent, child):
-                pad(4)
-                text = name.encode() + b"\x00"
-                body.extend(struct.pack("<I", len(text)) + text)
-            pad(8)
-            self.translations.append(4 + len(body))
-            body.extend(struct.pack("<7d", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0))
-        self.template = bytes(_CDR_HEADER + body)
-
-    def pack(self, sec: int, nanosec: int, transforms: Sequence[Any]) -> bytes:
-        out = bytearray(self.template)
-        for at, tr in zip(self.stamps, transforms):
-            _STAMP.pack_into(out, at, sec, nanosec)
-        for at, tr in zip(self.translations, transforms):
-            _XY.pack_into(out, at, tr.x, tr.y)
-        return bytes(out)
-
-
-def _cdr_struct(fields: Sequence[str]) -> struct.Struct:
-    """A struct for a CDR message whose fields are struct codes ('I', 'i', 'd', '?'), 'S<n>' for a string
-    of n bytes with its NUL (its length is a field), and '#<n>i' for a sequence of n int32 (its length
-    too): the padding comes from CDR's alignment (to each field's size, from the end of the
-    4-byte encapsulation header), so the bytes equal a generic encoder's."""
-    fmt, offset = ["<4s"], 0
-
-    def put(code: str, size: int, count: int = 1) -> None:
-        nonlocal offset
-        pad = -offset % size
-        fmt.append(f"{pad}x{count if count != 1 else ''}{code}" if pad else f"{count if count != 1 else ''}{code}")
-        offset += pad + size * count
-
-    for field in fields:
-        if field.startswith("S"):
-            put("I", 4)
-            n = int(field[1:])
-            fmt.append(f"{n}s")
-            offset += n
-        elif field.startswith("#"):  # '#<n>i' (int32) or '#<n>B' (uint8)
-            put("I", 4)
-            n, code = int(field[1:-1]), field[-1]
-            if n:
-                put(code, struct.calcsize(code), n)
-        else:
-            put(field, struct.calcsize(field))
-    return struct.Struct("".join(fmt))
-
-
-_FRAME = MAP_FRAME.encode() + b"\x00"
-
-
-@lru_cache(maxsize=64)
-def _transition_struct(joint_values: int) -> struct.Struct:
-    return _cdr_struct(["i", "I", f"S{len(_FRAME)}", "I", "I", "#2i", f"#{joint_values}i", "I", "d", "#2i", "?", "d"])
-
-
-@lru_cache(maxsize=64)
-def _plain_state_struct(joint_values: int) -> struct.Struct:
-    """A StepState that relays no discoveries (most steps)."""
-    return _cdr_struct(["i", "I", f"S{len(_FRAME)}", "I", "I", "#2i", "d", "?", "?", f"#{joint_values}i", "I", "I"])
-
-
-@lru_cache(maxsize=256)
-def _plain_answer_struct(agent_id_bytes: int, action_values: int, tag_bytes: int) -> struct.Struct:
-    """An ActionComponent that reports no discoveries (most answers)."""
-    return _cdr_struct(["i", "I", f"S{len(_FRAME)}", f"S{agent_id_bytes}", "I", "I", f"#{action_values}i", "I",
-                        f"#{tag_bytes}B"])
-
-
-class _NotPlain(Exception):
-    """Bytes the fast readers leave to the generic decoder (which then accepts them or says what is wrong)."""
-
-
-class _Reader:
-    """Reads little-endian CDR field by field, aligned as CDR aligns (from the end of the 4-byte
-    encapsulation header); anything unexpected is _NotPlain, never a wrong value."""
-
-    def __init__(self, raw: bytes) -> None:
-        if len(raw) < 4 or raw[:2] != _CDR_HEADER[:2]:
-            raise _NotPlain
-        self.raw, self.at = raw, 4
-
-    def _align(self, size: int) -> None:
-        self.at += -(self.at - 4) % size
-
-    def take(self, code: str) -> Any:
-        size = struct.calcsize(code)
-        self._align(size)
-        try:
-            (value,) = struct.unpack_from("<" + code, self.raw, self.at)
-        except struct.error:
-            raise _NotPlain from None
-        self.at += size
-        return value
-
-    def flag(self) -> bool:
-        value = self.take("B")
-        if value > 1:
-            raise _NotPlain
-        return bool(value)
-
-    def int32s(self) -> tuple[int, ...]:
-        count = self.take("I")
-        if count * 4 > len(self.raw) - self.at:
-            raise _NotPlain
-        values = struct.unpack_from(f"<{count}i", self.raw, self.at)
-        self.at += 4 * count
-        return values
-
-    def text(self) -> str:
-        size = self.take("I")
-        end = self.at + size
-        if size < 1 or end > len(self.raw) or self.raw[end - 1] != 0:
-            raise _NotPlain
-        try:
-            value = self.raw[self.at:end - 1].decode()
-        except UnicodeDecodeError:
-            raise _NotPlain from None
-        self.at = end
-        return value
-
-    def skip_bytes(self) -> int:
-        count = self.take("I")
-        if count > len(self.raw) - self.at:
-            raise _NotPlain
-        self.at += count
-        return count
-
-    def done(self) -> None:
-        if self.at != len(self.raw):
-            raise _NotPlain
-
-
-def read_plain_state(raw: bytes) -> tuple[int, int, int, tuple[int, ...], float, bool, bool, tuple[int, ...], int]:
-    """(stamp ns, episode, step, state, reward, terminal, truncated, joint values, component length) of a
-    StepState that relays no discoveries; _NotPlain for anything else."""
-    read = _Reader(raw)
-    stamp = read.take("i") * 1_000_000_000 + read.take("I")
-    read.text()
-    episode, step = read.take("I"), read.take("I")
-    state = read.int32s()
-    reward = read.take("d")
-    terminal, truncated = read.flag(), read.flag()
-    joint = read.int32s()
-    length = read.take("I")
-    if read.take("I") != 0:
-        raise _NotPlain
-    read.done()
-    return stamp, episode, step, state, reward, terminal, truncated, joint, length
-
-
-def read_plain_answer(raw: bytes) -> tuple[str, int, int, list[int]]:
-    """(agent id, episode, step, action) of an ActionComponent that reports no discoveries (its tag, if
-    any, is checked by adrl/runtime/auth.py on the raw bytes); _NotPlain for anything else."""
-    read = _Reader(raw)
-    read.take("i"), read.take("I")
-    read.text()
-    agent_id = read.text()
-    episode, step = read.take("I"), read.take("I")
-    action = list(read.int32s())
-    if read.take("I") != 0:
-        raise _NotPlain
-    read.skip_bytes()
-    read.done()
-    return agent_id, episode, step, action
-
-
 def _int32(values: Sequence[int]) -> np.ndarray:
     return np.array(values, dtype=np.int32)
 
@@ -269,7 +81,7 @@ class Wire:
             types.update(get_types_from_msg(msg_text("adrl_interfaces", name), f"adrl_interfaces/msg/{name}"))
         self.store.register(types)
         self._t = self.store.types
-        self._tf_layouts: dict[tuple[tuple[str, str], ...], _TfLayout] = {}
+        self._tf_layouts: dict[tuple[tuple[str, str], ...], TfLayout] = {}
         self.stamp_ns = time.time_ns()
         """The time in every header built now: the current step's (wall-clock ns when it began)."""
 
@@ -285,8 +97,8 @@ class Wire:
             raise ProtocolError(f"reward {obs.reward} is not finite")
         flat, length = flatten(previous)
         if not obs.discoveries:  # packed: the same bytes, a fifth of the time (tests/core/test_views.py)
-            return _plain_state_struct(len(flat)).pack(
-                _CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(_FRAME), _FRAME, obs.episode, obs.step,
+            return plain_state_struct(len(flat)).pack(
+                CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(FRAME), FRAME, obs.episode, obs.step,
                 2, *obs.state, float(obs.reward), obs.terminal, obs.truncated, len(flat), *flat, length, 0)
         return self._encode(STATE_TYPE, header=self._header(), episode=obs.episode, step=obs.step,
                             state=_int32(obs.state), reward=float(obs.reward), terminal=obs.terminal,
@@ -300,8 +112,8 @@ class Wire:
             values = list(component) if component is not None else []
             name = agent_id.encode() + b"\x00"
             tag_bytes = TAG_LENGTH if key is not None else 0
-            raw = _plain_answer_struct(len(name), len(values), tag_bytes).pack(
-                _CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(_FRAME), _FRAME, len(name), name,
+            raw = plain_answer_struct(len(name), len(values), tag_bytes).pack(
+                CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(FRAME), FRAME, len(name), name,
                 obs.episode, obs.step, len(values), *values, 0, tag_bytes, *bytes(tag_bytes))
             return sign_answer(key, raw) if key is not None else raw
         raw = self._encode(ANSWER_TYPE, header=self._header(), agent_id=agent_id, episode=obs.episode,
@@ -313,8 +125,8 @@ class Wire:
     def transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
                    distance: float) -> bytes:
         flat, length = flatten(joint)
-        return _transition_struct(len(flat)).pack(  # packed: the generic encoder's bytes (tests/core/test_views.py)
-            _CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(_FRAME), _FRAME, before.episode, before.step,
+        return transition_struct(len(flat)).pack(  # packed: the generic encoder's bytes (tests/core/test_views.py)
+            CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(FRAME), FRAME, before.episode, before.step,
             2, *before.state, len(flat), *flat, length, float(after.reward), 2, *after.state, after.terminal,
             float(distance))
 
@@ -363,12 +175,12 @@ class Wire:
         pairs = tuple((tr.parent, tr.child) for tr in transforms)
         layout = self._tf_layouts.get(pairs)
         if layout is None:
-            layout = self._tf_layouts[pairs] = _TfLayout(pairs)
+            layout = self._tf_layouts[pairs] = TfLayout(pairs)
         return layout.pack(*divmod(self.stamp_ns, 1_000_000_000), transforms)
 
     def clock(self) -> bytes:
         """A rosgraph_msgs/Clock at the step's time."""
-        return _CLOCK.pack(_CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000))
+        return CLOCK.pack(CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000))
 
     def run_config(self, payload: str) -> bytes:
         """/adrl/run_config: the run's configuration and seed as JSON text."""
@@ -389,7 +201,7 @@ class Wire:
         """The observation and the previous joint action (None at step 0) of StepState bytes."""
         try:
             stamp, episode, step, state, reward, terminal, truncated, joint, length = read_plain_state(raw)
-        except _NotPlain:
+        except NotPlain:
             return self._observation(raw, agent_ids, num_agents)
         self.stamp_ns = stamp
         if not math.isfinite(reward):
@@ -406,7 +218,7 @@ class Wire:
         ActionComponent bytes; ProtocolError for bytes that are not one."""
         try:
             return (*read_plain_answer(raw), [])
-        except _NotPlain:
+        except NotPlain:
             msg = self.decode(raw, ANSWER_TYPE)
         return (msg.agent_id, msg.episode, msg.step, msg.action.tolist(),
                 [(d.state.tolist(), d.joint_action.tolist(), d.component_length) for d in msg.discoveries])

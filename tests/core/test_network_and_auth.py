@@ -168,3 +168,22 @@ def test_each_host_gets_exactly_the_parameters_of_a_full_launch(tmp_path: Path):
     env_params = (tmp_path / "full" / "params" / "env.yaml").read_text()
     assert '"peer_timeout": 10.0' in env_params and '"start_timeout": 300.0' in env_params
     assert secret.read_text().strip() not in env_params, "nodes get the secret's path, never its content"
+
+
+def test_a_silence_counts_from_the_later_of_the_request_and_the_last_word():
+    from adrl.runtime.silence import SilenceWatch
+
+    watch = SilenceWatch(notice_after=1.0, timeout=10.0)
+    watch.asked(100.0)
+    watch.heard("x", 100.2)
+    assert watch.beyond_timeout(["y"], 100.5) is None
+    assert watch.heard("y", 100.6) is None, "not long enough to notice"
+    watch.asked(101.0)
+    assert watch.beyond_timeout(["x"], 104.0) is None  # noticed: silent since 101.0
+    assert watch.heard("x", 104.5) == pytest.approx(3.5)
+    watch.asked(105.0)
+    watch.beyond_timeout(["x"], 106.5)
+    assert watch.heard("x", 106.7) == pytest.approx(1.7)
+    assert watch.ended["x"] == (2, pytest.approx(3.5)), "the longest silence is kept"
+    watch.asked(110.0)
+    assert watch.beyond_timeout(["y"], 120.5) == ("y", pytest.approx(10.5))

@@ -193,7 +193,7 @@ def test_the_fast_readers_agree_with_the_generic_decoder_on_valid_truncated_and_
     reads it, and everything else goes to rosbags (which accepts it or says what is wrong)."""
     import random
 
-    from adrl.messages import _NotPlain, read_plain_answer, read_plain_state
+    from adrl.cdr_layouts import NotPlain as _NotPlain, read_plain_answer, read_plain_state
     from adrl.worlds.environment import Discovery
 
     wire, chaos = Wire(), random.Random(5)

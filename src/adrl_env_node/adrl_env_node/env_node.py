@@ -27,10 +27,7 @@ from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
-from adrl.errors import AdrlError, ProtocolError  # noqa: E402
-from adrl.logs.live import LiveServer  # noqa: E402
-from adrl.logs.recorder import McapRecorder  # noqa: E402
-from adrl.logs.sinks import MessageSink  # noqa: E402
+from adrl.errors import ProtocolError  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
 from adrl.messages import Wire  # noqa: E402
 from adrl.names import (  # noqa: E402
@@ -41,6 +38,7 @@ from adrl.runtime.auth import agent_keys, answer_tag_problem, read_secret, regis
 from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
 from adrl.runtime.report import EpisodeTable, summary_window, write_summary  # noqa: E402
+from adrl.runtime.silence import SilenceWatch  # noqa: E402
 from adrl.views import RunViews  # noqa: E402
 from adrl.worlds.environment import EpisodeMetrics, Environment, StateObservation  # noqa: E402
 from adrl.worlds.tasks import JointAction, Task  # noqa: E402
@@ -85,14 +83,7 @@ class EnvNode(Node):
         """Each agent's key (None: the run has no secret and takes untagged answers)."""
         self.hosts: dict[str, str] = {}
         """Each registered agent's host, to name it when it falls silent."""
-        self._heard: dict[str, float] = {}
-        """When each agent was last heard (any message under its id), monotonic seconds."""
-        self._asked_at = 0.0
-        """When the current state was first sent: an agent is silent from then, or from when it last spoke."""
-        self._silent: dict[str, float] = {}
-        """Agents silent beyond SILENCE_NOTICE, and since when."""
-        self._silences: dict[str, tuple[int, float]] = {}
-        """Per agent, how many silences ended and the longest (for /diagnostics)."""
+        self.silences = SilenceWatch(SILENCE_NOTICE, self.config.peer_timeout)
         self.started = False
         self.done = False
         self._last_sent: bytes | None = None
@@ -104,7 +95,7 @@ class EnvNode(Node):
         """Why the run cannot go on (set with ``done``), when it stops before its last episode."""
         self._resends: tuple[tuple[int, int], int] = ((-1, -1), 0)
         """(episode, step) of the last resend and how often that step was resent."""
-        self.log = self._open_log()
+        self.log = RunLog.open(self, self.wire, self.config)
 
         self.state_pub = self.create_publisher(StepState, STATE_TOPIC, qos.STEP)
         self.joint_pub = self.create_publisher(Transition, JOINT_ACTION_TOPIC, qos.STEP)
@@ -204,34 +195,26 @@ class EnvNode(Node):
         """An agent spoke: if it had been silent long enough to notice, say for how long (log, launcher, /diagnostics)."""
         if agent_id not in self.registered:
             return
-        now = time.monotonic()
-        self._heard[agent_id] = now
-        since = self._silent.pop(agent_id, None)
-        if since is not None:
-            notice = (f"agent {agent_id!r} on {self.hosts[agent_id]} was silent for {now - since:.1f} s; "
-                      f"the run goes on")
+        silent = self.silences.heard(agent_id, time.monotonic())
+        if silent is not None:
+            notice = f"agent {agent_id!r} on {self.hosts[agent_id]} was silent for {silent:.1f} s; the run goes on"
             self.get_logger().warning(notice)
             print(f"adrl_env: {notice}", flush=True)
-            count, longest = self._silences.get(agent_id, (0, 0.0))
-            self._silences[agent_id] = count + 1, max(longest, now - since)
+            count, longest = self.silences.ended[agent_id]
             self.rejections.notes[f"silence of agent {agent_id}"] = (
-                f"longest {self._silences[agent_id][1]:.1f} s of {count + 1} (on {self.hosts[agent_id]})")
+                f"longest {longest:.1f} s of {count} (on {self.hosts[agent_id]})")
             self.rejections.publish()
 
     def _check_silence(self) -> None:
-        """Agents the current state still waits for: note a silence, stop the run beyond peer_timeout."""
-        now = time.monotonic()
-        for agent_id in self.protocol.missing():
-            since = max(self._asked_at, self._heard.get(agent_id, 0.0))
-            if now - since >= SILENCE_NOTICE:
-                self._silent.setdefault(agent_id, since)
-            if now - since > self.config.peer_timeout:
-                self.failure = (f"agent {agent_id!r} on {self.hosts.get(agent_id, 'an unknown host')} has been silent "
-                                f"for {now - since:.1f} s (peer_timeout {self.config.peer_timeout} s): the run stops")
-                self.get_logger().error(self.failure)
-                print(f"adrl_env: error: {self.failure}", flush=True)
-                self.done = True
-                return
+        """Stop the run when an agent the current state waits for is silent beyond peer_timeout."""
+        beyond = self.silences.beyond_timeout(self.protocol.missing(), time.monotonic())
+        if beyond is not None:
+            agent_id, silent = beyond
+            self.failure = (f"agent {agent_id!r} on {self.hosts.get(agent_id, 'an unknown host')} has been silent "
+                            f"for {silent:.1f} s (peer_timeout {self.config.peer_timeout} s): the run stops")
+            self.get_logger().error(self.failure)
+            print(f"adrl_env: error: {self.failure}", flush=True)
+            self.done = True
 
     def _resends_of(self, obs: StateObservation) -> int:
         return self._resends[1] if self._resends[0] == (obs.episode, obs.step) else 0
@@ -287,29 +270,11 @@ class EnvNode(Node):
         listeners = n + self.config.extra_subscribers
         return self.state_pub.get_subscription_count() >= listeners and self.count_publishers(ACTION_TOPIC) >= n
 
-    def _open_log(self) -> RunLog | None:
-        """The run's sinks: the recording (``record``) and a live Foxglove server (``foxglove``), or None."""
-        sinks: list[MessageSink] = []
-        try:
-            run_config = json.loads(self.config.run_config)
-        except json.JSONDecodeError as err:
-            raise AdrlError(f"run_config is not JSON ({err}); expected the run's configuration") from err
-        if self.config.record:
-            recorder = McapRecorder(self.config.record, flush_period=self.config.flush_period)
-            recorder.add_run_metadata(run_config, self.config.seed)
-            sinks.append(recorder)
-        if self.config.foxglove:
-            live = LiveServer(self.config.foxglove)
-            sinks.append(live)
-            self.get_logger().info(f"serving Foxglove on {live.url}")
-            print(f"adrl_env: serving Foxglove on {live.url}", flush=True)
-        return RunLog(self, self.wire, sinks, run_config, self.config.seed) if sinks else None
-
     def _send_state(self, obs: StateObservation, previous: JointAction | None) -> None:
         """A new step: the state goes out first, then its clock and frames (sent when someone listens, always
         recorded) while the agents think."""
         views = self.views.step(obs, previous)
-        self._asked_at = time.monotonic()
+        self.silences.asked(time.monotonic())
         self._send(self.wire.state(obs, previous, self.config.agent_ids))
         for topic, raw in views:
             self._publish_if_listened(self.view_pubs[topic], raw)

@@ -20,6 +20,9 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Log
 from rclpy.node import Node
 
+from adrl.errors import AdrlError
+from adrl.logs.live import LiveServer
+from adrl.logs.recorder import McapRecorder
 from adrl.logs.sinks import MessageSink, add_run_topics, joined
 from adrl.messages import Wire
 from adrl.names import DIAGNOSTICS_TOPIC, DISCOVERIES_TOPIC, RECORDED_TOPICS, ROSOUT_TOPIC, RUN_CONFIG_TOPIC
@@ -39,6 +42,26 @@ class RunLog:
                             (ROSOUT_TOPIC, Log)):
             node.create_subscription(kind, topic, self._recorder_of(topic), qos.profile_of(RECORDED_TOPICS[topic]),
                                      raw=True)
+
+    @classmethod
+    def open(cls, node: Node, wire: Wire, config: Any) -> RunLog | None:
+        """The environment's sinks from its EnvNodeConfig: the recording (``record``) and a live Foxglove
+        server (``foxglove``); None when it has neither."""
+        try:
+            run_config = json.loads(config.run_config)
+        except json.JSONDecodeError as err:
+            raise AdrlError(f"run_config is not JSON ({err}); expected the run's configuration") from err
+        sinks: list[MessageSink] = []
+        if config.record:
+            recorder = McapRecorder(config.record, flush_period=config.flush_period)
+            recorder.add_run_metadata(run_config, config.seed)
+            sinks.append(recorder)
+        if config.foxglove:
+            live = LiveServer(config.foxglove)
+            sinks.append(live)
+            node.get_logger().info(f"serving Foxglove on {live.url}")
+            print(f"adrl_env: serving Foxglove on {live.url}", flush=True)
+        return cls(node, wire, sinks, run_config, config.seed) if sinks else None
 
     def record_raw(self, topic: str, raw: bytes) -> None:
         now = time.time_ns()

@@ -1,0 +1,208 @@
+"""Fixed CDR layouts of adrl's per-step messages: written and read without per-field Python work.
+
+The generic codec (rosbags, in ``adrl.messages``) builds a message object per
+message; a step sends and reads the same few shapes thousands of times a
+second, so these precompute each shape's struct (padding from CDR's alignment,
+counted from the end of the 4-byte encapsulation header) and read only messages
+of the common shape: anything else is NotPlain and goes to the generic decoder,
+which accepts it or says what is wrong. Tests compare every layout with the
+generic encoder and fuzz the readers against the generic decoder
+(tests/core/test_views.py).
+"""
+
+from __future__ import annotations
+
+import struct
+from functools import lru_cache
+from typing import Any, Sequence
+
+from .names import MAP_FRAME
+
+CDR_HEADER = b"\x00\x01\x00\x00"
+"""The CDR encapsulation header of a little-endian message, as rclpy and rosbags write it."""
+CLOCK = struct.Struct("<4siI")
+STAMP = struct.Struct("<iI")
+XY = struct.Struct("<dd")
+
+
+class TfLayout:
+    """The CDR bytes of a TFMessage with fixed (parent, child) frames: a template with the frame
+    names, the padding and the identity rotations in place, and the offsets of what changes (the
+    stamps and the x, y of each translation)."""
+
+    def __init__(self, pairs: Sequence[tuple[str, str]]) -> None:
+        body = bytearray(struct.pack("<I", len(pairs)))
+        self.stamps: list[int] = []
+        self.translations: list[int] = []
+
+        def pad(size: int) -> None:
+            body.extend(b"\x00" * (-len(body) % size))
+
+        for parent, child in pairs:
+            pad(4)
+            self.stamps.append(4 + len(body))
+            body.extend(bytes(8))
+            for name in (parent, child):
+                pad(4)
+                text = name.encode() + b"\x00"
+                body.extend(struct.pack("<I", len(text)) + text)
+            pad(8)
+            self.translations.append(4 + len(body))
+            body.extend(struct.pack("<7d", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0))
+        self.template = bytes(CDR_HEADER + body)
+
+    def pack(self, sec: int, nanosec: int, transforms: Sequence[Any]) -> bytes:
+        out = bytearray(self.template)
+        for at, tr in zip(self.stamps, transforms):
+            STAMP.pack_into(out, at, sec, nanosec)
+        for at, tr in zip(self.translations, transforms):
+            XY.pack_into(out, at, tr.x, tr.y)
+        return bytes(out)
+
+
+def cdr_struct(fields: Sequence[str]) -> struct.Struct:
+    """A struct for a CDR message whose fields are struct codes ('I', 'i', 'd', '?'), 'S<n>' for a string
+    of n bytes with its NUL (its length is a field), and '#<n>i' for a sequence of n int32 (its length
+    too): the padding comes from CDR's alignment (to each field's size, from the end of the
+    4-byte encapsulation header), so the bytes equal a generic encoder's."""
+    fmt, offset = ["<4s"], 0
+
+    def put(code: str, size: int, count: int = 1) -> None:
+        nonlocal offset
+        pad = -offset % size
+        fmt.append(f"{pad}x{count if count != 1 else ''}{code}" if pad else f"{count if count != 1 else ''}{code}")
+        offset += pad + size * count
+
+    for field in fields:
+        if field.startswith("S"):
+            put("I", 4)
+            n = int(field[1:])
+            fmt.append(f"{n}s")
+            offset += n
+        elif field.startswith("#"):  # '#<n>i' (int32) or '#<n>B' (uint8)
+            put("I", 4)
+            n, code = int(field[1:-1]), field[-1]
+            if n:
+                put(code, struct.calcsize(code), n)
+        else:
+            put(field, struct.calcsize(field))
+    return struct.Struct("".join(fmt))
+
+
+FRAME = MAP_FRAME.encode() + b"\x00"
+
+
+@lru_cache(maxsize=64)
+def transition_struct(joint_values: int) -> struct.Struct:
+    return cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "I", "#2i", f"#{joint_values}i", "I", "d", "#2i", "?", "d"])
+
+
+@lru_cache(maxsize=64)
+def plain_state_struct(joint_values: int) -> struct.Struct:
+    """A StepState that relays no discoveries (most steps)."""
+    return cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "I", "#2i", "d", "?", "?", f"#{joint_values}i", "I", "I"])
+
+
+@lru_cache(maxsize=256)
+def plain_answer_struct(agent_id_bytes: int, action_values: int, tag_bytes: int) -> struct.Struct:
+    """An ActionComponent that reports no discoveries (most answers)."""
+    return cdr_struct(["i", "I", f"S{len(FRAME)}", f"S{agent_id_bytes}", "I", "I", f"#{action_values}i", "I",
+                        f"#{tag_bytes}B"])
+
+
+class NotPlain(Exception):
+    """Bytes the fast readers leave to the generic decoder (which then accepts them or says what is wrong)."""
+
+
+class Reader:
+    """Reads little-endian CDR field by field, aligned as CDR aligns (from the end of the 4-byte
+    encapsulation header); anything unexpected is NotPlain, never a wrong value."""
+
+    def __init__(self, raw: bytes) -> None:
+        if len(raw) < 4 or raw[:2] != CDR_HEADER[:2]:
+            raise NotPlain
+        self.raw, self.at = raw, 4
+
+    def _align(self, size: int) -> None:
+        self.at += -(self.at - 4) % size
+
+    def take(self, code: str) -> Any:
+        size = struct.calcsize(code)
+        self._align(size)
+        try:
+            (value,) = struct.unpack_from("<" + code, self.raw, self.at)
+        except struct.error:
+            raise NotPlain from None
+        self.at += size
+        return value
+
+    def flag(self) -> bool:
+        value = self.take("B")
+        if value > 1:
+            raise NotPlain
+        return bool(value)
+
+    def int32s(self) -> tuple[int, ...]:
+        count = self.take("I")
+        if count * 4 > len(self.raw) - self.at:
+            raise NotPlain
+        values = struct.unpack_from(f"<{count}i", self.raw, self.at)
+        self.at += 4 * count
+        return values
+
+    def text(self) -> str:
+        size = self.take("I")
+        end = self.at + size
+        if size < 1 or end > len(self.raw) or self.raw[end - 1] != 0:
+            raise NotPlain
+        try:
+            value = self.raw[self.at:end - 1].decode()
+        except UnicodeDecodeError:
+            raise NotPlain from None
+        self.at = end
+        return value
+
+    def skip_bytes(self) -> int:
+        count = self.take("I")
+        if count > len(self.raw) - self.at:
+            raise NotPlain
+        self.at += count
+        return count
+
+    def done(self) -> None:
+        if self.at != len(self.raw):
+            raise NotPlain
+
+
+def read_plain_state(raw: bytes) -> tuple[int, int, int, tuple[int, ...], float, bool, bool, tuple[int, ...], int]:
+    """(stamp ns, episode, step, state, reward, terminal, truncated, joint values, component length) of a
+    StepState that relays no discoveries; NotPlain for anything else."""
+    read = Reader(raw)
+    stamp = read.take("i") * 1_000_000_000 + read.take("I")
+    read.text()
+    episode, step = read.take("I"), read.take("I")
+    state = read.int32s()
+    reward = read.take("d")
+    terminal, truncated = read.flag(), read.flag()
+    joint = read.int32s()
+    length = read.take("I")
+    if read.take("I") != 0:
+        raise NotPlain
+    read.done()
+    return stamp, episode, step, state, reward, terminal, truncated, joint, length
+
+
+def read_plain_answer(raw: bytes) -> tuple[str, int, int, list[int]]:
+    """(agent id, episode, step, action) of an ActionComponent that reports no discoveries (its tag, if
+    any, is checked by adrl/runtime/auth.py on the raw bytes); NotPlain for anything else."""
+    read = Reader(raw)
+    read.take("i"), read.take("I")
+    read.text()
+    agent_id = read.text()
+    episode, step = read.take("I"), read.take("I")
+    action = list(read.int32s())
+    if read.take("I") != 0:
+        raise NotPlain
+    read.skip_bytes()
+    read.done()
+    return agent_id, episode, step, action
