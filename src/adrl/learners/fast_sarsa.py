@@ -20,18 +20,7 @@ from ..maps import ATOMIC_MOVES, TileMap
 from ..rng import BLOCK
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
 from .config import LearnerConfig
-
-try:
-    import numba
-
-    # module-level kernels: numba's on-disk cache keys closures per process, so kernels made
-    # inside a function were compiled anew (~7 s) in every worker and grew the cache each time
-    _njit = numba.njit(cache=True, nogil=True)
-except ImportError:  # pragma: no cover - numba is pinned in the lock file
-    numba = None
-
-    def _njit(function: Any) -> Any:
-        return function
+from .kernel_parts import COMPILED, available, cost as segment_cost, index, njit as _njit, numba, phi, uniform  # noqa: F401
 
 CAPACITY = 512
 """Most actions one state may hold; a run that needs more stops with an error."""
@@ -40,75 +29,6 @@ EPISODE, PATH_LENGTH, DECISIONS, SAMPLE_COMPLEXITY, NEW_ACTIONS, EPISODE_RETURN,
     METRIC_FIELDS.index(name) for name in ("episode", "path_length", "decisions", "sample_complexity",
                                            "new_actions", "episode_return", "steps", "truncated"))
 """The kernel's metric columns, named after EpisodeMetrics' fields (compile-time constants to numba)."""
-
-
-def available() -> bool:
-    return numba is not None
-
-
-@_njit
-def blocked_point(obst, width, height, xs, ys, scale):
-    # tiles whose closure holds the point (xs/scale, ys/scale); blocked when all are obstacles
-    if xs % scale == 0:
-        c0, c1 = xs // scale - 1, xs // scale
-    else:
-        c0 = c1 = xs // scale
-    if ys % scale == 0:
-        r0, r1 = ys // scale - 1, ys // scale
-    else:
-        r0 = r1 = ys // scale
-    for c in (c0, c1):
-        for r in (r0, r1):
-            if 0 <= c < width and 0 <= r < height and not obst[r, c]:
-                return False
-    return True
-
-
-@_njit
-def feasible(obst, width, height, x0, y0, x1, y1):
-    if not (0 <= x1 <= width and 0 <= y1 <= height and 0 <= x0 <= width and 0 <= y0 <= height):
-        return False
-    dx, dy = x1 - x0, y1 - y0
-    scale = 2 * max(1, abs(dx)) * max(1, abs(dy))
-    # every breakpoint t = i/|dx| or j/|dy| and every midpoint between them is k/scale for some k
-    for k in range(scale + 1):
-        if blocked_point(obst, width, height, x0 * scale + dx * k, y0 * scale + dy * k, scale):
-            return False
-    return True
-
-
-@_njit
-def cost(obst, width, height, cache, a, b, stride):
-    x0, y0 = a // stride, a % stride
-    x1, y1 = b // stride, b % stride
-    key = min(a, b) * 2147483648 + max(a, b)
-    if key in cache:
-        return cache[key]
-    value = math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2) if feasible(obst, width, height, x0, y0, x1, y1) \
-        else math.inf
-    cache[key] = value
-    return value
-
-
-@_njit
-def phi(x, y, gx, gy):
-    d = math.sqrt((gx - x) ** 2 + (gy - y) ** 2)
-    return math.inf if d == 0 else 1.0 / d
-
-
-@_njit
-def uniform(gen, block, pos):
-    if pos[0] == block.shape[0]:
-        block[:] = gen.random(block.shape[0])
-        pos[0] = 0
-    value = block[pos[0]]
-    pos[0] += 1
-    return value
-
-
-@_njit
-def index(gen, block, pos, n):
-    return min(int(uniform(gen, block, pos) * n), n - 1)
 
 
 @_njit
@@ -145,7 +65,8 @@ def run(obst, width, height, start, goal, atomic, alpha, gamma, epsilon, mode, d
                         tx, ty = sx + atomic[k, 0], sy + atomic[k, 1]
                         t = tx * stride + ty
                         inside = 0 <= tx <= width and 0 <= ty <= height
-                        outcome = t if inside and cost(obst, width, height, cache, s, t, stride) < math.inf else s
+                        outcome = t if inside and segment_cost(
+                            obst, width, height, cache, s, t, stride, COMPILED) < math.inf else s
                         if outcome == goal:
                             q[s, k] = 1.0
                         else:
@@ -209,7 +130,7 @@ def run(obst, width, height, start, goal, atomic, alpha, gamma, epsilon, mode, d
             t = (sx + dx) * stride + (sy + dy)
             reward = 0.0
             if (dx != 0 or dy != 0) and 0 <= sx + dx <= width and 0 <= sy + dy <= height and \
-                    cost(obst, width, height, cache, s, t, stride) < math.inf:
+                    segment_cost(obst, width, height, cache, s, t, stride, COMPILED) < math.inf:
                 path += math.sqrt(dx * dx + dy * dy)
                 s = t
                 if t == goal:
@@ -241,7 +162,7 @@ def window(obst, width, height, cache, stride, states, acts, rewards, end, q3_in
     s1, s2, s3 = states[end - 2], states[end - 1], states[end]
     if s3 == s1:
         return 0
-    c13 = cost(obst, width, height, cache, s1, s3, stride)
+    c13 = segment_cost(obst, width, height, cache, s1, s3, stride, COMPILED)
     if c13 == math.inf:
         return 0
     dx, dy = s3 // stride - s1 // stride, s3 % stride - s1 % stride
@@ -252,8 +173,8 @@ def window(obst, width, height, cache, stride, states, acts, rewards, end, q3_in
         p3 = phi(s3 // stride, s3 % stride, gx, gy)
         p2 = phi(s2 // stride, s2 % stride, gx, gy)
         lhs = math.inf if p3 == math.inf else gamma ** c13 * p3
-        rhs = math.inf if p2 == math.inf else (1.0 + delta) * gamma ** cost(
-            obst, width, height, cache, s1, s2, stride) * p2
+        rhs = math.inf if p2 == math.inf else (1.0 + delta) * gamma ** segment_cost(
+            obst, width, height, cache, s1, s2, stride, COMPILED) * p2
         if not lhs > rhs:
             return 0
     q3 = 0.0 if (s3 == goal or end > q3_index) else q[s3, acts[end]]
@@ -264,8 +185,6 @@ def window(obst, width, height, cache, stride, states, acts, rewards, end, q3_in
     q[s1, k] = rewards[end - 2] + rewards[end - 1] + gamma ** c13 * q3
     n_act[s1] = k + 1
     return 1
-
-
 
 
 class NavigationKernel:

@@ -68,13 +68,22 @@ class JointTable:
     def expected_values(self, agent: int, marginals: Sequence[np.ndarray]) -> list[float]:
         """For each component of ``agent``: sum over the others' components of Q times their probabilities.
 
-        ``marginals`` holds one probability vector per other agent, in agent order.
+        ``marginals`` holds one probability vector per other agent, in agent order. The others' axes are
+        summed out from the last to the first, each term by term in component order (``contract``): one
+        fixed order of roundings, so the numbers do not depend on the BLAS build, and the compiled kernel
+        (adrl/learners/fast_team.py) sums in the same order to the same bits.
         """
         values = self.values
-        if values.ndim == 2:  # the paper's two agents: one matrix-vector product
-            (probabilities,) = marginals
-            return (values @ probabilities if agent == 0 else probabilities @ values).tolist()  # type: ignore[no-any-return]
         others = [a for a in range(values.ndim) if a != agent]
         for axis, probabilities in zip(reversed(others), reversed(list(marginals))):
-            values = np.tensordot(values, probabilities, axes=([axis], [0]))
+            values = contract(values, axis, probabilities)
         return values.tolist()  # type: ignore[no-any-return]
+
+
+def contract(values: np.ndarray, axis: int, probabilities: np.ndarray) -> np.ndarray:
+    """sum_k values[..., k, ...] * p[k] along ``axis``, added k = 0, 1, ... in order."""
+    moved = np.moveaxis(values, axis, 0)
+    total = moved[0] * probabilities[0]
+    for k in range(1, len(probabilities)):
+        total = total + moved[k] * probabilities[k]
+    return total

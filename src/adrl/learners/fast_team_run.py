@@ -1,0 +1,270 @@
+"""The compiled in-process run of a box-pushing team: the environment's step and the protocol's order
+around the compiled learners of adrl/learners/fast_team.py.
+
+``run_team`` is ``run_episode`` (adrl/experiments/episode.py) over ``Environment`` and ``EnvProtocol``
+written over arrays: each agent learns from the previous joint action and then acts (or finishes), in
+agent order; the discoveries of the answers go to the environment's ledger in agent order and are relayed
+with the next state; then the joint action is executed. ``TeamKernel`` is one run of it that goes on in
+parts (checkpoints), as ``NavigationKernel`` is for navigation; the experiment runner uses it for
+box-pushing runs with ``engine: fast``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..geometry import State
+from ..maps import TileMap
+from ..rng import RandomStream
+from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
+from ..worlds.tasks import Task
+from . import fast_team as ft
+from .config import LearnerConfig
+from .variants import VARIANTS
+from .fast_sarsa import DECISIONS, DISCOVERY_MODES, EPISODE, EPISODE_RETURN, NEW_ACTIONS, PATH_LENGTH, \
+    SAMPLE_COMPLEXITY, STEPS, TRUNCATED
+from .kernel_parts import COMPILED, njit, numba, pcg64_state
+
+KINDS = {**{name: ft.JAL for name in VARIANTS}, "independent": ft.INDEPENDENT}
+"""The learner specs the compiled learners implement: every variant (JointActionLearner with a discovery
+mode, which comes with its config) and independent Sarsa."""
+
+
+def supports(task: Task, specs: Sequence[str]) -> bool:
+    """True when the compiled learners can host this team (otherwise the reference learners do)."""
+    return (numba is not None and task.kind in ft.TASK_CODES and 1 <= task.num_agents <= ft.MAX_AGENTS
+            and all(spec.partition("@")[0] in KINDS for spec in specs))
+
+
+def capacity(task: Task, width: int, height: int) -> int:
+    """Components one agent's set may hold at one state: A0 and every displacement the map allows."""
+    return len(task.initial_components(0)) + 2 * (width + height)
+
+
+def new_world(task: Task, width: int, height: int, obst: np.ndarray | None, oracle: int = COMPILED) -> ft.World:
+    """The learners' view of a world; ``obst`` only with the compiled oracle (the map at hand)."""
+    stride = height + 1
+    a0 = np.array([c + (0,) * (2 - len(c)) for c in task.initial_components(0)], np.int64)
+    cache = numba.typed.Dict.empty(numba.types.int64, numba.types.float64)
+    grid = obst if obst is not None else np.zeros((0, 0), np.bool_)
+    near = np.full(((width + 1) * stride, 2 * ft.NEAR + 1, 2 * ft.NEAR + 1), np.nan)
+    return ft.World(grid, width, height, stride, task.goal[0] * stride + task.goal[1], ft.TASK_CODES[task.kind],
+                    task.num_agents, a0, cache, near, oracle)
+
+
+def new_learners(world: ft.World, task: Task, members: Sequence[tuple[int, str, LearnerConfig]],
+                 streams: Sequence[RandomStream], trajectory: int) -> ft.Learners:
+    """Learners for (agent index, spec, config) each, drawing what their random streams would draw next,
+    before any state is seen."""
+    n_learners, n_agents = len(members), task.num_agents
+    n_states = (world.width + 1) * world.stride
+    k = capacity(task, world.width, world.height)
+    n_comp = np.zeros((n_learners, n_states, n_agents), np.int64)
+    comps = np.zeros((n_learners, n_states, n_agents, k, 2), np.int64)
+    n_comp[...] = len(world.a0)
+    comps[:, :, :, :len(world.a0)] = world.a0
+    q = numba.typed.List([np.zeros(0) for _ in range(n_learners * n_states)])
+    return ft.Learners(
+        agent=np.array([a for a, _, _ in members], np.int64),
+        kind=np.array([KINDS[spec.partition("@")[0]] for _, spec, _ in members], np.int64),
+        mode=np.array([DISCOVERY_MODES[cfg.discovery] for _, _, cfg in members], np.int64),
+        flags=np.array([(cfg.q_init == "backup", cfg.test_final_window) for _, _, cfg in members], np.bool_),
+        rates=np.array([(cfg.alpha, cfg.gamma, cfg.epsilon, cfg.delta) for _, _, cfg in members], np.float64),
+        n_comp=n_comp, comps=comps, made=np.zeros((n_learners, n_states), np.bool_), q=q,
+        counts=np.zeros((n_learners, n_states, n_agents, k)),
+        t_states=np.zeros((n_learners, trajectory), np.int64),
+        t_joints=np.zeros((n_learners, trajectory, n_agents, 2), np.int64),
+        t_rewards=np.zeros((n_learners, trajectory)), t_len=np.zeros((n_learners, 3), np.int64),
+        ind=np.zeros((n_learners, 4), np.int64), ind_f=np.zeros((n_learners, 2)),
+        rng=np.array([pcg64_state(stream._generator, len(stream._block) - stream._pos) for stream in streams],
+                     np.uint64).reshape(n_learners, 4),
+        found_s=np.zeros((n_learners, ft.FOUND), np.int64),
+        found_j=np.zeros((n_learners, ft.FOUND, n_agents, 2), np.int64), n_found=np.zeros(n_learners, np.int64),
+        probs=np.zeros((n_learners, n_agents, k)), steps=np.zeros((n_learners, n_agents), np.int64),
+        ev=np.zeros((n_learners, k)),
+        others=np.array([[j for j in range(n_agents) if j != a] for a, _, _ in members], np.int64).reshape(
+            n_learners, n_agents - 1),
+        acc=np.zeros((n_learners, n_agents)), kk=np.zeros((n_learners, n_agents), np.int64),
+        bases=np.zeros((n_learners, n_agents), np.int64))
+
+
+ARRAYS = tuple(name for name in ft.Learners._fields if name != "q")
+
+
+def learners_state(ls: ft.Learners) -> dict[str, Any]:
+    """A picklable copy of the learners' whole state (their tables, trajectories and random streams)."""
+    return {**{name: getattr(ls, name).copy() for name in ARRAYS}, "q": [a.copy() for a in ls.q]}
+
+
+def restore_learners(ls: ft.Learners, state: dict[str, Any]) -> None:
+    for name in ARRAYS:
+        getattr(ls, name)[...] = state[name]
+    for i, table in enumerate(state["q"]):
+        ls.q[i] = table.copy()
+
+
+@njit
+def ledger_add(ledger_n, ledger_c, s, joint):
+    """ActionSets.add on the environment's ledger; returns how many sets grew."""
+    grown = 0
+    for j in range(joint.shape[0]):
+        known = False
+        for k in range(ledger_n[s, j]):
+            if ledger_c[s, j, k, 0] == joint[j, 0] and ledger_c[s, j, k, 1] == joint[j, 1]:
+                known = True
+                break
+        if not known:
+            k = ledger_n[s, j]
+            if k == ledger_c.shape[2]:
+                raise ValueError("a state ran out of component capacity")
+            ledger_c[s, j, k, 0], ledger_c[s, j, k, 1] = joint[j, 0], joint[j, 1]
+            ledger_n[s, j] = k + 1
+            grown += 1
+    return grown
+
+
+@njit
+def run_team(world, ls, ledger_n, ledger_c, pend_s, pend_j, counters, start, max_decisions, first_episode,
+             episodes, out):
+    """Episodes first_episode ..; ``counters`` holds (new actions, steps, pending relays) between parts."""
+    n_agents = world.num_agents
+    joint = np.zeros((n_agents, 2), np.int64)
+    chosen = np.zeros((n_agents, 2), np.int64)
+    relay_s = np.zeros(pend_s.shape[0], np.int64)
+    relay_j = np.zeros(pend_j.shape, np.int64)
+    new_total, total_steps, n_pend = counters[0], counters[1], counters[2]
+    for episode in range(episodes):
+        s = start
+        decisions, complexity, path, ret, reward = 0, 0, 0.0, 0.0, 0.0
+        terminal, truncated, has_prev = False, False, False
+        n_relay = n_pend
+        relay_s[:n_relay], relay_j[:n_relay] = pend_s[:n_relay], pend_j[:n_relay]
+        n_pend = 0
+        while True:
+            ended = terminal or truncated
+            for i in range(n_agents):
+                ls.n_found[i] = 0
+                if has_prev:
+                    ft.learn(world, ls, i, joint)
+                if ended:
+                    ft.finish(world, ls, i, s, reward, terminal, relay_s, relay_j, n_relay)
+                else:
+                    k = ft.act(world, ls, i, s, reward, relay_s, relay_j, n_relay)
+                    chosen[i] = ls.comps[i, s, i, k]
+            for i in range(n_agents):
+                for f in range(ls.n_found[i]):
+                    new_total += ledger_add(ledger_n, ledger_c, ls.found_s[i, f], ls.found_j[i, f])
+                    pend_s[n_pend], pend_j[n_pend] = ls.found_s[i, f], ls.found_j[i, f]
+                    n_pend += 1
+            if ended:
+                break
+            joint[...] = chosen
+            has_prev = True
+            decisions += 1
+            for j in range(n_agents):
+                complexity += ledger_n[s, j]
+            dx, dy = ft.displacement(world, joint)
+            reward = 0.0
+            if dx != 0 or dy != 0:
+                t = ft.moved(world, s, dx, dy)
+                if t >= 0:
+                    path += ft.duration(dx, dy)
+                    s = t
+                    reward = 1.0 if t == world.goal else 0.0
+                else:
+                    reward = -1.0
+            ret += reward
+            total_steps += 1
+            terminal = s == world.goal
+            truncated = not terminal and decisions >= max_decisions
+            n_relay = n_pend
+            relay_s[:n_relay], relay_j[:n_relay] = pend_s[:n_relay], pend_j[:n_relay]
+            n_pend = 0
+        out[episode, EPISODE] = first_episode + episode
+        out[episode, PATH_LENGTH] = path
+        out[episode, DECISIONS] = decisions
+        out[episode, SAMPLE_COMPLEXITY] = complexity
+        out[episode, NEW_ACTIONS] = new_total
+        out[episode, EPISODE_RETURN] = ret
+        out[episode, STEPS] = total_steps
+        out[episode, TRUNCATED] = 1.0 if s != world.goal else 0.0
+    counters[0], counters[1], counters[2] = new_total, total_steps, n_pend
+    return 0
+
+
+@njit
+def greedy(world, ls, l, s):
+    return ft.greedy(world, ls, l, s)
+
+
+@njit
+def joint_displacement(world, joint):
+    return ft.displacement(world, joint)
+
+
+@njit
+def moved(world, s, dx, dy):
+    return ft.moved(world, s, dx, dy)
+
+
+class TeamKernel:
+    """One compiled box-pushing run that goes on in parts; ``state()`` / ``restore()`` make a checkpoint."""
+
+    def __init__(self, tile_map: TileMap, task: Task, members: Sequence[tuple[str, LearnerConfig]],
+                 max_decisions: int, seeds: Sequence[np.random.SeedSequence]) -> None:
+        if task.blocked_reward != -1.0:  # pragma: no cover - both box tasks; run_team writes it as a constant
+            raise ValueError(f"run_team assumes a blocked reward of -1, task {task.kind} has {task.blocked_reward}")
+        self.tile_map, self.task, self.max_decisions = tile_map, task, max_decisions
+        obst = np.array([[ch == "#" for ch in row] for row in tile_map.rows], dtype=np.bool_)
+        self.world = new_world(task, tile_map.width, tile_map.height, obst)
+        self.learners = new_learners(self.world, task, [(i, spec, cfg) for i, (spec, cfg) in enumerate(members)],
+                                     [RandomStream(seed) for seed in seeds], max_decisions + 2)
+        n_states, n_agents = self.learners.made.shape[1], task.num_agents
+        k = self.learners.comps.shape[3]
+        self.ledger_n = np.full((n_states, n_agents), len(self.world.a0), np.int64)
+        self.ledger_c = np.zeros((n_states, n_agents, k, 2), np.int64)
+        self.ledger_c[:, :, :len(self.world.a0)] = self.world.a0
+        self.pend_s = np.zeros(ft.FOUND * n_agents, np.int64)
+        self.pend_j = np.zeros((ft.FOUND * n_agents, n_agents, 2), np.int64)
+        self.counters = np.zeros(3, np.int64)
+        self.episodes = 0
+        self.world_struct, self.learners_struct = ft.struct(self.world), ft.struct(self.learners)
+
+    def advance(self, episodes: int) -> list[tuple[Any, ...]]:
+        """The next ``episodes`` episodes' metric rows (METRIC_FIELDS order)."""
+        out = np.zeros((episodes, len(METRIC_FIELDS)), np.float64)
+        start = self.tile_map.start[0] * self.world.stride + self.tile_map.start[1]
+        run_team(self.world_struct, self.learners_struct, self.ledger_n, self.ledger_c, self.pend_s, self.pend_j, self.counters,
+                 start, self.max_decisions, self.episodes, episodes, out)
+        self.episodes += episodes
+        return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
+
+    def greedy_path(self) -> list[State]:
+        """Every agent's greedy component from the start, without learning (runner.greedy_path)."""
+        world, ls, stride = self.world_struct, self.learners_struct, self.world.stride
+        state, path = self.tile_map.start, [self.tile_map.start]
+        joint = np.zeros((self.task.num_agents, 2), np.int64)
+        for _ in range(self.max_decisions):
+            if state == self.tile_map.goal:
+                break
+            s = state[0] * stride + state[1]
+            for i in range(self.task.num_agents):
+                joint[i] = self.learners.comps[i, s, i, greedy(world, ls, i, s)]
+            dx, dy = joint_displacement(world, joint)
+            if moved(world, s, dx, dy) >= 0:
+                state = (state[0] + int(dx), state[1] + int(dy))
+            path.append(state)
+        return path
+
+    def state(self) -> dict[str, Any]:
+        ledger = {name: getattr(self, name).copy() for name in ("ledger_n", "ledger_c", "pend_s", "pend_j",
+                                                                 "counters")}
+        return {"learners": learners_state(self.learners), **ledger, "episodes": self.episodes}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        restore_learners(self.learners, state["learners"])
+        for name in ("ledger_n", "ledger_c", "pend_s", "pend_j", "counters"):
+            getattr(self, name)[...] = state[name]
+        self.episodes = int(state["episodes"])

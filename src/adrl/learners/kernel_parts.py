@@ -1,0 +1,168 @@
+"""What the compiled kernels share: numba's jit settings, the segment test, Phi and the random stream.
+
+Each function here is the compiled twin of a readable one (the segment test of adrl/geometry.py,
+Phi of adrl/maps, RandomStream of adrl/rng.py), written to round exactly as its twin does, so a
+kernel's numbers equal the reference learner's bit for bit (docs/design.md, "Compiled kernels").
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable
+
+import numpy as np
+
+try:
+    import numba
+
+    # module-level kernels, cached on disk: compiled once per machine, loaded by every process
+    njit = numba.njit(cache=True, nogil=True)
+    inline = numba.njit(cache=True, nogil=True, inline="always")
+    """For the small steps of a hot loop: inlined where called, as a call costs a reference count per array
+    of a bundle passed to it (a Learners bundle holds 30)."""
+    callback = numba.njit(cache=True)
+    """For the call back into Python (object mode holds the GIL, so no nogil)."""
+except ImportError:  # pragma: no cover - numba is pinned in the lock file
+    numba = None
+
+    def njit(function: Any) -> Any:
+        return function
+
+    inline = callback = njit
+
+COMPILED = -1
+"""The ``oracle`` argument of ``cost`` when the map is at hand (in-process kernels): the segment test runs
+compiled. Any other value is a handle in ``ORACLES`` (an agent node asks its cost oracle service)."""
+ORACLES: dict[int, Callable[[tuple[int, int], tuple[int, int]], float]] = {}
+"""c(s, s') functions that compiled code calls back (the agent node's oracle client), by handle."""
+
+
+def available() -> bool:
+    return numba is not None
+
+
+def register_oracle(cost: Callable[[tuple[int, int], tuple[int, int]], float]) -> int:
+    """A handle for ``cost`` that compiled code may call back."""
+    handle = len(ORACLES)
+    ORACLES[handle] = cost
+    return handle
+
+
+def _ask_oracle(handle: int, x0: int, y0: int, x1: int, y1: int) -> float:
+    return float(ORACLES[handle]((x0, y0), (x1, y1)))
+
+
+@njit
+def blocked_point(obst, width, height, xs, ys, scale):
+    # tiles whose closure holds the point (xs/scale, ys/scale); blocked when all are obstacles
+    if xs % scale == 0:
+        c0, c1 = xs // scale - 1, xs // scale
+    else:
+        c0 = c1 = xs // scale
+    if ys % scale == 0:
+        r0, r1 = ys // scale - 1, ys // scale
+    else:
+        r0 = r1 = ys // scale
+    for c in (c0, c1):
+        for r in (r0, r1):
+            if 0 <= c < width and 0 <= r < height and not obst[r, c]:
+                return False
+    return True
+
+
+@njit
+def feasible(obst, width, height, x0, y0, x1, y1):
+    if not (0 <= x1 <= width and 0 <= y1 <= height and 0 <= x0 <= width and 0 <= y0 <= height):
+        return False
+    dx, dy = x1 - x0, y1 - y0
+    scale = 2 * max(1, abs(dx)) * max(1, abs(dy))
+    # every breakpoint t = i/|dx| or j/|dy| and every midpoint between them is k/scale for some k
+    for k in range(scale + 1):
+        if blocked_point(obst, width, height, x0 * scale + dx * k, y0 * scale + dy * k, scale):
+            return False
+    return True
+
+
+@njit
+def cost(obst, width, height, cache, a, b, stride, oracle):
+    """c(s, s') between corner indices a = x * stride + y and b, memoised in ``cache``."""
+    x0, y0 = a // stride, a % stride
+    x1, y1 = b // stride, b % stride
+    key = min(a, b) * 2147483648 + max(a, b)
+    if key in cache:
+        return cache[key]
+    if oracle == COMPILED:
+        value = math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2) if feasible(obst, width, height, x0, y0, x1, y1) \
+            else math.inf
+    else:
+        value = ask_oracle(oracle, x0, y0, x1, y1)
+    cache[key] = value
+    return value
+
+
+@callback
+def ask_oracle(oracle, x0, y0, x1, y1):
+    with numba.objmode(value="float64"):
+        value = _ask_oracle(oracle, x0, y0, x1, y1)
+    return value
+
+
+@njit
+def phi(x, y, gx, gy):
+    d = math.sqrt((gx - x) ** 2 + (gy - y) ** 2)
+    return math.inf if d == 0 else 1.0 / d
+
+
+@njit
+def uniform(gen, block, pos):
+    if pos[0] == block.shape[0]:
+        block[:] = gen.random(block.shape[0])
+        pos[0] = 0
+    value = block[pos[0]]
+    pos[0] += 1
+    return value
+
+
+@njit
+def index(gen, block, pos, n):
+    return min(int(uniform(gen, block, pos) * n), n - 1)
+
+
+PCG64_MULTIPLIER = (np.uint64(0x2360ED051FC65DA4), np.uint64(0x4385DF649FCCF645))
+_LOW32, _SHIFT32 = np.uint64(0xFFFFFFFF), np.uint64(32)
+
+
+def pcg64_state(generator: np.random.Generator, unread: int = 0) -> np.ndarray:
+    """numpy's PCG64 state as four uint64 (state high, low, increment high, low), ``unread`` draws back
+    (a RandomStream's block drawn ahead but not used yet: PCG64 can step backwards)."""
+    bits = np.random.PCG64()
+    bits.state = generator.bit_generator.state
+    if unread:
+        bits.advance(-unread)
+    state, inc = bits.state["state"]["state"], bits.state["state"]["inc"]
+    mask = (1 << 64) - 1
+    return np.array([state >> 64, state & mask, inc >> 64, inc & mask], np.uint64)
+
+
+@inline
+def _mul_high(a, b):
+    """The high 64 bits of the 128-bit product of two uint64."""
+    a_lo, a_hi, b_lo, b_hi = a & _LOW32, a >> _SHIFT32, b & _LOW32, b >> _SHIFT32
+    p1, p2 = a_lo * b_hi, a_hi * b_lo
+    mid = ((a_lo * b_lo) >> _SHIFT32) + (p1 & _LOW32) + (p2 & _LOW32)
+    return a_hi * b_hi + (p1 >> _SHIFT32) + (p2 >> _SHIFT32) + (mid >> _SHIFT32)
+
+
+@inline
+def pcg64_double(rng):
+    """Generator.random() of numpy's PCG64 (XSL-RR 128/64) on the state in ``rng``: the same doubles."""
+    hi, lo, inc_hi, inc_lo = rng[0], rng[1], rng[2], rng[3]
+    m_hi, m_lo = PCG64_MULTIPLIER
+    new_lo = lo * m_lo + inc_lo
+    carry = np.uint64(1) if new_lo < inc_lo else np.uint64(0)
+    new_hi = _mul_high(lo, m_lo) + lo * m_hi + hi * m_lo + inc_hi + carry
+    rng[0], rng[1] = new_hi, new_lo
+    rot = new_hi >> np.uint64(58)
+    x = new_hi ^ new_lo
+    out = (x >> rot) | (x << ((np.uint64(64) - rot) & np.uint64(63)))
+    return np.float64(out >> np.uint64(11)) * (1.0 / 9007199254740992.0)
