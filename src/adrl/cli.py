@@ -152,8 +152,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         return 0
     from .experiments.scaling import write_scaling_report
 
-    overrides.setdefault("runs", 10)
-    overrides.setdefault("episodes", 5000)
+    overrides.setdefault("runs", 20)
+    overrides.setdefault("episodes", 20000)
     from .experiments.scaling import joint_table_entries, peak_memory_mb
 
     for n in args.agents:
@@ -214,11 +214,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     reproduce_cmd = sub.add_parser("reproduce", help="regenerate the paper's figures for a task",
                          description="The paper's parameters; 20 runs x 10,000 episodes by default "
-                                     "(box-pushing-n: 10 runs x 5,000 episodes for each number of agents).")
+                                     "(box-pushing-n: 20 runs x 20,000 episodes for each number of agents; 5 and 6 when asked).")
     reproduce_cmd.add_argument("task", choices=sorted(PRESETS) + ["box-pushing-n"])
-    reproduce_cmd.add_argument("--runs", type=int, help="runs per map and variant (default 20; 10 for box-pushing-n)")
-    reproduce_cmd.add_argument("--episodes", type=int, help="episodes per run (default 10000; 5000 for box-pushing-n)")
-    reproduce_cmd.add_argument("--agents", type=int, nargs="+", default=[2, 3, 4], help="box-pushing-n: team sizes")
+    reproduce_cmd.add_argument("--runs", type=int, help="runs per map and variant (default 20)")
+    reproduce_cmd.add_argument("--episodes", type=int, help="episodes per run (default 10000; 20000 for box-pushing-n)")
+    reproduce_cmd.add_argument("--agents", type=int, nargs="+", default=[2, 3, 4],
+                                help="box-pushing-n: team sizes (default 2 3 4; the compiled kernel takes 1-6)")
     reproduce_cmd.add_argument("--workers", type=int, default=2)
     reproduce_cmd.add_argument("--seed", type=int, default=0)
     reproduce_cmd.add_argument("--out", help="run folder (default runs/paper-TASK-TIMESTAMP)")

@@ -47,3 +47,21 @@ def format_test(test: dict[str, Any]) -> str:
     shown = "n/a" if math.isnan(p) else "< 0.001" if p < 0.001 else f"= {p:.3f}"
     g = "n/a" if math.isnan(test["hedges_g"]) else f"{test['hedges_g']:.2f}"
     return f"{test['diff']:+.2f} (p {shown}, g = {g})"
+
+
+def window_change(per_run: np.ndarray, window: int) -> dict[str, Any] | None:
+    """The plateau check: per run, the mean of the last ``window`` episodes minus that of the window
+    before it; the mean change, relative to the last window's mean, and a paired t-test's two-sided p
+    ("still moving" when p < ALPHA). None when the runs are shorter than two windows."""
+    if per_run.shape[1] < 2 * window:
+        return None
+    last = per_run[:, -window:].mean(axis=1)
+    before = per_run[:, -2 * window:-window].mean(axis=1)
+    change = last - before
+    if len(change) < 2 or change.var() == 0:
+        p = 1.0 if not change.any() else 0.0 if len(change) >= 2 else math.nan
+    else:
+        p = float(stats.ttest_rel(last, before).pvalue)
+    scale = abs(float(last.mean()))
+    return {"change": float(change.mean()), "relative": float(change.mean()) / scale if scale else math.nan,
+            "p": p, "moving": bool(p < ALPHA)}

@@ -44,8 +44,8 @@ class ExperimentConfig:
     workers: int = 2
     """Processes used to run jobs in parallel (>= 1)."""
     engine: str = "fast"
-    """'fast': the compiled kernel for single-agent navigation runs (identical results);
-    'reference': the readable Python learner everywhere."""
+    """'fast': the compiled kernels (identical results), for navigation and for box-pushing teams of up to
+    6 agents (adrl/learners/fast_sarsa.py, fast_team.py); 'reference': the readable Python learners."""
     learner: LearnerConfig = field(default_factory=LearnerConfig)
     """Learner parameters shared by every variant (a variant sets discovery and delta)."""
     checkpoint_period: float = 10.0

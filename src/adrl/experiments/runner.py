@@ -26,7 +26,7 @@ from ..geometry import State
 import numpy as np
 
 from ..learners.config import LearnerConfig
-from ..learners import fast_sarsa
+from ..learners import fast_sarsa, fast_team_run
 from ..learners.registry import build_team
 from ..learners.variants import variant_config
 from ..maps import resolve_map
@@ -87,7 +87,31 @@ def greedy_path(env: Environment, agents: list[Any], limit: int) -> list[State]:
 
 
 def uses_fast_kernel(config: ExperimentConfig) -> bool:
-    return config.engine == "fast" and config.task == "navigation" and fast_sarsa.available()
+    """True when the runs go to a compiled kernel: navigation's, or the box-pushing teams' (n <= 6)."""
+    if config.engine != "fast" or not fast_sarsa.available():
+        return False
+    if config.task == "navigation":
+        return True
+    task = Task(config.task, (0, 0), config.num_agents)  # type: ignore[arg-type]
+    return fast_team_run.supports(task, config.variants)
+
+
+def compiled_kernel(config: ExperimentConfig, job: Job) -> fast_sarsa.NavigationKernel | fast_team_run.TeamKernel:
+    """The compiled run of one job, seeded as the reference's (build_run) is."""
+    run_seed = np.random.SeedSequence(config.seed, spawn_key=(job.run,))
+    tile_map, learner = resolve_map(job.map_spec), variant_config(job.variant, config.learner)
+    if config.task == "navigation":
+        return fast_sarsa.NavigationKernel(tile_map, learner, config.max_decisions, agent_seeds(run_seed, 1)[0])
+    task = Task(config.task, tile_map.goal, config.num_agents)  # type: ignore[arg-type]
+    return fast_team_run.TeamKernel(tile_map, task, [(job.variant, learner)] * config.num_agents,
+                                    config.max_decisions, agent_seeds(run_seed, config.num_agents))
+
+
+def compile_kernels(config: ExperimentConfig) -> None:
+    """Run the experiment's compiled kernel for one episode here, before any worker starts: a cold cache
+    is then compiled and written once, and every worker loads it (numba's cache, one per machine)."""
+    if uses_fast_kernel(config):
+        compiled_kernel(config, jobs_of(config)[0]).advance(1)
 
 
 CHUNK = {"kernel": 500, "reference": 20}
@@ -104,9 +128,7 @@ def run_job(args: tuple[ExperimentConfig, Job, CheckpointStore | None]) -> JobRe
         return JobResult(job, saved.payload["rows"], saved.payload["path"])
     rows: list[tuple[Any, ...]] = list(saved.payload["rows"]) if saved is not None else []
     if uses_fast_kernel(config):
-        seed = agent_seeds(np.random.SeedSequence(config.seed, spawn_key=(job.run,)), 1)[0]
-        kernel = fast_sarsa.NavigationKernel(resolve_map(job.map_spec), variant_config(job.variant, config.learner),
-                                             config.max_decisions, seed)
+        kernel = compiled_kernel(config, job)
         if saved is not None:
             kernel.restore(saved.payload["kernel"])
         advance, snapshot, greedy = kernel.advance, lambda: {"kernel": kernel.state()}, kernel.greedy_path
@@ -160,6 +182,7 @@ def run_jobs(
             if progress:
                 progress(result)
     else:
+        compile_kernels(config)
         with multiprocessing.get_context("spawn").Pool(min(config.workers, len(jobs))) as pool:
             for result in pool.imap_unordered(run_job, args):
                 results[result.job] = result

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -29,22 +31,58 @@ def peak_memory_mb() -> float:
 
 
 def write_scaling_report(out: Path, team_sizes: list[int]) -> str:
-    """scaling.csv, scaling.json and scaling.png from the n<k>/summary.json of each team size."""
+    """scaling.csv, scaling.json and scaling.png from the n<k>/summary.json of each team size: per team
+    and variant the final-window means, the test against the first variant (Welch) and the plateau check
+    (the change from the window before, paired t-test)."""
     rows = []
     for n in team_sizes:
         table = json.loads((out / f"n{n}" / "summary.json").read_text())
         for map_spec, variants in table["maps"].items():
+            baseline = next(iter(variants))
             for variant, entry in variants.items():
-                row = {"agents": n, "map": map_spec, "variant": variant}
+                row: dict[str, object] = {"agents": n, "map": map_spec, "variant": variant}
                 for metric in METRICS:
                     row[metric] = entry[metric]["mean"]
                     row[f"{metric}_ci95"] = entry[metric]["ci95"]
+                    test = entry[metric].get(f"vs_{baseline}") or {}
+                    row[f"{metric}_diff"], row[f"{metric}_p"], row[f"{metric}_g"] = (
+                        test.get("diff", math.nan), test.get("p", math.nan), test.get("hedges_g", math.nan))
+                    plateau = entry[metric].get("plateau") or {}
+                    row[f"{metric}_last_change"] = plateau.get("relative", math.nan)
+                    row[f"{metric}_last_change_p"] = plateau.get("p", math.nan)
                 rows.append(row)
     with open(out / "scaling.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]), lineterminator="\n")
         writer.writeheader()
         writer.writerows(rows)
     (out / "scaling.json").write_text(json.dumps(rows, indent=2) + "\n")
+    _plot(out, rows, team_sizes)
+    lines = ["agents  variant       path length    (vs first: p, g)      sample complexity (vs first: p, g)"
+             "   last-window change: path, sample complexity (p)"]
+    for r in rows:
+        lines.append(
+            f"{r['agents']:>6}  {r['variant']:<12} {r['path_length']:6.2f} +- {r['path_length_ci95']:4.2f}"
+            f" {_test(r, 'path_length'):<18} {r['sample_complexity']:7.2f} +- {r['sample_complexity_ci95']:5.2f}"
+            f" {_test(r, 'sample_complexity'):<18} {_change(r, 'path_length')}, {_change(r, 'sample_complexity')}")
+    lines.append(f"wrote {out / 'scaling.csv'}, scaling.json and scaling.png")
+    return "\n".join(lines)
+
+
+def _p(p: float) -> str:
+    return "n/a" if math.isnan(p) else "<0.001" if p < 0.001 else f"{p:.3f}"
+
+
+def _test(row: dict[str, Any], metric: str) -> str:
+    if math.isnan(row[f"{metric}_p"]):
+        return ""
+    return f"({_p(row[f'{metric}_p'])}, {row[f'{metric}_g']:+.2f})"
+
+
+def _change(row: dict[str, Any], metric: str) -> str:
+    return f"{row[f'{metric}_last_change']:+.1%} ({_p(row[f'{metric}_last_change_p'])})"
+
+
+def _plot(out: Path, rows: list[dict[str, Any]], team_sizes: list[int]) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ax, metric in zip(axes, ("path_length", "sample_complexity")):
         for variant in dict.fromkeys(r["variant"] for r in rows):
@@ -59,9 +97,3 @@ def write_scaling_report(out: Path, team_sizes: list[int]) -> str:
     fig.tight_layout()
     fig.savefig(out / "scaling.png", dpi=110)
     plt.close(fig)
-    lines = ["agents  variant       path length        sample complexity"]
-    for r in rows:
-        lines.append(f"{r['agents']:>6}  {r['variant']:<12} {r['path_length']:7.2f} +- {r['path_length_ci95']:5.2f}"
-                     f"   {r['sample_complexity']:8.2f} +- {r['sample_complexity_ci95']:6.2f}")
-    lines.append(f"wrote {out / 'scaling.csv'}, scaling.json and scaling.png")
-    return "\n".join(lines)

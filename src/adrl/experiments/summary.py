@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..worlds.environment import METRIC_FIELDS
-from .claims import welch
+from .claims import welch, window_change
 
 if TYPE_CHECKING:
     from .config import ExperimentConfig
@@ -50,7 +50,7 @@ def final_window(results: list[JobResult], config: ExperimentConfig, map_spec: s
 
 def summarise(config: ExperimentConfig, results: list[JobResult]) -> dict[str, Any]:
     """Final-window mean and 95% CI per map, variant and metric, each variant's Welch test against the
-    first variant (adrl.experiments.claims), plus truncation counts."""
+    first variant and the change from the window before (adrl.experiments.claims), plus truncation counts."""
     table: dict[str, Any] = {"window": min(config.window, config.episodes), "runs": config.runs,
                              "episodes": config.episodes, "maps": {}}
     baseline = config.variants[0]
@@ -61,7 +61,9 @@ def summarise(config: ExperimentConfig, results: list[JobResult]) -> dict[str, A
             for metric in CURVE_METRICS:
                 final = final_window(results, config, map_spec, variant, metric)
                 mean, half = band(final[:, None])
-                entry[metric] = {"mean": float(mean[0]), "ci95": float(half[0])}
+                entry[metric] = {"mean": float(mean[0]), "ci95": float(half[0]),
+                                 "plateau": window_change(metric_matrix(results, map_spec, variant, metric),
+                                                          table["window"])}
                 if variant != baseline:  # the claim: this variant against the first (the paper's baseline)
                     entry[metric][f"vs_{baseline}"] = welch(final, final_window(results, config, map_spec,
                                                                                   baseline, metric))

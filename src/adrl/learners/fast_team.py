@@ -94,6 +94,9 @@ class Learners(NamedTuple):
     found_s: np.ndarray
     found_j: np.ndarray
     n_found: np.ndarray
+    fullest: np.ndarray
+    """(1,): the largest set any learner holds; the owner widens the bundle (more component room) before
+    it fills (runaway discoveries: docs/design.md, "Box pushing")."""
     probs: np.ndarray
     """(L, N, K) scratch: the model of each other agent at the state being valued."""
     steps: np.ndarray
@@ -302,9 +305,10 @@ def grow(world, ls, l, s, joint, has_value, value):
         if comp_index(ls, l, s, j, joint[j, 0], joint[j, 1]) < 0:
             k = ls.n_comp[l, s, j]
             if k == ls.comps.shape[3]:
-                raise ValueError("a state ran out of component capacity")
+                raise ValueError("a state ran out of component room: widen the bundle sooner")
             ls.comps[l, s, j, k, 0], ls.comps[l, s, j, k, 1] = joint[j, 0], joint[j, 1]
             ls.n_comp[l, s, j] = k + 1
+            ls.fullest[0] = max(ls.fullest[0], k + 1)
             grown[j] = True
     if not grown.any():
         return
@@ -582,9 +586,10 @@ def apply(world, ls, l, s, joint):
         return
     k = ls.n_comp[l, s, agent]
     if k == ls.comps.shape[3]:
-        raise ValueError("a state ran out of component capacity")
+        raise ValueError("a state ran out of component room: widen the bundle sooner")
     ls.comps[l, s, agent, k, 0], ls.comps[l, s, agent, k, 1] = joint[agent, 0], joint[agent, 1]
     ls.n_comp[l, s, agent] = k + 1
+    ls.fullest[0] = max(ls.fullest[0], k + 1)
     ensure(world, ls, l, s)
     ls.q[l * ls.made.shape[1] + s][k] = potential(world, s)
 

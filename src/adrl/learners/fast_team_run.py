@@ -39,8 +39,35 @@ def supports(task: Task, specs: Sequence[str]) -> bool:
 
 
 def capacity(task: Task, width: int, height: int) -> int:
-    """Components one agent's set may hold at one state: A0 and every displacement the map allows."""
+    """Room for components in one agent's set at one state, to start with: A0 and every displacement the
+    map allows. Sets may grow past it (pushes that cancel: docs/design.md, "Box pushing"); the owner then
+    widens the bundle (``widen``)."""
     return len(task.initial_components(0)) + 2 * (width + height)
+
+
+@njit
+def needs_room(ls, ledger_n):
+    """True when a set has come within a margin of the room: more than one episode ever adds; then the
+    owner widens before going on."""
+    room = ls.comps.shape[3]
+    return max(ls.fullest[0], ledger_n.max()) > room - max(16, room // 4)
+
+
+WIDE = {"comps": 3, "counts": 3, "probs": 2, "ev": 1}
+"""The Learners arrays with an axis of component room, and which axis."""
+
+
+def widen(ls: ft.Learners, room: int) -> ft.Learners:
+    """The same learners with room for ``room`` components per set (the values copied)."""
+    grown = {}
+    for name, axis in WIDE.items():
+        old = getattr(ls, name)
+        shape = list(old.shape)
+        shape[axis] = room
+        new = np.zeros(shape, old.dtype)
+        new[tuple(slice(0, n) for n in old.shape)] = old
+        grown[name] = new
+    return ls._replace(**grown)
 
 
 def new_world(task: Task, width: int, height: int, obst: np.ndarray | None, oracle: int = COMPILED) -> ft.World:
@@ -82,7 +109,7 @@ def new_learners(world: ft.World, task: Task, members: Sequence[tuple[int, str, 
                      np.uint64).reshape(n_learners, 4),
         found_s=np.zeros((n_learners, ft.FOUND), np.int64),
         found_j=np.zeros((n_learners, ft.FOUND, n_agents, 2), np.int64), n_found=np.zeros(n_learners, np.int64),
-        probs=np.zeros((n_learners, n_agents, k)), steps=np.zeros((n_learners, n_agents), np.int64),
+        fullest=np.array([len(world.a0)], np.int64), probs=np.zeros((n_learners, n_agents, k)), steps=np.zeros((n_learners, n_agents), np.int64),
         ev=np.zeros((n_learners, k)),
         others=np.array([[j for j in range(n_agents) if j != a] for a, _, _ in members], np.int64).reshape(
             n_learners, n_agents - 1),
@@ -98,11 +125,10 @@ def learners_state(ls: ft.Learners) -> dict[str, Any]:
     return {**{name: getattr(ls, name).copy() for name in ARRAYS}, "q": [a.copy() for a in ls.q]}
 
 
-def restore_learners(ls: ft.Learners, state: dict[str, Any]) -> None:
-    for name in ARRAYS:
-        getattr(ls, name)[...] = state[name]
-    for i, table in enumerate(state["q"]):
-        ls.q[i] = table.copy()
+def restore_learners(state: dict[str, Any]) -> ft.Learners:
+    """Learners from ``learners_state`` (room as they had when saved)."""
+    q = numba.typed.List([table.copy() for table in state["q"]])
+    return ft.Learners(**{name: state[name].copy() for name in ARRAYS}, q=q)
 
 
 @njit
@@ -118,7 +144,7 @@ def ledger_add(ledger_n, ledger_c, s, joint):
         if not known:
             k = ledger_n[s, j]
             if k == ledger_c.shape[2]:
-                raise ValueError("a state ran out of component capacity")
+                raise ValueError("a state ran out of component room: widen the ledger sooner")
             ledger_c[s, j, k, 0], ledger_c[s, j, k, 1] = joint[j, 0], joint[j, 1]
             ledger_n[s, j] = k + 1
             grown += 1
@@ -128,14 +154,19 @@ def ledger_add(ledger_n, ledger_c, s, joint):
 @njit
 def run_team(world, ls, ledger_n, ledger_c, pend_s, pend_j, counters, start, max_decisions, first_episode,
              episodes, out):
-    """Episodes first_episode ..; ``counters`` holds (new actions, steps, pending relays) between parts."""
+    """Episodes first_episode ..; ``counters`` holds (new actions, steps, pending relays) between parts.
+    Returns how many episodes ran: fewer when ``needs_room`` (the caller widens)."""
     n_agents = world.num_agents
     joint = np.zeros((n_agents, 2), np.int64)
     chosen = np.zeros((n_agents, 2), np.int64)
     relay_s = np.zeros(pend_s.shape[0], np.int64)
     relay_j = np.zeros(pend_j.shape, np.int64)
     new_total, total_steps, n_pend = counters[0], counters[1], counters[2]
+    done = 0
     for episode in range(episodes):
+        if needs_room(ls, ledger_n):
+            break
+        done += 1
         s = start
         decisions, complexity, path, ret, reward = 0, 0, 0.0, 0.0, 0.0
         terminal, truncated, has_prev = False, False, False
@@ -191,7 +222,7 @@ def run_team(world, ls, ledger_n, ledger_c, pend_s, pend_j, counters, start, max
         out[episode, STEPS] = total_steps
         out[episode, TRUNCATED] = 1.0 if s != world.goal else 0.0
     counters[0], counters[1], counters[2] = new_total, total_steps, n_pend
-    return 0
+    return done
 
 
 @njit
@@ -232,12 +263,27 @@ class TeamKernel:
         self.episodes = 0
         self.world_struct, self.learners_struct = ft.struct(self.world), ft.struct(self.learners)
 
+    def _widen(self, room: int) -> None:
+        self._set_learners(widen(self.learners, room))
+        ledger_c = np.zeros(self.ledger_c.shape[:2] + (room, 2), np.int64)
+        ledger_c[:, :, :self.ledger_c.shape[2]] = self.ledger_c
+        self.ledger_c = ledger_c
+
+    def _set_learners(self, learners: ft.Learners) -> None:
+        self.learners, self.learners_struct = learners, ft.struct(learners)
+
     def advance(self, episodes: int) -> list[tuple[Any, ...]]:
         """The next ``episodes`` episodes' metric rows (METRIC_FIELDS order)."""
         out = np.zeros((episodes, len(METRIC_FIELDS)), np.float64)
         start = self.tile_map.start[0] * self.world.stride + self.tile_map.start[1]
-        run_team(self.world_struct, self.learners_struct, self.ledger_n, self.ledger_c, self.pend_s, self.pend_j, self.counters,
-                 start, self.max_decisions, self.episodes, episodes, out)
+        done = 0
+        while done < episodes:
+            ran = run_team(self.world_struct, self.learners_struct, self.ledger_n, self.ledger_c, self.pend_s,
+                           self.pend_j, self.counters, start, self.max_decisions, self.episodes + done,
+                           episodes - done, out[done:])
+            done += ran
+            if done < episodes:
+                self._widen(2 * self.learners.comps.shape[3])
         self.episodes += episodes
         return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
 
@@ -264,7 +310,7 @@ class TeamKernel:
         return {"learners": learners_state(self.learners), **ledger, "episodes": self.episodes}
 
     def restore(self, state: dict[str, Any]) -> None:
-        restore_learners(self.learners, state["learners"])
+        self._set_learners(restore_learners(state["learners"]))
         for name in ("ledger_n", "ledger_c", "pend_s", "pend_j", "counters"):
-            getattr(self, name)[...] = state[name]
+            setattr(self, name, state[name].copy())
         self.episodes = int(state["episodes"])
