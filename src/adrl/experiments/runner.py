@@ -54,15 +54,17 @@ class JobResult:
 
 
 def build_team_run(
-    task_kind: str, map_spec: str, max_decisions: int, members: list[tuple[str, LearnerConfig]], seed: int, run: int
+    task_kind: str, map_spec: str, max_decisions: int, members: list[tuple[str, LearnerConfig]], seed: int, run: int,
+    engine: str = "reference",
 ) -> tuple[Environment, list[Any]]:
-    """The environment and team of one run, seeded exactly as every runtime seeds them."""
+    """The environment and team of one run, seeded exactly as every runtime seeds them; ``engine`` 'fast'
+    hosts the learners the compiled learners implement on them (same numbers)."""
     tile_map = resolve_map(map_spec)
-    task = Task(task_kind, tile_map.goal, len(members))  # type: ignore[arg-type]
+    task = Task(task_kind, tile_map.goal, len(members), (tile_map.width, tile_map.height))  # type: ignore[arg-type]
     env = Environment(tile_map, task, max_decisions)
     run_seed = np.random.SeedSequence(seed, spawn_key=(run,))
     streams = [RandomStream(s) for s in agent_seeds(run_seed, task.num_agents)]
-    return env, build_team(task, members, env.oracle, streams)
+    return env, build_team(task, members, env.oracle, streams, engine)
 
 
 def build_run(config: ExperimentConfig, map_spec: str, variant: str, run: int) -> tuple[Environment, list[Any]]:

@@ -94,9 +94,6 @@ class Learners(NamedTuple):
     found_s: np.ndarray
     found_j: np.ndarray
     n_found: np.ndarray
-    fullest: np.ndarray
-    """(1,): the largest set any learner holds; the owner widens the bundle (more component room) before
-    it fills (runaway discoveries: docs/design.md, "Box pushing")."""
     probs: np.ndarray
     """(L, N, K) scratch: the model of each other agent at the state being valued."""
     steps: np.ndarray
@@ -144,6 +141,54 @@ structref.define_proxy(LearnersStruct, LearnersType, list(Learners._fields))
 def struct(bundle: World | Learners) -> Any:
     """The compiled view of a bundle (the same arrays: changes made through it show in the bundle)."""
     return (WorldStruct if isinstance(bundle, World) else LearnersStruct)(*bundle)
+
+
+@njit
+def widen_sets(ls):
+    """Twice the room for components in every set: sets outgrow any bound set in advance (pushes that
+    cancel grow without end: docs/design.md, "Box pushing"). A StructRef's arrays can be replaced in place."""
+    n_l, n_s, n_a, room = ls.comps.shape[0], ls.comps.shape[1], ls.comps.shape[2], ls.comps.shape[3]
+    comps = np.zeros((n_l, n_s, n_a, 2 * room, 2), np.int64)
+    comps[:, :, :, :room] = ls.comps
+    ls.comps = comps
+    counts = np.zeros((n_l, n_s, n_a, 2 * room))
+    counts[:, :, :, :room] = ls.counts
+    ls.counts = counts
+    probs = np.zeros((n_l, n_a, 2 * room))
+    probs[:, :, :room] = ls.probs
+    ls.probs = probs
+    ev = np.zeros((n_l, 2 * room))
+    ev[:, :room] = ls.ev
+    ls.ev = ev
+
+
+@njit
+def widen_trajectory(ls):
+    """Twice the room for one episode's trajectory."""
+    n_l, length, n_a = ls.t_states.shape[0], ls.t_states.shape[1], ls.t_joints.shape[2]
+    states = np.zeros((n_l, 2 * length), np.int64)
+    states[:, :length] = ls.t_states
+    ls.t_states = states
+    joints = np.zeros((n_l, 2 * length, n_a, 2), np.int64)
+    joints[:, :length] = ls.t_joints
+    ls.t_joints = joints
+    rewards = np.zeros((n_l, 2 * length))
+    rewards[:, :length] = ls.t_rewards
+    ls.t_rewards = rewards
+
+
+@njit
+def found_of(ls):
+    """The found buffers (never replaced: their shape does not depend on the room)."""
+    return ls.found_s, ls.found_j, ls.n_found
+
+
+@njit
+def arrays_of(ls):
+    """The bundle's arrays as they are now (compiled code may have replaced some: widen_sets)."""
+    return (ls.agent, ls.kind, ls.mode, ls.flags, ls.rates, ls.n_comp, ls.comps, ls.made, ls.q, ls.counts,
+            ls.t_states, ls.t_joints, ls.t_rewards, ls.t_len, ls.ind, ls.ind_f, ls.rng, ls.found_s,
+            ls.found_j, ls.n_found, ls.probs, ls.steps, ls.others, ls.acc, ls.kk, ls.bases, ls.ev)
 
 
 # --- the task's rules --------------------------------------------------------------------------
@@ -305,10 +350,9 @@ def grow(world, ls, l, s, joint, has_value, value):
         if comp_index(ls, l, s, j, joint[j, 0], joint[j, 1]) < 0:
             k = ls.n_comp[l, s, j]
             if k == ls.comps.shape[3]:
-                raise ValueError("a state ran out of component room: widen the bundle sooner")
+                widen_sets(ls)
             ls.comps[l, s, j, k, 0], ls.comps[l, s, j, k, 1] = joint[j, 0], joint[j, 1]
             ls.n_comp[l, s, j] = k + 1
-            ls.fullest[0] = max(ls.fullest[0], k + 1)
             grown[j] = True
     if not grown.any():
         return
@@ -446,6 +490,13 @@ def choose(world, ls, l, s):
     return -1
 
 
+@njit
+def greedy_component(world, ls, l, s):
+    """The learner's greedy component at s, as its two values."""
+    k = greedy(world, ls, l, s)
+    return ls.comps[l, s, ls.agent[l], k, 0], ls.comps[l, s, ls.agent[l], k, 1]
+
+
 @inline
 def greedy(world, ls, l, s):
     """The own component index of highest value, first on ties (the learned policy)."""
@@ -477,6 +528,8 @@ def take(world, ls, l, s, reward, relay_s, relay_j, n_relay):
     """JointActionLearner._take: apply the relayed discoveries, then record the state and its reward."""
     for r in range(n_relay):
         apply(world, ls, l, relay_s[r], relay_j[r])
+    if ls.t_len[l, 0] + 1 >= ls.t_states.shape[1]:
+        widen_trajectory(ls)
     if ls.t_len[l, 0] > 0:
         ls.t_rewards[l, ls.t_len[l, 2]] = reward
         ls.t_len[l, 2] += 1
@@ -586,10 +639,9 @@ def apply(world, ls, l, s, joint):
         return
     k = ls.n_comp[l, s, agent]
     if k == ls.comps.shape[3]:
-        raise ValueError("a state ran out of component room: widen the bundle sooner")
+        widen_sets(ls)
     ls.comps[l, s, agent, k, 0], ls.comps[l, s, agent, k, 1] = joint[agent, 0], joint[agent, 1]
     ls.n_comp[l, s, agent] = k + 1
-    ls.fullest[0] = max(ls.fullest[0], k + 1)
     ensure(world, ls, l, s)
     ls.q[l * ls.made.shape[1] + s][k] = potential(world, s)
 

@@ -11,9 +11,10 @@ box-pushing runs with ``engine: fast``.
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, NamedTuple, Sequence
 
 import numpy as np
+from numba.experimental import structref
 
 from ..geometry import State
 from ..maps import TileMap
@@ -40,34 +41,9 @@ def supports(task: Task, specs: Sequence[str]) -> bool:
 
 def capacity(task: Task, width: int, height: int) -> int:
     """Room for components in one agent's set at one state, to start with: A0 and every displacement the
-    map allows. Sets may grow past it (pushes that cancel: docs/design.md, "Box pushing"); the owner then
-    widens the bundle (``widen``)."""
+    map allows. Sets may grow past it (pushes that cancel: docs/design.md, "Box pushing"); compiled code then
+    widens the bundle (``fast_team.widen_sets``)."""
     return len(task.initial_components(0)) + 2 * (width + height)
-
-
-@njit
-def needs_room(ls, ledger_n):
-    """True when a set has come within a margin of the room: more than one episode ever adds; then the
-    owner widens before going on."""
-    room = ls.comps.shape[3]
-    return max(ls.fullest[0], ledger_n.max()) > room - max(16, room // 4)
-
-
-WIDE = {"comps": 3, "counts": 3, "probs": 2, "ev": 1}
-"""The Learners arrays with an axis of component room, and which axis."""
-
-
-def widen(ls: ft.Learners, room: int) -> ft.Learners:
-    """The same learners with room for ``room`` components per set (the values copied)."""
-    grown = {}
-    for name, axis in WIDE.items():
-        old = getattr(ls, name)
-        shape = list(old.shape)
-        shape[axis] = room
-        new = np.zeros(shape, old.dtype)
-        new[tuple(slice(0, n) for n in old.shape)] = old
-        grown[name] = new
-    return ls._replace(**grown)
 
 
 def new_world(task: Task, width: int, height: int, obst: np.ndarray | None, oracle: int = COMPILED) -> ft.World:
@@ -109,7 +85,7 @@ def new_learners(world: ft.World, task: Task, members: Sequence[tuple[int, str, 
                      np.uint64).reshape(n_learners, 4),
         found_s=np.zeros((n_learners, ft.FOUND), np.int64),
         found_j=np.zeros((n_learners, ft.FOUND, n_agents, 2), np.int64), n_found=np.zeros(n_learners, np.int64),
-        fullest=np.array([len(world.a0)], np.int64), probs=np.zeros((n_learners, n_agents, k)), steps=np.zeros((n_learners, n_agents), np.int64),
+        probs=np.zeros((n_learners, n_agents, k)), steps=np.zeros((n_learners, n_agents), np.int64),
         ev=np.zeros((n_learners, k)),
         others=np.array([[j for j in range(n_agents) if j != a] for a, _, _ in members], np.int64).reshape(
             n_learners, n_agents - 1),
@@ -131,42 +107,68 @@ def restore_learners(state: dict[str, Any]) -> ft.Learners:
     return ft.Learners(**{name: state[name].copy() for name in ARRAYS}, q=q)
 
 
+class Ledger(NamedTuple):
+    """The environment's side of a compiled run: its action sets (ActionSets), the discoveries waiting to be
+    relayed, and the counters (new actions, steps, pending relays) that go on between parts."""
+
+    n: np.ndarray
+    c: np.ndarray
+    pend_s: np.ndarray
+    pend_j: np.ndarray
+    counters: np.ndarray
+
+
+@structref.register
+class LedgerType(ft._Struct):
+    pass
+
+
+class LedgerStruct(structref.StructRefProxy):
+    pass
+
+
+structref.define_proxy(LedgerStruct, LedgerType, list(Ledger._fields))
+
+
 @njit
-def ledger_add(ledger_n, ledger_c, s, joint):
+def ledger_arrays(ledger):
+    return ledger.n, ledger.c, ledger.pend_s, ledger.pend_j, ledger.counters
+
+
+@njit
+def ledger_add(ledger, s, joint):
     """ActionSets.add on the environment's ledger; returns how many sets grew."""
     grown = 0
     for j in range(joint.shape[0]):
         known = False
-        for k in range(ledger_n[s, j]):
-            if ledger_c[s, j, k, 0] == joint[j, 0] and ledger_c[s, j, k, 1] == joint[j, 1]:
+        for k in range(ledger.n[s, j]):
+            if ledger.c[s, j, k, 0] == joint[j, 0] and ledger.c[s, j, k, 1] == joint[j, 1]:
                 known = True
                 break
         if not known:
-            k = ledger_n[s, j]
-            if k == ledger_c.shape[2]:
-                raise ValueError("a state ran out of component room: widen the ledger sooner")
-            ledger_c[s, j, k, 0], ledger_c[s, j, k, 1] = joint[j, 0], joint[j, 1]
-            ledger_n[s, j] = k + 1
+            k = ledger.n[s, j]
+            if k == ledger.c.shape[2]:
+                wider = np.zeros((ledger.c.shape[0], ledger.c.shape[1], 2 * k, 2), np.int64)
+                wider[:, :, :k] = ledger.c
+                ledger.c = wider
+            ledger.c[s, j, k, 0], ledger.c[s, j, k, 1] = joint[j, 0], joint[j, 1]
+            ledger.n[s, j] = k + 1
             grown += 1
     return grown
 
 
 @njit
-def run_team(world, ls, ledger_n, ledger_c, pend_s, pend_j, counters, start, max_decisions, first_episode,
-             episodes, out):
+def run_team(world, ls, ledger, start, max_decisions, first_episode, episodes, out):
     """Episodes first_episode ..; ``counters`` holds (new actions, steps, pending relays) between parts.
-    Returns how many episodes ran: fewer when ``needs_room`` (the caller widens)."""
+    """
     n_agents = world.num_agents
     joint = np.zeros((n_agents, 2), np.int64)
     chosen = np.zeros((n_agents, 2), np.int64)
+    pend_s, pend_j, counters = ledger.pend_s, ledger.pend_j, ledger.counters
     relay_s = np.zeros(pend_s.shape[0], np.int64)
     relay_j = np.zeros(pend_j.shape, np.int64)
     new_total, total_steps, n_pend = counters[0], counters[1], counters[2]
-    done = 0
     for episode in range(episodes):
-        if needs_room(ls, ledger_n):
-            break
-        done += 1
         s = start
         decisions, complexity, path, ret, reward = 0, 0, 0.0, 0.0, 0.0
         terminal, truncated, has_prev = False, False, False
@@ -186,7 +188,7 @@ def run_team(world, ls, ledger_n, ledger_c, pend_s, pend_j, counters, start, max
                     chosen[i] = ls.comps[i, s, i, k]
             for i in range(n_agents):
                 for f in range(ls.n_found[i]):
-                    new_total += ledger_add(ledger_n, ledger_c, ls.found_s[i, f], ls.found_j[i, f])
+                    new_total += ledger_add(ledger, ls.found_s[i, f], ls.found_j[i, f])
                     pend_s[n_pend], pend_j[n_pend] = ls.found_s[i, f], ls.found_j[i, f]
                     n_pend += 1
             if ended:
@@ -195,7 +197,7 @@ def run_team(world, ls, ledger_n, ledger_c, pend_s, pend_j, counters, start, max
             has_prev = True
             decisions += 1
             for j in range(n_agents):
-                complexity += ledger_n[s, j]
+                complexity += ledger.n[s, j]
             dx, dy = ft.displacement(world, joint)
             reward = 0.0
             if dx != 0 or dy != 0:
@@ -222,12 +224,7 @@ def run_team(world, ls, ledger_n, ledger_c, pend_s, pend_j, counters, start, max
         out[episode, STEPS] = total_steps
         out[episode, TRUNCATED] = 1.0 if s != world.goal else 0.0
     counters[0], counters[1], counters[2] = new_total, total_steps, n_pend
-    return done
-
-
-@njit
-def greedy(world, ls, l, s):
-    return ft.greedy(world, ls, l, s)
+    return 0
 
 
 @njit
@@ -250,40 +247,27 @@ class TeamKernel:
         self.tile_map, self.task, self.max_decisions = tile_map, task, max_decisions
         obst = np.array([[ch == "#" for ch in row] for row in tile_map.rows], dtype=np.bool_)
         self.world = new_world(task, tile_map.width, tile_map.height, obst)
-        self.learners = new_learners(self.world, task, [(i, spec, cfg) for i, (spec, cfg) in enumerate(members)],
-                                     [RandomStream(seed) for seed in seeds], max_decisions + 2)
-        n_states, n_agents = self.learners.made.shape[1], task.num_agents
-        k = self.learners.comps.shape[3]
-        self.ledger_n = np.full((n_states, n_agents), len(self.world.a0), np.int64)
-        self.ledger_c = np.zeros((n_states, n_agents, k, 2), np.int64)
-        self.ledger_c[:, :, :len(self.world.a0)] = self.world.a0
-        self.pend_s = np.zeros(ft.FOUND * n_agents, np.int64)
-        self.pend_j = np.zeros((ft.FOUND * n_agents, n_agents, 2), np.int64)
-        self.counters = np.zeros(3, np.int64)
-        self.episodes = 0
-        self.world_struct, self.learners_struct = ft.struct(self.world), ft.struct(self.learners)
+        self.world_struct = ft.struct(self.world)
+        learners = new_learners(self.world, task, [(i, spec, cfg) for i, (spec, cfg) in enumerate(members)],
+                                [RandomStream(seed) for seed in seeds], max_decisions + 2)
+        n_states, n_agents, room = learners.made.shape[1], task.num_agents, learners.comps.shape[3]
+        ledger_c = np.zeros((n_states, n_agents, room, 2), np.int64)
+        ledger_c[:, :, :len(self.world.a0)] = self.world.a0
+        ledger = Ledger(np.full((n_states, n_agents), len(self.world.a0), np.int64), ledger_c,
+                        np.zeros(ft.FOUND * n_agents, np.int64), np.zeros((ft.FOUND * n_agents, n_agents, 2), np.int64),
+                        np.zeros(3, np.int64))
+        self._set(learners, ledger, 0)
 
-    def _widen(self, room: int) -> None:
-        self._set_learners(widen(self.learners, room))
-        ledger_c = np.zeros(self.ledger_c.shape[:2] + (room, 2), np.int64)
-        ledger_c[:, :, :self.ledger_c.shape[2]] = self.ledger_c
-        self.ledger_c = ledger_c
-
-    def _set_learners(self, learners: ft.Learners) -> None:
-        self.learners, self.learners_struct = learners, ft.struct(learners)
+    def _set(self, learners: ft.Learners, ledger: Ledger, episodes: int) -> None:
+        self.learners_struct, self.ledger_struct = ft.struct(learners), LedgerStruct(*ledger)
+        self.episodes = episodes
 
     def advance(self, episodes: int) -> list[tuple[Any, ...]]:
         """The next ``episodes`` episodes' metric rows (METRIC_FIELDS order)."""
         out = np.zeros((episodes, len(METRIC_FIELDS)), np.float64)
         start = self.tile_map.start[0] * self.world.stride + self.tile_map.start[1]
-        done = 0
-        while done < episodes:
-            ran = run_team(self.world_struct, self.learners_struct, self.ledger_n, self.ledger_c, self.pend_s,
-                           self.pend_j, self.counters, start, self.max_decisions, self.episodes + done,
-                           episodes - done, out[done:])
-            done += ran
-            if done < episodes:
-                self._widen(2 * self.learners.comps.shape[3])
+        run_team(self.world_struct, self.learners_struct, self.ledger_struct, start, self.max_decisions,
+                 self.episodes, episodes, out)
         self.episodes += episodes
         return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
 
@@ -297,7 +281,7 @@ class TeamKernel:
                 break
             s = state[0] * stride + state[1]
             for i in range(self.task.num_agents):
-                joint[i] = self.learners.comps[i, s, i, greedy(world, ls, i, s)]
+                joint[i] = ft.greedy_component(world, ls, i, s)
             dx, dy = joint_displacement(world, joint)
             if moved(world, s, dx, dy) >= 0:
                 state = (state[0] + int(dx), state[1] + int(dy))
@@ -305,12 +289,11 @@ class TeamKernel:
         return path
 
     def state(self) -> dict[str, Any]:
-        ledger = {name: getattr(self, name).copy() for name in ("ledger_n", "ledger_c", "pend_s", "pend_j",
-                                                                 "counters")}
-        return {"learners": learners_state(self.learners), **ledger, "episodes": self.episodes}
+        learners = ft.Learners(*ft.arrays_of(self.learners_struct))
+        ledger = Ledger(*ledger_arrays(self.ledger_struct))
+        return {"learners": learners_state(learners), "ledger": {k: v.copy() for k, v in ledger._asdict().items()},
+                "episodes": self.episodes}
 
     def restore(self, state: dict[str, Any]) -> None:
-        self._set_learners(restore_learners(state["learners"]))
-        for name in ("ledger_n", "ledger_c", "pend_s", "pend_j", "counters"):
-            setattr(self, name, state[name].copy())
-        self.episodes = int(state["episodes"])
+        self._set(restore_learners(state["learners"]), Ledger(**{k: v.copy() for k, v in state["ledger"].items()}),
+                  int(state["episodes"]))

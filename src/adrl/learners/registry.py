@@ -49,13 +49,27 @@ def load_class(spec: str) -> type:
     raise ConfigError(f"unknown learner {spec!r}; accepted are {SPEC_HELP}")
 
 
+ENGINES = ("fast", "reference")
+"""'fast': the compiled learners host the specs they implement (adrl/learners/compiled_learner.py);
+'reference': the readable classes host every spec. Both give the same numbers."""
+
+
 def build_learner(
-    spec: str | type, task: Task, agent: int, base: LearnerConfig, cost: CostFn, rng: RandomStream
+    spec: str | type, task: Task, agent: int, base: LearnerConfig, cost: CostFn, rng: RandomStream,
+    engine: str = "reference",
 ) -> Any:
     """One agent's learner from its spec (or from a class, for check_learner)."""
     if isinstance(spec, type):
         return spec(task, agent, replace(base), cost, rng)
     name = spec.partition("@")[0]
+    if engine == "fast" and task.extent is not None:
+        from . import fast_team_run
+
+        if fast_team_run.supports(task, [spec]):
+            from .compiled_learner import CompiledLearner
+
+            config = variant_config(spec, base) if name in VARIANTS else replace(base)
+            return CompiledLearner(task, agent, config, cost, rng, spec)
     if name in VARIANTS:
         return JointActionLearner(task, agent, variant_config(spec, base), cost, rng)
     cls = load_class(SHIPPED.get(spec, spec))
@@ -71,10 +85,11 @@ def check_spec(spec: str) -> None:
 
 
 def build_team(
-    task: Task, members: list[tuple[str, LearnerConfig]], cost: CostFn, streams: list[RandomStream]
+    task: Task, members: list[tuple[str, LearnerConfig]], cost: CostFn, streams: list[RandomStream],
+    engine: str = "reference",
 ) -> list[Any]:
     """One learner per (spec, config), agent i getting stream i."""
     if len(members) != task.num_agents or len(streams) != task.num_agents:
         raise ConfigError(f"a team of {task.num_agents} needs as many learners and streams, "
                           f"got {len(members)} and {len(streams)}")
-    return [build_learner(spec, task, i, config, cost, streams[i]) for i, (spec, config) in enumerate(members)]
+    return [build_learner(spec, task, i, config, cost, streams[i], engine) for i, (spec, config) in enumerate(members)]

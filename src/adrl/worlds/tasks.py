@@ -74,6 +74,9 @@ class Task:
     kind: str
     goal: State
     num_agents: int = 1
+    extent: tuple[int, int] | None = field(default=None, compare=False)
+    """The map's width and height (states are the corners 0..W x 0..H), when known: the size of the state
+    space, not the map (the compiled learners index their tables by corner)."""
     rules: TaskRules = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

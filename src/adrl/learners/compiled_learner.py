@@ -1,0 +1,146 @@
+"""One agent's JAL, JAL-AD or independent Sarsa on the compiled learners: the learner contract, one
+compiled call per step.
+
+The agent node (and an in-process launch with ``engine: fast``) hosts this class where the reference
+hosts ``JointActionLearner`` or ``IndependentSarsa``: the calls are the compiled functions the in-process
+team kernel runs (adrl/learners/fast_team.py), so both paths share one implementation, and tests hold
+both to the reference's numbers. c(s, s') is the agent's cost function (its oracle client), called back
+from compiled code and remembered there: the agent still knows the map only through the oracle.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..geometry import State
+from ..rng import RandomStream
+from ..worlds.environment import Discovery, StateObservation
+from ..worlds.tasks import Component, JointAction, Task
+from . import fast_team as ft
+from .config import LearnerConfig
+from .fast_team_run import new_learners, new_world
+from .kernel_parts import njit, register_oracle
+
+TRAJECTORY = 1024
+"""Room for one episode's states to start with (doubled when an episode runs longer)."""
+
+
+@njit
+def step_learn(world, ls, joint):
+    ls.n_found[0] = 0
+    ft.learn(world, ls, 0, joint)
+
+
+@njit
+def step_finish(world, ls, s, reward, terminal, relay_s, relay_j, n_relay):
+    ls.n_found[0] = 0
+    ft.finish(world, ls, 0, s, reward, terminal, relay_s, relay_j, n_relay)
+
+
+@njit
+def step_apply(world, ls, s, joint):
+    ft.apply(world, ls, 0, s, joint)
+
+
+@njit
+def step_act_component(world, ls, s, reward, relay_s, relay_j, n_relay):
+    k = ft.act(world, ls, 0, s, reward, relay_s, relay_j, n_relay)
+    return ls.comps[0, s, ls.agent[0], k, 0], ls.comps[0, s, ls.agent[0], k, 1]
+
+
+class CompiledLearner:
+    """The learner contract (docs/agent-contract.md) over one compiled learner."""
+
+    def __init__(self, task: Task, agent: int, config: LearnerConfig, cost: Any, rng: RandomStream,
+                 spec: str = "jal-ad") -> None:
+        if task.extent is None:
+            raise ValueError("the compiled learners need the task's extent (the map's width and height)")
+        width, height = task.extent
+        self.task, self.agent, self.config, self.spec = task, agent, config, spec
+        self.world = new_world(task, width, height, None, register_oracle(cost))
+        self.world_struct = ft.struct(self.world)
+        self.struct = ft.struct(new_learners(self.world, task, [(agent, spec, config)], [rng], TRAJECTORY))
+        self.found_s, self.found_j, self.n_found = ft.found_of(self.struct)
+        self._stride, self._length = height + 1, task.component_length
+        self._joint = np.zeros((task.num_agents, 2), np.int64)
+        self._where = (0, 0)
+
+    # --- the step protocol -----------------------------------------------------------------
+
+    def act(self, obs: StateObservation) -> Component:
+        relay_s, relay_j = self._relays(obs.discoveries)
+        self._where = (obs.episode, obs.step)
+        component = step_act_component(self.world_struct, self.struct, self._index(obs.state), obs.reward, relay_s,
+                                       relay_j, len(relay_s))
+        return component[:self._length]
+
+    def learn(self, joint: JointAction) -> list[Discovery]:
+        step_learn(self.world_struct, self.struct, self._array(joint))
+        return self._found()
+
+    def finish(self, obs: StateObservation) -> list[Discovery]:
+        relay_s, relay_j = self._relays(obs.discoveries)
+        self._where = (obs.episode, obs.step)
+        step_finish(self.world_struct, self.struct, self._index(obs.state), obs.reward, obs.terminal, relay_s,
+                    relay_j, len(relay_s))
+        return self._found()
+
+    def apply(self, discovery: Discovery) -> None:
+        step_apply(self.world_struct, self.struct, self._index(discovery.state), self._array(discovery.joint))
+
+    def greedy_component(self, state: State) -> Component:
+        return ft.greedy_component(self.world_struct, self.struct, 0, self._index(state))[:self._length]
+
+    # --- internals ---------------------------------------------------------------------------
+
+    def _index(self, state: State) -> int:
+        return int(state[0]) * self._stride + int(state[1])
+
+    def _state(self, s: int) -> State:
+        return (s // self._stride, s % self._stride)
+
+    def _array(self, joint: JointAction) -> np.ndarray:
+        out = self._joint
+        for j, component in enumerate(joint):
+            out[j, 0] = component[0]
+            out[j, 1] = component[1] if len(component) > 1 else 0
+        return out.copy()
+
+    def _joint_of(self, rows: np.ndarray) -> JointAction:
+        return tuple(tuple(int(v) for v in row[:self._length]) for row in rows)
+
+    def _relays(self, discoveries: Sequence[Discovery]) -> tuple[np.ndarray, np.ndarray]:
+        relay_s = np.array([self._index(d.state) for d in discoveries], np.int64)
+        relay_j = np.zeros((len(discoveries), self.task.num_agents, 2), np.int64)
+        for r, discovery in enumerate(discoveries):
+            relay_j[r] = self._array(discovery.joint)
+        return relay_s, relay_j
+
+    def _found(self) -> list[Discovery]:
+        episode, step = self._where
+        return [Discovery(self.agent, episode, step, self._state(int(self.found_s[0, f])),
+                          self._joint_of(self.found_j[0, f])) for f in range(int(self.n_found[0]))]
+
+
+def compile_all() -> None:
+    """Compile (or load from numba's cache) every kernel of the compiled learners, on a tiny world: run once
+    per machine before workers or nodes start, so none of them compiles (adrl/learners/kernel_parts.py)."""
+    from ..maps import resolve_map
+    from .fast_team_run import TeamKernel
+
+    tile_map = resolve_map("box9")
+    task = Task("box-pushing", tile_map.goal, 2, extent=(tile_map.width, tile_map.height))
+    config = LearnerConfig(discovery="potential")
+    seeds = np.random.SeedSequence(0).spawn(2)
+    TeamKernel(tile_map, task, [("jal-ad", config)] * 2, 50, seeds).advance(1)
+    from ..geometry import CostOracle
+
+    learner = CompiledLearner(task, 0, config, CostOracle(tile_map), RandomStream(seeds[0]))
+    obs = StateObservation(0, 0, tile_map.start, 0.0, False, False, ())
+    component = learner.act(obs)
+    learner.learn((component, (0,)))
+    learner.apply(Discovery(1, 0, 0, tile_map.start, ((1,), (1,))))
+    learner.finish(obs._replace(step=1, terminal=True))
+    learner.greedy_component(tile_map.start)
