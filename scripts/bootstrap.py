@@ -195,6 +195,21 @@ def install_packages(quiet: bool) -> None:
     mark_done("packages", stamp)
 
 
+KERNELS = ROOT / "src" / "adrl" / "learners"
+
+
+def compile_kernels(quiet: bool) -> None:
+    """Compile the numba kernels once (adrl/learners/warm.py): numba keys its cache by each source's size
+    and time, so the stamp does too."""
+    sources = sorted(KERNELS.glob("*.py"))
+    stamp = fingerprint(*sources, LOCK, extra=" ".join(f"{p.name}:{p.stat().st_mtime_ns}" for p in sources))
+    if up_to_date("kernels", stamp):
+        return
+    log("compiling the numba kernels (once per machine, about 2 minutes)")
+    run([str(venv_python()), "-m", "adrl.learners.warm"], quiet, env=ros_environment())
+    mark_done("kernels", stamp)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quiet", action="store_true", help="hide the output of the build commands unless they fail")
@@ -206,6 +221,7 @@ def main(argv: list[str] | None = None) -> int:
         repair_cmake_exports(args.quiet)
         build_interfaces(args.quiet)
         install_packages(args.quiet)
+        compile_kernels(args.quiet)
     except BootstrapError as err:
         print(f"bootstrap: error: {err}", file=sys.stderr)
         return 1

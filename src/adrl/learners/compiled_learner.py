@@ -123,24 +123,3 @@ class CompiledLearner:
         return [Discovery(self.agent, episode, step, self._state(int(self.found_s[0, f])),
                           self._joint_of(self.found_j[0, f])) for f in range(int(self.n_found[0]))]
 
-
-def compile_all() -> None:
-    """Compile (or load from numba's cache) every kernel of the compiled learners, on a tiny world: run once
-    per machine before workers or nodes start, so none of them compiles (adrl/learners/kernel_parts.py)."""
-    from ..maps import resolve_map
-    from .fast_team_run import TeamKernel
-
-    tile_map = resolve_map("box9")
-    task = Task("box-pushing", tile_map.goal, 2, extent=(tile_map.width, tile_map.height))
-    config = LearnerConfig(discovery="potential")
-    seeds = np.random.SeedSequence(0).spawn(2)
-    TeamKernel(tile_map, task, [("jal-ad", config)] * 2, 50, seeds).advance(1)
-    from ..geometry import CostOracle
-
-    learner = CompiledLearner(task, 0, config, CostOracle(tile_map), RandomStream(seeds[0]))
-    obs = StateObservation(0, 0, tile_map.start, 0.0, False, False, ())
-    component = learner.act(obs)
-    learner.learn((component, (0,)))
-    learner.apply(Discovery(1, 0, 0, tile_map.start, ((1,), (1,))))
-    learner.finish(obs._replace(step=1, terminal=True))
-    learner.greedy_component(tile_map.start)

@@ -14,6 +14,6 @@ def run_in_process(config: LaunchConfig, episodes: int | None = None,
     ``tap`` sees what the distributed runtime would publish."""
     members = [(a.learner, config.agent_learner_config(a)) for a in config.agents]
     env, agents = build_team_run(config.world.task, config.world.map, config.world.max_decisions, members,
-                                 config.seed, config.run)
+                                 config.seed, config.run, config.engine)
     count = config.episodes if episodes is None else episodes
     return [run_episode(env, agents, tap, config.agent_ids) for _ in range(count)]

@@ -29,7 +29,7 @@ from ..learners.registry import check_spec
 from ..validation import STRICT, parse, read_yaml
 from ..worlds.tasks import TASK_KINDS, Task
 from .network import NetworkSpec
-from .node_configs import AGENT_RANGES, ENV_RANGES
+from .node_configs import AGENT_RANGES, ENV_RANGES, check_engine
 
 AGENT_ID = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 DOMAIN_IDS = Range(0, 101)
@@ -87,6 +87,9 @@ class LaunchConfig:
     """Seconds before the environment resends an unanswered state."""
     network: NetworkSpec = field(default_factory=NetworkSpec)
     """How the nodes find each other, on one host or several (adrl/runtime/network.py)."""
+    engine: str = "fast"
+    """'fast': agents host the compiled learners where they implement the spec (jal, jal-ad, independent,
+    ...; box-pushing tasks, up to 6 agents); 'reference': the readable learners. Same numbers either way."""
 
     def __post_init__(self) -> None:
         if self.world.task not in TASK_KINDS:
@@ -98,6 +101,7 @@ class LaunchConfig:
                                   "starting with a letter")
         if len(set(ids)) != len(ids):
             raise ConfigError(f"agent ids {ids} are not distinct")
+        check_engine(self.engine)
         Task(self.world.task, (0, 0), len(ids))  # type: ignore[arg-type]
         for agent in self.agents:
             check_spec(agent.learner)

@@ -183,7 +183,7 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
     ]
     for agent in config.agents:
         values = {"agent_id": agent.id, "learner": agent.learner, "seed": config.seed, "run": config.run,
-                  "peer_timeout": config.network.peer_timeout, "secret_file": secret_file,
+                  "peer_timeout": config.network.peer_timeout, "secret_file": secret_file, "engine": config.engine,
                   **dataclasses.asdict(config.agent_learner_config(agent))}
         nodes.append(NodeProcess(
             f"agent {agent.id}",

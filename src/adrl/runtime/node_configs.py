@@ -97,11 +97,21 @@ class AgentNodeConfig:
     secret_file: str = ""
     """The run's secret (mode 0600): this agent tags its registration and answers with the key derived
     from it. Empty: no tags (for an environment without a secret)."""
+    engine: str = "fast"
+    """'fast': the compiled learner where it implements the spec; 'reference': the readable one."""
 
     def __post_init__(self) -> None:
         if not self.agent_id:
             raise ConfigError("agent_id must be a non-empty string")
         check_ranges(self, AGENT_RANGES)
+        check_engine(self.engine)
+
+
+def check_engine(engine: str) -> None:
+    from ..learners.registry import ENGINES
+
+    if engine not in ENGINES:
+        raise ConfigError(f"engine={engine!r} is not accepted; use {' or '.join(repr(e) for e in ENGINES)}")
 
 
 ENV_RANGES = {

@@ -25,7 +25,7 @@ def check_run(config: LaunchConfig, out: Path | None = None) -> None:
     members = [(a.learner, config.agent_learner_config(a)) for a in config.agents]
     try:
         env, agents = build_team_run(config.world.task, config.world.map, config.world.max_decisions, members,
-                                     config.seed, config.run)
+                                     config.seed, config.run, config.engine)
     except AdrlError:
         raise
     except Exception as err:  # noqa: BLE001 - a plugin's constructor: name it, never a traceback

@@ -78,10 +78,12 @@ class AgentNode(Node):
         self.agent_ids = tuple(reply.agent_ids)
         self.index = reply.index
         self.episodes = reply.episodes
-        task = Task(reply.task, to_state(list(reply.goal)), len(self.agent_ids))  # type: ignore[arg-type]
+        extent = (int(reply.extent[0]), int(reply.extent[1])) if len(reply.extent) == 2 else None
+        task = Task(reply.task, to_state(list(reply.goal)), len(self.agent_ids), extent)  # type: ignore[arg-type]
         self.task = task
         rng = stream_for(self.config.seed, self.config.run, self.index, task.num_agents)
-        self.learner = build_learner(self.config.learner, task, self.index, self.learner_config, self.oracle, rng)
+        self.learner = build_learner(self.config.learner, task, self.index, self.learner_config, self.oracle, rng,
+                                     self.config.engine)
         self._expect: tuple[int, int] = (0, 0)
         self._last_key: tuple[int, int] | None = None
         self._last_reply: bytes | None = None

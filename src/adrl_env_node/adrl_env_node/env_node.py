@@ -148,6 +148,7 @@ class EnvNode(Node):
         response.agent_ids = list(self.config.agent_ids)
         response.task = self.config.task
         response.goal = list(self.tile_map.goal)
+        response.extent = [self.tile_map.width, self.tile_map.height]
         response.episodes = self.config.episodes
         if not response.accepted:
             self.rejections.reject(problem or "registration", response.message)

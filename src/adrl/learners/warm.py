@@ -1,0 +1,49 @@
+"""Compile every numba kernel once per machine, before any worker or node needs one.
+
+numba caches compiled code on disk next to the sources (keyed by each file's size and time), so the
+first process to run a kernel compiles it (20-60 s for the team kernels) and every later one loads it in
+about a second. ``scripts/bootstrap.py`` runs ``compile_all`` whenever a kernel's source changed, and the
+experiment runner runs its kernel once in the parent before starting workers, so no two processes
+compile the same kernel at once and no worker waits for a compile (docs/design.md, "Compiled kernels").
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+SOURCES = tuple(Path(__file__).parent / name for name in (
+    "kernel_parts.py", "fast_sarsa.py", "fast_team.py", "fast_team_run.py", "compiled_learner.py"))
+"""The files whose kernels ``compile_all`` compiles (bootstrap fingerprints them)."""
+
+
+def compile_all() -> None:
+    """Run each kernel once on a small world (navigation's, the team kernel, a compiled agent's calls)."""
+    from ..geometry import CostOracle
+    from ..maps import resolve_map
+    from ..rng import RandomStream
+    from ..worlds.environment import Discovery, StateObservation
+    from ..worlds.tasks import Task
+    from .compiled_learner import CompiledLearner
+    from .config import LearnerConfig
+    from .fast_sarsa import NavigationKernel
+    from .fast_team_run import TeamKernel
+
+    seeds = np.random.SeedSequence(0).spawn(2)
+    NavigationKernel(resolve_map("g1"), LearnerConfig(), 50, seeds[0]).advance(1)
+    tile_map = resolve_map("box9")
+    task = Task("box-pushing", tile_map.goal, 2, extent=(tile_map.width, tile_map.height))
+    config = LearnerConfig(discovery="potential")
+    TeamKernel(tile_map, task, [("jal-ad", config)] * 2, 50, seeds).advance(1)
+    learner = CompiledLearner(task, 0, config, CostOracle(tile_map), RandomStream(seeds[0]))
+    obs = StateObservation(0, 0, tile_map.start, 0.0, False, False, ())
+    component = learner.act(obs)
+    learner.learn((component, (0,)))
+    learner.apply(Discovery(1, 0, 0, tile_map.start, ((1,), (1,))))
+    learner.finish(obs._replace(step=1, terminal=True))
+    learner.greedy_component(tile_map.start)
+
+
+if __name__ == "__main__":
+    compile_all()

@@ -1,0 +1,130 @@
+"""The compiled team kernel and the compiled agent learner give the reference learners' numbers, byte for
+byte: box-pushing and box-pushing-n, n = 2, 3, 4, several seeds, both Q initialisations, a map with
+obstacles beside the goal, mixed teams, and sets that outgrow their first room."""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from adrl.experiments.config import paper_box_pushing
+from adrl.experiments.episode import run_episode
+from adrl.experiments.runner import build_team_run, run_experiment, uses_fast_kernel
+from adrl.learners import fast_team_run
+from adrl.learners.config import LearnerConfig
+from adrl.learners.kernel_parts import pcg64_state
+from adrl.worlds.environment import METRIC_FIELDS
+
+GOAL_IN_A_CORNER = """\
+name: goal-in-a-corner
+start: 0 0
+goal: 6 6
+grid:
+......
+....#.
+......
+.#..#.
+......
+......
+"""
+"""Obstacles on two sides next to the goal's tile: blocked pushes and discoveries around the goal."""
+
+
+def csv_of(tmp_path: Path, config, name: str) -> bytes:
+    return (run_experiment(config, tmp_path / name, show_progress=False, figures=False) / "episodes.csv").read_bytes()
+
+
+CASES = [
+    ("box-pushing", 2, "box9", "state", 0, 400),
+    ("box-pushing", 2, "box9", "backup", 3, 400),
+    ("box-pushing", 2, "corner", "state", 1, 300),
+    ("box-pushing-n", 2, "box9", "backup", 4, 300),
+    ("box-pushing-n", 3, "corner", "state", 2, 200),
+    ("box-pushing-n", 3, "box9", "backup", 5, 200),
+    ("box-pushing-n", 4, "box9", "state", 6, 60),
+]
+
+
+@pytest.mark.parametrize("task, agents, map_name, q_init, seed, episodes", CASES)
+def test_the_compiled_team_kernel_equals_the_reference(tmp_path, task, agents, map_name, q_init, seed, episodes):
+    map_spec = "box9"
+    if map_name == "corner":
+        map_spec = str(tmp_path / "corner.map")
+        Path(map_spec).write_text(GOAL_IN_A_CORNER)
+    learner = LearnerConfig(alpha=0.25, gamma=0.9, epsilon=0.05, delta=0.1, q_init=q_init)
+    base = paper_box_pushing(task=task, num_agents=agents, maps=(map_spec,), variants=("jal", "jal-ad@0.1"),
+                             runs=2, episodes=episodes, window=10, seed=seed, workers=1, learner=learner,
+                             checkpoint_period=0)
+    assert uses_fast_kernel(base) and not uses_fast_kernel(dataclasses.replace(base, engine="reference"))
+    fast = csv_of(tmp_path, base, "fast")
+    assert fast == csv_of(tmp_path, dataclasses.replace(base, engine="reference"), "reference")
+    assert fast.count(b"\n") == 1 + 2 * 2 * episodes
+    header, *rows = [line.split(",") for line in fast.decode().splitlines()]
+    new_actions = header.index("new_actions")
+    assert max(int(r[new_actions]) for r in rows if r[1] == "jal-ad@0.1") > 0, "discovery was exercised"
+
+
+def metrics(engine: str, members, task="box-pushing-n", episodes=150, seed=0):
+    env, agents = build_team_run(task, "box9", 1000, members, seed, 0, engine)
+    rows = [tuple(getattr(m, f) for f in METRIC_FIELDS) for m in (run_episode(env, agents) for _ in range(episodes))]
+    return rows, [type(a).__name__ for a in agents]
+
+
+def test_a_mixed_team_of_compiled_agents_equals_the_reference():
+    base = LearnerConfig(alpha=0.25, gamma=0.9, epsilon=0.05, delta=0.1)
+    members = [("jal-ad@0.1", base), ("independent", base), ("jal", dataclasses.replace(base, q_init="backup"))]
+    fast, kinds = metrics("fast", members)
+    reference, reference_kinds = metrics("reference", members)
+    assert kinds == ["CompiledLearner"] * 3
+    assert reference_kinds == ["JointActionLearner", "IndependentSarsa", "JointActionLearner"]
+    assert fast == reference and fast[-1][METRIC_FIELDS.index("new_actions")] > 0
+
+
+def test_sets_that_outgrow_their_room_are_widened_with_the_same_numbers(monkeypatch):
+    monkeypatch.setattr(fast_team_run, "capacity", lambda task, width, height: 6)  # A0 is 5: room for one more
+    members = [("jal-ad@0.1", LearnerConfig(alpha=0.25, gamma=0.9, epsilon=0.05, delta=0.1))] * 3
+    fast, _ = metrics("fast", members, episodes=200, seed=11)
+    reference, _ = metrics("reference", members, episodes=200, seed=11)
+    assert fast == reference and fast[-1][METRIC_FIELDS.index("new_actions")] > 3
+
+
+def test_learners_outside_the_kernel_stay_on_the_reference():
+    members = [("observer", LearnerConfig()), ("jal-ad", LearnerConfig())]
+    _, kinds = metrics("fast", members, task="box-pushing", episodes=0)
+    assert kinds == ["Observer", "CompiledLearner"]
+
+
+def test_the_compiled_random_stream_is_numpys_pcg64():
+    import numba
+
+    from adrl.learners.kernel_parts import pcg64_double
+
+    @numba.njit
+    def draws(state, n):
+        out = np.empty(n)
+        for i in range(n):
+            out[i] = pcg64_double(state)
+        return out
+
+    for seed in range(3):
+        generator = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
+        state = pcg64_state(generator)
+        assert (draws(state, 10_000) == generator.random(10_000)).all()
+    generator = np.random.Generator(np.random.PCG64(7))
+    generator.random(10)
+    assert (draws(pcg64_state(generator, unread=3), 5) == np.random.Generator(np.random.PCG64(7)).random(15)[7:12]).all()
+
+
+def test_a_fresh_process_loads_the_compiled_kernels_from_the_cache():
+    """Compiled once per machine (bootstrap, or the runner's parent): another process compiles nothing."""
+    code = ("from adrl.learners import warm, fast_team_run, compiled_learner, fast_sarsa; warm.compile_all(); "
+            "print(sum(len(f.stats.cache_misses) for f in (fast_team_run.run_team, compiled_learner.step_learn, "
+            "compiled_learner.step_act_component, fast_sarsa.run)))")
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, timeout=600)  # warm, if cold
+    again = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, timeout=120)
+    assert again.stdout.strip() == "0"
