@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Core speed: decisions per second per variant, and the wall time of the paper reproductions.
+"""Core speed: decisions per second per variant, reference and compiled side by side, and the wall time
+of the paper reproductions.
 
 Usage: .venv/bin/python benchmarks/bench_core.py [--episodes N] [--full]
 
@@ -14,11 +15,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from adrl.experiments.config import paper_box_pushing, paper_navigation
+from adrl.experiments.config import box_pushing_n, paper_box_pushing, paper_navigation
 from adrl.experiments.episode import run_episode
 import numpy as np
 
-from adrl.experiments.runner import build_run, run_experiment
+from adrl.experiments.runner import Job, build_run, compiled_kernel, run_experiment
 from adrl.learners import fast_sarsa
 from adrl.learners.variants import variant_config
 from adrl.maps import resolve_map
@@ -46,6 +47,16 @@ def fast_decisions_per_second(config, map_spec: str, variant: str, episodes: int
     return decisions / (time.perf_counter() - started), decisions
 
 
+def team_decisions_per_second(config, variant: str, episodes: int) -> tuple[float, int]:
+    """The compiled team kernel (loaded or compiled before timing), same seeds as the reference's run 0."""
+    kernel = compiled_kernel(config, Job("box9", variant, 0))
+    kernel.advance(1)
+    started = time.perf_counter()
+    rows = kernel.advance(episodes)
+    decisions = sum(r[2] for r in rows)
+    return decisions / (time.perf_counter() - started), decisions
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=2000, help="episodes per variant (default 2000)")
@@ -59,10 +70,13 @@ def main() -> None:
         fast, m = fast_decisions_per_second(nav, "g1", variant, args.episodes * 10)
         print(f"G1   {variant:<12} reference {rate:>10,.0f} decisions/s ({1e6 / rate:.2f} us each); "
               f"compiled {fast:>12,.0f} decisions/s ({1e6 / fast:.3f} us each, {fast / target:.1f}x target)")
-    box = paper_box_pushing(runs=1)
-    for variant in box.variants:
-        rate, n = decisions_per_second(box, "box9", variant, args.episodes)
-        print(f"box9 {variant:<12} {rate:>12,.0f} joint decisions/s ({n} joint decisions)")
+    for agents in (2, 3, 4):
+        box = paper_box_pushing(runs=1) if agents == 2 else box_pushing_n(agents, runs=1)
+        for variant in box.variants:
+            rate, n = decisions_per_second(box, "box9", variant, args.episodes)
+            fast, m = team_decisions_per_second(box, variant, args.episodes * 10)
+            print(f"box9 {box.task} n={agents} {variant:<11} reference {rate:>9,.0f} joint decisions/s; compiled "
+                  f"{fast:>11,.0f} ({fast / rate:.0f}x; target 20x)")
     if args.full:
         for name, config in (("navigation", paper_navigation()), ("box pushing", paper_box_pushing())):
             with tempfile.TemporaryDirectory() as tmp:

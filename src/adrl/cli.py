@@ -50,7 +50,7 @@ def add_config_flags(parser: argparse.ArgumentParser) -> None:
         if f.name == "learner":
             continue
         flag = "--" + f.name.replace("_", "-")
-        help_text = field_docs(ExperimentConfig).get(f.name, "")
+        help_text = field_docs(ExperimentConfig).get(f.name, "").replace("%", "%%")  # argparse formats help
         if f.name in LIST_FIELDS:
             group.add_argument(flag, nargs="+", default=None, help=help_text)
         else:
@@ -58,7 +58,7 @@ def add_config_flags(parser: argparse.ArgumentParser) -> None:
     learner = parser.add_argument_group("learner")
     for f in dataclasses.fields(LearnerConfig):
         flag = "--" + f.name.replace("_", "-")
-        help_text = field_docs(LearnerConfig).get(f.name, "") + f" (default {f.default})"
+        help_text = field_docs(LearnerConfig).get(f.name, "").replace("%", "%%") + f" (default {f.default})"
         if f.type in ("bool", bool):
             learner.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=help_text)
         else:

@@ -71,6 +71,14 @@ def test_bad_configuration_is_named(kwargs, message):
         ExperimentConfig(**kwargs)
 
 
+@pytest.mark.parametrize("verb", ["run", "reproduce", "launch", "map", "demo", "info", "plot", "rerun"])
+def test_every_verb_has_help(verb, capsys):
+    """`adrl VERB --help` prints its options (field docs with a '%' once broke argparse's formatting)."""
+    with pytest.raises(SystemExit) as exit_info:
+        main([verb, "--help"])
+    assert exit_info.value.code == 0 and "usage: adrl" in capsys.readouterr().out
+
+
 def test_cli_help_and_errors(capsys):
     with pytest.raises(SystemExit) as exit_info:
         main(["--help"])

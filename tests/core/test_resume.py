@@ -21,7 +21,11 @@ from adrl.names import EPISODES_FILE
 ADRL = str(Path(sys.executable).parent / "adrl")
 CASES = {
     "box pushing, reference learners": ["--preset", "box-pushing", "--runs", "2", "--episodes", "600",
-                                        "--variants", "jal-ad@0.1", "--checkpoint-period", "0.0001", "--workers", "1"],
+                                        "--variants", "jal-ad@0.1", "--checkpoint-period", "0.0001", "--workers", "1",
+                                        "--engine", "reference"],
+    "box pushing, compiled team kernel": ["--preset", "box-pushing", "--task", "box-pushing-n", "--num-agents", "3",
+                                          "--runs", "6", "--episodes", "6000", "--checkpoint-period", "0.0001",
+                                          "--workers", "2"],
     "navigation, compiled kernel": ["--preset", "navigation", "--runs", "6", "--episodes", "3000",
                                     "--checkpoint-period", "0.0001", "--workers", "2"],
 }
