@@ -206,6 +206,8 @@ def compile_kernels(quiet: bool) -> None:
     if up_to_date("kernels", stamp):
         return
     log("compiling the numba kernels (once per machine, about 2 minutes)")
+    for stale in (KERNELS / "__pycache__").glob("*.nb[ic]"):  # an old index may name types that moved: numba
+        stale.unlink()  # then fails while reading it instead of compiling anew
     run([str(venv_python()), "-m", "adrl.learners.warm"], quiet, env=ros_environment())
     mark_done("kernels", stamp)
 

@@ -18,7 +18,7 @@ from ..geometry import State
 from ..rng import RandomStream
 from ..worlds.environment import Discovery, StateObservation
 from ..worlds.tasks import Component, JointAction, Task
-from . import fast_team as ft
+from . import fast_team as ft, team_arrays as ta, team_tables as tt
 from .config import LearnerConfig
 from .fast_team_run import new_learners, new_world
 from .kernel_parts import njit, register_oracle
@@ -60,9 +60,9 @@ class CompiledLearner:
         width, height = task.extent
         self.task, self.agent, self.config, self.spec = task, agent, config, spec
         self.world = new_world(task, width, height, None, register_oracle(cost))
-        self.world_struct = ft.struct(self.world)
-        self.struct = ft.struct(new_learners(self.world, task, [(agent, spec, config)], [rng], TRAJECTORY))
-        self.found_s, self.found_j, self.n_found = ft.found_of(self.struct)
+        self.world_struct = ta.struct(self.world)
+        self.struct = ta.struct(new_learners(self.world, task, [(agent, spec, config)], [rng], TRAJECTORY))
+        self.found_s, self.found_j, self.n_found = ta.found_of(self.struct)
         self._stride, self._length = height + 1, task.component_length
         self._joint = np.zeros((task.num_agents, 2), np.int64)
         self._where = (0, 0)
@@ -91,7 +91,7 @@ class CompiledLearner:
         step_apply(self.world_struct, self.struct, self._index(discovery.state), self._array(discovery.joint))
 
     def greedy_component(self, state: State) -> Component:
-        return ft.greedy_component(self.world_struct, self.struct, 0, self._index(state))[:self._length]
+        return tt.greedy_component(self.world_struct, self.struct, 0, self._index(state))[:self._length]
 
     # --- internals ---------------------------------------------------------------------------
 

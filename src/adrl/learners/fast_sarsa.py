@@ -20,15 +20,12 @@ from ..maps import ATOMIC_MOVES, TileMap
 from ..rng import BLOCK
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
 from .config import LearnerConfig
-from .kernel_parts import COMPILED, available, cost as segment_cost, index, njit as _njit, numba, phi, uniform  # noqa: F401
+from .kernel_parts import (COMPILED, available, cost as segment_cost, index, njit as _njit, numba, phi,  # noqa: F401
+                           uniform, write_metrics)
 
 CAPACITY = 512
 """Most actions one state may hold; a run that needs more stops with an error."""
 DISCOVERY_MODES = {"none": 0, "all": 1, "potential": 2}
-EPISODE, PATH_LENGTH, DECISIONS, SAMPLE_COMPLEXITY, NEW_ACTIONS, EPISODE_RETURN, STEPS, TRUNCATED = (
-    METRIC_FIELDS.index(name) for name in ("episode", "path_length", "decisions", "sample_complexity",
-                                           "new_actions", "episode_return", "steps", "truncated"))
-"""The kernel's metric columns, named after EpisodeMetrics' fields (compile-time constants to numba)."""
 
 
 @_njit
@@ -139,14 +136,8 @@ def run(obst, width, height, start, goal, atomic, alpha, gamma, epsilon, mode, d
             last_reward = reward
             total_steps += 1
             truncated = s != goal and decisions >= max_decisions
-        out[episode, EPISODE] = first_episode + episode
-        out[episode, PATH_LENGTH] = path
-        out[episode, DECISIONS] = decisions
-        out[episode, SAMPLE_COMPLEXITY] = complexity
-        out[episode, NEW_ACTIONS] = new_total
-        out[episode, EPISODE_RETURN] = ret
-        out[episode, STEPS] = total_steps
-        out[episode, TRUNCATED] = 1.0 if s != goal else 0.0
+        write_metrics(out, episode, first_episode + episode, path, decisions, complexity, new_total, ret,
+                      total_steps, s != goal)
     counters[0] = new_total
     counters[1] = total_steps
     return 0

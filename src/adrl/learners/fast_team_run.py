@@ -21,44 +21,43 @@ from ..maps import TileMap
 from ..rng import RandomStream
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
 from ..worlds.tasks import Task
-from . import fast_team as ft
+from . import fast_team as ft, team_arrays as ta, team_tables as tt
 from .config import LearnerConfig
 from .variants import VARIANTS
-from .fast_sarsa import DECISIONS, DISCOVERY_MODES, EPISODE, EPISODE_RETURN, NEW_ACTIONS, PATH_LENGTH, \
-    SAMPLE_COMPLEXITY, STEPS, TRUNCATED
-from .kernel_parts import COMPILED, njit, numba, pcg64_state
+from .fast_sarsa import DISCOVERY_MODES
+from .kernel_parts import COMPILED, njit, numba, pcg64_state, write_metrics
 
-KINDS = {**{name: ft.JAL for name in VARIANTS}, "independent": ft.INDEPENDENT}
+KINDS = {**{name: ta.JAL for name in VARIANTS}, "independent": ta.INDEPENDENT}
 """The learner specs the compiled learners implement: every variant (JointActionLearner with a discovery
 mode, which comes with its config) and independent Sarsa."""
 
 
 def supports(task: Task, specs: Sequence[str]) -> bool:
     """True when the compiled learners can host this team (otherwise the reference learners do)."""
-    return (numba is not None and task.kind in ft.TASK_CODES and 1 <= task.num_agents <= ft.MAX_AGENTS
+    return (numba is not None and task.kind in ta.TASK_CODES and 1 <= task.num_agents <= ta.MAX_AGENTS
             and all(spec.partition("@")[0] in KINDS for spec in specs))
 
 
 def capacity(task: Task, width: int, height: int) -> int:
     """Room for components in one agent's set at one state, to start with: A0 and every displacement the
     map allows. Sets may grow past it (pushes that cancel: docs/design.md, "Box pushing"); compiled code then
-    widens the bundle (``fast_team.widen_sets``)."""
+    widens the bundle (``team_arrays.widen_sets``)."""
     return len(task.initial_components(0)) + 2 * (width + height)
 
 
-def new_world(task: Task, width: int, height: int, obst: np.ndarray | None, oracle: int = COMPILED) -> ft.World:
+def new_world(task: Task, width: int, height: int, obst: np.ndarray | None, oracle: int = COMPILED) -> ta.World:
     """The learners' view of a world; ``obst`` only with the compiled oracle (the map at hand)."""
     stride = height + 1
     a0 = np.array([c + (0,) * (2 - len(c)) for c in task.initial_components(0)], np.int64)
     cache = numba.typed.Dict.empty(numba.types.int64, numba.types.float64)
     grid = obst if obst is not None else np.zeros((0, 0), np.bool_)
-    near = np.full(((width + 1) * stride, 2 * ft.NEAR + 1, 2 * ft.NEAR + 1), np.nan)
-    return ft.World(grid, width, height, stride, task.goal[0] * stride + task.goal[1], ft.TASK_CODES[task.kind],
+    near = np.full(((width + 1) * stride, 2 * ta.NEAR + 1, 2 * ta.NEAR + 1), np.nan)
+    return ta.World(grid, width, height, stride, task.goal[0] * stride + task.goal[1], ta.TASK_CODES[task.kind],
                     task.num_agents, a0, cache, near, oracle)
 
 
-def new_learners(world: ft.World, task: Task, members: Sequence[tuple[int, str, LearnerConfig]],
-                 streams: Sequence[RandomStream], trajectory: int) -> ft.Learners:
+def new_learners(world: ta.World, task: Task, members: Sequence[tuple[int, str, LearnerConfig]],
+                 streams: Sequence[RandomStream], trajectory: int) -> ta.Learners:
     """Learners for (agent index, spec, config) each, drawing what their random streams would draw next,
     before any state is seen."""
     n_learners, n_agents = len(members), task.num_agents
@@ -69,7 +68,7 @@ def new_learners(world: ft.World, task: Task, members: Sequence[tuple[int, str, 
     n_comp[...] = len(world.a0)
     comps[:, :, :, :len(world.a0)] = world.a0
     q = numba.typed.List([np.zeros(0) for _ in range(n_learners * n_states)])
-    return ft.Learners(
+    return ta.Learners(
         agent=np.array([a for a, _, _ in members], np.int64),
         kind=np.array([KINDS[spec.partition("@")[0]] for _, spec, _ in members], np.int64),
         mode=np.array([DISCOVERY_MODES[cfg.discovery] for _, _, cfg in members], np.int64),
@@ -83,8 +82,8 @@ def new_learners(world: ft.World, task: Task, members: Sequence[tuple[int, str, 
         ind=np.zeros((n_learners, 4), np.int64), ind_f=np.zeros((n_learners, 2)),
         rng=np.array([pcg64_state(stream._generator, len(stream._block) - stream._pos) for stream in streams],
                      np.uint64).reshape(n_learners, 4),
-        found_s=np.zeros((n_learners, ft.FOUND), np.int64),
-        found_j=np.zeros((n_learners, ft.FOUND, n_agents, 2), np.int64), n_found=np.zeros(n_learners, np.int64),
+        found_s=np.zeros((n_learners, ta.FOUND), np.int64),
+        found_j=np.zeros((n_learners, ta.FOUND, n_agents, 2), np.int64), n_found=np.zeros(n_learners, np.int64),
         probs=np.zeros((n_learners, n_agents, k)), steps=np.zeros((n_learners, n_agents), np.int64),
         ev=np.zeros((n_learners, k)),
         others=np.array([[j for j in range(n_agents) if j != a] for a, _, _ in members], np.int64).reshape(
@@ -93,18 +92,18 @@ def new_learners(world: ft.World, task: Task, members: Sequence[tuple[int, str, 
         bases=np.zeros((n_learners, n_agents), np.int64))
 
 
-ARRAYS = tuple(name for name in ft.Learners._fields if name != "q")
+ARRAYS = tuple(name for name in ta.Learners._fields if name != "q")
 
 
-def learners_state(ls: ft.Learners) -> dict[str, Any]:
+def learners_state(ls: ta.Learners) -> dict[str, Any]:
     """A picklable copy of the learners' whole state (their tables, trajectories and random streams)."""
     return {**{name: getattr(ls, name).copy() for name in ARRAYS}, "q": [a.copy() for a in ls.q]}
 
 
-def restore_learners(state: dict[str, Any]) -> ft.Learners:
+def restore_learners(state: dict[str, Any]) -> ta.Learners:
     """Learners from ``learners_state`` (room as they had when saved)."""
     q = numba.typed.List([table.copy() for table in state["q"]])
-    return ft.Learners(**{name: state[name].copy() for name in ARRAYS}, q=q)
+    return ta.Learners(**{name: state[name].copy() for name in ARRAYS}, q=q)
 
 
 class Ledger(NamedTuple):
@@ -119,7 +118,7 @@ class Ledger(NamedTuple):
 
 
 @structref.register
-class LedgerType(ft._Struct):
+class LedgerType(ta._Struct):
     pass
 
 
@@ -198,12 +197,12 @@ def run_team(world, ls, ledger, start, max_decisions, first_episode, episodes, o
             decisions += 1
             for j in range(n_agents):
                 complexity += ledger.n[s, j]
-            dx, dy = ft.displacement(world, joint)
+            dx, dy = tt.displacement(world, joint)
             reward = 0.0
             if dx != 0 or dy != 0:
-                t = ft.moved(world, s, dx, dy)
+                t = tt.moved(world, s, dx, dy)
                 if t >= 0:
-                    path += ft.duration(dx, dy)
+                    path += tt.duration(dx, dy)
                     s = t
                     reward = 1.0 if t == world.goal else 0.0
                 else:
@@ -215,26 +214,20 @@ def run_team(world, ls, ledger, start, max_decisions, first_episode, episodes, o
             n_relay = n_pend
             relay_s[:n_relay], relay_j[:n_relay] = pend_s[:n_relay], pend_j[:n_relay]
             n_pend = 0
-        out[episode, EPISODE] = first_episode + episode
-        out[episode, PATH_LENGTH] = path
-        out[episode, DECISIONS] = decisions
-        out[episode, SAMPLE_COMPLEXITY] = complexity
-        out[episode, NEW_ACTIONS] = new_total
-        out[episode, EPISODE_RETURN] = ret
-        out[episode, STEPS] = total_steps
-        out[episode, TRUNCATED] = 1.0 if s != world.goal else 0.0
+        write_metrics(out, episode, first_episode + episode, path, decisions, complexity, new_total, ret,
+                      total_steps, s != world.goal)
     counters[0], counters[1], counters[2] = new_total, total_steps, n_pend
     return 0
 
 
 @njit
 def joint_displacement(world, joint):
-    return ft.displacement(world, joint)
+    return tt.displacement(world, joint)
 
 
 @njit
 def moved(world, s, dx, dy):
-    return ft.moved(world, s, dx, dy)
+    return tt.moved(world, s, dx, dy)
 
 
 class TeamKernel:
@@ -247,19 +240,19 @@ class TeamKernel:
         self.tile_map, self.task, self.max_decisions = tile_map, task, max_decisions
         obst = np.array([[ch == "#" for ch in row] for row in tile_map.rows], dtype=np.bool_)
         self.world = new_world(task, tile_map.width, tile_map.height, obst)
-        self.world_struct = ft.struct(self.world)
+        self.world_struct = ta.struct(self.world)
         learners = new_learners(self.world, task, [(i, spec, cfg) for i, (spec, cfg) in enumerate(members)],
                                 [RandomStream(seed) for seed in seeds], max_decisions + 2)
         n_states, n_agents, room = learners.made.shape[1], task.num_agents, learners.comps.shape[3]
         ledger_c = np.zeros((n_states, n_agents, room, 2), np.int64)
         ledger_c[:, :, :len(self.world.a0)] = self.world.a0
         ledger = Ledger(np.full((n_states, n_agents), len(self.world.a0), np.int64), ledger_c,
-                        np.zeros(ft.FOUND * n_agents, np.int64), np.zeros((ft.FOUND * n_agents, n_agents, 2), np.int64),
+                        np.zeros(ta.FOUND * n_agents, np.int64), np.zeros((ta.FOUND * n_agents, n_agents, 2), np.int64),
                         np.zeros(3, np.int64))
         self._set(learners, ledger, 0)
 
-    def _set(self, learners: ft.Learners, ledger: Ledger, episodes: int) -> None:
-        self.learners_struct, self.ledger_struct = ft.struct(learners), LedgerStruct(*ledger)
+    def _set(self, learners: ta.Learners, ledger: Ledger, episodes: int) -> None:
+        self.learners_struct, self.ledger_struct = ta.struct(learners), LedgerStruct(*ledger)
         self.episodes = episodes
 
     def advance(self, episodes: int) -> list[tuple[Any, ...]]:
@@ -281,7 +274,7 @@ class TeamKernel:
                 break
             s = state[0] * stride + state[1]
             for i in range(self.task.num_agents):
-                joint[i] = ft.greedy_component(world, ls, i, s)
+                joint[i] = tt.greedy_component(world, ls, i, s)
             dx, dy = joint_displacement(world, joint)
             if moved(world, s, dx, dy) >= 0:
                 state = (state[0] + int(dx), state[1] + int(dy))
@@ -289,7 +282,7 @@ class TeamKernel:
         return path
 
     def state(self) -> dict[str, Any]:
-        learners = ft.Learners(*ft.arrays_of(self.learners_struct))
+        learners = ta.Learners(*ta.arrays_of(self.learners_struct))
         ledger = Ledger(*ledger_arrays(self.ledger_struct))
         return {"learners": learners_state(learners), "ledger": {k: v.copy() for k, v in ledger._asdict().items()},
                 "episodes": self.episodes}

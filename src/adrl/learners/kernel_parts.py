@@ -12,6 +12,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..worlds.environment import METRIC_FIELDS
+
 try:
     import numba
 
@@ -29,6 +31,11 @@ except ImportError:  # pragma: no cover - numba is pinned in the lock file
         return function
 
     inline = callback = njit
+
+EPISODE, PATH_LENGTH, DECISIONS, SAMPLE_COMPLEXITY, NEW_ACTIONS, EPISODE_RETURN, STEPS, TRUNCATED = (
+    METRIC_FIELDS.index(name) for name in ("episode", "path_length", "decisions", "sample_complexity",
+                                           "new_actions", "episode_return", "steps", "truncated"))
+"""The kernels' metric columns, named after EpisodeMetrics' fields (compile-time constants to numba)."""
 
 COMPILED = -1
 """The ``oracle`` argument of ``cost`` when the map is at hand (in-process kernels): the segment test runs
@@ -166,3 +173,16 @@ def pcg64_double(rng):
     x = new_hi ^ new_lo
     out = (x >> rot) | (x << ((np.uint64(64) - rot) & np.uint64(63)))
     return np.float64(out >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@inline
+def write_metrics(out, row, episode, path, decisions, complexity, new_actions, episode_return, steps, truncated):
+    """One episode's row of EpisodeMetrics, in METRIC_FIELDS order."""
+    out[row, EPISODE] = episode
+    out[row, PATH_LENGTH] = path
+    out[row, DECISIONS] = decisions
+    out[row, SAMPLE_COMPLEXITY] = complexity
+    out[row, NEW_ACTIONS] = new_actions
+    out[row, EPISODE_RETURN] = episode_return
+    out[row, STEPS] = steps
+    out[row, TRUNCATED] = 1.0 if truncated else 0.0
