@@ -65,6 +65,7 @@ class CompiledLearner:
         self.found_s, self.found_j, self.n_found = ta.found_of(self.struct)
         self._stride, self._length = height + 1, task.component_length
         self._joint = np.zeros((task.num_agents, 2), np.int64)
+        self._no_relay = (np.zeros(0, np.int64), np.zeros((0, task.num_agents, 2), np.int64))
         self._where = (0, 0)
 
     # --- the step protocol -----------------------------------------------------------------
@@ -106,12 +107,14 @@ class CompiledLearner:
         for j, component in enumerate(joint):
             out[j, 0] = component[0]
             out[j, 1] = component[1] if len(component) > 1 else 0
-        return out.copy()
+        return out
 
     def _joint_of(self, rows: np.ndarray) -> JointAction:
         return tuple(tuple(int(v) for v in row[:self._length]) for row in rows)
 
     def _relays(self, discoveries: Sequence[Discovery]) -> tuple[np.ndarray, np.ndarray]:
+        if not discoveries:  # nearly every step: no relay, no new arrays
+            return self._no_relay
         relay_s = np.array([self._index(d.state) for d in discoveries], np.int64)
         relay_j = np.zeros((len(discoveries), self.task.num_agents, 2), np.int64)
         for r, discovery in enumerate(discoveries):
@@ -119,6 +122,8 @@ class CompiledLearner:
         return relay_s, relay_j
 
     def _found(self) -> list[Discovery]:
+        if not self.n_found[0]:
+            return []
         episode, step = self._where
         return [Discovery(self.agent, episode, step, self._state(int(self.found_s[0, f])),
                           self._joint_of(self.found_j[0, f])) for f in range(int(self.n_found[0]))]
