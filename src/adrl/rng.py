@@ -29,6 +29,15 @@ class RandomStream:
         self._pos += 1
         return value
 
+    @property
+    def generator(self) -> np.random.Generator:
+        return self._generator
+
+    @property
+    def unread(self) -> int:
+        """Draws the generator made ahead (the rest of the block) that ``uniform`` has not returned yet."""
+        return len(self._block) - self._pos
+
     def index(self, n: int) -> int:
         """A uniformly random index in range(n)."""
         return min(int(self.uniform() * n), n - 1)
