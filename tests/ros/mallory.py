@@ -34,6 +34,9 @@ ENV_REPORT = "adrl_env: rejected messages"
 STATE_REFUSAL = re.compile(r"rejected \(wrong_step\): got a state for episode \d+ step 0")
 GARBAGE_REFUSAL = re.compile(r"rejected \(malformed\): StepState: \d+ bytes that are not a valid "
                              r"adrl_interfaces/msg/StepState")
+OFF_MAP_REFUSAL = re.compile(r"rejected \(malformed\): StepState: state \[1000000, 3\] is not a corner of the "
+                             r"9 x 9 map")
+"""A state off the map is refused before the learner sees it (the compiled learners index arrays with it)."""
 GIVE_UP_AFTER = 240.0
 """Seconds after which mallory stops the run anyway (the test then fails, naming what was missing)."""
 
@@ -74,6 +77,7 @@ def main(out: Path, forgeries: int) -> None:
         for agent_id, action, step in (("mallory", [1], msg.step), ("x", [7], msg.step), ("y", [1], msg.step + 50)):
             forge.publish(ActionComponent(agent_id=agent_id, episode=msg.episode, step=step, action=action))
         forge_state.publish(StepState(episode=msg.episode + 100, step=0, state=[1, 1]))
+        forge_state.publish(StepState(episode=msg.episode + 1, step=0, state=[10**6, 3]))
         forge.publish(GARBAGE)  # bytes that are no message at all, on both lockstep topics
         forge_state.publish(GARBAGE)
 
@@ -86,7 +90,8 @@ def main(out: Path, forgeries: int) -> None:
         agent_logs = [(logs / f"agent_{a}.log").read_text() for a in ("x", "y")]
         return forged == forgeries and all(env_counts.get(k, 0) >= 1 for k in (
             "unknown_agent", "missing_tag", "bad_tag", "malformed")) and all(
-            STATE_REFUSAL.search(log) and GARBAGE_REFUSAL.search(log) for log in agent_logs)
+            STATE_REFUSAL.search(log) and GARBAGE_REFUSAL.search(log) and OFF_MAP_REFUSAL.search(log)
+            for log in agent_logs)
 
     # a reliable reader of the states (the run waits for it to listen, and for it when it falls behind)
     node.create_subscription(StepState, STATE_TOPIC, on_state, qos.STEP)

@@ -15,6 +15,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..geometry import State
+from ..errors import ProtocolError
 from ..rng import RandomStream
 from ..worlds.environment import Discovery, StateObservation
 from ..worlds.tasks import Component, JointAction, Task
@@ -75,7 +76,7 @@ class CompiledLearner:
         self._where = (obs.episode, obs.step)
         component = step_act_component(self.world_struct, self.struct, self._index(obs.state), obs.reward, relay_s,
                                        relay_j, len(relay_s))
-        return component[:self._length]
+        return tuple(int(v) for v in component[:self._length])
 
     def learn(self, joint: JointAction) -> list[Discovery]:
         step_learn(self.world_struct, self.struct, self._array(joint))
@@ -92,12 +93,20 @@ class CompiledLearner:
         step_apply(self.world_struct, self.struct, self._index(discovery.state), self._array(discovery.joint))
 
     def greedy_component(self, state: State) -> Component:
-        return tt.greedy_component(self.world_struct, self.struct, 0, self._index(state))[:self._length]
+        component = tt.greedy_component(self.world_struct, self.struct, 0, self._index(state))
+        return tuple(int(v) for v in component[:self._length])
 
     # --- internals ---------------------------------------------------------------------------
 
     def _index(self, state: State) -> int:
-        return int(state[0]) * self._stride + int(state[1])
+        """The state's corner index; a state off the map (a forged message) is refused before any compiled
+        code could index with it."""
+        x, y = int(state[0]), int(state[1])
+        width, height = self.task.extent  # type: ignore[misc]
+        if not (0 <= x <= width and 0 <= y <= height):
+            raise ProtocolError(f"state {[x, y]} is not a corner of the {width} x {height} map (0..{width}, "
+                                f"0..{height})")
+        return x * self._stride + y
 
     def _state(self, s: int) -> State:
         return (s // self._stride, s % self._stride)

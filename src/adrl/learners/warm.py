@@ -10,6 +10,7 @@ compile the same kernel at once and no worker waits for a compile (docs/design.m
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -20,12 +21,7 @@ SOURCES = tuple(Path(__file__).parent / name for name in (
 
 def compile_all() -> None:
     """Run each kernel once on a small world (navigation's, the team kernel, a compiled agent's calls)."""
-    from ..geometry import CostOracle
     from ..maps import resolve_map
-    from ..rng import RandomStream
-    from ..worlds.environment import Discovery, StateObservation
-    from ..worlds.tasks import Task
-    from .compiled_learner import CompiledLearner
     from .config import LearnerConfig
     from .fast_sarsa import NavigationKernel
     from .fast_team_run import TeamKernel
@@ -33,10 +29,31 @@ def compile_all() -> None:
     seeds = np.random.SeedSequence(0).spawn(2)
     NavigationKernel(resolve_map("g1"), LearnerConfig(), 50, seeds[0]).advance(1)
     tile_map = resolve_map("box9")
-    task = Task("box-pushing", tile_map.goal, 2, extent=(tile_map.width, tile_map.height))
-    config = LearnerConfig(discovery="potential")
-    TeamKernel(tile_map, task, [("jal-ad", config)] * 2, 50, seeds).advance(1)
-    learner = CompiledLearner(task, 0, config, CostOracle(tile_map), RandomStream(seeds[0]))
+    TeamKernel(tile_map, _box9_task(), [("jal-ad", LearnerConfig(discovery="potential"))] * 2, 50, seeds).advance(1)
+    compile_agent()
+
+
+def _box9_task() -> Any:
+    from ..maps import resolve_map
+    from ..worlds.tasks import Task
+
+    tile_map = resolve_map("box9")
+    return Task("box-pushing", tile_map.goal, 2, extent=(tile_map.width, tile_map.height))
+
+
+def compile_agent() -> None:
+    """Every call of a compiled agent, once: an agent node runs this before it registers, so a cold cache
+    is compiled before the run starts and never while the environment waits for an answer."""
+    from ..geometry import CostOracle
+    from ..maps import resolve_map
+    from ..rng import RandomStream
+    from ..worlds.environment import Discovery, StateObservation
+    from .compiled_learner import CompiledLearner
+    from .config import LearnerConfig
+
+    tile_map, task = resolve_map("box9"), _box9_task()
+    learner = CompiledLearner(task, 0, LearnerConfig(discovery="potential"), CostOracle(tile_map),
+                              RandomStream(np.random.SeedSequence(0)))
     obs = StateObservation(0, 0, tile_map.start, 0.0, False, False, ())
     component = learner.act(obs)
     learner.learn((component, (0,)))

@@ -23,6 +23,10 @@ def check_run(config: LaunchConfig, out: Path | None = None) -> None:
     if out is not None:
         check_output_folder(out)
     members = [(a.learner, config.agent_learner_config(a)) for a in config.agents]
+    if config.engine == "fast":
+        from ..learners.warm import compile_agent
+
+        compile_agent()  # here, once: agents starting together then load it instead of each compiling it
     try:
         env, agents = build_team_run(config.world.task, config.world.map, config.world.max_decisions, members,
                                      config.seed, config.run, config.engine)

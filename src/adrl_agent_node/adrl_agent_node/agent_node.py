@@ -27,6 +27,7 @@ from rclpy.node import Node  # noqa: E402
 from adrl.errors import AdrlError, ProtocolError  # noqa: E402
 from adrl.learners.config import LEARNER_RANGES, LearnerConfig  # noqa: E402
 from adrl.learners.registry import build_learner  # noqa: E402
+from adrl.learners.warm import compile_agent  # noqa: E402
 from adrl.messages import Wire, to_state  # noqa: E402
 from adrl.runtime.auth import agent_key, read_secret, registration_tag  # noqa: E402
 from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, HOST_VARIABLE, REGISTER_SERVICE, STATE_TOPIC  # noqa: E402
@@ -73,6 +74,8 @@ class AgentNode(Node):
 
     def join(self) -> None:
         """Wait for the oracle, register with the environment, build the learner, start listening."""
+        if self.config.engine == "fast":
+            compile_agent()  # loads the compiled learner (compiles it once on a cold cache) before the run
         self.oracle.wait(self.config.register_timeout)
         reply = self._register()
         self.agent_ids = tuple(reply.agent_ids)
@@ -111,6 +114,11 @@ class AgentNode(Node):
             obs, previous = self.wire.observation(raw, self.agent_ids, self.task.num_agents)
         except ProtocolError as err:
             self.rejections.reject("malformed", f"StepState: {err}")
+            return
+        off_map = [s for s in (obs.state, *(d.state for d in obs.discoveries)) if not self._on_map(s)]
+        if off_map:  # before the step is taken: a forged state must not use up the real one's (episode, step)
+            self.rejections.reject("malformed", f"StepState: state {list(off_map[0])} is not a corner of the "
+                                                f"{self.task.extent[0]} x {self.task.extent[1]} map")
             return
         if not self._accept(obs.episode, obs.step):
             return
@@ -152,6 +160,10 @@ class AgentNode(Node):
             return False
         self._last_key = key
         return True
+
+    def _on_map(self, state: tuple[int, int]) -> bool:
+        extent = self.task.extent
+        return extent is None or (0 <= state[0] <= extent[0] and 0 <= state[1] <= extent[1])
 
     def _check_previous(self, joint: tuple[tuple[int, ...], ...]) -> None:
         """The previous joint action must be well formed and hold this agent's own component.
