@@ -21,7 +21,7 @@ try:
     njit = numba.njit(cache=True, nogil=True)
     inline = numba.njit(cache=True, nogil=True, inline="always")
     """For the small steps of a hot loop: inlined where called, as a call costs a reference count per array
-    of a bundle passed to it (a Learners bundle holds 30)."""
+    of a bundle passed to it (a Learners bundle holds 27)."""
     callback = numba.njit(cache=True)
     """For the call back into Python (object mode holds the GIL, so no nogil)."""
 except ImportError:  # pragma: no cover - numba is pinned in the lock file

@@ -103,7 +103,7 @@ class Learners(NamedTuple):
 
 class _Struct(types.StructRef):
     """A numba StructRef: compiled code takes it by reference. (A NamedTuple is passed by value: every
-    call, even inlined, counts a reference to each of its arrays, and a Learners bundle holds 30.)"""
+    call, even inlined, counts a reference to each of its arrays, and a Learners bundle holds 27.)"""
 
     def preprocess_fields(self, fields: Any) -> Any:
         return tuple((name, types.unliteral(typ)) for name, typ in fields)
