@@ -122,9 +122,23 @@ def test_the_compiled_random_stream_is_numpys_pcg64():
 
 def test_a_fresh_process_loads_the_compiled_kernels_from_the_cache():
     """Compiled once per machine (bootstrap, or the runner's parent): another process compiles nothing."""
-    code = ("from adrl.learners import warm, fast_team_run, compiled_learner, fast_sarsa; warm.compile_all(); "
-            "print(sum(len(f.stats.cache_misses) for f in (fast_team_run.run_team, compiled_learner.step_learn, "
-            "compiled_learner.step_act_component, fast_sarsa.run)))")
+    code = ("from adrl.learners import warm, fast_team_run, compiled_learner, compiled_step, fast_sarsa; "
+            "warm.compile_all(); print(sum(len(f.stats.cache_misses) for f in (fast_team_run.run_team, "
+            "compiled_learner.step_learn, compiled_learner.step_act_component, compiled_step.step_box, fast_sarsa.run)))")
     subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, timeout=600)  # warm, if cold
     again = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, timeout=120)
     assert again.stdout.strip() == "0"
+
+
+def test_the_environment_moves_on_the_compiled_step_with_the_same_numbers():
+    """engine 'fast': the environment (in-process, as in the environment node) moves the box with the compiled
+    step of the team kernel; the episodes are the readable Environment.step's."""
+    base = LearnerConfig(alpha=0.25, gamma=0.9, epsilon=0.2, delta=0.1)
+    members = [("jal-ad@0.1", base), ("jal", base)]
+    env, _ = build_team_run("box-pushing-n", "box9", 1000, members, 3, 0, "fast")
+    assert env.move is not None
+    fast, _ = metrics("fast", members, episodes=120, seed=3)
+    reference, _ = metrics("reference", members, episodes=120, seed=3)
+    assert fast == reference
+    blocked = [row for row in fast if row[METRIC_FIELDS.index("episode_return")] < 1]
+    assert blocked, "blocked pushes (reward -1) were exercised"

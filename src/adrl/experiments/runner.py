@@ -61,7 +61,7 @@ def build_team_run(
     hosts the learners the compiled learners implement on them (same numbers)."""
     tile_map = resolve_map(map_spec)
     task = Task(task_kind, tile_map.goal, len(members), (tile_map.width, tile_map.height))  # type: ignore[arg-type]
-    env = Environment(tile_map, task, max_decisions)
+    env = Environment(tile_map, task, max_decisions, engine=engine)
     run_seed = np.random.SeedSequence(seed, spawn_key=(run,))
     streams = [RandomStream(s) for s in agent_seeds(run_seed, task.num_agents)]
     return env, build_team(task, members, env.oracle, streams, engine)

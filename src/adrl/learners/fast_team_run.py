@@ -197,16 +197,8 @@ def run_team(world, ls, ledger, start, max_decisions, first_episode, episodes, o
             decisions += 1
             for j in range(n_agents):
                 complexity += ledger.n[s, j]
-            dx, dy = tt.displacement(world, joint)
-            reward = 0.0
-            if dx != 0 or dy != 0:
-                t = tt.moved(world, s, dx, dy)
-                if t >= 0:
-                    path += tt.duration(dx, dy)
-                    s = t
-                    reward = 1.0 if t == world.goal else 0.0
-                else:
-                    reward = -1.0
+            s, reward, distance = tt.box_move(world, s, joint)
+            path += distance
             ret += reward
             total_steps += 1
             terminal = s == world.goal

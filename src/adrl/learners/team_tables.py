@@ -78,6 +78,19 @@ def moved(world, s, dx, dy):
     return t if c(world, s, t) < math.inf else -1
 
 
+@inline
+def box_move(world, s, joint):
+    """Environment.step's move of the box: (next corner, reward, distance). Both runtimes step with it: the
+    in-process team run and the environment node (adrl/learners/compiled_step.py)."""
+    dx, dy = displacement(world, joint)
+    if dx == 0 and dy == 0:
+        return s, 0.0, 0.0
+    t = moved(world, s, dx, dy)
+    if t < 0:
+        return s, -1.0, 0.0
+    return t, 1.0 if t == world.goal else 0.0, duration(dx, dy)
+
+
 # --- sets and tables ------------------------------------------------------------------------
 
 

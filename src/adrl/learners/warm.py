@@ -2,26 +2,23 @@
 
 numba caches compiled code on disk next to the sources (keyed by each file's size and time), so the
 first process to run a kernel compiles it (20-60 s for the team kernels) and every later one loads it in
-about a second. ``scripts/bootstrap.py`` runs ``compile_all`` whenever a kernel's source changed, and the
+about a second. ``scripts/bootstrap.py`` runs ``compile_all`` whenever a source in adrl/learners changed, and the
 experiment runner runs its kernel once in the parent before starting workers, so no two processes
 compile the same kernel at once and no worker waits for a compile (docs/design.md, "Compiled kernels").
 """
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-SOURCES = tuple(Path(__file__).parent / name for name in (
-    "kernel_parts.py", "fast_sarsa.py", "fast_team.py", "fast_team_run.py", "compiled_learner.py"))
-"""The files whose kernels ``compile_all`` compiles (bootstrap fingerprints them)."""
 
 
 def compile_all() -> None:
     """Run each kernel once on a small world (navigation's, the team kernel, a compiled agent's calls)."""
     from ..maps import resolve_map
+    from .compiled_step import CompiledMove
     from .config import LearnerConfig
     from .fast_sarsa import NavigationKernel
     from .fast_team_run import TeamKernel
@@ -30,6 +27,7 @@ def compile_all() -> None:
     NavigationKernel(resolve_map("g1"), LearnerConfig(), 50, seeds[0]).advance(1)
     tile_map = resolve_map("box9")
     TeamKernel(tile_map, _box9_task(), [("jal-ad", LearnerConfig(discovery="potential"))] * 2, 50, seeds).advance(1)
+    CompiledMove(tile_map, _box9_task())
     compile_agent()
 
 

@@ -58,6 +58,9 @@ class EnvNodeConfig:
     """Seconds between chunk flushes of the recording: at most about this much is lost on SIGKILL."""
     foxglove: str = ""
     """[HOST:]PORT to serve the run live over the Foxglove WebSocket protocol (empty: no server)."""
+    engine: str = "fast"
+    """'fast': box-pushing moves go through the compiled step the in-process kernel uses; 'reference': the
+    readable Environment.step. Same numbers."""
     peer_timeout: float = 10.0
     """Seconds an agent may stay silent before the run stops, naming it and its host."""
     secret_file: str = ""
@@ -65,6 +68,7 @@ class EnvNodeConfig:
     (adrl/runtime/auth.py). Empty: untagged answers are accepted."""
 
     def __post_init__(self) -> None:
+        check_engine(self.engine)
         if self.task not in TASK_KINDS:
             raise ConfigError(f"task={self.task!r} is unknown; accepted are {', '.join(TASK_KINDS)}")
         if not self.agent_ids or len(set(self.agent_ids)) != len(self.agent_ids) or not all(self.agent_ids):

@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple, Sequence
+from typing import Any, NamedTuple, Sequence
 
 from ..errors import ProtocolError
 from ..geometry import CostOracle, State
@@ -90,11 +90,22 @@ class Environment:
     last_distance: float = field(init=False, default=0.0)
     """Distance moved by the last step (0 when blocked or not moving)."""
     _pending: list[Discovery] = field(init=False, default_factory=list)
+    engine: str = "reference"
+    """'fast': a box-pushing task moves the box with the compiled step the in-process kernel uses
+    (adrl/learners/compiled_step.py); 'reference': with the code of ``step`` below. Same numbers."""
+    move: Any = field(init=False, default=None)
 
     def __post_init__(self) -> None:
         self.oracle = CostOracle(self.tile_map)
         self.sets = ActionSets(self.task)
         self.state = self.tile_map.start
+        if self.engine == "fast":
+            from ..learners import fast_team_run
+
+            if fast_team_run.supports(self.task, ()):
+                from ..learners.compiled_step import CompiledMove
+
+                self.move = CompiledMove(self.tile_map, self.task)
 
     def reset(self) -> StateObservation:
         """Start the next episode; relays discoveries reported since the last step."""
@@ -121,6 +132,10 @@ class Environment:
         m = self.metrics
         m.decisions += 1
         m.sample_complexity += self.sets.size(self.state)
+        if self.move is not None:
+            self.state, reward, self.last_distance = self.move(self.state, joint)
+            m.path_length += self.last_distance
+            return self._end_step(reward)
         dx, dy = self.task.displacement(joint)
         target = (self.state[0] + dx, self.state[1] + dy)
         self.last_distance = 0.0
@@ -133,6 +148,10 @@ class Environment:
             reward = 1.0 if target == self.tile_map.goal else 0.0
         else:
             reward = self.task.blocked_reward
+        return self._end_step(reward)
+
+    def _end_step(self, reward: float) -> StateObservation:
+        m = self.metrics
         m.episode_return += reward
         self.total_steps += 1
         terminal = self.state == self.tile_map.goal

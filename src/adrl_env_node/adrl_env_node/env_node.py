@@ -70,7 +70,7 @@ class EnvNode(Node):
         self.config = declare_config(self, EnvNodeConfig, ENV_RANGES)
         self.tile_map = resolve_map(self.config.map)
         task = Task(self.config.task, self.tile_map.goal, len(self.config.agent_ids))  # type: ignore[arg-type]
-        env = Environment(self.tile_map, task, self.config.max_decisions)
+        env = Environment(self.tile_map, task, self.config.max_decisions, engine=self.config.engine)
         self.protocol = EnvProtocol(env, self.config.agent_ids, self.config.episodes)
         self.table = EpisodeTable(self.config.output_dir)
         self.wire = Wire()

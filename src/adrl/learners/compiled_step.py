@@ -1,0 +1,41 @@
+"""The environment's move on the compiled step: the environment node (and any Environment built with
+``engine: fast`` for a box-pushing task) executes a joint action with the function the in-process team
+kernel executes it with (team_tables.box_move), so both runtimes move the box with one implementation;
+``Environment.step``'s own code stays the reference (tests hold the two equal).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..geometry import State
+from ..maps import TileMap
+from ..worlds.tasks import JointAction, Task
+from . import team_arrays as ta, team_tables as tt
+from .kernel_parts import njit
+
+
+@njit
+def step_box(world, s, joint):
+    return tt.box_move(world, s, joint)
+
+
+class CompiledMove:
+    """(state, joint action) -> (next state, reward, distance), compiled."""
+
+    def __init__(self, tile_map: TileMap, task: Task) -> None:
+        from .fast_team_run import new_world
+
+        obst = np.array([[ch == "#" for ch in row] for row in tile_map.rows], dtype=np.bool_)
+        self.world = ta.struct(new_world(task, tile_map.width, tile_map.height, obst))
+        self._stride = tile_map.height + 1
+        self._joint = np.zeros((task.num_agents, 2), np.int64)
+        step_box(self.world, 0, self._joint)  # loaded (or compiled) now, not at the run's first step
+
+    def __call__(self, state: State, joint: JointAction) -> tuple[State, float, float]:
+        out = self._joint
+        for j, component in enumerate(joint):
+            out[j, 0] = component[0]
+            out[j, 1] = component[1] if len(component) > 1 else 0
+        t, reward, distance = step_box(self.world, state[0] * self._stride + state[1], out)
+        return (int(t) // self._stride, int(t) % self._stride), float(reward), float(distance)
