@@ -36,7 +36,9 @@ grid:
 
 
 def csv_of(tmp_path: Path, config, name: str) -> bytes:
-    return (run_experiment(config, tmp_path / name, show_progress=False, figures=False) / "episodes.csv").read_bytes()
+    """episodes.csv, with the greedy paths (paths.json) appended: both must match."""
+    out = run_experiment(config, tmp_path / name, show_progress=False, figures=False)
+    return (out / "episodes.csv").read_bytes() + (out / "paths.json").read_bytes()
 
 
 CASES = [
@@ -63,8 +65,9 @@ def test_the_compiled_team_kernel_equals_the_reference(tmp_path, task, agents, m
     assert uses_fast_kernel(base) and not uses_fast_kernel(dataclasses.replace(base, engine="reference"))
     fast = csv_of(tmp_path, base, "fast")
     assert fast == csv_of(tmp_path, dataclasses.replace(base, engine="reference"), "reference")
-    assert fast.count(b"\n") == 1 + 2 * 2 * episodes
-    header, *rows = [line.split(",") for line in fast.decode().splitlines()]
+    table = fast.decode().partition("\n{")[0]
+    assert table.count("\n") == 2 * 2 * episodes
+    header, *rows = [line.split(",") for line in table.splitlines()]
     new_actions = header.index("new_actions")
     assert max(int(r[new_actions]) for r in rows if r[1] == "jal-ad@0.1") > 0, "discovery was exercised"
 

@@ -212,16 +212,6 @@ def run_team(world, ls, ledger, start, max_decisions, first_episode, episodes, o
     return 0
 
 
-@njit
-def joint_displacement(world, joint):
-    return tt.displacement(world, joint)
-
-
-@njit
-def moved(world, s, dx, dy):
-    return tt.moved(world, s, dx, dy)
-
-
 class TeamKernel:
     """One compiled box-pushing run that goes on in parts; ``state()`` / ``restore()`` make a checkpoint."""
 
@@ -258,6 +248,8 @@ class TeamKernel:
 
     def greedy_path(self) -> list[State]:
         """Every agent's greedy component from the start, without learning (runner.greedy_path)."""
+        from .compiled_step import step_box
+
         world, ls, stride = self.world_struct, self.learners_struct, self.world.stride
         state, path = self.tile_map.start, [self.tile_map.start]
         joint = np.zeros((self.task.num_agents, 2), np.int64)
@@ -267,9 +259,8 @@ class TeamKernel:
             s = state[0] * stride + state[1]
             for i in range(self.task.num_agents):
                 joint[i] = tt.greedy_component(world, ls, i, s)
-            dx, dy = joint_displacement(world, joint)
-            if moved(world, s, dx, dy) >= 0:
-                state = (state[0] + int(dx), state[1] + int(dy))
+            t, _, _ = step_box(world, s, joint)  # the environment's own move (learners/compiled_step.py)
+            state = (int(t) // stride, int(t) % stride)
             path.append(state)
         return path
 
