@@ -37,12 +37,11 @@ def decisions_per_second(config, map_spec: str, variant: str, episodes: int) -> 
 
 def fast_decisions_per_second(config, map_spec: str, variant: str, episodes: int) -> tuple[float, int]:
     """The compiled kernel (compiled before timing)."""
-    seed = np.random.SeedSequence(0)
-    tile_map = resolve_map(map_spec)
-    fast_sarsa.run_navigation(tile_map, variant_config(variant, config.learner), config.max_decisions, 2, seed)
+    tile_map, learner = resolve_map(map_spec), variant_config(variant, config.learner)
+    fast_sarsa.NavigationKernel(tile_map, learner, config.max_decisions, np.random.SeedSequence(0)).advance(2)
+    kernel = fast_sarsa.NavigationKernel(tile_map, learner, config.max_decisions, np.random.SeedSequence(1))
     started = time.perf_counter()
-    rows, _ = fast_sarsa.run_navigation(tile_map, variant_config(variant, config.learner), config.max_decisions,
-                                        episodes, np.random.SeedSequence(1))
+    rows = kernel.advance(episodes)
     decisions = sum(r[2] for r in rows)
     return decisions / (time.perf_counter() - started), decisions
 

@@ -35,8 +35,11 @@ class GreedyPusher:
         own = self.sets.get(obs.state)[self.agent]
         if self.rng.uniform() < 0.1:
             return own[self.rng.index(len(own))]
-        gap = self.task.goal[self.agent] - obs.state[self.agent]
-        return min(own, key=lambda c: abs(gap - c[0]))
+        return self.greedy_component(obs.state)
+
+    def greedy_component(self, state):  # noqa: ANN001, ANN201 - its policy without exploration
+        gap = self.task.goal[self.agent] - state[self.agent]
+        return min(self.sets.get(state)[self.agent], key=lambda c: abs(gap - c[0]))
 
     def learn(self, joint):  # noqa: ANN001, ANN201
         return []

@@ -196,12 +196,14 @@ def install_packages(quiet: bool) -> None:
 
 
 KERNELS = ROOT / "src" / "adrl" / "learners"
+KERNEL_IMPORTS = (ROOT / "src" / "adrl" / "worlds" / "greedy.py",)
+"""Sources outside learners/ the kernels compile code from (numba's cache does not notice them change)."""
 
 
 def compile_kernels(quiet: bool) -> None:
     """Compile the numba kernels once (adrl/learners/warm.py): numba keys its cache by each source's size
     and time, so the stamp does too."""
-    sources = sorted(KERNELS.glob("*.py"))
+    sources = sorted(KERNELS.glob("*.py")) + list(KERNEL_IMPORTS)
     stamp = fingerprint(*sources, LOCK, extra=" ".join(f"{p.name}:{p.stat().st_mtime_ns}" for p in sources))
     if up_to_date("kernels", stamp):
         return

@@ -100,7 +100,8 @@ def transition_struct(joint_values: int) -> struct.Struct:
 @lru_cache(maxsize=64)
 def plain_state_struct(joint_values: int) -> struct.Struct:
     """A StepState that relays no discoveries (most steps)."""
-    return cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "I", "#2i", "d", "?", "?", f"#{joint_values}i", "I", "I"])
+    return cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "I", "#2i", "d", "?", "?", f"#{joint_values}i", "I", "I",
+                       "?"])
 
 
 @lru_cache(maxsize=256)
@@ -174,9 +175,10 @@ class Reader:
             raise NotPlain
 
 
-def read_plain_state(raw: bytes) -> tuple[int, int, int, tuple[int, ...], float, bool, bool, tuple[int, ...], int]:
-    """(stamp ns, episode, step, state, reward, terminal, truncated, joint values, component length) of a
-    StepState that relays no discoveries; NotPlain for anything else."""
+def read_plain_state(raw: bytes) -> tuple[int, int, int, tuple[int, ...], float, bool, bool, tuple[int, ...], int,
+                                          bool]:
+    """(stamp ns, episode, step, state, reward, terminal, truncated, joint values, component length, greedy) of
+    a StepState that relays no discoveries; NotPlain for anything else."""
     read = Reader(raw)
     stamp = read.take("i") * 1_000_000_000 + read.take("I")
     read.text()
@@ -188,8 +190,9 @@ def read_plain_state(raw: bytes) -> tuple[int, int, int, tuple[int, ...], float,
     length = read.take("I")
     if read.take("I") != 0:
         raise NotPlain
+    greedy = read.flag()
     read.done()
-    return stamp, episode, step, state, reward, terminal, truncated, joint, length
+    return stamp, episode, step, state, reward, terminal, truncated, joint, length, greedy
 
 
 def read_plain_answer(raw: bytes) -> tuple[str, int, int, list[int]]:

@@ -84,23 +84,26 @@ def config_from_args(args: argparse.Namespace, base: ExperimentConfig) -> Experi
 
 def print_summary(out_dir: Path) -> None:
     table = json.loads((out_dir / "summary.json").read_text())
-    print(f"final {table['window']}-episode window, mean +- 95% CI over {table['runs']} runs:")
-    print(f"  {'map':<8}{'variant':<14}{'path length':>20}{'sample complexity':>24}{'new actions':>20}{'truncated':>11}")
+    print(f"final {table['window']}-episode window, mean +- 95% CI over {table['runs']} runs (greedy: the rollouts "
+          "in the window that reached the goal, failed of all):")
+    print(f"  {'map':<8}{'variant':<14}{'greedy path':>17}{'failed':>9}{'path length':>17}{'sample complexity':>21}"
+          f"{'new actions':>19}{'truncated':>11}")
     for map_spec, variants in table["maps"].items():
         for variant, entry in variants.items():
             cells = [f"{entry[m]['mean']:.2f} +- {entry[m]['ci95']:.2f}"
-                     for m in ("path_length", "sample_complexity", "new_actions")]
-            print(f"  {map_spec:<8}{variant:<14}{cells[0]:>20}{cells[1]:>24}{cells[2]:>20}"
-                  f"{entry['truncated_episodes']:>11}")
+                     for m in ("greedy_path_length", "path_length", "sample_complexity", "new_actions")]
+            greedy = entry["greedy_path_length"]
+            print(f"  {map_spec:<8}{variant:<14}{cells[0]:>17}{greedy['failed']:>4}/{greedy['rollouts']:<4}"
+                  f"{cells[1]:>17}{cells[2]:>21}{cells[3]:>19}{entry['truncated_episodes']:>11}")
     tests = [(map_spec, variant, key, entry) for map_spec, variants in table["maps"].items()
              for variant, entry in variants.items() for key in entry["path_length"] if key.startswith("vs_")]
     if tests:
         print(f"against {tests[0][2].removeprefix('vs_')} (difference, Welch's two-sided p, Hedges' g; "
               "significant: p < 0.05):")
-        print(f"  {'map':<8}{'variant':<14}{'path length':>30}{'sample complexity':>32}")
+        print(f"  {'map':<8}{'variant':<14}{'greedy path':>30}{'path length':>30}{'sample complexity':>32}")
         for map_spec, variant, key, entry in tests:
-            print(f"  {map_spec:<8}{variant:<14}{format_test(entry['path_length'][key]):>30}"
-                  f"{format_test(entry['sample_complexity'][key]):>32}")
+            print(f"  {map_spec:<8}{variant:<14}{format_test(entry['greedy_path_length'][key]):>30}"
+                  f"{format_test(entry['path_length'][key]):>30}{format_test(entry['sample_complexity'][key]):>32}")
     print(f"run folder: {out_dir}  (config.json, episodes.csv, summary.json, figures/)")
 
 

@@ -39,7 +39,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     import numpy as np
 
     from .logs.reader import read_episodes, read_info
-    from .plots import PANELS, plot_curves
+    from .plots import INPUTS, plot_curves
 
     groups: dict[str, list[list[Any]]] = {}
     for file in args.files:
@@ -54,7 +54,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     curves = {}
     for label, runs in groups.items():
         curves[label] = {m: np.array([[getattr(e, m) for e in r[:length]] for r in runs], dtype=float)
-                         for m, _ in PANELS}
+                         for m in INPUTS}
     window = args.window or max(1, min(900, length // 3))
     out = plot_curves(curves, window, f"{len(args.files)} log(s)", Path(args.out))
     print(f"wrote {out} ({', '.join(f'{k}: {len(v)} run(s)' for k, v in groups.items())}, window {window})")

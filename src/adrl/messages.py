@@ -71,6 +71,15 @@ def _int32(values: Sequence[int]) -> np.ndarray:
     return np.array(values, dtype=np.int32)
 
 
+def _previous(obs: StateObservation, joint: Sequence[int], length: int, num_agents: int) -> JointAction | None:
+    """A StepState's previous joint action: from step 1 of an episode on, never in a greedy rollout."""
+    if obs.step > 0 and not obs.greedy:
+        return unflatten(joint, length, num_agents)
+    if joint:
+        raise ProtocolError(f"{'a greedy rollout' if obs.greedy else 'step 0'} carries no previous joint action")
+    return None
+
+
 class Wire:
     """Encoder and decoder of adrl's messages (one per process: building the codecs takes ~50 ms)."""
 
@@ -99,11 +108,12 @@ class Wire:
         if not obs.discoveries:  # packed: the same bytes, a fifth of the time (tests/core/test_views.py)
             return plain_state_struct(len(flat)).pack(
                 CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(FRAME), FRAME, obs.episode, obs.step,
-                2, *obs.state, float(obs.reward), obs.terminal, obs.truncated, len(flat), *flat, length, 0)
+                2, *obs.state, float(obs.reward), obs.terminal, obs.truncated, len(flat), *flat, length, 0,
+                obs.greedy)
         return self._encode(STATE_TYPE, header=self._header(), episode=obs.episode, step=obs.step,
                             state=_int32(obs.state), reward=float(obs.reward), terminal=obs.terminal,
                             truncated=obs.truncated, joint_action=_int32(flat), component_length=length,
-                            discoveries=[self._discovery(d, agent_ids) for d in obs.discoveries])
+                            discoveries=[self._discovery(d, agent_ids) for d in obs.discoveries], greedy=obs.greedy)
 
     def answer(self, agent_id: str, obs: StateObservation, component: Sequence[int] | None,
                found: Sequence[Discovery], agent_ids: Sequence[str], key: bytes | None = None) -> bytes:
@@ -140,7 +150,8 @@ class Wire:
     def episode_summary(self, m: EpisodeMetrics) -> bytes:
         return self._encode(SUMMARY_TYPE, header=self._header(), episode=m.episode, path_length=float(m.path_length),
                             decisions=m.decisions, sample_complexity=m.sample_complexity, new_actions=m.new_actions,
-                            episode_return=float(m.episode_return), steps=m.steps, truncated=bool(m.truncated))
+                            episode_return=float(m.episode_return), steps=m.steps, truncated=bool(m.truncated),
+                            greedy_path_length=float(m.greedy_path_length), greedy_reached=int(m.greedy_reached))
 
     def occupancy_grid(self, tile_map: TileMap) -> bytes:
         """The map for viewers: one cell per tile, 1 m resolution, origin at corner (0, 0); 100 = obstacle."""
@@ -200,18 +211,14 @@ class Wire:
                     num_agents: int) -> tuple[StateObservation, JointAction | None]:
         """The observation and the previous joint action (None at step 0) of StepState bytes."""
         try:
-            stamp, episode, step, state, reward, terminal, truncated, joint, length = read_plain_state(raw)
+            stamp, episode, step, state, reward, terminal, truncated, joint, length, greedy = read_plain_state(raw)
         except NotPlain:
             return self._observation(raw, agent_ids, num_agents)
         self.stamp_ns = stamp
         if not math.isfinite(reward):
             raise ProtocolError(f"reward {reward} is not finite")
-        previous = None
-        if step > 0:
-            previous = unflatten(joint, length, num_agents)
-        elif joint:
-            raise ProtocolError("step 0 carries no previous joint action")
-        return StateObservation(episode, step, to_state(state), reward, terminal, truncated, ()), previous
+        obs = StateObservation(episode, step, to_state(state), reward, terminal, truncated, (), greedy)
+        return obs, _previous(obs, joint, length, num_agents)
 
     def answer_fields(self, raw: bytes) -> tuple[str, int, int, list[int], list[tuple[list[int], list[int], int]]]:
         """(agent id, episode, step, action, discoveries as (state, joint values, component length)) of
@@ -230,19 +237,16 @@ class Wire:
         self.stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec  # answer at the step's time
         if not np.isfinite(msg.reward):
             raise ProtocolError(f"reward {msg.reward} is not finite")
-        previous = None
-        if msg.step > 0:
-            previous = unflatten(msg.joint_action.tolist(), msg.component_length, num_agents)
-        elif len(msg.joint_action):
-            raise ProtocolError("step 0 carries no previous joint action")
+        if msg.greedy and len(msg.discoveries):
+            raise ProtocolError("a greedy rollout's state relays no discoveries")
         discoveries = tuple(
             Discovery(agent_ids.index(d.agent_id) if d.agent_id in agent_ids else -1, d.episode, d.step,
                       to_state(d.state.tolist()), unflatten(d.joint_action.tolist(), d.component_length, num_agents))
             for d in msg.discoveries
         )
         obs = StateObservation(msg.episode, msg.step, to_state(msg.state.tolist()), float(msg.reward),
-                               bool(msg.terminal), bool(msg.truncated), discoveries)
-        return obs, previous
+                               bool(msg.terminal), bool(msg.truncated), discoveries, bool(msg.greedy))
+        return obs, _previous(obs, msg.joint_action.tolist(), msg.component_length, num_agents)
 
     # --- internals -------------------------------------------------------------------
 

@@ -11,7 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .experiments.summary import band, metric_matrix, moving_window  # noqa: E402
+from .experiments.summary import Z95, band, metric_matrix, moving_window  # noqa: E402
+from .worlds.greedy import FAILED, REACHED  # noqa: E402
 from .geometry import State  # noqa: E402
 from .maps import TileMap, resolve_map  # noqa: E402
 
@@ -23,17 +24,38 @@ PANELS = (
     ("path_length", "solution quality: path length"),
     ("sample_complexity", "sample complexity: sum of |A_t(s)| over decisions"),
     ("new_actions", "new actions: sum of |A_t(s) - A_0(s)|"),
+    ("greedy_path_length", "learned policy: greedy path length"),
 )
+INPUTS = tuple(metric for metric, _ in PANELS) + ("greedy_reached",)
+"""The per-episode metrics plot_curves reads (the greedy panel also needs each rollout's outcome)."""
 MAX_POINTS = 400
+
+
+def greedy_points(lengths: np.ndarray, reached: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The greedy panel's points: at each episode followed by a rollout (1-based), the mean length over the
+    runs whose rollout reached the goal, and its 95% half-width (adrl/worlds/greedy.py)."""
+    columns = np.flatnonzero((reached >= FAILED).any(axis=0))
+    values = np.where(reached[:, columns] == REACHED, lengths[:, columns], np.nan)
+    counts = (~np.isnan(values)).sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.nansum(np.nan_to_num(values), axis=0) / counts
+        spread = np.sqrt(np.nansum((values - mean) ** 2, axis=0) / np.maximum(counts - 1, 1))
+    return columns + 1, mean, np.where(counts > 1, Z95 * spread / np.sqrt(np.maximum(counts, 1)), 0.0)
 
 
 def plot_curves(
     curves: dict[str, dict[str, np.ndarray]], window: int, title: str, path: Path
 ) -> Path:
-    """One row of panels; ``curves[variant][metric]`` is a runs x episodes array."""
-    fig, axes = plt.subplots(1, len(PANELS), figsize=(5.2 * len(PANELS), 4.0))
+    """One row of panels; ``curves[variant][metric]`` is a runs x episodes array (of every metric in INPUTS)."""
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(4.8 * len(PANELS), 4.0))
     for ax, (metric, label) in zip(axes, PANELS):
         for variant, matrices in curves.items():
+            if metric == "greedy_path_length":
+                x, mean, half = greedy_points(matrices[metric], matrices["greedy_reached"])
+                (line,) = ax.plot(x, mean, label=variant, linewidth=1.2, marker="." if len(x) < 60 else None)
+                ax.fill_between(x, mean - half, mean + half, color=line.get_color(), alpha=0.25, linewidth=0)
+                ax.set_xlabel("episode (rollout after it; runs reaching the goal)")
+                continue
             smooth = moving_window(matrices[metric], window)
             mean, half = band(smooth)
             x = np.arange(smooth.shape[-1]) + min(window, matrices[metric].shape[-1])
@@ -41,7 +63,8 @@ def plot_curves(
             x, mean, half = x[::step], mean[::step], half[::step]
             (line,) = ax.plot(x, mean, label=variant, linewidth=1.4)
             ax.fill_between(x, mean - half, mean + half, color=line.get_color(), alpha=0.25, linewidth=0)
-        ax.set_xlabel(f"episode (end of {window}-episode window)")
+        if metric != "greedy_path_length":
+            ax.set_xlabel(f"episode (end of {window}-episode window)")
         ax.set_title(label, fontsize=10)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
@@ -88,7 +111,7 @@ def write_figures(config: ExperimentConfig, results: list[JobResult], out_dir: P
     for map_spec in config.maps:
         tile_map = resolve_map(map_spec)
         curves = {
-            variant: {m: metric_matrix(results, map_spec, variant, m) for m, _ in PANELS}
+            variant: {m: metric_matrix(results, map_spec, variant, m) for m in INPUTS}
             for variant in config.variants
         }
         written.append(plot_curves(curves, config.window, f"{tile_map.name}: {config.task}",

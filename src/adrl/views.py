@@ -109,12 +109,14 @@ class RunViews:
                 (TF_STATIC_TOPIC, self.wire.tf(static_frames(self.tile_map)))]
 
     def step(self, obs: StateObservation, previous: JointAction | None) -> list[tuple[str, bytes]]:
-        """A new state: starts the step's time (every message until the next state carries it)."""
+        """A new state: starts the step's time (every message until the next state carries it). A greedy
+        rollout's states move the frames but are not the episode's path."""
         self.wire.begin_step()
         if obs.episode != self._episode:
             self._previous = (self._episode, self.path)
             self._episode, self.path = obs.episode, []
-        self.path.append(obs.state)
+        if not obs.greedy:
+            self.path.append(obs.state)
         return [(CLOCK_TOPIC, self.wire.clock()), (TF_TOPIC, self.wire.tf(self.bodies.at(obs.state, previous)))]
 
     def path_of(self, episode: int) -> list[State]:

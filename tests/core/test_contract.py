@@ -31,6 +31,9 @@ class Lazy:
     def finish(self, obs):
         return []
 
+    def greedy_component(self, state):
+        return (0,)
+
 
 class Wanders(Lazy):
     def act(self, obs):

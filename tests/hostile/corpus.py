@@ -51,6 +51,8 @@ ACTS_WELL = """    def act(self, obs):
         return []
     def finish(self, obs):
         return []
+    def greedy_component(self, state):
+        return (0,)
 """
 
 

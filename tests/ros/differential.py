@@ -44,15 +44,18 @@ class GoalSeeker:
         own = self.sets.get(obs.state)[self.agent]
         if self.rng.uniform() < max(self.epsilon, 0.2):
             return own[self.rng.index(len(own))]
+        return self.greedy_component(obs.state)
+
+    def greedy_component(self, state):  # noqa: ANN001, ANN201
         gx, gy = self.task.goal
 
         def gap(component):  # noqa: ANN001, ANN202
-            joint = tuple(component if i == self.agent else self.sets.get(obs.state)[i][0]
+            joint = tuple(component if i == self.agent else self.sets.get(state)[i][0]
                           for i in range(self.task.num_agents))
             dx, dy = self.task.displacement(joint)
-            return (gx - obs.state[0] - dx) ** 2 + (gy - obs.state[1] - dy) ** 2
+            return (gx - state[0] - dx) ** 2 + (gy - state[1] - dy) ** 2
 
-        return min(own, key=gap)
+        return min(self.sets.get(state)[self.agent], key=gap)
 
     def learn(self, joint):  # noqa: ANN001, ANN201
         return []

@@ -70,6 +70,9 @@ class Learner:
 
     def finish(self, obs):
         return []
+
+    def greedy_component(self, state):
+        return (0,)
 """
 
 

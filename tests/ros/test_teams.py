@@ -38,6 +38,10 @@ class TowardsGoal:
             return own[self.rng.index(len(own))]
         return ((gap > 0) - (gap < 0),)
 
+    def greedy_component(self, state):
+        gap = self.task.goal[self.agent] - state[self.agent]
+        return ((gap > 0) - (gap < 0),)
+
     def learn(self, joint):
         return []
 
@@ -109,6 +113,9 @@ class OutOfSet:
     def act(self, obs):
         self.calls += 1
         return (0,) if self.calls == 1 else (2,)
+
+    def greedy_component(self, state):
+        return (0,)
 
     def learn(self, joint):
         return []

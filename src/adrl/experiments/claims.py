@@ -10,6 +10,7 @@ reported beside "how sure". "Significant" means p < ALPHA (two-sided).
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any
 
 import numpy as np
@@ -52,11 +53,19 @@ def format_test(test: dict[str, Any]) -> str:
 def window_change(per_run: np.ndarray, window: int) -> dict[str, Any] | None:
     """The plateau check: per run, the mean of the last ``window`` episodes minus that of the window
     before it; the mean change, relative to the last window's mean, and a paired t-test's two-sided p
-    ("still moving" when p < ALPHA). None when the runs are shorter than two windows."""
+    ("still moving" when p < ALPHA). NaN cells (the greedy path between rollouts) are left out of the
+    means, and a run with no value in either window out of the test. None when the runs are shorter than
+    two windows."""
     if per_run.shape[1] < 2 * window:
         return None
-    last = per_run[:, -window:].mean(axis=1)
-    before = per_run[:, -2 * window:-window].mean(axis=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # an all-NaN window: that run is left out below
+        last = np.nanmean(per_run[:, -window:], axis=1)
+        before = np.nanmean(per_run[:, -2 * window:-window], axis=1)
+    both = ~(np.isnan(last) | np.isnan(before))
+    last, before = last[both], before[both]
+    if not len(last):
+        return None
     change = last - before
     if len(change) < 2 or change.var() == 0:
         p = 1.0 if not change.any() else 0.0 if len(change) >= 2 else math.nan

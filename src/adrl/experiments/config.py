@@ -11,6 +11,7 @@ from ..errors import ConfigError
 from ..learners.config import LearnerConfig
 from ..learners.variants import variant_config
 from ..validation import STRICT, parse, read_yaml
+from ..worlds.greedy import GREEDY_EVERY
 from ..worlds.tasks import TASK_KINDS, Task
 
 PAPER_NAVIGATION_VARIANTS = ("sarsa", "all-actions", "sarsa-ad@0", "sarsa-ad@1")
@@ -41,6 +42,9 @@ class ExperimentConfig:
     """Agents (1 for navigation, 2 for box-pushing, 1..16 for box-pushing-n)."""
     window: int = 900
     """Moving-window length of the learning-curve figures and final-window statistics."""
+    greedy_every: int = GREEDY_EVERY
+    """Episodes between greedy rollouts of the learned policy, and one after the last (0: none;
+    adrl/worlds/greedy.py)."""
     workers: int = 2
     """Processes used to run jobs in parallel (>= 1)."""
     engine: str = "fast"
@@ -60,6 +64,10 @@ class ExperimentConfig:
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ConfigError(f"{name}={value!r} must be a whole number >= 1")
+        if not isinstance(self.greedy_every, int) or isinstance(self.greedy_every, bool) \
+                or not 0 <= self.greedy_every <= 10**9:
+            raise ConfigError(f"greedy_every={self.greedy_every!r} is out of range; accepted is 0..1000000000 "
+                              "episodes (0: no greedy rollouts)")
         if not isinstance(self.checkpoint_period, (int, float)) or isinstance(self.checkpoint_period, bool) \
                 or not 0 <= self.checkpoint_period <= 86400:
             raise ConfigError(f"checkpoint_period={self.checkpoint_period!r} is out of range; accepted is 0..86400 "

@@ -25,7 +25,7 @@ class EpisodeTap(Protocol):
 
 
 def run_episode(env: Environment, agents: Sequence[Learner], tap: EpisodeTap | None = None,
-                agent_ids: Sequence[str] | None = None) -> EpisodeMetrics:
+                agent_ids: Sequence[str] | None = None, greedy: bool = False) -> EpisodeMetrics:
     """One episode through the environment's step protocol (adrl.runtime.env_protocol), as the ROS
     runtime drives it, without transport.
 
@@ -35,9 +35,12 @@ def run_episode(env: Environment, agents: Sequence[Learner], tap: EpisodeTap | N
     message; once every agent has answered, the joint action is executed and the
     discoveries are relayed with the next state. An answer the protocol refuses
     is a disagreement between a learner and the environment: ProtocolError.
+    With ``greedy``, the episode's greedy rollout follows (adrl/worlds/greedy.py): each
+    agent answers its states with ``greedy_component`` and learns nothing.
     """
     ids = tuple(agent_ids) if agent_ids is not None else tuple(str(i) for i in range(len(agents)))
-    protocol = EnvProtocol(env, ids, episodes=env.episode + 2)  # exactly one more episode of this env
+    protocol = EnvProtocol(env, ids, episodes=env.episode + 2,  # exactly one more episode of this env
+                           evaluate=lambda episode: greedy)
     obs: StateObservation | None = protocol.start()
     joint: JointAction | None = None
     while obs is not None:
@@ -46,11 +49,13 @@ def run_episode(env: Environment, agents: Sequence[Learner], tap: EpisodeTap | N
         ended = obs.terminal or obs.truncated
         result = None
         for agent_id, agent in zip(ids, agents):
-            found = agent.learn(joint) if joint is not None else []
-            component = None
-            if ended:
-                found = found + agent.finish(obs)
+            found, component = [], None
+            if obs.greedy:
+                component = None if ended else agent.greedy_component(obs.state)
+            elif ended:
+                found = (agent.learn(joint) if joint is not None else []) + agent.finish(obs)
             else:
+                found = agent.learn(joint) if joint is not None else []
                 component = agent.act(obs)
             if tap is not None:
                 tap.answer(ids.index(agent_id), obs, component, found)
@@ -65,8 +70,8 @@ def run_episode(env: Environment, agents: Sequence[Learner], tap: EpisodeTap | N
                 tap.episode(result.finished)
             return result.finished
         obs, joint = result.observation, result.joint
-        if tap is not None:
-            assert joint is not None and obs is not None and result.before is not None
+        if tap is not None and joint is not None:
+            assert obs is not None and result.before is not None
             tap.transition(result.before, joint, obs, result.distance)
     raise AssertionError("the protocol ended without closing the episode")
 

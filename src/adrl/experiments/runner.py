@@ -33,6 +33,7 @@ from ..maps import resolve_map
 from ..names import EPISODES_FILE, SUMMARY_FILE
 from ..rng import RandomStream, agent_seeds
 from ..worlds.environment import METRIC_FIELDS, Environment
+from ..worlds.greedy import greedy_due, roll_out
 from ..worlds.tasks import Task
 from .checkpoints import FOLDER as CHECKPOINTS, CheckpointStore
 from .config import ExperimentConfig
@@ -73,19 +74,10 @@ def build_run(config: ExperimentConfig, map_spec: str, variant: str, run: int) -
                           [(variant, config.learner)] * config.num_agents, config.seed, run)
 
 
-def greedy_path(env: Environment, agents: list[Any], limit: int) -> list[State]:
-    """Follow each agent's greedy component from the start, without learning."""
-    state, path = env.tile_map.start, [env.tile_map.start]
-    for _ in range(limit):
-        if state == env.tile_map.goal:
-            break
-        joint = tuple(agent.greedy_component(state) for agent in agents)
-        dx, dy = env.task.displacement(joint)
-        target = (state[0] + dx, state[1] + dy)
-        if env.oracle(state, target) != float("inf"):
-            state = target
-        path.append(state)
-    return path
+def greedy_path(env: Environment, agents: list[Any]) -> list[State]:
+    """The team's greedy rollout from the start (adrl/worlds/greedy.py), without learning."""
+    return roll_out(env.tile_map.start, env.tile_map.goal, env.max_decisions,
+                    lambda state: tuple(agent.greedy_component(state) for agent in agents), env.transition).path
 
 
 def uses_fast_kernel(config: ExperimentConfig) -> bool:
@@ -103,10 +95,12 @@ def compiled_kernel(config: ExperimentConfig, job: Job) -> fast_sarsa.Navigation
     run_seed = np.random.SeedSequence(config.seed, spawn_key=(job.run,))
     tile_map, learner = resolve_map(job.map_spec), variant_config(job.variant, config.learner)
     if config.task == "navigation":
-        return fast_sarsa.NavigationKernel(tile_map, learner, config.max_decisions, agent_seeds(run_seed, 1)[0])
+        return fast_sarsa.NavigationKernel(tile_map, learner, config.max_decisions, agent_seeds(run_seed, 1)[0],
+                                           config.episodes, config.greedy_every)
     task = Task(config.task, tile_map.goal, config.num_agents)  # type: ignore[arg-type]
     return fast_team_run.TeamKernel(tile_map, task, [(job.variant, learner)] * config.num_agents,
-                                    config.max_decisions, agent_seeds(run_seed, config.num_agents))
+                                    config.max_decisions, agent_seeds(run_seed, config.num_agents),
+                                    config.episodes, config.greedy_every)
 
 
 def compile_kernels(config: ExperimentConfig) -> None:
@@ -141,14 +135,15 @@ def run_job(args: tuple[ExperimentConfig, Job, CheckpointStore | None]) -> JobRe
                                                                                 job.run)
 
         def advance(n: int) -> list[tuple[Any, ...]]:
-            return [tuple(getattr(m, name) for name in METRIC_FIELDS) for m in (run_episode(env, agents)
-                                                                                for _ in range(n))]
+            return [tuple(getattr(m, name) for name in METRIC_FIELDS) for m in (
+                run_episode(env, agents, greedy=greedy_due(env.episode + 1, config.episodes, config.greedy_every))
+                for _ in range(n))]
 
         def snapshot() -> dict[str, Any]:
             return {"team": (env, agents)}
 
         def greedy() -> list[State]:
-            return greedy_path(env, agents, config.max_decisions)
+            return greedy_path(env, agents)
 
     period = config.checkpoint_period if store is not None else 0.0
     if not period:

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..worlds.environment import METRIC_FIELDS
+from ..worlds.greedy import FAILED, REACHED
 from .claims import welch, window_change
 
 if TYPE_CHECKING:
@@ -48,9 +49,45 @@ def final_window(results: list[JobResult], config: ExperimentConfig, map_spec: s
     return moving_window(metric_matrix(results, map_spec, variant, metric), config.window)[:, -1]
 
 
+def greedy_matrix(results: list[JobResult], map_spec: str, variant: str) -> np.ndarray:
+    """runs x episodes array of the greedy path length: NaN after an episode without a rollout, or after one
+    that did not reach the goal (adrl/worlds/greedy.py)."""
+    lengths = metric_matrix(results, map_spec, variant, "greedy_path_length")
+    return np.where(metric_matrix(results, map_spec, variant, "greedy_reached") == REACHED, lengths, np.nan)
+
+
+def greedy_final(results: list[JobResult], config: ExperimentConfig, map_spec: str,
+                 variant: str) -> tuple[np.ndarray, int, int]:
+    """Per run, the mean greedy path length of the rollouts in the final window (NaN for a run none of whose
+    rollouts there reached the goal); and how many rollouts there were in those windows, and how many failed."""
+    window = min(config.window, config.episodes)
+    reached = metric_matrix(results, map_spec, variant, "greedy_reached")[:, -window:]
+    lengths = greedy_matrix(results, map_spec, variant)[:, -window:]
+    with np.errstate(invalid="ignore"):
+        counts = (reached == REACHED).sum(axis=1)
+        per_run = np.where(counts > 0, np.nansum(lengths, axis=1) / np.maximum(counts, 1), np.nan)
+    return per_run, int((reached >= FAILED).sum()), int((reached == FAILED).sum())
+
+
+def greedy_entry(results: list[JobResult], config: ExperimentConfig, map_spec: str, variant: str,
+                 baseline: str, window: int) -> dict[str, Any]:
+    """The greedy path's line of the summary: as the other metrics', over the runs with a reaching rollout."""
+    final, rollouts, failed = greedy_final(results, config, map_spec, variant)
+    kept = final[~np.isnan(final)]
+    mean, half = band(kept[:, None]) if len(kept) else (np.array([np.nan]), np.array([np.nan]))
+    entry: dict[str, Any] = {"mean": float(mean[0]), "ci95": float(half[0]), "runs": int(len(kept)),
+                             "rollouts": rollouts, "failed": failed,
+                             "plateau": window_change(greedy_matrix(results, map_spec, variant), window)}
+    if variant != baseline:
+        base = greedy_final(results, config, map_spec, baseline)[0]
+        entry[f"vs_{baseline}"] = welch(kept, base[~np.isnan(base)])
+    return entry
+
+
 def summarise(config: ExperimentConfig, results: list[JobResult]) -> dict[str, Any]:
-    """Final-window mean and 95% CI per map, variant and metric, each variant's Welch test against the
-    first variant and the change from the window before (adrl.experiments.claims), plus truncation counts."""
+    """Final-window mean and 95% CI per map, variant and metric (the greedy path's over its rollouts in the
+    window), each variant's Welch test against the first variant and the change from the window before
+    (adrl.experiments.claims), plus truncation counts."""
     table: dict[str, Any] = {"window": min(config.window, config.episodes), "runs": config.runs,
                              "episodes": config.episodes, "maps": {}}
     baseline = config.variants[0]
@@ -67,6 +104,8 @@ def summarise(config: ExperimentConfig, results: list[JobResult]) -> dict[str, A
                 if variant != baseline:  # the claim: this variant against the first (the paper's baseline)
                     entry[metric][f"vs_{baseline}"] = welch(final, final_window(results, config, map_spec,
                                                                                   baseline, metric))
+            entry["greedy_path_length"] = greedy_entry(results, config, map_spec, variant, baseline,
+                                                       table["window"])
             truncated = metric_matrix(results, map_spec, variant, "truncated")
             entry["truncated_episodes"] = int(truncated.sum())
             per_variant[variant] = entry

@@ -13,11 +13,13 @@ from __future__ import annotations
 from typing import Any, Protocol, runtime_checkable
 
 from ..errors import AdrlError, ConfigError
+from ..geometry import State
 from ..worlds.environment import Discovery, StateObservation
 from ..worlds.tasks import TASKS, Component, JointAction
 
-LEARNER_METHODS = ("act", "learn", "finish")
-"""What the environment's side of a step calls; ``apply`` (relayed discoveries) is the learner's own business."""
+LEARNER_METHODS = ("act", "learn", "finish", "greedy_component")
+"""What the environment's side of a step calls (``greedy_component`` in greedy rollouts, docs/design.md "The
+greedy path"); ``apply`` (relayed discoveries) is the learner's own business."""
 DEFAULT_MAPS = {"navigation": "g1", "box-pushing": "box9", "box-pushing-n": "box9"}
 
 
@@ -28,6 +30,8 @@ class Learner(Protocol):
     ``learn(joint)`` the previous joint action (from step 1 on) -> discoveries;
     ``act(obs)`` -> this agent's component at ``obs.state`` (one of its set there, or of its
     discoveries in this answer), or at the episode's end ``finish(obs)`` -> discoveries.
+    In a greedy rollout (after some episodes): ``greedy_component(state)`` -> the learned policy's
+    component at ``state``, one of its set there, without drawing from its random stream or learning.
     """
 
     def act(self, obs: StateObservation) -> Component: ...
@@ -35,6 +39,8 @@ class Learner(Protocol):
     def learn(self, joint: JointAction) -> list[Discovery]: ...
 
     def finish(self, obs: StateObservation) -> list[Discovery]: ...
+
+    def greedy_component(self, state: State) -> Component: ...
 
 
 class ContractBroken(ConfigError):
@@ -74,7 +80,7 @@ def check_learner(learner: type | str, task: str = "navigation", agent: int = 0,
         raise ContractBroken(f"{name}: it lacks {', '.join(missing)}; a learner has {', '.join(LEARNER_METHODS)}")
     for episode in range(episodes):
         try:
-            run_episode(env, team)
+            run_episode(env, team, greedy=episode == episodes - 1)  # the last with a greedy rollout
         except AdrlError as err:
             raise ContractBroken(f"{name}: episode {episode}: {err}") from None
         except Exception as err:  # noqa: BLE001

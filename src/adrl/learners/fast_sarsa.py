@@ -20,8 +20,9 @@ from ..maps import ATOMIC_MOVES, TileMap
 from ..rng import BLOCK
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
 from .config import LearnerConfig
-from .kernel_parts import (COMPILED, available, cost as segment_cost, index, njit as _njit, numba, phi,  # noqa: F401
-                           uniform, write_metrics)
+from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED
+from .kernel_parts import (COMPILED, available, cost as segment_cost, greedy_due, index, inline,  # noqa: F401
+                           njit as _njit, numba, phi, uniform, write_metrics)
 
 CAPACITY = 512
 """Most actions one state may hold; a run that needs more stops with an error."""
@@ -31,10 +32,13 @@ DISCOVERY_MODES = {"none": 0, "all": 1, "potential": 2}
 @_njit
 def run(obst, width, height, start, goal, atomic, alpha, gamma, epsilon, mode, delta, q_backup,
         final_window, max_decisions, first_episode, episodes, counters, gen, block, pos, n_act, disp, q, seen, cache,
-        out):
-    """Episodes first_episode .. first_episode + episodes - 1; the run's counters (new actions, steps) come in
-    and go out through ``counters``, so a run can go on in parts (checkpoints) with the same numbers."""
+        total, every, out):
+    """Episodes first_episode .. first_episode + episodes - 1 of a run of ``total``, with a greedy rollout
+    after those greedy_due names; the run's counters (new actions, steps) come in and go out through
+    ``counters``, so a run can go on in parts (checkpoints) with the same numbers."""
     stride = height + 1
+    visited = np.zeros(n_act.shape[0], np.bool_)
+    trail = np.empty(max_decisions + 1, np.int64)
     gx, gy = goal // stride, goal % stride
     new_total = counters[0]
     total_steps = counters[1]
@@ -52,25 +56,8 @@ def run(obst, width, height, start, goal, atomic, alpha, gamma, epsilon, mode, d
         last_reward = 0.0
         while True:
             # --- the agent observes s (first visit: A0 and Q0) ---
-            if not seen[s] and s != goal:
-                seen[s] = True
-                n_act[s] = atomic.shape[0]
-                sx, sy = s // stride, s % stride
-                for k in range(atomic.shape[0]):
-                    disp[s, k, 0], disp[s, k, 1] = atomic[k, 0], atomic[k, 1]
-                    if q_backup:
-                        tx, ty = sx + atomic[k, 0], sy + atomic[k, 1]
-                        t = tx * stride + ty
-                        inside = 0 <= tx <= width and 0 <= ty <= height
-                        outcome = t if inside and segment_cost(
-                            obst, width, height, cache, s, t, stride, COMPILED) < math.inf else s
-                        if outcome == goal:
-                            q[s, k] = 1.0
-                        else:
-                            q[s, k] = gamma ** math.sqrt(atomic[k, 0] ** 2 + atomic[k, 1] ** 2) * phi(
-                                outcome // stride, outcome % stride, gx, gy)
-                    else:
-                        q[s, k] = phi(sx, sy, gx, gy)
+            first_visit(obst, width, height, cache, stride, s, goal, gx, gy, atomic, gamma, q_backup, n_act, disp,
+                        q, seen)
             states[n_states] = s
             if n_states > 0:
                 rewards[n_states - 1] = last_reward
@@ -122,25 +109,83 @@ def run(obst, width, height, start, goal, atomic, alpha, gamma, epsilon, mode, d
                                     n_states - 1, mode, delta, gamma, gx, gy, n_act, disp, q, goal, q_backup,
                                     atomic)
             # --- the environment steps ---
-            dx, dy = disp[s, a, 0], disp[s, a, 1]
-            sx, sy = s // stride, s % stride
-            t = (sx + dx) * stride + (sy + dy)
-            reward = 0.0
-            if (dx != 0 or dy != 0) and 0 <= sx + dx <= width and 0 <= sy + dy <= height and \
-                    segment_cost(obst, width, height, cache, s, t, stride, COMPILED) < math.inf:
-                path += math.sqrt(dx * dx + dy * dy)
-                s = t
-                if t == goal:
-                    reward = 1.0
+            s, distance = move(obst, width, height, cache, stride, s, disp[s, a, 0], disp[s, a, 1])
+            path += distance
+            reward = 1.0 if distance > 0.0 and s == goal else 0.0
             ret += reward
             last_reward = reward
             total_steps += 1
             truncated = s != goal and decisions >= max_decisions
+        greedy_length, greedy_reached = 0.0, NOT_EVALUATED
+        if greedy_due(first_episode + episode, total, every):
+            greedy_length, greedy_reached, _ = rollout(obst, width, height, cache, stride, start, goal, gx, gy, atomic,
+                                                       gamma, q_backup, max_decisions, n_act, disp, q, seen, visited,
+                                                       trail)
         write_metrics(out, episode, first_episode + episode, path, decisions, complexity, new_total, ret,
-                      total_steps, s != goal)
+                      total_steps, s != goal, greedy_length, greedy_reached)
     counters[0] = new_total
     counters[1] = total_steps
     return 0
+
+
+@inline
+def first_visit(obst, width, height, cache, stride, s, goal, gx, gy, atomic, gamma, q_backup, n_act, disp, q, seen):
+    """A0 and Q0 at a state on its first sight (JointActionLearner._ensure with one agent)."""
+    if seen[s] or s == goal:
+        return
+    seen[s] = True
+    n_act[s] = atomic.shape[0]
+    sx, sy = s // stride, s % stride
+    for k in range(atomic.shape[0]):
+        disp[s, k, 0], disp[s, k, 1] = atomic[k, 0], atomic[k, 1]
+        if q_backup:
+            outcome, _ = move(obst, width, height, cache, stride, s, atomic[k, 0], atomic[k, 1])
+            if outcome == goal:
+                q[s, k] = 1.0
+            else:
+                q[s, k] = gamma ** math.sqrt(atomic[k, 0] ** 2 + atomic[k, 1] ** 2) * phi(
+                    outcome // stride, outcome % stride, gx, gy)
+        else:
+            q[s, k] = phi(sx, sy, gx, gy)
+
+
+@inline
+def move(obst, width, height, cache, stride, s, dx, dy):
+    """Environment.transition: the corner a displacement leads to from s, and the distance moved."""
+    sx, sy = s // stride, s % stride
+    t = (sx + dx) * stride + (sy + dy)
+    if (dx != 0 or dy != 0) and 0 <= sx + dx <= width and 0 <= sy + dy <= height and \
+            segment_cost(obst, width, height, cache, s, t, stride, COMPILED) < math.inf:
+        return t, math.sqrt(dx * dx + dy * dy)
+    return s, 0.0
+
+
+@_njit
+def rollout(obst, width, height, cache, stride, start, goal, gx, gy, atomic, gamma, q_backup, max_decisions, n_act,
+            disp, q, seen, visited, trail):
+    """The greedy rollout (adrl/worlds/greedy.py, Rollout): (length, REACHED or FAILED, corners in ``trail``)."""
+    s, length, decisions = start, 0.0, 0
+    trail[0] = s
+    if s == goal:
+        return length, REACHED, 1
+    visited[:] = False
+    visited[s] = True
+    while True:
+        first_visit(obst, width, height, cache, stride, s, goal, gx, gy, atomic, gamma, q_backup, n_act, disp, q,
+                    seen)
+        a = 0
+        for k in range(1, n_act[s]):
+            if q[s, k] > q[s, a]:
+                a = k
+        s, distance = move(obst, width, height, cache, stride, s, disp[s, a, 0], disp[s, a, 1])
+        decisions += 1
+        length += distance
+        trail[decisions] = s
+        if s == goal:
+            return length, REACHED, decisions + 1
+        if visited[s] or decisions >= max_decisions:
+            return length, FAILED, decisions + 1
+        visited[s] = True
 
 
 @_njit
@@ -183,8 +228,10 @@ class NavigationKernel:
     generator, so ``state()`` / ``restore()`` make a checkpoint (adrl/experiments/checkpoints.py)."""
 
     def __init__(self, tile_map: TileMap, config: LearnerConfig, max_decisions: int,
-                 seed: np.random.SeedSequence) -> None:
+                 seed: np.random.SeedSequence, episodes: int = 0, greedy_every: int = 0) -> None:
+        """``episodes``: the run's length, and ``greedy_every`` its greedy schedule (adrl/worlds/greedy.py)."""
         self.tile_map, self.config, self.max_decisions = tile_map, config, max_decisions
+        self.total, self.greedy_every = episodes, greedy_every
         width, height = tile_map.width, tile_map.height
         self.stride = height + 1
         self.obst = np.array([[ch == "#" for ch in row] for row in tile_map.rows], dtype=np.bool_)
@@ -209,12 +256,22 @@ class NavigationKernel:
         run(self.obst, tile_map.width, tile_map.height, start, goal, np.array(ATOMIC_MOVES, np.int64), config.alpha,
             config.gamma, config.epsilon, DISCOVERY_MODES[config.discovery], config.delta, config.q_init == "backup",
             config.test_final_window, self.max_decisions, self.episodes, episodes, self.counters, self.gen,
-            self.block, self.pos, self.n_act, self.disp, self.q, self.seen, self.cache, out)
+            self.block, self.pos, self.n_act, self.disp, self.q, self.seen, self.cache, self.total, self.greedy_every,
+            out)
         self.episodes += episodes
         return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
 
     def greedy_path(self) -> list[State]:
-        return _greedy_path(self.tile_map, self.n_act, self.disp, self.q, self.max_decisions)
+        """The greedy rollout from the start now (the same as after the last episode)."""
+        tile_map, stride = self.tile_map, self.stride
+        goal = tile_map.goal[0] * stride + tile_map.goal[1]
+        trail = np.empty(self.max_decisions + 1, np.int64)
+        _, _, n = rollout(self.obst, tile_map.width, tile_map.height, self.cache, stride,
+                          tile_map.start[0] * stride + tile_map.start[1], goal, tile_map.goal[0], tile_map.goal[1],
+                          np.array(ATOMIC_MOVES, np.int64), self.config.gamma, self.config.q_init == "backup",
+                          self.max_decisions, self.n_act, self.disp, self.q, self.seen,
+                          np.zeros(self.n_act.shape[0], np.bool_), trail)
+        return [(int(s) // stride, int(s) % stride) for s in trail[:n]]
 
     def state(self) -> dict[str, Any]:
         """Everything the next episodes depend on. Not the cost cache: it memoises a pure function, so an
@@ -231,33 +288,3 @@ class NavigationKernel:
         self.disp[:, :used], self.q[:, :used] = state["disp"], state["q"]
         self.gen.bit_generator.state = state["generator"]
         self.episodes = int(state["episodes"])
-
-
-def run_navigation(
-    tile_map: TileMap, config: LearnerConfig, max_decisions: int, episodes: int, seed: np.random.SeedSequence
-) -> tuple[list[tuple[Any, ...]], list[State]]:
-    """Per-episode metric rows (METRIC_FIELDS order) and the final greedy path."""
-    kernel = NavigationKernel(tile_map, config, max_decisions, seed)
-    rows = kernel.advance(episodes)
-    return rows, kernel.greedy_path()
-
-
-def _greedy_path(tile_map: TileMap, n_act: np.ndarray, disp: np.ndarray, q: np.ndarray, limit: int) -> list[State]:
-    from ..geometry import CostOracle
-
-    oracle = CostOracle(tile_map)
-    stride = tile_map.height + 1
-    state, path = tile_map.start, [tile_map.start]
-    for _ in range(limit):
-        if state == tile_map.goal:
-            break
-        s = state[0] * stride + state[1]
-        n = int(n_act[s])
-        if n == 0:
-            break
-        k = int(np.argmax(q[s, :n]))
-        target = (state[0] + int(disp[s, k, 0]), state[1] + int(disp[s, k, 1]))
-        if math.isfinite(oracle(state, target)):
-            state = target
-        path.append(state)
-    return path

@@ -25,7 +25,8 @@ from . import fast_team as ft, team_arrays as ta, team_tables as tt
 from .config import LearnerConfig
 from .variants import VARIANTS
 from .fast_sarsa import DISCOVERY_MODES
-from .kernel_parts import COMPILED, njit, numba, pcg64_state, write_metrics
+from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED
+from .kernel_parts import COMPILED, greedy_due, njit, numba, pcg64_state, write_metrics
 
 KINDS = {**{name: ta.JAL for name in VARIANTS}, "independent": ta.INDEPENDENT}
 """The learner specs the compiled learners implement: every variant (JointActionLearner with a discovery
@@ -157,10 +158,37 @@ def ledger_add(ledger, s, joint):
 
 
 @njit
-def run_team(world, ls, ledger, start, max_decisions, first_episode, episodes, out):
-    """Episodes first_episode ..; ``counters`` holds (new actions, steps, pending relays) between parts.
-    """
+def rollout(world, ls, start, max_decisions, visited, trail):
+    """The team's greedy rollout (adrl/worlds/greedy.py, Rollout): (length, REACHED or FAILED, corners in
+    ``trail``). Nothing is relayed: each learner follows its own sets, as in the step protocol."""
+    s, length, decisions = start, 0.0, 0
+    trail[0] = s
+    if s == world.goal:
+        return length, REACHED, 1
+    joint = np.zeros((world.num_agents, 2), np.int64)
+    visited[:] = False
+    visited[s] = True
+    while True:
+        for i in range(world.num_agents):
+            joint[i, 0], joint[i, 1] = tt.greedy_component(world, ls, i, s)
+        s, _, distance = tt.box_move(world, s, joint)  # the environment's move (learners/compiled_step.py)
+        decisions += 1
+        length += distance
+        trail[decisions] = s
+        if s == world.goal:
+            return length, REACHED, decisions + 1
+        if visited[s] or decisions >= max_decisions:
+            return length, FAILED, decisions + 1
+        visited[s] = True
+
+
+@njit
+def run_team(world, ls, ledger, start, max_decisions, first_episode, episodes, total, every, out):
+    """Episodes first_episode .. of a run of ``total``, with a greedy rollout after those greedy_due names;
+    ``counters`` holds (new actions, steps, pending relays) between parts."""
     n_agents = world.num_agents
+    visited = np.zeros(ls.made.shape[1], np.bool_)
+    trail = np.empty(max_decisions + 1, np.int64)
     joint = np.zeros((n_agents, 2), np.int64)
     chosen = np.zeros((n_agents, 2), np.int64)
     pend_s, pend_j, counters = ledger.pend_s, ledger.pend_j, ledger.counters
@@ -206,8 +234,11 @@ def run_team(world, ls, ledger, start, max_decisions, first_episode, episodes, o
             n_relay = n_pend
             relay_s[:n_relay], relay_j[:n_relay] = pend_s[:n_relay], pend_j[:n_relay]
             n_pend = 0
+        greedy_length, greedy_reached = 0.0, NOT_EVALUATED
+        if greedy_due(first_episode + episode, total, every):
+            greedy_length, greedy_reached, _ = rollout(world, ls, start, max_decisions, visited, trail)
         write_metrics(out, episode, first_episode + episode, path, decisions, complexity, new_total, ret,
-                      total_steps, s != world.goal)
+                      total_steps, s != world.goal, greedy_length, greedy_reached)
     counters[0], counters[1], counters[2] = new_total, total_steps, n_pend
     return 0
 
@@ -216,10 +247,13 @@ class TeamKernel:
     """One compiled box-pushing run that goes on in parts; ``state()`` / ``restore()`` make a checkpoint."""
 
     def __init__(self, tile_map: TileMap, task: Task, members: Sequence[tuple[str, LearnerConfig]],
-                 max_decisions: int, seeds: Sequence[np.random.SeedSequence]) -> None:
+                 max_decisions: int, seeds: Sequence[np.random.SeedSequence], episodes: int = 0,
+                 greedy_every: int = 0) -> None:
+        """``episodes``: the run's length, and ``greedy_every`` its greedy schedule (adrl/worlds/greedy.py)."""
         if task.blocked_reward != -1.0:  # pragma: no cover - both box tasks; run_team writes it as a constant
             raise ValueError(f"run_team assumes a blocked reward of -1, task {task.kind} has {task.blocked_reward}")
         self.tile_map, self.task, self.max_decisions = tile_map, task, max_decisions
+        self.total, self.greedy_every = episodes, greedy_every
         obst = np.array([[ch == "#" for ch in row] for row in tile_map.rows], dtype=np.bool_)
         self.world = new_world(task, tile_map.width, tile_map.height, obst)
         self.world_struct = ta.struct(self.world)
@@ -242,27 +276,18 @@ class TeamKernel:
         out = np.zeros((episodes, len(METRIC_FIELDS)), np.float64)
         start = self.tile_map.start[0] * self.world.stride + self.tile_map.start[1]
         run_team(self.world_struct, self.learners_struct, self.ledger_struct, start, self.max_decisions,
-                 self.episodes, episodes, out)
+                 self.episodes, episodes, self.total, self.greedy_every, out)
         self.episodes += episodes
         return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
 
     def greedy_path(self) -> list[State]:
-        """Every agent's greedy component from the start, without learning (runner.greedy_path)."""
-        from .compiled_step import step_box
-
-        world, ls, stride = self.world_struct, self.learners_struct, self.world.stride
-        state, path = self.tile_map.start, [self.tile_map.start]
-        joint = np.zeros((self.task.num_agents, 2), np.int64)
-        for _ in range(self.max_decisions):
-            if state == self.tile_map.goal:
-                break
-            s = state[0] * stride + state[1]
-            for i in range(self.task.num_agents):
-                joint[i] = tt.greedy_component(world, ls, i, s)
-            t, _, _ = step_box(world, s, joint)  # the environment's own move (learners/compiled_step.py)
-            state = (int(t) // stride, int(t) % stride)
-            path.append(state)
-        return path
+        """The team's greedy rollout from the start now (the same as after the last episode)."""
+        stride = self.world.stride
+        trail = np.empty(self.max_decisions + 1, np.int64)
+        visited = np.zeros((self.tile_map.width + 1) * stride, np.bool_)
+        _, _, n = rollout(self.world_struct, self.learners_struct, self.tile_map.start[0] * stride
+                          + self.tile_map.start[1], self.max_decisions, visited, trail)
+        return [(int(s) // stride, int(s) % stride) for s in trail[:n]]
 
     def state(self) -> dict[str, Any]:
         learners = ta.Learners(*ta.arrays_of(self.learners_struct))

@@ -12,6 +12,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..worlds import greedy as worlds_greedy
 from ..worlds.environment import METRIC_FIELDS
 
 try:
@@ -32,9 +33,10 @@ except ImportError:  # pragma: no cover - numba is pinned in the lock file
 
     inline = callback = njit
 
-EPISODE, PATH_LENGTH, DECISIONS, SAMPLE_COMPLEXITY, NEW_ACTIONS, EPISODE_RETURN, STEPS, TRUNCATED = (
-    METRIC_FIELDS.index(name) for name in ("episode", "path_length", "decisions", "sample_complexity",
-                                           "new_actions", "episode_return", "steps", "truncated"))
+EPISODE, PATH_LENGTH, DECISIONS, SAMPLE_COMPLEXITY, NEW_ACTIONS, EPISODE_RETURN, STEPS, TRUNCATED, GREEDY_LENGTH, \
+    GREEDY_REACHED = (METRIC_FIELDS.index(name) for name in (
+        "episode", "path_length", "decisions", "sample_complexity", "new_actions", "episode_return", "steps",
+        "truncated", "greedy_path_length", "greedy_reached"))
 """The kernels' metric columns, named after EpisodeMetrics' fields (compile-time constants to numba)."""
 
 COMPILED = -1
@@ -176,7 +178,8 @@ def pcg64_double(rng):
 
 
 @inline
-def write_metrics(out, row, episode, path, decisions, complexity, new_actions, episode_return, steps, truncated):
+def write_metrics(out, row, episode, path, decisions, complexity, new_actions, episode_return, steps, truncated,
+                  greedy_length, greedy_reached):
     """One episode's row of EpisodeMetrics, in METRIC_FIELDS order."""
     out[row, EPISODE] = episode
     out[row, PATH_LENGTH] = path
@@ -186,3 +189,9 @@ def write_metrics(out, row, episode, path, decisions, complexity, new_actions, e
     out[row, EPISODE_RETURN] = episode_return
     out[row, STEPS] = steps
     out[row, TRUNCATED] = 1.0 if truncated else 0.0
+    out[row, GREEDY_LENGTH] = greedy_length
+    out[row, GREEDY_REACHED] = greedy_reached
+
+
+greedy_due = inline(worlds_greedy.greedy_due)
+"""The greedy schedule compiled from its one definition (adrl/worlds/greedy.py)."""

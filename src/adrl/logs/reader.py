@@ -148,7 +148,8 @@ def read_episodes(path: str | Path) -> list[EpisodeMetrics]:
     with open(path, "rb") as handle:
         reader = make_reader(handle, decoder_factories=[DecoderFactory()])
         for _, _, _, msg in reader.iter_decoded_messages(topics=[EPISODE_TOPIC]):
-            result.append(EpisodeMetrics(**{name: getattr(msg, name) for name in METRIC_FIELDS}))
+            # a log from before a field existed (the greedy path) reads as the field's default
+            result.append(EpisodeMetrics(**{name: getattr(msg, name) for name in METRIC_FIELDS if hasattr(msg, name)}))
     result.sort(key=lambda m: m.episode)
     return result
 

@@ -12,6 +12,15 @@ One round trip per step, for every episode:
 The in-process loop (``adrl.experiments.episode``) makes the same calls in the
 same order, which is why both runtimes give identical results.
 
+After an episode that ``evaluate`` names, a greedy rollout (adrl/worlds/greedy.py)
+comes before the episode's summary: StepStates marked ``greedy``, numbered on
+from the episode's last step, that every agent answers with its greedy component
+(no learning, no discoveries, nothing relayed), stepped with
+``Environment.transition`` (the episode's figures do not change); its last state
+is terminal (the goal) or truncated (a revisit or the cap) and is acknowledged
+with an empty answer, like an episode's end. The rollout's length and outcome go
+into the episode's summary.
+
 Every input is checked: an unknown agent, a wrong (episode, step) or an action
 outside the agent's set raises RejectedInput with a short reason; the caller
 counts and logs it, and the run goes on. A malformed or infeasible discovery is
@@ -27,15 +36,17 @@ from __future__ import annotations
 
 import math
 from enum import Enum
-from typing import NamedTuple, Sequence
+from typing import Callable, NamedTuple, Sequence
 
 from ..errors import ProtocolError
 from ..worlds.environment import Discovery, EpisodeMetrics, Environment, StateObservation
+from ..worlds.greedy import Rollout
 from ..worlds.tasks import Component, JointAction
 
 
 class Phase(Enum):
     ACTIONS = "waiting for the agents' answers"
+    GREEDY = "waiting for the agents' greedy answers"
     DONE = "done"
 
 
@@ -65,7 +76,8 @@ class StepResult(NamedTuple):
 class EnvProtocol:
     """Drives an Environment from untrusted messages, one lockstep step at a time."""
 
-    def __init__(self, env: Environment, agent_ids: Sequence[str], episodes: int) -> None:
+    def __init__(self, env: Environment, agent_ids: Sequence[str], episodes: int,
+                 evaluate: Callable[[int], bool] = lambda episode: False) -> None:
         if len(agent_ids) != env.task.num_agents:
             raise ProtocolError(f"{len(agent_ids)} agent ids for a task of {env.task.num_agents} agents")
         self.env = env
@@ -73,6 +85,9 @@ class EnvProtocol:
         self._positions = {agent_id: i for i, agent_id in enumerate(self.agent_ids)}
         self._length = env.task.component_length
         self.episodes = episodes
+        self.evaluate = evaluate
+        """Whether a greedy rollout follows an episode (greedy_due of the run's schedule)."""
+        self.rollout: Rollout | None = None
         self.phase = Phase.ACTIONS
         self.observation: StateObservation | None = None
         self.joint: JointAction | None = None
@@ -104,6 +119,8 @@ class EnvProtocol:
             if previous[0] == component:
                 return None
             raise RejectedInput("duplicate", f"agent {agent_id!r} sent a second, different action for step {step}")
+        if self.phase == Phase.GREEDY:
+            return self._greedy_answer(agent_id, index, component, ended, discoveries)
         accepted = []
         for item in discoveries:
             try:
@@ -126,7 +143,7 @@ class EnvProtocol:
             if found:
                 self.env.report(found)
         if ended:
-            return self._next_episode()
+            return self._start_rollout() if self.evaluate(obs.episode) else self._next_episode()
         self.joint = tuple(component for component, _ in answers)
         self.observation = self.env.step(self.joint)  # every component was checked as it came in
         return StepResult(self.observation, joint=self.joint, before=obs, distance=self.env.last_distance)
@@ -149,6 +166,46 @@ class EnvProtocol:
 
     # --- internals -------------------------------------------------------------------
 
+    def _start_rollout(self) -> StepResult:
+        self.rollout = Rollout(self.env.tile_map.start, self.env.tile_map.goal, self.env.max_decisions)
+        self.phase = Phase.GREEDY
+        return StepResult(self._rollout_state())
+
+    def _rollout_state(self) -> StateObservation:
+        """The rollout's current state as a StepState: numbered on from the episode's last step."""
+        rollout, ended = self.rollout, self.env.metrics
+        assert rollout is not None
+        self.observation = StateObservation(ended.episode, ended.decisions + 1 + rollout.decisions, rollout.state,
+                                            0.0, rollout.state == rollout.goal, rollout.ended and
+                                            rollout.state != rollout.goal, (), greedy=True)
+        return self.observation
+
+    def _greedy_answer(self, agent_id: str, index: int, component: Component, ended: bool,
+                       discoveries: Sequence[tuple[Sequence[int], Sequence[int], int]]) -> StepResult | None:
+        rollout = self.rollout
+        assert rollout is not None
+        for _ in discoveries:
+            self.dropped.append(RejectedInput("unexpected", f"agent {agent_id!r} reported a discovery during a "
+                                                            f"greedy rollout (it must not learn)"))
+        if not ended:
+            try:
+                self.env.check_component(index, component, state=rollout.state)
+            except ProtocolError as err:
+                raise RejectedInput("invalid_action", f"agent {agent_id!r}: {err}") from err
+        self._answers[agent_id] = (component, [])
+        if len(self._answers) < len(self.agent_ids):
+            return None
+        joint = tuple(self._answers[a][0] for a in self.agent_ids)
+        self._answers = {}
+        if ended:
+            metrics = self.env.metrics
+            metrics.greedy_path_length, metrics.greedy_reached = rollout.length, rollout.reached
+            self.rollout, self.phase = None, Phase.ACTIONS
+            return self._next_episode()
+        state, _, distance = self.env.transition(rollout.state, joint)
+        rollout.advance(state, distance)
+        return StepResult(self._rollout_state())
+
     def _next_episode(self) -> StepResult:
         metrics = self.env.end_episode()
         self.joint = None
@@ -166,7 +223,7 @@ class EnvProtocol:
 
     def _expect(self, agent_id: str, episode: int, step: int) -> None:
         obs = self.observation
-        if self.phase != Phase.ACTIONS or obs is None:
+        if self.phase == Phase.DONE or obs is None:
             raise RejectedInput("unexpected", f"message from {agent_id!r} while {self.phase.value}")
         if (episode, step) != (obs.episode, obs.step):
             raise RejectedInput(

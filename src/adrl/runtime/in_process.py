@@ -5,6 +5,7 @@ from __future__ import annotations
 from ..experiments.episode import EpisodeTap, run_episode
 from ..experiments.runner import build_team_run
 from ..worlds.environment import EpisodeMetrics
+from ..worlds.greedy import greedy_due
 from .launch_config import LaunchConfig
 
 
@@ -16,4 +17,5 @@ def run_in_process(config: LaunchConfig, episodes: int | None = None,
     env, agents = build_team_run(config.world.task, config.world.map, config.world.max_decisions, members,
                                  config.seed, config.run, config.engine)
     count = config.episodes if episodes is None else episodes
-    return [run_episode(env, agents, tap, config.agent_ids) for _ in range(count)]
+    return [run_episode(env, agents, tap, config.agent_ids, greedy_due(env.episode + 1, config.episodes,
+                                                                       config.greedy_every)) for _ in range(count)]

@@ -27,6 +27,7 @@ from ..errors import ConfigError
 from ..learners.config import LearnerConfig, Range, check_range, check_ranges
 from ..learners.registry import check_spec
 from ..validation import STRICT, parse, read_yaml
+from ..worlds.greedy import GREEDY_EVERY
 from ..worlds.tasks import TASK_KINDS, Task
 from .network import NetworkSpec
 from .node_configs import AGENT_RANGES, ENV_RANGES, check_engine
@@ -71,6 +72,8 @@ class LaunchConfig:
     agents: tuple[AgentSpec, ...] = (AgentSpec("x"), AgentSpec("y"))
     episodes: int = 300
     """Episodes to run (>= 1)."""
+    greedy_every: int = GREEDY_EVERY
+    """Episodes between greedy rollouts of the learned policy, and one after the last (0: none)."""
     seed: int = 0
     """Root seed; agent i of run r uses SeedSequence(seed).spawn(...)[r].spawn(n)[i]."""
     run: int = 0
@@ -141,7 +144,8 @@ class LaunchConfig:
 
 
 LAUNCH_RANGES = {
-    "episodes": ENV_RANGES["episodes"], "seed": AGENT_RANGES["seed"], "run": AGENT_RANGES["run"],
+    "episodes": ENV_RANGES["episodes"], "greedy_every": ENV_RANGES["greedy_every"],
+    "seed": AGENT_RANGES["seed"], "run": AGENT_RANGES["run"],
     "resend_period": ENV_RANGES["resend_period"],
 }
 """The launch file's ranges: those of the node parameters they become."""

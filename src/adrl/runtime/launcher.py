@@ -174,6 +174,7 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
             params / "env.yaml", {
                 "task": world.task, "map": world.map, "agent_ids": list(config.agent_ids),
                 "episodes": config.episodes, "max_decisions": world.max_decisions, "output_dir": str(out),
+                "greedy_every": config.greedy_every,
                 "resend_period": config.resend_period, "start_timeout": config.network.start_timeout,
                 "peer_timeout": config.network.peer_timeout, "secret_file": secret_file, "engine": config.engine,
                 "record": str(out / RECORDING_FILE) if config.record else "", "seed": config.seed,

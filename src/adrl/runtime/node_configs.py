@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from ..errors import ConfigError
 from ..learners.config import Range, check_ranges
 from ..names import RECORDING_FILE
+from ..worlds.greedy import GREEDY_EVERY
 from ..worlds.tasks import TASK_KINDS
 
 
@@ -40,6 +41,9 @@ class EnvNodeConfig:
     """Episodes to run before the node exits."""
     max_decisions: int = 1000
     """Episode cap on decisions (truncated episodes are counted)."""
+    greedy_every: int = GREEDY_EVERY
+    """Episodes between greedy rollouts of the team's learned policy, and one after the last (0: none;
+    adrl/worlds/greedy.py); agents learn it at registration."""
     output_dir: str = ""
     """Folder for episodes.csv (per-episode metrics); empty: do not write."""
     resend_period: float = 1.0
@@ -122,6 +126,7 @@ ENV_RANGES = {
     "peer_timeout": Range(1.0, 86400.0),
     "episodes": Range(1, 10**9),
     "max_decisions": Range(1, 10**9),
+    "greedy_every": Range(0, 10**9),
     "resend_period": Range(0.01, 3600.0),
     "start_timeout": Range(0.1, 3600.0),
     "extra_subscribers": Range(0, 1000),

@@ -96,13 +96,13 @@ def format_summary(summary: dict[str, Any]) -> str:
 def write_run_report(out: Path, label: str, map_spec: str, window: int) -> dict[str, Any]:
     """summary.json and figures/ for a finished distributed run."""
     from ..maps import resolve_map
-    from ..plots import PANELS, plot_curves, plot_map
+    from ..plots import INPUTS, plot_curves, plot_map
 
     episodes = read_episode_table(out / EPISODES_FILE)
     if not episodes:
         raise AdrlError(f"{out / EPISODES_FILE} holds no finished episode")
     summary = write_summary(out, episodes, window)
-    curves = {label: {m: np.array([[getattr(e, m) for e in episodes]], dtype=float) for m, _ in PANELS}}
+    curves = {label: {m: np.array([[getattr(e, m) for e in episodes]], dtype=float) for m in INPUTS}}
     tile_map = resolve_map(map_spec)
     figures = out / "figures"
     plot_curves(curves, min(window, len(episodes)), f"{tile_map.name}: distributed run", figures / "curves.png")

@@ -15,6 +15,7 @@ from ..errors import ProtocolError
 from ..geometry import CostOracle, State
 from ..maps import TileMap
 from .action_sets import ActionSets
+from .greedy import NOT_EVALUATED
 from .tasks import Component, JointAction, Task, duration
 
 
@@ -38,6 +39,8 @@ class StateObservation(NamedTuple):
     terminal: bool
     truncated: bool
     discoveries: tuple[Discovery, ...]
+    greedy: bool = False
+    """A state of a greedy rollout (adrl/worlds/greedy.py): answer with the greedy component, learn nothing."""
 
 
 @dataclass
@@ -52,6 +55,10 @@ class EpisodeMetrics:
     episode_return: float = 0.0
     steps: int = 0
     truncated: bool = False
+    greedy_path_length: float = 0.0
+    """The greedy rollout after this episode: its path length (0 without one; adrl/worlds/greedy.py)."""
+    greedy_reached: int = NOT_EVALUATED
+    """-1: no rollout after this episode; 0: the rollout did not reach the goal; 1: it did."""
 
     def as_row(self) -> dict[str, float | int | bool]:
         return {name: getattr(self, name) for name in METRIC_FIELDS}
@@ -59,7 +66,7 @@ class EpisodeMetrics:
 
 METRIC_FIELDS: tuple[str, ...] = (
     "episode", "path_length", "decisions", "sample_complexity", "new_actions",
-    "episode_return", "steps", "truncated",
+    "episode_return", "steps", "truncated", "greedy_path_length", "greedy_reached",
 )
 METRIC_TYPES: dict[str, type] = {
     f.name: {"int": int, "float": float, "bool": bool}[str(f.type)] for f in dataclasses.fields(EpisodeMetrics)
@@ -114,15 +121,17 @@ class Environment:
         self.metrics = EpisodeMetrics(self.episode)
         return self._observe(0.0, terminal=False, truncated=False)
 
-    def check_component(self, agent: int, component: Component, granted: Sequence[Discovery] = ()) -> None:
-        """Refuse a component that is not in the agent's set at this state, nor in ``granted``
-        (discoveries reported with the same answer, not yet in the ledger)."""
+    def check_component(self, agent: int, component: Component, granted: Sequence[Discovery] = (),
+                        state: State | None = None) -> None:
+        """Refuse a component that is not in the agent's set at ``state`` (default: the current one), nor in
+        ``granted`` (discoveries reported with the same answer, not yet in the ledger)."""
         if not 0 <= agent < self.task.num_agents:
             raise ProtocolError(f"agent index {agent} is unknown; this run has agents 0..{self.task.num_agents - 1}")
-        own = self.sets.get(self.state)[agent]
-        if component not in own and not any(d.state == self.state and d.joint[agent] == component for d in granted):
+        at = self.state if state is None else state
+        own = self.sets.get(at)[agent]
+        if component not in own and not any(d.state == at and d.joint[agent] == component for d in granted):
             raise ProtocolError(
-                f"action {list(component)} of agent {agent} is not in its set at state {self.state}; "
+                f"action {list(component)} of agent {agent} is not in its set at state {at}; "
                 f"accepted are {[list(c) for c in own]}"
             )
 
@@ -132,31 +141,26 @@ class Environment:
         m = self.metrics
         m.decisions += 1
         m.sample_complexity += self.sets.size(self.state)
-        if self.move is not None:
-            self.state, reward, self.last_distance = self.move(self.state, joint)
-            m.path_length += self.last_distance
-            return self._end_step(reward)
-        dx, dy = self.task.displacement(joint)
-        target = (self.state[0] + dx, self.state[1] + dy)
-        self.last_distance = 0.0
-        if (dx, dy) == (0, 0):
-            reward = 0.0
-        elif math.isfinite(self.oracle(self.state, target)):
-            self.last_distance = duration((dx, dy))
-            m.path_length += self.last_distance
-            self.state = target
-            reward = 1.0 if target == self.tile_map.goal else 0.0
-        else:
-            reward = self.task.blocked_reward
-        return self._end_step(reward)
-
-    def _end_step(self, reward: float) -> StateObservation:
-        m = self.metrics
+        self.state, reward, self.last_distance = self.transition(self.state, joint)
+        m.path_length += self.last_distance
         m.episode_return += reward
         self.total_steps += 1
         terminal = self.state == self.tile_map.goal
         truncated = not terminal and m.decisions >= self.max_decisions
         return self._observe(reward, terminal, truncated)
+
+    def transition(self, state: State, joint: JointAction) -> tuple[State, float, float]:
+        """Where ``joint`` at ``state`` leads, its reward and the distance moved, changing nothing (``step``
+        and the greedy rollouts use it)."""
+        if self.move is not None:
+            return self.move(state, joint)  # the compiled step (same numbers)
+        dx, dy = self.task.displacement(joint)
+        if (dx, dy) == (0, 0):
+            return state, 0.0, 0.0
+        target = (state[0] + dx, state[1] + dy)
+        if math.isfinite(self.oracle(state, target)):
+            return target, 1.0 if target == self.tile_map.goal else 0.0, duration((dx, dy))
+        return state, self.task.blocked_reward, 0.0
 
     def report(self, discoveries: list[Discovery]) -> None:
         """Take the agents' discoveries: grow the ledger and relay them at the next step."""

@@ -3,7 +3,8 @@
 The one callback translates a StepState (raw CDR bytes, see ``adrl.messages``)
 into learner.learn (the previous joint action), then learner.act or, at the
 episode's end, learner.finish, and publishes the answer (component plus
-discoveries). A repeated request (the environment
+discoveries); a greedy rollout's state (docs/design.md, "The greedy path") into
+learner.greedy_component alone. A repeated request (the environment
 resends after a timeout) gets the same cached reply, so the learner's random
 stream never advances twice for one step.
 """
@@ -34,6 +35,7 @@ from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, HOST_VARIABLE, REGISTER_
 from adrl.rng import stream_for  # noqa: E402
 from adrl.runtime.node_configs import AGENT_RANGES, AgentNodeConfig  # noqa: E402
 from adrl.worlds.environment import StateObservation  # noqa: E402
+from adrl.worlds.greedy import greedy_due  # noqa: E402
 from adrl.worlds.tasks import Task  # noqa: E402
 from adrl_agent_node.oracle_client import OracleClient  # noqa: E402
 from adrl_ros import qos  # noqa: E402
@@ -81,14 +83,16 @@ class AgentNode(Node):
         self.agent_ids = tuple(reply.agent_ids)
         self.index = reply.index
         self.episodes = reply.episodes
+        self.greedy_every = reply.greedy_every
         extent = (int(reply.extent[0]), int(reply.extent[1])) if len(reply.extent) == 2 else None
         task = Task(reply.task, to_state(list(reply.goal)), len(self.agent_ids), extent)  # type: ignore[arg-type]
         self.task = task
         rng = stream_for(self.config.seed, self.config.run, self.index, task.num_agents)
         self.learner = build_learner(self.config.learner, task, self.index, self.learner_config, self.oracle, rng,
                                      self.config.engine)
-        self._expect: tuple[int, int] = (0, 0)
-        self._last_key: tuple[int, int] | None = None
+        self._expect: tuple[int, int, bool] = (0, 0, False)
+        """The next state's (episode, step, greedy): the lockstep order, rollouts included."""
+        self._last_key: tuple[int, int, bool] | None = None
         self._last_reply: bytes | None = None
         self._obs: StateObservation | None = None
         self._sent: tuple[int, ...] | None = None
@@ -120,7 +124,7 @@ class AgentNode(Node):
             self.rejections.reject("malformed", f"StepState: state {list(off_map[0])} is not a corner of the "
                                                 f"{self.task.extent[0]} x {self.task.extent[1]} map")
             return
-        if not self._accept(obs.episode, obs.step):
+        if not self._accept(obs.episode, obs.step, obs.greedy):
             return
         if previous is not None:
             try:
@@ -129,15 +133,22 @@ class AgentNode(Node):
                 self.rejections.reject("malformed", f"StepState: {err}")
                 self._last_key = None
                 return
-        found = self.learner.learn(previous) if previous is not None else []
-        component = None
-        if obs.terminal or obs.truncated:
-            found = found + self.learner.finish(obs)
-            self._expect = (obs.episode + 1, 0)
-            self.done = obs.episode + 1 >= self.episodes
+        ended = obs.terminal or obs.truncated
+        found, component = [], None
+        if obs.greedy:  # a rollout of the learned policy: no learning, no discoveries
+            if not ended:
+                component = self.learner.greedy_component(obs.state)
+            self._expect = (obs.episode + 1, 0, False) if ended else (obs.episode, obs.step + 1, True)
+            self.done = ended and obs.episode + 1 >= self.episodes
+        elif ended:
+            found = (self.learner.learn(previous) if previous is not None else []) + self.learner.finish(obs)
+            rollout = greedy_due(obs.episode, self.episodes, self.greedy_every)
+            self._expect = (obs.episode, obs.step + 1, True) if rollout else (obs.episode + 1, 0, False)
+            self.done = not rollout and obs.episode + 1 >= self.episodes
         else:
+            found = self.learner.learn(previous) if previous is not None else []
             component = self.learner.act(obs)
-            self._expect = (obs.episode, obs.step + 1)
+            self._expect = (obs.episode, obs.step + 1, False)
         self._obs, self._sent = obs, component
         answer = self.wire.answer(self.config.agent_id, obs, component, found, self.agent_ids, self.key)
         self.action_pub.publish(answer)
@@ -148,15 +159,16 @@ class AgentNode(Node):
 
     # --- helpers ---------------------------------------------------------------------
 
-    def _accept(self, episode: int, step: int) -> bool:
+    def _accept(self, episode: int, step: int, greedy: bool) -> bool:
         """True for the expected next state; a repeat gets the cached answer again."""
-        key = (episode, step)
+        key = (episode, step, greedy)
         if key == self._last_key and self._last_reply is not None:
             self.action_pub.publish(self._last_reply)
             return False
         if key != self._expect:
-            self.rejections.reject("wrong_step", f"got a state for episode {episode} step {step}, "
-                                                 f"expected episode {self._expect[0]} step {self._expect[1]}")
+            def name(k: tuple[int, int, bool]) -> str:
+                return f"episode {k[0]} step {k[1]}{' (greedy rollout)' if k[2] else ''}"
+            self.rejections.reject("wrong_step", f"got a state for {name(key)}, expected {name(self._expect)}")
             return False
         self._last_key = key
         return True

@@ -36,6 +36,7 @@ from adrl.names import (  # noqa: E402
 )
 from adrl.runtime.auth import agent_keys, answer_tag_problem, read_secret, registration_tag_problem  # noqa: E402
 from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput  # noqa: E402
+from adrl.worlds.greedy import greedy_due  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
 from adrl.runtime.report import EpisodeTable, summary_window, write_summary  # noqa: E402
 from adrl.runtime.silence import SilenceWatch  # noqa: E402
@@ -71,7 +72,8 @@ class EnvNode(Node):
         self.tile_map = resolve_map(self.config.map)
         task = Task(self.config.task, self.tile_map.goal, len(self.config.agent_ids))  # type: ignore[arg-type]
         env = Environment(self.tile_map, task, self.config.max_decisions, engine=self.config.engine)
-        self.protocol = EnvProtocol(env, self.config.agent_ids, self.config.episodes)
+        self.protocol = EnvProtocol(env, self.config.agent_ids, self.config.episodes, lambda episode: greedy_due(
+            episode, self.config.episodes, self.config.greedy_every))
         self.table = EpisodeTable(self.config.output_dir)
         self.wire = Wire()
         self.rejections = RejectionCounter(self, lambda: self.wire.stamp_ns)
@@ -150,6 +152,7 @@ class EnvNode(Node):
         response.goal = list(self.tile_map.goal)
         response.extent = [self.tile_map.width, self.tile_map.height]
         response.episodes = self.config.episodes
+        response.greedy_every = self.config.greedy_every
         if not response.accepted:
             self.rejections.reject(problem or "registration", response.message)
         elif not repeated:

@@ -11,3 +11,7 @@ uint64 new_actions
 float64 episode_return
 uint32 steps
 bool truncated
+# The greedy rollout that followed this episode, if one did (docs/design.md, "The greedy path"):
+# its path length (0 without one), and -1 (no rollout), 0 (it did not reach the goal) or 1 (it did).
+float64 greedy_path_length
+int8 greedy_reached

@@ -18,3 +18,6 @@ uint32 component_length
 # Discoveries the agents reported with their previous answers, relayed so
 # that every agent applies every discovery.
 DiscoveredAction[] discoveries
+# A state of a greedy rollout of the learned policy (docs/design.md, "The greedy path"): answer with the
+# greedy component (empty at a terminal or truncated state), learn nothing; no joint action, no relays.
+bool greedy

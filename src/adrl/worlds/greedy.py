@@ -1,0 +1,69 @@
+"""The greedy (learned) path: the team's policy followed from the start, without exploration or learning.
+
+The paper judges *learned* solution quality; the exploratory path length of an episode (epsilon > 0) also
+carries the cost of exploring a larger action set. So every ``every`` episodes (default 100) and after the
+last one, each agent's ``greedy_component`` is followed from the start: no random draw, no update, no
+discovery, and no relay (docs/design.md, "The greedy path"). The policy is a function of the state alone, so
+a rollout that comes back to a state it has been at can never reach the goal: it ends there, as failed,
+as does one that reaches the decision cap. Every runtime follows these rules: the step protocol
+(adrl/runtime/env_protocol.py, for the in-process loop and the environment node) with ``Rollout``, the
+compiled kernels with the same checks in the same order (tests compare the numbers byte for byte).
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from ..geometry import State
+from .tasks import JointAction
+
+GREEDY_EVERY = 100
+"""Episodes between greedy rollouts (0: none); ExperimentConfig, LaunchConfig and the env node take it."""
+NOT_EVALUATED, FAILED, REACHED = -1, 0, 1
+"""``EpisodeMetrics.greedy_reached``: no rollout after this episode; one that did not reach the goal; one that did."""
+
+
+def greedy_due(episode: int, episodes: int, every: int) -> bool:
+    """True when a rollout follows episode ``episode`` (0-based) of a run of ``episodes``."""
+    return every > 0 and ((episode + 1) % every == 0 or episode + 1 == episodes)
+
+
+class Rollout:
+    """One greedy rollout's bookkeeping: where it is, how far it went, and how it ended."""
+
+    def __init__(self, start: State, goal: State, cap: int) -> None:
+        self.goal, self.cap = goal, cap
+        self.state = start
+        self.path = [start]
+        self.length = 0.0
+        self.decisions = 0
+        self._seen = {start}
+        self.reached = REACHED if start == goal else NOT_EVALUATED
+        """NOT_EVALUATED while it goes on, then REACHED or FAILED."""
+
+    @property
+    def ended(self) -> bool:
+        return self.reached != NOT_EVALUATED
+
+    def advance(self, state: State, distance: float) -> None:
+        """The joint action chosen at ``self.state`` led to ``state`` over ``distance``."""
+        self.decisions += 1
+        self.length += distance
+        self.path.append(state)
+        self.state = state
+        if state == self.goal:
+            self.reached = REACHED
+        elif state in self._seen or self.decisions >= self.cap:
+            self.reached = FAILED
+        self._seen.add(state)
+
+
+def roll_out(start: State, goal: State, cap: int, choose: Callable[[State], JointAction],
+             move: Callable[[State, JointAction], tuple[State, float, float]]) -> Rollout:
+    """A whole rollout in one call: ``choose`` gives the team's greedy joint action at a state, ``move`` the
+    environment's (next state, reward, distance) for it (Environment.transition)."""
+    rollout = Rollout(start, goal, cap)
+    while not rollout.ended:
+        state, _, distance = move(rollout.state, choose(rollout.state))
+        rollout.advance(state, distance)
+    return rollout
