@@ -147,7 +147,8 @@ def generic(wire: Wire, type_name: str, **fields) -> bytes:
 
 @pytest.mark.parametrize("previous", [None, ((1,), (-1,)), ((1, 0), (0, -1), (0, 0)), ((3, -2),)])
 @pytest.mark.parametrize("terminal", [False, True])
-def test_packed_states_and_transitions_equal_the_generic_encoder(previous, terminal):
+@pytest.mark.parametrize("greedy", [False, True])
+def test_packed_states_and_transitions_equal_the_generic_encoder(previous, terminal, greedy):
     import numpy as np
 
     from adrl.messages import flatten
@@ -155,12 +156,13 @@ def test_packed_states_and_transitions_equal_the_generic_encoder(previous, termi
     wire = Wire()
     wire.begin_step()
     obs = StateObservation(7, 0 if previous is None else 12, (3, -4), 1.0 if terminal else -0.5, terminal,
-                           not terminal, ())
+                           not terminal, (), greedy)
     flat, length = flatten(previous)
     as_int32 = lambda values: np.array(values, dtype=np.int32)  # noqa: E731
     assert wire.state(obs, previous, ["x", "y"]) == generic(
         wire, "adrl_interfaces/msg/StepState", episode=7, step=obs.step, state=as_int32(obs.state), reward=obs.reward,
-        terminal=terminal, truncated=not terminal, joint_action=as_int32(flat), component_length=length, discoveries=[])
+        terminal=terminal, truncated=not terminal, joint_action=as_int32(flat), component_length=length, discoveries=[],
+        greedy=greedy)
     if previous is not None:
         after = StateObservation(7, 13, (5, 6), 2.5, terminal, False, ())
         assert wire.transition(obs, previous, after, 1.4142) == generic(
@@ -204,7 +206,7 @@ def test_the_fast_readers_agree_with_the_generic_decoder_on_valid_truncated_and_
         joint = tuple((chaos.randint(-2, 2),) for _ in range(n)) if i % 3 else None
         found = (Discovery(0, 1, 2, (1, 1), ((1,), (0,))),) if i % 7 == 0 else ()
         obs = StateObservation(i, 0 if joint is None else i + 1, (chaos.randint(0, 9), chaos.randint(0, 9)),
-                               chaos.choice([0.0, -1.0, 1.0]), i % 5 == 0, i % 11 == 0, found)
+                               chaos.choice([0.0, -1.0, 1.0]), i % 5 == 0, i % 11 == 0, found, i % 4 == 1)
         samples.append(("state", wire.state(obs, joint, ["x", "y"])))
         samples.append(("answer", wire.answer(chaos.choice(["x", "yy"]), obs, (1,) if i % 2 else None,
                                               list(found), ["x", "y"], bytes(32) if i % 4 else None)))
@@ -225,7 +227,7 @@ def test_the_fast_readers_agree_with_the_generic_decoder_on_valid_truncated_and_
         if kind == "state":
             assert fast == (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, msg.episode, msg.step,
                             tuple(msg.state.tolist()), msg.reward, msg.terminal, msg.truncated,
-                            tuple(msg.joint_action.tolist()), msg.component_length) and not len(msg.discoveries)
+                            tuple(msg.joint_action.tolist()), msg.component_length, msg.greedy) and not len(msg.discoveries)
         else:
             assert fast == (msg.agent_id, msg.episode, msg.step, msg.action.tolist()) and not len(msg.discoveries)
     assert taken > len(samples) // 2, "the common messages do take the fast way"

@@ -112,6 +112,7 @@ def draw_case(seed: int, map_dir: Path) -> Case:
         "learner": {"alpha": rng.choice([0.1, 0.25, 0.5]), "gamma": 0.9, "epsilon": rng.choice([0.05, 0.1, 0.3]),
                     "delta": 0.1, "q_init": rng.choice(["state", "backup"])},
         "agents": agents,
+        "greedy_every": rng.randint(0, 4),  # greedy rollouts (adrl/worlds/greedy.py) after every 1-4 episodes, or none
     }, f"case {seed}")
     return Case(seed, tile_map, config)
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+import io
 import subprocess
 import sys
 from pathlib import Path
@@ -16,6 +18,7 @@ pytestmark = pytest.mark.ros
 MIXED_TEAM = """
 world: {{task: box-pushing-n, map: box9, max_decisions: 1000}}
 episodes: {episodes}
+greedy_every: 10
 seed: {seed}
 domain_id: {domain}
 learner: {{alpha: 0.25, gamma: 0.9, epsilon: 0.05, delta: 0.1, q_init: {q_init}}}
@@ -30,7 +33,8 @@ record: true
 @pytest.mark.parametrize("q_init, seed, episodes", [("backup", 3, 40), ("state", 1, 60), ("state", 2, 60)])
 def test_a_mixed_three_agent_team_matches_in_process(tmp_path: Path, worker_domain: int, q_init, seed, episodes):
     """Once the agents' Q initialisation asked about off-map states and died, or a JAL-AD member used its
-    own fresh discovery and the environment refused it forever; now both runs match exactly."""
+    own fresh discovery and the environment refused it forever; now both runs match exactly, greedy
+    rollouts (every 10 episodes) included."""
     launch_file = tmp_path / "mixed.yaml"
     launch_file.write_text(MIXED_TEAM.format(episodes=episodes, seed=seed, domain=worker_domain, q_init=q_init))
     for flags, out in (([], "distributed"), (["--in-process"], "in_process")):
@@ -39,6 +43,8 @@ def test_a_mixed_three_agent_team_matches_in_process(tmp_path: Path, worker_doma
     distributed = (tmp_path / "distributed" / EPISODES_FILE).read_bytes()
     assert distributed.count(b"\n") == episodes + 1
     assert distributed == (tmp_path / "in_process" / EPISODES_FILE).read_bytes()
+    rows = list(csv.DictReader(io.StringIO(distributed.decode())))
+    assert [int(r["episode"]) for r in rows if int(r["greedy_reached"]) >= 0] == list(range(9, episodes, 10))
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])

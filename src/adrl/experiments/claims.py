@@ -22,7 +22,7 @@ ALPHA = 0.05
 def welch(treatment: np.ndarray, baseline: np.ndarray) -> dict[str, Any]:
     """Treatment minus baseline: mean difference, Welch's t, its degrees of freedom, two-sided p, Hedges' g."""
     a, b = np.asarray(treatment, dtype=float), np.asarray(baseline, dtype=float)
-    diff = float(a.mean() - b.mean())
+    diff = float(a.mean() - b.mean()) if len(a) and len(b) else math.nan  # none: no run's rollout reached the goal
     if len(a) < 2 or len(b) < 2:
         return {"diff": diff, "t": math.nan, "df": math.nan, "p": math.nan, "hedges_g": math.nan,
                 "significant": False}

@@ -12,6 +12,7 @@ import numpy as np
 from ..errors import AdrlError
 from ..names import EPISODES_FILE, LAST_PATH_FILE, SUMMARY_FILE
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES, EpisodeMetrics
+from ..worlds.greedy import NOT_EVALUATED, REACHED
 
 SUMMARY_METRICS = ("path_length", "decisions", "sample_complexity", "new_actions")
 METRIC_PARSERS: dict[str, Callable[[str], Any]] = {
@@ -71,6 +72,10 @@ def summarise_run(episodes: list[EpisodeMetrics], window: int) -> dict[str, Any]
     for metric in SUMMARY_METRICS:
         values = np.array([getattr(m, metric) for m in last], dtype=float)
         summary[metric] = float(values.mean()) if len(values) else 0.0
+    rollouts = [m for m in episodes if m.greedy_reached != NOT_EVALUATED]
+    summary["greedy"] = {"rollouts": len(rollouts), "reached": sum(m.greedy_reached == REACHED for m in rollouts),
+                         "last_path_length": rollouts[-1].greedy_path_length if rollouts else None,
+                         "last_reached": rollouts[-1].greedy_reached == REACHED if rollouts else None}
     return summary
 
 
@@ -90,7 +95,17 @@ def format_summary(summary: dict[str, Any]) -> str:
     return (f"last {summary['window']} of {summary['episodes']} episodes: "
             f"path length {summary['path_length']:.2f}, decisions {summary['decisions']:.1f}, "
             f"sample complexity {summary['sample_complexity']:.1f}, new actions {summary['new_actions']:.0f}, "
-            f"truncated episodes {summary['truncated_episodes']}, steps {summary['total_steps']}")
+            f"truncated episodes {summary['truncated_episodes']}, steps {summary['total_steps']}{_greedy(summary)}")
+
+
+def _greedy(summary: dict[str, Any]) -> str:
+    greedy = summary.get("greedy") or {}
+    if not greedy.get("rollouts"):
+        return ""
+    last = (f"{greedy['last_path_length']:.2f}" if greedy["last_reached"] else
+            f"did not reach the goal ({greedy['last_path_length']:.2f} before it stopped)")
+    return f"; greedy path (last rollout): {last} ({greedy['reached']} of {greedy['rollouts']} " \
+           "rollouts reached the goal)"
 
 
 def write_run_report(out: Path, label: str, map_spec: str, window: int) -> dict[str, Any]:
