@@ -32,6 +32,7 @@ from .errors import AdrlError
 from .runtime.launcher import RunStopped
 from .api import default_out
 from .experiments.claims import format_test
+from .headroom import HEADROOM_MAX_TILES
 from .names import SUMMARY_FILE
 from .experiments.config import PRESETS, ExperimentConfig, box_pushing_n
 from .learners.config import LearnerConfig, field_docs
@@ -151,7 +152,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     overrides.update({k: getattr(args, k) for k in ("runs", "episodes") if getattr(args, k) is not None})
     out = Path(args.out) if args.out else default_out(f"paper-{args.task}")
     if args.task != "box-pushing-n":
-        run_and_report(PRESETS[args.task](**overrides), out)
+        from .experiments.paper_claims import write_claims
+
+        config = PRESETS[args.task](**overrides)
+        run_and_report(config, out)
+        print(write_claims(config, out))
         return 0
     from .experiments.scaling import write_scaling_report
 
@@ -167,10 +172,6 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         print(f"peak memory so far: {peak_memory_mb():,.0f} MB (the largest process: this one or a worker)")
     print(write_scaling_report(out, args.agents))
     return 0
-
-
-HEADROOM_MAX_TILES = 10_000
-"""`adrl map` computes the headroom (adrl.headroom) by default only up to this size (100 x 100)."""
 
 
 def cmd_map(args: argparse.Namespace) -> int:

@@ -21,6 +21,11 @@ from .geometry import CostOracle, State
 from .maps import ATOMIC_MOVES, TileMap
 
 
+HEADROOM_MAX_TILES = 10_000
+"""`adrl map` and the figures compute the headroom by default only up to this size (100 x 100): the search
+over obstacle corners grows with their square."""
+
+
 @dataclass(frozen=True)
 class Headroom:
     atomic: float

@@ -14,6 +14,7 @@ import numpy as np  # noqa: E402
 from .experiments.summary import Z95, band, metric_matrix, moving_window  # noqa: E402
 from .worlds.greedy import FAILED, REACHED  # noqa: E402
 from .geometry import State  # noqa: E402
+from .headroom import HEADROOM_MAX_TILES, Headroom, headroom  # noqa: E402
 from .maps import TileMap, resolve_map  # noqa: E402
 
 if TYPE_CHECKING:
@@ -44,9 +45,10 @@ def greedy_points(lengths: np.ndarray, reached: np.ndarray) -> tuple[np.ndarray,
 
 
 def plot_curves(
-    curves: dict[str, dict[str, np.ndarray]], window: int, title: str, path: Path
+    curves: dict[str, dict[str, np.ndarray]], window: int, title: str, path: Path, room: Headroom | None = None
 ) -> Path:
-    """One row of panels; ``curves[variant][metric]`` is a runs x episodes array (of every metric in INPUTS)."""
+    """One row of panels; ``curves[variant][metric]`` is a runs x episodes array (of every metric in INPUTS).
+    With the map's ``room`` the path panels show its two shortest paths (adrl.headroom) as dashed lines."""
     fig, axes = plt.subplots(1, len(PANELS), figsize=(4.8 * len(PANELS), 4.0))
     for ax, (metric, label) in zip(axes, PANELS):
         for variant, matrices in curves.items():
@@ -65,9 +67,12 @@ def plot_curves(
             ax.fill_between(x, mean - half, mean + half, color=line.get_color(), alpha=0.25, linewidth=0)
         if metric != "greedy_path_length":
             ax.set_xlabel(f"episode (end of {window}-episode window)")
+        if room is not None and metric in ("path_length", "greedy_path_length"):
+            for length, style, name in ((room.atomic, "--", "8 atomic moves"), (room.any_segment, ":", "any segment")):
+                ax.axhline(length, color="black", linestyle=style, linewidth=0.9, label=f"shortest: {name}")
         ax.set_title(label, fontsize=10)
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
+    axes[0].legend(fontsize=7)
     n_runs = next(iter(next(iter(curves.values())).values())).shape[0]
     fig.suptitle(f"{title} (mean and 95% band over {n_runs} runs)")
     fig.tight_layout()
@@ -114,8 +119,9 @@ def write_figures(config: ExperimentConfig, results: list[JobResult], out_dir: P
             variant: {m: metric_matrix(results, map_spec, variant, m) for m in INPUTS}
             for variant in config.variants
         }
+        room = headroom(tile_map) if tile_map.width * tile_map.height <= HEADROOM_MAX_TILES else None
         written.append(plot_curves(curves, config.window, f"{tile_map.name}: {config.task}",
-                                   out_dir / f"{tile_map.name}_curves.png"))
+                                   out_dir / f"{tile_map.name}_curves.png", room))
         paths = {r.job.variant: r.greedy_path for r in results if r.job.map_spec == map_spec and r.job.run == 0}
         written.append(plot_map(tile_map, paths, out_dir / f"{tile_map.name}_paths.png"))
     return written

@@ -88,8 +88,20 @@ def test_log_holds_the_run_record_and_the_viewer_topics(recorded: Path):
     counts = json.loads((recorded / "published.json").read_text())
     for topic, n in counts.items():
         assert info.topics[topic][1] == n
-    assert info.topics["/adrl/joint_action"][1] == info.topics["/adrl/state"][1] - 15, "one per non-final state"
-    assert [tuple(m.__dict__.values()) for m in read_episodes(recorded / "run.mcap")] == distributed_rows(recorded)
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(recorded / "run.mcap", "rb") as handle:
+        states = [msg for *_, msg in make_reader(handle, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
+            topics=["/adrl/state"])]
+    learning = [s for s in states if not s.greedy]
+    assert info.topics["/adrl/joint_action"][1] == len(learning) - 15, "one per non-final state"
+    episodes = read_episodes(recorded / "run.mcap")
+    assert [m.episode for m in episodes if m.greedy_reached >= 0] == [14], "one greedy rollout, after the last"
+    rollout = [s for s in states if s.greedy]
+    assert len(rollout) >= 2 and all(s.episode == 14 and not len(s.joint_action) for s in rollout)
+    assert rollout[-1].terminal == (episodes[-1].greedy_reached == 1)
+    assert [tuple(m.__dict__.values()) for m in episodes] == distributed_rows(recorded)
 
 
 def test_the_log_holds_what_foxglove_users_look_for(recorded: Path):

@@ -50,18 +50,20 @@ def format_test(test: dict[str, Any]) -> str:
     return f"{test['diff']:+.2f} (p {shown}, g = {g})"
 
 
-def window_change(per_run: np.ndarray, window: int) -> dict[str, Any] | None:
+def window_change(per_run: np.ndarray, window: int, earlier_end: int | None = None) -> dict[str, Any] | None:
     """The plateau check: per run, the mean of the last ``window`` episodes minus that of the window
-    before it; the mean change, relative to the last window's mean, and a paired t-test's two-sided p
-    ("still moving" when p < ALPHA). NaN cells (the greedy path between rollouts) are left out of the
-    means, and a run with no value in either window out of the test. None when the runs are shorter than
-    two windows."""
-    if per_run.shape[1] < 2 * window:
+    before it (or of the window ending at episode ``earlier_end``); the mean change, relative to the last
+    window's mean, and a paired t-test's two-sided p ("still moving" when p < ALPHA). NaN cells (the
+    greedy path between rollouts) are left out of the means, and a run with no value in either window out
+    of the test. None when the runs are shorter than two windows."""
+    episodes = per_run.shape[1]
+    end = episodes - window if earlier_end is None else earlier_end
+    if episodes < 2 * window or not window <= end <= episodes - window:
         return None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # an all-NaN window: that run is left out below
         last = np.nanmean(per_run[:, -window:], axis=1)
-        before = np.nanmean(per_run[:, -2 * window:-window], axis=1)
+        before = np.nanmean(per_run[:, end - window:end], axis=1)
     both = ~(np.isnan(last) | np.isnan(before))
     last, before = last[both], before[both]
     if not len(last):

@@ -13,7 +13,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-METRICS = ("path_length", "sample_complexity", "new_actions")
+METRICS = ("greedy_path_length", "path_length", "sample_complexity", "new_actions")
+"""The summary's metrics the report carries (the greedy path's over the rollouts that reached the goal)."""
 
 
 def joint_table_entries(num_agents: int) -> int:
@@ -57,13 +58,15 @@ def write_scaling_report(out: Path, team_sizes: list[int]) -> str:
         writer.writerows(rows)
     (out / "scaling.json").write_text(json.dumps(rows, indent=2) + "\n")
     _plot(out, rows, team_sizes)
-    lines = ["agents  variant       path length    (vs first: p, g)      sample complexity (vs first: p, g)"
-             "   last-window change: path, sample complexity (p)"]
+    lines = ["agents  variant       greedy path    (vs first: p, g)   path length    (vs first: p, g)   "
+             "sample complexity (vs first: p, g)   last-window change: greedy, path, sample complexity (p)"]
     for r in rows:
         lines.append(
-            f"{r['agents']:>6}  {r['variant']:<12} {r['path_length']:6.2f} +- {r['path_length_ci95']:4.2f}"
+            f"{r['agents']:>6}  {r['variant']:<12} {r['greedy_path_length']:6.2f} +- {r['greedy_path_length_ci95']:4.2f}"
+            f" {_test(r, 'greedy_path_length'):<18} {r['path_length']:6.2f} +- {r['path_length_ci95']:4.2f}"
             f" {_test(r, 'path_length'):<18} {r['sample_complexity']:7.2f} +- {r['sample_complexity_ci95']:5.2f}"
-            f" {_test(r, 'sample_complexity'):<18} {_change(r, 'path_length')}, {_change(r, 'sample_complexity')}")
+            f" {_test(r, 'sample_complexity'):<18} {_change(r, 'greedy_path_length')}, {_change(r, 'path_length')}, "
+            f"{_change(r, 'sample_complexity')}")
     lines.append(f"wrote {out / 'scaling.csv'}, scaling.json and scaling.png")
     return "\n".join(lines)
 
@@ -83,8 +86,8 @@ def _change(row: dict[str, Any], metric: str) -> str:
 
 
 def _plot(out: Path, rows: list[dict[str, Any]], team_sizes: list[int]) -> None:
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for ax, metric in zip(axes, ("path_length", "sample_complexity")):
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    for ax, metric in zip(axes, ("greedy_path_length", "path_length", "sample_complexity")):
         for variant in dict.fromkeys(r["variant"] for r in rows):
             sel = [r for r in rows if r["variant"] == variant]
             ax.errorbar([r["agents"] for r in sel], [r[metric] for r in sel],
