@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Write a learner plugin and run it as a ROS 2 node beside a JAL-AD agent.
 
-What it shows: a learner is a class with `act`, `learn` and `finish` (and `apply`, to take
-relayed discoveries; docs/agent-contract.md). `GreedyPusher` below pushes the box toward
+What it shows: a learner is a class with `act`, `learn`, `finish` and `greedy_component` (its
+policy without exploration, for the greedy rollouts), and `apply` to take relayed discoveries
+(docs/agent-contract.md). `GreedyPusher` below pushes the box toward
 the goal along its own axis, explores a little, and never discovers; it is named in the
 launch configuration as `plugin_as_node:GreedyPusher`, adrl checks it against the learner
 contract (adrl.learners.contract.check_learner), and it runs as agent y's node with no

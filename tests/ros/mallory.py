@@ -37,6 +37,9 @@ GARBAGE_REFUSAL = re.compile(r"rejected \(malformed\): StepState: \d+ bytes that
 OFF_MAP_REFUSAL = re.compile(r"rejected \(malformed\): StepState: state \[1000000, 3\] is not a corner of the "
                              r"9 x 9 map")
 """A state off the map is refused before the learner sees it (the compiled learners index arrays with it)."""
+GREEDY_REFUSAL = re.compile(r"rejected \(wrong_step\): got a state for episode \d+ step \d+ \(greedy rollout\), "
+                            r"expected episode \d+ step \d+")
+"""A forged greedy-rollout state in the middle of an episode: the agent neither answers it greedily nor learns."""
 GIVE_UP_AFTER = 240.0
 """Seconds after which mallory stops the run anyway (the test then fails, naming what was missing)."""
 
@@ -69,7 +72,7 @@ def main(out: Path, forgeries: int) -> None:
                                               tag=made_up))
                 forge.publish(ActionComponent(agent_id="x", episode=msg.episode, step=msg.step + 1, action=[-1],
                                               tag=made_up))
-        if msg.step < 2:
+        if msg.step < 2 or msg.greedy:
             return
         if forge_state.get_subscription_count() < 3 or forge.get_subscription_count() < 1:
             return
@@ -78,6 +81,8 @@ def main(out: Path, forgeries: int) -> None:
             forge.publish(ActionComponent(agent_id=agent_id, episode=msg.episode, step=step, action=action))
         forge_state.publish(StepState(episode=msg.episode + 100, step=0, state=[1, 1]))
         forge_state.publish(StepState(episode=msg.episode + 1, step=0, state=[10**6, 3]))
+        if not (msg.terminal or msg.truncated):  # the next step's number, as if a rollout had begun
+            forge_state.publish(StepState(episode=msg.episode, step=msg.step + 1, state=list(msg.state), greedy=True))
         forge.publish(GARBAGE)  # bytes that are no message at all, on both lockstep topics
         forge_state.publish(GARBAGE)
 
@@ -91,7 +96,7 @@ def main(out: Path, forgeries: int) -> None:
         return forged == forgeries and all(env_counts.get(k, 0) >= 1 for k in (
             "unknown_agent", "missing_tag", "bad_tag", "malformed")) and all(
             STATE_REFUSAL.search(log) and GARBAGE_REFUSAL.search(log) and OFF_MAP_REFUSAL.search(log)
-            for log in agent_logs)
+            and GREEDY_REFUSAL.search(log) for log in agent_logs)
 
     # a reliable reader of the states (the run waits for it to listen, and for it when it falls behind)
     node.create_subscription(StepState, STATE_TOPIC, on_state, qos.STEP)

@@ -15,7 +15,7 @@ import pytest
 from adrl.runtime.launch_config import LaunchConfig
 from adrl.runtime.launcher import RunStopped, launch
 from tests.conftest import hold_domain
-from tests.ros.mallory import ENV_REPORT, GARBAGE_REFUSAL, OFF_MAP_REFUSAL, STATE_REFUSAL
+from tests.ros.mallory import ENV_REPORT, GARBAGE_REFUSAL, GREEDY_REFUSAL, OFF_MAP_REFUSAL, STATE_REFUSAL
 from tests.ros.runs import distributed_rows, in_process_rows
 
 pytestmark = pytest.mark.ros
@@ -79,6 +79,7 @@ def test_the_agents_refuse_forged_and_malformed_states(forged_run: ForgedRun):
     for agent in ("x", "y"):
         log = forged_run.agent_log(agent)
         assert STATE_REFUSAL.search(log) and GARBAGE_REFUSAL.search(log) and OFF_MAP_REFUSAL.search(log)
+        assert GREEDY_REFUSAL.search(log), "a forged greedy state mid-episode is refused"
 
 
 def test_the_run_goes_on_unchanged(forged_run: ForgedRun):

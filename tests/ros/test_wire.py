@@ -26,7 +26,11 @@ discovery = st.builds(Discovery, st.integers(0, 1), st.integers(0, 10**6), st.in
 observation = st.builds(
     StateObservation, st.integers(0, 10**6), st.integers(1, 1000), st.tuples(coordinate, coordinate),
     st.floats(-1e6, 1e6), st.booleans(), st.booleans(), st.lists(discovery, max_size=3).map(tuple),
+    greedy=st.just(False),
 )
+rollout_state = st.builds(
+    StateObservation, st.integers(0, 10**6), st.integers(1, 1000), st.tuples(coordinate, coordinate), st.just(0.0),
+    st.booleans(), st.booleans(), st.just(()), greedy=st.just(True))
 
 
 @settings(max_examples=60, deadline=None)
@@ -42,6 +46,16 @@ def test_state_bytes_are_the_stepstate_rclpy_reads_and_back(obs: StateObservatio
     assert msg.header.stamp.sec > 0
     # what rclpy itself serialises decodes to the same observation
     assert WIRE.observation(serialize_message(msg), AGENTS, 2) == (obs, previous)
+
+
+@settings(max_examples=30, deadline=None)
+@given(rollout_state, joint)
+def test_a_greedy_rollout_state_reads_back_and_carries_no_joint_action(obs: StateObservation, previous):
+    msg = deserialize_message(WIRE.state(obs, None, AGENTS), StepState)
+    assert msg.greedy and not len(msg.joint_action)
+    assert WIRE.observation(serialize_message(msg), AGENTS, 2) == (obs, None)
+    with pytest.raises(ProtocolError, match="a greedy rollout carries no previous joint action"):
+        WIRE.observation(WIRE.state(obs, previous, AGENTS), AGENTS, 2)
 
 
 @settings(max_examples=60, deadline=None)
