@@ -48,6 +48,8 @@ class RunResult:
     """The ROS domain the nodes used (None in-process)."""
     lost: dict[str, int] = field(default_factory=dict)
     """Per topic, messages published but not recorded (empty: none lost)."""
+    restarts: list[Any] = field(default_factory=list)
+    """The faults the run went on after (adrl.runtime.supervision.Restart), in order."""
 
 
 @dataclass(frozen=True)
@@ -68,7 +70,7 @@ def load_launch(path: str | Path) -> LaunchConfig:
 def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, in_process: bool = False,
            progress: Callable[[int, int, float], None] | None = None, config_dir: Path | None = None,
            foxglove: str = "", only: tuple[str, ...] = (), secret: str | Path | None = None,
-           **overrides: Any) -> RunResult:
+           resume: bool = False, **overrides: Any) -> RunResult:
     """Run a launch file or config to the end, as nodes (default) or in this process, and return its outputs.
 
     ``overrides`` replace top-level fields (``episodes=20``, ``seed=3``, ``record=False``);
@@ -76,6 +78,7 @@ def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, 
     ``only`` (oracle, env, agent:ID) starts just those nodes, for one host of a multi-host run; every host
     passes the same ``secret`` file (a full launch writes its own into the run folder).
     ``foxglove`` ([HOST:]PORT) also serves the run live over the Foxglove WebSocket protocol (adrl/logs/live.py).
+    ``resume`` goes on with the run in ``out`` from its last checkpoint (its launcher was killed).
     Raises adrl.errors.AdrlError subclasses for bad input (before anything starts), RunStopped or NodeDied.
     """
     if config_dir is None and isinstance(config, (str, Path)):
@@ -91,10 +94,11 @@ def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, 
 
     result = launch_nodes(cfg, folder, config_dir=config_dir, progress=progress, only=only,
                           secret=Path(secret) if secret is not None else None,
-                          env_overrides={"foxglove": foxglove} if foxglove else None)
+                          env_overrides={"foxglove": foxglove} if foxglove else None, resume=resume)
     if only and "env" not in only:
         return RunResult(folder, cfg, [], {}, None, [], result.wall_time, False, result.domain)
-    return _collect(cfg, folder, result.wall_time, False, result.recording, result.domain, result.lost)
+    collected = _collect(cfg, folder, result.wall_time, False, result.recording, result.domain, result.lost)
+    return dataclasses.replace(collected, restarts=result.restarts)
 
 
 def run_experiment(config: ExperimentConfig | str | Path, out: str | Path | None = None, *,

@@ -238,8 +238,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     launch_cmd = sub.add_parser("launch", help="run a launch file: env, oracle and agents as separate processes",
                          description="Start every node of a launch YAML file as its own process on a private ROS "
-                                     "domain, run to the end, stop everything (also on Ctrl-C or when a node dies).")
-    launch_cmd.add_argument("config", help="launch YAML file (see launch/*.yaml)")
+                                     "domain, run to the end, stop everything (also on Ctrl-C). A node that dies or "
+                                     "hangs is restarted, with every other, from the last checkpoint (restart: "
+                                     "on-failure, max_restarts, step_timeout, checkpoint_every in the file).")
+    launch_cmd.add_argument("config", nargs="?", help="launch YAML file (see launch/*.yaml)")
+    launch_cmd.add_argument("--resume", metavar="RUNDIR",
+                            help="go on with a launched run whose launcher was killed, from the last checkpoint "
+                                 "every node reached (its own configuration and secret; same final results)")
     launch_cmd.add_argument("--episodes", type=int, help="override the file's episodes")
     launch_cmd.add_argument("--seed", type=int, help="override the file's seed")
     launch_cmd.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import os
 import subprocess
 import sys
@@ -13,6 +14,7 @@ from typing import Any
 
 from .api import run_folder
 from .errors import AdrlError
+from .names import LAUNCH_DIR_FILE, LAUNCH_FILE_COPY
 from .logs.live import parse_address, url_of
 
 SHIPPED_LAUNCH = Path(__file__).resolve().parent / "data" / "launch"
@@ -22,6 +24,10 @@ SHIPPED_LAUNCH = Path(__file__).resolve().parent / "data" / "launch"
 def cmd_launch(args: argparse.Namespace) -> int:
     from .runtime.launch_config import LaunchConfig
 
+    if args.resume:
+        return resume_launch(Path(args.resume), args)
+    if not args.config:
+        raise AdrlError("adrl launch needs a launch file (or --resume RUNDIR)")
     config = LaunchConfig.load(args.config)
     overrides = {k: v for k, v in (("episodes", args.episodes), ("seed", args.seed), ("output", args.out)) if v is not None}
     if args.no_record:
@@ -32,6 +38,30 @@ def cmd_launch(args: argparse.Namespace) -> int:
         raise AdrlError("--only starts some of a run's nodes on this host; --in-process runs the whole team here")
     launch_and_report(config, in_process=args.in_process, config_dir=Path(args.config).resolve().parent,
                       foxglove=args.foxglove, only=tuple(args.only or ()), secret=args.secret)
+    return 0
+
+
+def resume_launch(out: Path, args: argparse.Namespace) -> int:
+    """`adrl launch --resume RUNDIR`: the run folder's own configuration, secret and plugin folder, from its
+    last common checkpoint."""
+    from .runtime.launch_config import LaunchConfig
+
+    given = [flag for flag, value in (("a launch file", args.config), ("--episodes", args.episodes),
+                                      ("--seed", args.seed), ("--out", args.out), ("--only", args.only),
+                                      ("--in-process", args.in_process), ("--no-record", args.no_record)) if value]
+    if given:
+        raise AdrlError(f"--resume goes on with the run as it was configured; drop {', '.join(given)}")
+    record = out / LAUNCH_FILE_COPY
+    if not record.is_file():
+        raise AdrlError(f"{out} is not a launched run's folder (it has no {LAUNCH_FILE_COPY}); expected the folder "
+                        "`adrl launch` wrote")
+    try:
+        config = LaunchConfig.from_dict(json.loads(record.read_text()), str(record))
+    except json.JSONDecodeError as err:
+        raise AdrlError(f"{record} is not JSON ({err}); expected the run's launch configuration") from None
+    launched_from = out / LAUNCH_DIR_FILE
+    config_dir = Path(launched_from.read_text().strip()) if launched_from.is_file() else None
+    launch_and_report(config, config_dir=config_dir, foxglove=args.foxglove, resume=True)
     return 0
 
 
@@ -62,7 +92,8 @@ def cmd_discovery_server(args: argparse.Namespace) -> int:
 
 
 def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | None = None,
-                      foxglove: str = "", only: tuple[str, ...] = (), secret: str | None = None) -> Path:
+                      foxglove: str = "", only: tuple[str, ...] = (), secret: str | None = None,
+                      resume: bool = False) -> Path:
     """Run a launch configuration (adrl.api.launch) and print what it did and where it put it."""
     from .api import launch
     from .runtime.report import format_summary
@@ -85,12 +116,14 @@ def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | 
             print(f"node logs: {out / 'logs'}  (the results are on the environment's host)")
             return out
     else:
-        print(f"launching {config.world.task} on {config.world.map}: oracle, env and {len(config.agents)} agent(s) "
-              f"[{team}] as separate processes; {config.episodes} episodes; output {out}", flush=True)
+        print(f"{'resuming' if resume else 'launching'} {config.world.task} on {config.world.map}: oracle, env and "
+              f"{len(config.agents)} agent(s) [{team}] as separate processes; {config.episodes} episodes; output {out}",
+              flush=True)
         if foxglove:
             print(f"Foxglove: open a Foxglove WebSocket connection to {url_of(*parse_address(foxglove))}", flush=True)
-        result = launch(config, progress=progress_line(), config_dir=config_dir, foxglove=foxglove)
-        print(f"\ndone in {result.wall_time:.1f} s on ROS domain {result.domain}")
+        result = launch(config, progress=progress_line(), config_dir=config_dir, foxglove=foxglove, resume=resume)
+        print(f"\ndone in {result.wall_time:.1f} s on ROS domain {result.domain}"
+              + (f" after {len(result.restarts)} restart(s)" if result.restarts else ""))
     print(format_summary(result.summary))
     if result.recording is not None:
         lost = ", ".join(f"{t}: {n}" for t, n in result.lost.items()) or "none"

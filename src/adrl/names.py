@@ -98,6 +98,8 @@ SECRET_FILE = "run.secret"
 """The run's secret (mode 0600): the key of every agent is derived from it (adrl/runtime/auth.py)."""
 LAUNCH_FILE_COPY = "launch.json"
 """The run's resolved launch configuration."""
+LAUNCH_DIR_FILE = "launch_dir.txt"
+"""The folder of the launch file a run came from: `adrl launch --resume` puts it on the import path again."""
 
 # --- between the launcher and its node processes ---
 LAUNCHER_PID_VARIABLE = "ADRL_LAUNCHER_PID"
@@ -106,3 +108,8 @@ HOST_VARIABLE = "ADRL_HOST"
 """The name a node's host goes by in the environment's messages (default: the host name)."""
 STOPPED_EXIT_CODE = 130
 """A node's exit status when a signal stopped it before its work was done (128 + SIGINT, as shells report)."""
+SILENT_EXIT_CODE = 75
+"""The environment's exit status when an agent stayed silent beyond ``step_timeout`` in a supervised run: the
+launcher then restarts the run from its last checkpoint (adrl/runtime/supervision.py)."""
+SILENT_FILE = "silent.json"
+"""Written by the environment with that exit: which agent was silent, on which host, for how long."""

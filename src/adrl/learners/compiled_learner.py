@@ -21,7 +21,7 @@ from ..worlds.environment import Discovery, StateObservation
 from ..worlds.tasks import Component, JointAction, Task
 from . import fast_team as ft, team_arrays as ta, team_tables as tt
 from .config import LearnerConfig
-from .fast_team_run import new_learners, new_world
+from .fast_team_run import learners_state, new_learners, new_world, restore_learners
 from .kernel_parts import njit, register_oracle
 
 TRAJECTORY = 1024
@@ -58,16 +58,38 @@ class CompiledLearner:
                  spec: str = "jal-ad") -> None:
         if task.extent is None:
             raise ValueError("the compiled learners need the task's extent (the map's width and height)")
-        width, height = task.extent
-        self.task, self.agent, self.config, self.spec = task, agent, config, spec
-        self.world = new_world(task, width, height, None, register_oracle(cost))
-        self.world_struct = ta.struct(self.world)
-        self.struct = ta.struct(new_learners(self.world, task, [(agent, spec, config)], [rng], TRAJECTORY))
+        self.task, self.agent, self.config, self.spec, self.cost = task, agent, config, spec, cost
+        world = self._world()
+        self._build(world, ta.struct(new_learners(world, task, [(agent, spec, config)], [rng], TRAJECTORY)))
+        self._where = (0, 0)
+
+    def _world(self) -> ta.World:
+        """What the learner knows of the world: the task, the map's size, the oracle called back from compiled code."""
+        return new_world(self.task, *self.task.extent, None, register_oracle(self.cost))  # type: ignore[misc]
+
+    def _build(self, world: ta.World, struct: Any) -> None:
+        """The handles around the world and the learner's arrays."""
+        task = self.task
+        height = task.extent[1]  # type: ignore[index]
+        self.world = world
+        self.world_struct = ta.struct(world)
+        self.struct = struct
         self.found_s, self.found_j, self.n_found = ta.found_of(self.struct)
         self._stride, self._length = height + 1, task.component_length
         self._joint = np.zeros((task.num_agents, 2), np.int64)
         self._no_relay = (np.zeros(0, np.int64), np.zeros((0, task.num_agents, 2), np.int64))
-        self._where = (0, 0)
+
+    def __getstate__(self) -> dict[str, Any]:
+        """A checkpoint of the learner: its arrays (tables, sets, counts, random stream); the cost oracle is
+        the loader's (adrl/checkpoint_files.py, externals), and remembered costs are asked again."""
+        return {"task": self.task, "agent": self.agent, "config": self.config, "spec": self.spec, "cost": self.cost,
+                "where": self._where, "learners": learners_state(ta.Learners(*ta.arrays_of(self.struct)))}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.task, self.agent, self.config, self.spec, self.cost = (state[k] for k in ("task", "agent", "config",
+                                                                                       "spec", "cost"))
+        self._build(self._world(), ta.struct(restore_learners(state["learners"])))
+        self._where = state["where"]
 
     # --- the step protocol -----------------------------------------------------------------
 

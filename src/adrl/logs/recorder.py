@@ -20,6 +20,8 @@ from collections import Counter
 from pathlib import Path
 from typing import IO, Any
 
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from ..names import RECORDED_COUNTS_SUFFIX
@@ -94,6 +96,33 @@ class McapRecorder:
         self._writer.flush()
         self._flushed_at = time.monotonic()
         self._flush_due = time.time_ns() + int(self.flush_period * 1e9)
+
+    def copy_from(self, source: Path, counts: dict[str, int]) -> None:
+        """Each topic's first ``counts[topic]`` messages of ``source`` (a recording a crash cut, or a whole one),
+        written here with their own times and sequence numbers: a run that goes on from a checkpoint keeps
+        every message before it once, and none after it (docs/design.md, "Faults and restarts")."""
+        types: dict[int, str] = {}
+        topics: dict[int, str] = {}
+        with open(source, "rb") as handle:
+            try:
+                for record in StreamReader(handle, skip_magic=False, emit_chunks=False).records:
+                    if isinstance(record, Schema):
+                        types[record.id] = record.name
+                    elif isinstance(record, Channel) and record.topic in counts:
+                        topics[record.id] = record.topic
+                        self.add_topic(record.topic, types.get(record.schema_id, ""),
+                                       record.metadata.get("offered_qos_profiles"))
+                    elif isinstance(record, Message) and record.channel_id in topics:
+                        topic = topics[record.channel_id]
+                        if self.counts[topic] < counts[topic]:
+                            self.write(topic, record.data, record.log_time, record.publish_time)
+            except Exception:  # noqa: BLE001, S110 - the crash cut the file: what came before the cut is read
+                pass
+        short = {topic: n - self.counts[topic] for topic, n in counts.items() if self.counts[topic] < n}
+        if short:
+            raise LogError(f"{source} holds fewer messages than the checkpoint recorded ({short} missing); "
+                           "the run cannot go on from that checkpoint with a whole recording")
+        self.flush()
 
     def add_run_metadata(self, config: dict[str, Any], seed: int) -> None:
         self._writer.add_metadata(ADRL_METADATA, {"config": json.dumps(config, sort_keys=True), "seed": str(seed)})

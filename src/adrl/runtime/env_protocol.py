@@ -103,6 +103,10 @@ class EnvProtocol:
         self.phase = Phase.ACTIONS
         return self.observation
 
+    def resume(self, observation: StateObservation) -> None:
+        """Go on from a checkpoint: ``observation`` is the episode's first state, built and not yet sent."""
+        self.observation, self.joint, self.phase = observation, None, Phase.ACTIONS
+
     def offer(
         self, agent_id: str, episode: int, step: int, action: Sequence[int],
         discoveries: Sequence[tuple[Sequence[int], Sequence[int], int]] = (),

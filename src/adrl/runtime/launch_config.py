@@ -28,8 +28,10 @@ from ..learners.config import LearnerConfig, Range, check_range, check_ranges
 from ..learners.registry import check_spec
 from ..validation import STRICT, parse, read_yaml
 from ..worlds.greedy import GREEDY_EVERY
+from .run_checkpoints import CHECKPOINT_EVERY
 from ..worlds.tasks import TASK_KINDS, Task
 from .network import NetworkSpec
+from .supervision import RESTART_POLICIES
 from .node_configs import AGENT_RANGES, ENV_RANGES, check_engine
 
 AGENT_ID = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -93,6 +95,16 @@ class LaunchConfig:
     engine: str = "fast"
     """'fast': agents host the compiled learners where they implement the spec (jal, jal-ad, independent,
     ...; box-pushing tasks, up to 6 agents); 'reference': the readable learners. Same numbers either way."""
+    checkpoint_every: int = CHECKPOINT_EVERY
+    """Episodes between checkpoints of every node (0: none; adrl/runtime/run_checkpoints.py)."""
+    restart: str = "on-failure"
+    """'on-failure': a node that dies or hangs is restarted, with every other, from the last checkpoint;
+    'never': the run stops cleanly, naming it (adrl/runtime/supervision.py)."""
+    max_restarts: int = 3
+    """Restarts a run may take before it stops for good."""
+    step_timeout: float = 5.0
+    """Seconds a node may stop answering (stopped by a signal, or an agent leaving a state unanswered) before
+    it counts as failed."""
 
     def __post_init__(self) -> None:
         if self.world.task not in TASK_KINDS:
@@ -105,6 +117,8 @@ class LaunchConfig:
         if len(set(ids)) != len(ids):
             raise ConfigError(f"agent ids {ids} are not distinct")
         check_engine(self.engine)
+        if self.restart not in RESTART_POLICIES:
+            raise ConfigError(f"restart={self.restart!r} is not accepted; use {' or '.join(map(repr, RESTART_POLICIES))}")
         Task(self.world.task, (0, 0), len(ids))  # type: ignore[arg-type]
         for agent in self.agents:
             check_spec(agent.learner)
@@ -146,6 +160,7 @@ class LaunchConfig:
 LAUNCH_RANGES = {
     "episodes": ENV_RANGES["episodes"], "greedy_every": ENV_RANGES["greedy_every"],
     "seed": AGENT_RANGES["seed"], "run": AGENT_RANGES["run"],
-    "resend_period": ENV_RANGES["resend_period"],
+    "resend_period": ENV_RANGES["resend_period"], "checkpoint_every": ENV_RANGES["checkpoint_every"],
+    "max_restarts": Range(0, 1000), "step_timeout": Range(0.5, 86400.0),
 }
 """The launch file's ranges: those of the node parameters they become."""

@@ -30,13 +30,15 @@ import yaml
 
 from ..errors import AdrlError, ConfigError
 from ..names import (
-    EPISODES_FILE, LAUNCH_FILE_COPY, LAUNCHER_PID_VARIABLE, PUBLISHED_COUNTS_FILE, RECORDED_COUNTS_SUFFIX, RECORDING_FILE,
-    SECRET_FILE, STOPPED_EXIT_CODE, SUMMARY_FILE,
+    EPISODES_FILE, LAUNCH_DIR_FILE, LAUNCH_FILE_COPY, LAUNCHER_PID_VARIABLE, PUBLISHED_COUNTS_FILE, RECORDED_COUNTS_SUFFIX, RECORDING_FILE,
+    SECRET_FILE, SILENT_EXIT_CODE, STOPPED_EXIT_CODE, SUMMARY_FILE,
 )
 from .launch_config import LaunchConfig
 from .auth import create_secret, read_secret
 from .network import CLEARED_VARIABLES, NetworkSpec, discovery_environment, node_names
 from .preflight import check_run
+from .run_checkpoints import common_boundary
+from .supervision import NodeHung, Restart, checkpoint_nodes, is_stopped, launch_hash, silent_agent
 
 BIN = Path(sys.executable).parent
 LOCK_DIR = Path("/tmp/adrl-ros-domains")
@@ -106,8 +108,13 @@ class NodeProcess:
     _log: IO[bytes] | None = field(default=None, repr=False)
     _read_to: int = field(default=0, repr=False)
 
-    def start(self, env: dict[str, str]) -> None:
-        self._log = open(self.log_path, "wb")
+    def start(self, env: dict[str, str], restart: str = "") -> None:
+        """``restart``: the line that heads this process's part of a log kept across restarts."""
+        self._log = open(self.log_path, "ab" if restart else "wb")
+        if restart:
+            self._log.write(f"--- {restart} ---\n".encode())
+            self._log.flush()
+            self._read_to = self.log_path.stat().st_size
         env = {**env, LAUNCHER_PID_VARIABLE: str(os.getpid())}  # the node stops when this process is gone
         self.process = subprocess.Popen(self.command, stdout=self._log, stderr=subprocess.STDOUT, env=env,
                                         start_new_session=True)
@@ -137,14 +144,17 @@ class NodeProcess:
         return "\n".join("    " + line for line in text[-lines:]) or "    (empty log)"
 
     def stop(self) -> None:
-        """SIGINT, then SIGKILL after a grace period."""
+        """SIGINT, then SIGKILL after a grace period (at once for a process stopped by a signal)."""
         if self.process is None or self.process.poll() is not None:
             self._close()
             return
-        self.process.send_signal(signal.SIGINT)
-        try:
-            self.process.wait(STOP_GRACE)
-        except subprocess.TimeoutExpired:
+        if not is_stopped(self.process.pid):  # a stopped process would take SIGINT only once continued
+            self.process.send_signal(signal.SIGINT)
+            try:
+                self.process.wait(STOP_GRACE)
+            except subprocess.TimeoutExpired:
+                pass
+        if self.process.poll() is None:
             self.process.kill()
             self.process.wait()
         self._close()
@@ -156,10 +166,13 @@ class NodeProcess:
 
 
 def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any] | None = None,
-                  secret: Path | None = None) -> list[NodeProcess]:
+                  secret: Path | None = None, resume_from: int = 0, supervised: bool = False) -> list[NodeProcess]:
     """The processes of a run: oracle, environment, then the agents in joint-action order; with ``secret``,
-    the environment takes only answers tagged with keys derived from it, and the agents tag theirs."""
+    the environment takes only answers tagged with keys derived from it, and the agents tag theirs. Every
+    node but the oracle checkpoints into the run folder and goes on from ``resume_from`` episodes."""
     secret_file = str(secret.resolve()) if secret is not None else ""
+    checkpoints = {"checkpoint_dir": str(out.resolve()), "checkpoint_every": config.checkpoint_every,
+                   "checkpoint_hash": launch_hash(config), "resume_from": resume_from}
     params = out / "params"
     params.mkdir(parents=True, exist_ok=True)
     logs = out / "logs"
@@ -179,13 +192,14 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
                 "peer_timeout": config.network.peer_timeout, "secret_file": secret_file, "engine": config.engine,
                 "record": str(out / RECORDING_FILE) if config.record else "", "seed": config.seed,
                 "run_config": json.dumps({"launch": config.to_dict()}, sort_keys=True),
+                "step_timeout": config.step_timeout if supervised else 0.0, **checkpoints,
                 **(env_overrides or {}),
             }))], logs / "env.log", role="env"),
     ]
     for agent in config.agents:
         values = {"agent_id": agent.id, "learner": agent.learner, "seed": config.seed, "run": config.run,
                   "peer_timeout": config.network.peer_timeout, "secret_file": secret_file, "engine": config.engine,
-                  **dataclasses.asdict(config.agent_learner_config(agent))}
+                  **checkpoints, **dataclasses.asdict(config.agent_learner_config(agent))}
         nodes.append(NodeProcess(
             f"agent {agent.id}",
             [str(BIN / "agent_node"), "--ros-args", "-r", f"adrl_agent:__node:=adrl_agent_{agent.id}", "--params-file",
@@ -223,6 +237,8 @@ class LaunchResult:
     recording: Path | None = None
     lost: dict[str, int] = field(default_factory=dict)
     """Per topic, messages the environment published that the recording lacks (empty: none)."""
+    restarts: list[Restart] = field(default_factory=list)
+    """The faults the run went on after, in order."""
 
 
 def compare_counts(out: Path) -> dict[str, int]:
@@ -280,16 +296,20 @@ def launch(
     env_overrides: dict[str, Any] | None = None,
     only: tuple[str, ...] = (),
     secret: Path | None = None,
+    resume: bool = False,
 ) -> LaunchResult:
     """Run the distributed system to the end.
 
-    Raises RunStopped when a signal stopped it, NodeDied naming a node that died;
-    either way every node is stopped (the environment first, so it closes the
-    recording while the others still run) and the message says what was kept.
-    A configuration that cannot run is refused first, before any process starts (preflight).
-    ``only`` (oracle, env, agent:ID) starts just those nodes, with the parameters a full launch
-    gives them: each host of a multi-host run starts its part from the same file, and the same
-    ``secret`` (a full launch writes a new one into the run folder, adrl/runtime/auth.py).
+    With ``restart: on-failure`` (the default) a node that dies or hangs is noticed and every node goes on
+    from the run's last checkpoint (adrl/runtime/supervision.py), up to ``max_restarts`` times; with
+    ``resume`` the run starts from its folder's last checkpoint (after the launcher itself was killed).
+    Otherwise raises RunStopped when a signal stopped it, NodeDied or NodeHung naming the node; either way
+    every node is stopped (the environment first, so it closes the recording while the others still run)
+    and the message says what was kept. A configuration that cannot run is refused first, before any
+    process starts (preflight). ``only`` (oracle, env, agent:ID) starts just those nodes, with the
+    parameters a full launch gives them: each host of a multi-host run starts its part from the same file,
+    and the same ``secret`` (a full launch writes a new one into the run folder, adrl/runtime/auth.py);
+    the launcher supervises only full launches.
     """
     check_run(config, out)
     chosen = node_names(only, config.agent_ids) if only else None
@@ -301,46 +321,91 @@ def launch(
     out.mkdir(parents=True, exist_ok=True)
     if secret is None:
         secret = out / SECRET_FILE
-        create_secret(secret)
+        create_secret(secret)  # a run folder's own secret is kept: --resume goes on with it
     read_secret(secret)  # refused here, in one line, rather than by every node
     (out / LAUNCH_FILE_COPY).write_text(json.dumps(config.to_dict(), indent=2, sort_keys=True) + "\n")
+    if config_dir is not None:
+        (out / LAUNCH_DIR_FILE).write_text(f"{config_dir.resolve()}\n")
     domain, lock = acquire_domain(config.domain_id)
-    nodes = node_commands(config, out, env_overrides, secret)
-    if chosen is not None:
-        nodes = [n for n in nodes if n.name in chosen]
-    if extra_nodes is not None:
-        nodes = extra_nodes(out) + nodes
+    supervised = chosen is None and config.restart == "on-failure"
+    resume_from = _boundary(config, out, "the run goes on") if resume else 0
     env = node_environment(domain, [p for p in (config_dir, Path.cwd()) if p is not None], config.network)
     started = time.monotonic()
     failure: AdrlError | None = None
+    restarts: list[Restart] = []
+    nodes: list[NodeProcess] = []
     with _StopSignals() as signals:
         try:
-            for node in nodes:
-                node.start(env)
-            failure = _watch(nodes, signals, out, config.episodes, started, progress)
+            while True:
+                nodes = node_commands(config, out, env_overrides, secret, resume_from, supervised)
+                if chosen is not None:
+                    nodes = [n for n in nodes if n.name in chosen]
+                if extra_nodes is not None:
+                    nodes = extra_nodes(out) + nodes
+                heading = str(restarts[-1]) if restarts else f"resumed after {resume_from} episodes" if resume else ""
+                try:
+                    for node in nodes:
+                        node.start(env, heading)
+                    failure = _watch(nodes, signals, out, config.episodes, started, progress,
+                                     config.step_timeout if supervised else 0.0)
+                finally:
+                    _stop_all(nodes)
+                if not (supervised and isinstance(failure, (NodeDied, NodeHung)) and len(restarts) < config.max_restarts):
+                    break
+                done = episodes_done(out)
+                resume_from = _boundary(config, out, "")
+                restarts.append(Restart(len(restarts) + 1, _fault(failure), time.strftime("%H:%M:%S"), done,
+                                        resume_from))
+                print(f"\nadrl: {restarts[-1]}", flush=True)
+                failure = None
         except KeyboardInterrupt:  # a SIGINT that arrived before the handlers were in place
             failure = RunStopped("run stopped: interrupted")
         finally:
-            _stop_all(nodes)
             if lock is not None:
                 lock.close()
     if failure is not None:
+        if restarts and isinstance(failure, (NodeDied, NodeHung)):
+            failure.args = (f"{failure.args[0]}\n(after {len(restarts)} restart(s): max_restarts is "
+                            f"{config.max_restarts})",)
         has_env = any(n.role == "env" for n in nodes)
         failure.args = (f"{failure.args[0]}\nkept: " + (kept_outputs(out, config.record) if has_env
                                                           else f"the node logs in {out / 'logs'}"),)
         raise failure
-    result = LaunchResult(out, domain, time.monotonic() - started)
+    result = LaunchResult(out, domain, time.monotonic() - started, restarts=restarts)
     if config.record and any(n.role == "env" for n in nodes):
         result.recording = out / RECORDING_FILE
         result.lost = compare_counts(out)
     return result
 
 
+def _boundary(config: LaunchConfig, out: Path, saying: str) -> int:
+    """The newest checkpoint every node of the run has (0: none), naming each file refused on the way."""
+    boundary, refused = common_boundary(out, checkpoint_nodes(config), launch_hash(config))
+    for line in refused:
+        print(f"adrl: {line}", flush=True)
+    if saying:
+        print(f"adrl: {saying} from the checkpoint after {boundary} episodes" if boundary else
+              f"adrl: {out} holds no usable checkpoint: {saying} from the start", flush=True)
+    return boundary
+
+
+def _fault(failure: AdrlError) -> str:
+    """A fault in a few words: which node failed and how."""
+    if isinstance(failure, NodeDied):
+        code = failure.code
+        how = f"was killed by {signal.Signals(-code).name}" if code is not None and code < 0 else \
+            f"exited with code {code}"
+        return f"node {failure.node!r} {how}"
+    return str(failure)
+
+
 def _watch(nodes: list[NodeProcess], signals: _StopSignals, out: Path, episodes: int, started: float,
-           progress: Callable[[int, int, float], None] | None) -> AdrlError | None:
+           progress: Callable[[int, int, float], None] | None, step_timeout: float = 0.0) -> AdrlError | None:
     """Poll the nodes until the environment finishes (on a host without it, until every node here has
-    finished: agents and the oracle leave after the last episode); what went wrong, if anything."""
+    finished: agents and the oracle leave after the last episode); what went wrong, if anything. With a
+    ``step_timeout``, a node stopped by a signal for longer is a failure too (NodeHung)."""
     env_node = next((n for n in nodes if n.role == "env"), None)
+    stopped_since: dict[str, float] = {}
     while True:
         if signals.received:
             return RunStopped(f"run stopped: the launcher got {signals.received}")
@@ -349,6 +414,8 @@ def _watch(nodes: list[NodeProcess], signals: _StopSignals, out: Path, episodes:
             if code is not None:
                 if code == STOPPED_EXIT_CODE:
                     return RunStopped("run stopped: the environment node was stopped by a signal")
+                if code == SILENT_EXIT_CODE:
+                    return silent_agent(out)
                 if code != 0:
                     return NodeDied(env_node.name, code, env_node.tail())
                 break
@@ -362,6 +429,10 @@ def _watch(nodes: list[NodeProcess], signals: _StopSignals, out: Path, episodes:
             early = node.role == "service" and env_node is not None and episodes_done(out) < episodes
             if node_code != 0 or early:
                 return NodeDied(node.name, node_code, node.tail())
+        if step_timeout:
+            hung = _stopped(nodes, stopped_since, step_timeout)
+            if hung is not None:
+                return hung
         if env_node is None and all(code == 0 for code in codes):
             return None
         if progress is not None and env_node is not None:
@@ -369,6 +440,19 @@ def _watch(nodes: list[NodeProcess], signals: _StopSignals, out: Path, episodes:
         time.sleep(0.2)
     if progress is not None:
         progress(episodes_done(out), episodes, time.monotonic() - started)
+    return None
+
+
+def _stopped(nodes: list[NodeProcess], since: dict[str, float], timeout: float) -> NodeHung | None:
+    """A node stopped by a signal for longer than ``timeout``, if any (``since`` remembers when each stopped)."""
+    now = time.monotonic()
+    for node in nodes:
+        if node.process is not None and is_stopped(node.process.pid):
+            stopped = now - since.setdefault(node.name, now)
+            if stopped > timeout:
+                return NodeHung(node.name, f"was stopped by a signal for {stopped:.1f} s (step_timeout {timeout} s)")
+        else:
+            since.pop(node.name, None)
     return None
 
 

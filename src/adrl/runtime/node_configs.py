@@ -70,6 +70,17 @@ class EnvNodeConfig:
     secret_file: str = ""
     """The run's secret (mode 0600): registrations and answers must carry their agent's tag
     (adrl/runtime/auth.py). Empty: untagged answers are accepted."""
+    checkpoint_dir: str = ""
+    """The run folder the checkpoints go to (adrl/runtime/run_checkpoints.py); empty: none."""
+    checkpoint_every: int = 0
+    """Episodes between checkpoints (0: none)."""
+    checkpoint_hash: str = ""
+    """The run configuration's hash: a checkpoint of another configuration is refused."""
+    resume_from: int = 0
+    """Go on from the checkpoint after this many episodes (0: start the run)."""
+    step_timeout: float = 0.0
+    """Seconds an agent may leave a state unanswered before the environment ends the run with exit status
+    SILENT_EXIT_CODE for its launcher to restart it (0: off; the launcher sets it when it supervises)."""
 
     def __post_init__(self) -> None:
         check_engine(self.engine)
@@ -107,6 +118,14 @@ class AgentNodeConfig:
     from it. Empty: no tags (for an environment without a secret)."""
     engine: str = "fast"
     """'fast': the compiled learner where it implements the spec; 'reference': the readable one."""
+    checkpoint_dir: str = ""
+    """The run folder the checkpoints go to (adrl/runtime/run_checkpoints.py); empty: none."""
+    checkpoint_every: int = 0
+    """Episodes between checkpoints (0: none)."""
+    checkpoint_hash: str = ""
+    """The run configuration's hash: a checkpoint of another configuration is refused."""
+    resume_from: int = 0
+    """Go on from the checkpoint after this many episodes (0: start the run)."""
 
     def __post_init__(self) -> None:
         if not self.agent_id:
@@ -132,12 +151,17 @@ ENV_RANGES = {
     "extra_subscribers": Range(0, 1000),
     "seed": Range(0, 2**31 - 1),
     "flush_period": Range(0.01, 60.0),
+    "checkpoint_every": Range(0, 10**9),
+    "resume_from": Range(0, 10**9),
+    "step_timeout": Range(0.0, 86400.0),
 }
 AGENT_RANGES = {
     "seed": Range(0, 2**31 - 1),
     "run": Range(0, 10**6),
     "register_timeout": Range(0.1, 3600.0),
     "peer_timeout": Range(1.0, 86400.0),
+    "checkpoint_every": Range(0, 10**9),
+    "resume_from": Range(0, 10**9),
 }
 RANGES: dict[type, dict[str, Range]] = {
     EnvNodeConfig: ENV_RANGES, AgentNodeConfig: AGENT_RANGES, OracleNodeConfig: {"episodes": Range(0, 10**9)},

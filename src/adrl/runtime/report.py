@@ -5,7 +5,7 @@ from __future__ import annotations
 import csv
 import json
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -24,13 +24,16 @@ METRIC_PARSERS: dict[str, Callable[[str], Any]] = {
 class EpisodeTable:
     """episodes.csv, one row per finished episode, flushed as it goes (nothing is lost on a crash)."""
 
-    def __init__(self, output_dir: str | Path) -> None:
+    def __init__(self, output_dir: str | Path, rows: Sequence[EpisodeMetrics] = ()) -> None:
+        """``rows``: the episodes a run that goes on from a checkpoint already has (the file is written anew)."""
         self._file = None
         if output_dir:
             Path(output_dir).mkdir(parents=True, exist_ok=True)
             self._file = open(Path(output_dir) / EPISODES_FILE, "w", newline="")
             self._writer = csv.writer(self._file, lineterminator="\n")
             self._writer.writerow(METRIC_FIELDS)
+            for metrics in rows:
+                self.append(metrics)
             self._file.flush()
 
     def append(self, metrics: EpisodeMetrics) -> None:

@@ -106,13 +106,25 @@ class Environment:
         self.oracle = CostOracle(self.tile_map)
         self.sets = ActionSets(self.task)
         self.state = self.tile_map.start
+        self.move = self._compiled_move()
+
+    def _compiled_move(self) -> Any:
         if self.engine == "fast":
             from ..learners import fast_team_run
 
             if fast_team_run.supports(self.task, ()):
                 from ..learners.compiled_step import CompiledMove
 
-                self.move = CompiledMove(self.tile_map, self.task)
+                return CompiledMove(self.tile_map, self.task)
+        return None
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled (checkpoints) without the compiled move, whose numba handles do not pickle; built again."""
+        return {**self.__dict__, "move": None}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.move = self._compiled_move()
 
     def reset(self) -> StateObservation:
         """Start the next episode; relays discoveries reported since the last step."""

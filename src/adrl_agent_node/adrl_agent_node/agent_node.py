@@ -15,6 +15,8 @@ import os
 import socket
 import time
 import uuid
+from pathlib import Path
+from typing import Any
 
 from adrl_ros.environment import ensure_ros_environment
 
@@ -25,7 +27,9 @@ from adrl_interfaces.msg import ActionComponent, Discoveries, StepState  # noqa:
 from adrl_interfaces.srv import Register  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
+from adrl.checkpoint_files import CheckpointRefused  # noqa: E402
 from adrl.errors import AdrlError, ProtocolError  # noqa: E402
+from adrl.runtime.run_checkpoints import NodeCheckpoints, agent_node, checkpoint_due  # noqa: E402
 from adrl.learners.config import LEARNER_RANGES, LearnerConfig  # noqa: E402
 from adrl.learners.registry import build_learner  # noqa: E402
 from adrl.learners.warm import compile_agent  # noqa: E402
@@ -88,9 +92,11 @@ class AgentNode(Node):
         task = Task(reply.task, to_state(list(reply.goal)), len(self.agent_ids), extent)  # type: ignore[arg-type]
         self.task = task
         rng = stream_for(self.config.seed, self.config.run, self.index, task.num_agents)
-        self.learner = build_learner(self.config.learner, task, self.index, self.learner_config, self.oracle, rng,
-                                     self.config.engine)
-        self._expect: tuple[int, int, bool] = (0, 0, False)
+        self.checkpoints = NodeCheckpoints(Path(self.config.checkpoint_dir), agent_node(self.config.agent_id),
+                                           self.config.checkpoint_hash) if self.config.checkpoint_dir else None
+        self.learner = self._resumed() or build_learner(self.config.learner, task, self.index, self.learner_config,
+                                                        self.oracle, rng, self.config.engine)
+        self._expect: tuple[int, int, bool] = (self.config.resume_from, 0, False)
         """The next state's (episode, step, greedy): the lockstep order, rollouts included."""
         self._last_key: tuple[int, int, bool] | None = None
         self._last_reply: bytes | None = None
@@ -151,6 +157,9 @@ class AgentNode(Node):
             self._expect = (obs.episode, obs.step + 1, False)
         self._obs, self._sent = obs, component
         answer = self.wire.answer(self.config.agent_id, obs, component, found, self.agent_ids, self.key)
+        if self._expect[:2] == (obs.episode + 1, 0) and self.checkpoints is not None and checkpoint_due(
+                obs.episode, self.episodes, self.config.checkpoint_every):  # its last answer of the episode
+            self.checkpoints.save(obs.episode + 1, self.learner, {"cost": self.oracle})
         self.action_pub.publish(answer)
         self._last_reply = answer
         if found:
@@ -186,6 +195,17 @@ class AgentNode(Node):
         obs = self._obs
         if obs is None or joint[self.index] != self._sent or not self.task.contains(joint):
             raise ProtocolError(f"previous joint action {joint} does not hold this agent's action {self._sent}")
+
+    def _resumed(self) -> Any:
+        """The learner as the checkpoint after ``resume_from`` episodes left it (None: a fresh start)."""
+        if not self.config.resume_from:
+            return None
+        if self.checkpoints is None:
+            raise AdrlError(f"resume_from={self.config.resume_from} needs checkpoint_dir (the run folder)")
+        try:
+            return self.checkpoints.load(self.config.resume_from, {"cost": self.oracle})
+        except CheckpointRefused as err:
+            raise AdrlError(str(err)) from None
 
     def _register(self) -> Register.Response:
         client = self.create_client(Register, REGISTER_SERVICE)

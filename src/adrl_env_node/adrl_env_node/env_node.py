@@ -32,7 +32,8 @@ from adrl.maps import resolve_map  # noqa: E402
 from adrl.messages import Wire  # noqa: E402
 from adrl.names import (  # noqa: E402
     ACTION_TOPIC, CLOCK_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, LAST_PATH_FILE, MAP_TOPIC, PATH_TOPIC,
-    PUBLISHED_COUNTS_FILE, RECORDED_TOPICS, REGISTER_SERVICE, STATE_TOPIC, SUMMARY_FILE, TF_STATIC_TOPIC, TF_TOPIC,
+    PUBLISHED_COUNTS_FILE, RECORDED_TOPICS, REGISTER_SERVICE, SILENT_EXIT_CODE, SILENT_FILE, STATE_TOPIC, SUMMARY_FILE,
+    TF_STATIC_TOPIC, TF_TOPIC,
 )
 from adrl.runtime.auth import agent_keys, answer_tag_problem, read_secret, registration_tag_problem  # noqa: E402
 from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput  # noqa: E402
@@ -51,6 +52,7 @@ from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.run_log import RunLog  # noqa: E402
 from adrl_ros.startup import run_node  # noqa: E402
+from adrl_env_node.checkpointing import EnvCheckpoints, EnvSnapshot  # noqa: E402
 
 
 SILENCE_NOTICE = 1.0
@@ -71,10 +73,15 @@ class EnvNode(Node):
         self.config = declare_config(self, EnvNodeConfig, ENV_RANGES)
         self.tile_map = resolve_map(self.config.map)
         task = Task(self.config.task, self.tile_map.goal, len(self.config.agent_ids))  # type: ignore[arg-type]
-        env = Environment(self.tile_map, task, self.config.max_decisions, engine=self.config.engine)
+        self.checkpoints = EnvCheckpoints(self.config)
+        resumed = self.checkpoints.resumed()
+        env = resumed.environment if resumed is not None else Environment(
+            self.tile_map, task, self.config.max_decisions, engine=self.config.engine)
         self.protocol = EnvProtocol(env, self.config.agent_ids, self.config.episodes, lambda episode: greedy_due(
             episode, self.config.episodes, self.config.greedy_every))
-        self.table = EpisodeTable(self.config.output_dir)
+        if resumed is not None:
+            self.protocol.resume(resumed.observation)
+        self.table = EpisodeTable(self.config.output_dir, resumed.finished if resumed is not None else ())
         self.wire = Wire()
         self.rejections = RejectionCounter(self, lambda: self.wire.stamp_ns)
         self.registered: dict[str, str] = {}
@@ -85,19 +92,21 @@ class EnvNode(Node):
         """Each agent's key (None: the run has no secret and takes untagged answers)."""
         self.hosts: dict[str, str] = {}
         """Each registered agent's host, to name it when it falls silent."""
-        self.silences = SilenceWatch(SILENCE_NOTICE, self.config.peer_timeout)
+        self.silences = SilenceWatch(SILENCE_NOTICE, self.config.step_timeout or self.config.peer_timeout)
         self.started = False
         self.done = False
         self._last_sent: bytes | None = None
         self._last_sent_at = 0.0
         self.views = RunViews(self.wire, self.tile_map, task, self.config.agent_ids)
-        self.published: Counter[str] = Counter()
-        self.finished: list[EpisodeMetrics] = []
+        self.published: Counter[str] = Counter(resumed.published if resumed is not None else {})
+        self.finished: list[EpisodeMetrics] = list(resumed.finished) if resumed is not None else []
         self.failure: str | None = None
         """Why the run cannot go on (set with ``done``), when it stops before its last episode."""
+        self.silent_exit = False
+        """An agent was silent beyond step_timeout: the run ends for the launcher to restart it."""
         self._resends: tuple[tuple[int, int], int] = ((-1, -1), 0)
         """(episode, step) of the last resend and how often that step was resent."""
-        self.log = RunLog.open(self, self.wire, self.config)
+        self.log = RunLog.open(self, self.wire, self.config, resumed.recorded if resumed is not None else None)
 
         self.state_pub = self.create_publisher(StepState, STATE_TOPIC, qos.STEP)
         self.joint_pub = self.create_publisher(Transition, JOINT_ACTION_TOPIC, qos.STEP)
@@ -115,8 +124,9 @@ class EnvNode(Node):
         self.create_service(Register, REGISTER_SERVICE, self.register_callback)
         self.create_timer(min(0.1, self.config.resend_period / 2), self.watchdog_callback)
         self._created = time.monotonic()
-        for topic, raw in self.views.latched():
-            self._publish(self.view_pubs[topic], raw)
+        for topic, raw in self.views.latched():  # going on from a checkpoint: counted and recorded already
+            publisher = self.view_pubs[topic]
+            publisher.publish(raw) if resumed is not None else self._publish(publisher, raw)
         self.get_logger().info(
             f"{self.config.task} on {self.tile_map.name}: waiting for agents {list(self.config.agent_ids)}"
         )
@@ -185,11 +195,17 @@ class EnvNode(Node):
                 self.rejections.reject(dropped.reason, str(dropped))
         if result is None:
             return
+        checkpoint = result.finished is not None and result.observation is not None and \
+            self.checkpoints.due(result.finished.episode)
+        if checkpoint:  # the boundary: the episode closed, the next state built but not sent
+            self._finish_episode(result.finished)  # type: ignore[arg-type]
+            self.checkpoints.save(EnvSnapshot(self.protocol.env, result.observation, list(self.finished),
+                                              dict(self.published), self.log.recorded() if self.log else None))
         if result.observation is not None:
             self._send_state(result.observation, result.joint)
         if result.joint is not None and result.before is not None and result.observation is not None:
             self._publish_transition(result.before, result.joint, result.observation, result.distance)
-        if result.finished is not None:
+        if result.finished is not None and not checkpoint:
             self._finish_episode(result.finished)
         if result.observation is None:
             self.done = True
@@ -214,8 +230,17 @@ class EnvNode(Node):
         beyond = self.silences.beyond_timeout(self.protocol.missing(), time.monotonic())
         if beyond is not None:
             agent_id, silent = beyond
-            self.failure = (f"agent {agent_id!r} on {self.hosts.get(agent_id, 'an unknown host')} has been silent "
-                            f"for {silent:.1f} s (peer_timeout {self.config.peer_timeout} s): the run stops")
+            host = self.hosts.get(agent_id, "an unknown host")
+            if self.config.step_timeout:
+                self.failure = (f"agent {agent_id!r} on {host} has been silent for {silent:.1f} s (step_timeout "
+                                f"{self.config.step_timeout} s): the run stops for its launcher to restart it")
+                self.silent_exit = True
+                if self.config.output_dir:
+                    (Path(self.config.output_dir) / SILENT_FILE).write_text(json.dumps(
+                        {"agent": agent_id, "host": host, "silent": round(silent, 1)}))
+            else:
+                self.failure = (f"agent {agent_id!r} on {host} has been silent for {silent:.1f} s (peer_timeout "
+                                f"{self.config.peer_timeout} s): the run stops")
             self.get_logger().error(self.failure)
             print(f"adrl_env: error: {self.failure}", flush=True)
             self.done = True
@@ -242,8 +267,8 @@ class EnvNode(Node):
         self._check_listeners()
         if not self.started:
             if len(self.registered) == len(self.config.agent_ids) and self._agents_subscribed():
-                self.started = True
-                self._send_state(self.protocol.start(), None)
+                self.started = True  # the first state, or the one a checkpoint left to send
+                self._send_state(self.protocol.observation or self.protocol.start(), None)
             elif time.monotonic() - self._created > self.config.start_timeout:
                 missing = [a for a in self.config.agent_ids if a not in self.registered]
                 self.get_logger().error(
@@ -379,7 +404,7 @@ def run(node: EnvNode, stop: StopRequest) -> int:
     stop.ignore_further()
     if rclpy.ok():
         node.wait_for_delivery(timeout=5.0 if completed else 1.0)
-    return 0 if completed else STOPPED_EXIT_CODE if stop.requested else 1
+    return 0 if completed else STOPPED_EXIT_CODE if stop.requested else SILENT_EXIT_CODE if node.silent_exit else 1
 
 
 def main(args: list[str] | None = None) -> None:

@@ -12,7 +12,9 @@ recording, a live Foxglove server, or both (adrl/logs/sinks.py).
 from __future__ import annotations
 
 import json
+import os
 import time
+from pathlib import Path
 from typing import Any, Sequence
 
 from adrl_interfaces.msg import Discoveries
@@ -33,35 +35,48 @@ class RunLog:
     """The run's sinks, fed by the node's own publications and a few raw subscriptions."""
 
     def __init__(self, node: Node, wire: Wire, sinks: Sequence[MessageSink], run_config: dict[str, Any],
-                 seed: int) -> None:
+                 seed: int, recorder: McapRecorder | None = None, carried: bool = False) -> None:
         self.sink = joined(sinks)
+        self.recorder = recorder
         add_run_topics(self.sink)
-        self.record_raw(RUN_CONFIG_TOPIC, wire.run_config(json.dumps({"config": run_config, "seed": seed},
-                                                                      sort_keys=True)))
+        if not carried:  # a run going on from a checkpoint has its configuration in the part it carried over
+            self.record_raw(RUN_CONFIG_TOPIC, wire.run_config(json.dumps({"config": run_config, "seed": seed},
+                                                                          sort_keys=True)))
         for topic, kind in ((DISCOVERIES_TOPIC, Discoveries), (DIAGNOSTICS_TOPIC, DiagnosticArray),
                             (ROSOUT_TOPIC, Log)):
             node.create_subscription(kind, topic, self._recorder_of(topic), qos.profile_of(RECORDED_TOPICS[topic]),
                                      raw=True)
 
     @classmethod
-    def open(cls, node: Node, wire: Wire, config: Any) -> RunLog | None:
+    def open(cls, node: Node, wire: Wire, config: Any, carry: dict[str, int] | None = None) -> RunLog | None:
         """The environment's sinks from its EnvNodeConfig: the recording (``record``) and a live Foxglove
-        server (``foxglove``); None when it has neither."""
+        server (``foxglove``); None when it has neither. ``carry``: a run going on from a checkpoint keeps
+        these first messages per topic of the recording it had (the rest is cut: it will be recorded again)."""
         try:
             run_config = json.loads(config.run_config)
         except json.JSONDecodeError as err:
             raise AdrlError(f"run_config is not JSON ({err}); expected the run's configuration") from err
         sinks: list[MessageSink] = []
+        recorder = None
         if config.record:
-            recorder = McapRecorder(config.record, flush_period=config.flush_period)
+            record = Path(config.record)
+            before = record.with_name(record.name + ".before-restart")
+            if carry is not None and record.exists():
+                os.replace(record, before)
+            if carry is not None and not before.exists():
+                raise AdrlError(f"{record} is gone: a run going on from a checkpoint keeps what it recorded before it")
+            recorder = McapRecorder(record, flush_period=config.flush_period)
             recorder.add_run_metadata(run_config, config.seed)
+            if carry is not None:
+                recorder.copy_from(before, carry)
+                before.unlink()
             sinks.append(recorder)
         if config.foxglove:
             live = LiveServer(config.foxglove)
             sinks.append(live)
             node.get_logger().info(f"serving Foxglove on {live.url}")
             print(f"adrl_env: serving Foxglove on {live.url}", flush=True)
-        return cls(node, wire, sinks, run_config, config.seed) if sinks else None
+        return cls(node, wire, sinks, run_config, config.seed, recorder, carry is not None) if sinks else None
 
     def record_raw(self, topic: str, raw: bytes) -> None:
         now = time.time_ns()
@@ -75,6 +90,13 @@ class RunLog:
 
     def flush_if_due(self) -> None:
         self.sink.maybe_flush()
+
+    def recorded(self) -> dict[str, int] | None:
+        """Messages per topic recorded so far, all on disk (a checkpoint keeps them: adrl/runtime/run_checkpoints.py)."""
+        if self.recorder is None:
+            return None
+        self.recorder.flush()
+        return dict(self.recorder.counts)
 
     def close(self) -> None:
         self.sink.close()

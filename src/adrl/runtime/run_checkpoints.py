@@ -1,0 +1,87 @@
+"""Checkpoints of distributed runs: every node's state at the same episode boundaries.
+
+After episode e with ``checkpoint_due(e, ...)`` (every ``checkpoint_every`` episodes), each node writes
+``RUNDIR/checkpoints/<node>/<episodes>.ckpt`` at the same point of the step protocol: the environment
+once the episode (and its greedy rollout) is closed and the next episode's first state is built, before
+it goes out; each agent once it has answered the episode's last state. All random streams are in them,
+so a run that goes on from a boundary every node reached (``common_boundary``) gives the numbers of an
+undisturbed run, whenever the fault came (docs/design.md, "Faults and restarts"). The oracle keeps no
+state. Each node keeps its newest KEEP files; a refused one (adrl/checkpoint_files.py) is named in one
+line and an older boundary is used.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Iterable
+
+from ..checkpoint_files import CheckpointRefused, read_checkpoint, write_checkpoint
+
+FOLDER = "checkpoints"
+CHECKPOINT_EVERY = 50
+"""The launch files' default: chosen from the measured cost (benchmarks/bench_checkpoints.py)."""
+KEEP = 3
+"""Boundaries each node keeps: a node that died just after its write, or just before it, still shares one."""
+ENV_NODE = "env"
+
+
+def agent_node(agent_id: str) -> str:
+    """The checkpoint folder of an agent."""
+    return f"agent_{agent_id}"
+
+
+def checkpoint_due(episode: int, episodes: int, every: int) -> bool:
+    """True when a checkpoint follows episode ``episode`` (0-based) of a run of ``episodes`` (none after the last)."""
+    return every > 0 and (episode + 1) % every == 0 and episode + 1 < episodes
+
+
+class NodeCheckpoints:
+    """One node's checkpoints in a run folder."""
+
+    def __init__(self, run_dir: Path, node: str, config_hash: str) -> None:
+        self.folder = Path(run_dir) / FOLDER / node
+        self.node, self.hash = node, config_hash
+
+    def path(self, episodes: int) -> Path:
+        return self.folder / f"{episodes:09d}.ckpt"
+
+    def save(self, episodes: int, payload: Any, externals: dict[str, Any] | None = None) -> int:
+        """The state after ``episodes`` finished episodes; the oldest beyond KEEP are removed. Its size in bytes."""
+        size = write_checkpoint(self.path(episodes), {"config": self.hash, "node": self.node, "episodes": episodes},
+                                payload, externals)
+        for old in self.boundaries()[KEEP:]:
+            self.path(old).unlink(missing_ok=True)
+        return size
+
+    def boundaries(self) -> list[int]:
+        """The boundaries this node has files for, newest first (not yet verified)."""
+        if not self.folder.is_dir():
+            return []
+        return sorted((int(p.stem) for p in self.folder.glob("*.ckpt") if p.stem.isdigit()), reverse=True)
+
+    def load(self, episodes: int, externals: dict[str, Any] | None = None) -> Any:
+        return read_checkpoint(self.path(episodes), {"config": self.hash, "node": self.node, "episodes": episodes},
+                               externals)[1]
+
+    def verified(self, episodes: int) -> str | None:
+        """None when the file at ``episodes`` is whole and this run's; else why not, in one line."""
+        try:
+            read_checkpoint(self.path(episodes), {"config": self.hash, "node": self.node, "episodes": episodes},
+                            unpickle=False)
+        except CheckpointRefused as err:
+            return str(err)
+        return None
+
+
+def common_boundary(run_dir: Path, nodes: Iterable[str], config_hash: str) -> tuple[int, list[str]]:
+    """The newest boundary at which every node has a good checkpoint (0: none, start over), and one line for
+    each file refused on the way."""
+    stores = [NodeCheckpoints(run_dir, node, config_hash) for node in nodes]
+    refused: list[str] = []
+    candidates = set.intersection(*(set(s.boundaries()) for s in stores)) if stores else set()
+    for episodes in sorted(candidates, reverse=True):
+        problems = [p for p in (s.verified(episodes) for s in stores) if p is not None]
+        if not problems:
+            return episodes, refused
+        refused += [f"{p}; using an older boundary" for p in problems]
+    return 0, refused

@@ -1,0 +1,57 @@
+"""The environment node's checkpoints (adrl/runtime/run_checkpoints.py): what it keeps at a boundary.
+
+At a boundary the episode (and its greedy rollout) is closed and the next episode's first state is built
+but not yet sent: the snapshot holds the environment (its ledger, counters and the relays the next state
+carries), that state, the finished episodes, what the node has published and how many messages of each
+topic the recording holds (all flushed). A run going on from it rewrites episodes.csv with the finished
+episodes, carries over exactly those messages of the recording, and sends that state first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from adrl.checkpoint_files import CheckpointRefused
+from adrl.errors import AdrlError
+from adrl.runtime.node_configs import EnvNodeConfig
+from adrl.runtime.run_checkpoints import ENV_NODE, NodeCheckpoints, checkpoint_due
+from adrl.worlds.environment import EpisodeMetrics, Environment, StateObservation
+
+
+@dataclass(frozen=True)
+class EnvSnapshot:
+    environment: Environment
+    observation: StateObservation
+    """The next episode's first state, to be sent."""
+    finished: list[EpisodeMetrics]
+    published: dict[str, int]
+    recorded: dict[str, int] | None
+    """Messages per topic in the recording (None: the run records nothing)."""
+
+
+class EnvCheckpoints:
+    def __init__(self, config: EnvNodeConfig) -> None:
+        self.config = config
+        self.store = NodeCheckpoints(Path(config.checkpoint_dir), ENV_NODE, config.checkpoint_hash) \
+            if config.checkpoint_dir else None
+
+    def due(self, episode: int) -> bool:
+        return self.store is not None and checkpoint_due(episode, self.config.episodes, self.config.checkpoint_every)
+
+    def save(self, snapshot: EnvSnapshot) -> None:
+        assert self.store is not None
+        self.store.save(len(snapshot.finished), snapshot)
+
+    def resumed(self) -> EnvSnapshot | None:
+        """The snapshot to go on from (``resume_from``), or None for a fresh start."""
+        if not self.config.resume_from:
+            return None
+        if self.store is None:
+            raise AdrlError(f"resume_from={self.config.resume_from} needs checkpoint_dir (the run folder)")
+        try:
+            snapshot: Any = self.store.load(self.config.resume_from)
+        except CheckpointRefused as err:
+            raise AdrlError(str(err)) from None
+        return snapshot  # type: ignore[no-any-return]
