@@ -14,7 +14,7 @@ from typing import Any
 
 from .api import run_folder
 from .errors import AdrlError
-from .names import LAUNCH_DIR_FILE, LAUNCH_FILE_COPY
+from .names import LAUNCH_DIR_FILE, LAUNCH_FILE_COPY, SUMMARY_FILE
 from .logs.live import parse_address, url_of
 
 SHIPPED_LAUNCH = Path(__file__).resolve().parent / "data" / "launch"
@@ -59,6 +59,10 @@ def resume_launch(out: Path, args: argparse.Namespace) -> int:
         config = LaunchConfig.from_dict(json.loads(record.read_text()), str(record))
     except json.JSONDecodeError as err:
         raise AdrlError(f"{record} is not JSON ({err}); expected the run's launch configuration") from None
+    summary = out / SUMMARY_FILE
+    if summary.is_file() and json.loads(summary.read_text()).get("ended") == "completed":
+        print(f"{out}: the run is complete ({summary}); nothing to resume")
+        return 0
     launched_from = out / LAUNCH_DIR_FILE
     config_dir = Path(launched_from.read_text().strip()) if launched_from.is_file() else None
     launch_and_report(config, config_dir=config_dir, foxglove=args.foxglove, resume=True)

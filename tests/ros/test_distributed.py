@@ -36,7 +36,8 @@ def test_navigation_matches_in_process(launch_config, tmp_path: Path):
 
 
 def test_launcher_reports_which_node_died(launch_config, tmp_path: Path):
-    config = launch_config(episodes=100000)
+    """With restart: never (the default restarts it: tests/ros/test_faults.py)."""
+    config = launch_config(episodes=100000, restart="never")
     killer, killed = kill_9_once_running(f"agent_node .*adrl_agent_y.*{tmp_path}", tmp_path, episodes=3)
     started = time.monotonic()
     with pytest.raises(NodeDied, match=r"node 'agent y' died \(exit code -9\)") as info:
@@ -84,14 +85,16 @@ world: {{task: box-pushing, map: box9}}
 episodes: 3
 domain_id: {worker_domain}
 record: false
+max_restarts: 1
 agents:
   - {{id: x, learner: jal-ad}}
   - {{id: y, learner: "crashing:Learner"}}
 """)
     result = subprocess.run([sys.executable, "-m", "adrl.cli", "launch", str(bad), "--out", str(tmp_path / "o")],
-                            capture_output=True, text=True, timeout=120)
+                            capture_output=True, text=True, timeout=180)
     assert result.returncode != 0
-    assert "node 'agent y' died (exit code 3)" in result.stderr, result.stderr
+    assert "restart 1: node 'agent y' exited with code 3" in result.stdout, result.stdout
+    assert "node 'agent y' died (exit code 3)" in result.stderr and "after 1 restart(s)" in result.stderr, result.stderr
 
 
 def test_unknown_and_duplicate_agent_ids_are_refused(launch_config, tmp_path: Path):

@@ -240,7 +240,7 @@ def test_replay_starts_paused_until_resumed(recorded: Path, ros_env, tmp_path: P
 
 
 def test_kill_9_loses_at_most_about_a_second(launch_config, tmp_path: Path):
-    config = dataclasses.replace(launch_config(episodes=100000), record=True)
+    config = dataclasses.replace(launch_config(episodes=100000), record=True, restart="never")
     thread, killed = kill_9_once_running(f"env_node.*{tmp_path}", tmp_path, episodes=30)
     with pytest.raises(NodeDied, match="node 'env' died"):
         launch(config, tmp_path)

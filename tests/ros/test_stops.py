@@ -42,6 +42,7 @@ world: {{task: box-pushing, map: box9}}
 episodes: 1000000
 domain_id: {domain}
 record: true
+restart: never
 agents: [{{id: x, learner: jal-ad@0.1}}, {{id: y, learner: jal}}]
 """)
     out = tmp_path / "o"

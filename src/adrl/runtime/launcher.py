@@ -17,6 +17,7 @@ import fcntl
 import itertools
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -37,8 +38,8 @@ from .launch_config import LaunchConfig
 from .auth import create_secret, read_secret
 from .network import CLEARED_VARIABLES, NetworkSpec, discovery_environment, node_names
 from .preflight import check_run
-from .run_checkpoints import common_boundary
-from .supervision import NodeHung, Restart, checkpoint_nodes, is_stopped, launch_hash, silent_agent
+from .run_checkpoints import FOLDER as CHECKPOINTS, common_boundary
+from .supervision import NodeHung, Restart, checkpoint_nodes, is_stopped, launch_hash, restartable, silent_agent
 
 BIN = Path(sys.executable).parent
 LOCK_DIR = Path("/tmp/adrl-ros-domains")
@@ -49,10 +50,11 @@ STOP_GRACE = 10.0
 class NodeDied(AdrlError):
     """A node process exited before the run was complete."""
 
-    def __init__(self, name: str, code: int | None, tail: str) -> None:
+    def __init__(self, name: str, code: int | None, tail: str, role: str = "agent") -> None:
         super().__init__(f"node {name!r} died (exit code {code}) before the run finished; last log lines:\n{tail}")
         self.node = name
         self.code = code
+        self.restartable = restartable(code, role)
 
 
 class RunStopped(AdrlError):
@@ -166,7 +168,7 @@ class NodeProcess:
 
 
 def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any] | None = None,
-                  secret: Path | None = None, resume_from: int = 0, supervised: bool = False) -> list[NodeProcess]:
+                  secret: Path | None = None, resume_from: int = 0, watched: bool = False) -> list[NodeProcess]:
     """The processes of a run: oracle, environment, then the agents in joint-action order; with ``secret``,
     the environment takes only answers tagged with keys derived from it, and the agents tag theirs. Every
     node but the oracle checkpoints into the run folder and goes on from ``resume_from`` episodes."""
@@ -192,7 +194,7 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
                 "peer_timeout": config.network.peer_timeout, "secret_file": secret_file, "engine": config.engine,
                 "record": str(out / RECORDING_FILE) if config.record else "", "seed": config.seed,
                 "run_config": json.dumps({"launch": config.to_dict()}, sort_keys=True),
-                "step_timeout": config.step_timeout if supervised else 0.0, **checkpoints,
+                "step_timeout": config.step_timeout if watched else 0.0, **checkpoints,
                 **(env_overrides or {}),
             }))], logs / "env.log", role="env"),
     ]
@@ -327,7 +329,8 @@ def launch(
     if config_dir is not None:
         (out / LAUNCH_DIR_FILE).write_text(f"{config_dir.resolve()}\n")
     domain, lock = acquire_domain(config.domain_id)
-    supervised = chosen is None and config.restart == "on-failure"
+    watched = chosen is None  # a full launch watches for hung nodes; with restart: on-failure it restarts them
+    supervised = watched and config.restart == "on-failure"
     resume_from = _boundary(config, out, "the run goes on") if resume else 0
     env = node_environment(domain, [p for p in (config_dir, Path.cwd()) if p is not None], config.network)
     started = time.monotonic()
@@ -337,7 +340,7 @@ def launch(
     with _StopSignals() as signals:
         try:
             while True:
-                nodes = node_commands(config, out, env_overrides, secret, resume_from, supervised)
+                nodes = node_commands(config, out, env_overrides, secret, resume_from, watched)
                 if chosen is not None:
                     nodes = [n for n in nodes if n.name in chosen]
                 if extra_nodes is not None:
@@ -347,15 +350,15 @@ def launch(
                     for node in nodes:
                         node.start(env, heading)
                     failure = _watch(nodes, signals, out, config.episodes, started, progress,
-                                     config.step_timeout if supervised else 0.0)
+                                     config.step_timeout if watched else 0.0)
+                    done, at = episodes_done(out), time.strftime("%H:%M:%S")  # when the fault was noticed
                 finally:
                     _stop_all(nodes)
-                if not (supervised and isinstance(failure, (NodeDied, NodeHung)) and len(restarts) < config.max_restarts):
+                faulty = isinstance(failure, NodeHung) or isinstance(failure, NodeDied) and failure.restartable
+                if not (supervised and faulty and len(restarts) < config.max_restarts):
                     break
-                done = episodes_done(out)
                 resume_from = _boundary(config, out, "")
-                restarts.append(Restart(len(restarts) + 1, _fault(failure), time.strftime("%H:%M:%S"), done,
-                                        resume_from))
+                restarts.append(Restart(len(restarts) + 1, _fault(failure), at, done, resume_from))
                 print(f"\nadrl: {restarts[-1]}", flush=True)
                 failure = None
         except KeyboardInterrupt:  # a SIGINT that arrived before the handlers were in place
@@ -371,6 +374,8 @@ def launch(
         failure.args = (f"{failure.args[0]}\nkept: " + (kept_outputs(out, config.record) if has_env
                                                           else f"the node logs in {out / 'logs'}"),)
         raise failure
+    if any(n.role == "env" for n in nodes):
+        shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)  # the run is complete: nothing to go on from
     result = LaunchResult(out, domain, time.monotonic() - started, restarts=restarts)
     if config.record and any(n.role == "env" for n in nodes):
         result.recording = out / RECORDING_FILE
@@ -417,7 +422,7 @@ def _watch(nodes: list[NodeProcess], signals: _StopSignals, out: Path, episodes:
                 if code == SILENT_EXIT_CODE:
                     return silent_agent(out)
                 if code != 0:
-                    return NodeDied(env_node.name, code, env_node.tail())
+                    return NodeDied(env_node.name, code, env_node.tail(), env_node.role)
                 break
         for node in nodes:
             for line in node.notices():
@@ -428,7 +433,7 @@ def _watch(nodes: list[NodeProcess], signals: _StopSignals, out: Path, episodes:
                 continue
             early = node.role == "service" and env_node is not None and episodes_done(out) < episodes
             if node_code != 0 or early:
-                return NodeDied(node.name, node_code, node.tail())
+                return NodeDied(node.name, node_code, node.tail(), node.role)
         if step_timeout:
             hung = _stopped(nodes, stopped_since, step_timeout)
             if hung is not None:

@@ -80,7 +80,7 @@ class EnvNodeConfig:
     """Go on from the checkpoint after this many episodes (0: start the run)."""
     step_timeout: float = 0.0
     """Seconds an agent may leave a state unanswered before the environment ends the run with exit status
-    SILENT_EXIT_CODE for its launcher to restart it (0: off; the launcher sets it when it supervises)."""
+    SILENT_EXIT_CODE, for its launcher to restart or stop it (0: off; full launches set it)."""
 
     def __post_init__(self) -> None:
         check_engine(self.engine)

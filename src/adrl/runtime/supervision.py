@@ -34,6 +34,20 @@ class NodeHung(AdrlError):
         self.node = name
 
 
+REFUSED_EXIT_CODE = 2
+"""A node's exit status when it refused its configuration (adrl_ros.startup): a restart would refuse it again."""
+ENV_STOPPED_EXIT_CODE = 1
+"""The environment's exit status when it ended the run for a reason it named (an agent disagreeing about its
+action set, a team that did not assemble, a silence beyond peer_timeout): not a fault to restart."""
+
+
+def restartable(code: int | None, role: str) -> bool:
+    """Whether a node's death is a fault the run goes on after: a signal or a crash, not a refusal."""
+    if code is None or code < 0:
+        return True
+    return code != REFUSED_EXIT_CODE and not (role == "env" and code == ENV_STOPPED_EXIT_CODE)
+
+
 def launch_hash(config: LaunchConfig) -> str:
     """The hash the run's checkpoints carry: of everything that decides its numbers (the launch file as run)."""
     data = config.to_dict()

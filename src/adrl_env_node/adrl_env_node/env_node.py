@@ -233,7 +233,7 @@ class EnvNode(Node):
             host = self.hosts.get(agent_id, "an unknown host")
             if self.config.step_timeout:
                 self.failure = (f"agent {agent_id!r} on {host} has been silent for {silent:.1f} s (step_timeout "
-                                f"{self.config.step_timeout} s): the run stops for its launcher to restart it")
+                                f"{self.config.step_timeout} s): the run stops (its launcher may restart it)")
                 self.silent_exit = True
                 if self.config.output_dir:
                     (Path(self.config.output_dir) / SILENT_FILE).write_text(json.dumps(
@@ -303,8 +303,8 @@ class EnvNode(Node):
         """A new step: the state goes out first, then its clock and frames (sent when someone listens, always
         recorded) while the agents think."""
         views = self.views.step(obs, previous)
-        self.silences.asked(time.monotonic())
         self._send(self.wire.state(obs, previous, self.config.agent_ids))
+        self.silences.asked(time.monotonic())  # after the send: a reader holding it back is no agent's silence
         for topic, raw in views:
             self._publish_if_listened(self.view_pubs[topic], raw)
 

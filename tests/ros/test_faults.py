@@ -1,0 +1,148 @@
+"""Faults (issue #15): killed or hung nodes are brought back, and the run ends with the undisturbed numbers.
+
+Each test drives the CLI as a user does and waits for conditions (episodes finished, processes gone),
+never for a time: the faults land wherever the run happens to be.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from adrl.logs.reader import read_episodes
+from adrl.names import EPISODES_FILE
+from adrl.runtime.launcher import compare_counts, episodes_done
+from adrl.runtime.run_checkpoints import FOLDER, NodeCheckpoints
+from tests.ros.runs import wait_for
+
+pytestmark = pytest.mark.ros
+
+RUN = """
+world: {{task: box-pushing, map: box9, max_decisions: 300}}
+episodes: {episodes}
+greedy_every: 20
+checkpoint_every: 10
+max_restarts: {max_restarts}
+step_timeout: 3.0
+domain_id: {domain}
+record: true
+learner: {{alpha: 0.25, gamma: 0.9, epsilon: 0.05, delta: 0.1}}
+agents: [{{id: x, learner: jal-ad@0.1}}, {{id: y, learner: jal}}]
+"""
+
+
+def write_run(tmp_path: Path, domain: int, episodes: int, max_restarts: int = 3) -> Path:
+    launch_file = tmp_path / "run.yaml"
+    launch_file.write_text(RUN.format(episodes=episodes, max_restarts=max_restarts, domain=domain))
+    return launch_file
+
+
+def undisturbed(launch_file: Path, tmp_path: Path) -> bytes:
+    """episodes.csv of the same run in-process (equal to an undisturbed distributed run: test_differential)."""
+    subprocess.run([sys.executable, "-m", "adrl.cli", "launch", str(launch_file), "--in-process", "--out",
+                    str(tmp_path / "undisturbed")], check=True, capture_output=True, timeout=300)
+    return (tmp_path / "undisturbed" / EPISODES_FILE).read_bytes()
+
+
+def start(launch_file: Path, out: Path, *more: str) -> subprocess.Popen[str]:
+    return subprocess.Popen([sys.executable, "-m", "adrl.cli", "launch", *more, *([str(launch_file), "--out", str(out)]
+                                                                                   if launch_file else [])],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def pid_of(pattern: str) -> int:
+    pids = subprocess.run(["pgrep", "-f", pattern], capture_output=True, text=True).stdout.split()
+    assert pids, f"no process matches {pattern}"
+    return int(pids[0])
+
+
+def alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    stat = Path(f"/proc/{pid}/stat").read_text() if Path(f"/proc/{pid}/stat").exists() else ""
+    return bool(stat) and stat[stat.rfind(")") + 2] != "Z"
+
+
+def assert_whole(out: Path, expected: bytes, episodes: int) -> None:
+    assert (out / EPISODES_FILE).read_bytes() == expected, "the undisturbed run's episodes.csv, byte for byte"
+    assert [m.episode for m in read_episodes(out / "run.mcap")] == list(range(episodes)), "each episode logged once"
+    assert compare_counts(out) == {}, "everything the environment published is in the recording, once"
+    assert not (out / FOLDER).exists(), "a finished run keeps no checkpoints"
+
+
+def test_a_run_survives_five_kills_and_a_stopped_agent(tmp_path: Path, worker_domain: int):
+    episodes = 240
+    launch_file = write_run(tmp_path, worker_domain, episodes, max_restarts=8)
+    out = tmp_path / "chaos"
+    proc = start(launch_file, out)
+    faults = [(25, signal.SIGKILL, "env_node", "node 'env' was killed by SIGKILL"),
+              (55, signal.SIGKILL, "oracle_node", "node 'oracle' was killed by SIGKILL"),
+              (85, signal.SIGKILL, "agent_node .*adrl_agent_x", "node 'agent x' was killed by SIGKILL"),
+              (115, signal.SIGKILL, "agent_node .*adrl_agent_y", "node 'agent y' was killed by SIGKILL"),
+              (145, signal.SIGKILL, "env_node", "node 'env' was killed by SIGKILL"),
+              (175, signal.SIGSTOP, "agent_node .*adrl_agent_y", "node 'agent y' ")]
+    for done, signum, who, _ in faults:
+        wait_for(lambda: episodes_done(out) >= done or proc.poll() is not None, timeout=240,
+                 what=f"{done} finished episodes")
+        assert proc.poll() is None, proc.communicate()
+        pid = pid_of(f"{who}.*{out}")
+        os.kill(pid, signum)
+        wait_for(lambda: not alive(pid), timeout=60, what=f"the launcher to notice and end {who} ({signum.name})")
+    said, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err
+    restarts = [line for line in said.splitlines() if line.startswith("adrl: restart ")]
+    assert len(restarts) == len(faults), said
+    for line, (_, _, _, fault) in zip(restarts, faults):
+        assert fault in line and "every node goes on from the checkpoint after" in line, line
+    assert "stopped by a signal" in restarts[-1] or "left a state unanswered" in restarts[-1], restarts[-1]
+    assert "after 6 restart(s)" in said and "messages published but not recorded: none" in said, said
+    assert_whole(out, undisturbed(launch_file, tmp_path), episodes)
+
+
+def test_resume_after_the_whole_process_group_was_killed(tmp_path: Path, worker_domain: int):
+    """The launcher and its nodes die at once; `adrl launch --resume` goes on from the last common checkpoint,
+    and a corrupt newest checkpoint is refused in one line for the one before."""
+    episodes = 120
+    launch_file = write_run(tmp_path, worker_domain, episodes)
+    out = tmp_path / "killed"
+    proc = start(launch_file, out)
+    wait_for(lambda: episodes_done(out) >= 45 or proc.poll() is not None, timeout=240, what="45 finished episodes")
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.communicate(timeout=30)
+    wait_for(lambda: subprocess.run(["pgrep", "-f", str(out)], capture_output=True).returncode != 0, timeout=30,
+             what="every node to notice its launcher is gone")
+    env = NodeCheckpoints(out, "env", "")
+    newest = env.boundaries()[0]
+    assert newest >= 40
+    spoiled = env.path(newest)
+    raw = spoiled.read_bytes()
+    spoiled.write_bytes(raw[:-10] + bytes(b ^ 1 for b in raw[-10:]))
+    resumed = start(None, out, "--resume", str(out))  # type: ignore[arg-type]
+    said, err = resumed.communicate(timeout=600)
+    assert resumed.returncode == 0, err
+    assert f"checkpoint {spoiled} refused: corrupt" in said, said
+    assert f"the run goes on from the checkpoint after {newest - 10} episodes" in said, said
+    assert_whole(out, undisturbed(launch_file, tmp_path), episodes)
+    again = start(None, out, "--resume", str(out))  # type: ignore[arg-type]
+    said, _ = again.communicate(timeout=120)
+    assert again.returncode == 0 and "the run is complete" in said
+
+
+def test_with_restart_never_a_hung_agent_stops_the_run_cleanly(tmp_path: Path, worker_domain: int):
+    launch_file = write_run(tmp_path, worker_domain, 100000)
+    launch_file.write_text(launch_file.read_text() + "restart: never\n")
+    out = tmp_path / "never"
+    proc = start(launch_file, out)
+    wait_for(lambda: episodes_done(out) >= 5 or proc.poll() is not None, timeout=240, what="5 finished episodes")
+    os.kill(pid_of(f"agent_node .*adrl_agent_x.*{out}"), signal.SIGSTOP)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode != 0
+    assert "node 'agent x' was stopped by a signal for" in err or "node 'agent x' on " in err, err
+    assert "run.mcap (closed," in err, err
