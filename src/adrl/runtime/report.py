@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -52,11 +53,12 @@ class EpisodeTable:
         self.close()
 
 
-def read_episode_table(path: Path) -> list[EpisodeMetrics]:
-    """The per-episode metrics a run wrote (episodes.csv of an env node), by column name."""
+def read_episode_table(path: Path, limit: int | None = None) -> list[EpisodeMetrics]:
+    """The per-episode metrics a run wrote (episodes.csv of an env node), by column name; with ``limit``, the
+    first that many (a crash may have cut the row after them)."""
     try:
         with open(path, newline="") as table:
-            rows = list(csv.DictReader(table))
+            rows = list(itertools.islice(csv.DictReader(table), limit))
     except OSError as err:
         raise AdrlError(f"cannot read episode table {path}: {err.strerror}") from err
     return [EpisodeMetrics(**{name: parse(row[name]) for name, parse in METRIC_PARSERS.items()}) for row in rows]

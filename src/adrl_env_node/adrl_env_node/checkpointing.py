@@ -2,9 +2,10 @@
 
 At a boundary the episode (and its greedy rollout) is closed and the next episode's first state is built
 but not yet sent: the snapshot holds the environment (its ledger, counters and the relays the next state
-carries), that state, the finished episodes, what the node has published and how many messages of each
-topic the recording holds (all flushed). A run going on from it rewrites episodes.csv with the finished
-episodes, carries over exactly those messages of the recording, and sends that state first.
+carries), that state, how many episodes are finished, what the node has published and how many messages
+of each topic the recording holds (all flushed). A run going on from it keeps that many rows of
+episodes.csv (written and flushed row by row) and exactly those messages of the recording, and sends that
+state first; so a snapshot's size does not grow with the run's length.
 """
 
 from __future__ import annotations
@@ -15,7 +16,9 @@ from typing import Any
 
 from adrl.checkpoint_files import CheckpointRefused
 from adrl.errors import AdrlError
+from adrl.names import EPISODES_FILE
 from adrl.runtime.node_configs import EnvNodeConfig
+from adrl.runtime.report import read_episode_table
 from adrl.runtime.run_checkpoints import ENV_NODE, NodeCheckpoints, checkpoint_due
 from adrl.worlds.environment import EpisodeMetrics, Environment, StateObservation
 
@@ -25,7 +28,8 @@ class EnvSnapshot:
     environment: Environment
     observation: StateObservation
     """The next episode's first state, to be sent."""
-    finished: list[EpisodeMetrics]
+    episodes: int
+    """Episodes finished: the rows of episodes.csv that stay."""
     published: dict[str, int]
     recorded: dict[str, int] | None
     """Messages per topic in the recording (None: the run records nothing)."""
@@ -42,10 +46,10 @@ class EnvCheckpoints:
 
     def save(self, snapshot: EnvSnapshot) -> None:
         assert self.store is not None
-        self.store.save(len(snapshot.finished), snapshot)
+        self.store.save(snapshot.episodes, snapshot)
 
-    def resumed(self) -> EnvSnapshot | None:
-        """The snapshot to go on from (``resume_from``), or None for a fresh start."""
+    def resumed(self) -> tuple[EnvSnapshot, list[EpisodeMetrics]] | None:
+        """The snapshot to go on from (``resume_from``) and the episodes finished before it; None: a fresh start."""
         if not self.config.resume_from:
             return None
         if self.store is None:
@@ -54,4 +58,9 @@ class EnvCheckpoints:
             snapshot: Any = self.store.load(self.config.resume_from)
         except CheckpointRefused as err:
             raise AdrlError(str(err)) from None
-        return snapshot  # type: ignore[no-any-return]
+        table = Path(self.config.output_dir) / EPISODES_FILE
+        finished = read_episode_table(table, snapshot.episodes) if table.is_file() else []
+        if len(finished) != snapshot.episodes:
+            raise AdrlError(f"{table} holds {len(finished)} finished episodes, the checkpoint after "
+                            f"{snapshot.episodes} needs them all")
+        return snapshot, finished

@@ -10,7 +10,7 @@ import json
 import time
 from collections import Counter
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from adrl_ros.environment import ensure_ros_environment
 
@@ -32,14 +32,13 @@ from adrl.maps import resolve_map  # noqa: E402
 from adrl.messages import Wire  # noqa: E402
 from adrl.names import (  # noqa: E402
     ACTION_TOPIC, CLOCK_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, LAST_PATH_FILE, MAP_TOPIC, PATH_TOPIC,
-    PUBLISHED_COUNTS_FILE, RECORDED_TOPICS, REGISTER_SERVICE, SILENT_EXIT_CODE, SILENT_FILE, STATE_TOPIC, SUMMARY_FILE,
-    TF_STATIC_TOPIC, TF_TOPIC,
+    RECORDED_TOPICS, REGISTER_SERVICE, SILENT_EXIT_CODE, SILENT_FILE, STATE_TOPIC, TF_STATIC_TOPIC, TF_TOPIC,
 )
 from adrl.runtime.auth import agent_keys, answer_tag_problem, read_secret, registration_tag_problem  # noqa: E402
 from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput  # noqa: E402
 from adrl.worlds.greedy import greedy_due  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
-from adrl.runtime.report import EpisodeTable, summary_window, write_summary  # noqa: E402
+from adrl.runtime.report import EpisodeTable  # noqa: E402
 from adrl.runtime.silence import SilenceWatch  # noqa: E402
 from adrl.views import RunViews  # noqa: E402
 from adrl.worlds.environment import EpisodeMetrics, Environment, StateObservation  # noqa: E402
@@ -53,6 +52,7 @@ from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.run_log import RunLog  # noqa: E402
 from adrl_ros.startup import run_node  # noqa: E402
 from adrl_env_node.checkpointing import EnvCheckpoints, EnvSnapshot  # noqa: E402
+from adrl_env_node.outputs import close_outputs  # noqa: E402
 
 
 SILENCE_NOTICE = 1.0
@@ -74,14 +74,14 @@ class EnvNode(Node):
         self.tile_map = resolve_map(self.config.map)
         task = Task(self.config.task, self.tile_map.goal, len(self.config.agent_ids))  # type: ignore[arg-type]
         self.checkpoints = EnvCheckpoints(self.config)
-        resumed = self.checkpoints.resumed()
+        resumed, earlier = self.checkpoints.resumed() or (None, [])
         env = resumed.environment if resumed is not None else Environment(
             self.tile_map, task, self.config.max_decisions, engine=self.config.engine)
         self.protocol = EnvProtocol(env, self.config.agent_ids, self.config.episodes, lambda episode: greedy_due(
             episode, self.config.episodes, self.config.greedy_every))
         if resumed is not None:
             self.protocol.resume(resumed.observation)
-        self.table = EpisodeTable(self.config.output_dir, resumed.finished if resumed is not None else ())
+        self.table = EpisodeTable(self.config.output_dir, earlier)
         self.wire = Wire()
         self.rejections = RejectionCounter(self, lambda: self.wire.stamp_ns)
         self.registered: dict[str, str] = {}
@@ -99,7 +99,7 @@ class EnvNode(Node):
         self._last_sent_at = 0.0
         self.views = RunViews(self.wire, self.tile_map, task, self.config.agent_ids)
         self.published: Counter[str] = Counter(resumed.published if resumed is not None else {})
-        self.finished: list[EpisodeMetrics] = list(resumed.finished) if resumed is not None else []
+        self.finished: list[EpisodeMetrics] = earlier
         self.failure: str | None = None
         """Why the run cannot go on (set with ``done``), when it stops before its last episode."""
         self.silent_exit = False
@@ -124,9 +124,11 @@ class EnvNode(Node):
         self.create_service(Register, REGISTER_SERVICE, self.register_callback)
         self.create_timer(min(0.1, self.config.resend_period / 2), self.watchdog_callback)
         self._created = time.monotonic()
-        for topic, raw in self.views.latched():  # going on from a checkpoint: counted and recorded already
-            publisher = self.view_pubs[topic]
-            publisher.publish(raw) if resumed is not None else self._publish(publisher, raw)
+        for topic, raw in self.views.latched():
+            if resumed is not None:  # going on from a checkpoint: counted and recorded already
+                self.view_pubs[topic].publish(raw)
+            else:
+                self._publish(self.view_pubs[topic], raw)
         self.get_logger().info(
             f"{self.config.task} on {self.tile_map.name}: waiting for agents {list(self.config.agent_ids)}"
         )
@@ -199,7 +201,7 @@ class EnvNode(Node):
             self.checkpoints.due(result.finished.episode)
         if checkpoint:  # the boundary: the episode closed, the next state built but not sent
             self._finish_episode(result.finished)  # type: ignore[arg-type]
-            self.checkpoints.save(EnvSnapshot(self.protocol.env, result.observation, list(self.finished),
+            self.checkpoints.save(EnvSnapshot(self.protocol.env, result.observation, len(self.finished),
                                               dict(self.published), self.log.recorded() if self.log else None))
         if result.observation is not None:
             self._send_state(result.observation, result.joint)
@@ -364,31 +366,6 @@ class EnvNode(Node):
                 log(f"readers of {publisher.topic_name} did not acknowledge everything within {timeout} s")
                 return
 
-    def close_outputs(self, ended: str) -> None:
-        """Close what the run wrote, each step on its own: none needs ROS, and one failing keeps the rest.
-
-        Order: the episode table, the recording (summary, statistics, footer and
-        counts file), published.json, summary.json of the finished episodes.
-        """
-        out = Path(self.config.output_dir) if self.config.output_dir else None
-        steps: list[tuple[str, Callable[[], object]]] = [("episode table", self.table.close)]
-        if self.log is not None:
-            steps.append(("recording", self.log.close))
-        if out is not None:
-            steps.append((PUBLISHED_COUNTS_FILE, lambda: (out / PUBLISHED_COUNTS_FILE).write_text(
-                json.dumps(dict(self.published), indent=1, sort_keys=True))))
-            if self.finished:
-                steps.append((SUMMARY_FILE, lambda: write_summary(
-                    out, self.finished, summary_window(self.config.episodes), ended)))
-        for what, close in steps:
-            try:
-                close()
-            except Exception as err:  # keep closing the others; say what could not be kept
-                self.get_logger().error(f"could not close the {what}: {type(err).__name__}: {err}")
-        self.get_logger().info(f"run {ended} after {len(self.finished)} of {self.config.episodes} episodes; "
-                               f"outputs closed")
-
-
 
 def run(node: EnvNode, stop: StopRequest) -> int:
     """Step until the run is over or a stop is requested; then close the run's files, and only then wait
@@ -400,7 +377,7 @@ def run(node: EnvNode, stop: StopRequest) -> int:
         except ExternalShutdownException:
             stop.reason = stop.reason or "the ROS context was shut down"
     completed = node.protocol.phase == Phase.DONE
-    node.close_outputs("completed" if completed else (stop.reason or node.failure or "stopped"))
+    close_outputs(node, "completed" if completed else (stop.reason or node.failure or "stopped"))
     stop.ignore_further()
     if rclpy.ok():
         node.wait_for_delivery(timeout=5.0 if completed else 1.0)
