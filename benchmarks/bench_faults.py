@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import os
 import signal
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -41,8 +42,10 @@ agents: [{{id: x, learner: jal-ad@0.1}}, {{id: y, learner: jal-ad@0.1}}]
 
 
 def node_checkpoints(episodes: int) -> None:
+    from adrl.learners.warm import compile_agent
     from adrl_env_node.checkpointing import EnvSnapshot  # noqa: F401 - the class the env node pickles
 
+    compile_agent()  # as every agent node does before it registers
     for engine in ("fast", "reference"):
         env, agents = build_team_run("box-pushing", "box9", 1000, [("jal-ad@0.1", LEARNER)] * 2, 0, 0, engine)
         for _ in range(episodes):
@@ -53,13 +56,17 @@ def node_checkpoints(episodes: int) -> None:
             for name, payload in items.items():
                 if engine == "reference" and name == "environment":
                     continue
-                started = time.perf_counter()
-                size = write_checkpoint(Path(tmp, "x.ckpt"), {"config": "bench"}, payload, {"cost": env.oracle})
-                print(f"one checkpoint after {episodes} episodes, {name}: {1000 * (time.perf_counter() - started):.1f} "
-                      f"ms, {size / 1e3:.0f} kB", flush=True)
+                times = []
+                for _ in range(5):
+                    started = time.perf_counter()
+                    size = write_checkpoint(Path(tmp, "x.ckpt"), {"config": "bench"}, payload, {"cost": env.oracle})
+                    times.append(time.perf_counter() - started)
+                print(f"one checkpoint after {episodes} episodes, {name}: {1000 * statistics.median(times):.1f} ms "
+                      f"(median of 5), {size / 1e3:.0f} kB", flush=True)
 
 
 def launched(episodes: int, every: int, folder: Path, kill_at: int | None = None) -> dict[str, float]:
+    folder.mkdir(parents=True, exist_ok=True)
     launch_file = folder / f"run{every}.yaml"
     launch_file.write_text(RUN.format(episodes=episodes, every=every))
     out = folder / f"out{every}-{kill_at}"
@@ -93,17 +100,23 @@ def launched(episodes: int, every: int, folder: Path, kill_at: int | None = None
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=2000, help="episodes of each distributed run (default 2000)")
+    parser.add_argument("--repeats", type=int, default=3, help="runs of each setting, in rotating order (default 3)")
     args = parser.parse_args()
     node_checkpoints(1000)
+    settings = (0, CHECKPOINT_EVERY, 10)
     with tempfile.TemporaryDirectory() as tmp:
-        runs = {every: launched(args.episodes, every, Path(tmp))["wall"] for every in (0, CHECKPOINT_EVERY, 10)}
-        plain = runs[0]
-        for every, wall in runs.items():
-            if every:
-                count = (args.episodes - 1) // every
-                print(f"distributed box pushing, {args.episodes} episodes, checkpoint_every {every}: {wall:.1f} s "
-                      f"against {plain:.1f} s without ({100 * (wall - plain) / plain:+.1f}%; {count} checkpoints, "
-                      f"{1000 * (wall - plain) / count:+.0f} ms each)", flush=True)
+        walls: dict[int, list[float]] = {every: [] for every in settings}
+        for repeat in range(args.repeats):
+            for every in settings[repeat % 3:] + settings[:repeat % 3]:
+                walls[every].append(launched(args.episodes, every, Path(tmp) / f"r{repeat}")["wall"])
+        plain = statistics.median(walls[0])
+        for every in settings[1:]:
+            wall, count = statistics.median(walls[every]), (args.episodes - 1) // every
+            print(f"distributed box pushing, {args.episodes} episodes, checkpoint_every {every}: {wall:.1f} s against "
+                  f"{plain:.1f} s without (medians of {args.repeats}, rotating order: {100 * (wall - plain) / plain:+.1f}%;"
+                  f" {count} checkpoints, {1000 * (wall - plain) / count:+.0f} ms each); per run "
+                  f"{', '.join(f'{w:.1f}' for w in walls[every])} vs {', '.join(f'{w:.1f}' for w in walls[0])} s",
+                  flush=True)
         fault = launched(args.episodes, CHECKPOINT_EVERY, Path(tmp), kill_at=args.episodes // 2 + CHECKPOINT_EVERY // 2)
         print(f"SIGKILL of an agent at episode {args.episodes // 2 + CHECKPOINT_EVERY // 2}: the run goes on (first new "
               f"episode after the checkpoint) {fault['going on']:.1f} s after the kill, is back where it was "

@@ -146,3 +146,22 @@ def test_with_restart_never_a_hung_agent_stops_the_run_cleanly(tmp_path: Path, w
     assert proc.returncode != 0
     assert "node 'agent x' was stopped by a signal for" in err or "node 'agent x' on " in err, err
     assert "run.mcap (closed," in err, err
+
+
+def test_sigterm_checkpoints_where_the_run_stops_and_resume_goes_on_from_there(tmp_path: Path, worker_domain: int):
+    episodes = 150
+    launch_file = write_run(tmp_path, worker_domain, episodes)
+    out = tmp_path / "terminated"
+    proc = start(launch_file, out)
+    wait_for(lambda: episodes_done(out) >= 33 or proc.poll() is not None, timeout=240, what="33 finished episodes")
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    stopped_at = episodes_done(out)
+    assert proc.returncode == 130, err
+    assert f"the launcher got SIGTERM; every node checkpointed after {stopped_at} episodes" in err, err
+    assert "run.mcap (closed," in err, err
+    resumed = start(None, out, "--resume", str(out))  # type: ignore[arg-type]
+    said, err = resumed.communicate(timeout=600)
+    assert resumed.returncode == 0, err
+    assert f"the run goes on from the checkpoint after {stopped_at} episodes" in said, said
+    assert_whole(out, undisturbed(launch_file, tmp_path), episodes)

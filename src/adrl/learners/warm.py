@@ -58,6 +58,7 @@ def compile_agent() -> None:
     learner.apply(Discovery(1, 0, 0, tile_map.start, ((1,), (1,))))
     learner.finish(obs._replace(step=1, terminal=True))
     learner.greedy_component(tile_map.start)
+    learner.__setstate__(learner.__getstate__())  # what its checkpoints call (adrl/runtime/run_checkpoints.py)
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ import json
 import os
 import shutil
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -41,6 +42,8 @@ from .run_checkpoints import FOLDER as CHECKPOINTS, common_boundary
 from .supervision import NodeHung, Restart, checkpoint_nodes, is_stopped, launch_hash, restartable, silent_agent
 
 LOCK_DIR = Path("/tmp/adrl-ros-domains")
+CHECKPOINT_GRACE = 15.0
+"""Seconds the environment gets, after the launcher's SIGTERM, to reach an episode end and checkpoint there."""
 
 
 class NodeDied(AdrlError):
@@ -263,6 +266,8 @@ def launch(
                     failure = _watch(nodes, signals, out, config.episodes, started, progress,
                                      config.step_timeout if watched else 0.0)
                     done, at = episodes_done(out), time.strftime("%H:%M:%S")  # when the fault was noticed
+                    if signals.received == "SIGTERM" and config.checkpoint_every and failure is not None:
+                        failure.args = (f"{failure.args[0]}; {_checkpoint_before_stop(nodes, out)}",)
                 finally:
                     _stop_all(nodes)
                 faulty = isinstance(failure, NodeHung) or isinstance(failure, NodeDied) and failure.restartable
@@ -292,6 +297,22 @@ def launch(
         result.recording = out / RECORDING_FILE
         result.lost = compare_counts(out)
     return result
+
+
+def _checkpoint_before_stop(nodes: list[NodeProcess], out: Path) -> str:
+    """SIGTERM: every node checkpoints at an episode end and the environment stops there (SIGUSR1, the agents
+    first; docs/design.md, "Faults and restarts"). What it left, in a few words."""
+    env_node = next((n for n in nodes if n.role == "env" and n.poll() is None), None)
+    if env_node is None or env_node.process is None:
+        return "no checkpoint at the stop (no environment ran here)"
+    for node in sorted((n for n in nodes if n.role in ("agent", "env") and n.poll() is None),
+                       key=lambda n: n.role == "env"):
+        node.process.send_signal(signal.SIGUSR1)  # type: ignore[union-attr]
+    try:
+        env_node.process.wait(CHECKPOINT_GRACE)
+    except subprocess.TimeoutExpired:
+        return f"no checkpoint at the stop (no episode ended within {CHECKPOINT_GRACE:g} s); the last one stays"
+    return f"every node checkpointed after {episodes_done(out)} episodes: `adrl launch --resume {out}` goes on from it"
 
 
 def _boundary(config: LaunchConfig, out: Path, saying: str) -> int:

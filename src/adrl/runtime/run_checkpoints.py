@@ -1,6 +1,6 @@
 """Checkpoints of distributed runs: every node's state at the same episode boundaries.
 
-After episode e with ``checkpoint_due(e, ...)`` (every ``checkpoint_every`` episodes), each node writes
+After episode e with ``checkpoint_due(e, ...)`` (every ``checkpoint_every`` episodes, default 100), each node writes
 ``RUNDIR/checkpoints/<node>/<episodes>.ckpt`` at the same point of the step protocol: the environment
 once the episode (and its greedy rollout) is closed and the next episode's first state is built, before
 it goes out; each agent once it has answered the episode's last state. All random streams are in them,
@@ -18,8 +18,9 @@ from typing import Any, Iterable
 from ..checkpoint_files import CheckpointRefused, read_checkpoint, write_checkpoint
 
 FOLDER = "checkpoints"
-CHECKPOINT_EVERY = 50
-"""The launch files' default: chosen from the measured cost (benchmarks/bench_checkpoints.py)."""
+CHECKPOINT_EVERY = 100
+"""The launch files' default: about 1% of a run's time, from the measured cost (benchmarks/bench_faults.py:
++2.4% of a box9 run with one every 50 episodes, +8.9% with one every 10; 12-16 ms each in the lockstep)."""
 KEEP = 3
 """Boundaries each node keeps: a node that died just after its write, or just before it, still shares one."""
 ENV_NODE = "env"

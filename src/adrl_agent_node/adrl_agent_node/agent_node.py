@@ -12,6 +12,7 @@ stream never advances twice for one step.
 from __future__ import annotations
 
 import os
+import signal
 import socket
 import time
 import uuid
@@ -73,6 +74,9 @@ class AgentNode(Node):
         answered again, another process under the same id is refused."""
         self.oracle = OracleClient(f"adrl_agent_{self.config.agent_id}_oracle", stop=stop)
         self.done = False
+        self.checkpoint_every_end = False
+        """After SIGUSR1 (the launcher got SIGTERM): a checkpoint at every episode end, whatever is due."""
+        signal.signal(signal.SIGUSR1, lambda signum, frame: setattr(self, "checkpoint_every_end", True))
         self.heard_at: float | None = None
         """When the environment was last heard (any state; None before the first): once the run has started
         it resends at least every resend_period, so a silence beyond peer_timeout means it is gone or cut off.
@@ -94,8 +98,9 @@ class AgentNode(Node):
         rng = stream_for(self.config.seed, self.config.run, self.index, task.num_agents)
         self.checkpoints = NodeCheckpoints(Path(self.config.checkpoint_dir), agent_node(self.config.agent_id),
                                            self.config.checkpoint_hash) if self.config.checkpoint_dir else None
-        self.learner = self._resumed() or build_learner(self.config.learner, task, self.index, self.learner_config,
-                                                        self.oracle, rng, self.config.engine)
+        resumed = self._resumed()
+        self.learner = resumed if resumed is not None else build_learner(
+            self.config.learner, task, self.index, self.learner_config, self.oracle, rng, self.config.engine)
         self._expect: tuple[int, int, bool] = (self.config.resume_from, 0, False)
         """The next state's (episode, step, greedy): the lockstep order, rollouts included."""
         self._last_key: tuple[int, int, bool] | None = None
@@ -157,8 +162,8 @@ class AgentNode(Node):
             self._expect = (obs.episode, obs.step + 1, False)
         self._obs, self._sent = obs, component
         answer = self.wire.answer(self.config.agent_id, obs, component, found, self.agent_ids, self.key)
-        if self._expect[:2] == (obs.episode + 1, 0) and self.checkpoints is not None and checkpoint_due(
-                obs.episode, self.episodes, self.config.checkpoint_every):  # its last answer of the episode
+        if self._expect[:2] == (obs.episode + 1, 0) and self.checkpoints is not None and (self.checkpoint_every_end or (
+                checkpoint_due(obs.episode, self.episodes, self.config.checkpoint_every))):  # its last answer of it
             self.checkpoints.save(obs.episode + 1, self.learner, {"cost": self.oracle})
         self.action_pub.publish(answer)
         self._last_reply = answer
