@@ -17,6 +17,7 @@ from adrl.experiments.checkpoints import FOLDER, CheckpointStore
 from adrl.experiments.config import ExperimentConfig
 from adrl.experiments.runner import Job, jobs_of, run_experiment
 from adrl.names import EPISODES_FILE
+from tests.core.spoiled_checkpoints import REFUSALS, spoil
 
 ADRL = str(Path(sys.executable).parent / "adrl")
 CASES = {
@@ -70,25 +71,6 @@ def small_config() -> ExperimentConfig:
                             num_agents=2, workers=1, engine="reference", checkpoint_period=0.0001, window=10)
 
 
-def spoil(path: Path, how: str) -> None:
-    raw = path.read_bytes()
-    line, _, data = raw.partition(b"\n")
-    header = json.loads(line)
-    if how == "truncated":
-        path.write_bytes(raw[: len(raw) - 100])
-    elif how == "corrupt":
-        path.write_bytes(line + b"\n" + data[:50] + bytes([data[50] ^ 1]) + data[51:])
-    elif how == "other configuration":
-        path.write_bytes(json.dumps({**header, "config": "0" * 16}).encode() + b"\n" + data)
-    elif how == "other version":
-        path.write_bytes(json.dumps({**header, "version": 99}).encode() + b"\n" + data)
-    elif how == "not a checkpoint":
-        path.write_bytes(b"hello\n" + data)
-
-
-REFUSALS = {"truncated": "truncated (", "corrupt": "corrupt (its payload does not match its SHA-256)",
-            "other configuration": "written for another configuration", "other version": "version 99, this adrl reads",
-            "not a checkpoint": "not an adrl checkpoint"}
 
 
 @pytest.mark.parametrize("how", list(REFUSALS))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import signal
 import subprocess
 import sys
@@ -13,6 +12,7 @@ import pytest
 
 from adrl.runtime.run_checkpoints import KEEP, NodeCheckpoints, checkpoint_due, common_boundary
 from adrl.runtime.supervision import Restart, is_stopped, restartable
+from tests.core.spoiled_checkpoints import REFUSALS, spoil
 
 NODES = ["env", "agent_x", "agent_y"]
 HASH = "0123456789abcdef"
@@ -27,25 +27,6 @@ def stores(tmp_path: Path, boundaries: dict[str, list[int]]) -> dict[str, NodeCh
     return made
 
 
-def spoil(path: Path, how: str) -> None:
-    raw = path.read_bytes()
-    line, _, data = raw.partition(b"\n")
-    header = json.loads(line)
-    if how == "truncated":
-        path.write_bytes(raw[:-7])
-    elif how == "corrupt":
-        path.write_bytes(line + b"\n" + data[:-1] + bytes([data[-1] ^ 1]))
-    elif how == "other configuration":
-        path.write_bytes(json.dumps({**header, "config": "f" * 16}).encode() + b"\n" + data)
-    elif how == "other version":
-        path.write_bytes(json.dumps({**header, "version": 7}).encode() + b"\n" + data)
-    elif how == "not a checkpoint":
-        path.write_bytes(b"PK\x03\x04 a zip file\n" + data)
-
-
-REFUSALS = {"truncated": "truncated (", "corrupt": "corrupt (its payload does not match its SHA-256)",
-            "other configuration": "written for another configuration", "other version": "version 7, this adrl reads",
-            "not a checkpoint": "not an adrl checkpoint"}
 
 
 def test_the_newest_boundary_every_node_has_is_the_one_to_go_on_from(tmp_path: Path):
