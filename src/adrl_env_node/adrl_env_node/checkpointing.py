@@ -40,9 +40,28 @@ class EnvCheckpoints:
         self.config = config
         self.store = NodeCheckpoints(Path(config.checkpoint_dir), ENV_NODE, config.checkpoint_hash) \
             if config.checkpoint_dir else None
+        self._closes_to_stop: int | None = None
+        """After stop_soon: episode ends still to close before the checkpoint the run stops at."""
 
-    def due(self, episode: int) -> bool:
-        return self.store is not None and checkpoint_due(episode, self.config.episodes, self.config.checkpoint_every)
+    def stop_soon(self) -> None:
+        """SIGUSR1 (its launcher got SIGTERM): checkpoint at the second episode end from now and stop there. The
+        agents, signalled first, checkpoint at every episode end from then on, so they all have that one (an
+        agent may have answered the first end before its signal)."""
+        if self.store is not None and self._closes_to_stop is None:
+            self._closes_to_stop = 2
+
+    @property
+    def stopped(self) -> bool:
+        return self._closes_to_stop == 0
+
+    def at_end(self, finished: EpisodeMetrics | None, goes_on: bool) -> tuple[bool, bool]:
+        """After a step: (checkpoint now, then stop) when it closed an episode the run goes on after."""
+        if finished is None or not goes_on or self.store is None:
+            return False, False
+        if self._closes_to_stop is not None:
+            self._closes_to_stop -= 1
+        due = checkpoint_due(finished.episode, self.config.episodes, self.config.checkpoint_every)
+        return due or self.stopped, self.stopped
 
     def save(self, snapshot: EnvSnapshot) -> None:
         assert self.store is not None

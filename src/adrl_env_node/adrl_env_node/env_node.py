@@ -105,9 +105,7 @@ class EnvNode(Node):
         """Why the run cannot go on (set with ``done``), when it stops before its last episode."""
         self.silent_exit = False
         """An agent was silent beyond step_timeout: the run ends for the launcher to restart it."""
-        self.closes_to_stop: int | None = None
-        """After SIGUSR1 (the launcher got SIGTERM): episodes still to close before a checkpoint and a stop."""
-        signal.signal(signal.SIGUSR1, self._checkpoint_and_stop)
+        signal.signal(signal.SIGUSR1, lambda signum, frame: self.checkpoints.stop_soon())
         self._resends: tuple[tuple[int, int], int] = ((-1, -1), 0)
         """(episode, step) of the last resend and how often that step was resent."""
         self.log = RunLog.open(self, self.wire, self.config, resumed.recorded if resumed is not None else None)
@@ -201,11 +199,7 @@ class EnvNode(Node):
                 self.rejections.reject(dropped.reason, str(dropped))
         if result is None:
             return
-        boundary = result.finished is not None and result.observation is not None
-        if boundary and self.closes_to_stop is not None:
-            self.closes_to_stop -= 1
-        stopping = boundary and self.closes_to_stop == 0
-        checkpoint = boundary and (stopping or self.checkpoints.due(result.finished.episode))  # type: ignore[union-attr]
+        checkpoint, stopping = self.checkpoints.at_end(result.finished, result.observation is not None)
         if checkpoint:  # the boundary: the episode closed, the next state built but not sent
             self._finish_episode(result.finished)  # type: ignore[arg-type]
             self.checkpoints.save(EnvSnapshot(self.protocol.env, result.observation, len(self.finished),
@@ -222,12 +216,6 @@ class EnvNode(Node):
         if result.observation is None:
             self.done = True
             self.get_logger().info("all episodes done")
-
-    def _checkpoint_and_stop(self, signum: int, frame: Any) -> None:
-        """SIGUSR1: checkpoint at the second episode end from now and stop (adrl/runtime/supervision.py: the
-        agents, signalled first, checkpoint at every episode end from then on, so they all have that one)."""
-        if self.checkpoints.store is not None and self.closes_to_stop is None:
-            self.closes_to_stop = 2
 
     def _heard_from(self, agent_id: str) -> None:
         """An agent spoke: if it had been silent long enough to notice, say for how long (log, launcher, /diagnostics)."""
@@ -399,7 +387,7 @@ def run(node: EnvNode, stop: StopRequest) -> int:
         node.wait_for_delivery(timeout=5.0 if completed else 1.0)
     if completed:
         return 0
-    if stop.requested or node.closes_to_stop == 0:
+    if stop.requested or node.checkpoints.stopped:
         return STOPPED_EXIT_CODE
     return SILENT_EXIT_CODE if node.silent_exit else 1
 
