@@ -7,6 +7,7 @@ never for a time: the faults land wherever the run happens to be.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -61,15 +62,6 @@ def pid_of(pattern: str) -> int:
     return int(pids[0])
 
 
-def alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    stat = Path(f"/proc/{pid}/stat").read_text() if Path(f"/proc/{pid}/stat").exists() else ""
-    return bool(stat) and stat[stat.rfind(")") + 2] != "Z"
-
-
 def assert_whole(out: Path, expected: bytes, episodes: int) -> None:
     assert (out / EPISODES_FILE).read_bytes() == expected, "the undisturbed run's episodes.csv, byte for byte"
     assert [m.episode for m in read_episodes(out / "run.mcap")] == list(range(episodes)), "each episode logged once"
@@ -78,30 +70,40 @@ def assert_whole(out: Path, expected: bytes, episodes: int) -> None:
 
 
 def test_a_run_survives_five_kills_and_a_stopped_agent(tmp_path: Path, worker_domain: int):
-    episodes = 240
+    """Each fault comes once the run has gone on from the previous one (its restart reported, 15 episodes past
+    the checkpoint it went on from): a fault during a restart would be absorbed by it."""
+    episodes = 600
     launch_file = write_run(tmp_path, worker_domain, episodes, max_restarts=8)
     out = tmp_path / "chaos"
-    proc = start(launch_file, out)
-    faults = [(25, signal.SIGKILL, "env_node", "node 'env' was killed by SIGKILL"),
-              (55, signal.SIGKILL, "oracle_node", "node 'oracle' was killed by SIGKILL"),
-              (85, signal.SIGKILL, "agent_node .*adrl_agent_x", "node 'agent x' was killed by SIGKILL"),
-              (115, signal.SIGKILL, "agent_node .*adrl_agent_y", "node 'agent y' was killed by SIGKILL"),
-              (145, signal.SIGKILL, "env_node", "node 'env' was killed by SIGKILL"),
-              (175, signal.SIGSTOP, "agent_node .*adrl_agent_y", "node 'agent y' ")]
-    for done, signum, who, _ in faults:
-        wait_for(lambda: episodes_done(out) >= done or proc.poll() is not None, timeout=240,
-                 what=f"{done} finished episodes")
-        assert proc.poll() is None, proc.communicate()
-        pid = pid_of(f"{who}.*{out}")
-        os.kill(pid, signum)
-        wait_for(lambda: not alive(pid), timeout=60, what=f"the launcher to notice and end {who} ({signum.name})")
-    said, err = proc.communicate(timeout=600)
-    assert proc.returncode == 0, err
-    restarts = [line for line in said.splitlines() if line.startswith("adrl: restart ")]
-    assert len(restarts) == len(faults), said
-    for line, (_, _, _, fault) in zip(restarts, faults):
+    stdout, stderr = tmp_path / "launcher.out", tmp_path / "launcher.err"
+    with open(stdout, "w") as said_to, open(stderr, "w") as err_to:
+        proc = subprocess.Popen([sys.executable, "-m", "adrl.cli", "launch", str(launch_file), "--out", str(out)],
+                                stdout=said_to, stderr=err_to, text=True, start_new_session=True)
+    faults = [(signal.SIGKILL, "env_node", "node 'env' was killed by SIGKILL"),
+              (signal.SIGKILL, "oracle_node", "node 'oracle' was killed by SIGKILL"),
+              (signal.SIGKILL, "agent_node .*adrl_agent_x", "node 'agent x' was killed by SIGKILL"),
+              (signal.SIGKILL, "agent_node .*adrl_agent_y", "node 'agent y' was killed by SIGKILL"),
+              (signal.SIGKILL, "env_node", "node 'env' was killed by SIGKILL"),
+              (signal.SIGSTOP, "agent_node .*adrl_agent_y", "node 'agent y' ")]
+
+    def restarts() -> list[str]:
+        return [line for line in stdout.read_text().splitlines() if line.startswith("adrl: restart ")]
+
+    going_on_from = 0
+    for number, (signum, who, _) in enumerate(faults, start=1):
+        wait_for(lambda: episodes_done(out) >= going_on_from + 15 or proc.poll() is not None, timeout=240,
+                 what=f"15 episodes past the checkpoint after {going_on_from}")
+        assert proc.poll() is None, stderr.read_text()
+        os.kill(pid_of(f"{who}.*{out}"), signum)
+        wait_for(lambda: len(restarts()) >= number or proc.poll() is not None, timeout=120,
+                 what=f"restart {number} ({who}, {signum.name})")
+        going_on_from = int(re.search(r"from the checkpoint after (\d+) episodes", restarts()[-1]).group(1))
+    assert proc.wait(timeout=600) == 0, stderr.read_text()
+    said = stdout.read_text()
+    assert len(restarts()) == len(faults), said
+    for line, (_, _, fault) in zip(restarts(), faults):
         assert fault in line and "every node goes on from the checkpoint after" in line, line
-    assert "stopped by a signal" in restarts[-1] or "left a state unanswered" in restarts[-1], restarts[-1]
+    assert "stopped by a signal" in restarts()[-1] or "left a state unanswered" in restarts()[-1], restarts()[-1]
     assert "after 6 restart(s)" in said and "messages published but not recorded: none" in said, said
     assert_whole(out, undisturbed(launch_file, tmp_path), episodes)
 
