@@ -40,7 +40,7 @@ from typing import Callable, NamedTuple, Sequence
 
 from ..errors import ProtocolError
 from ..worlds.environment import Discovery, EpisodeMetrics, Environment, StateObservation
-from ..worlds.greedy import Rollout
+from ..worlds.greedy import FAILED, REACHED, Rollout
 from ..worlds.tasks import Component, JointAction
 
 
@@ -177,11 +177,10 @@ class EnvProtocol:
 
     def _rollout_state(self) -> StateObservation:
         """The rollout's current state as a StepState: numbered on from the episode's last step."""
-        rollout, ended = self.rollout, self.env.metrics
+        rollout, closed = self.rollout, self.env.metrics
         assert rollout is not None
-        self.observation = StateObservation(ended.episode, ended.decisions + 1 + rollout.decisions, rollout.state,
-                                            0.0, rollout.state == rollout.goal, rollout.ended and
-                                            rollout.state != rollout.goal, (), greedy=True)
+        self.observation = StateObservation(closed.episode, closed.decisions + 1 + rollout.decisions, rollout.state,
+                                            0.0, rollout.reached == REACHED, rollout.reached == FAILED, (), greedy=True)
         return self.observation
 
     def _greedy_answer(self, agent_id: str, index: int, component: Component, ended: bool,
