@@ -66,6 +66,16 @@ except (KeyboardInterrupt, ExternalShutdownException):
 """
 
 
+def stop_process(process: subprocess.Popen) -> None:  # type: ignore[type-arg]
+    """SIGTERM, and SIGKILL after 5 s: a bare rclpy script was seen spinning at 100% CPU in its exit."""
+    process.terminate()
+    try:
+        process.wait(timeout=5)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+
+
 def pubsub_round_trips(rounds: int) -> float:
     """Round trips per second of a std_msgs/Int64 ping-pong with another process."""
     pong = subprocess.Popen([sys.executable, "-c", PONG])
@@ -93,8 +103,7 @@ def pubsub_round_trips(rounds: int) -> float:
     finally:
         executor.shutdown()
         node.destroy_node()
-        pong.terminate()
-        pong.wait()
+        stop_process(pong)
 
 
 NULL_AGENT = """
@@ -159,9 +168,7 @@ def lockstep_ceiling(rounds: int, agents: int = 2) -> float:
         executor.shutdown()
         node.destroy_node()
         for process in processes:
-            process.terminate()
-        for process in processes:
-            process.wait()
+            stop_process(process)
 
 
 def watch_live(port: int, stop: threading.Event) -> None:
@@ -285,8 +292,7 @@ def service_round_trips(calls: int) -> dict[str, float]:
         results["adrl OracleClient (executor thread, call_async + event)"] = (time.perf_counter() - started) / calls
         client.close()
     finally:
-        oracle.terminate()
-        oracle.wait()
+        stop_process(oracle)
     return {k: v * 1000 for k, v in results.items()}
 
 
@@ -322,20 +328,23 @@ def main() -> None:
             recorded_rates.append(rates["recorded"])
             live_rates.append(rates["live"])
             print(f"repeat {repeat + 1}/{args.repeats}: bound {bounds[-1]:,.0f}/s, ceiling {ceilings[-1]:,.0f}/s, "
-                  f"run {plain_rates[-1]:,.0f}/s ({100 * plain_rates[-1] / bounds[-1]:.0f}%), "
+                  f"run {plain_rates[-1]:,.0f}/s ({100 * plain_rates[-1] / bounds[-1]:.0f}% of the bound, "
+                  f"{100 * plain_rates[-1] / ceilings[-1]:.0f}% of the ceiling), "
                   f"recorded {recorded_rates[-1]:,.0f}/s, recorded + live viewer {live_rates[-1]:,.0f}/s", flush=True)
         bound, plain = (statistics.median(v) for v in (bounds, plain_rates))
         recording_cost = statistics.median(1 - r / p for r, p in zip(recorded_rates, plain_rates))
         live_cost = statistics.median(1 - r / p for r, p in zip(live_rates, plain_rates))
         ratio = statistics.median(p / b for p, b in zip(plain_rates, bounds))
         ceiling_ratio = statistics.median(c / b for c, b in zip(ceilings, bounds))
+        of_ceiling = statistics.median(p / c for p, c in zip(plain_rates, ceilings))
         print(f"raw rclpy pub/sub round trips (2 processes, Int64, reliable): {bound:,.0f}/s "
               f"({1000 / bound:.3f} ms each; median of {args.repeats})")
         print(f"lockstep transport ceiling (same message types, QoS, executor; 2 agents answering at once): "
               f"{statistics.median(ceilings):,.0f} steps/s = {100 * ceiling_ratio:.0f}% of the round-trip rate")
         print(f"distributed box pushing, 2 JAL-AD agents (4 processes): {plain:,.0f} joint steps/s "
               f"(median of {args.repeats} runs of {steps} steps) = {100 * ratio:.0f}% of the round-trip rate "
-              f"measured before each run (target >= 60%)")
+              f"measured before each run (target >= 60%), {100 * of_ceiling:.0f}% of the ceiling measured "
+              f"in the same repeat (median of the per-repeat ratios; issue #19's target >= 85%)")
         print(f"  the same runs while recording to MCAP: {statistics.median(recorded_rates):,.0f} joint steps/s, "
               f"{100 * recording_cost:+.1f}% slower (median of the per-repeat ratios; target <= 5%)")
         print(f"  recording and served live to one Foxglove viewer subscribed to every topic: "

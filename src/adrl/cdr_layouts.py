@@ -171,7 +171,10 @@ class Reader:
         return count
 
     def done(self) -> None:
-        if self.at != len(self.raw):
+        """The message ends here, or in up to 3 zero bytes that pad it to a multiple of 4 (DDS delivers
+        payloads padded so: every StepState an agent receives ends in them)."""
+        rest = self.raw[self.at:]
+        if len(rest) > 3 or len(self.raw) % 4 and rest or rest.count(0) != len(rest):
             raise NotPlain
 
 

@@ -109,6 +109,11 @@ class RunViews:
                 (TF_STATIC_TOPIC, self.wire.tf(static_frames(self.tile_map)))]
 
     def step(self, obs: StateObservation, previous: JointAction | None) -> list[tuple[str, bytes]]:
+        """A new state: ``begin`` and then its ``frames``."""
+        self.begin(obs)
+        return self.frames(obs, previous)
+
+    def begin(self, obs: StateObservation) -> None:
         """A new state: starts the step's time (every message until the next state carries it). A greedy
         rollout's states move the frames but are not the episode's path."""
         self.wire.begin_step()
@@ -117,6 +122,10 @@ class RunViews:
             self._episode, self.path = obs.episode, []
         if not obs.greedy:
             self.path.append(obs.state)
+
+    def frames(self, obs: StateObservation, previous: JointAction | None) -> list[tuple[str, bytes]]:
+        """The clock and the moving frames of the state ``begin`` started (the environment node sends them
+        after the state itself, while the agents think)."""
         return [(CLOCK_TOPIC, self.wire.clock()), (TF_TOPIC, self.wire.tf(self.bodies.at(obs.state, previous)))]
 
     def path_of(self, episode: int) -> list[State]:

@@ -210,7 +210,9 @@ def test_the_fast_readers_agree_with_the_generic_decoder_on_valid_truncated_and_
         samples.append(("state", wire.state(obs, joint, ["x", "y"])))
         samples.append(("answer", wire.answer(chaos.choice(["x", "yy"]), obs, (1,) if i % 2 else None,
                                               list(found), ["x", "y"], bytes(32) if i % 4 else None)))
-    spoiled = []
+    samples += [(kind, raw + bytes(-len(raw) % 4)) for kind, raw in samples]  # padded as DDS delivers them
+    spoiled = [(kind, raw + b"\x01" * (-len(raw) % 4)) for kind, raw in samples if len(raw) % 4]
+    spoiled += [(kind, raw + bytes(4)) for kind, raw in samples]
     for kind, raw in samples:
         spoiled += [(kind, raw[:cut]) for cut in (4, 9, len(raw) // 2, len(raw) - 1)]
         for _ in range(5):
@@ -231,3 +233,15 @@ def test_the_fast_readers_agree_with_the_generic_decoder_on_valid_truncated_and_
         else:
             assert fast == (msg.agent_id, msg.episode, msg.step, msg.action.tolist()) and not len(msg.discoveries)
     assert taken > len(samples) // 2, "the common messages do take the fast way"
+
+
+def test_the_fast_state_reader_takes_dds_padding_and_nothing_more():
+    from adrl.cdr_layouts import NotPlain as _NotPlain, read_plain_state
+
+    wire = Wire()
+    raw = wire.state(StateObservation(1, 2, (3, 4), 0.0, False, False, ()), ((1,), (0,)), ["x", "y"])
+    padding = -len(raw) % 4
+    assert padding and read_plain_state(raw + bytes(padding)) == read_plain_state(raw)
+    for spoiled in (raw + b"\x01" * padding, raw + bytes(padding + 4), raw + bytes(padding + 1)):
+        with pytest.raises(_NotPlain):
+            read_plain_state(spoiled)

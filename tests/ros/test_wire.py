@@ -143,3 +143,55 @@ def test_every_recorded_message_is_what_rclpy_reads():
     assert marker.type == Marker.LINE_STRIP and [(p.x, p.y) for p in marker.points] == [(1.0, 1.0), (2.0, 2.0)]
     assert marker.text == "episode 4" and marker.header.frame_id == "map"
     assert deserialize_message(WIRE.run_config('{"seed": 1}'), String).data == '{"seed": 1}'
+
+
+def test_a_plain_state_as_dds_delivers_it_takes_the_fast_reader(ros_env, monkeypatch):
+    """DDS pads a payload sent to another process to a multiple of 4 bytes: a StepState (which ends in a
+    bool) reaches the agents with up to 3 zero bytes more than was published, and the fast reader must
+    still take it (it once sent every received state to the generic decoder)."""
+    import subprocess
+    import sys
+    import time
+
+    import rclpy
+
+    from adrl.cdr_layouts import read_plain_state
+    from adrl_ros import qos
+
+    raw = WIRE.state(StateObservation(3, 5, (2, 3), -1.0, False, False, ()), ((1,), (0,)), AGENTS)
+    assert len(raw) % 4, "a state whose length DDS pads"
+    publisher = subprocess.Popen([sys.executable, "-c", PUBLISH_REPEATEDLY, raw.hex()], env=ros_env)
+    for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
+        monkeypatch.setenv(key, ros_env[key])
+    rclpy.init()
+    try:
+        node = rclpy.create_node("padding_probe")
+        received: list[bytes] = []
+        node.create_subscription(StepState, "/padding_probe", received.append, qos.STEP, raw=True)
+        deadline = time.monotonic() + 60
+        while not received and time.monotonic() < deadline and publisher.poll() is None:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        assert received, "nothing arrived from the publishing process within 60 s"
+        got = received[0]
+        assert len(got) % 4 == 0 and got[:len(raw)] == raw and set(got[len(raw):]) <= {0}
+        assert read_plain_state(got) == read_plain_state(raw)
+        assert WIRE.observation(got, AGENTS, 2) == WIRE.observation(raw, AGENTS, 2)
+        node.destroy_node()
+    finally:
+        rclpy.shutdown()
+        publisher.kill()
+        publisher.wait()
+
+
+PUBLISH_REPEATEDLY = """
+import sys, time, rclpy
+from adrl_interfaces.msg import StepState
+from adrl_ros import qos
+rclpy.init()
+node = rclpy.create_node("padding_source")
+publisher = node.create_publisher(StepState, "/padding_probe", qos.STEP)
+while True:
+    if publisher.get_subscription_count():
+        publisher.publish(bytes.fromhex(sys.argv[1]))
+    time.sleep(0.05)
+"""

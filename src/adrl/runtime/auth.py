@@ -77,7 +77,7 @@ def agent_keys(secret: bytes, agent_ids: Sequence[str]) -> dict[str, bytes]:
 def sign_answer(key: bytes, raw: bytes) -> bytes:
     """``raw`` (an answer encoded with a tag of TAG_LENGTH zero bytes) with its tag in place."""
     body = raw[: -TAG_LENGTH - 4]
-    return body + _TAG_FIELD + hmac.new(key, body, hashlib.sha256).digest()
+    return body + _TAG_FIELD + hmac.digest(key, body, "sha256")  # one-shot: no HMAC object per answer
 
 
 def answer_tag_problem(key: bytes, raw: bytes) -> str | None:
@@ -85,7 +85,7 @@ def answer_tag_problem(key: bytes, raw: bytes) -> str | None:
     if len(raw) < TAG_LENGTH + 8 or raw[-TAG_LENGTH - 4: -TAG_LENGTH] != _TAG_FIELD:
         return "missing_tag"
     body = raw[: -TAG_LENGTH - 4]
-    if not hmac.compare_digest(hmac.new(key, body, hashlib.sha256).digest(), raw[-TAG_LENGTH:]):
+    if not hmac.compare_digest(hmac.digest(key, body, "sha256"), raw[-TAG_LENGTH:]):
         return "bad_tag"
     return None
 

@@ -145,26 +145,28 @@ class AgentNode(Node):
                 self._last_key = None
                 return
         ended = obs.terminal or obs.truncated
-        found, component = [], None
-        if obs.greedy:  # a rollout of the learned policy: no learning, no discoveries
-            if not ended:
-                component = self.learner.greedy_component(obs.state)
-            self._expect = (obs.episode + 1, 0, False) if ended else (obs.episode, obs.step + 1, True)
-            self.done = ended and obs.episode + 1 >= self.episodes
-        elif ended:
-            found = (self.learner.learn(previous) if previous is not None else []) + self.learner.finish(obs)
-            rollout = greedy_due(obs.episode, self.episodes, self.greedy_every)
-            self._expect = (obs.episode, obs.step + 1, True) if rollout else (obs.episode + 1, 0, False)
-            self.done = not rollout and obs.episode + 1 >= self.episodes
-        else:
+        found, component, closes = [], None, False
+        if not ended and not obs.greedy:  # most steps
             found = self.learner.learn(previous) if previous is not None else []
             component = self.learner.act(obs)
             self._expect = (obs.episode, obs.step + 1, False)
+        elif obs.greedy:  # a rollout of the learned policy: no learning, no discoveries
+            if not ended:
+                component = self.learner.greedy_component(obs.state)
+            self._expect = (obs.episode + 1, 0, False) if ended else (obs.episode, obs.step + 1, True)
+            closes = ended
+        else:
+            found = (self.learner.learn(previous) if previous is not None else []) + self.learner.finish(obs)
+            rollout = greedy_due(obs.episode, self.episodes, self.greedy_every)
+            self._expect = (obs.episode, obs.step + 1, True) if rollout else (obs.episode + 1, 0, False)
+            closes = not rollout
         self._obs, self._sent = obs, component
         answer = self.wire.answer(self.config.agent_id, obs, component, found, self.agent_ids, self.key)
-        if self._expect[:2] == (obs.episode + 1, 0) and self.checkpoints is not None and (self.checkpoint_every_end or (
-                checkpoint_due(obs.episode, self.episodes, self.config.checkpoint_every))):  # its last answer of it
-            self.checkpoints.save(obs.episode + 1, self.learner, {"cost": self.oracle})
+        if closes:  # this agent's last answer of the episode
+            self.done = obs.episode + 1 >= self.episodes
+            if self.checkpoints is not None and (self.checkpoint_every_end or checkpoint_due(
+                    obs.episode, self.episodes, self.config.checkpoint_every)):
+                self.checkpoints.save(obs.episode + 1, self.learner, {"cost": self.oracle})
         self.action_pub.publish(answer)
         self._last_reply = answer
         if found:

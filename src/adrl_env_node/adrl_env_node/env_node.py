@@ -308,10 +308,10 @@ class EnvNode(Node):
     def _send_state(self, obs: StateObservation, previous: JointAction | None) -> None:
         """A new step: the state goes out first, then its clock and frames (sent when someone listens, always
         recorded) while the agents think."""
-        views = self.views.step(obs, previous)
+        self.views.begin(obs)
         self._send(self.wire.state(obs, previous, self.config.agent_ids))
         self.silences.asked(time.monotonic())  # after the send: a reader holding it back is no agent's silence
-        for topic, raw in views:
+        for topic, raw in self.views.frames(obs, previous):
             self._publish_if_listened(self.view_pubs[topic], raw)
 
     def _finish_episode(self, metrics: EpisodeMetrics) -> None:

@@ -29,6 +29,8 @@ from adrl.names import LAUNCHER_PID_VARIABLE, STOPPED_EXIT_CODE
 
 __all__ = ["STOPPED_EXIT_CODE", "StopRequest", "init_node_process", "wait_until"]
 
+PARENT_CHECK = 0.05
+"""Seconds between looks at the parent PID: a launcher's death is noticed within a spin period anyway."""
 
 
 class StopRequest:
@@ -38,6 +40,7 @@ class StopRequest:
         self.reason: str | None = None
         parent = os.environ.get(LAUNCHER_PID_VARIABLE, "")
         self._launcher = int(parent) if parent.isdigit() else None
+        self._parent_checked = 0.0
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, self._on_signal)
 
@@ -52,8 +55,13 @@ class StopRequest:
 
     @property
     def requested(self) -> bool:
-        if self.reason is None and self._launcher is not None and os.getppid() != self._launcher:
-            self.reason = f"stopped because its launcher (PID {self._launcher}) is gone"
+        """Asked after every callback: the parent is looked up (a system call) at most every PARENT_CHECK s."""
+        if self.reason is None and self._launcher is not None:
+            now = time.monotonic()
+            if now - self._parent_checked >= PARENT_CHECK:
+                self._parent_checked = now
+                if os.getppid() != self._launcher:
+                    self.reason = f"stopped because its launcher (PID {self._launcher}) is gone"
         return self.reason is not None
 
 
