@@ -171,31 +171,47 @@ class Reader:
         return count
 
     def done(self) -> None:
-        """The message ends here, or in up to 3 zero bytes that pad it to a multiple of 4 (DDS delivers
-        payloads padded so: every StepState an agent receives ends in them)."""
-        rest = self.raw[self.at:]
-        if len(rest) > 3 or len(self.raw) % 4 and rest or rest.count(0) != len(rest):
+        if not _padding(self.raw, self.at):
             raise NotPlain
+
+
+_STATE_FIELDS = ("i", "I", f"S{len(FRAME)}", "I", "I", "#2i", "d", "B", "B")
+"""A StepState up to its joint action (bools read as bytes, so that anything but 0 or 1 is not plain)."""
+_STATE_HEAD = cdr_struct([*_STATE_FIELDS, "I"])
+
+
+@lru_cache(maxsize=64)
+def _plain_state_reader(joint_values: int) -> struct.Struct:
+    return cdr_struct([*_STATE_FIELDS, f"#{joint_values}i", "I", "I", "B"])
 
 
 def read_plain_state(raw: bytes) -> tuple[int, int, int, tuple[int, ...], float, bool, bool, tuple[int, ...], int,
                                           bool]:
     """(stamp ns, episode, step, state, reward, terminal, truncated, joint values, component length, greedy) of
-    a StepState that relays no discoveries; NotPlain for anything else."""
-    read = Reader(raw)
-    stamp = read.take("i") * 1_000_000_000 + read.take("I")
-    read.text()
-    episode, step = read.take("I"), read.take("I")
-    state = read.int32s()
-    reward = read.take("d")
-    terminal, truncated = read.flag(), read.flag()
-    joint = read.int32s()
-    length = read.take("I")
-    if read.take("I") != 0:
+    a StepState in frame ``map`` that relays no discoveries, in two unpacks (it is read at every step by
+    every agent); NotPlain for anything else."""
+    try:
+        count = _STATE_HEAD.unpack_from(raw)[-1]
+        if count * 4 > len(raw):
+            raise NotPlain
+        layout = _plain_state_reader(count)
+        (header, sec, nanosec, frame_size, frame, episode, step, state_size, x, y, reward, terminal, truncated, _,
+         *values) = layout.unpack_from(raw)
+    except struct.error:
+        raise NotPlain from None
+    joint, (length, discoveries, greedy) = tuple(values[:count]), values[count:]
+    if (header[:2] != CDR_HEADER[:2] or frame_size != len(FRAME) or frame != FRAME or state_size != 2
+            or discoveries or terminal > 1 or truncated > 1 or greedy > 1 or not _padding(raw, layout.size)):
         raise NotPlain
-    greedy = read.flag()
-    read.done()
-    return stamp, episode, step, state, reward, terminal, truncated, joint, length, greedy
+    return (sec * 1_000_000_000 + nanosec, episode, step, (x, y), reward, bool(terminal), bool(truncated), joint,
+            length, bool(greedy))
+
+
+def _padding(raw: bytes, end: int) -> bool:
+    """True when ``raw`` ends at ``end`` or in up to 3 zero bytes that pad it to a multiple of 4 (DDS
+    delivers payloads padded so: every StepState an agent receives ends in them)."""
+    rest = len(raw) - end
+    return rest == 0 or (rest < 4 and len(raw) % 4 == 0 and not any(raw[end:]))
 
 
 def read_plain_answer(raw: bytes) -> tuple[str, int, int, list[int]]:
