@@ -115,66 +115,6 @@ class NotPlain(Exception):
     """Bytes the fast readers leave to the generic decoder (which then accepts them or says what is wrong)."""
 
 
-class Reader:
-    """Reads little-endian CDR field by field, aligned as CDR aligns (from the end of the 4-byte
-    encapsulation header); anything unexpected is NotPlain, never a wrong value."""
-
-    def __init__(self, raw: bytes) -> None:
-        if len(raw) < 4 or raw[:2] != CDR_HEADER[:2]:
-            raise NotPlain
-        self.raw, self.at = raw, 4
-
-    def _align(self, size: int) -> None:
-        self.at += -(self.at - 4) % size
-
-    def take(self, code: str) -> Any:
-        size = struct.calcsize(code)
-        self._align(size)
-        try:
-            (value,) = struct.unpack_from("<" + code, self.raw, self.at)
-        except struct.error:
-            raise NotPlain from None
-        self.at += size
-        return value
-
-    def flag(self) -> bool:
-        value = self.take("B")
-        if value > 1:
-            raise NotPlain
-        return bool(value)
-
-    def int32s(self) -> tuple[int, ...]:
-        count = self.take("I")
-        if count * 4 > len(self.raw) - self.at:
-            raise NotPlain
-        values = struct.unpack_from(f"<{count}i", self.raw, self.at)
-        self.at += 4 * count
-        return values
-
-    def text(self) -> str:
-        size = self.take("I")
-        end = self.at + size
-        if size < 1 or end > len(self.raw) or self.raw[end - 1] != 0:
-            raise NotPlain
-        try:
-            value = self.raw[self.at:end - 1].decode()
-        except UnicodeDecodeError:
-            raise NotPlain from None
-        self.at = end
-        return value
-
-    def skip_bytes(self) -> int:
-        count = self.take("I")
-        if count > len(self.raw) - self.at:
-            raise NotPlain
-        self.at += count
-        return count
-
-    def done(self) -> None:
-        if not _padding(self.raw, self.at):
-            raise NotPlain
-
-
 _STATE_FIELDS = ("i", "I", f"S{len(FRAME)}", "I", "I", "#2i", "d", "B", "B")
 """A StepState up to its joint action (bools read as bytes, so that anything but 0 or 1 is not plain)."""
 _STATE_HEAD = cdr_struct([*_STATE_FIELDS, "I"])
@@ -214,17 +154,37 @@ def _padding(raw: bytes, end: int) -> bool:
     return rest == 0 or (rest < 4 and len(raw) % 4 == 0 and not any(raw[end:]))
 
 
+_ANSWER_HEAD = cdr_struct(["i", "I", f"S{len(FRAME)}", "I"])
+
+
+@lru_cache(maxsize=256)
+def _plain_answer_reader(agent_id_bytes: int, action_values: int | None) -> struct.Struct:
+    """An ActionComponent up to its action's length (``action_values`` None), or up to its tag's length."""
+    fields = ["i", "I", f"S{len(FRAME)}", f"S{agent_id_bytes}", "I", "I"]
+    return cdr_struct(fields + (["I"] if action_values is None else [f"#{action_values}i", "I", "I"]))
+
+
 def read_plain_answer(raw: bytes) -> tuple[str, int, int, list[int]]:
-    """(agent id, episode, step, action) of an ActionComponent that reports no discoveries (its tag, if
-    any, is checked by adrl/runtime/auth.py on the raw bytes); NotPlain for anything else."""
-    read = Reader(raw)
-    read.take("i"), read.take("I")
-    read.text()
-    agent_id = read.text()
-    episode, step = read.take("I"), read.take("I")
-    action = list(read.int32s())
-    if read.take("I") != 0:
+    """(agent id, episode, step, action) of an ActionComponent in frame ``map`` that reports no discoveries
+    (its tag, if any, is checked by adrl/runtime/auth.py on the raw bytes), in three unpacks of
+    precomputed layouts; NotPlain for anything else."""
+    try:
+        id_size = _ANSWER_HEAD.unpack_from(raw)[-1]
+        if not 0 < id_size <= len(raw):
+            raise NotPlain
+        count = _plain_answer_reader(id_size, None).unpack_from(raw)[-1]
+        if count * 4 > len(raw):
+            raise NotPlain
+        layout = _plain_answer_reader(id_size, count)
+        header, _, _, frame_size, frame, id_size_again, name, episode, step, _, *values = layout.unpack_from(raw)
+    except struct.error:
+        raise NotPlain from None
+    action, (discoveries, tag_size) = values[:count], values[count:]
+    if (header[:2] != CDR_HEADER[:2] or frame_size != len(FRAME) or frame != FRAME or name[-1:] != b"\x00"
+            or discoveries or layout.size + tag_size > len(raw) or not _padding(raw, layout.size + tag_size)):
         raise NotPlain
-    read.skip_bytes()
-    read.done()
+    try:
+        agent_id = name[:-1].decode()
+    except UnicodeDecodeError:
+        raise NotPlain from None
     return agent_id, episode, step, action

@@ -64,7 +64,7 @@ def unflatten(values: Sequence[int], length: int, num_agents: int) -> JointActio
         raise ProtocolError(
             f"joint action {list(values)} with component length {length} does not hold {num_agents} components"
         )
-    return tuple(tuple(int(v) for v in values[i : i + length]) for i in range(0, len(values), length))
+    return tuple(tuple(map(int, values[i : i + length])) for i in range(0, len(values), length))
 
 
 def _int32(values: Sequence[int]) -> np.ndarray:
@@ -102,7 +102,7 @@ class Wire:
     # --- the per-step messages ---------------------------------------------------------
 
     def state(self, obs: StateObservation, previous: JointAction | None, agent_ids: Sequence[str]) -> bytes:
-        if not np.isfinite(obs.reward):
+        if not math.isfinite(obs.reward):
             raise ProtocolError(f"reward {obs.reward} is not finite")
         flat, length = flatten(previous)
         if not obs.discoveries:  # packed: the same bytes, a fifth of the time (tests/core/test_views.py)

@@ -130,7 +130,8 @@ class AgentNode(Node):
         except ProtocolError as err:
             self.rejections.reject("malformed", f"StepState: {err}")
             return
-        off_map = [s for s in (obs.state, *(d.state for d in obs.discoveries)) if not self._on_map(s)]
+        off_map = [s for s in (obs.state, *(d.state for d in obs.discoveries)) if not self._on_map(s)] \
+            if obs.discoveries or not self._on_map(obs.state) else None
         if off_map:  # before the step is taken: a forged state must not use up the real one's (episode, step)
             self.rejections.reject("malformed", f"StepState: state {list(off_map[0])} is not a corner of the "
                                                 f"{self.task.extent[0]} x {self.task.extent[1]} map")
