@@ -28,8 +28,7 @@ import time
 from pathlib import Path
 from typing import Any, NoReturn, Sequence
 
-from .errors import AdrlError
-from .runtime.launcher import RunStopped
+from .errors import AdrlError, RunStopped
 from .api import default_out
 from .experiments.claims import format_test
 from .headroom import HEADROOM_MAX_TILES

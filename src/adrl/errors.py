@@ -15,3 +15,7 @@ class ConfigError(AdrlError):
 
 class ProtocolError(AdrlError):
     """A message does not fit the step protocol (wrong step, unknown agent, bad action)."""
+
+
+class RunStopped(AdrlError):
+    """The run was stopped (a signal to the launcher or to the environment) before its last episode."""

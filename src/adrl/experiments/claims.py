@@ -14,7 +14,6 @@ import warnings
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 ALPHA = 0.05
 
@@ -31,6 +30,8 @@ def welch(treatment: np.ndarray, baseline: np.ndarray) -> dict[str, Any]:
         p = 1.0 if diff == 0 else 0.0
         return {"diff": diff, "t": math.nan, "df": math.nan, "p": p, "hedges_g": math.nan,
                 "significant": p < ALPHA}
+    from scipy import stats  # here, not at import: ~0.4 s that every `adrl` command would pay
+
     result = stats.ttest_ind(a, b, equal_var=False)
     df = (va / len(a) + vb / len(b)) ** 2 / (
         (va / len(a)) ** 2 / (len(a) - 1) + (vb / len(b)) ** 2 / (len(b) - 1))
@@ -72,6 +73,8 @@ def window_change(per_run: np.ndarray, window: int, earlier_end: int | None = No
     if len(change) < 2 or change.var() == 0:
         p = 1.0 if not change.any() else 0.0 if len(change) >= 2 else math.nan
     else:
+        from scipy import stats
+
         p = float(stats.ttest_rel(last, before).pvalue)
     scale = abs(float(last.mean()))
     return {"change": float(change.mean()), "relative": float(change.mean()) / scale if scale else math.nan,

@@ -8,7 +8,9 @@ numpy, so a 2000 x 2000 map validates in a quarter of a second instead of minute
 
 from __future__ import annotations
 
+import functools
 import os
+from typing import Any
 
 import numpy as np
 
@@ -24,15 +26,6 @@ interpreter with numpy and numba alone: ~140 MB), 3000 x 3000 in 0.5 s and 282 M
 what limits: the map goes out as one OccupancyGrid (1 byte a tile) and into every recording, and the
 learners' tables grow with the states visited, so the default stops at the 2000 x 2000 the issue asked
 to validate in seconds."""
-
-try:
-    import numba
-
-    _njit = numba.njit(cache=True, nogil=True)
-except ImportError:  # pragma: no cover - numba is pinned in the lock file
-    def _njit(function):  # type: ignore[no-untyped-def]
-        return function
-
 
 def max_tiles() -> int:
     """The size limit in tiles (ADRL_MAX_MAP_TILES, default DEFAULT_MAX_TILES)."""
@@ -104,10 +97,18 @@ def reachable_mask(tile_map: TileMap, start: State) -> np.ndarray:
     horizontal = padded[:-1, 1:-1] & padded[1:, 1:-1]   # (x, y) -> (x + 1, y), shape (H + 1, W)
     vertical = padded[1:-1, :-1] & padded[1:-1, 1:]     # (x, y) -> (x, y + 1), shape (H, W + 1)
     tiles = padded[1:-1, 1:-1]                          # both diagonals across tile (x, y)
-    return _search(corner, horizontal, vertical, tiles, start[0], start[1]).astype(np.bool_)
+    return _compiled_search()(corner, horizontal, vertical, tiles, start[0], start[1]).astype(np.bool_)
 
 
-@_njit
+@functools.cache
+def _compiled_search() -> Any:
+    """``_search`` compiled (cached on disk), on the first map checked: importing numba takes ~0.2 s, which
+    every ``adrl`` command paid at start-up when it was compiled at import."""
+    import numba
+
+    return numba.njit(cache=True, nogil=True)(_search)
+
+
 def _search(corner, horizontal, vertical, tiles, sx, sy):  # type: ignore[no-untyped-def]
     rows, cols = corner.shape
     seen = np.zeros((rows, cols), dtype=np.uint8)

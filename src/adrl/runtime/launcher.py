@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import IO, Any, Callable
 
 
-from ..errors import AdrlError, ConfigError
+from ..errors import AdrlError, ConfigError, RunStopped
 from ..names import (
     EPISODES_FILE, LAUNCH_DIR_FILE, LAUNCH_FILE_COPY, PUBLISHED_COUNTS_FILE, RECORDED_COUNTS_SUFFIX, RECORDING_FILE,
     SECRET_FILE, SILENT_EXIT_CODE, STOPPED_EXIT_CODE, SUMMARY_FILE,
@@ -54,10 +54,6 @@ class NodeDied(AdrlError):
         self.node = name
         self.code = code
         self.restartable = restartable(code, role)
-
-
-class RunStopped(AdrlError):
-    """The run was stopped (a signal to the launcher or to the environment) before its last episode."""
 
 
 _DOMAIN_ROTATION = itertools.count()
