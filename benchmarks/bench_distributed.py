@@ -109,14 +109,22 @@ def pubsub_round_trips(rounds: int) -> float:
 NULL_AGENT = """
 import sys, rclpy
 from adrl_interfaces.msg import ActionComponent, StepState
+from adrl.runtime.step_timeline import StepTimeline, now
 from adrl_ros import qos
 from adrl_ros.executors import spin_until_shutdown
 from rclpy.executors import ExternalShutdownException
 rclpy.init()
 node = rclpy.create_node("null_agent_" + sys.argv[1])
 pub = node.create_publisher(ActionComponent, "/bench/action", qos.STEP)
-node.create_subscription(StepState, "/bench/state", lambda m: pub.publish(
-    ActionComponent(agent_id=sys.argv[1], episode=m.episode, step=m.step, action=[0])), qos.STEP)
+timeline = StepTimeline.from_environment("null-agent-" + sys.argv[1])
+def answer(m):
+    arrived = now()
+    msg = ActionComponent(agent_id=sys.argv[1], episode=m.episode, step=m.step, action=[0])
+    decided = now()
+    pub.publish(msg)
+    if timeline is not None:
+        timeline.decided(m.episode, m.step, arrived, decided)
+node.create_subscription(StepState, "/bench/state", answer, qos.STEP)
 try:
     spin_until_shutdown(node)
 except (KeyboardInterrupt, ExternalShutdownException):
@@ -128,7 +136,10 @@ def lockstep_ceiling(rounds: int, agents: int = 2) -> float:
     """Steps per second of the lockstep exchange alone: a StepState out, every agent's ActionComponent back."""
     from adrl_interfaces.msg import ActionComponent, StepState
 
+    from adrl.runtime.step_timeline import StepTimeline, now
     from adrl_ros.executors import make_executor
+
+    timeline = StepTimeline.from_environment("null-env")
 
     processes = [subprocess.Popen([sys.executable, "-c", NULL_AGENT, f"a{i}"]) for i in range(agents)]
     node = rclpy.create_node("null_env")
@@ -137,12 +148,17 @@ def lockstep_ceiling(rounds: int, agents: int = 2) -> float:
     step = [0]
 
     def on_answer(msg: ActionComponent) -> None:
+        if timeline is not None:
+            timeline.answered(msg.agent_id, msg.episode, msg.step, now())
         if msg.step == step[0]:
             answered.add(msg.agent_id)
         if len(answered) == agents:
             answered.clear()
             step[0] += 1
+            built = now()
             pub.publish(StepState(step=step[0], state=[1, 2]))
+            if timeline is not None:
+                timeline.sent(0, step[0], built)
 
     node.create_subscription(ActionComponent, "/bench/action", on_answer, qos.STEP)
     executor = make_executor()
@@ -165,6 +181,8 @@ def lockstep_ceiling(rounds: int, agents: int = 2) -> float:
                 progress = (step[0], time.monotonic())
         return rounds / (time.perf_counter() - started)
     finally:
+        if timeline is not None:
+            timeline.save()
         executor.shutdown()
         node.destroy_node()
         for process in processes:

@@ -39,6 +39,7 @@ from adrl.runtime.auth import agent_key, read_secret, registration_tag  # noqa: 
 from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, HOST_VARIABLE, REGISTER_SERVICE, STATE_TOPIC  # noqa: E402
 from adrl.rng import stream_for  # noqa: E402
 from adrl.runtime.node_configs import AGENT_RANGES, AgentNodeConfig  # noqa: E402
+from adrl.runtime.step_timeline import StepTimeline, now  # noqa: E402
 from adrl.worlds.environment import StateObservation  # noqa: E402
 from adrl.worlds.greedy import greedy_due  # noqa: E402
 from adrl.worlds.tasks import Task  # noqa: E402
@@ -77,6 +78,7 @@ class AgentNode(Node):
         self.checkpoint_every_end = False
         """After SIGUSR1 (the launcher got SIGTERM): a checkpoint at every episode end, whatever is due."""
         signal.signal(signal.SIGUSR1, lambda signum, frame: setattr(self, "checkpoint_every_end", True))
+        self.timeline = StepTimeline.from_environment(f"agent-{self.config.agent_id}")
         self.heard_at: float | None = None
         """When the environment was last heard (any state; None before the first): once the run has started
         it resends at least every resend_period, so a silence beyond peer_timeout means it is gone or cut off.
@@ -118,6 +120,7 @@ class AgentNode(Node):
 
     def state_callback(self, raw: bytes) -> None:
         self.heard_at = time.monotonic()
+        self._arrived = now()
         try:
             self._answer(raw)
         except Stopped:  # a stop came while the learner waited for the oracle: no answer, the loop ends
@@ -168,7 +171,10 @@ class AgentNode(Node):
             if self.checkpoints is not None and (self.checkpoint_every_end or checkpoint_due(
                     obs.episode, self.episodes, self.config.checkpoint_every)):
                 self.checkpoints.save(obs.episode + 1, self.learner, {"cost": self.oracle})
+        decided = now()
         self.action_pub.publish(answer)
+        if self.timeline is not None:
+            self.timeline.decided(obs.episode, obs.step, self._arrived, decided)
         self._last_reply = answer
         if found:
             self.discoveries_pub.publish(

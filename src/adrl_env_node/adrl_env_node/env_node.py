@@ -41,6 +41,7 @@ from adrl.worlds.greedy import greedy_due  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
 from adrl.runtime.report import EpisodeTable  # noqa: E402
 from adrl.runtime.silence import SilenceWatch  # noqa: E402
+from adrl.runtime.step_timeline import StepTimeline, now  # noqa: E402
 from adrl.views import RunViews  # noqa: E402
 from adrl.worlds.environment import EpisodeMetrics, Environment, StateObservation  # noqa: E402
 from adrl.worlds.tasks import JointAction, Task  # noqa: E402
@@ -109,6 +110,7 @@ class EnvNode(Node):
         self._resends: tuple[tuple[int, int], int] = ((-1, -1), 0)
         """(episode, step) of the last resend and how often that step was resent."""
         self.log = RunLog.open(self, self.wire, self.config, resumed.recorded if resumed is not None else None)
+        self.timeline = StepTimeline.from_environment("env")
 
         self.state_pub = self.create_publisher(StepState, STATE_TOPIC, qos.STEP)
         self.joint_pub = self.create_publisher(Transition, JOINT_ACTION_TOPIC, qos.STEP)
@@ -175,9 +177,11 @@ class EnvNode(Node):
 
     def action_callback(self, raw: bytes) -> None:
         """One agent's answer; the next state goes out first, the bookkeeping after it."""
-        before = self.protocol.observation
+        before, arrived = self.protocol.observation, now()
         try:
             agent_id, episode, step, action, items = self.wire.answer_fields(raw)
+            if self.timeline is not None:
+                self.timeline.answered(agent_id, episode, step, arrived)
             if self.keys is not None and agent_id in self.keys:
                 problem = answer_tag_problem(self.keys[agent_id], raw)
                 if problem is not None:
@@ -308,8 +312,11 @@ class EnvNode(Node):
     def _send_state(self, obs: StateObservation, previous: JointAction | None) -> None:
         """A new step: the state goes out first, then its clock and frames (sent when someone listens, always
         recorded) while the agents think."""
+        started = now()
         self.views.begin(obs)
         self._send(self.wire.state(obs, previous, self.config.agent_ids))
+        if self.timeline is not None:
+            self.timeline.sent(obs.episode, obs.step, started)
         self.silences.asked(time.monotonic())  # after the send: a reader holding it back is no agent's silence
         for topic, raw in self.views.frames(obs, previous):
             self._publish_if_listened(self.view_pubs[topic], raw)
@@ -328,12 +335,8 @@ class EnvNode(Node):
 
     def _send(self, raw: bytes) -> None:
         """Publish StepState bytes (kept for a resend)."""
-        self._last_sent = raw
-        self._last_sent_at = time.monotonic()
-        publish_patiently(self.state_pub, raw, self.stop, self.get_logger())
-        self.published[STATE_TOPIC] += 1
-        if self.log is not None:
-            self.log.record_raw(STATE_TOPIC, raw)
+        self._last_sent, self._last_sent_at = raw, time.monotonic()
+        self._publish(self.state_pub, raw)
 
     def _publish_transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
                             distance: float) -> None:
@@ -343,15 +346,12 @@ class EnvNode(Node):
 
     def _publish_if_listened(self, publisher: Any, raw: bytes) -> None:
         """Per-step records nobody may be reading: sent only to listeners, always recorded (and counted)."""
-        if self._listened[publisher.topic_name]:
-            publish_patiently(publisher, raw, self.stop, self.get_logger())
-        self.published[publisher.topic_name] += 1
-        if self.log is not None:
-            self.log.record_raw(publisher.topic_name, raw)
+        self._publish(publisher, raw, send=self._listened[publisher.topic_name])
 
-    def _publish(self, publisher: Any, raw: bytes) -> None:
-        """Publish and record message bytes (adrl.messages)."""
-        publish_patiently(publisher, raw, self.stop, self.get_logger())
+    def _publish(self, publisher: Any, raw: bytes, send: bool = True) -> None:
+        """Publish (unless not ``send``), count and record message bytes (adrl.messages)."""
+        if send:
+            publish_patiently(publisher, raw, self.stop, self.get_logger())
         self.published[publisher.topic_name] += 1
         if self.log is not None:
             self.log.record_raw(publisher.topic_name, raw)
