@@ -65,12 +65,25 @@ def cdr_struct(fields: Sequence[str]) -> struct.Struct:
     of n bytes with its NUL (its length is a field), and '#<n>i' for a sequence of n int32 (its length
     too): the padding comes from CDR's alignment (to each field's size, from the end of the
     4-byte encapsulation header), so the bytes equal a generic encoder's."""
-    fmt, offset = ["<4s"], 0
+    return struct.Struct(_layout(fields)[0])
+
+
+def cdr_offsets(fields: Sequence[str]) -> tuple[int, ...]:
+    """Where each value of ``cdr_struct(fields)`` lies in the message (bytes from its start; the
+    encapsulation header, value 0, at 0), for compiled code that reads or writes the bytes in place
+    (adrl/learners/compiled_answer.py)."""
+    return _layout(fields)[1]
+
+
+def _layout(fields: Sequence[str]) -> tuple[str, tuple[int, ...]]:
+    """cdr_struct's format and cdr_offsets' offsets, from one walk over the fields."""
+    fmt, offset, at = ["<4s"], 0, [0]
 
     def put(code: str, size: int, count: int = 1) -> None:
         nonlocal offset
         pad = -offset % size
         fmt.append(f"{pad}x{count if count != 1 else ''}{code}" if pad else f"{count if count != 1 else ''}{code}")
+        at.extend(4 + offset + pad + size * i for i in range(count))
         offset += pad + size * count
 
     for field in fields:
@@ -78,6 +91,7 @@ def cdr_struct(fields: Sequence[str]) -> struct.Struct:
             put("I", 4)
             n = int(field[1:])
             fmt.append(f"{n}s")
+            at.append(4 + offset)
             offset += n
         elif field.startswith("#"):  # '#<n>i' (int32) or '#<n>B' (uint8)
             put("I", 4)
@@ -86,7 +100,7 @@ def cdr_struct(fields: Sequence[str]) -> struct.Struct:
                 put(code, struct.calcsize(code), n)
         else:
             put(field, struct.calcsize(field))
-    return struct.Struct("".join(fmt))
+    return "".join(fmt), tuple(at)
 
 
 FRAME = MAP_FRAME.encode() + b"\x00"
@@ -120,9 +134,14 @@ _STATE_FIELDS = ("i", "I", f"S{len(FRAME)}", "I", "I", "#2i", "d", "B", "B")
 _STATE_HEAD = cdr_struct([*_STATE_FIELDS, "I"])
 
 
+def plain_state_fields(joint_values: int) -> list[str]:
+    """The fields of a plain StepState as the readers see them (bools as bytes)."""
+    return [*_STATE_FIELDS, f"#{joint_values}i", "I", "I", "B"]
+
+
 @lru_cache(maxsize=64)
 def _plain_state_reader(joint_values: int) -> struct.Struct:
-    return cdr_struct([*_STATE_FIELDS, f"#{joint_values}i", "I", "I", "B"])
+    return cdr_struct(plain_state_fields(joint_values))
 
 
 def read_plain_state(raw: bytes) -> tuple[int, int, int, tuple[int, ...], float, bool, bool, tuple[int, ...], int,

@@ -46,6 +46,9 @@ def compile_agent() -> None:
     from ..maps import resolve_map
     from ..rng import RandomStream
     from ..worlds.environment import Discovery, StateObservation
+    from ..messages import Wire
+    from ..runtime.auth import TAG_LENGTH
+    from .compiled_answer import CompiledAnswer
     from .compiled_learner import CompiledLearner
     from .config import LearnerConfig
 
@@ -54,6 +57,8 @@ def compile_agent() -> None:
                               RandomStream(np.random.SeedSequence(0)))
     obs = StateObservation(0, 0, tile_map.start, 0.0, False, False, ())
     component = learner.act(obs)
+    state = Wire().state(obs._replace(step=1), (component, (0,)), ["x", "y"])
+    CompiledAnswer(learner, "x", TAG_LENGTH)(state, 0, 1, component)  # the agent node's usual step
     learner.learn((component, (0,)))
     learner.apply(Discovery(1, 0, 0, tile_map.start, ((1,), (1,))))
     learner.finish(obs._replace(step=1, terminal=True))

@@ -35,12 +35,12 @@ from adrl.learners.config import LEARNER_RANGES, LearnerConfig  # noqa: E402
 from adrl.learners.registry import build_learner  # noqa: E402
 from adrl.learners.warm import compile_agent  # noqa: E402
 from adrl.messages import Wire, to_state  # noqa: E402
-from adrl.runtime.auth import agent_key, read_secret, registration_tag  # noqa: E402
+from adrl.runtime.auth import TAG_LENGTH, agent_key, read_secret, registration_tag, sign_answer  # noqa: E402
 from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, HOST_VARIABLE, REGISTER_SERVICE, STATE_TOPIC  # noqa: E402
 from adrl.rng import stream_for  # noqa: E402
 from adrl.runtime.node_configs import AGENT_RANGES, AgentNodeConfig  # noqa: E402
 from adrl.runtime.step_timeline import StepTimeline, now  # noqa: E402
-from adrl.worlds.environment import StateObservation  # noqa: E402
+from adrl.worlds.environment import Discovery, StateObservation  # noqa: E402
 from adrl.worlds.greedy import greedy_due  # noqa: E402
 from adrl.worlds.tasks import Task  # noqa: E402
 from adrl_agent_node.oracle_client import OracleClient  # noqa: E402
@@ -107,8 +107,15 @@ class AgentNode(Node):
         """The next state's (episode, step, greedy): the lockstep order, rollouts included."""
         self._last_key: tuple[int, int, bool] | None = None
         self._last_reply: bytes | None = None
-        self._obs: StateObservation | None = None
         self._sent: tuple[int, ...] | None = None
+        self.compiled: Any = None
+        """The usual step in one compiled call (adrl/learners/compiled_answer.py); None: a readable learner."""
+        if self.config.engine == "fast":
+            from adrl.learners.compiled_answer import CompiledAnswer
+            from adrl.learners.compiled_learner import CompiledLearner
+
+            if isinstance(self.learner, CompiledLearner):
+                self.compiled = CompiledAnswer(self.learner, self.config.agent_id, TAG_LENGTH if self.key else 0)
 
         self.action_pub = self.create_publisher(ActionComponent, ACTION_TOPIC, qos.STEP)
         self.discoveries_pub = self.create_publisher(Discoveries, DISCOVERIES_TOPIC, qos.STEP)
@@ -128,6 +135,10 @@ class AgentNode(Node):
 
     def _answer(self, raw: bytes) -> None:
         """Learn from the previous joint action, then act (or finish the episode), and publish the answer."""
+        if self.compiled is not None and self._sent is not None and not self._expect[2]:
+            if self.compiled(raw, self._expect[0], self._expect[1], self._sent):
+                self._answered_compiled()
+                return
         try:
             obs, previous = self.wire.observation(raw, self.agent_ids, self.task.num_agents)
         except ProtocolError as err:
@@ -164,21 +175,38 @@ class AgentNode(Node):
             rollout = greedy_due(obs.episode, self.episodes, self.greedy_every)
             self._expect = (obs.episode, obs.step + 1, True) if rollout else (obs.episode + 1, 0, False)
             closes = not rollout
-        self._obs, self._sent = obs, component
+        self._sent = component
         answer = self.wire.answer(self.config.agent_id, obs, component, found, self.agent_ids, self.key)
         if closes:  # this agent's last answer of the episode
             self.done = obs.episode + 1 >= self.episodes
             if self.checkpoints is not None and (self.checkpoint_every_end or checkpoint_due(
                     obs.episode, self.episodes, self.config.checkpoint_every)):
                 self.checkpoints.save(obs.episode + 1, self.learner, {"cost": self.oracle})
+        self._publish(answer, obs.episode, obs.step, found)
+
+    def _answered_compiled(self) -> None:
+        """The compiled step answered the expected state (it checked, learned and acted)."""
+        compiled, (episode, step, _) = self.compiled, self._expect
+        self._last_key, self._expect, self._sent = self._expect, (episode, step + 1, False), compiled.component
+        found = compiled.found()
+        if not found:
+            raw = compiled.answer.tobytes()
+            self._publish(sign_answer(self.key, raw) if self.key is not None else raw, episode, step, [])
+            return
+        self.wire.stamp_ns = compiled.stamp_ns()  # discoveries: not a plain answer, the general encoder writes it
+        obs = StateObservation(episode, step, (0, 0), 0.0, False, False, ())  # only its (episode, step) is used
+        self._publish(self.wire.answer(self.config.agent_id, obs, self._sent, found, self.agent_ids, self.key),
+                      episode, step, found)
+
+    def _publish(self, answer: bytes, episode: int, step: int, found: list[Discovery]) -> None:
         decided = now()
         self.action_pub.publish(answer)
         if self.timeline is not None:
-            self.timeline.decided(obs.episode, obs.step, self._arrived, decided)
+            self.timeline.decided(episode, step, self._arrived, decided)
         self._last_reply = answer
         if found:
             self.discoveries_pub.publish(
-                self.wire.discoveries(self.config.agent_id, obs.episode, obs.step, found, self.agent_ids))
+                self.wire.discoveries(self.config.agent_id, episode, step, found, self.agent_ids))
 
     # --- helpers ---------------------------------------------------------------------
 
@@ -206,8 +234,7 @@ class AgentNode(Node):
         Other agents' components are not checked against this agent's sets: an agent may use a
         component it discovered this very step, before the relay reaches the others.
         """
-        obs = self._obs
-        if obs is None or joint[self.index] != self._sent or not self.task.contains(joint):
+        if joint[self.index] != self._sent or not self.task.contains(joint):
             raise ProtocolError(f"previous joint action {joint} does not hold this agent's action {self._sent}")
 
     def _resumed(self) -> Any:

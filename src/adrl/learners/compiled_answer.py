@@ -1,0 +1,168 @@
+"""An agent's usual step in one compiled call, from the StepState's bytes to the answer's bytes.
+
+Nearly every state an agent gets is plain and mid-episode: no relayed discoveries, not terminal or
+truncated, not a rollout. For those, ``CompiledAnswer`` reads the bytes in place, makes every check the
+agent node's general path makes (the layout, the expected (episode, step), the state on the map, the
+previous joint action well formed and holding this agent's own last component), learns from the
+previous joint action and acts, and writes the answer into a template of its bytes: one compiled call
+instead of ~100 Python operations, each costing several times its idle-machine price when three busy
+processes share two cores (benchmarks/bench_step_timeline.py). A state it does not take, or one that
+fails a check, changes nothing and goes to the general path, which reads it with adrl.messages and names
+what is wrong. The calls are the compiled learner's own (``ft.learn``, ``ft.act``); the general path stays
+the reference, and tests hold the two to the same answers byte for byte.
+"""
+
+from __future__ import annotations
+
+import math
+import numpy as np
+
+from ..cdr_layouts import CDR_HEADER, FRAME, STAMP, cdr_offsets, cdr_struct, plain_answer_struct, plain_state_fields
+from ..worlds.environment import Discovery
+from ..worlds.tasks import Task
+from . import fast_team as ft
+from .compiled_learner import CompiledLearner
+from .kernel_parts import njit
+
+NOT_TAKEN, ANSWERED, ANSWERED_FOUND = 0, 1, 2
+"""What ``answer_plain`` did: nothing (the general path answers), answered, or answered with discoveries
+found while learning."""
+
+# the values of a plain StepState, in cdr_struct's order (adrl/cdr_layouts.py)
+_HEADER, _SEC, _NANOSEC, _FRAME_SIZE, _FRAME, _EPISODE, _STEP, _STATE_SIZE, _X, _Y, _REWARD, _TERMINAL, \
+    _TRUNCATED, _JOINT_SIZE, _JOINT = range(15)
+
+
+@njit
+def _u32(buf, at):
+    return buf[at:at + 4].view(np.uint32)[0]
+
+
+@njit
+def _i32(buf, at):
+    return buf[at:at + 4].view(np.int32)[0]
+
+
+@njit
+def answer_plain(world, ls, buf, at, size, frame, expect, sent, extent, axis_only, joint, no_s, no_j, answer,
+                 answer_at):
+    """The checks, the learning and the act of one plain mid-episode state; NOT_TAKEN changes nothing.
+
+    ``at``: the state's value offsets; ``expect``: (episode, step); ``sent``: this agent's last component;
+    ``joint``: (agents, 2) scratch; ``answer``/``answer_at``: the answer's template and the offsets of its
+    stamp, episode, step and component values."""
+    agents, length = joint.shape[0], sent.shape[0]
+    n = len(buf)
+    if n < size or n > size + 3 or (n > size and (n % 4 or buf[size:].any())):
+        return NOT_TAKEN
+    if buf[0] != 0 or buf[1] != 1 or _u32(buf, at[_FRAME_SIZE]) != len(frame) or _u32(buf, at[_STATE_SIZE]) != 2:
+        return NOT_TAKEN
+    for i in range(len(frame)):
+        if buf[at[_FRAME] + i] != frame[i]:
+            return NOT_TAKEN
+    tail = _JOINT + agents * length
+    if (_u32(buf, at[_JOINT_SIZE]) != agents * length or _u32(buf, at[tail]) != length
+            or _u32(buf, at[tail + 1]) != 0 or buf[at[tail + 2]] != 0
+            or buf[at[_TERMINAL]] != 0 or buf[at[_TRUNCATED]] != 0):
+        return NOT_TAKEN  # relays discoveries, ends the episode, is a rollout, or has another shape
+    episode, step = _u32(buf, at[_EPISODE]), _u32(buf, at[_STEP])
+    x, y = _i32(buf, at[_X]), _i32(buf, at[_Y])
+    reward = buf[at[_REWARD]:at[_REWARD] + 8].view(np.float64)[0]
+    if episode != expect[0] or step != expect[1] or not (0 <= x <= extent[0] and 0 <= y <= extent[1]):
+        return NOT_TAKEN
+    if not math.isfinite(reward):
+        return NOT_TAKEN
+    for j in range(agents):
+        for c in range(length):
+            joint[j, c] = _i32(buf, at[_JOINT + j * length + c])
+        if length == 1:
+            joint[j, 1] = 0
+        elif axis_only and joint[j, 0] != 0 and joint[j, 1] != 0:
+            return NOT_TAKEN
+    me = ls.agent[0]
+    for c in range(length):
+        if joint[me, c] != sent[c]:
+            return NOT_TAKEN
+    ls.n_found[0] = 0
+    ft.learn(world, ls, 0, joint)
+    s = x * (extent[1] + 1) + y
+    k = ft.act(world, ls, 0, s, reward, no_s, no_j, 0)
+    answer[answer_at[0]:answer_at[0] + 4].view(np.int32)[0] = _i32(buf, at[_SEC])
+    answer[answer_at[1]:answer_at[1] + 4].view(np.uint32)[0] = _u32(buf, at[_NANOSEC])
+    answer[answer_at[2]:answer_at[2] + 4].view(np.uint32)[0] = episode
+    answer[answer_at[3]:answer_at[3] + 4].view(np.uint32)[0] = step
+    for c in range(length):
+        sent[c] = ls.comps[0, s, me, k, c]
+        answer[answer_at[4 + c]:answer_at[4 + c] + 4].view(np.int32)[0] = sent[c]
+    return ANSWERED_FOUND if ls.n_found[0] else ANSWERED
+
+
+class CompiledAnswer:
+    """``answer_plain`` around one agent's compiled learner: the layouts, the template and the scratch."""
+
+    def __init__(self, learner: CompiledLearner, agent_id: str, tag_bytes: int) -> None:
+        task = learner.task
+        self.learner = learner
+        self.length = task.component_length
+        values = task.num_agents * self.length
+        fields = plain_state_fields(values)
+        self.state_at = np.array(cdr_offsets(fields), np.int64)
+        self.state_size = cdr_struct(fields).size
+        name = agent_id.encode() + b"\x00"
+        layout = plain_answer_struct(len(name), self.length, tag_bytes)
+        self.answer = np.frombuffer(bytearray(layout.pack(
+            CDR_HEADER, 0, 0, len(FRAME), FRAME, len(name), name, 0, 0, self.length, *([0] * self.length), 0,
+            tag_bytes, *bytes(tag_bytes))), np.uint8)
+        answer_at = cdr_offsets(["i", "I", f"S{len(FRAME)}", f"S{len(name)}", "I", "I", f"#{self.length}i"])
+        self.answer_at = np.array([answer_at[1], answer_at[2], answer_at[7], answer_at[8], *answer_at[10:]], np.int64)
+        self.frame = np.frombuffer(FRAME, np.uint8)
+        self.extent = np.array(task.extent, np.int64)
+        self.axis_only = _axis_only(task)
+        self.joint = np.zeros((task.num_agents, 2), np.int64)
+        self.sent = np.zeros(self.length, np.int64)
+        self.expect = np.zeros(2, np.int64)
+        self.no_s, self.no_j = learner._no_relay
+        self._found: list[Discovery] = []
+
+    def __call__(self, raw: bytes, episode: int, step: int, sent: tuple[int, ...]) -> bool:
+        """Answer the state in ``raw`` if it is plain, mid-episode, the expected (episode, step) and holds
+        ``sent`` as this agent's last component: then ``answer`` holds the plain answer's bytes (its tag not
+        signed yet), ``component`` the new component and ``found`` what learning discovered (with
+        discoveries the answer is not plain: the caller encodes it). False: nothing changed."""
+        self.expect[0], self.expect[1] = episode, step
+        self.sent[:] = sent
+        learner = self.learner
+        status = answer_plain(learner.world_struct, learner.struct, np.frombuffer(raw, np.uint8), self.state_at,
+                              self.state_size, self.frame, self.expect, self.sent, self.extent, self.axis_only,
+                              self.joint, self.no_s, self.no_j, self.answer, self.answer_at)
+        if status == NOT_TAKEN:
+            return False
+        self._found = learner._found()  # tagged as learn tags them: with the step the learner last acted at
+        learner._where = (episode, step)
+        return True
+
+    @property
+    def component(self) -> tuple[int, ...]:
+        """The component the last answer carries."""
+        return tuple(int(v) for v in self.sent)
+
+    def stamp_ns(self) -> int:
+        """The answered state's time (the answer's header carries it)."""
+        sec, nanosec = STAMP.unpack_from(self.answer, int(self.answer_at[0]))
+        return int(sec) * 1_000_000_000 + int(nanosec)
+
+    def found(self) -> list[Discovery]:
+        """What the learner discovered while learning from the last answered state."""
+        return self._found
+
+
+def _axis_only(task: Task) -> bool:
+    """Whether the task's well-formed components are those along one axis (box-pushing-n), rather than
+    every component (the rule ``answer_plain`` compiles, checked here against the task's own)."""
+    probes = [(0, 0), (1, 0), (0, -1), (1, 1), (-1, 1)]
+    formed = [task.rules.well_formed(p[:task.component_length]) for p in probes]
+    if all(formed):
+        return False
+    if formed == [True, True, True, False, False]:
+        return True
+    raise ValueError(f"task {task.kind!r}: its well-formed components are not a rule answer_plain knows")

@@ -1,0 +1,144 @@
+"""The agent's compiled usual step answers exactly as the general path does, and takes nothing odd."""
+
+from __future__ import annotations
+
+import copy
+import math
+import struct
+
+import numpy as np
+import pytest
+
+from adrl.geometry import CostOracle
+from adrl.learners.compiled_answer import CompiledAnswer
+from adrl.learners.compiled_learner import CompiledLearner
+from adrl.learners.config import LearnerConfig
+from adrl.learners.registry import build_learner
+from adrl.cdr_layouts import cdr_offsets, plain_state_fields
+from adrl.maps import parse_map, resolve_map
+from adrl.messages import Wire
+from adrl.rng import stream_for
+from adrl.runtime.auth import TAG_LENGTH, agent_key, sign_answer
+from adrl.worlds.environment import Environment, StateObservation
+from adrl.worlds.tasks import Task
+
+AGENTS = ("x", "y", "z")
+NEXT_TO_GOAL = """\
+name: next-to-goal
+start: 0 0
+goal: 6 6
+grid:
+......
+....#.
+......
+.#..#.
+......
+......
+"""
+"""Obstacles next to the goal's tile: blocked pushes and discoveries around it."""
+
+
+def padded(raw: bytes) -> bytes:
+    """As DDS delivers it to another process."""
+    return raw + bytes(-len(raw) % 4)
+
+
+def team(task: Task, tile_map, spec: str, seed: int, q_init: str) -> list[CompiledLearner]:
+    base = LearnerConfig(alpha=0.25, gamma=0.9, epsilon=0.1, delta=0.1, q_init=q_init)
+    learners = [build_learner(spec, task, i, base, CostOracle(tile_map), stream_for(seed, 0, i, task.num_agents),
+                              "fast") for i in range(task.num_agents)]
+    assert all(isinstance(learner, CompiledLearner) for learner in learners)
+    return learners
+
+
+@pytest.mark.parametrize("kind, agents, spec, map_spec, q_init", [
+    ("box-pushing", 2, "jal-ad@0.1", "box9", "state"),
+    ("box-pushing", 2, "jal", "box9", "backup"),
+    ("box-pushing-n", 3, "jal-ad@0.1", "next-to-goal", "state"),
+    ("box-pushing", 2, "independent", "box9", "state"),
+])
+def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_spec, q_init):
+    """Twin teams on the same states: one answers through the general calls (learn, act, finish, the wire's
+    encoder), the other through CompiledAnswer wherever it takes the state; every answer, discovery and
+    table entry is the same, and it takes every plain mid-episode state."""
+    tile_map = parse_map(NEXT_TO_GOAL, "next-to-goal") if map_spec == "next-to-goal" else resolve_map(map_spec)
+    task = Task(kind, tile_map.goal, agents, (tile_map.width, tile_map.height))
+    env = Environment(tile_map, task, 200)
+    ids = AGENTS[:agents]
+    general, compiled = team(task, tile_map, spec, 3, q_init), team(task, tile_map, spec, 3, q_init)
+    keys = [agent_key(bytes(32), a) for a in ids]
+    answers = [CompiledAnswer(learner, ids[i], TAG_LENGTH) for i, learner in enumerate(compiled)]
+    wire, taken, plain = Wire(), 0, 0
+    for _ in range(12):
+        obs, previous, sent = env.reset(), None, [None] * agents
+        while True:
+            raw = padded(wire.state(obs, previous, ids))
+            ended = obs.terminal or obs.truncated
+            components, reported = [], []
+            for i in range(agents):
+                found = general[i].learn(previous) if previous is not None else []
+                if ended:
+                    found += general[i].finish(obs)
+                    assert compiled[i].learn(previous) + compiled[i].finish(obs) == found
+                    reported += found
+                    continue
+                component = general[i].act(obs)
+                if obs.discoveries or previous is None:
+                    assert not answers[i](raw, obs.episode, obs.step, sent[i] or (0,) * task.component_length)
+                    assert (compiled[i].learn(previous) if previous is not None else []) == found
+                    assert compiled[i].act(obs) == component
+                else:
+                    plain += 1
+                    taken += answers[i](raw, obs.episode, obs.step, sent[i])
+                    assert answers[i].component == component and answers[i].found() == found
+                    if not found:
+                        assert sign_answer(keys[i], answers[i].answer.tobytes()) == wire.answer(
+                            ids[i], obs, component, found, ids, keys[i])
+                sent[i] = component
+                components.append(component)
+                reported += found
+            if reported:
+                env.report(reported)
+            if ended:
+                env.end_episode()
+                break
+            previous = tuple(components)
+            obs = env.step(previous)
+    assert plain > 100 and taken == plain
+    for a, b in zip(general, compiled):
+        assert all(np.array_equal(x, y) for x, y in zip(a.__getstate__()["learners"], b.__getstate__()["learners"]))
+
+
+def not_finite(raw: bytes) -> bytes:
+    at = cdr_offsets(plain_state_fields(2))[10]  # the reward
+    return raw[:at] + struct.pack("<d", math.nan) + raw[at + 8:]
+
+
+def test_odd_states_are_left_to_the_general_path_and_change_nothing():
+    tile_map = resolve_map("box9")
+    task = Task("box-pushing", tile_map.goal, 2, (tile_map.width, tile_map.height))
+    (learner, _) = team(task, tile_map, "jal-ad@0.1", 0, "state")
+    wire = Wire()
+    component = learner.act(StateObservation(0, 0, tile_map.start, 0.0, False, False, ()))
+    answer = CompiledAnswer(learner, "x", 0)
+    good = StateObservation(0, 1, tile_map.start, -1.0, False, False, ())
+    before = copy.deepcopy(learner.__getstate__()["learners"])
+    other = ((component[0] + 1) % 3,)
+    odd = {
+        "wrong step": (padded(wire.state(good, (component, (0,)), AGENTS[:2])), 0, 2, component),
+        "another agent's component as this one's": (padded(wire.state(good, (other, (0,)), AGENTS[:2])), 0, 1,
+                                                    component),
+        "off the map": (padded(wire.state(good._replace(state=(99, 1)), (component, (0,)), AGENTS[:2])), 0, 1,
+                        component),
+        "terminal": (padded(wire.state(good._replace(terminal=True), (component, (0,)), AGENTS[:2])), 0, 1,
+                     component),
+        "a greedy rollout's": (padded(wire.state(good._replace(greedy=True), None, AGENTS[:2])), 0, 1, component),
+        "not finite": (not_finite(padded(wire.state(good, (component, (0,)), AGENTS[:2]))), 0, 1, component),
+        "truncated bytes": (padded(wire.state(good, (component, (0,)), AGENTS[:2]))[:40], 0, 1, component),
+        "more than padding": (wire.state(good, (component, (0,)), AGENTS[:2]) + bytes(7), 0, 1, component),
+    }
+    for why, (raw, episode, step, sent) in odd.items():
+        assert not answer(raw, episode, step, sent), why
+    after = learner.__getstate__()["learners"]
+    assert all(np.array_equal(x, y) for x, y in zip(before, after)), "a state not taken changed the learner"
+    assert answer(padded(wire.state(good, (component, (0,)), AGENTS[:2])), 0, 1, component)
