@@ -111,37 +111,35 @@ def transition_struct(joint_values: int) -> struct.Struct:
     return cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "I", "#2i", f"#{joint_values}i", "I", "d", "#2i", "?", "d"])
 
 
+def plain_state_fields(joint_values: int) -> list[str]:
+    """The one definition of a StepState that relays no discoveries (most steps), for the writer, the
+    reader and the agent's compiled step. Its bools are bytes ('B'): packed from True/False they are the
+    same bytes, and read back anything but 0 or 1 is not plain."""
+    return ["i", "I", f"S{len(FRAME)}", "I", "I", "#2i", "d", "B", "B", f"#{joint_values}i", "I", "I", "B"]
+
+
+def plain_answer_fields(agent_id_bytes: int, action_values: int, tag_bytes: int) -> list[str]:
+    """The one definition of an ActionComponent that reports no discoveries (most answers)."""
+    return ["i", "I", f"S{len(FRAME)}", f"S{agent_id_bytes}", "I", "I", f"#{action_values}i", "I",
+            f"#{tag_bytes}B"]
+
+
 @lru_cache(maxsize=64)
 def plain_state_struct(joint_values: int) -> struct.Struct:
-    """A StepState that relays no discoveries (most steps)."""
-    return cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "I", "#2i", "d", "?", "?", f"#{joint_values}i", "I", "I",
-                       "?"])
+    return cdr_struct(plain_state_fields(joint_values))
 
 
 @lru_cache(maxsize=256)
 def plain_answer_struct(agent_id_bytes: int, action_values: int, tag_bytes: int) -> struct.Struct:
-    """An ActionComponent that reports no discoveries (most answers)."""
-    return cdr_struct(["i", "I", f"S{len(FRAME)}", f"S{agent_id_bytes}", "I", "I", f"#{action_values}i", "I",
-                        f"#{tag_bytes}B"])
+    return cdr_struct(plain_answer_fields(agent_id_bytes, action_values, tag_bytes))
 
 
 class NotPlain(Exception):
     """Bytes the fast readers leave to the generic decoder (which then accepts them or says what is wrong)."""
 
 
-_STATE_FIELDS = ("i", "I", f"S{len(FRAME)}", "I", "I", "#2i", "d", "B", "B")
-"""A StepState up to its joint action (bools read as bytes, so that anything but 0 or 1 is not plain)."""
-_STATE_HEAD = cdr_struct([*_STATE_FIELDS, "I"])
-
-
-def plain_state_fields(joint_values: int) -> list[str]:
-    """The fields of a plain StepState as the readers see them (bools as bytes)."""
-    return [*_STATE_FIELDS, f"#{joint_values}i", "I", "I", "B"]
-
-
-@lru_cache(maxsize=64)
-def _plain_state_reader(joint_values: int) -> struct.Struct:
-    return cdr_struct(plain_state_fields(joint_values))
+_STATE_HEAD = cdr_struct(plain_state_fields(0)[:10])
+"""A StepState up to its joint action's length."""
 
 
 def read_plain_state(raw: bytes) -> tuple[int, int, int, tuple[int, ...], float, bool, bool, tuple[int, ...], int,
@@ -153,7 +151,7 @@ def read_plain_state(raw: bytes) -> tuple[int, int, int, tuple[int, ...], float,
         count = _STATE_HEAD.unpack_from(raw)[-1]
         if count * 4 > len(raw):
             raise NotPlain
-        layout = _plain_state_reader(count)
+        layout = plain_state_struct(count)
         (header, sec, nanosec, frame_size, frame, episode, step, state_size, x, y, reward, terminal, truncated, _,
          *values) = layout.unpack_from(raw)
     except struct.error:
@@ -173,14 +171,14 @@ def _padding(raw: bytes, end: int) -> bool:
     return rest == 0 or (rest < 4 and len(raw) % 4 == 0 and not any(raw[end:]))
 
 
-_ANSWER_HEAD = cdr_struct(["i", "I", f"S{len(FRAME)}", "I"])
+_ANSWER_HEAD = cdr_struct(plain_answer_fields(0, 0, 0)[:3] + ["I"])
+"""An ActionComponent up to its agent id's length."""
 
 
 @lru_cache(maxsize=256)
-def _plain_answer_reader(agent_id_bytes: int, action_values: int | None) -> struct.Struct:
-    """An ActionComponent up to its action's length (``action_values`` None), or up to its tag's length."""
-    fields = ["i", "I", f"S{len(FRAME)}", f"S{agent_id_bytes}", "I", "I"]
-    return cdr_struct(fields + (["I"] if action_values is None else [f"#{action_values}i", "I", "I"]))
+def _plain_answer_head(agent_id_bytes: int) -> struct.Struct:
+    """An ActionComponent up to its action's length."""
+    return cdr_struct(plain_answer_fields(agent_id_bytes, 0, 0)[:7])
 
 
 def read_plain_answer(raw: bytes) -> tuple[str, int, int, list[int]]:
@@ -191,10 +189,10 @@ def read_plain_answer(raw: bytes) -> tuple[str, int, int, list[int]]:
         id_size = _ANSWER_HEAD.unpack_from(raw)[-1]
         if not 0 < id_size <= len(raw):
             raise NotPlain
-        count = _plain_answer_reader(id_size, None).unpack_from(raw)[-1]
+        count = _plain_answer_head(id_size).unpack_from(raw)[-1]
         if count * 4 > len(raw):
             raise NotPlain
-        layout = _plain_answer_reader(id_size, count)
+        layout = plain_answer_struct(id_size, count, 0)  # up to the tag's length; the tag's bytes follow
         header, _, _, frame_size, frame, id_size_again, name, episode, step, _, *values = layout.unpack_from(raw)
     except struct.error:
         raise NotPlain from None

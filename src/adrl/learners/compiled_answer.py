@@ -17,7 +17,9 @@ from __future__ import annotations
 import math
 import numpy as np
 
-from ..cdr_layouts import CDR_HEADER, FRAME, STAMP, cdr_offsets, cdr_struct, plain_answer_struct, plain_state_fields
+from ..cdr_layouts import (
+    CDR_HEADER, FRAME, STAMP, cdr_offsets, plain_answer_fields, plain_answer_struct, plain_state_fields, plain_state_struct,
+)
 from ..worlds.environment import Discovery
 from ..worlds.tasks import Task
 from . import fast_team as ft
@@ -107,14 +109,15 @@ class CompiledAnswer:
         values = task.num_agents * self.length
         fields = plain_state_fields(values)
         self.state_at = np.array(cdr_offsets(fields), np.int64)
-        self.state_size = cdr_struct(fields).size
+        self.state_size = plain_state_struct(values).size
         name = agent_id.encode() + b"\x00"
         layout = plain_answer_struct(len(name), self.length, tag_bytes)
         self.answer = np.frombuffer(bytearray(layout.pack(
             CDR_HEADER, 0, 0, len(FRAME), FRAME, len(name), name, 0, 0, self.length, *([0] * self.length), 0,
             tag_bytes, *bytes(tag_bytes))), np.uint8)
-        answer_at = cdr_offsets(["i", "I", f"S{len(FRAME)}", f"S{len(name)}", "I", "I", f"#{self.length}i"])
-        self.answer_at = np.array([answer_at[1], answer_at[2], answer_at[7], answer_at[8], *answer_at[10:]], np.int64)
+        answer_at = cdr_offsets(plain_answer_fields(len(name), self.length, tag_bytes))
+        stamp_and_key, component = [answer_at[1], answer_at[2], answer_at[7], answer_at[8]], answer_at[10:10 + self.length]
+        self.answer_at = np.array(stamp_and_key + list(component), np.int64)
         self.frame = np.frombuffer(FRAME, np.uint8)
         self.extent = np.array(task.extent, np.int64)
         self.axis_only = _axis_only(task)

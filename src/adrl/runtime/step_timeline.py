@@ -25,6 +25,13 @@ MAX_ROWS = 500_000
 WARM_UP = 0.2
 """Share of the steps left out at the start (start-up, compilation, discovery still settling)."""
 
+PARTS = ("environment: build and publish the state", "delivery to the first agent's callback",
+         "agent: read, learn, act, encode (the slower agent)", "agent: publish the answer (the slower agent)",
+         "delivery of the last answer to the environment's callback", "environment: first answer to last answer",
+         "environment: last answer to the next state's build", "the whole step")
+"""The parts ``segments`` reports, in the order a step runs through them (they overlap: medians, not a sum)."""
+
+
 now = time.monotonic_ns
 
 
@@ -104,9 +111,3 @@ def segments(folder: Path) -> dict[str, float]:
         parts["the whole step"].append(sent[following[k]][0] - start)
     return {name: statistics.median(values) / 1000 for name, values in parts.items()}
 
-
-PARTS = ("environment: build and publish the state", "delivery to the first agent's callback",
-         "agent: read, learn, act, encode (the slower agent)", "agent: publish the answer (the slower agent)",
-         "delivery of the last answer to the environment's callback", "environment: first answer to last answer",
-         "environment: last answer to the next state's build", "the whole step")
-"""The parts ``segments`` reports, in the order a step runs through them (they overlap: medians, not a sum)."""

@@ -127,7 +127,8 @@ class AgentNode(Node):
 
     def state_callback(self, raw: bytes) -> None:
         self.heard_at = time.monotonic()
-        self._arrived = now()
+        if self.timeline is not None:
+            self._arrived = now()
         try:
             self._answer(raw)
         except Stopped:  # a stop came while the learner waited for the oracle: no answer, the loop ends
@@ -144,8 +145,7 @@ class AgentNode(Node):
         except ProtocolError as err:
             self.rejections.reject("malformed", f"StepState: {err}")
             return
-        off_map = [s for s in (obs.state, *(d.state for d in obs.discoveries)) if not self._on_map(s)] \
-            if obs.discoveries or not self._on_map(obs.state) else None
+        off_map = [s for s in (obs.state, *(d.state for d in obs.discoveries)) if not self._on_map(s)]
         if off_map:  # before the step is taken: a forged state must not use up the real one's (episode, step)
             self.rejections.reject("malformed", f"StepState: state {list(off_map[0])} is not a corner of the "
                                                 f"{self.task.extent[0]} x {self.task.extent[1]} map")
@@ -199,9 +199,11 @@ class AgentNode(Node):
                       episode, step, found)
 
     def _publish(self, answer: bytes, episode: int, step: int, found: list[Discovery]) -> None:
-        decided = now()
-        self.action_pub.publish(answer)
-        if self.timeline is not None:
+        if self.timeline is None:
+            self.action_pub.publish(answer)
+        else:
+            decided = now()
+            self.action_pub.publish(answer)
             self.timeline.decided(episode, step, self._arrived, decided)
         self._last_reply = answer
         if found:

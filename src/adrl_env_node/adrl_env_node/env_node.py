@@ -177,7 +177,7 @@ class EnvNode(Node):
 
     def action_callback(self, raw: bytes) -> None:
         """One agent's answer; the next state goes out first, the bookkeeping after it."""
-        before, arrived = self.protocol.observation, now()
+        before, arrived = self.protocol.observation, now() if self.timeline is not None else 0
         try:
             agent_id, episode, step, action, items = self.wire.answer_fields(raw)
             if self.timeline is not None:
@@ -312,7 +312,7 @@ class EnvNode(Node):
     def _send_state(self, obs: StateObservation, previous: JointAction | None) -> None:
         """A new step: the state goes out first, then its clock and frames (sent when someone listens, always
         recorded) while the agents think."""
-        started = now()
+        started = now() if self.timeline is not None else 0
         self.views.begin(obs)
         self._send(self.wire.state(obs, previous, self.config.agent_ids))
         if self.timeline is not None:
