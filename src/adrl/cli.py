@@ -248,6 +248,9 @@ def build_parser() -> argparse.ArgumentParser:
     launch_cmd.add_argument("--seed", type=int, help="override the file's seed")
     launch_cmd.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")
     launch_cmd.add_argument("--no-record", action="store_true", help="do not record run.mcap")
+    launch_cmd.add_argument("--low-latency", action="store_true",
+                            help="keep this host's CPUs out of deep idle states while the run is on (root; "
+                                 "faster steps, idle CPUs spin; the file's low_latency: true)")
     launch_cmd.add_argument("--foxglove", nargs="?", const=str(DEFAULT_FOXGLOVE_PORT), default="", metavar="[HOST:]PORT",
                             help="also serve the run live to Foxglove over WebSocket (default port "
                                  f"{DEFAULT_FOXGLOVE_PORT}, this machine only; 0.0.0.0:PORT for every interface)"),

@@ -32,6 +32,8 @@ def cmd_launch(args: argparse.Namespace) -> int:
     overrides = {k: v for k, v in (("episodes", args.episodes), ("seed", args.seed), ("output", args.out)) if v is not None}
     if args.no_record:
         overrides["record"] = False
+    if args.low_latency:
+        overrides["low_latency"] = True
     if overrides:
         config = dataclasses.replace(config, **overrides)
     if args.only and args.in_process:
@@ -63,6 +65,8 @@ def resume_launch(out: Path, args: argparse.Namespace) -> int:
     if summary.is_file() and json.loads(summary.read_text()).get("ended") == "completed":
         print(f"{out}: the run is complete ({summary}); nothing to resume")
         return 0
+    if args.low_latency:  # speed only: the run goes on with the same numbers
+        config = dataclasses.replace(config, low_latency=True)
     launched_from = out / LAUNCH_DIR_FILE
     config_dir = Path(launched_from.read_text().strip()) if launched_from.is_file() else None
     launch_and_report(config, config_dir=config_dir, foxglove=args.foxglove, resume=True)

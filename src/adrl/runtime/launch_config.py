@@ -11,6 +11,7 @@ Example (``launch/box_pushing.yaml``)::
       - {id: y, learner: jal-ad@0.1, params: {epsilon: 0.05}}
     record: true
     network: {discovery: localhost}   # or subnet, static (peers: [...]), server (server: HOST:PORT)
+    low_latency: false                # true: CPUs kept out of deep idle while the run is on (root)
 """
 
 from __future__ import annotations
@@ -105,6 +106,9 @@ class LaunchConfig:
     step_timeout: float = 5.0
     """Seconds a node may stop answering (stopped by a signal, or an agent leaving a state unanswered) before
     it counts as failed."""
+    low_latency: bool = False
+    """Hold this host's CPUs out of deep idle states while the run is on: faster lockstep steps, idle CPUs
+    spin (adrl/runtime/low_latency.py; needs root). Speed only: the numbers are the same."""
 
     def __post_init__(self) -> None:
         if self.world.task not in TASK_KINDS:

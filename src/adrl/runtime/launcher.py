@@ -36,6 +36,7 @@ from ..names import (
 from .launch_config import LaunchConfig
 from .auth import create_secret, read_secret
 from .network import CLEARED_VARIABLES, NetworkSpec, discovery_environment, node_names
+from .low_latency import cpu_latency_request
 from .node_process import BIN, NodeProcess, write_params
 from .preflight import check_run
 from .run_checkpoints import FOLDER as CHECKPOINTS, common_boundary
@@ -247,7 +248,9 @@ def launch(
     failure: AdrlError | None = None
     restarts: list[Restart] = []
     nodes: list[NodeProcess] = []
-    with _StopSignals() as signals:
+    with _StopSignals() as signals, cpu_latency_request(config.low_latency) as latency:
+        if latency is not None:
+            print(f"adrl: {latency}", flush=True)
         try:
             while True:
                 nodes = node_commands(config, out, env_overrides, secret, resume_from, watched)

@@ -52,6 +52,7 @@ def launch_hash(config: LaunchConfig) -> str:
     """The hash the run's checkpoints carry: of everything that decides its numbers (the launch file as run)."""
     data = config.to_dict()
     data.pop("output", None)  # the folder a run is written to changes no number
+    data.pop("low_latency", None)  # nor how fast the CPUs wake (and runs from before it existed keep their hash)
     return config_hash(json.dumps(data, sort_keys=True))
 
 
