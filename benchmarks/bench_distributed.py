@@ -10,12 +10,16 @@
    medians of the per-repeat ratios, so the machine's drift cancels);
 4. cost-oracle service round trips with several executor set-ups (why Jazzy services are slow).
 
+``--low-latency`` holds the CPU wake-up latency request of a ``low_latency`` run
+(adrl/runtime/low_latency.py) for the whole benchmark; ``--only idle`` measures the ceiling and the
+run with the CPUs' usual idle states and with the request, alternating, side by side.
+
 The bound, the ceiling and the runs are measured in turn, repeat after repeat, and each
 run is compared with the bound measured just before it: this machine's speed drifts by
 +-30% over minutes, and adjacent measurements drift together.
 
 Usage: .venv/bin/python benchmarks/bench_distributed.py [--episodes N] [--rounds N] [--repeats N]
-       [--calls N] [--only pubsub|distributed|services]
+       [--calls N] [--only pubsub|distributed|services|idle] [--low-latency]
 """
 
 from __future__ import annotations
@@ -44,7 +48,9 @@ from std_msgs.msg import Int64  # noqa: E402
 from adrl.names import COST_BATCH_SERVICE, EPISODE_TOPIC  # noqa: E402
 from adrl.runtime.launch_config import LaunchConfig  # noqa: E402
 from adrl.runtime.launcher import BIN, launch  # noqa: E402
+from adrl.runtime.low_latency import cpu_latency_request  # noqa: E402
 from adrl_ros import qos  # noqa: E402
+from adrl_ros.executors import make_executor  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -137,7 +143,6 @@ def lockstep_ceiling(rounds: int, agents: int = 2) -> float:
     from adrl_interfaces.msg import ActionComponent, StepState
 
     from adrl.runtime.step_timeline import StepTimeline, now
-    from adrl_ros.executors import make_executor
 
     timeline = StepTimeline.from_environment("null-env")
 
@@ -234,7 +239,7 @@ def distributed_steps_per_second(episodes: int, record: bool, live: bool = False
     stamps: list[tuple[float, int]] = []
     node.create_subscription(EpisodeSummary, EPISODE_TOPIC, lambda m: stamps.append((time.perf_counter(), m.steps)),
                              qos.STEP)
-    executor = SingleThreadedExecutor()
+    executor = make_executor()  # the nodes' executor: a wait-set executor cost the run ~8% of a core here
     executor.add_node(node)
     stop = threading.Event()
     spinner = threading.Thread(target=lambda: [executor.spin_once(0.05) for _ in iter(stop.is_set, True)],
@@ -261,14 +266,14 @@ def distributed_steps_per_second(episodes: int, record: bool, live: bool = False
     return (s1 - s0) / (t1 - t0), s1 - s0
 
 
-def _timed_calls(name: str, calls: int, make_executor) -> float:  # type: ignore[no-untyped-def]
+def _timed_calls(name: str, calls: int, new_executor) -> float:  # type: ignore[no-untyped-def]
     """Seconds per call for one executor set-up, on a fresh node and client."""
     node = rclpy.create_node(f"bench_{name}")
     client = node.create_client(CostBatch, COST_BATCH_SERVICE)
     if not client.wait_for_service(timeout_sec=20):
         raise RuntimeError("the oracle service did not come up")
     request = CostBatch.Request(dim=2, from_states=[1, 1], to_states=[3, 2])
-    executor = make_executor()
+    executor = new_executor()
     if executor is not None:
         executor.add_node(node)
     try:
@@ -314,16 +319,41 @@ def service_round_trips(calls: int) -> dict[str, float]:
     return {k: v * 1000 for k, v in results.items()}
 
 
+def idle_comparison(episodes: int, rounds: int, repeats: int) -> None:
+    """The ceiling and the plain run with the usual idle states and with the low-latency request, in turn."""
+    figures: dict[bool, list[tuple[float, float]]] = {False: [], True: []}
+    for repeat in range(repeats):
+        for held in (False, True) if repeat % 2 == 0 else (True, False):
+            with cpu_latency_request(held) as said:
+                if said is not None and "held" not in said:
+                    raise SystemExit(said)
+                figures[held].append((lockstep_ceiling(rounds),
+                                      distributed_steps_per_second(episodes, record=False)[0]))
+        print(f"repeat {repeat + 1}/{repeats}: " + "; ".join(
+            f"{'low latency' if held else 'usual idle'}: ceiling {c:,.0f}/s, run {r:,.0f}/s ({100 * r / c:.0f}%)"
+            for held, (c, r) in ((h, figures[h][-1]) for h in (False, True))), flush=True)
+    print(f"{'median of ' + str(repeats) + ' repeats':<28}{'ceiling':>12}{'run':>12}{'run/ceiling':>13}")
+    for held in (False, True):
+        ceiling, run = (statistics.median(f[i] for f in figures[held]) for i in (0, 1))
+        ratio = statistics.median(r / c for c, r in figures[held])
+        print(f"{'low latency (request held)' if held else 'usual idle states':<28}{ceiling:>10,.0f}/s"
+              f"{run:>10,.0f}/s{100 * ratio:>12.0f}%")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=400, help="episodes of the distributed run (default 400)")
     parser.add_argument("--rounds", type=int, default=3000, help="pub/sub round trips (default 3000)")
     parser.add_argument("--calls", type=int, default=200, help="service calls per set-up (default 200)")
     parser.add_argument("--repeats", type=int, default=3, help="plain/recorded run pairs (default 3)")
-    parser.add_argument("--only", choices=("pubsub", "distributed", "services"), help="run one part only")
+    parser.add_argument("--only", choices=("pubsub", "distributed", "services", "idle"), help="run one part only")
+    parser.add_argument("--low-latency", action="store_true", help="hold the CPU wake-up latency request throughout")
     args = parser.parse_args()
     rclpy.init()
     try:
+        if args.only == "idle":
+            idle_comparison(args.episodes, args.rounds, args.repeats)
+            return
         if args.only == "services":
             for name, ms in service_round_trips(args.calls).items():
                 print(f"cost service round trip, {name}: {ms:.3f} ms")
@@ -376,4 +406,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with cpu_latency_request(sys.argv.count("--low-latency") > 0) as said:
+        if said is not None:
+            print(said, flush=True)
+        main()

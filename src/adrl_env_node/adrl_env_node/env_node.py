@@ -122,7 +122,7 @@ class EnvNode(Node):
                           TF_STATIC_TOPIC: self.create_publisher(
                               TFMessage, TF_STATIC_TOPIC, qos.profile_of(RECORDED_TOPICS[TF_STATIC_TOPIC])),
                           MAP_TOPIC: self.map_pub}
-        self._optional_pubs = (self.joint_pub, self.view_pubs[TF_TOPIC], self.view_pubs[CLOCK_TOPIC])
+        self._optional_pubs = (self.joint_pub, self.path_pub, self.view_pubs[TF_TOPIC], self.view_pubs[CLOCK_TOPIC])
         self._check_listeners()
         self.create_subscription(ActionComponent, ACTION_TOPIC, self.action_callback, qos.STEP, raw=True)
         self.create_service(Register, REGISTER_SERVICE, self.register_callback)
@@ -318,6 +318,8 @@ class EnvNode(Node):
         if self.timeline is not None:
             self.timeline.sent(obs.episode, obs.step, started)
         self.silences.asked(time.monotonic())  # after the send: a reader holding it back is no agent's silence
+        if self.log is None and not (self._listened[TF_TOPIC] or self._listened[CLOCK_TOPIC]):
+            return  # neither recorded nor read: not even packed (a viewer that joins sees the next step's)
         for topic, raw in self.views.frames(obs, previous):
             self._publish_if_listened(self.view_pubs[topic], raw)
 
@@ -328,7 +330,8 @@ class EnvNode(Node):
             path = self.views.path_of(metrics.episode)
             (Path(self.config.output_dir) / LAST_PATH_FILE).write_text(json.dumps([list(p) for p in path]))
         self._publish(self.episode_pub, self.wire.episode_summary(metrics))
-        self._publish(self.path_pub, self.views.episode_end(metrics)[1])
+        if self.log is not None or self._listened[PATH_TOPIC]:  # recorded or read, else not even packed
+            self._publish_if_listened(self.path_pub, self.views.episode_end(metrics)[1])
         print(f"episode {metrics.episode + 1}/{self.config.episodes} path_length={metrics.path_length:.2f} "
               f"decisions={metrics.decisions} sample_complexity={metrics.sample_complexity} "
               f"new_actions={metrics.new_actions} truncated={metrics.truncated}", flush=True)
@@ -338,8 +341,7 @@ class EnvNode(Node):
         self._last_sent, self._last_sent_at = raw, time.monotonic()
         self._publish(self.state_pub, raw)
 
-    def _publish_transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
-                            distance: float) -> None:
+    def _publish_transition(self, before: StateObservation, joint: JointAction, after: StateObservation, distance: float) -> None:
         """The transition record: published only when someone listens, always recorded."""
         if self.log is not None or self._listened[JOINT_ACTION_TOPIC]:
             self._publish_if_listened(self.joint_pub, self.wire.transition(before, joint, after, distance))
@@ -357,11 +359,8 @@ class EnvNode(Node):
             self.log.record_raw(publisher.topic_name, raw)
 
     def wait_for_delivery(self, timeout: float) -> None:
-        """Let slow readers (a recorder) acknowledge everything before the publishers go away.
-
-        One deadline for all publishers: a reader that died is still matched until its
-        lease runs out, and must not hold the exit up for long.
-        """
+        """Let slow readers (a recorder) acknowledge everything before the publishers go away; one deadline
+        for all: a reader that died is still matched until its lease runs out, and must not hold the exit up."""
         deadline = time.monotonic() + timeout
         for publisher in (self.state_pub, self.joint_pub, self.episode_pub, self.path_pub, *self.view_pubs.values()):
             left = deadline - time.monotonic()
