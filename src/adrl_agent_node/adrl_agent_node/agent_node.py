@@ -48,7 +48,7 @@ from adrl_ros import qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import spinning  # noqa: E402
 from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, wait_until  # noqa: E402
-from adrl_ros.startup import Stopped, run_node  # noqa: E402
+from adrl_ros.startup import Stopped, run_node, settle_heap  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.service_calls import call_patiently  # noqa: E402
 
@@ -122,6 +122,7 @@ class AgentNode(Node):
         self.create_subscription(StepState, STATE_TOPIC, self.state_callback, qos.STEP, raw=True)
         self.get_logger().info(f"agent {self.config.agent_id!r} is agent {self.index} of {list(self.agent_ids)}, "
                                f"learner {self.config.learner}")
+        settle_heap()  # the learner and its kernels are built: out of the collector's sight
 
     # --- callbacks -------------------------------------------------------------------
 

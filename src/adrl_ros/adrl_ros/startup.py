@@ -7,6 +7,7 @@ destroyed and rclpy shut down however the work ended.
 
 from __future__ import annotations
 
+import gc
 from typing import Callable, NoReturn, TypeVar
 
 import rclpy
@@ -24,6 +25,15 @@ class Stopped(Exception):
     """A stop was requested while the node was still getting ready (waiting for a service, say)."""
 
 
+def settle_heap() -> None:
+    """Take every object made so far (imports, compiled kernels, the node itself) out of the cyclic
+    collector's sight, once a node is ready to run: a full collection then scans only what the run made
+    since. Measured in a box9 run: one full collection of ~70 ms in each agent, which stalls the whole
+    lockstep; none with the heap settled (docs/design.md, "Distributed speed")."""
+    gc.collect()
+    gc.freeze()
+
+
 def run_node(name: str, factory: Callable[[StopRequest], N], work: Callable[[N, StopRequest], int],
              args: list[str] | None = None, close: Callable[[N], None] | None = None) -> NoReturn:
     """Build the node, do its work (which returns the exit status), then tear down."""
@@ -32,6 +42,7 @@ def run_node(name: str, factory: Callable[[StopRequest], N], work: Callable[[N, 
     status = 0
     try:
         node = factory(stop)
+        settle_heap()
         status = work(node, stop)
     except AdrlError as err:
         print(f"{name}: error: {err}", flush=True)
