@@ -22,7 +22,7 @@ from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
 from .config import LearnerConfig
 from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED
 from .kernel_parts import (COMPILED, available, cost as segment_cost, greedy_due, index, inline,  # noqa: F401
-                           njit as _njit, numba, phi, uniform, write_metrics)
+                           new_cost_cache, njit as _njit, numba, phi, uniform, write_metrics)
 
 CAPACITY = 512
 """Most actions one state may hold; a run that needs more stops with an error."""
@@ -240,7 +240,7 @@ class NavigationKernel:
         self.disp = np.zeros((n_states, CAPACITY, 2), np.int64)
         self.q = np.zeros((n_states, CAPACITY), np.float64)
         self.seen = np.zeros(n_states, np.bool_)
-        self.cache = numba.typed.Dict.empty(numba.types.int64, numba.types.float64)
+        self.cache = new_cost_cache()
         self.gen = np.random.Generator(np.random.PCG64(seed))
         self.block = np.empty(BLOCK, np.float64)
         self.pos = np.array([BLOCK], np.int64)

@@ -26,7 +26,7 @@ from .config import LearnerConfig
 from .variants import VARIANTS
 from .fast_sarsa import DISCOVERY_MODES
 from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED
-from .kernel_parts import COMPILED, greedy_due, njit, numba, pcg64_state, write_metrics
+from .kernel_parts import COMPILED, greedy_due, new_cost_cache, njit, numba, pcg64_state, write_metrics
 
 KINDS = {**{name: ta.JAL for name in VARIANTS}, "independent": ta.INDEPENDENT}
 """The learner specs the compiled learners implement: every variant (JointActionLearner with a discovery
@@ -50,7 +50,7 @@ def new_world(task: Task, width: int, height: int, obst: np.ndarray | None, orac
     """The learners' view of a world; ``obst`` only with the compiled oracle (the map at hand)."""
     stride = height + 1
     a0 = np.array([c + (0,) * (2 - len(c)) for c in task.initial_components(0)], np.int64)
-    cache = numba.typed.Dict.empty(numba.types.int64, numba.types.float64)
+    cache = new_cost_cache()
     grid = obst if obst is not None else np.zeros((0, 0), np.bool_)
     near = np.full(((width + 1) * stride, 2 * ta.NEAR + 1, 2 * ta.NEAR + 1), np.nan)
     return ta.World(grid, width, height, stride, task.goal[0] * stride + task.goal[1], ta.TASK_CODES[task.kind],
@@ -68,7 +68,7 @@ def new_learners(world: ta.World, task: Task, members: Sequence[tuple[int, str, 
     comps = np.zeros((n_learners, n_states, n_agents, k, 2), np.int64)
     n_comp[...] = len(world.a0)
     comps[:, :, :, :len(world.a0)] = world.a0
-    q = numba.typed.List([np.zeros(0) for _ in range(n_learners * n_states)])
+    q = ta.empty_tables(n_learners * n_states)
     return ta.Learners(
         agent=np.array([a for a, _, _ in members], np.int64),
         kind=np.array([KINDS[spec.partition("@")[0]] for _, spec, _ in members], np.int64),
@@ -98,12 +98,12 @@ ARRAYS = tuple(name for name in ta.Learners._fields if name != "q")
 
 def learners_state(ls: ta.Learners) -> dict[str, Any]:
     """A picklable copy of the learners' whole state (their tables, trajectories and random streams)."""
-    return {**{name: getattr(ls, name).copy() for name in ARRAYS}, "q": [a.copy() for a in ls.q]}
+    return {**{name: getattr(ls, name).copy() for name in ARRAYS}, "q": ta.tables_copy(ls.q)}
 
 
 def restore_learners(state: dict[str, Any]) -> ta.Learners:
     """Learners from ``learners_state`` (room as they had when saved)."""
-    q = numba.typed.List([table.copy() for table in state["q"]])
+    q = ta.new_tables(state["q"])
     return ta.Learners(**{name: state[name].copy() for name in ARRAYS}, q=q)
 
 
@@ -128,6 +128,11 @@ class LedgerStruct(structref.StructRefProxy):
 
 
 structref.define_proxy(LedgerStruct, LedgerType, list(Ledger._fields))
+
+
+@njit
+def _ledger_struct(fields):
+    return LedgerStruct(*fields)  # made in compiled code: cached (team_arrays.struct)
 
 
 @njit
@@ -268,7 +273,7 @@ class TeamKernel:
         self._set(learners, ledger, 0)
 
     def _set(self, learners: ta.Learners, ledger: Ledger, episodes: int) -> None:
-        self.learners_struct, self.ledger_struct = ta.struct(learners), LedgerStruct(*ledger)
+        self.learners_struct, self.ledger_struct = ta.struct(learners), _ledger_struct(tuple(ledger))
         self.episodes = episodes
 
     def advance(self, episodes: int) -> list[tuple[Any, ...]]:

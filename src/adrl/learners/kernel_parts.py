@@ -39,6 +39,13 @@ EPISODE, PATH_LENGTH, DECISIONS, SAMPLE_COMPLEXITY, NEW_ACTIONS, EPISODE_RETURN,
         "truncated", "greedy_path_length", "greedy_reached"))
 """The kernels' metric columns, named after EpisodeMetrics' fields (compile-time constants to numba)."""
 
+@njit
+def new_cost_cache():
+    """An empty c(s, s') cache (numba typed Dict, corner pair -> cost), made in compiled code: made from
+    Python, numba compiles its constructor anew in every process (~0.1 s), cached here like any kernel."""
+    return numba.typed.Dict.empty(numba.types.int64, numba.types.float64)
+
+
 COMPILED = -1
 """The ``oracle`` argument of ``cost`` when the map is at hand (in-process kernels): the segment test runs
 compiled. Any other value is a handle in ``ORACLES`` (an agent node asks its cost oracle service)."""

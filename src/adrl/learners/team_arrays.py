@@ -11,9 +11,10 @@ The functions over them: adrl/learners/team_tables.py and fast_team.py.
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Sequence
 
 import numpy as np
+from numba import typed
 from numba.core import types
 from numba.experimental import structref
 
@@ -133,7 +134,61 @@ structref.define_proxy(LearnersStruct, LearnersType, list(Learners._fields))
 
 def struct(bundle: World | Learners) -> Any:
     """The compiled view of a bundle (the same arrays: changes made through it show in the bundle)."""
-    return (WorldStruct if isinstance(bundle, World) else LearnersStruct)(*bundle)
+    return (_world_struct if isinstance(bundle, World) else _learners_struct)(tuple(bundle))
+
+
+# Made in compiled code, these are cached on disk like every kernel; made from Python (a StructRefProxy
+# called from Python, a typed List filled from Python), numba compiles their constructors anew in every
+# process: ~1 s of each agent node's start-up and of each worker's (docs/design.md, "Compiled kernels").
+
+@njit
+def _world_struct(fields):
+    return WorldStruct(*fields)
+
+
+@njit
+def _learners_struct(fields):
+    return LearnersStruct(*fields)
+
+
+TABLE = types.float64[::1]
+
+
+@njit
+def _tables(flat, offsets):
+    tables = typed.List.empty_list(TABLE)
+    for i in range(len(offsets) - 1):
+        tables.append(flat[offsets[i]:offsets[i + 1]].copy())
+    return tables
+
+
+@njit
+def _flat(tables):
+    offsets = np.zeros(len(tables) + 1, np.int64)
+    for i in range(len(tables)):
+        offsets[i + 1] = offsets[i] + len(tables[i])
+    flat = np.empty(offsets[-1])
+    for i in range(len(tables)):
+        flat[offsets[i]:offsets[i + 1]] = tables[i]
+    return flat, offsets
+
+
+def new_tables(tables: Sequence[np.ndarray]) -> Any:
+    """A typed List holding copies of ``tables`` (float64 vectors): the q of a Learners bundle."""
+    sizes = np.fromiter((len(t) for t in tables), np.int64, len(tables))
+    flat = np.concatenate(tables).astype(np.float64) if len(tables) else np.zeros(0)
+    return _tables(flat, np.concatenate(([0], np.cumsum(sizes))))
+
+
+def empty_tables(count: int) -> Any:
+    """A typed List of ``count`` empty tables (a state's table is made when the state is first seen)."""
+    return _tables(np.zeros(0), np.zeros(count + 1, np.int64))
+
+
+def tables_copy(tables: Any) -> list[np.ndarray]:
+    """Copies of a typed List's tables, as plain arrays (what checkpoints keep)."""
+    flat, offsets = _flat(tables)
+    return np.split(flat, offsets[1:-1])
 
 
 @njit
