@@ -283,7 +283,7 @@ def answer(node: AgentNode, stop: StopRequest) -> int:
     node.join()
     timeout = node.config.peer_timeout
     with spinning(node) as executor:
-        while rclpy.ok() and not node.done and not stop.requested:
+        while not node.done and not stop.requested:  # requested: also when the context is shut down
             executor.spin_once(timeout_sec=0.1)
             silent = 0.0 if node.heard_at is None else time.monotonic() - node.heard_at
             if silent > timeout:

@@ -49,7 +49,7 @@ from adrl_ros import qos  # noqa: E402
 from adrl_ros.backpressure import publish_patiently  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import spinning  # noqa: E402
-from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest  # noqa: E402
+from adrl_ros.lifecycle import CONTEXT_SHUT_DOWN, STOPPED_EXIT_CODE, StopRequest  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.run_log import RunLog  # noqa: E402
 from adrl_ros.startup import run_node  # noqa: E402
@@ -375,10 +375,10 @@ def run(node: EnvNode, stop: StopRequest) -> int:
     a moment for readers' acknowledgements (docs/agent-contract.md, "Stopping")."""
     with spinning(node) as executor:
         try:
-            while rclpy.ok() and not node.done and not stop.requested:
+            while not node.done and not stop.requested:  # requested: also when the context is shut down
                 executor.spin_once(timeout_sec=0.1)
         except ExternalShutdownException:
-            stop.reason = stop.reason or "the ROS context was shut down"
+            stop.reason = stop.reason or CONTEXT_SHUT_DOWN
     completed = node.protocol.phase == Phase.DONE
     close_outputs(node, "completed" if completed else (stop.reason or node.failure or "stopped"))
     stop.ignore_further()

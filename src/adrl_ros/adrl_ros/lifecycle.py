@@ -11,7 +11,7 @@ one spin period and leaves, and clean-up runs with the context still alive
 A node started by ``adrl launch`` also stops when its launcher dies, even by
 SIGKILL: the launcher passes its PID in ``ADRL_LAUNCHER_PID``, and a changed
 parent PID (the node was re-parented) counts as a stop request, as a process
-supervisor would arrange.
+supervisor would arrange. A ROS context shut down from elsewhere counts as one too.
 """
 
 from __future__ import annotations
@@ -27,14 +27,17 @@ from rclpy.signals import SignalHandlerOptions
 
 from adrl.names import LAUNCHER_PID_VARIABLE, STOPPED_EXIT_CODE
 
-__all__ = ["STOPPED_EXIT_CODE", "StopRequest", "init_node_process", "wait_until"]
+__all__ = ["CONTEXT_SHUT_DOWN", "STOPPED_EXIT_CODE", "StopRequest", "init_node_process", "wait_until"]
+
+CONTEXT_SHUT_DOWN = "the ROS context was shut down"
 
 PARENT_CHECK = 0.05
-"""Seconds between looks at the parent PID: a launcher's death is noticed within a spin period anyway."""
+"""Seconds between looks at the parent PID and the ROS context (a system call, a lock: ~1 us each, asked
+after every callback of a run): a launcher's death is noticed within a spin period anyway."""
 
 
 class StopRequest:
-    """Set by SIGINT, SIGTERM or the launcher's death; ``reason`` says which."""
+    """Set by SIGINT, SIGTERM, the launcher's death or the ROS context's shutdown; ``reason`` says which."""
 
     def __init__(self) -> None:
         self.reason: str | None = None
@@ -55,13 +58,15 @@ class StopRequest:
 
     @property
     def requested(self) -> bool:
-        """Asked after every callback: the parent is looked up (a system call) at most every PARENT_CHECK s."""
-        if self.reason is None and self._launcher is not None:
+        """Asked after every callback: the parent and the context are looked up at most every PARENT_CHECK s."""
+        if self.reason is None:
             now = time.monotonic()
             if now - self._parent_checked >= PARENT_CHECK:
                 self._parent_checked = now
-                if os.getppid() != self._launcher:
+                if self._launcher is not None and os.getppid() != self._launcher:
                     self.reason = f"stopped because its launcher (PID {self._launcher}) is gone"
+                elif not rclpy.ok():
+                    self.reason = CONTEXT_SHUT_DOWN
         return self.reason is not None
 
 
