@@ -343,12 +343,22 @@ def idle_comparison(episodes: int, rounds: int, repeats: int) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=400, help="episodes of the distributed run (default 400)")
-    parser.add_argument("--rounds", type=int, default=3000, help="pub/sub round trips (default 3000)")
+    parser.add_argument("--rounds", type=int, default=10000,
+                        help="pub/sub round trips and lockstep steps of the ceiling (default 10000: a few seconds "
+                             "each, like the runs they are compared with)")
     parser.add_argument("--calls", type=int, default=200, help="service calls per set-up (default 200)")
     parser.add_argument("--repeats", type=int, default=3, help="plain/recorded run pairs (default 3)")
     parser.add_argument("--only", choices=("pubsub", "distributed", "services", "idle"), help="run one part only")
     parser.add_argument("--low-latency", action="store_true", help="hold the CPU wake-up latency request throughout")
     args = parser.parse_args()
+    with cpu_latency_request(args.low_latency) as said:
+        if said is not None:
+            print(said, flush=True)
+        measure(args)
+
+
+def measure(args: argparse.Namespace) -> None:
+    """The parts ``args`` ask for, in one ROS context."""
     rclpy.init()
     try:
         if args.only == "idle":
@@ -406,7 +416,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    with cpu_latency_request(sys.argv.count("--low-latency") > 0) as said:
-        if said is not None:
-            print(said, flush=True)
-        main()
+    main()
