@@ -234,11 +234,16 @@ def free_port() -> int:
 
 
 def distributed_steps_per_second(episodes: int, record: bool, live: bool = False) -> tuple[float, int]:
-    """Joint steps per second of the demo run, timed between its first and last episode summary."""
+    """Joint steps per second of the demo run, timed from the summary of its episode ``episodes // 4`` to its
+    last: the same episodes every time (the seed is fixed), whenever the watcher's subscription matched."""
     node = rclpy.create_node("bench_watch")
     stamps: list[tuple[float, int]] = []
-    node.create_subscription(EpisodeSummary, EPISODE_TOPIC, lambda m: stamps.append((time.perf_counter(), m.steps)),
-                             qos.STEP)
+
+    def on_summary(summary: EpisodeSummary) -> None:
+        if summary.episode >= episodes // 4:
+            stamps.append((time.perf_counter(), summary.steps))
+
+    node.create_subscription(EpisodeSummary, EPISODE_TOPIC, on_summary, qos.STEP)
     executor = make_executor()  # the nodes' executor: a wait-set executor cost the run ~8% of a core here
     executor.add_node(node)
     stop = threading.Event()
