@@ -34,12 +34,14 @@ record: true
 def test_a_mixed_three_agent_team_matches_in_process(tmp_path: Path, worker_domain: int, q_init, seed, episodes):
     """Once the agents' Q initialisation asked about off-map states and died, or a JAL-AD member used its
     own fresh discovery and the environment refused it forever; now both runs match exactly, greedy
-    rollouts (every 10 episodes) included."""
+    rollouts (every 10 episodes) included. One distributed run holds the CPU latency bound (speed only)."""
     launch_file = tmp_path / "mixed.yaml"
     launch_file.write_text(MIXED_TEAM.format(episodes=episodes, seed=seed, domain=worker_domain, q_init=q_init))
-    for flags, out in (([], "distributed"), (["--in-process"], "in_process")):
-        subprocess.run([sys.executable, "-m", "adrl.cli", "launch", str(launch_file), "--out", str(tmp_path / out),
-                        *flags], check=True, capture_output=True, timeout=300)
+    fast = ["--low-latency"] if q_init == "backup" else []
+    for flags, out in ((fast, "distributed"), (["--in-process"], "in_process")):
+        run = subprocess.run([sys.executable, "-m", "adrl.cli", "launch", str(launch_file), "--out", str(tmp_path / out),
+                              *flags], check=True, capture_output=True, text=True, timeout=300)
+        assert ("adrl: low_latency: " in run.stdout) == ("--low-latency" in flags), run.stdout[-2000:]
     distributed = (tmp_path / "distributed" / EPISODES_FILE).read_bytes()
     assert distributed.count(b"\n") == episodes + 1
     assert distributed == (tmp_path / "in_process" / EPISODES_FILE).read_bytes()
