@@ -124,7 +124,7 @@ class CompiledAnswer:
         self.joint = np.zeros((task.num_agents, 2), np.int64)
         self.sent = np.zeros(self.length, np.int64)
         self.expect = np.zeros(2, np.int64)
-        self.no_s, self.no_j = learner._no_relay
+        self.no_s, self.no_j = learner.no_relay
         self._found: list[Discovery] = []
 
     def __call__(self, raw: bytes, episode: int, step: int, sent: tuple[int, ...]) -> bool:
@@ -140,8 +140,7 @@ class CompiledAnswer:
                               self.joint, self.no_s, self.no_j, self.answer, self.answer_at)
         if status == NOT_TAKEN:
             return False
-        self._found = learner._found()  # tagged as learn tags them: with the step the learner last acted at
-        learner._where = (episode, step)
+        self._found = learner.answered(episode, step)
         return True
 
     @property

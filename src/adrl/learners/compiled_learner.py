@@ -114,6 +114,18 @@ class CompiledLearner:
     def apply(self, discovery: Discovery) -> None:
         step_apply(self.world_struct, self.struct, self._index(discovery.state), self._array(discovery.joint))
 
+    def answered(self, episode: int, step: int) -> list[Discovery]:
+        """The compiled step (adrl/learners/compiled_answer.py) learned and acted at (episode, step): what it
+        found, tagged as ``learn`` tags it (with the step the learner last acted at); then the learner is there."""
+        found = self._found()
+        self._where = (episode, step)
+        return found
+
+    @property
+    def no_relay(self) -> tuple[np.ndarray, np.ndarray]:
+        """The empty relay arrays a step without relayed discoveries passes to compiled code."""
+        return self._no_relay
+
     def greedy_component(self, state: State) -> Component:
         component = tt.greedy_component(self.world_struct, self.struct, 0, self._index(state))
         return tuple(int(v) for v in component[:self._length])
