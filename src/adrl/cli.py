@@ -41,6 +41,8 @@ from .launch_commands import cmd_demo, cmd_discovery_server, cmd_launch, cmd_sec
 from .log_commands import cmd_info, cmd_plot, cmd_repair, cmd_replay, cmd_rerun
 
 LIST_FIELDS = ("maps", "variants")
+LOW_LATENCY_HELP = ("keep this host's CPUs out of deep idle states while the run is on (root; faster steps, idle "
+                    "CPUs spin; a launch file's low_latency: true)")
 
 
 def add_config_flags(parser: argparse.ArgumentParser) -> None:
@@ -233,6 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
                                       "(launch/box_pushing.yaml), print the learning summary, write figures.")
     demo.add_argument("--episodes", type=int, default=300)
     demo.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")
+    demo.add_argument("--low-latency", action="store_true", help=LOW_LATENCY_HELP)
     demo.set_defaults(func=cmd_demo)
 
     launch_cmd = sub.add_parser("launch", help="run a launch file: env, oracle and agents as separate processes",
@@ -248,9 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
     launch_cmd.add_argument("--seed", type=int, help="override the file's seed")
     launch_cmd.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")
     launch_cmd.add_argument("--no-record", action="store_true", help="do not record run.mcap")
-    launch_cmd.add_argument("--low-latency", action="store_true",
-                            help="keep this host's CPUs out of deep idle states while the run is on (root; "
-                                 "faster steps, idle CPUs spin; the file's low_latency: true)")
+    launch_cmd.add_argument("--low-latency", action="store_true", help=LOW_LATENCY_HELP)
     launch_cmd.add_argument("--foxglove", nargs="?", const=str(DEFAULT_FOXGLOVE_PORT), default="", metavar="[HOST:]PORT",
                             help="also serve the run live to Foxglove over WebSocket (default port "
                                  f"{DEFAULT_FOXGLOVE_PORT}, this machine only; 0.0.0.0:PORT for every interface)"),

@@ -158,6 +158,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from .runtime.launch_config import LaunchConfig
 
     config = LaunchConfig.load(SHIPPED_LAUNCH / "box_pushing.yaml")
-    config = dataclasses.replace(config, episodes=args.episodes, output=args.out or "")
+    config = dataclasses.replace(config, episodes=args.episodes, output=args.out or "", low_latency=args.low_latency)
     launch_and_report(config)
     return 0

@@ -5,8 +5,8 @@ truncated, not a rollout. For those, ``CompiledAnswer`` reads the bytes in place
 agent node's general path makes (the layout, the expected (episode, step), the state on the map, the
 previous joint action well formed and holding this agent's own last component), learns from the
 previous joint action and acts, and writes the answer into a template of its bytes: one compiled call
-instead of ~100 Python operations, each costing several times its idle-machine price when three busy
-processes share two cores (benchmarks/bench_step_timeline.py). A state it does not take, or one that
+instead of ~100 Python operations, each costing several times its idle-machine price right after a
+message woke the process (docs/design.md, "Distributed speed"). A state it does not take, or one that
 fails a check, changes nothing and goes to the general path, which reads it with adrl.messages and names
 what is wrong. The calls are the compiled learner's own (``ft.learn``, ``ft.act``); the general path stays
 the reference, and tests hold the two to the same answers byte for byte.

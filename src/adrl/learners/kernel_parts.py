@@ -39,6 +39,7 @@ EPISODE, PATH_LENGTH, DECISIONS, SAMPLE_COMPLEXITY, NEW_ACTIONS, EPISODE_RETURN,
         "truncated", "greedy_path_length", "greedy_reached"))
 """The kernels' metric columns, named after EpisodeMetrics' fields (compile-time constants to numba)."""
 
+
 @njit
 def new_cost_cache():
     """An empty c(s, s') cache (numba typed Dict, corner pair -> cost), made in compiled code: made from
