@@ -10,6 +10,7 @@ traceback in any node's log.
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -20,6 +21,7 @@ import pytest
 from adrl.logs.reader import read_episodes, read_info
 from adrl.runtime.launcher import compare_counts
 from adrl.runtime.report import read_episode_table as read_table
+from adrl_ros.startup import TEARDOWN_LIMIT
 from tests.ros.runs import wait_for
 
 pytestmark = pytest.mark.ros
@@ -105,3 +107,21 @@ def test_nodes_never_outlive_a_killed_launcher(tmp_path: Path, worker_domain: in
     wait_for(lambda: _leftover(out) == [], timeout=10, what="every node to notice its launcher is gone")
     _assert_closed_and_summarised(out)
     assert "launcher" in json.loads((out / "summary.json").read_text())["ended"]
+
+
+TEARDOWN_HANGS = """
+import time, rclpy
+from adrl_ros.startup import run_node
+run_node("probe", lambda stop: rclpy.create_node("teardown_probe"), lambda node, stop: 3,
+         close=lambda node: time.sleep(3600))
+"""
+
+
+def test_a_node_whose_teardown_hangs_still_exits_with_its_status(worker_domain: int):
+    """rclpy's destroy_node was seen to spin forever at a node's exit (an agent whose launcher was killed):
+    once its work is done a node leaves within TEARDOWN_LIMIT whatever its teardown does, with the
+    work's exit status, and says so."""
+    env = {**os.environ, "ROS_DOMAIN_ID": str(worker_domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    probe = subprocess.run([sys.executable, "-c", TEARDOWN_HANGS], capture_output=True, text=True, timeout=120, env=env)
+    assert probe.returncode == 3, probe.stdout + probe.stderr
+    assert f"probe: teardown did not finish within {TEARDOWN_LIMIT} s; exiting" in probe.stdout

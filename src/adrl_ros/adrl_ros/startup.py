@@ -8,6 +8,8 @@ destroyed and rclpy shut down however the work ended.
 from __future__ import annotations
 
 import gc
+import os
+import threading
 from typing import Callable, NoReturn, TypeVar
 
 import rclpy
@@ -23,6 +25,12 @@ N = TypeVar("N", bound=Node)
 
 class Stopped(Exception):
     """A stop was requested while the node was still getting ready (waiting for a service, say)."""
+
+
+TEARDOWN_LIMIT = 5.0
+"""Seconds a node may take to tear ROS down once its work is done. rclpy's ``destroy_node`` was seen to
+spin at 100% CPU forever waiting for a node "in use" (an agent after its launcher's death, an environment
+after a completed run); a node must never outlive its run for that (docs/agent-contract.md, "Stopping")."""
 
 
 def settle_heap() -> None:
@@ -49,10 +57,24 @@ def run_node(name: str, factory: Callable[[StopRequest], N], work: Callable[[N, 
         status = 2
     except (Stopped, ExternalShutdownException):
         status = STOPPED_EXIT_CODE
+    except BaseException:
+        status = 1  # the traceback follows; a teardown that hangs then leaves with 1 too
+        raise
     finally:
+        deadline = threading.Timer(TEARDOWN_LIMIT, lambda: _exit_now(name, status))
+        deadline.daemon = True
+        deadline.start()
         if node is not None:
             if close is not None:
                 close(node)
+            gc.collect()  # an executor left in a reference cycle keeps the node "in use" until collected
             node.destroy_node()
         rclpy.try_shutdown()
+        deadline.cancel()
     raise SystemExit(status)
+
+
+def _exit_now(name: str, status: int) -> None:
+    """The node's work is done and its outputs closed, but tearing ROS down hangs: leave anyway."""
+    print(f"{name}: teardown did not finish within {TEARDOWN_LIMIT} s; exiting", flush=True)
+    os._exit(status)
