@@ -267,8 +267,10 @@ class EnvNode(Node):
         self.done = True
 
     def _check_listeners(self) -> None:
-        """Whether anyone reads the per-step records, asked 10 times a second rather than at every message."""
+        """Whether anyone reads the per-step records (asked 10 times a second, not at every message), and so
+        whether to pack them at all: read or recorded (a viewer that joins gets them from its next step)."""
         self._listened = {p.topic_name: p.get_subscription_count() > 0 for p in self._optional_pubs}
+        self._wanted = {topic: read or self.log is not None for topic, read in self._listened.items()}
 
     def watchdog_callback(self) -> None:
         """Start once every agent is in; resend the last request when a reply is overdue."""
@@ -318,10 +320,9 @@ class EnvNode(Node):
         if self.timeline is not None:
             self.timeline.sent(obs.episode, obs.step, started)
         self.silences.asked(time.monotonic())  # after the send: a reader holding it back is no agent's silence
-        if self.log is None and not (self._listened[TF_TOPIC] or self._listened[CLOCK_TOPIC]):
-            return  # neither recorded nor read: not even packed (a viewer that joins sees the next step's)
-        for topic, raw in self.views.frames(obs, previous):
-            self._publish_if_listened(self.view_pubs[topic], raw)
+        if self._wanted[TF_TOPIC] or self._wanted[CLOCK_TOPIC]:
+            for topic, raw in self.views.frames(obs, previous):
+                self._publish_if_listened(self.view_pubs[topic], raw)
 
     def _finish_episode(self, metrics: EpisodeMetrics) -> None:
         self.table.append(metrics)
@@ -330,7 +331,7 @@ class EnvNode(Node):
             path = self.views.path_of(metrics.episode)
             (Path(self.config.output_dir) / LAST_PATH_FILE).write_text(json.dumps([list(p) for p in path]))
         self._publish(self.episode_pub, self.wire.episode_summary(metrics))
-        if self.log is not None or self._listened[PATH_TOPIC]:  # recorded or read, else not even packed
+        if self._wanted[PATH_TOPIC]:
             self._publish_if_listened(self.path_pub, self.views.episode_end(metrics)[1])
         print(f"episode {metrics.episode + 1}/{self.config.episodes} path_length={metrics.path_length:.2f} "
               f"decisions={metrics.decisions} sample_complexity={metrics.sample_complexity} "
@@ -343,7 +344,7 @@ class EnvNode(Node):
 
     def _publish_transition(self, before: StateObservation, joint: JointAction, after: StateObservation, distance: float) -> None:
         """The transition record: published only when someone listens, always recorded."""
-        if self.log is not None or self._listened[JOINT_ACTION_TOPIC]:
+        if self._wanted[JOINT_ACTION_TOPIC]:
             self._publish_if_listened(self.joint_pub, self.wire.transition(before, joint, after, distance))
 
     def _publish_if_listened(self, publisher: Any, raw: bytes) -> None:
