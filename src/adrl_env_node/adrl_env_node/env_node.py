@@ -35,7 +35,7 @@ from adrl.names import (  # noqa: E402
     ACTION_TOPIC, CLOCK_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, LAST_PATH_FILE, MAP_TOPIC, PATH_TOPIC,
     RECORDED_TOPICS, REGISTER_SERVICE, SILENT_EXIT_CODE, SILENT_FILE, STATE_TOPIC, TF_STATIC_TOPIC, TF_TOPIC,
 )
-from adrl.runtime.auth import agent_keys, answer_tag_problem, read_secret, registration_tag_problem  # noqa: E402
+from adrl.runtime.auth import agent_keys, answer_tag_problem, read_secret  # noqa: E402
 from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput  # noqa: E402
 from adrl.worlds.greedy import greedy_due  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
@@ -55,6 +55,7 @@ from adrl_ros.run_log import RunLog  # noqa: E402
 from adrl_ros.startup import run_node  # noqa: E402
 from adrl_env_node.checkpointing import EnvCheckpoints, EnvSnapshot  # noqa: E402
 from adrl_env_node.outputs import close_outputs  # noqa: E402
+from adrl_env_node.registration import Team  # noqa: E402
 
 
 SILENCE_NOTICE = 1.0
@@ -86,14 +87,10 @@ class EnvNode(Node):
         self.table = EpisodeTable(self.config.output_dir, earlier)
         self.wire = Wire()
         self.rejections = RejectionCounter(self, lambda: self.wire.stamp_ns)
-        self.registered: dict[str, str] = {}
-        self._sessions: dict[str, str] = {}
-        """Each registered agent's session token (Register.srv): a repeat from it is answered again."""
         self.keys = agent_keys(read_secret(self.config.secret_file), self.config.agent_ids) \
             if self.config.secret_file else None
         """Each agent's key (None: the run has no secret and takes untagged answers)."""
-        self.hosts: dict[str, str] = {}
-        """Each registered agent's host, to name it when it falls silent."""
+        self.team = Team(self.config, self.tile_map, self.keys, self.rejections, self.get_logger())
         self.silences = SilenceWatch(SILENCE_NOTICE, self.config.step_timeout or self.config.peer_timeout)
         self.started = False
         self.done = False
@@ -125,7 +122,7 @@ class EnvNode(Node):
         self._optional_pubs = (self.joint_pub, self.path_pub, self.view_pubs[TF_TOPIC], self.view_pubs[CLOCK_TOPIC])
         self._check_listeners()
         self.create_subscription(ActionComponent, ACTION_TOPIC, self.action_callback, qos.STEP, raw=True)
-        self.create_service(Register, REGISTER_SERVICE, self.register_callback)
+        self.create_service(Register, REGISTER_SERVICE, self.team.register)
         self.create_timer(min(0.1, self.config.resend_period / 2), self.watchdog_callback)
         self._created = time.monotonic()
         for topic, raw in self.views.latched():
@@ -138,42 +135,6 @@ class EnvNode(Node):
         )
 
     # --- callbacks -------------------------------------------------------------------
-
-    def register_callback(self, request: Register.Request, response: Register.Response) -> Register.Response:
-        agent_id = request.agent_id
-        repeated = bool(request.session) and self._sessions.get(agent_id) == request.session
-        problem = None
-        if self.keys is not None and agent_id in self.keys:
-            problem = registration_tag_problem(self.keys[agent_id], bytes(request.tag), agent_id, request.learner,
-                                               request.session, request.host)
-        if agent_id not in self.config.agent_ids:
-            response.accepted = False
-            response.message = f"agent id {agent_id!r} is not configured; configured ids are {list(self.config.agent_ids)}"
-        elif problem is not None:
-            response.accepted = False
-            response.message = (f"registration of {agent_id!r} refused ({problem}): it must carry the tag of the "
-                                f"agent's key, derived from the run's secret")
-        elif agent_id in self.registered and not repeated:
-            response.accepted = False
-            response.message = f"agent id {agent_id!r} is already registered (duplicate agent)"
-        else:
-            self.registered[agent_id] = request.learner
-            self._sessions[agent_id] = request.session
-            self.hosts[agent_id] = request.host or "an unnamed host"
-            response.accepted = True
-            response.message = f"{self.config.task} on {self.tile_map.name}, {self.config.episodes} episodes"
-            response.index = self.config.agent_ids.index(agent_id)
-        response.agent_ids = list(self.config.agent_ids)
-        response.task = self.config.task
-        response.goal = list(self.tile_map.goal)
-        response.extent = [self.tile_map.width, self.tile_map.height]
-        response.episodes = self.config.episodes
-        response.greedy_every = self.config.greedy_every
-        if not response.accepted:
-            self.rejections.reject(problem or "registration", response.message)
-        elif not repeated:
-            self.get_logger().info(f"agent {agent_id!r} ({request.learner}) registered from {self.hosts[agent_id]}")
-        return response
 
     def action_callback(self, raw: bytes) -> None:
         """One agent's answer; the next state goes out first, the bookkeeping after it."""
@@ -223,16 +184,16 @@ class EnvNode(Node):
 
     def _heard_from(self, agent_id: str) -> None:
         """An agent spoke: if it had been silent long enough to notice, say for how long (log, launcher, /diagnostics)."""
-        if agent_id not in self.registered:
+        if agent_id not in self.team.registered:
             return
         silent = self.silences.heard(agent_id, time.monotonic())
         if silent is not None:
-            notice = f"agent {agent_id!r} on {self.hosts[agent_id]} was silent for {silent:.1f} s; the run goes on"
+            notice = f"agent {agent_id!r} on {self.team.hosts[agent_id]} was silent for {silent:.1f} s; the run goes on"
             self.get_logger().warning(notice)
             print(f"adrl_env: {notice}", flush=True)
             count, longest = self.silences.ended[agent_id]
             self.rejections.notes[f"silence of agent {agent_id}"] = (
-                f"longest {longest:.1f} s of {count} (on {self.hosts[agent_id]})")
+                f"longest {longest:.1f} s of {count} (on {self.team.hosts[agent_id]})")
             self.rejections.publish()
 
     def _check_silence(self) -> None:
@@ -240,7 +201,7 @@ class EnvNode(Node):
         beyond = self.silences.beyond_timeout(self.protocol.missing(), time.monotonic())
         if beyond is not None:
             agent_id, silent = beyond
-            host = self.hosts.get(agent_id, "an unknown host")
+            host = self.team.hosts.get(agent_id, "an unknown host")
             if self.config.step_timeout:
                 self.failure = (f"agent {agent_id!r} on {host} has been silent for {silent:.1f} s (step_timeout "
                                 f"{self.config.step_timeout} s): the run stops (its launcher may restart it)")
@@ -278,11 +239,11 @@ class EnvNode(Node):
             return
         self._check_listeners()
         if not self.started:
-            if len(self.registered) == len(self.config.agent_ids) and self._agents_subscribed():
+            if self.team.complete() and self._agents_subscribed():
                 self.started = True  # the first state, or the one a checkpoint left to send
                 self._send_state(self.protocol.observation or self.protocol.start(), None)
             elif time.monotonic() - self._created > self.config.start_timeout:
-                missing = [a for a in self.config.agent_ids if a not in self.registered]
+                missing = [a for a in self.config.agent_ids if a not in self.team.registered]
                 self.get_logger().error(
                     f"the run did not start within {self.config.start_timeout} s: unregistered agents {missing}, "
                     f"{self.state_pub.get_subscription_count()} of {len(self.config.agent_ids)} agents + "
