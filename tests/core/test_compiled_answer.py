@@ -18,7 +18,7 @@ from adrl.cdr_layouts import cdr_offsets, plain_state_fields
 from adrl.maps import parse_map, resolve_map
 from adrl.messages import Wire
 from adrl.rng import stream_for
-from adrl.runtime.auth import TAG_LENGTH, agent_key, sign_answer
+from adrl.runtime.auth import agent_key
 from adrl.worlds.environment import Environment, StateObservation
 from adrl.worlds.tasks import Task
 
@@ -67,7 +67,7 @@ def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_s
     ids = AGENTS[:agents]
     general, compiled = team(task, tile_map, spec, 3, q_init), team(task, tile_map, spec, 3, q_init)
     keys = [agent_key(bytes(32), a) for a in ids]
-    answers = [CompiledAnswer(learner, ids[i], TAG_LENGTH) for i, learner in enumerate(compiled)]
+    answers = [CompiledAnswer(learner, ids[i], keys[i]) for i, learner in enumerate(compiled)]
     wire, taken, plain = Wire(), 0, 0
     for _ in range(12):
         obs, previous, sent = env.reset(), None, [None] * agents
@@ -77,23 +77,29 @@ def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_s
             components, reported = [], []
             for i in range(agents):
                 found = general[i].learn(previous) if previous is not None else []
-                if ended:
+                if ended:  # the general path, as the agent node takes it: the compiled step hands over first
+                    if answers[i].armed:
+                        assert not answers[i].take(raw)
+                        assert answers[i].disarm() == ((obs.episode, obs.step), sent[i])
                     found += general[i].finish(obs)
                     assert compiled[i].learn(previous) + compiled[i].finish(obs) == found
                     reported += found
                     continue
                 component = general[i].act(obs)
                 if obs.discoveries or previous is None:
-                    assert not answers[i](raw, obs.episode, obs.step, sent[i] or (0,) * task.component_length)
+                    if answers[i].armed:
+                        assert not answers[i].take(raw)
+                        assert answers[i].disarm() == ((obs.episode, obs.step), sent[i])
                     assert (compiled[i].learn(previous) if previous is not None else []) == found
                     assert compiled[i].act(obs) == component
+                    answers[i].arm(obs.episode, obs.step + 1, component)  # as the node arms it after its act
                 else:
                     plain += 1
-                    taken += answers[i](raw, obs.episode, obs.step, sent[i])
+                    taken += answers[i].take(raw)
                     assert answers[i].component == component and answers[i].found() == found
+                    assert answers[i].answered_at() == (obs.episode, obs.step)
                     if not found:
-                        assert sign_answer(keys[i], answers[i].answer.tobytes()) == wire.answer(
-                            ids[i], obs, component, found, ids, keys[i])
+                        assert answers[i].answer.tobytes() == wire.answer(ids[i], obs, component, found, ids, keys[i])
                 sent[i] = component
                 components.append(component)
                 reported += found
@@ -120,7 +126,7 @@ def test_odd_states_are_left_to_the_general_path_and_change_nothing():
     (learner, _) = team(task, tile_map, "jal-ad@0.1", 0, "state")
     wire = Wire()
     component = learner.act(StateObservation(0, 0, tile_map.start, 0.0, False, False, ()))
-    answer = CompiledAnswer(learner, "x", 0)
+    answer = CompiledAnswer(learner, "x", None)
     good = StateObservation(0, 1, tile_map.start, -1.0, False, False, ())
     before = copy.deepcopy(learner.__getstate__()["learners"])
     other = ((component[0] + 1) % 3,)
@@ -138,7 +144,11 @@ def test_odd_states_are_left_to_the_general_path_and_change_nothing():
         "more than padding": (wire.state(good, (component, (0,)), AGENTS[:2]) + bytes(7), 0, 1, component),
     }
     for why, (raw, episode, step, sent) in odd.items():
-        assert not answer(raw, episode, step, sent), why
+        answer.arm(episode, step, sent)
+        assert not answer.take(raw), why
+        assert answer.disarm() == ((episode, step), sent), why
     after = learner.__getstate__()["learners"]
     assert all(np.array_equal(x, y) for x, y in zip(before, after)), "a state not taken changed the learner"
-    assert answer(padded(wire.state(good, (component, (0,)), AGENTS[:2])), 0, 1, component)
+    answer.arm(0, 1, component)
+    assert answer.take(padded(wire.state(good, (component, (0,)), AGENTS[:2])))
+    assert answer.answer.tobytes() == wire.answer("x", good, answer.component, [], AGENTS[:2])

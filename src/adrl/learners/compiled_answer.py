@@ -4,9 +4,11 @@ Nearly every state an agent gets is plain and mid-episode: no relayed discoverie
 truncated, not a rollout. For those, ``CompiledAnswer`` reads the bytes in place, makes every check the
 agent node's general path makes (the layout, the expected (episode, step), the state on the map, the
 previous joint action well formed and holding this agent's own last component), learns from the
-previous joint action and acts, and writes the answer into a template of its bytes: one compiled call
-instead of ~100 Python operations, each costing several times its idle-machine price right after a
-message woke the process (docs/design.md, "Distributed speed"). A state it does not take, or one that
+previous joint action and acts, and writes the answer into a template of its bytes, tag included
+(learners/compiled_tag.py): one compiled call instead of ~100 Python operations, each costing several
+times its idle-machine price right after a message woke the process (docs/design.md, "Distributed
+speed"). From one state to the next it keeps the agent's expectation itself (``arm``/``disarm``), so the
+node's Python on the usual step is the call and the publish. A state it does not take, or one that
 fails a check, changes nothing and goes to the general path, which reads it with adrl.messages and names
 what is wrong. The calls are the compiled learner's own (``ft.learn``, ``ft.act``); the general path stays
 the reference, and tests hold the two to the same answers byte for byte.
@@ -20,10 +22,12 @@ import numpy as np
 from ..cdr_layouts import (
     CDR_HEADER, FRAME, STAMP, cdr_offsets, plain_answer_fields, plain_answer_struct, plain_state_fields, plain_state_struct,
 )
+from ..runtime.auth import TAG_LENGTH
 from ..worlds.environment import Discovery
 from ..worlds.tasks import Task
 from . import fast_team as ft
 from .compiled_learner import CompiledLearner
+from .compiled_tag import hmac_sha256, key_pads
 from .kernel_parts import njit
 
 NOT_TAKEN, ANSWERED, ANSWERED_FOUND = 0, 1, 2
@@ -47,12 +51,13 @@ def _i32(buf, at):
 
 @njit
 def answer_plain(world, ls, buf, at, size, frame, expect, sent, extent, axis_only, joint, no_s, no_j, answer,
-                 answer_at):
+                 answer_at, pads, body):
     """The checks, the learning and the act of one plain mid-episode state; NOT_TAKEN changes nothing.
 
-    ``at``: the state's value offsets; ``expect``: (episode, step); ``sent``: this agent's last component;
-    ``joint``: (agents, 2) scratch; ``answer``/``answer_at``: the answer's template and the offsets of its
-    stamp, episode, step and component values."""
+    ``at``: the state's value offsets; ``expect``: (episode, step), moved on to the next step when taken;
+    ``sent``: this agent's last component, replaced by the new one; ``joint``: (agents, 2) scratch;
+    ``answer``/``answer_at``: the answer's template and the offsets of its stamp, episode, step and
+    component values; ``pads``/``body``: the key's HMAC pads and the length of the tagged part (0: no tag)."""
     agents, length = joint.shape[0], sent.shape[0]
     n = len(buf)
     if n < size or n > size + 3 or (n > size and (n % 4 or buf[size:].any())):
@@ -96,20 +101,24 @@ def answer_plain(world, ls, buf, at, size, frame, expect, sent, extent, axis_onl
     for c in range(length):
         sent[c] = ls.comps[0, s, me, k, c]
         answer[answer_at[4 + c]:answer_at[4 + c] + 4].view(np.int32)[0] = sent[c]
+    expect[1] = step + 1
+    if body:
+        hmac_sha256(pads, answer[:body], answer[body + 4:body + 4 + TAG_LENGTH])
     return ANSWERED_FOUND if ls.n_found[0] else ANSWERED
 
 
 class CompiledAnswer:
-    """``answer_plain`` around one agent's compiled learner: the layouts, the template and the scratch."""
+    """``answer_plain`` around one agent's compiled learner: the layouts, the template, the scratch and, while
+    ``armed``, the agent's expectation (the next (episode, step) and its last component), which the compiled
+    step moves on itself; the agent node takes it back (``disarm``) when a state goes to the general path."""
 
-    def __init__(self, learner: CompiledLearner, agent_id: str, tag_bytes: int) -> None:
+    def __init__(self, learner: CompiledLearner, agent_id: str, key: bytes | None) -> None:
         task = learner.task
         self.learner = learner
         self.length = task.component_length
+        tag_bytes = TAG_LENGTH if key is not None else 0
         values = task.num_agents * self.length
         fields = plain_state_fields(values)
-        self.state_at = np.array(cdr_offsets(fields), np.int64)
-        self.state_size = plain_state_struct(values).size
         name = agent_id.encode() + b"\x00"
         layout = plain_answer_struct(len(name), self.length, tag_bytes)
         self.answer = np.frombuffer(bytearray(layout.pack(
@@ -118,30 +127,51 @@ class CompiledAnswer:
         answer_at = cdr_offsets(plain_answer_fields(len(name), self.length, tag_bytes))
         stamp_and_key, component = [answer_at[1], answer_at[2], answer_at[7], answer_at[8]], answer_at[10:10 + self.length]
         self.answer_at = np.array(stamp_and_key + list(component), np.int64)
-        self.frame = np.frombuffer(FRAME, np.uint8)
-        self.extent = np.array(task.extent, np.int64)
-        self.axis_only = _axis_only(task)
-        self.joint = np.zeros((task.num_agents, 2), np.int64)
-        self.sent = np.zeros(self.length, np.int64)
+        body = answer_at[11 + self.length] if key is not None else 0  # where the tag's length field starts
+        pads = key_pads(key) if key is not None else np.zeros((2, 8), np.int64)
         self.expect = np.zeros(2, np.int64)
-        self.no_s, self.no_j = learner.no_relay
+        self.sent = np.zeros(self.length, np.int64)
+        self.armed = False
         self._found: list[Discovery] = []
+        self._before = (learner.world_struct, learner.struct)
+        self._after = (np.array(cdr_offsets(fields), np.int64), plain_state_struct(values).size,
+                       np.frombuffer(FRAME, np.uint8), self.expect, self.sent, np.array(task.extent, np.int64),
+                       _axis_only(task), np.zeros((task.num_agents, 2), np.int64), *learner.no_relay, self.answer,
+                       self.answer_at, pads, body)
 
-    def __call__(self, raw: bytes, episode: int, step: int, sent: tuple[int, ...]) -> bool:
-        """Answer the state in ``raw`` if it is plain, mid-episode, the expected (episode, step) and holds
-        ``sent`` as this agent's last component: then ``answer`` holds the plain answer's bytes (its tag not
-        signed yet), ``component`` the new component and ``found`` what learning discovered (with
-        discoveries the answer is not plain: the caller encodes it). False: nothing changed."""
+    def arm(self, episode: int, step: int, sent: tuple[int, ...]) -> None:
+        """The general path answered: the next state it expects is (``episode``, ``step``), and ``sent`` the
+        component it just sent; from here the compiled step keeps both."""
         self.expect[0], self.expect[1] = episode, step
         self.sent[:] = sent
-        learner = self.learner
-        status = answer_plain(learner.world_struct, learner.struct, np.frombuffer(raw, np.uint8), self.state_at,
-                              self.state_size, self.frame, self.expect, self.sent, self.extent, self.axis_only,
-                              self.joint, self.no_s, self.no_j, self.answer, self.answer_at)
+        self.armed = True
+
+    def disarm(self) -> tuple[tuple[int, int], tuple[int, ...]]:
+        """Hand the expectation back: ((episode, step) expected next, the last component sent); the learner
+        is left where the last compiled answer left it (``CompiledLearner.acted_at``)."""
+        self.armed = False
+        episode, step = int(self.expect[0]), int(self.expect[1])
+        self.learner.acted_at(episode, step - 1)
+        return (episode, step), self.component
+
+    def take(self, raw: bytes) -> bool:
+        """Answer the state in ``raw`` if it is plain, mid-episode, the expected (episode, step) and holds the
+        last component sent as this agent's: then ``answer`` holds the plain answer's bytes, tagged when the
+        run has a secret, unless learning discovered actions (``found``: the answer is not plain, the caller
+        encodes it). False: nothing changed."""
+        status = answer_plain(*self._before, np.frombuffer(raw, np.uint8), *self._after)
         if status == NOT_TAKEN:
             return False
-        self._found = learner.answered(episode, step)
+        self._found = []
+        if status == ANSWERED_FOUND:
+            episode, step = self.answered_at()
+            self.learner.acted_at(episode, step - 1)  # where it last acted: what learning found is tagged so
+            self._found = self.learner.answered(episode, step)
         return True
+
+    def answered_at(self) -> tuple[int, int]:
+        """The (episode, step) of the last state answered."""
+        return int(self.expect[0]), int(self.expect[1]) - 1
 
     @property
     def component(self) -> tuple[int, ...]:
@@ -154,7 +184,7 @@ class CompiledAnswer:
         return int(sec) * 1_000_000_000 + int(nanosec)
 
     def found(self) -> list[Discovery]:
-        """What the learner discovered while learning from the last answered state."""
+        """What the learner discovered while learning from the last state answered."""
         return self._found
 
 

@@ -118,8 +118,12 @@ class CompiledLearner:
         """The compiled step (adrl/learners/compiled_answer.py) learned and acted at (episode, step): what it
         found, tagged as ``learn`` tags it (with the step the learner last acted at); then the learner is there."""
         found = self._found()
-        self._where = (episode, step)
+        self.acted_at(episode, step)
         return found
+
+    def acted_at(self, episode: int, step: int) -> None:
+        """The compiled step acted at (episode, step): later discoveries are tagged as ``learn`` tags them."""
+        self._where = (episode, step)
 
     @property
     def no_relay(self) -> tuple[np.ndarray, np.ndarray]:

@@ -58,7 +58,9 @@ def compile_agent() -> None:
     obs = StateObservation(0, 0, tile_map.start, 0.0, False, False, ())
     component = learner.act(obs)
     state = Wire().state(obs._replace(step=1), (component, (0,)), ["x", "y"])
-    CompiledAnswer(learner, "x", TAG_LENGTH)(state, 0, 1, component)  # the agent node's usual step
+    answer = CompiledAnswer(learner, "x", bytes(TAG_LENGTH))  # with a key: its tag is compiled too
+    answer.arm(0, 1, component)
+    answer.take(state)  # the agent node's usual step
     learner.learn((component, (0,)))
     learner.apply(Discovery(1, 0, 0, tile_map.start, ((1,), (1,))))
     learner.finish(obs._replace(step=1, terminal=True))

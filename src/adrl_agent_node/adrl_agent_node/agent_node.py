@@ -35,7 +35,7 @@ from adrl.learners.config import LEARNER_RANGES, LearnerConfig  # noqa: E402
 from adrl.learners.registry import build_learner  # noqa: E402
 from adrl.learners.warm import compile_agent  # noqa: E402
 from adrl.messages import Wire, to_state  # noqa: E402
-from adrl.runtime.auth import TAG_LENGTH, agent_key, read_secret, registration_tag, sign_answer  # noqa: E402
+from adrl.runtime.auth import agent_key, read_secret, registration_tag  # noqa: E402
 from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, HOST_VARIABLE, REGISTER_SERVICE, STATE_TOPIC  # noqa: E402
 from adrl.rng import stream_for  # noqa: E402
 from adrl.runtime.node_configs import AGENT_RANGES, AgentNodeConfig  # noqa: E402
@@ -115,7 +115,7 @@ class AgentNode(Node):
             from adrl.learners.compiled_learner import CompiledLearner
 
             if isinstance(self.learner, CompiledLearner):
-                self.compiled = CompiledAnswer(self.learner, self.config.agent_id, TAG_LENGTH if self.key else 0)
+                self.compiled = CompiledAnswer(self.learner, self.config.agent_id, self.key)
 
         self.action_pub = self.create_publisher(ActionComponent, ACTION_TOPIC, qos.STEP)
         self.discoveries_pub = self.create_publisher(Discoveries, DISCOVERIES_TOPIC, qos.STEP)
@@ -137,10 +137,19 @@ class AgentNode(Node):
 
     def _answer(self, raw: bytes) -> None:
         """Learn from the previous joint action, then act (or finish the episode), and publish the answer."""
-        if self.compiled is not None and self._sent is not None and not self._expect[2]:
-            if self.compiled(raw, self._expect[0], self._expect[1], self._sent):
-                self._answered_compiled()
+        compiled = self.compiled
+        if compiled is not None and compiled.armed:
+            if compiled.take(raw):
+                if compiled.found():
+                    self._answered_found()
+                elif self.timeline is None:  # the usual step: its bytes are ready, tag and all
+                    self._last_reply = answer = compiled.answer.tobytes()
+                    self.action_pub.publish(answer)
+                else:
+                    self._publish(compiled.answer.tobytes(), *compiled.answered_at(), [])
                 return
+            (episode, step), self._sent = compiled.disarm()  # the general path takes over from here
+            self._expect, self._last_key = (episode, step, False), (episode, step - 1, False)
         try:
             obs, previous = self.wire.observation(raw, self.agent_ids, self.task.num_agents)
         except ProtocolError as err:
@@ -177,6 +186,8 @@ class AgentNode(Node):
             self._expect = (obs.episode, obs.step + 1, True) if rollout else (obs.episode + 1, 0, False)
             closes = not rollout
         self._sent = component
+        if compiled is not None and component is not None and not self._expect[2]:
+            compiled.arm(*self._expect[:2], component)
         answer = self.wire.answer(self.config.agent_id, obs, component, found, self.agent_ids, self.key)
         if closes:  # this agent's last answer of the episode
             self.done = obs.episode + 1 >= self.episodes
@@ -185,19 +196,16 @@ class AgentNode(Node):
                 self.checkpoints.save(obs.episode + 1, self.learner, {"cost": self.oracle})
         self._publish(answer, obs.episode, obs.step, found)
 
-    def _answered_compiled(self) -> None:
-        """The compiled step answered the expected state (it checked, learned and acted)."""
-        compiled, (episode, step, _) = self.compiled, self._expect
-        self._last_key, self._expect, self._sent = self._expect, (episode, step + 1, False), compiled.component
+    def _answered_found(self) -> None:
+        """The compiled step answered and its learning discovered actions: not a plain answer, the general
+        encoder writes it (at the state's time)."""
+        compiled = self.compiled
+        episode, step = compiled.answered_at()
         found = compiled.found()
-        if not found:
-            raw = compiled.answer.tobytes()
-            self._publish(sign_answer(self.key, raw) if self.key is not None else raw, episode, step, [])
-            return
-        self.wire.stamp_ns = compiled.stamp_ns()  # discoveries: not a plain answer, the general encoder writes it
+        self.wire.stamp_ns = compiled.stamp_ns()
         obs = StateObservation(episode, step, (0, 0), 0.0, False, False, ())  # only its (episode, step) is used
-        self._publish(self.wire.answer(self.config.agent_id, obs, self._sent, found, self.agent_ids, self.key),
-                      episode, step, found)
+        self._publish(self.wire.answer(self.config.agent_id, obs, compiled.component, found, self.agent_ids,
+                                       self.key), episode, step, found)
 
     def _publish(self, answer: bytes, episode: int, step: int, found: list[Discovery]) -> None:
         if self.timeline is None:
