@@ -111,6 +111,11 @@ def transition_struct(joint_values: int) -> struct.Struct:
     return cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "I", "#2i", f"#{joint_values}i", "I", "d", "#2i", "?", "d"])
 
 
+SUMMARY = cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "d", "I", "Q", "Q", "d", "I", "?", "d", "b"])
+"""An EpisodeSummary in frame ``map``: sent once an episode, while the agents answer the next episode's
+first state, so its packing is on that step's way."""
+
+
 def plain_state_fields(joint_values: int) -> list[str]:
     """The one definition of a StepState that relays no discoveries (most steps), for the writer, the
     reader and the agent's compiled step. Its bools are bytes ('B'): packed from True/False they are the

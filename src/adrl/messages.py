@@ -27,7 +27,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from .errors import ProtocolError
 from .cdr_layouts import (
-    CDR_HEADER, CLOCK, FRAME, NotPlain, TfLayout, plain_answer_struct, plain_state_struct, read_plain_answer,
+    CDR_HEADER, CLOCK, FRAME, SUMMARY, NotPlain, TfLayout, plain_answer_struct, plain_state_struct, read_plain_answer,
     read_plain_state, transition_struct,
 )
 from .runtime.auth import TAG_LENGTH, sign_answer
@@ -42,7 +42,6 @@ STATE_TYPE = "adrl_interfaces/msg/StepState"
 ANSWER_TYPE = "adrl_interfaces/msg/ActionComponent"
 TRANSITION_TYPE = "adrl_interfaces/msg/Transition"
 DISCOVERIES_TYPE = "adrl_interfaces/msg/Discoveries"
-SUMMARY_TYPE = "adrl_interfaces/msg/EpisodeSummary"
 _ADRL_TYPES = ("DiscoveredAction", "StepState", "ActionComponent", "Transition", "Discoveries", "EpisodeSummary")
 
 
@@ -148,10 +147,11 @@ class Wire:
                             actions=[self._discovery(d, agent_ids) for d in found])
 
     def episode_summary(self, m: EpisodeMetrics) -> bytes:
-        return self._encode(SUMMARY_TYPE, header=self._header(), episode=m.episode, path_length=float(m.path_length),
-                            decisions=m.decisions, sample_complexity=m.sample_complexity, new_actions=m.new_actions,
-                            episode_return=float(m.episode_return), steps=m.steps, truncated=bool(m.truncated),
-                            greedy_path_length=float(m.greedy_path_length), greedy_reached=int(m.greedy_reached))
+        """Packed: the generic encoder's bytes (tests/core/test_views.py)."""
+        return SUMMARY.pack(CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(FRAME), FRAME, m.episode,
+                            float(m.path_length), m.decisions, m.sample_complexity, m.new_actions,
+                            float(m.episode_return), m.steps, bool(m.truncated), float(m.greedy_path_length),
+                            int(m.greedy_reached))
 
     def occupancy_grid(self, tile_map: TileMap) -> bytes:
         """The map for viewers: one cell per tile, 1 m resolution, origin at corner (0, 0); 100 = obstacle."""

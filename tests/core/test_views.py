@@ -190,6 +190,19 @@ def test_packed_answers_equal_the_generic_encoder(component, agent_id, keyed):
     assert wire.answer(agent_id, obs, component, [], ["x"], key) == expected
 
 
+@pytest.mark.parametrize("truncated, reached", [(False, 1), (True, 0), (True, -1)])
+def test_a_packed_episode_summary_equals_the_generic_encoder(truncated, reached):
+    from adrl.worlds.environment import EpisodeMetrics
+
+    wire = Wire()
+    wire.begin_step()
+    m = EpisodeMetrics(41, 17.5, 23, 2**40 + 3, 9, -2.0, 2**31 + 5, truncated, 12.25, reached)
+    fields = {name: getattr(m, name) for name in ("episode", "path_length", "decisions", "sample_complexity",
+                                                  "new_actions", "episode_return", "steps", "truncated",
+                                                  "greedy_path_length", "greedy_reached")}
+    assert wire.episode_summary(m) == generic(wire, "adrl_interfaces/msg/EpisodeSummary", **fields)
+
+
 def test_the_fast_readers_agree_with_the_generic_decoder_on_valid_truncated_and_flipped_bytes():
     """The fast readers take only plain, well-formed messages; whatever they take reads exactly as rosbags
     reads it, and everything else goes to rosbags (which accepts it or says what is wrong)."""

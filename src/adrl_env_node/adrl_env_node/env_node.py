@@ -120,6 +120,9 @@ class EnvNode(Node):
                               TFMessage, TF_STATIC_TOPIC, qos.profile_of(RECORDED_TOPICS[TF_STATIC_TOPIC])),
                           MAP_TOPIC: self.map_pub}
         self._optional_pubs = (self.joint_pub, self.path_pub, self.view_pubs[TF_TOPIC], self.view_pubs[CLOCK_TOPIC])
+        self._topics = {p: p.topic_name for p in (self.state_pub, self.episode_pub, *self._optional_pubs,
+                                                  *self.view_pubs.values())}
+        """Each publisher's topic, looked up once (``topic_name`` asks rcl every time, at every message)."""
         self._check_listeners()
         self.create_subscription(ActionComponent, ACTION_TOPIC, self.action_callback, qos.STEP, raw=True)
         self.create_service(Register, REGISTER_SERVICE, self.team.register)
@@ -310,15 +313,16 @@ class EnvNode(Node):
 
     def _publish_if_listened(self, publisher: Any, raw: bytes) -> None:
         """Per-step records nobody may be reading: sent only to listeners, always recorded (and counted)."""
-        self._publish(publisher, raw, send=self._listened[publisher.topic_name])
+        self._publish(publisher, raw, send=self._listened[self._topics[publisher]])
 
     def _publish(self, publisher: Any, raw: bytes, send: bool = True) -> None:
         """Publish (unless not ``send``), count and record message bytes (adrl.messages)."""
         if send:
             publish_patiently(publisher, raw, self.stop, self.get_logger())
-        self.published[publisher.topic_name] += 1
+        topic = self._topics[publisher]
+        self.published[topic] += 1
         if self.log is not None:
-            self.log.record_raw(publisher.topic_name, raw)
+            self.log.record_raw(topic, raw)
 
     def wait_for_delivery(self, timeout: float) -> None:
         """Let slow readers (a recorder) acknowledge everything before the publishers go away; one deadline
