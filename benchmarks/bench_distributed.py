@@ -94,11 +94,15 @@ def pubsub_round_trips(rounds: int) -> float:
     try:
         while pub.get_subscription_count() == 0 or node.count_publishers("/bench/pong") == 0:
             executor.spin_once(timeout_sec=0.1)
-        for _ in range(50):  # warm up
+        for _ in range(50):  # warm up; a ping answered before the pong's publisher matched is lost: again
             got.clear()
             pub.publish(Int64(data=0))
+            asked = time.monotonic()
             while not got.is_set():
-                executor.spin_once(timeout_sec=1.0)
+                executor.spin_once(timeout_sec=0.1)
+                if time.monotonic() - asked > 1.0:
+                    pub.publish(Int64(data=0))
+                    asked = time.monotonic()
         started = time.perf_counter()
         for i in range(rounds):
             got.clear()
