@@ -73,14 +73,22 @@ def four_hosts(folder: Path, domain: int, episodes: int) -> float:
     return steps_per_second(folder / "env" / "run.mcap")
 
 
-def tag_cost_us(calls: int = 20000) -> tuple[float, float]:
+def tag_cost_us(calls: int = 20000) -> tuple[float, float, float]:
+    """Signing an answer with Python's hmac (the general path), signing it in compiled code (the agents'
+    usual step; here one call of its own, inside that step none), and checking it (the environment), in us."""
+    import numpy as np
+
+    from adrl.learners.compiled_tag import hmac_sha256, key_pads
+
     wire, key = Wire(), agent_key(bytes(32), "x")
     obs = StateObservation(3, 40, (4, 5), 0.0, False, False, ())
     plain = timeit.timeit(lambda: wire.answer("x", obs, (1,), [], ["x", "y"]), number=calls) / calls
     signed = timeit.timeit(lambda: wire.answer("x", obs, (1,), [], ["x", "y"], key), number=calls) / calls
     raw = wire.answer("x", obs, (1,), [], ["x", "y"], key)
+    pads, body, out = key_pads(key), np.frombuffer(raw[:-36], np.uint8), np.zeros(32, np.uint8)
+    compiled = timeit.timeit(lambda: hmac_sha256(pads, body, out), number=calls) / calls
     check = timeit.timeit(lambda: answer_tag_problem(key, raw), number=calls) / calls
-    return (signed - plain) * 1e6, check * 1e6
+    return (signed - plain) * 1e6, compiled * 1e6, check * 1e6
 
 
 def main() -> None:
@@ -108,9 +116,10 @@ def main() -> None:
           f"{statistics.median(one):,.0f} joint steps/s; four hosts over UDP (network namespaces on a bridge, "
           f"subnet discovery) {statistics.median(four):,.0f} joint steps/s = {100 * ratio:.0f}% of one host "
           f"(median of {args.repeats} alternating pairs)")
-    sign, check = tag_cost_us()
-    print(f"answer tags: signing adds {sign:.1f} us per answer, checking costs {check:.1f} us; per two-agent step "
-          f"{2 * sign + 2 * check:.1f} us of CPU (two signs on the agents, two checks on the environment)")
+    sign, compiled, check = tag_cost_us()
+    print(f"answer tags: signing adds {sign:.1f} us per answer through Python's hmac, {compiled:.1f} us as a "
+          f"compiled call of its own (the agents' usual step signs inside its one call), checking costs "
+          f"{check:.1f} us (the environment, every answer)")
 
 
 if __name__ == "__main__":

@@ -23,6 +23,8 @@ def test_box_pushing_matches_in_process(launch_config, tmp_path: Path):
     config = launch_config(episodes=25, seed=3)
     launch(config, tmp_path)
     assert distributed_rows(tmp_path) == in_process_rows(config)
+    log = (tmp_path / "logs" / "env.log").read_text()
+    assert "episode 1/25 path_length=" in log and "episode 25/25 path_length=" in log, "progress: first and last"
 
 
 def test_navigation_matches_in_process(launch_config, tmp_path: Path):

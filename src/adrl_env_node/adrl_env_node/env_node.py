@@ -62,6 +62,11 @@ SILENCE_NOTICE = 1.0
 """Seconds without an answer from an agent after which its silence is reported once it speaks again
 (a healthy agent answers within milliseconds; resends come every resend_period)."""
 
+PROGRESS_PERIOD = 1.0
+"""Seconds between the progress lines of the environment's log: the first and the last episode and one a
+second between (every episode's figures are in episodes.csv; a line each is a write at each episode's
+first step, and hundreds of lines a second for the launcher to read)."""
+
 DISAGREE_AFTER = 2
 """Resends of one step after which an invalid answer is taken for a disagreement: a learner that
 follows the protocol answers every resend the same (docs/agent-contract.md), a forger rarely keeps up."""
@@ -128,6 +133,7 @@ class EnvNode(Node):
         self.create_service(Register, REGISTER_SERVICE, self.team.register)
         self.create_timer(min(0.1, self.config.resend_period / 2), self.watchdog_callback)
         self._created = time.monotonic()
+        self._printed_at = 0.0
         for topic, raw in self.views.latched():
             if resumed is not None:  # going on from a checkpoint: counted and recorded already
                 self.view_pubs[topic].publish(raw)
@@ -297,9 +303,11 @@ class EnvNode(Node):
         self._publish(self.episode_pub, self.wire.episode_summary(metrics))
         if self._wanted[PATH_TOPIC]:
             self._publish_if_listened(self.path_pub, self.views.episode_end(metrics)[1])
-        print(f"episode {metrics.episode + 1}/{self.config.episodes} path_length={metrics.path_length:.2f} "
-              f"decisions={metrics.decisions} sample_complexity={metrics.sample_complexity} "
-              f"new_actions={metrics.new_actions} truncated={metrics.truncated}", flush=True)
+        if metrics.episode + 1 == self.config.episodes or time.monotonic() - self._printed_at >= PROGRESS_PERIOD:
+            self._printed_at = time.monotonic()
+            print(f"episode {metrics.episode + 1}/{self.config.episodes} path_length={metrics.path_length:.2f} "
+                  f"decisions={metrics.decisions} sample_complexity={metrics.sample_complexity} "
+                  f"new_actions={metrics.new_actions} truncated={metrics.truncated}", flush=True)
 
     def _send(self, raw: bytes) -> None:
         """Publish StepState bytes (kept for a resend)."""
