@@ -60,7 +60,7 @@ def team(task: Task, tile_map, spec: str, seed: int, q_init: str) -> list[Compil
 def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_spec, q_init):
     """Twin teams on the same states: one answers through the general calls (learn, act, finish, the wire's
     encoder), the other through CompiledAnswer wherever it takes the state; every answer, discovery and
-    table entry is the same, and it takes every plain mid-episode state."""
+    table entry is the same, and it takes every plain state, an episode's first included."""
     tile_map = parse_map(NEXT_TO_GOAL, "next-to-goal") if map_spec == "next-to-goal" else resolve_map(map_spec)
     task = Task(kind, tile_map.goal, agents, (tile_map.width, tile_map.height))
     env = Environment(tile_map, task, 200)
@@ -68,34 +68,39 @@ def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_s
     general, compiled = team(task, tile_map, spec, 3, q_init), team(task, tile_map, spec, 3, q_init)
     keys = [agent_key(bytes(32), a) for a in ids]
     answers = [CompiledAnswer(learner, ids[i], keys[i]) for i, learner in enumerate(compiled)]
-    wire, taken, plain = Wire(), 0, 0
+    for answer in answers:
+        answer.arm(0, 0, None)  # as the node arms it when it starts
+    wire, taken, plain, firsts = Wire(), 0, 0, 0
     for _ in range(12):
         obs, previous, sent = env.reset(), None, [None] * agents
+        answered_since_arm = [False] * agents
         while True:
             raw = padded(wire.state(obs, previous, ids))
             ended = obs.terminal or obs.truncated
             components, reported = [], []
             for i in range(agents):
                 found = general[i].learn(previous) if previous is not None else []
-                if ended:  # the general path, as the agent node takes it: the compiled step hands over first
-                    if answers[i].armed:
-                        assert not answers[i].take(raw)
-                        assert answers[i].disarm() == ((obs.episode, obs.step), sent[i])
-                    found += general[i].finish(obs)
-                    assert compiled[i].learn(previous) + compiled[i].finish(obs) == found
-                    reported += found
-                    continue
-                component = general[i].act(obs)
-                if obs.discoveries or previous is None:
-                    if answers[i].armed:
-                        assert not answers[i].take(raw)
-                        assert answers[i].disarm() == ((obs.episode, obs.step), sent[i])
+                if ended or obs.discoveries:  # the general path, as the agent node takes it: handed over first
+                    assert not answers[i].take(raw)
+                    handed = answers[i].disarm()
+                    assert handed == (((obs.episode, obs.step), sent[i]) if answered_since_arm[i] else None)
+                    if ended:
+                        found += general[i].finish(obs)
+                        assert compiled[i].learn(previous) + compiled[i].finish(obs) == found
+                        answers[i].arm(obs.episode + 1, 0, None)  # the next episode's first state
+                        reported += found
+                        continue
+                    component = general[i].act(obs)
                     assert (compiled[i].learn(previous) if previous is not None else []) == found
                     assert compiled[i].act(obs) == component
                     answers[i].arm(obs.episode, obs.step + 1, component)  # as the node arms it after its act
+                    answered_since_arm[i] = False
                 else:
+                    component = general[i].act(obs)
                     plain += 1
+                    firsts += previous is None
                     taken += answers[i].take(raw)
+                    answered_since_arm[i] = True
                     assert answers[i].component == component and answers[i].found() == found
                     assert answers[i].answered_at() == (obs.episode, obs.step)
                     if not found:
@@ -110,7 +115,7 @@ def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_s
                 break
             previous = tuple(components)
             obs = env.step(previous)
-    assert plain > 100 and taken == plain
+    assert plain > 100 and taken == plain and firsts >= 10  # an episode's first state relays what the last found
     for a, b in zip(general, compiled):
         assert all(np.array_equal(x, y) for x, y in zip(a.__getstate__()["learners"], b.__getstate__()["learners"]))
 
@@ -142,13 +147,29 @@ def test_odd_states_are_left_to_the_general_path_and_change_nothing():
         "not finite": (not_finite(padded(wire.state(good, (component, (0,)), AGENTS[:2]))), 0, 1, component),
         "truncated bytes": (padded(wire.state(good, (component, (0,)), AGENTS[:2]))[:40], 0, 1, component),
         "more than padding": (wire.state(good, (component, (0,)), AGENTS[:2]) + bytes(7), 0, 1, component),
+        "a mid-episode state without its joint action": (padded(wire.state(good, None, AGENTS[:2])), 0, 1,
+                                                         component),
+        "a first state with a joint action": (padded(wire.state(good._replace(step=0), (component, (0,)),
+                                                                AGENTS[:2])), 0, 0, None),
+        "a first state of another episode": (padded(wire.state(good._replace(episode=1, step=0), None,
+                                                               AGENTS[:2])), 0, 0, None),
     }
     for why, (raw, episode, step, sent) in odd.items():
         answer.arm(episode, step, sent)
         assert not answer.take(raw), why
-        assert answer.disarm() == ((episode, step), sent), why
+        assert answer.disarm() is None, why  # nothing answered: the caller's expectation stands
     after = learner.__getstate__()["learners"]
     assert all(np.array_equal(x, y) for x, y in zip(before, after)), "a state not taken changed the learner"
     answer.arm(0, 1, component)
     assert answer.take(padded(wire.state(good, (component, (0,)), AGENTS[:2])))
     assert answer.answer.tobytes() == wire.answer("x", good, answer.component, [], AGENTS[:2])
+
+
+def test_only_an_episodes_first_state_follows_no_component():
+    tile_map = resolve_map("box9")
+    task = Task("box-pushing", tile_map.goal, 2, (tile_map.width, tile_map.height))
+    answer = CompiledAnswer(team(task, tile_map, "jal", 0, "state")[0], "x", None)
+    with pytest.raises(ValueError, match="only an episode's first state"):
+        answer.arm(3, 4, None)
+    with pytest.raises(ValueError, match="only an episode's first state"):
+        answer.arm(3, 0, (1,))

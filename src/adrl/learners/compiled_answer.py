@@ -1,10 +1,10 @@
 """An agent's usual step in one compiled call, from the StepState's bytes to the answer's bytes.
 
-Nearly every state an agent gets is plain and mid-episode: no relayed discoveries, not terminal or
-truncated, not a rollout. For those, ``CompiledAnswer`` reads the bytes in place, makes every check the
-agent node's general path makes (the layout, the expected (episode, step), the state on the map, the
-previous joint action well formed and holding this agent's own last component), learns from the
-previous joint action and acts, and writes the answer into a template of its bytes, tag included
+Nearly every state an agent gets is plain: no relayed discoveries, not terminal or truncated, not a
+rollout. For those, ``CompiledAnswer`` reads the bytes in place, makes every check the agent node's
+general path makes (the layout, the expected (episode, step), the state on the map, the previous joint
+action well formed and holding this agent's own last component), learns from the previous joint action
+(an episode's first state has none) and acts, and writes the answer into a template of its bytes, tag included
 (learners/compiled_tag.py): one compiled call instead of ~100 Python operations, each costing several
 times its idle-machine price right after a message woke the process (docs/design.md, "Distributed
 speed"). From one state to the next it keeps the agent's expectation itself (``arm``/``disarm``), so the
@@ -50,15 +50,20 @@ def _i32(buf, at):
 
 
 @njit
-def answer_plain(world, ls, buf, at, size, frame, expect, sent, extent, axis_only, joint, no_s, no_j, answer,
-                 answer_at, pads, body):
-    """The checks, the learning and the act of one plain mid-episode state; NOT_TAKEN changes nothing.
+def answer_plain(world, ls, buf, mid_at, mid_size, first_at, first_size, frame, expect, sent, extent, axis_only,
+                 joint, no_s, no_j, answer, answer_at, pads, body):
+    """The checks, the learning and the act of one plain state; NOT_TAKEN changes nothing.
 
-    ``at``: the state's value offsets; ``expect``: (episode, step), moved on to the next step when taken;
-    ``sent``: this agent's last component, replaced by the new one; ``joint``: (agents, 2) scratch;
+    ``mid_at``/``mid_size``: the value offsets and size of a mid-episode state (it carries the previous joint
+    action), ``first_at``/``first_size`` those of an episode's first state (it carries none: nothing to learn
+    from, only the act); ``expect``: (episode, step), moved on to the next step when taken (step 0: a first
+    state); ``sent``: this agent's last component, replaced by the new one; ``joint``: (agents, 2) scratch;
     ``answer``/``answer_at``: the answer's template and the offsets of its stamp, episode, step and
     component values; ``pads``/``body``: the key's HMAC pads and the length of the tagged part (0: no tag)."""
     agents, length = joint.shape[0], sent.shape[0]
+    first = expect[1] == 0
+    at, size = (first_at, first_size) if first else (mid_at, mid_size)
+    values = 0 if first else agents * length
     n = len(buf)
     if n < size or n > size + 3 or (n > size and (n % 4 or buf[size:].any())):
         return NOT_TAKEN
@@ -67,8 +72,8 @@ def answer_plain(world, ls, buf, at, size, frame, expect, sent, extent, axis_onl
     for i in range(len(frame)):
         if buf[at[_FRAME] + i] != frame[i]:
             return NOT_TAKEN
-    tail = _JOINT + agents * length
-    if (_u32(buf, at[_JOINT_SIZE]) != agents * length or _u32(buf, at[tail]) != length
+    tail = _JOINT + values
+    if (_u32(buf, at[_JOINT_SIZE]) != values or _u32(buf, at[tail]) != (0 if first else length)
             or _u32(buf, at[tail + 1]) != 0 or buf[at[tail + 2]] != 0
             or buf[at[_TERMINAL]] != 0 or buf[at[_TRUNCATED]] != 0):
         return NOT_TAKEN  # relays discoveries, ends the episode, is a rollout, or has another shape
@@ -79,19 +84,21 @@ def answer_plain(world, ls, buf, at, size, frame, expect, sent, extent, axis_onl
         return NOT_TAKEN
     if not math.isfinite(reward):
         return NOT_TAKEN
-    for j in range(agents):
-        for c in range(length):
-            joint[j, c] = _i32(buf, at[_JOINT + j * length + c])
-        if length == 1:
-            joint[j, 1] = 0
-        elif axis_only and joint[j, 0] != 0 and joint[j, 1] != 0:
-            return NOT_TAKEN
     me = ls.agent[0]
-    for c in range(length):
-        if joint[me, c] != sent[c]:
-            return NOT_TAKEN
+    if not first:
+        for j in range(agents):
+            for c in range(length):
+                joint[j, c] = _i32(buf, at[_JOINT + j * length + c])
+            if length == 1:
+                joint[j, 1] = 0
+            elif axis_only and joint[j, 0] != 0 and joint[j, 1] != 0:
+                return NOT_TAKEN
+        for c in range(length):
+            if joint[me, c] != sent[c]:
+                return NOT_TAKEN
     ls.n_found[0] = 0
-    ft.learn(world, ls, 0, joint)
+    if not first:
+        ft.learn(world, ls, 0, joint)
     s = x * (extent[1] + 1) + y
     k = ft.act(world, ls, 0, s, reward, no_s, no_j, 0)
     answer[answer_at[0]:answer_at[0] + 4].view(np.int32)[0] = _i32(buf, at[_SEC])
@@ -117,8 +124,6 @@ class CompiledAnswer:
         self.learner = learner
         self.length = task.component_length
         tag_bytes = TAG_LENGTH if key is not None else 0
-        values = task.num_agents * self.length
-        fields = plain_state_fields(values)
         name = agent_id.encode() + b"\x00"
         layout = plain_answer_struct(len(name), self.length, tag_bytes)
         self.answer = np.frombuffer(bytearray(layout.pack(
@@ -132,37 +137,46 @@ class CompiledAnswer:
         self.expect = np.zeros(2, np.int64)
         self.sent = np.zeros(self.length, np.int64)
         self.armed = False
+        self._answered = False
+        """Whether the compiled step answered a state since ``arm``."""
         self._found: list[Discovery] = []
         self._before = (learner.world_struct, learner.struct)
-        self._after = (np.array(cdr_offsets(fields), np.int64), plain_state_struct(values).size,
-                       np.frombuffer(FRAME, np.uint8), self.expect, self.sent, np.array(task.extent, np.int64),
+        self._after = (*_layout(task.num_agents * self.length), *_layout(0), np.frombuffer(FRAME, np.uint8),
+                       self.expect, self.sent, np.array(task.extent, np.int64),
                        _axis_only(task), np.zeros((task.num_agents, 2), np.int64), *learner.no_relay, self.answer,
                        self.answer_at, pads, body)
 
-    def arm(self, episode: int, step: int, sent: tuple[int, ...]) -> None:
+    def arm(self, episode: int, step: int, sent: tuple[int, ...] | None) -> None:
         """The general path answered: the next state it expects is (``episode``, ``step``), and ``sent`` the
-        component it just sent; from here the compiled step keeps both."""
+        component it just sent (None: it ended an episode, and step 0 of the next comes with no joint action
+        to check); from here the compiled step keeps both."""
+        if (sent is None) != (step == 0):
+            raise ValueError(f"arm at step {step} with component {sent}: only an episode's first state (step 0) "
+                             f"follows no component")
         self.expect[0], self.expect[1] = episode, step
-        self.sent[:] = sent
-        self.armed = True
+        self.sent[:] = sent if sent is not None else 0
+        self.armed, self._answered = True, False
 
-    def disarm(self) -> tuple[tuple[int, int], tuple[int, ...]]:
-        """Hand the expectation back: ((episode, step) expected next, the last component sent); the learner
+    def disarm(self) -> tuple[tuple[int, int], tuple[int, ...]] | None:
+        """Hand the expectation back: ((episode, step) expected next, the last component sent), or None when
+        the compiled step answered nothing since ``arm`` (the caller's own expectation stands); the learner
         is left where the last compiled answer left it (``CompiledLearner.acted_at``)."""
         self.armed = False
+        if not self._answered:
+            return None
         episode, step = int(self.expect[0]), int(self.expect[1])
         self.learner.acted_at(episode, step - 1)
         return (episode, step), self.component
 
     def take(self, raw: bytes) -> bool:
-        """Answer the state in ``raw`` if it is plain, mid-episode, the expected (episode, step) and holds the
+        """Answer the state in ``raw`` if it is plain, the expected (episode, step) and (past step 0) holds the
         last component sent as this agent's: then ``answer`` holds the plain answer's bytes, tagged when the
         run has a secret, unless learning discovered actions (``found``: the answer is not plain, the caller
         encodes it). False: nothing changed."""
         status = answer_plain(*self._before, np.frombuffer(raw, np.uint8), *self._after)
         if status == NOT_TAKEN:
             return False
-        self._found = []
+        self._answered, self._found = True, []
         if status == ANSWERED_FOUND:
             episode, step = self.answered_at()
             self.learner.acted_at(episode, step - 1)  # where it last acted: what learning found is tagged so
@@ -186,6 +200,11 @@ class CompiledAnswer:
     def found(self) -> list[Discovery]:
         """What the learner discovered while learning from the last state answered."""
         return self._found
+
+
+def _layout(joint_values: int) -> tuple[np.ndarray, int]:
+    """The value offsets and the size of a plain StepState carrying ``joint_values`` joint action values."""
+    return np.array(cdr_offsets(plain_state_fields(joint_values)), np.int64), plain_state_struct(joint_values).size
 
 
 def _axis_only(task: Task) -> bool:

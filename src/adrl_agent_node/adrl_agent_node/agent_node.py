@@ -116,6 +116,7 @@ class AgentNode(Node):
 
             if isinstance(self.learner, CompiledLearner):
                 self.compiled = CompiledAnswer(self.learner, self.config.agent_id, self.key)
+                self.compiled.arm(self.config.resume_from, 0, None)
 
         self.action_pub = self.create_publisher(ActionComponent, ACTION_TOPIC, qos.STEP)
         self.discoveries_pub = self.create_publisher(Discoveries, DISCOVERIES_TOPIC, qos.STEP)
@@ -148,8 +149,10 @@ class AgentNode(Node):
                 else:
                     self._publish(compiled.answer.tobytes(), *compiled.answered_at(), [])
                 return
-            (episode, step), self._sent = compiled.disarm()  # the general path takes over from here
-            self._expect, self._last_key = (episode, step, False), (episode, step - 1, False)
+            handed = compiled.disarm()  # the general path takes over from here
+            if handed is not None:  # else the general path's own expectation stands
+                (episode, step), self._sent = handed
+                self._expect, self._last_key = (episode, step, False), (episode, step - 1, False)
         try:
             obs, previous = self.wire.observation(raw, self.agent_ids, self.task.num_agents)
         except ProtocolError as err:
@@ -186,8 +189,8 @@ class AgentNode(Node):
             self._expect = (obs.episode, obs.step + 1, True) if rollout else (obs.episode + 1, 0, False)
             closes = not rollout
         self._sent = component
-        if compiled is not None and component is not None and not self._expect[2]:
-            compiled.arm(*self._expect[:2], component)
+        if compiled is not None and not self._expect[2] and (component is not None or self._expect[1] == 0):
+            compiled.arm(*self._expect[:2], component)  # the next state, mid-episode or an episode's first
         answer = self.wire.answer(self.config.agent_id, obs, component, found, self.agent_ids, self.key)
         if closes:  # this agent's last answer of the episode
             self.done = obs.episode + 1 >= self.episodes
