@@ -45,7 +45,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from std_msgs.msg import Int64  # noqa: E402
 
-from adrl.names import COST_BATCH_SERVICE, EPISODE_TOPIC  # noqa: E402
+from adrl.names import COST_BATCH_SERVICE, EPISODE_TOPIC, RUN_END_TOPIC  # noqa: E402
 from adrl.runtime.launch_config import LaunchConfig  # noqa: E402
 from adrl.runtime.launcher import BIN, launch  # noqa: E402
 from adrl.runtime.low_latency import cpu_latency_request  # noqa: E402
@@ -239,20 +239,36 @@ def free_port() -> int:
 
 def distributed_steps_per_second(episodes: int, record: bool, live: bool = False) -> tuple[float, int]:
     """Joint steps per second of the demo run, timed from the summary of its episode ``episodes // 4`` to its
-    last: the same episodes every time (the seed is fixed), whenever the watcher's subscription matched."""
+    last: the same episodes every time (the seed is fixed), whenever the watcher's subscription matched.
+
+    The stopwatch listens to /adrl/episode only until its start and to /adrl/run_end for its end: a reader
+    of every summary costs the run a send and a wake-up at each episode's first step (adrl.names.RUN_END_TOPIC),
+    which would be the benchmark's cost, not the system's."""
     node = rclpy.create_node("bench_watch")
     stamps: list[tuple[float, int]] = []
 
     def on_summary(summary: EpisodeSummary) -> None:
-        if summary.episode >= episodes // 4:
+        if summary.episode >= episodes // 4 and not stamps:
             stamps.append((time.perf_counter(), summary.steps))
 
-    node.create_subscription(EpisodeSummary, EPISODE_TOPIC, on_summary, qos.STEP)
+    def on_run_end(summary: EpisodeSummary) -> None:
+        stamps.append((time.perf_counter(), summary.steps))
+
+    watching = node.create_subscription(EpisodeSummary, EPISODE_TOPIC, on_summary, qos.STEP)
+    node.create_subscription(EpisodeSummary, RUN_END_TOPIC, on_run_end, qos.LATCHED)
     executor = make_executor()  # the nodes' executor: a wait-set executor cost the run ~8% of a core here
     executor.add_node(node)
     stop = threading.Event()
-    spinner = threading.Thread(target=lambda: [executor.spin_once(0.05) for _ in iter(stop.is_set, True)],
-                               daemon=True)
+
+    def spin() -> None:
+        nonlocal watching
+        while not stop.is_set():
+            executor.spin_once(0.05)
+            if stamps and watching is not None:  # the start is stamped: stop hearing every episode
+                node.destroy_subscription(watching)
+                watching = None
+
+    spinner = threading.Thread(target=spin, daemon=True)
     spinner.start()
     config = LaunchConfig.load(ROOT / "launch" / "box_pushing.yaml")
     config = dataclasses.replace(config, episodes=episodes, record=record,
@@ -271,7 +287,9 @@ def distributed_steps_per_second(episodes: int, record: bool, live: bool = False
             viewer.join()
         executor.shutdown()
         node.destroy_node()
-    (t0, s0), (t1, s1) = stamps[0], stamps[-1]
+    if len(stamps) != 2:
+        raise RuntimeError(f"the stopwatch got {len(stamps)} of its 2 stamps (episode {episodes // 4}, the run's end)")
+    (t0, s0), (t1, s1) = stamps
     return (s1 - s0) / (t1 - t0), s1 - s0
 
 

@@ -15,6 +15,11 @@ DISCOVERIES_TOPIC = f"{NAMESPACE}/discoveries"
 """adrl_interfaces/Discoveries: agents -> environment (and anyone), one per agent per step."""
 EPISODE_TOPIC = f"{NAMESPACE}/episode"
 """adrl_interfaces/EpisodeSummary: environment -> anyone, one per episode."""
+RUN_END_TOPIC = f"{NAMESPACE}/run_end"
+"""adrl_interfaces/EpisodeSummary, latched: the last episode's summary once more, when the run is over. The
+oracle (and a benchmark's stopwatch) learn the end from it without hearing every episode: each reader of
+EPISODE_TOPIC costs the environment a send and its own process a wake-up per episode, on the episode's
+first step (docs/design.md, "Distributed speed"). Not recorded: EPISODE_TOPIC's last message is the same."""
 MAP_TOPIC = f"{NAMESPACE}/map"
 """nav_msgs/OccupancyGrid in frame MAP_FRAME, latched (transient local)."""
 PATH_TOPIC = f"{NAMESPACE}/path"

@@ -11,8 +11,10 @@ from pathlib import Path
 
 import pytest
 
+from adrl.names import EPISODES_FILE
 from adrl.runtime.launch_config import AgentSpec, WorldSpec
 from adrl.runtime.launcher import NodeDied, episodes_done, launch
+from adrl.runtime.report import read_episode_table
 
 from tests.ros.runs import distributed_rows, in_process_rows, kill_9_once_running, wait_for
 
@@ -25,6 +27,43 @@ def test_box_pushing_matches_in_process(launch_config, tmp_path: Path):
     assert distributed_rows(tmp_path) == in_process_rows(config)
     log = (tmp_path / "logs" / "env.log").read_text()
     assert "episode 1/25 path_length=" in log and "episode 25/25 path_length=" in log, "progress: first and last"
+
+
+def test_the_run_end_is_told_once_and_the_oracle_leaves_on_it(launch_config, tmp_path: Path, ros_env, monkeypatch):
+    """/adrl/run_end carries the last episode's summary, once and latched: the oracle leaves on it (the
+    launcher waits for it to), and a reader of it hears nothing of the episodes before."""
+    import threading
+
+    import rclpy
+    from adrl_interfaces.msg import EpisodeSummary
+
+    from adrl.names import RUN_END_TOPIC
+    from adrl_ros import qos
+    from adrl_ros.executors import make_executor
+
+    for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
+        monkeypatch.setenv(key, ros_env[key])
+    config = launch_config(episodes=6, seed=2)
+    rclpy.init()
+    node = rclpy.create_node("run_end_listener")
+    ends: list[tuple[int, int]] = []
+    node.create_subscription(EpisodeSummary, RUN_END_TOPIC, lambda m: ends.append((m.episode, m.steps)), qos.LATCHED)
+    executor = make_executor()
+    executor.add_node(node)
+    stop = threading.Event()
+    spinner = threading.Thread(target=lambda: [executor.spin_once(0.05) for _ in iter(stop.is_set, True)])
+    spinner.start()
+    try:
+        launch(config, tmp_path)
+        wait_for(lambda: ends, 10, "the run's end")  # acknowledged before the environment left: it is here
+    finally:
+        stop.set()
+        spinner.join()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown()
+    assert ends == [(5, read_episode_table(tmp_path / EPISODES_FILE)[-1].steps)]
+    assert "the environment finished episode 6 of 6: the run is over" in (tmp_path / "logs" / "oracle.log").read_text()
 
 
 def test_navigation_matches_in_process(launch_config, tmp_path: Path):

@@ -24,7 +24,8 @@ class OracleNodeConfig:
     map: str = "g1"
     """Shipped map name (g1, g2, box9) or a .map / map_server .yaml path."""
     episodes: int = 0
-    """The run's episodes: the oracle leaves once the environment reports the last one (0: serve until stopped)."""
+    """The run's episodes: the oracle leaves once the environment reports the last one on /adrl/run_end (0: serve
+    until stopped)."""
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,7 @@ from adrl.maps import resolve_map  # noqa: E402
 from adrl.messages import Wire  # noqa: E402
 from adrl.names import (  # noqa: E402
     ACTION_TOPIC, CLOCK_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, LAST_PATH_FILE, MAP_TOPIC, PATH_TOPIC,
-    RECORDED_TOPICS, REGISTER_SERVICE, SILENT_EXIT_CODE, SILENT_FILE, STATE_TOPIC, TF_STATIC_TOPIC, TF_TOPIC,
+    RECORDED_TOPICS, REGISTER_SERVICE, RUN_END_TOPIC, SILENT_EXIT_CODE, SILENT_FILE, STATE_TOPIC, TF_STATIC_TOPIC, TF_TOPIC,
 )
 from adrl.runtime.auth import agent_keys, answer_tag_problem, read_secret  # noqa: E402
 from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput  # noqa: E402
@@ -118,6 +118,7 @@ class EnvNode(Node):
         self.joint_pub = self.create_publisher(Transition, JOINT_ACTION_TOPIC, qos.STEP)
         self.episode_pub = self.create_publisher(EpisodeSummary, EPISODE_TOPIC, qos.STEP)
         self.map_pub = self.create_publisher(OccupancyGrid, MAP_TOPIC, qos.LATCHED)
+        self.run_end_pub = self.create_publisher(EpisodeSummary, RUN_END_TOPIC, qos.LATCHED)
         self.path_pub = self.create_publisher(MarkerArray, PATH_TOPIC, qos.STEP)
         self.view_pubs = {TF_TOPIC: self.create_publisher(TFMessage, TF_TOPIC, qos.STEP),
                           CLOCK_TOPIC: self.create_publisher(Clock, CLOCK_TOPIC, qos.STEP),
@@ -297,10 +298,14 @@ class EnvNode(Node):
     def _finish_episode(self, metrics: EpisodeMetrics) -> None:
         self.table.append(metrics)
         self.finished.append(metrics)
-        if self.config.output_dir and metrics.episode + 1 == self.config.episodes:
+        last = metrics.episode + 1 == self.config.episodes
+        if self.config.output_dir and last:
             path = self.views.path_of(metrics.episode)
             (Path(self.config.output_dir) / LAST_PATH_FILE).write_text(json.dumps([list(p) for p in path]))
-        self._publish(self.episode_pub, self.wire.episode_summary(metrics))
+        summary = self.wire.episode_summary(metrics)
+        self._publish(self.episode_pub, summary)
+        if last:  # not recorded: the recording's last EpisodeSummary is the same message
+            publish_patiently(self.run_end_pub, summary, self.stop, self.get_logger())
         if self._wanted[PATH_TOPIC]:
             self._publish_if_listened(self.path_pub, self.views.episode_end(metrics)[1])
         if metrics.episode + 1 == self.config.episodes or time.monotonic() - self._printed_at >= PROGRESS_PERIOD:
@@ -336,7 +341,8 @@ class EnvNode(Node):
         """Let slow readers (a recorder) acknowledge everything before the publishers go away; one deadline
         for all: a reader that died is still matched until its lease runs out, and must not hold the exit up."""
         deadline = time.monotonic() + timeout
-        for publisher in (self.state_pub, self.joint_pub, self.episode_pub, self.path_pub, *self.view_pubs.values()):
+        for publisher in (self.state_pub, self.joint_pub, self.episode_pub, self.run_end_pub, self.path_pub,
+                          *self.view_pubs.values()):
             left = deadline - time.monotonic()
             if left <= 0 or not publisher.wait_for_all_acked(Duration(seconds=left)):
                 log = self.get_logger().warning if self.protocol.phase == Phase.DONE else self.get_logger().info

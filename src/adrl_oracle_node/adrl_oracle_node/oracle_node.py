@@ -18,7 +18,7 @@ from rclpy.node import Node  # noqa: E402
 
 from adrl.geometry import CostOracle  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
-from adrl.names import COST_BATCH_SERVICE, COST_SERVICE, EPISODE_TOPIC  # noqa: E402
+from adrl.names import COST_BATCH_SERVICE, COST_SERVICE, RUN_END_TOPIC  # noqa: E402
 from adrl.runtime.node_configs import RANGES, OracleNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
@@ -52,10 +52,12 @@ class OracleNode(Node):
         self.create_service(CostBatch, COST_BATCH_SERVICE, self.cost_batch_callback)
         self.run_over = False
         if self.config.episodes:
-            self.create_subscription(EpisodeSummary, EPISODE_TOPIC, self.episode_callback, qos.STEP)
+            self.create_subscription(EpisodeSummary, RUN_END_TOPIC, self.run_end_callback, qos.LATCHED)
         self.get_logger().info(f"serving c(s, s') on {COST_SERVICE} for map {self.tile_map.name}")
 
-    def episode_callback(self, summary: EpisodeSummary) -> None:
+    def run_end_callback(self, summary: EpisodeSummary) -> None:
+        """The environment's last summary (adrl.names.RUN_END_TOPIC), not one per episode: the oracle would
+        otherwise cost the run a send and a wake-up at every episode's first step."""
         if summary.episode + 1 >= self.config.episodes:
             self.get_logger().info(f"the environment finished episode {summary.episode + 1} of "
                                    f"{self.config.episodes}: the run is over")

@@ -11,7 +11,7 @@ busy machine) still gets every message; with keep-last a writer would overwrite 
 slow reader had not acknowledged yet."""
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-"""The map: late joiners (viewers, recorders) still get it."""
+"""The map, the run's end: late joiners (viewers, recorders, an oracle) still get it."""
 
 
 def profile_of(topic: RecordedTopic) -> QoSProfile:
