@@ -7,7 +7,6 @@ import argparse
 import dataclasses
 import json
 import os
-import subprocess
 import sys
 from pathlib import Path
 from typing import Any
@@ -96,7 +95,8 @@ def cmd_discovery_server(args: argparse.Namespace) -> int:
         raise AdrlError("fast-discovery-server is not installed (it comes with the ROS 2 Jazzy wheels: ./adrl sets them up)")
     print(f"discovery server on {args.listen}:{args.port} (network: {{discovery: server, server: HOST:{args.port}}})",
           flush=True)
-    return subprocess.call([binary, "-i", "0", "-l", args.listen, "-p", str(args.port)])
+    os.execv(binary, [binary, "-i", "0", "-l", args.listen, "-p", str(args.port)])  # signals reach the server itself
+    return 0  # not reached: the server replaced this process (a child would outlive a SIGTERM sent to it)
 
 
 def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | None = None,

@@ -60,7 +60,7 @@ def team(task: Task, tile_map, spec: str, seed: int, q_init: str) -> list[Compil
 def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_spec, q_init):
     """Twin teams on the same states: one answers through the general calls (learn, act, finish, the wire's
     encoder), the other through CompiledAnswer wherever it takes the state; every answer, discovery and
-    table entry is the same, and it takes every plain state, an episode's first included."""
+    table entry is the same, and it takes every plain state, an episode's first and last included."""
     tile_map = parse_map(NEXT_TO_GOAL, "next-to-goal") if map_spec == "next-to-goal" else resolve_map(map_spec)
     task = Task(kind, tile_map.goal, agents, (tile_map.width, tile_map.height))
     env = Environment(tile_map, task, 200)
@@ -70,7 +70,7 @@ def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_s
     answers = [CompiledAnswer(learner, ids[i], keys[i]) for i, learner in enumerate(compiled)]
     for answer in answers:
         answer.arm(0, 0, None)  # as the node arms it when it starts
-    wire, taken, plain, firsts = Wire(), 0, 0, 0
+    wire, taken, plain, firsts, ends, found_at_end = Wire(), 0, 0, 0, 0, 0
     for _ in range(12):
         obs, previous, sent = env.reset(), None, [None] * agents
         answered_since_arm = [False] * agents
@@ -80,31 +80,39 @@ def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_s
             components, reported = [], []
             for i in range(agents):
                 found = general[i].learn(previous) if previous is not None else []
-                if ended or obs.discoveries:  # the general path, as the agent node takes it: handed over first
+                if ended:
+                    found += general[i].finish(obs)
+                if obs.discoveries:  # the general path, as the agent node takes it: handed over first
                     assert not answers[i].take(raw)
                     handed = answers[i].disarm()
                     assert handed == (((obs.episode, obs.step), sent[i]) if answered_since_arm[i] else None)
+                    assert (compiled[i].learn(previous) if previous is not None else []) + (
+                        compiled[i].finish(obs) if ended else []) == found
                     if ended:
-                        found += general[i].finish(obs)
-                        assert compiled[i].learn(previous) + compiled[i].finish(obs) == found
                         answers[i].arm(obs.episode + 1, 0, None)  # the next episode's first state
                         reported += found
                         continue
                     component = general[i].act(obs)
-                    assert (compiled[i].learn(previous) if previous is not None else []) == found
                     assert compiled[i].act(obs) == component
                     answers[i].arm(obs.episode, obs.step + 1, component)  # as the node arms it after its act
                     answered_since_arm[i] = False
                 else:
-                    component = general[i].act(obs)
+                    component = general[i].act(obs) if not ended else None
                     plain += 1
                     firsts += previous is None
+                    ends += ended
                     taken += answers[i].take(raw)
                     answered_since_arm[i] = True
-                    assert answers[i].component == component and answers[i].found() == found
-                    assert answers[i].answered_at() == (obs.episode, obs.step)
+                    assert answers[i].ended == ended and answers[i].armed == (not ended)
+                    assert answers[i].found() == found and answers[i].answered_at() == (obs.episode, obs.step)
                     if not found:
-                        assert answers[i].answer.tobytes() == wire.answer(ids[i], obs, component, found, ids, keys[i])
+                        assert answers[i].reply() == wire.answer(ids[i], obs, component, found, ids, keys[i])
+                    if ended:  # it disarmed itself: the node arms it for what comes next
+                        found_at_end += bool(found)
+                        answers[i].arm(obs.episode + 1, 0, None)
+                        reported += found
+                        continue
+                    assert answers[i].component == component
                 sent[i] = component
                 components.append(component)
                 reported += found
@@ -115,7 +123,8 @@ def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_s
                 break
             previous = tuple(components)
             obs = env.step(previous)
-    assert plain > 100 and taken == plain and firsts >= 10  # an episode's first state relays what the last found
+    assert plain > 100 and taken == plain and firsts >= 10 and ends >= 10
+    assert (found_at_end > 0) == spec.startswith("jal-ad"), "the last states' discoveries are compared too"
     for a, b in zip(general, compiled):
         assert all(np.array_equal(x, y) for x, y in zip(a.__getstate__()["learners"], b.__getstate__()["learners"]))
 
@@ -123,6 +132,11 @@ def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_s
 def not_finite(raw: bytes) -> bytes:
     at = cdr_offsets(plain_state_fields(2))[10]  # the reward
     return raw[:at] + struct.pack("<d", math.nan) + raw[at + 8:]
+
+
+def not_a_bool(raw: bytes) -> bytes:
+    at = cdr_offsets(plain_state_fields(2))[11]  # the terminal flag
+    return raw[:at] + b"\x02" + raw[at + 1:]
 
 
 def test_odd_states_are_left_to_the_general_path_and_change_nothing():
@@ -141,8 +155,10 @@ def test_odd_states_are_left_to_the_general_path_and_change_nothing():
                                                     component),
         "off the map": (padded(wire.state(good._replace(state=(99, 1)), (component, (0,)), AGENTS[:2])), 0, 1,
                         component),
-        "terminal": (padded(wire.state(good._replace(terminal=True), (component, (0,)), AGENTS[:2])), 0, 1,
-                     component),
+        "a terminal flag that is not a bool": (not_a_bool(padded(wire.state(good, (component, (0,)), AGENTS[:2]))),
+                                               0, 1, component),
+        "an episode that ends at its first state": (padded(wire.state(good._replace(step=0, terminal=True), None,
+                                                                      AGENTS[:2])), 0, 0, None),
         "a greedy rollout's": (padded(wire.state(good._replace(greedy=True), None, AGENTS[:2])), 0, 1, component),
         "not finite": (not_finite(padded(wire.state(good, (component, (0,)), AGENTS[:2]))), 0, 1, component),
         "truncated bytes": (padded(wire.state(good, (component, (0,)), AGENTS[:2]))[:40], 0, 1, component),

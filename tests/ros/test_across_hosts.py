@@ -79,6 +79,8 @@ def test_a_run_across_four_hosts_equals_the_in_process_run(mode: str, tmp_path: 
             if server is not None:
                 server.terminate()
                 server.wait(timeout=30)
+                left = subprocess.run(["pgrep", "-f", f"fast-discovery-server .*-l {address} "], capture_output=True)
+                assert left.returncode == 1, "stopping `adrl discovery-server` stops the server it runs"
     config = LaunchConfig.load(launch_file)
     in_process = launch(config, tmp_path / "in-process", in_process=True)
     assert (tmp_path / "env" / "episodes.csv").read_bytes() == (in_process.out / "episodes.csv").read_bytes()

@@ -1,17 +1,18 @@
 """An agent's usual step in one compiled call, from the StepState's bytes to the answer's bytes.
 
-Nearly every state an agent gets is plain: no relayed discoveries, not terminal or truncated, not a
-rollout. For those, ``CompiledAnswer`` reads the bytes in place, makes every check the agent node's
-general path makes (the layout, the expected (episode, step), the state on the map, the previous joint
-action well formed and holding this agent's own last component), learns from the previous joint action
-(an episode's first state has none) and acts, and writes the answer into a template of its bytes, tag included
-(learners/compiled_tag.py): one compiled call instead of ~100 Python operations, each costing several
-times its idle-machine price right after a message woke the process (docs/design.md, "Distributed
-speed"). From one state to the next it keeps the agent's expectation itself (``arm``/``disarm``), so the
-node's Python on the usual step is the call and the publish. A state it does not take, or one that
-fails a check, changes nothing and goes to the general path, which reads it with adrl.messages and names
-what is wrong. The calls are the compiled learner's own (``ft.learn``, ``ft.act``); the general path stays
-the reference, and tests hold the two to the same answers byte for byte.
+Nearly every state an agent gets is plain: no relayed discoveries, not a rollout. For those,
+``CompiledAnswer`` reads the bytes in place, makes every check the agent node's general path makes (the
+layout, the expected (episode, step), the state on the map, the previous joint action well formed and
+holding this agent's own last component), learns from the previous joint action (an episode's first
+state has none) and acts, or at the episode's last state makes the final update, and writes the answer
+into a template of its bytes, tag included (learners/compiled_tag.py): one compiled call instead of ~100
+Python operations, each costing several times its idle-machine price right after a message woke the
+process (docs/design.md, "Distributed speed"). From one state to the next it keeps the agent's
+expectation itself (``arm``/``disarm``), so the node's Python on the usual step is the call and the
+publish. A state it does not take, or one that fails a check, changes nothing and goes to the general
+path, which reads it with adrl.messages and names what is wrong. The calls are the compiled learner's own
+(``ft.learn``, ``ft.act``, ``ft.finish``); the general path stays the reference, and tests hold the two to
+the same answers byte for byte.
 """
 
 from __future__ import annotations
@@ -21,18 +22,21 @@ import numpy as np
 
 from ..cdr_layouts import (
     CDR_HEADER, FRAME, STAMP, cdr_offsets, plain_answer_fields, plain_answer_struct, plain_state_fields, plain_state_struct,
+    read_plain_state,
 )
 from ..runtime.auth import TAG_LENGTH
-from ..worlds.environment import Discovery
+from ..worlds.environment import Discovery, StateObservation
 from ..worlds.tasks import Task
 from . import fast_team as ft
 from .compiled_learner import CompiledLearner
 from .compiled_tag import hmac_sha256, key_pads
 from .kernel_parts import njit
 
-NOT_TAKEN, ANSWERED, ANSWERED_FOUND = 0, 1, 2
-"""What ``answer_plain`` did: nothing (the general path answers), answered, or answered with discoveries
-found while learning."""
+NOT_TAKEN, ANSWERED, ANSWERED_FOUND, ENDED, ENDED_FOUND, LEARNED_AT_END = range(6)
+"""What ``answer_plain`` did: nothing (the general path answers); answered, or answered with discoveries found
+while learning; acknowledged the episode's last state (learned and made the final update), or did so and
+found discoveries in the final update; or, at the last state, learned and found discoveries (then it stops
+there: they are tagged with another step than the final update's, and the caller makes that update)."""
 
 # the values of a plain StepState, in cdr_struct's order (adrl/cdr_layouts.py)
 _HEADER, _SEC, _NANOSEC, _FRAME_SIZE, _FRAME, _EPISODE, _STEP, _STATE_SIZE, _X, _Y, _REWARD, _TERMINAL, \
@@ -51,15 +55,17 @@ def _i32(buf, at):
 
 @njit
 def answer_plain(world, ls, buf, mid_at, mid_size, first_at, first_size, frame, expect, sent, extent, axis_only,
-                 joint, no_s, no_j, answer, answer_at, pads, body):
-    """The checks, the learning and the act of one plain state; NOT_TAKEN changes nothing.
+                 joint, no_s, no_j, answer, answer_at, pads, body, end_answer, end_body):
+    """The checks, the learning and the act (or the final update) of one plain state; NOT_TAKEN changes nothing.
 
-    ``mid_at``/``mid_size``: the value offsets and size of a mid-episode state (it carries the previous joint
-    action), ``first_at``/``first_size`` those of an episode's first state (it carries none: nothing to learn
-    from, only the act); ``expect``: (episode, step), moved on to the next step when taken (step 0: a first
-    state); ``sent``: this agent's last component, replaced by the new one; ``joint``: (agents, 2) scratch;
-    ``answer``/``answer_at``: the answer's template and the offsets of its stamp, episode, step and
-    component values; ``pads``/``body``: the key's HMAC pads and the length of the tagged part (0: no tag)."""
+    ``mid_at``/``mid_size``: the value offsets and size of a state that carries the previous joint action
+    (mid-episode, or the episode's last), ``first_at``/``first_size`` those of an episode's first state (it
+    carries none: nothing to learn from, only the act); ``expect``: (episode, step), moved on to the next step
+    when taken (step 0: a first state); ``sent``: this agent's last component, replaced by the new one;
+    ``joint``: (agents, 2) scratch; ``answer``/``answer_at``: the answer's template and the offsets of its
+    stamp, episode, step and component values; ``end_answer``: the template of an answer without a component
+    (the last state's acknowledgement; the same offsets up to its step); ``pads``/``body``/``end_body``: the
+    key's HMAC pads and the length of each template's tagged part (0: no tag)."""
     agents, length = joint.shape[0], sent.shape[0]
     first = expect[1] == 0
     at, size = (first_at, first_size) if first else (mid_at, mid_size)
@@ -73,10 +79,13 @@ def answer_plain(world, ls, buf, mid_at, mid_size, first_at, first_size, frame, 
         if buf[at[_FRAME] + i] != frame[i]:
             return NOT_TAKEN
     tail = _JOINT + values
+    terminal, truncated = buf[at[_TERMINAL]], buf[at[_TRUNCATED]]
     if (_u32(buf, at[_JOINT_SIZE]) != values or _u32(buf, at[tail]) != (0 if first else length)
-            or _u32(buf, at[tail + 1]) != 0 or buf[at[tail + 2]] != 0
-            or buf[at[_TERMINAL]] != 0 or buf[at[_TRUNCATED]] != 0):
-        return NOT_TAKEN  # relays discoveries, ends the episode, is a rollout, or has another shape
+            or _u32(buf, at[tail + 1]) != 0 or buf[at[tail + 2]] != 0 or terminal > 1 or truncated > 1):
+        return NOT_TAKEN  # relays discoveries, is a rollout, or has another shape
+    ended = terminal or truncated
+    if first and ended:
+        return NOT_TAKEN
     episode, step = _u32(buf, at[_EPISODE]), _u32(buf, at[_STEP])
     x, y = _i32(buf, at[_X]), _i32(buf, at[_Y])
     reward = buf[at[_REWARD]:at[_REWARD] + 8].view(np.float64)[0]
@@ -100,18 +109,32 @@ def answer_plain(world, ls, buf, mid_at, mid_size, first_at, first_size, frame, 
     if not first:
         ft.learn(world, ls, 0, joint)
     s = x * (extent[1] + 1) + y
+    expect[1] = step + 1
+    if ended:
+        _stamp(end_answer, answer_at, buf, at, episode, step)
+        if ls.n_found[0]:
+            return LEARNED_AT_END
+        ft.finish(world, ls, 0, s, reward, terminal == 1, no_s, no_j, 0)
+        if end_body:
+            hmac_sha256(pads, end_answer[:end_body], end_answer[end_body + 4:end_body + 4 + TAG_LENGTH])
+        return ENDED_FOUND if ls.n_found[0] else ENDED
     k = ft.act(world, ls, 0, s, reward, no_s, no_j, 0)
+    _stamp(answer, answer_at, buf, at, episode, step)
+    for c in range(length):
+        sent[c] = ls.comps[0, s, me, k, c]
+        answer[answer_at[4 + c]:answer_at[4 + c] + 4].view(np.int32)[0] = sent[c]
+    if body:
+        hmac_sha256(pads, answer[:body], answer[body + 4:body + 4 + TAG_LENGTH])
+    return ANSWERED_FOUND if ls.n_found[0] else ANSWERED
+
+
+@njit
+def _stamp(answer, answer_at, buf, at, episode, step):
+    """The answer carries the state's time and its (episode, step)."""
     answer[answer_at[0]:answer_at[0] + 4].view(np.int32)[0] = _i32(buf, at[_SEC])
     answer[answer_at[1]:answer_at[1] + 4].view(np.uint32)[0] = _u32(buf, at[_NANOSEC])
     answer[answer_at[2]:answer_at[2] + 4].view(np.uint32)[0] = episode
     answer[answer_at[3]:answer_at[3] + 4].view(np.uint32)[0] = step
-    for c in range(length):
-        sent[c] = ls.comps[0, s, me, k, c]
-        answer[answer_at[4 + c]:answer_at[4 + c] + 4].view(np.int32)[0] = sent[c]
-    expect[1] = step + 1
-    if body:
-        hmac_sha256(pads, answer[:body], answer[body + 4:body + 4 + TAG_LENGTH])
-    return ANSWERED_FOUND if ls.n_found[0] else ANSWERED
 
 
 class CompiledAnswer:
@@ -125,18 +148,20 @@ class CompiledAnswer:
         self.length = task.component_length
         tag_bytes = TAG_LENGTH if key is not None else 0
         name = agent_id.encode() + b"\x00"
-        layout = plain_answer_struct(len(name), self.length, tag_bytes)
-        self.answer = np.frombuffer(bytearray(layout.pack(
-            CDR_HEADER, 0, 0, len(FRAME), FRAME, len(name), name, 0, 0, self.length, *([0] * self.length), 0,
-            tag_bytes, *bytes(tag_bytes))), np.uint8)
-        answer_at = cdr_offsets(plain_answer_fields(len(name), self.length, tag_bytes))
+        self.answer, answer_at = _template(name, self.length, tag_bytes)
+        self.end_answer, end_at = _template(name, 0, tag_bytes)
+        """The last state's acknowledgement: an answer without a component."""
         stamp_and_key, component = [answer_at[1], answer_at[2], answer_at[7], answer_at[8]], answer_at[10:10 + self.length]
+        assert end_at[:9] == answer_at[:9], "the two templates agree up to the step"
         self.answer_at = np.array(stamp_and_key + list(component), np.int64)
         body = answer_at[11 + self.length] if key is not None else 0  # where the tag's length field starts
+        end_body = end_at[11] if key is not None else 0
         pads = key_pads(key) if key is not None else np.zeros((2, 8), np.int64)
         self.expect = np.zeros(2, np.int64)
         self.sent = np.zeros(self.length, np.int64)
         self.armed = False
+        self.ended = False
+        """Whether the last state taken was the episode's last (then ``reply`` is its acknowledgement)."""
         self._answered = False
         """Whether the compiled step answered a state since ``arm``."""
         self._found: list[Discovery] = []
@@ -144,7 +169,7 @@ class CompiledAnswer:
         self._after = (*_layout(task.num_agents * self.length), *_layout(0), np.frombuffer(FRAME, np.uint8),
                        self.expect, self.sent, np.array(task.extent, np.int64),
                        _axis_only(task), np.zeros((task.num_agents, 2), np.int64), *learner.no_relay, self.answer,
-                       self.answer_at, pads, body)
+                       self.answer_at, pads, body, self.end_answer, end_body)
 
     def arm(self, episode: int, step: int, sent: tuple[int, ...] | None) -> None:
         """The general path answered: the next state it expects is (``episode``, ``step``), and ``sent`` the
@@ -170,18 +195,35 @@ class CompiledAnswer:
 
     def take(self, raw: bytes) -> bool:
         """Answer the state in ``raw`` if it is plain, the expected (episode, step) and (past step 0) holds the
-        last component sent as this agent's: then ``answer`` holds the plain answer's bytes, tagged when the
-        run has a secret, unless learning discovered actions (``found``: the answer is not plain, the caller
-        encodes it). False: nothing changed."""
+        last component sent as this agent's: then ``reply`` is the plain answer's bytes, tagged when the run
+        has a secret, unless discoveries were found (``found``: the answer is not plain, the caller encodes
+        it). At the episode's last state (``ended``) it makes the final update, as ``CompiledLearner.finish``,
+        and disarms: what comes next (a rollout, the next episode) is the caller's to say. False: nothing
+        changed."""
         status = answer_plain(*self._before, np.frombuffer(raw, np.uint8), *self._after)
         if status == NOT_TAKEN:
             return False
-        self._answered, self._found = True, []
-        if status == ANSWERED_FOUND:
-            episode, step = self.answered_at()
-            self.learner.acted_at(episode, step - 1)  # where it last acted: what learning found is tagged so
+        self._answered, self._found, self.ended = True, [], status >= ENDED
+        episode, step = self.answered_at()
+        if status == ANSWERED_FOUND:  # tagged as ``learn`` tags them: with the step the learner last acted at
+            self.learner.acted_at(episode, step - 1)
             self._found = self.learner.answered(episode, step)
+        elif status == LEARNED_AT_END:  # learning found some: the final update as the general path makes it
+            self.learner.acted_at(episode, step - 1)
+            learned = self.learner.answered(episode, step - 1)
+            _, _, _, state, reward, terminal, truncated, _, _, _ = read_plain_state(raw)
+            self._found = learned + self.learner.finish(
+                StateObservation(episode, step, state, reward, terminal, truncated, ()))
+        elif self.ended:  # the final update's discoveries are tagged with the last state's step
+            self.learner.acted_at(episode, step)
+            self._found = self.learner.answered(episode, step) if status == ENDED_FOUND else []
+        if self.ended:
+            self.armed = self._answered = False
         return True
+
+    def reply(self) -> bytes:
+        """The plain answer to the last state taken (when nothing was ``found``)."""
+        return (self.end_answer if self.ended else self.answer).tobytes()
 
     def answered_at(self) -> tuple[int, int]:
         """The (episode, step) of the last state answered."""
@@ -194,12 +236,21 @@ class CompiledAnswer:
 
     def stamp_ns(self) -> int:
         """The answered state's time (the answer's header carries it)."""
-        sec, nanosec = STAMP.unpack_from(self.answer, int(self.answer_at[0]))
+        sec, nanosec = STAMP.unpack_from(self.end_answer if self.ended else self.answer, int(self.answer_at[0]))
         return int(sec) * 1_000_000_000 + int(nanosec)
 
     def found(self) -> list[Discovery]:
-        """What the learner discovered while learning from the last state answered."""
+        """What the learner discovered from the last state answered (learning; at an episode's last state, the
+        final update too)."""
         return self._found
+
+
+def _template(name: bytes, length: int, tag_bytes: int) -> tuple[np.ndarray, list[int]]:
+    """A plain answer's bytes (zeros where the step writes) and its value offsets."""
+    layout = plain_answer_struct(len(name), length, tag_bytes)
+    template = np.frombuffer(bytearray(layout.pack(CDR_HEADER, 0, 0, len(FRAME), FRAME, len(name), name, 0, 0, length,
+                                                   *([0] * length), 0, tag_bytes, *bytes(tag_bytes))), np.uint8)
+    return template, cdr_offsets(plain_answer_fields(len(name), length, tag_bytes))
 
 
 def _layout(joint_values: int) -> tuple[np.ndarray, int]:

@@ -141,13 +141,15 @@ class AgentNode(Node):
         compiled = self.compiled
         if compiled is not None and compiled.armed:
             if compiled.take(raw):
-                if compiled.found():
+                if compiled.ended:
+                    self._acknowledged_end()
+                elif compiled.found():
                     self._answered_found()
                 elif self.timeline is None:  # the usual step: its bytes are ready, tag and all
-                    self._last_reply = answer = compiled.answer.tobytes()
+                    self._last_reply = answer = compiled.reply()
                     self.action_pub.publish(answer)
                 else:
-                    self._publish(compiled.answer.tobytes(), *compiled.answered_at(), [])
+                    self._publish(compiled.reply(), *compiled.answered_at(), [])
                 return
             handed = compiled.disarm()  # the general path takes over from here
             if handed is not None:  # else the general path's own expectation stands
@@ -185,30 +187,54 @@ class AgentNode(Node):
             closes = ended
         else:
             found = (self.learner.learn(previous) if previous is not None else []) + self.learner.finish(obs)
-            rollout = greedy_due(obs.episode, self.episodes, self.greedy_every)
-            self._expect = (obs.episode, obs.step + 1, True) if rollout else (obs.episode + 1, 0, False)
-            closes = not rollout
+            closes = not self._after_the_end(obs.episode, obs.step)
         self._sent = component
         if compiled is not None and not self._expect[2] and (component is not None or self._expect[1] == 0):
             compiled.arm(*self._expect[:2], component)  # the next state, mid-episode or an episode's first
         answer = self.wire.answer(self.config.agent_id, obs, component, found, self.agent_ids, self.key)
-        if closes:  # this agent's last answer of the episode
-            self.done = obs.episode + 1 >= self.episodes
-            if self.checkpoints is not None and (self.checkpoint_every_end or checkpoint_due(
-                    obs.episode, self.episodes, self.config.checkpoint_every)):
-                self.checkpoints.save(obs.episode + 1, self.learner, {"cost": self.oracle})
+        if closes:
+            self._close(obs.episode)
         self._publish(answer, obs.episode, obs.step, found)
 
-    def _answered_found(self) -> None:
-        """The compiled step answered and its learning discovered actions: not a plain answer, the general
-        encoder writes it (at the state's time)."""
+    def _after_the_end(self, episode: int, step: int) -> bool:
+        """The episode's last state is answered: expect the greedy rollout that follows it, if one does
+        (True), or the next episode's first state."""
+        rollout = greedy_due(episode, self.episodes, self.greedy_every)
+        self._expect = (episode, step + 1, True) if rollout else (episode + 1, 0, False)
+        return rollout
+
+    def _close(self, episode: int) -> None:
+        """This agent's last answer of the episode is about to go: the run's end, a checkpoint when due."""
+        self.done = episode + 1 >= self.episodes
+        if self.checkpoints is not None and (self.checkpoint_every_end or checkpoint_due(
+                episode, self.episodes, self.config.checkpoint_every)):
+            self.checkpoints.save(episode + 1, self.learner, {"cost": self.oracle})
+
+    def _acknowledged_end(self) -> None:
+        """The compiled step made the final update of the episode's last state: the bookkeeping of the general
+        path's last state, then the acknowledgement (plain, or through the general encoder with discoveries)."""
         compiled = self.compiled
         episode, step = compiled.answered_at()
         found = compiled.found()
+        answer = self._encoded(None) if found else compiled.reply()  # before ``arm`` moves its expectation on
+        self._last_key, self._sent = (episode, step, False), None
+        if not self._after_the_end(episode, step):
+            compiled.arm(episode + 1, 0, None)
+            self._close(episode)
+        self._publish(answer, episode, step, found)
+
+    def _answered_found(self) -> None:
+        episode, step = self.compiled.answered_at()
+        self._publish(self._encoded(self.compiled.component), episode, step, self.compiled.found())
+
+    def _encoded(self, component: tuple[int, ...] | None) -> bytes:
+        """The compiled step's answer when it found discoveries: not a plain answer, the general encoder
+        writes it (at the state's time)."""
+        compiled = self.compiled
+        episode, step = compiled.answered_at()
         self.wire.stamp_ns = compiled.stamp_ns()
         obs = StateObservation(episode, step, (0, 0), 0.0, False, False, ())  # only its (episode, step) is used
-        self._publish(self.wire.answer(self.config.agent_id, obs, compiled.component, found, self.agent_ids,
-                                       self.key), episode, step, found)
+        return self.wire.answer(self.config.agent_id, obs, component, compiled.found(), self.agent_ids, self.key)
 
     def _publish(self, answer: bytes, episode: int, step: int, found: list[Discovery]) -> None:
         if self.timeline is None:
