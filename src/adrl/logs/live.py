@@ -20,6 +20,7 @@ from typing import Any
 from ..names import RECORDED_TOPICS, RUN_CONFIG_TOPIC
 from .errors import LogError
 from .msgdefs import full_definition
+from .sinks import add_run_topics
 
 DEFAULT_PORT = 8765
 """Foxglove's own default port."""
@@ -85,6 +86,9 @@ class LiveServer:
         self.host, requested = parse_address(address)
         self._subscriptions = _Subscriptions()
         self._context = foxglove.Context()
+        self._channels: dict[str, Any] = {}
+        add_run_topics(self)  # before the server starts: a viewer that connects gets every channel at once; one
+        # advertised while it connected, then subscribed to at once, was seen never to deliver (tests/ros/test_live_view.py)
         try:
             self._server = foxglove.start_server(name="adrl", host=self.host, port=requested, context=self._context,
                                                  server_listener=self._subscriptions.listener())
@@ -92,7 +96,6 @@ class LiveServer:
             raise LogError(f"cannot serve Foxglove on {self.host}:{requested} ({err}); "
                            f"pass another port, e.g. --foxglove {requested + 1}") from None
         self.port: int = self._server.port
-        self._channels: dict[str, Any] = {}
         self._last: dict[str, bytes] = {}
 
     @property
