@@ -32,7 +32,7 @@ from .errors import AdrlError, RunStopped
 from .api import default_out
 from .experiments.claims import format_test
 from .headroom import HEADROOM_MAX_TILES
-from .names import SUMMARY_FILE
+from .names import RESUMED_FILE, SUMMARY_FILE
 from .experiments.config import PRESETS, ExperimentConfig, box_pushing_n
 from .learners.config import LearnerConfig, field_docs
 from .logs.live import DEFAULT_PORT as DEFAULT_FOXGLOVE_PORT
@@ -136,6 +136,9 @@ def resume_run(out: Path, figures: bool = True) -> int:
     config = ExperimentConfig.load(out / "config.json")
     print(f"resuming {out}: finished runs are kept, the others go on from their checkpoints", flush=True)
     run_and_report(config, out, figures=figures, resume=True)
+    record = json.loads((out / RESUMED_FILE).read_text())
+    print(f"resumed: {record['continued']} runs continued from their checkpoints, {record['started_over']} started over"
+          f" ({RESUMED_FILE})")
     return 0
 
 

@@ -16,7 +16,7 @@ import pytest
 from adrl.experiments.checkpoints import FOLDER, CheckpointStore
 from adrl.experiments.config import ExperimentConfig
 from adrl.experiments.runner import Job, jobs_of, run_experiment
-from adrl.names import EPISODES_FILE
+from adrl.names import EPISODES_FILE, RESUMED_FILE
 from tests.core.spoiled_checkpoints import REFUSALS, spoil
 
 ADRL = str(Path(sys.executable).parent / "adrl")
@@ -48,7 +48,7 @@ def test_a_killed_run_resumes_to_the_same_episodes(case: str, tmp_path: Path):
     run = subprocess.Popen([ADRL, "run", *CASES[case], "--out", str(out), "--no-figures"], start_new_session=True,
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 300
-    while not any(not h["finished"] for h in headers(out)):
+    while not (unfinished := [h for h in headers(out) if not h["finished"]]):
         assert run.poll() is None, "the run ended before a checkpoint of an unfinished job was seen"
         assert time.monotonic() < deadline, "no checkpoint within 300 s"
         time.sleep(0.02)
@@ -58,7 +58,12 @@ def test_a_killed_run_resumes_to_the_same_episodes(case: str, tmp_path: Path):
     resumed = subprocess.run([ADRL, "run", "--resume", str(out), "--no-figures"], capture_output=True, text=True,
                              timeout=600)
     assert resumed.returncode == 0, resumed.stderr
-    assert "resuming" in resumed.stdout and not (out / FOLDER).exists(), "checkpoints are removed once done"
+    assert not (out / FOLDER).exists(), "checkpoints are removed once done"
+    continued = {(j["map"], j["variant"], j["run"]): j["from_episode"]
+                 for j in json.loads((out / RESUMED_FILE).read_text())["jobs"]}
+    for header in unfinished:  # a newer checkpoint may have replaced the one seen: at least as far, never less
+        assert continued[tuple(header["job"])] >= header["episodes"] > 0, (header, continued)
+    assert f"{json.loads((out / RESUMED_FILE).read_text())['continued']} runs continued" in resumed.stdout
     config = ExperimentConfig.load(out / "config.json")
     whole = run_experiment(config, tmp_path / "whole", show_progress=False, figures=False)
     assert (out / EPISODES_FILE).read_bytes() == (whole / EPISODES_FILE).read_bytes()
@@ -104,7 +109,8 @@ def test_a_bad_checkpoint_is_refused_in_one_line_and_the_previous_one_is_used(ho
     resumed = runner.run_job((config, job, store))
     said = capsys.readouterr().err.strip().splitlines()
     assert len(said) == 1 and str(newest) in said[0] and REFUSALS[how] in said[0] and "using the previous one" in said[0]
-    assert resumed.rows == whole.rows, "resumed from the previous (20-episode) checkpoint to the same rows"
+    assert resumed.resumed_from == 20, "the previous (20-episode) checkpoint was used, not a fresh start"
+    assert resumed.rows == whole.rows, "resumed from the previous checkpoint to the same rows"
 
 
 def test_with_no_good_checkpoint_the_run_starts_over(tmp_path: Path, capsys):
@@ -115,5 +121,6 @@ def test_with_no_good_checkpoint_the_run_starts_over(tmp_path: Path, capsys):
     store = CheckpointStore(tmp_path, config.to_json())
     store.folder.mkdir(parents=True)
     store.path(job).write_bytes(b"garbage")
-    assert runner.run_job((config, job, store)).rows == runner.run_job((config, job, None)).rows
+    started_over = runner.run_job((config, job, store))
+    assert started_over.resumed_from == 0 and started_over.rows == runner.run_job((config, job, None)).rows
     assert "not an adrl checkpoint" in capsys.readouterr().err

@@ -4,6 +4,7 @@ Run folder layout:
     config.json     the resolved ExperimentConfig (``adrl run --config`` re-runs it)
     episodes.csv    long format: map, variant, run, episode, metrics...
     summary.json    final-window means and 95% CIs per map and variant
+    resumed.json    after ``--resume``: the episode each job continued from (0: started over)
     paths.json      the greedy path of run 0 of each map and variant
     figures/*.png   learning curves and maps with greedy paths
 """
@@ -30,7 +31,7 @@ from ..learners import fast_sarsa, fast_team_run
 from ..learners.registry import build_team
 from ..learners.variants import variant_config
 from ..maps import resolve_map
-from ..names import EPISODES_FILE, SUMMARY_FILE
+from ..names import EPISODES_FILE, RESUMED_FILE, SUMMARY_FILE
 from ..rng import RandomStream, agent_seeds
 from ..worlds.environment import METRIC_FIELDS, Environment
 from ..worlds.greedy import greedy_due, roll_out
@@ -52,6 +53,8 @@ class JobResult:
     rows: list[tuple[float | int | bool, ...]]
     """One tuple of METRIC_FIELDS per episode."""
     greedy_path: list[State]
+    resumed_from: int = 0
+    """The episodes a checkpoint gave this run (0: it started from the first episode)."""
 
 
 def build_team_run(
@@ -121,7 +124,7 @@ def run_job(args: tuple[ExperimentConfig, Job, CheckpointStore | None]) -> JobRe
     config, job, store = args
     saved = store.load(job) if store is not None else None
     if saved is not None and saved.finished:
-        return JobResult(job, saved.payload["rows"], saved.payload["path"])
+        return JobResult(job, saved.payload["rows"], saved.payload["path"], saved.episodes)
     rows: list[tuple[Any, ...]] = list(saved.payload["rows"]) if saved is not None else []
     if uses_fast_kernel(config):
         kernel = compiled_kernel(config, job)
@@ -157,7 +160,7 @@ def run_job(args: tuple[ExperimentConfig, Job, CheckpointStore | None]) -> JobRe
     path = greedy() if job.run == 0 else []
     if period and (checkpointed or time.monotonic() - saved_at >= period):
         store.save(job, len(rows), True, {"rows": rows, "path": path})  # type: ignore[union-attr]
-    return JobResult(job, rows, path)
+    return JobResult(job, rows, path, saved.episodes if saved is not None else 0)
 
 
 def jobs_of(config: ExperimentConfig) -> list[Job]:
@@ -199,6 +202,15 @@ def episodes_csv(results: list[JobResult]) -> str:
     return out.getvalue()
 
 
+def resumed_record(results: list[JobResult]) -> dict[str, Any]:
+    """What a resume continued from, job by job: the record that tells a resumed run from one started over
+    (the rows of both are the same bytes, by design)."""
+    jobs = [{"map": r.job.map_spec, "variant": r.job.variant, "run": r.job.run, "from_episode": r.resumed_from}
+            for r in results]
+    return {"continued": sum(1 for j in jobs if j["from_episode"]), "started_over": sum(1 for j in jobs if not j["from_episode"]),
+            "jobs": jobs}
+
+
 def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool = True, figures: bool = True,
                    resume: bool = False) -> Path:
     """Run everything, write the run folder, return its path. With ``resume``, the folder's runs go on from
@@ -215,6 +227,8 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool 
     with tqdm(total=total, unit="ep", disable=not show_progress, desc="episodes", smoothing=0.1) as bar:
         results = run_jobs(config, progress=lambda r: bar.update(len(r.rows)), store=store)
     (out_dir / EPISODES_FILE).write_text(episodes_csv(results))
+    if resume:
+        (out_dir / RESUMED_FILE).write_text(json.dumps(resumed_record(results), indent=1) + "\n")
     table = summary_mod.summarise(config, results)
     (out_dir / SUMMARY_FILE).write_text(json.dumps(table, indent=2, sort_keys=True) + "\n")
     paths = {f"{r.job.map_spec}/{r.job.variant}": [list(s) for s in r.greedy_path] for r in results if r.job.run == 0}
