@@ -150,21 +150,27 @@ def test_an_in_process_launch_can_be_watched_live(tmp_path: Path, capsys):
     assert "serving Foxglove on ws://127.0.0.1:" in said and (tmp_path / "run" / "run.mcap").exists()
 
 
-def test_each_host_gets_exactly_the_parameters_of_a_full_launch(tmp_path: Path):
-    """--only filters the nodes of one node_commands call: a host's params file is byte for byte the one a
-    full launch writes, so hosts started from the same file cannot drift apart."""
-    from adrl.runtime.launcher import node_commands
+@pytest.mark.parametrize("only, started", [(("agent:x",), ["agent x"]), (("env", "oracle"), ["oracle", "env"]),
+                                           (("agent:y", "env"), ["env", "agent y"])])
+def test_only_starts_the_named_nodes_with_the_parameters_of_a_full_launch(only: tuple[str, ...], started: list[str],
+                                                                          tmp_path: Path):
+    """--only starts just the named nodes, each with the params file a full launch writes, byte for byte, so
+    hosts started from the same file cannot drift apart."""
+    from adrl.runtime.launcher import host_nodes
+    from adrl.runtime.network import node_names
 
     config = LaunchConfig.load(ROOT / "launch" / "across_hosts.yaml")
     secret = tmp_path / "run.secret"
     create_secret(secret)
-    node_commands(config, tmp_path / "full", secret=secret)
-    for host in ("x", "env"):
-        node_commands(config, tmp_path / host, secret=secret)
-    for name in ("agent_x.yaml", "env.yaml", "oracle.yaml"):
-        full = (tmp_path / "full" / "params" / name).read_text().replace(str(tmp_path / "full"), "OUT")
-        for host in ("x", "env"):
-            assert (tmp_path / host / "params" / name).read_text().replace(str(tmp_path / host), "OUT") == full
+    full = host_nodes(config, tmp_path / "full", None, secret=secret)
+    assert [n.name for n in full] == ["oracle", "env", "agent x", "agent y"]
+    host = host_nodes(config, tmp_path / "host", node_names(only, config.agent_ids), secret=secret)
+    assert [n.name for n in host] == started
+    for node in host:
+        params = Path(node.command[node.command.index("--params-file") + 1])
+        assert params.parent == tmp_path / "host" / "params"
+        assert params.read_text().replace(str(tmp_path / "host"), "OUT") == (
+            tmp_path / "full" / "params" / params.name).read_text().replace(str(tmp_path / "full"), "OUT")
     env_params = (tmp_path / "full" / "params" / "env.yaml").read_text()
     assert '"peer_timeout": 10.0' in env_params and '"start_timeout": 300.0' in env_params
     assert secret.read_text().strip() not in env_params, "nodes get the secret's path, never its content"

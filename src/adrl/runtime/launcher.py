@@ -121,6 +121,15 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
     return nodes
 
 
+def host_nodes(config: LaunchConfig, out: Path, chosen: set[str] | None, env_overrides: dict[str, Any] | None = None,
+               secret: Path | None = None, resume_from: int = 0, watched: bool = False) -> list[NodeProcess]:
+    """The processes this host starts: every node of the run, or those ``chosen`` (``--only``, as
+    network.node_names gives them). The parameters are those of a full launch whatever is chosen, so hosts
+    started from the same file cannot drift apart."""
+    nodes = node_commands(config, out, env_overrides, secret, resume_from, watched)
+    return nodes if chosen is None else [n for n in nodes if n.name in chosen]
+
+
 def node_environment(domain: int, extra_paths: list[Path], network: NetworkSpec = NetworkSpec()) -> dict[str, str]:
     """The node processes' variables: the domain, the run's discovery (it replaces inherited settings),
     the import path for plugins."""
@@ -253,9 +262,7 @@ def launch(
             print(f"adrl: {latency}", flush=True)
         try:
             while True:
-                nodes = node_commands(config, out, env_overrides, secret, resume_from, watched)
-                if chosen is not None:
-                    nodes = [n for n in nodes if n.name in chosen]
+                nodes = host_nodes(config, out, chosen, env_overrides, secret, resume_from, watched)
                 if extra_nodes is not None:
                     nodes = extra_nodes(out) + nodes
                 heading = str(restarts[-1]) if restarts else f"resumed after {resume_from} episodes" if resume else ""
