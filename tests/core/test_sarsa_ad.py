@@ -120,9 +120,28 @@ def test_new_action_value_uses_the_updated_q_of_s3():
     # Q(s3, a3) was updated at the same learn() call, before the test: r3 = 0, Q(s4, a4) = Phi(s4)
     q3 = potential(s3, OPEN.goal) + ALPHA * (0.0 + GAMMA * potential((3, 0), OPEN.goal) - potential(s3, OPEN.goal))
     assert agent.q[s3][((1, 0),)] == pytest.approx(q3)
-    expected = discovered_value(0.0, 0.0, GAMMA, 2.0, q3)
+    expected = GAMMA**2.0 * q3  # r1 = r2 = 0 here (non-zero rewards: the test above)
     assert agent.q[s1][((2, 0),)] == pytest.approx(expected)
     assert agent.sets.get(s1)[0][-1] == (2, 0) and len(agent.sets.get(s1)[0]) == 9
+
+
+def test_a_discovered_action_is_valued_by_the_two_rewards_of_its_window_by_hand():
+    """r_hat = r1 + r2 (Algorithm 1, line 18), with non-zero rewards fed to the learner: the window
+    (0,0) -> (1,0) -> (2,0), rewards -0.25 then 0.5, then (3,0) with reward 0; Q0 = Phi = 1/distance."""
+    from adrl.worlds.environment import StateObservation
+
+    _, agent = setup("all", q_init="state")
+    right = ((1, 0),)
+    for step, (state, reward) in enumerate([((0, 0), 0.0), ((1, 0), -0.25), ((2, 0), 0.5), ((3, 0), 0.0)]):
+        agent.act(StateObservation(1, step, state, reward, False, False, ()))
+        found = agent.learn(right)
+    assert [d.joint for d in found] == [((2, 0),)]
+    # Q((2,0), right) just updated: 1/3 + 0.5 (0 + 0.9 * 1/2 - 1/3) = 0.391666...
+    assert agent.q[(2, 0)][right] == pytest.approx(0.3916666666666667)
+    # Q((0,0), (2,0)) = -0.25 + 0.5 + 0.9^2 * 0.391666... = 0.56725
+    assert agent.q[(0, 0)][((2, 0),)] == pytest.approx(0.56725)
+    assert discovered_value(-0.25, 0.5, 0.9, 2.0, 0.3916666666666667) == pytest.approx(0.56725)
+    assert discovered_value(1.0, -2.0, 0.5, 3.0, 4.0) == pytest.approx(-0.5), "1 - 2 + 0.5^3 * 4"
 
 
 def test_smdp_discount_and_terminal_update():
