@@ -6,7 +6,10 @@
 2. whole distributed runs of box pushing side by side: checkpoint_every 0 (none), the default and 10;
    the difference is the cost of checkpointing per episode and in total;
 3. the time from a SIGKILL of an agent to the run going on again (every node restarted from the last
-   checkpoint, its first new episode finished) and to it being back where it was when killed.
+   checkpoint, its first new episode finished) and to it being back where it was when killed;
+4. how much of a recording a SIGKILL of the recording environment loses: the time from the kill back to
+   the last message `adrl repair` keeps (a chunk is flushed every 0.5 s; tests/ros/test_recording.py
+   checks what survives is exactly the run's start, this prints how much of it).
 
 Usage: .venv/bin/python benchmarks/bench_faults.py [--episodes N]
 """
@@ -51,7 +54,8 @@ def node_checkpoints(episodes: int) -> None:
         for _ in range(episodes):
             run_episode(env, agents)
         with tempfile.TemporaryDirectory() as tmp:
-            snapshot = EnvSnapshot(env, env.reset(), episodes, {"/adrl/state": 10**6}, {"/adrl/state": 10**6})
+            counts = {"/adrl/state": 10**6}
+            snapshot = EnvSnapshot(env, env.reset(), episodes, counts, counts, counts)
             items = {"environment": snapshot, f"agent ({type(agents[0]).__name__})": agents[0]}
             for name, payload in items.items():
                 if engine == "reference" and name == "environment":
@@ -97,6 +101,25 @@ def launched(episodes: int, every: int, folder: Path, kill_at: int | None = None
     return figures
 
 
+def recording_lost_at_kill(folder: Path, episodes: int = 30) -> float:
+    """Seconds of a recorded run lost when its environment is killed with SIGKILL after ``episodes``."""
+    from adrl.logs.reader import read_info, repair
+
+    folder.mkdir(parents=True, exist_ok=True)
+    launch_file = folder / "killed.yaml"
+    launch_file.write_text(RUN.format(episodes=100000, every=0) + "restart: never\n")
+    out = folder / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "adrl.cli", "launch", str(launch_file), "--out", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    while episodes_done(out) < episodes:
+        time.sleep(0.01)
+    pids = subprocess.run(["pgrep", "-f", f"env_node.*{out}"], capture_output=True, text=True).stdout.split()
+    killed_ns = time.time_ns()
+    os.kill(int(pids[0]), signal.SIGKILL)
+    proc.wait(timeout=300)
+    return (killed_ns - read_info(repair(out / "run.mcap").output).end_ns) / 1e9
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=2000, help="episodes of each distributed run (default 2000)")
@@ -122,6 +145,9 @@ def main() -> None:
               f"episode after the checkpoint) {fault['going on']:.1f} s after the kill, is back where it was "
               f"{fault['back']:.1f} s after it ({fault['rerun']:.0f} episodes run again); whole run {fault['wall']:.1f} s",
               flush=True)
+        lost = [recording_lost_at_kill(Path(tmp) / f"kill{repeat}") for repeat in range(args.repeats)]
+        print(f"SIGKILL of the recording environment after 30 episodes: {statistics.median(lost):.2f} s of the run lost "
+              f"(median of {args.repeats}: {', '.join(f'{s:.2f}' for s in lost)} s; flush period 0.5 s)", flush=True)
 
 
 if __name__ == "__main__":

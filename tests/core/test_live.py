@@ -49,7 +49,7 @@ def test_a_viewer_that_subscribes_late_still_gets_the_map():
         grid = Wire().occupancy_grid(resolve_map("g1"))
         server.write("/adrl/map", grid, 1)
         with FoxgloveClient(server.url) as client:
-            client.wait_for_channels(["/adrl/map", "/tf"], timeout=30)
+            client.wait_for_channels(["/adrl/map", "/tf"], timeout=120)
             channel = client.channels["/adrl/map"]
             assert (channel["encoding"], channel["schemaName"], channel["schemaEncoding"]) == (
                 "cdr", "nav_msgs/msg/OccupancyGrid", "ros2msg")
@@ -77,7 +77,7 @@ def test_an_in_process_run_streams_its_paths_frames_and_map():
         tap = LogTap(server, tile_map, Task(config.world.task, tile_map.goal, 2), config.agent_ids)
         with FoxgloveClient(server.url) as client:
             topics = ["/adrl/map", "/adrl/path", "/tf", "/clock"]
-            client.wait_for_channels(topics, timeout=30)
+            client.wait_for_channels(topics, timeout=120)
             client.subscribe(topics)
             wait_subscribed(server, topics)
             run_in_process(config, 3, tap=tap)

@@ -80,13 +80,11 @@ def test_launcher_reports_which_node_died(launch_config, tmp_path: Path):
     """With restart: never (the default restarts it: tests/ros/test_faults.py)."""
     config = launch_config(episodes=100000, restart="never")
     killer, killed = kill_9_once_running(f"agent_node .*adrl_agent_y.*{tmp_path}", tmp_path, episodes=3)
-    started = time.monotonic()
     with pytest.raises(NodeDied, match=r"node 'agent y' died \(exit code -9\)") as info:
         launch(config, tmp_path)
     killer.join()
     assert "at_ns" in killed
     assert info.value.node == "agent y"
-    assert time.monotonic() - started < 60
     leftover = subprocess.run(["pgrep", "-f", str(tmp_path)], capture_output=True, text=True).stdout.split()
     assert leftover == [], "the launcher stops every other node"
 

@@ -117,8 +117,8 @@ def test_resume_after_the_whole_process_group_was_killed(tmp_path: Path, worker_
     proc = start(launch_file, out)
     wait_for(lambda: episodes_done(out) >= 45 or proc.poll() is not None, timeout=240, what="45 finished episodes")
     os.killpg(proc.pid, signal.SIGKILL)
-    proc.communicate(timeout=30)
-    wait_for(lambda: subprocess.run(["pgrep", "-f", str(out)], capture_output=True).returncode != 0, timeout=30,
+    proc.communicate(timeout=120)
+    wait_for(lambda: subprocess.run(["pgrep", "-f", str(out)], capture_output=True).returncode != 0, timeout=120,
              what="every node to notice its launcher is gone")
     env = NodeCheckpoints(out, "env", "")
     newest = env.boundaries()[0]

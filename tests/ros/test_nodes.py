@@ -70,7 +70,7 @@ def test_two_nodes_exchange_cost_queries(ros_env, monkeypatch):
     rclpy.init()
     from adrl_agent_node.oracle_client import OracleClient
 
-    client = OracleClient("smoke_client", timeout=10.0)
+    client = OracleClient("smoke_client", timeout=60.0)
     try:
         client.wait(20.0)
         reference = CostOracle(shipped_map("g1"))

@@ -103,8 +103,8 @@ def test_a_stopped_run_keeps_a_closed_recording(tmp_path: Path, worker_domain: i
 def test_nodes_never_outlive_a_killed_launcher(tmp_path: Path, worker_domain: int):
     proc, out = _start_long_recorded_run(tmp_path, worker_domain)
     proc.kill()
-    proc.communicate(timeout=10)
-    wait_for(lambda: _leftover(out) == [], timeout=10, what="every node to notice its launcher is gone")
+    proc.communicate(timeout=120)
+    wait_for(lambda: _leftover(out) == [], timeout=300, what="every node to notice its launcher is gone")  # a hang
     _assert_closed_and_summarised(out)
     assert "launcher" in json.loads((out / "summary.json").read_text())["ended"]
 

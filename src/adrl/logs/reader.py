@@ -240,6 +240,16 @@ def repair(source: str | Path, output: str | Path | None = None) -> RepairReport
     return RepairReport(source, output, kept, complete, error)
 
 
+def count_messages(path: str | Path) -> dict[str, int]:
+    """Messages per topic, counted by reading every message back (not from the file's statistics or any
+    writer's counter): the evidence of the no-loss check."""
+    path = Path(path)
+    read_info(path)
+    with open(path, "rb") as handle:
+        counts = Counter(channel.topic for _, channel, _ in make_reader(handle).iter_messages(log_time_order=False))
+    return dict(counts)
+
+
 def iter_raw(path: str | Path, topics: set[str] | None = None) -> Iterator[tuple[str, str, int, int, bytes]]:
     """(topic, type, log time, publish time, CDR bytes) of every message, in log-time order."""
     path = Path(path)

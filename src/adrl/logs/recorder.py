@@ -24,7 +24,6 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
-from ..names import RECORDED_COUNTS_SUFFIX
 from .errors import LogError
 from .msgdefs import full_definition
 from .rosbag2 import RECORD_NAME, TopicRecord, bag_metadata, qos_yaml, record_text, type_hash, write_bag_directory_file
@@ -134,8 +133,7 @@ class McapRecorder:
         self.close()  # also after an error: what was recorded stays readable
 
     def close(self) -> dict[str, int]:
-        """Write the rosbag2 metadata record, the summary and the footer; then <file>.counts.json
-        (messages per topic, for the no-loss check against what was published)."""
+        """Write the rosbag2 metadata record, the summary and the footer; returns the messages per topic."""
         if not self._closed:
             self._closed = True
             metadata = self._bag_metadata()
@@ -143,7 +141,6 @@ class McapRecorder:
             self._writer.finish()
             self._file.close()
             write_bag_directory_file(self.path, metadata)
-            self.path.with_suffix(RECORDED_COUNTS_SUFFIX).write_text(json.dumps(dict(self.counts), indent=1, sort_keys=True))
         return dict(self.counts)
 
     def _bag_metadata(self) -> dict[str, Any]:

@@ -30,7 +30,7 @@ from typing import IO, Any, Callable
 
 from ..errors import AdrlError, ConfigError, RunStopped
 from ..names import (
-    EPISODES_FILE, LAUNCH_DIR_FILE, LAUNCH_FILE_COPY, PUBLISHED_COUNTS_FILE, RECORDED_COUNTS_SUFFIX, RECORDING_FILE,
+    EPISODES_FILE, LAUNCH_DIR_FILE, LAUNCH_FILE_COPY, PUBLISHED_COUNTS_FILE, RECORDING_FILE,
     SECRET_FILE, SILENT_EXIT_CODE, STOPPED_EXIT_CODE, SUMMARY_FILE,
 )
 from .launch_config import LaunchConfig
@@ -164,13 +164,17 @@ class LaunchResult:
 
 
 def compare_counts(out: Path) -> dict[str, int]:
-    """Messages published by the environment but missing from the recording, per topic."""
+    """Per topic, messages the environment made (published.json's "made") that the recording, read back
+    message by message, lacks (negative: holds too many)."""
+    from ..logs.errors import LogError
+    from ..logs.reader import count_messages
+
     try:
-        published = json.loads((out / PUBLISHED_COUNTS_FILE).read_text())
-        recorded = json.loads((out / RECORDING_FILE).with_suffix(RECORDED_COUNTS_SUFFIX).read_text())
-    except (OSError, json.JSONDecodeError) as err:
+        made = json.loads((out / PUBLISHED_COUNTS_FILE).read_text())["made"]
+        recorded = count_messages(out / RECORDING_FILE)
+    except (OSError, ValueError, KeyError, LogError) as err:
         raise AdrlError(f"cannot compare published and recorded counts in {out}: {err}") from err
-    return {topic: n - recorded.get(topic, 0) for topic, n in published.items() if n != recorded.get(topic, 0)}
+    return {topic: n - recorded.get(topic, 0) for topic, n in made.items() if n != recorded.get(topic, 0)}
 
 
 def kept_outputs(out: Path, record: bool) -> str:

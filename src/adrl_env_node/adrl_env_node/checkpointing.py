@@ -30,7 +30,10 @@ class EnvSnapshot:
     """The next episode's first state, to be sent."""
     episodes: int
     """Episodes finished: the rows of episodes.csv that stay."""
-    published: dict[str, int]
+    made: dict[str, int]
+    """Messages per topic the run made (EnvNode.made)."""
+    sent: dict[str, int]
+    """Those of them published (EnvNode.sent)."""
     recorded: dict[str, int] | None
     """Messages per topic in the recording (None: the run records nothing)."""
 

@@ -102,7 +102,10 @@ class EnvNode(Node):
         self._last_sent: bytes | None = None
         self._last_sent_at = 0.0
         self.views = RunViews(self.wire, self.tile_map, task, self.config.agent_ids)
-        self.published: Counter[str] = Counter(resumed.published if resumed is not None else {})
+        self.made: Counter[str] = Counter(resumed.made if resumed is not None else {})
+        """Messages of the run per topic, sent or not (what the recording must hold, docs/design.md)."""
+        self.sent: Counter[str] = Counter(resumed.sent if resumed is not None else {})
+        """Those of them published on the wire (per-step records go only to listeners)."""
         self.finished: list[EpisodeMetrics] = earlier
         self.failure: str | None = None
         """Why the run cannot go on (set with ``done``), when it stops before its last episode."""
@@ -178,7 +181,8 @@ class EnvNode(Node):
         if checkpoint:  # the boundary: the episode closed, the next state built but not sent
             self._finish_episode(result.finished)  # type: ignore[arg-type]
             self.checkpoints.save(EnvSnapshot(self.protocol.env, result.observation, len(self.finished),
-                                              dict(self.published), self.log.recorded() if self.log else None))
+                                              dict(self.made), dict(self.sent),
+                                              self.log.recorded() if self.log else None))
         if stopping:
             self.done, self.failure = True, f"stopped at the checkpoint after {len(self.finished)} episodes"
             return
@@ -330,10 +334,11 @@ class EnvNode(Node):
 
     def _publish(self, publisher: Any, raw: bytes, send: bool = True) -> None:
         """Publish (unless not ``send``), count and record message bytes (adrl.messages)."""
+        topic = self._topics[publisher]
         if send:
             publish_patiently(publisher, raw, self.stop, self.get_logger())
-        topic = self._topics[publisher]
-        self.published[topic] += 1
+            self.sent[topic] += 1
+        self.made[topic] += 1
         if self.log is not None:
             self.log.record_raw(topic, raw)
 

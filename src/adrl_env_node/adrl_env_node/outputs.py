@@ -14,7 +14,7 @@ def close_outputs(node: Any, ended: str) -> None:
     """Close what the run wrote, each step on its own: none needs ROS, and one failing keeps the rest.
 
     Order: the episode table, the recording (summary, statistics, footer and
-    counts file), published.json, summary.json of the finished episodes.
+    statistics), published.json, summary.json of the finished episodes.
     """
     out = Path(node.config.output_dir) if node.config.output_dir else None
     steps: list[tuple[str, Callable[[], object]]] = [("episode table", node.table.close)]
@@ -22,7 +22,7 @@ def close_outputs(node: Any, ended: str) -> None:
         steps.append(("recording", node.log.close))
     if out is not None:
         steps.append((PUBLISHED_COUNTS_FILE, lambda: (out / PUBLISHED_COUNTS_FILE).write_text(
-            json.dumps(dict(node.published), indent=1, sort_keys=True))))
+            json.dumps({"made": dict(node.made), "sent": dict(node.sent)}, indent=1, sort_keys=True))))
         if node.finished:
             steps.append((SUMMARY_FILE, lambda: write_summary(
                 out, node.finished, summary_window(node.config.episodes), ended)))
