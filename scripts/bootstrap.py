@@ -43,6 +43,11 @@ REQUIRED_TOOLS = {
     "cc": "a C compiler (Debian: apt-get install gcc)",
     "c++": "a C++ compiler (Debian: apt-get install g++)",
 }
+TEST_TOOLS = {
+    "ip": "iproute2's ip, for the suite's simulated hosts (network namespaces, as root; Debian: apt-get install "
+          "iproute2)",
+}
+"""Needed by the test suite only: named when missing; with CI=true (where a skip is a failure) an error."""
 # Paths of the wheel builder baked into the wheels' exported CMake targets.
 BUILDER_PYTHON_INCLUDE = "/opt/python/cp311-cp311/include/python3.11"
 BUILDER_NUMPY_INCLUDE = "/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include"
@@ -99,6 +104,11 @@ def check_tools() -> None:
     missing = [what for tool, what in REQUIRED_TOOLS.items() if shutil.which(tool) is None]
     if missing:
         raise BootstrapError("missing build tools: " + "; ".join(missing))
+    missing = [what for tool, what in TEST_TOOLS.items() if shutil.which(tool) is None]
+    if missing and os.environ.get("CI", "").lower() == "true":
+        raise BootstrapError("missing what the test suite needs (CI=true): " + "; ".join(missing))
+    if missing:
+        log("the test suite's multi-host tests will skip; missing: " + "; ".join(missing))
 
 
 def venv_python() -> Path:

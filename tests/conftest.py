@@ -36,3 +36,20 @@ def worker_domain():
     domain, lock = hold_domain()
     yield domain
     lock.close()
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    """With CI=true a skipped test fails the run, naming why: a ROS, multi-host or low-latency test that
+    cannot run on the CI machine means the machine lacks a prerequisite (README), not that all is well."""
+    if os.environ.get("CI", "").lower() != "true":
+        return
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+    skipped = reporter.stats.get("skipped", []) if reporter is not None else []
+    if not skipped:
+        return
+    reporter.ensure_newline()
+    for report in skipped:
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        reason = reason.removeprefix("Skipped: ")
+        reporter.write_line(f"CI=true: a skip is a failure: {report.nodeid}: {reason}", red=True)
+    session.exitstatus = pytest.ExitCode.TESTS_FAILED

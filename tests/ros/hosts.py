@@ -3,8 +3,9 @@
 Each host has its own network stack and one veth link to the bridge, with an address
 from a private test range (10.213.N.0/24, N from this process's id, so two suites on one
 machine never share a subnet). Traffic between hosts crosses the bridge as UDP, and
-taking a host's link down (``cut``) partitions it. Needs root (``ip netns``); the tests
-skip, saying why, elsewhere.
+taking a host's link down (``cut``) partitions it. Needs root and iproute2 (``ip netns``); without
+them the tests skip, saying why (a failure with CI=true: tests/conftest.py); an ``ip`` command that
+fails is an error.
 """
 
 from __future__ import annotations
@@ -68,9 +69,9 @@ class SimulatedHosts:
                 ip("-n", host.namespace, "link", "set", inside, "up")
                 ip("-n", host.namespace, "link", "set", "lo", "up")
                 ip("-n", host.namespace, "route", "add", "default", "dev", inside)  # multicast has a way out
-        except RuntimeError as err:
+        except RuntimeError:
             self.__exit__()
-            pytest.skip(f"cannot build simulated hosts here: {err}")
+            raise  # a machine that has root and ip but cannot build the hosts is broken: an error, not a skip
         return self
 
     def __exit__(self, *exc: object) -> None:
