@@ -16,7 +16,6 @@ folder, the same summary and figures, the same recording.
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,6 +25,7 @@ from .experiments.config import ExperimentConfig
 from .names import EPISODES_FILE, RECORDING_FILE, SUMMARY_FILE
 from .runtime.launch_config import LaunchConfig
 from .worlds.environment import EpisodeMetrics
+from .json_files import read_json
 
 __all__ = ["Log", "RunResult", "ExperimentResult", "launch", "load_launch", "open_log", "run_experiment"]
 
@@ -117,7 +117,7 @@ def run_experiment(config: ExperimentConfig | str | Path, out: str | Path | None
     if overrides:
         cfg = ExperimentConfig.from_dict({**dataclasses.asdict(cfg), **overrides}, "run_experiment overrides")
     folder = run(cfg, Path(out) if out is not None else default_out("run"), show_progress=show_progress)
-    return ExperimentResult(folder, cfg, json.loads((folder / SUMMARY_FILE).read_text()), folder / EPISODES_FILE,
+    return ExperimentResult(folder, cfg, read_json(folder / SUMMARY_FILE), folder / EPISODES_FILE,
                             sorted((folder / "figures").glob("*.png")))
 
 

@@ -19,6 +19,7 @@ import os
 import pickle
 from pathlib import Path
 from typing import Any
+from .json_files import dumps
 
 FORMAT = "adrl-checkpoint"
 VERSION = 1
@@ -62,7 +63,7 @@ def write_checkpoint(path: Path, fields: dict[str, Any], payload: Any, externals
     path.parent.mkdir(parents=True, exist_ok=True)
     temporary = path.with_name(path.name + ".tmp")
     with open(temporary, "wb") as handle:
-        handle.write(json.dumps(header, sort_keys=True).encode() + b"\n" + data)
+        handle.write(dumps(header, sort_keys=True).encode() + b"\n" + data)
         handle.flush()
         os.fsync(handle.fileno())
     os.replace(temporary, path)

@@ -39,6 +39,8 @@ from .logs.live import DEFAULT_PORT as DEFAULT_FOXGLOVE_PORT
 from .runtime.network import DISCOVERY_SERVER_PORT
 from .launch_commands import cmd_demo, cmd_discovery_server, cmd_launch, cmd_secret
 from .log_commands import cmd_info, cmd_plot, cmd_repair, cmd_replay, cmd_rerun
+from .json_files import read_json
+from .text_table import mean_ci, text_table
 
 LIST_FIELDS = ("maps", "variants")
 LOW_LATENCY_HELP = ("keep this host's CPUs out of deep idle states while the run is on (root; faster steps, idle "
@@ -85,27 +87,24 @@ def config_from_args(args: argparse.Namespace, base: ExperimentConfig) -> Experi
 
 
 def print_summary(out_dir: Path) -> None:
-    table = json.loads((out_dir / "summary.json").read_text())
+    table = read_json(out_dir / SUMMARY_FILE)
     print(f"final {table['window']}-episode window, mean +- 95% CI over {table['runs']} runs (greedy: the rollouts "
           "in the window that reached the goal, failed of all):")
-    print(f"  {'map':<8}{'variant':<14}{'greedy path':>17}{'failed':>9}{'path length':>17}{'sample complexity':>21}"
-          f"{'new actions':>19}{'truncated':>11}")
-    for map_spec, variants in table["maps"].items():
-        for variant, entry in variants.items():
-            cells = [f"{entry[m]['mean']:.2f} +- {entry[m]['ci95']:.2f}"
-                     for m in ("greedy_path_length", "path_length", "sample_complexity", "new_actions")]
-            greedy = entry["greedy_path_length"]
-            print(f"  {map_spec:<8}{variant:<14}{cells[0]:>17}{greedy['failed']:>4}/{greedy['rollouts']:<4}"
-                  f"{cells[1]:>17}{cells[2]:>21}{cells[3]:>19}{entry['truncated_episodes']:>11}")
+    metrics = ("greedy_path_length", "path_length", "sample_complexity", "new_actions")
+    rows = [[map_spec, variant, mean_ci(entry[metrics[0]]["mean"], entry[metrics[0]]["ci95"]),
+             f"{entry[metrics[0]]['failed']}/{entry[metrics[0]]['rollouts']}",
+             *(mean_ci(entry[m]["mean"], entry[m]["ci95"]) for m in metrics[1:]), entry["truncated_episodes"]]
+            for map_spec, variants in table["maps"].items() for variant, entry in variants.items()]
+    print(text_table(("map", "variant", "greedy path", "failed", "path length", "sample complexity", "new actions",
+                      "truncated"), rows))
     tests = [(map_spec, variant, key, entry) for map_spec, variants in table["maps"].items()
              for variant, entry in variants.items() for key in entry["path_length"] if key.startswith("vs_")]
     if tests:
         print(f"against {tests[0][2].removeprefix('vs_')} (difference, Welch's two-sided p, Hedges' g; "
               "significant: p < 0.05):")
-        print(f"  {'map':<8}{'variant':<14}{'greedy path':>30}{'path length':>30}{'sample complexity':>32}")
-        for map_spec, variant, key, entry in tests:
-            print(f"  {map_spec:<8}{variant:<14}{format_test(entry['greedy_path_length'][key]):>30}"
-                  f"{format_test(entry['path_length'][key]):>30}{format_test(entry['sample_complexity'][key]):>32}")
+        print(text_table(("map", "variant", "greedy path", "path length", "sample complexity"),
+                         [[map_spec, variant, *(format_test(entry[m][key]) for m in metrics[:3])]
+                          for map_spec, variant, key, entry in tests]))
     print(f"run folder: {out_dir}  (config.json, episodes.csv, summary.json, figures/)")
 
 

@@ -18,6 +18,7 @@ from adrl.experiments.config import ExperimentConfig
 from adrl.experiments.runner import Job, jobs_of, run_experiment
 from adrl.names import EPISODES_FILE, RESUMED_FILE
 from tests.core.spoiled_checkpoints import REFUSALS, spoil
+from tests.core.test_json_files import strictly
 
 ADRL = str(Path(sys.executable).parent / "adrl")
 CASES = {
@@ -36,7 +37,7 @@ def headers(folder: Path) -> list[dict]:
     found = []
     for path in sorted((folder / FOLDER).glob("*.ckpt")):
         try:
-            found.append(json.loads(path.read_bytes().partition(b"\n")[0]))
+            found.append(strictly(path.read_bytes().partition(b"\n")[0].decode()))  # a header is strict JSON
         except (OSError, ValueError):
             pass  # being replaced right now
     return found

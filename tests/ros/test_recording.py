@@ -55,6 +55,15 @@ def test_every_message_the_environment_made_is_read_back_from_the_file(recorded:
     assert counts["sent"]["/adrl/state"] == counts["made"]["/adrl/state"], "every state goes on the wire"
 
 
+def test_every_json_file_of_a_launch_parses_strictly(recorded: Path):
+    from tests.core.test_json_files import strictly
+
+    files = sorted(recorded.rglob("*.json"))
+    assert {f.name for f in files} >= {"summary.json", "published.json", "launch.json", "last_path.json"}
+    for path in files:
+        strictly(path.read_text())
+
+
 def test_mcap_and_mcap_ros2_decode_every_message(recorded: Path):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory

@@ -15,6 +15,9 @@ from typing import Any
 
 import numpy as np
 
+from ..json_files import why_null
+from ..text_table import number
+
 ALPHA = 0.05
 
 
@@ -23,13 +26,16 @@ def welch(treatment: np.ndarray, baseline: np.ndarray) -> dict[str, Any]:
     a, b = np.asarray(treatment, dtype=float), np.asarray(baseline, dtype=float)
     diff = float(a.mean() - b.mean()) if len(a) and len(b) else math.nan  # none: no run's rollout reached the goal
     if len(a) < 2 or len(b) < 2:
+        why = "fewer than two runs with a value on a side"
         return {"diff": diff, "t": math.nan, "df": math.nan, "p": math.nan, "hedges_g": math.nan,
-                "significant": False}
+                "significant": False, **why_null("diff", "no run with a value on a side"),
+                **{k: v for name in ("t", "df", "p", "hedges_g") for k, v in why_null(name, why).items()}}
     va, vb = a.var(ddof=1), b.var(ddof=1)
     if va == 0 and vb == 0:  # identical constants: no spread to test against
         p = 1.0 if diff == 0 else 0.0
         return {"diff": diff, "t": math.nan, "df": math.nan, "p": p, "hedges_g": math.nan,
-                "significant": p < ALPHA}
+                "significant": p < ALPHA, **why_null("t", "no spread"), **why_null("df", "no spread"),
+                **why_null("hedges_g", "no spread")}
     from scipy import stats  # here, not at import: ~0.4 s that every `adrl` command would pay
 
     result = stats.ttest_ind(a, b, equal_var=False)
@@ -47,8 +53,7 @@ def format_test(test: dict[str, Any]) -> str:
     """'-1.23 (p = 0.004, g = -0.95)': the difference, its p-value and effect size."""
     p = test["p"]
     shown = "n/a" if math.isnan(p) else "< 0.001" if p < 0.001 else f"= {p:.3f}"
-    g = "n/a" if math.isnan(test["hedges_g"]) else f"{test['hedges_g']:.2f}"
-    return f"{test['diff']:+.2f} (p {shown}, g = {g})"
+    return f"{number(test['diff'], '+.2f')} (p {shown}, g = {number(test['hedges_g'])})"
 
 
 def window_change(per_run: np.ndarray, window: int, earlier_end: int | None = None) -> dict[str, Any] | None:
@@ -78,4 +83,5 @@ def window_change(per_run: np.ndarray, window: int, earlier_end: int | None = No
         p = float(stats.ttest_rel(last, before).pvalue)
     scale = abs(float(last.mean()))
     return {"change": float(change.mean()), "relative": float(change.mean()) / scale if scale else math.nan,
-            "p": p, "moving": bool(p < ALPHA)}
+            "p": p, "moving": bool(p < ALPHA), **why_null("relative", "the last window's mean is 0"),
+            **why_null("p", "fewer than two runs with values in both windows")}

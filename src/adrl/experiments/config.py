@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -13,6 +12,7 @@ from ..learners.variants import variant_config
 from ..validation import STRICT, parse, read_yaml
 from ..worlds.greedy import GREEDY_EVERY
 from ..worlds.tasks import TASK_KINDS, Task
+from ..json_files import dumps
 
 PAPER_NAVIGATION_VARIANTS = ("sarsa", "all-actions", "sarsa-ad@0", "sarsa-ad@1")
 PAPER_BOX_VARIANTS = ("jal", "jal-ad@0.1")
@@ -83,7 +83,7 @@ class ExperimentConfig:
         Task(self.task, (0, 0), self.num_agents)  # type: ignore[arg-type]
 
     def to_json(self) -> str:
-        return json.dumps(asdict(self), indent=2, sort_keys=True)
+        return dumps(asdict(self), indent=2, sort_keys=True)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "experiment configuration") -> ExperimentConfig:

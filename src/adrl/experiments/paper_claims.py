@@ -11,7 +11,6 @@ change to test "over time"). The verdict is "yes" only when the test says what t
 from __future__ import annotations
 
 import csv
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +22,8 @@ from ..names import EPISODES_FILE
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
 from .claims import ALPHA, welch, window_change
 from .summary import final_window, greedy_final, metric_matrix
+from ..json_files import write_json
+from ..text_table import number
 
 if TYPE_CHECKING:
     from .config import ExperimentConfig
@@ -140,14 +141,14 @@ def write_claims(config: ExperimentConfig, out_dir: Path) -> str:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]), lineterminator="\n")
         writer.writeheader()
         writer.writerows(rows)
-    (out_dir / "claims.json").write_text(json.dumps(rows, indent=2) + "\n")
+    write_json(out_dir / "claims.json", rows)
     lines = [f"the paper's claims (Welch's t-test over {config.runs} runs' final-window values; yes = p < {ALPHA} "
              "in the paper's direction):"]
     for r in rows:
         p = "n/a" if math.isnan(r["p"]) else "< 0.001" if r["p"] < 0.001 else f"= {r['p']:.3f}"
-        versus = f" vs {r['baseline']} {r['baseline_mean']:.2f}" if r["baseline"] != "-" else ""
+        versus = f" vs {r['baseline']} {number(r['baseline_mean'])}" if r["baseline"] != "-" else ""
         g = "" if math.isnan(r["hedges_g"]) else f", g = {r['hedges_g']:+.2f}"
-        lines.append(f"  {r['claim']} [{r['map']}, {r['metric']}]: {r['treatment']} {r['treatment_mean']:.2f}{versus}"
-                     f" (diff {r['diff']:+.2f}, p {p}{g}): {r['verdict']}")
+        lines.append(f"  {r['claim']} [{r['map']}, {r['metric']}]: {r['treatment']} {number(r['treatment_mean'])}"
+                     f"{versus} (diff {number(r['diff'], '+.2f')}, p {p}{g}): {r['verdict']}")
     lines.append(f"wrote {out_dir / 'claims.csv'} and claims.json")
     return "\n".join(lines)

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import multiprocessing
 import shutil
 import time
@@ -39,6 +38,7 @@ from ..worlds.tasks import Task
 from .checkpoints import FOLDER as CHECKPOINTS, CheckpointStore
 from .config import ExperimentConfig
 from .episode import run_episode
+from ..json_files import write_json
 
 
 class Job(NamedTuple):
@@ -228,11 +228,11 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool 
         results = run_jobs(config, progress=lambda r: bar.update(len(r.rows)), store=store)
     (out_dir / EPISODES_FILE).write_text(episodes_csv(results))
     if resume:
-        (out_dir / RESUMED_FILE).write_text(json.dumps(resumed_record(results), indent=1) + "\n")
+        write_json(out_dir / RESUMED_FILE, resumed_record(results), indent=1)
     table = summary_mod.summarise(config, results)
-    (out_dir / SUMMARY_FILE).write_text(json.dumps(table, indent=2, sort_keys=True) + "\n")
+    write_json(out_dir / SUMMARY_FILE, table, sort_keys=True)
     paths = {f"{r.job.map_spec}/{r.job.variant}": [list(s) for s in r.greedy_path] for r in results if r.job.run == 0}
-    (out_dir / "paths.json").write_text(json.dumps(paths, indent=1, sort_keys=True) + "\n")
+    write_json(out_dir / "paths.json", paths, indent=1, sort_keys=True)
     if figures:
         from ..plots import write_figures
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -12,6 +11,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from ..json_files import read_json, write_json
 
 METRICS = ("greedy_path_length", "path_length", "sample_complexity", "new_actions")
 """The summary's metrics the report carries (the greedy path's over the rollouts that reached the goal)."""
@@ -37,7 +37,7 @@ def write_scaling_report(out: Path, team_sizes: list[int]) -> str:
     (the change from the window before, paired t-test)."""
     rows = []
     for n in team_sizes:
-        table = json.loads((out / f"n{n}" / "summary.json").read_text())
+        table = read_json(out / f"n{n}" / "summary.json")
         for map_spec, variants in table["maps"].items():
             baseline = next(iter(variants))
             for variant, entry in variants.items():
@@ -56,7 +56,7 @@ def write_scaling_report(out: Path, team_sizes: list[int]) -> str:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]), lineterminator="\n")
         writer.writeheader()
         writer.writerows(rows)
-    (out / "scaling.json").write_text(json.dumps(rows, indent=2) + "\n")
+    write_json(out / "scaling.json", rows)
     _plot(out, rows, team_sizes)
     lines = ["agents  variant       greedy path    (vs first: p, g)   path length    (vs first: p, g)   "
              "sample complexity (vs first: p, g)   last-window change: greedy, path, sample complexity (p)"]

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..worlds.environment import METRIC_FIELDS
 from ..worlds.greedy import FAILED, REACHED
+from ..json_files import why_null
 from .claims import welch, window_change
 
 if TYPE_CHECKING:
@@ -76,6 +77,8 @@ def greedy_entry(results: list[JobResult], config: ExperimentConfig, map_spec: s
     kept = final[~np.isnan(final)]
     mean, half = band(kept[:, None]) if len(kept) else (np.array([np.nan]), np.array([np.nan]))
     entry: dict[str, Any] = {"mean": float(mean[0]), "ci95": float(half[0]), "runs": int(len(kept)),
+                             **why_null("mean", "no run's greedy rollout reached the goal in the final window"),
+                             **why_null("ci95", "fewer than two runs' greedy rollouts reached the goal"),
                              "rollouts": rollouts, "failed": failed,
                              "plateau": window_change(greedy_matrix(results, map_spec, variant), window)}
     if variant != baseline:

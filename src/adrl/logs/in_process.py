@@ -20,6 +20,7 @@ from ..worlds.tasks import Component, JointAction, Task
 from .live import LiveServer
 from .recorder import McapRecorder
 from .sinks import MessageSink, add_run_topics, joined
+from ..json_files import dumps
 
 
 class LogTap:
@@ -65,7 +66,6 @@ class LogTap:
 def record_in_process(config: Any, path: Path | None, foxglove: str = "") -> list[EpisodeMetrics]:
     """Run a LaunchConfig in this process and record it like a distributed run (to ``path``, and live to a
     Foxglove server on ``foxglove``, [HOST:]PORT, when given)."""
-    import json
 
     from ..maps import resolve_map
     from ..runtime.in_process import run_in_process
@@ -82,6 +82,6 @@ def record_in_process(config: Any, path: Path | None, foxglove: str = "") -> lis
     with closing(joined(sinks)) as sink:
         tile_map = resolve_map(config.world.map)
         tap = LogTap(sink, tile_map, Task(config.world.task, tile_map.goal, len(config.agent_ids)), config.agent_ids)
-        tap.write_run_config(json.dumps({"config": {"launch": config.to_dict()}, "seed": config.seed},
-                                        sort_keys=True))
+        tap.write_run_config(dumps({"config": {"launch": config.to_dict()}, "seed": config.seed},
+                                   sort_keys=True))
         return run_in_process(config, tap=tap)

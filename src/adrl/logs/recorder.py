@@ -14,7 +14,6 @@ and ``repair`` rebuilds the summary of what survived.
 
 from __future__ import annotations
 
-import json
 import time
 from collections import Counter
 from pathlib import Path
@@ -27,6 +26,7 @@ from mcap.writer import CompressionType, Writer
 from .errors import LogError
 from .msgdefs import full_definition
 from .rosbag2 import RECORD_NAME, TopicRecord, bag_metadata, qos_yaml, record_text, type_hash, write_bag_directory_file
+from ..json_files import dumps
 
 __all__ = ["ADRL_METADATA", "McapRecorder", "qos_yaml"]
 
@@ -124,7 +124,7 @@ class McapRecorder:
         self.flush()
 
     def add_run_metadata(self, config: dict[str, Any], seed: int) -> None:
-        self._writer.add_metadata(ADRL_METADATA, {"config": json.dumps(config, sort_keys=True), "seed": str(seed)})
+        self._writer.add_metadata(ADRL_METADATA, {"config": dumps(config, sort_keys=True), "seed": str(seed)})
 
     def __enter__(self) -> McapRecorder:
         return self

@@ -41,6 +41,7 @@ from .node_process import BIN, NodeProcess, write_params
 from .preflight import check_run
 from .run_checkpoints import FOLDER as CHECKPOINTS, common_boundary
 from .supervision import NodeHung, Restart, checkpoint_nodes, is_stopped, launch_hash, restartable, silent_agent
+from ..json_files import dumps, write_json
 
 LOCK_DIR = Path("/tmp/adrl-ros-domains")
 CHECKPOINT_GRACE = 15.0
@@ -104,7 +105,7 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
                 "resend_period": config.resend_period, "start_timeout": config.network.start_timeout,
                 "peer_timeout": config.network.peer_timeout, "secret_file": secret_file, "engine": config.engine,
                 "record": str(out / RECORDING_FILE) if config.record else "", "seed": config.seed,
-                "run_config": json.dumps({"launch": config.to_dict()}, sort_keys=True),
+                "run_config": dumps({"launch": config.to_dict()}, sort_keys=True),
                 "step_timeout": config.step_timeout if watched else 0.0, **checkpoints,
                 **(env_overrides or {}),
             }))], logs / "env.log", role="env"),
@@ -249,7 +250,7 @@ def launch(
         secret = out / SECRET_FILE
         create_secret(secret)  # a run folder's own secret is kept: --resume goes on with it
     read_secret(secret)  # refused here, in one line, rather than by every node
-    (out / LAUNCH_FILE_COPY).write_text(json.dumps(config.to_dict(), indent=2, sort_keys=True) + "\n")
+    write_json(out / LAUNCH_FILE_COPY, config.to_dict(), sort_keys=True)
     if config_dir is not None:
         (out / LAUNCH_DIR_FILE).write_text(f"{config_dir.resolve()}\n")
     domain, lock = acquire_domain(config.domain_id)

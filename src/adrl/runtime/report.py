@@ -14,6 +14,7 @@ from ..errors import AdrlError
 from ..names import EPISODES_FILE, LAST_PATH_FILE, SUMMARY_FILE
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES, EpisodeMetrics
 from ..worlds.greedy import NOT_EVALUATED, REACHED
+from ..json_files import write_json
 
 SUMMARY_METRICS = ("path_length", "decisions", "sample_complexity", "new_actions")
 METRIC_PARSERS: dict[str, Callable[[str], Any]] = {
@@ -92,7 +93,7 @@ def summary_window(episodes: int) -> int:
 def write_summary(out: Path, episodes: list[EpisodeMetrics], window: int, ended: str = "completed") -> dict[str, Any]:
     """summary.json of the finished episodes; ``ended`` says how the run ended (completed, stopped by ...)."""
     summary = {**summarise_run(episodes, window), "ended": ended}
-    (out / SUMMARY_FILE).write_text(json.dumps(summary, indent=2) + "\n")
+    write_json(out / SUMMARY_FILE, summary)
     return summary
 
 

@@ -18,6 +18,7 @@ import statistics
 import time
 from pathlib import Path
 from typing import Any
+from ..json_files import dumps
 
 TIMELINE_VARIABLE = "ADRL_STEP_TIMELINE"
 MAX_ROWS = 500_000
@@ -69,7 +70,7 @@ class StepTimeline:
     def save(self) -> None:
         """Write the stamps (at exit, or when the caller is done: then not again at exit)."""
         atexit.unregister(self.save)
-        self.path.write_text(json.dumps(self.rows))
+        self.path.write_text(dumps(self.rows))
 
 
 def segments(folder: Path) -> dict[str, float]:

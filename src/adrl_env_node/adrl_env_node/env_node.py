@@ -6,7 +6,6 @@ messages into protocol calls and protocol results into messages.
 
 from __future__ import annotations
 
-import json
 import signal
 import time
 from collections import Counter
@@ -56,6 +55,7 @@ from adrl_ros.startup import run_node  # noqa: E402
 from adrl_env_node.checkpointing import EnvCheckpoints, EnvSnapshot  # noqa: E402
 from adrl_env_node.outputs import close_outputs  # noqa: E402
 from adrl_env_node.registration import Team  # noqa: E402
+from adrl.json_files import write_json  # noqa: E402
 
 
 SILENCE_NOTICE = 1.0
@@ -221,8 +221,8 @@ class EnvNode(Node):
                                 f"{self.config.step_timeout} s): the run stops (its launcher may restart it)")
                 self.silent_exit = True
                 if self.config.output_dir:
-                    (Path(self.config.output_dir) / SILENT_FILE).write_text(json.dumps(
-                        {"agent": agent_id, "host": host, "silent": round(silent, 1)}))
+                    write_json(Path(self.config.output_dir) / SILENT_FILE,
+                               {"agent": agent_id, "host": host, "silent": round(silent, 1)}, indent=None)
             else:
                 self.failure = (f"agent {agent_id!r} on {host} has been silent for {silent:.1f} s (peer_timeout "
                                 f"{self.config.peer_timeout} s): the run stops")
@@ -305,7 +305,7 @@ class EnvNode(Node):
         last = metrics.episode + 1 == self.config.episodes
         if self.config.output_dir and last:
             path = self.views.path_of(metrics.episode)
-            (Path(self.config.output_dir) / LAST_PATH_FILE).write_text(json.dumps([list(p) for p in path]))
+            write_json(Path(self.config.output_dir) / LAST_PATH_FILE, [list(p) for p in path], indent=None)
         summary = self.wire.episode_summary(metrics)
         self._publish(self.episode_pub, summary)
         if last:  # not recorded: the recording's last EpisodeSummary is the same message

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any, Callable
 
 from adrl.names import PUBLISHED_COUNTS_FILE, SUMMARY_FILE
 from adrl.runtime.report import summary_window, write_summary
+from adrl.json_files import write_json
 
 
 def close_outputs(node: Any, ended: str) -> None:
@@ -21,8 +21,8 @@ def close_outputs(node: Any, ended: str) -> None:
     if node.log is not None:
         steps.append(("recording", node.log.close))
     if out is not None:
-        steps.append((PUBLISHED_COUNTS_FILE, lambda: (out / PUBLISHED_COUNTS_FILE).write_text(
-            json.dumps({"made": dict(node.made), "sent": dict(node.sent)}, indent=1, sort_keys=True))))
+        steps.append((PUBLISHED_COUNTS_FILE, lambda: write_json(
+            out / PUBLISHED_COUNTS_FILE, {"made": dict(node.made), "sent": dict(node.sent)}, indent=1, sort_keys=True)))
         if node.finished:
             steps.append((SUMMARY_FILE, lambda: write_summary(
                 out, node.finished, summary_window(node.config.episodes), ended)))

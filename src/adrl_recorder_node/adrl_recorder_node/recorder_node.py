@@ -34,6 +34,7 @@ from adrl_ros.executors import spinning  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.startup import run_node  # noqa: E402
 from adrl_ros.types import message_class  # noqa: E402
+from adrl.json_files import dumps  # noqa: E402
 
 DRAIN_IDLE_WAITS = 6
 RECORDER_NICENESS = 19
@@ -57,7 +58,7 @@ class RecorderNode(Node):
             self.create_subscription(message_class(spec.type), topic, self._writer_for(topic), qos.profile_of(spec),
                                      raw=True)
         now = time.time_ns()
-        payload = json.dumps({"config": run_config, "seed": self.config.seed}, sort_keys=True)
+        payload = dumps({"config": run_config, "seed": self.config.seed}, sort_keys=True)
         self.recorder.write(RUN_CONFIG_TOPIC, Wire().run_config(payload), now, now)
         self.create_timer(self.config.flush_period, self.flush_callback)
         self.get_logger().info(f"recording {len(RECORDED_TOPICS) + 1} topics to {self.config.output}")

@@ -29,6 +29,7 @@ from adrl.logs.sinks import MessageSink, add_run_topics, joined
 from adrl.messages import Wire
 from adrl.names import DIAGNOSTICS_TOPIC, DISCOVERIES_TOPIC, RECORDED_TOPICS, ROSOUT_TOPIC, RUN_CONFIG_TOPIC
 from adrl_ros import qos
+from adrl.json_files import dumps
 
 
 class RunLog:
@@ -40,7 +41,7 @@ class RunLog:
         self.recorder = recorder
         add_run_topics(self.sink)
         if not carried:  # a run going on from a checkpoint has its configuration in the part it carried over
-            self.record_raw(RUN_CONFIG_TOPIC, wire.run_config(json.dumps({"config": run_config, "seed": seed},
+            self.record_raw(RUN_CONFIG_TOPIC, wire.run_config(dumps({"config": run_config, "seed": seed},
                                                                           sort_keys=True)))
         for topic, kind in ((DISCOVERIES_TOPIC, Discoveries), (DIAGNOSTICS_TOPIC, DiagnosticArray),
                             (ROSOUT_TOPIC, Log)):
