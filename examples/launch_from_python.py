@@ -30,6 +30,8 @@ def main() -> None:
         print(f"as nodes on ROS domain {nodes.domain}: {nodes.wall_time:.1f} s, recording {nodes.recording.name}")
         for key in ("path_length", "decisions", "sample_complexity", "new_actions"):
             print(f"  {key:<18} {nodes.summary[key]:10.2f}")
+        first, last = nodes.episodes[0], nodes.episodes[-1]
+        print(f"decisions per episode: the first {first.decisions}, the last {last.decisions}")
         same = [e.as_row() for e in nodes.episodes] == [e.as_row() for e in alone.episodes]
         print(f"in-process: {alone.wall_time:.1f} s, the same {len(alone.episodes)} episodes: {same}")
 
