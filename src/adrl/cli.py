@@ -190,6 +190,9 @@ def cmd_map(args: argparse.Namespace) -> int:
         print(f"# headroom: not computed for a map over {HEADROOM_MAX_TILES} tiles (--headroom computes it)")
     if args.draw:
         from .plots import plot_map
+        from .runtime.preflight import check_output_folder
+
+        check_output_folder(Path(args.draw).parent)
 
         print(f"# drawn: {plot_map(tile_map, {}, Path(args.draw))}")
     return 0
