@@ -1,4 +1,4 @@
-# One machine's part of a run across machines (README, "Running on several machines").
+# One machine's part of a run across machines (docs/running.md, "Running on several machines").
 # On every machine: the same launch file and secret in ./run (next to this file), then the
 # service of that machine's node, e.g. on the environment's machine:
 #   adrl secret docker/run/run.secret && cp launch/across_hosts.yaml docker/run/   # once, then copy to all

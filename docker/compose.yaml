@@ -1,6 +1,6 @@
 # The distributed deployment on one machine: environment, cost oracle and two JAL-AD agents as
 # separate services on one ROS domain and one compose network (which exists on this machine only;
-# for several machines see compose.hosts.yaml and the README, "Running on several machines").
+# for several machines see compose.hosts.yaml and docs/running.md, "Running on several machines").
 x-adrl: &adrl
   build:
     context: ..

@@ -45,7 +45,7 @@ class StateObservation(NamedTuple):
 
 @dataclass
 class EpisodeMetrics:
-    """The per-episode figures of merit (docs/design.md and the README's results)."""
+    """The per-episode figures of merit (docs/design.md and docs/results.md)."""
 
     episode: int
     path_length: float = 0.0

@@ -1,4 +1,4 @@
-# Two-agent box pushing with each node on its own machine (README, "Running on several machines").
+# Two-agent box pushing with each node on its own machine (docs/running.md, "Running on several machines").
 # Every host starts its part from this same file and the same secret:
 #   adrl secret run.secret                      # once; copy run.secret (mode 600) to every host
 #   adrl launch across_hosts.yaml --only oracle  --secret run.secret     # on 10.0.0.1
