@@ -49,8 +49,8 @@ def test_a_mixed_three_agent_team_matches_in_process(tmp_path: Path, worker_doma
     assert [int(r["episode"]) for r in rows if int(r["greedy_reached"]) >= 0] == list(range(9, episodes, 10))
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+@pytest.mark.parametrize("seed", range(10))
 def test_generated_cases_match_in_process(seed: int, worker_domain: int):
-    """A bounded handful of scripts/differential's cases (random maps, teams, Q initialisations)."""
+    """Ten of scripts/differential's cases (random maps, teams, Q initialisations, rollouts; compiled agents, tags)."""
     case, same = check_case(seed, worker_domain)
     assert same, case.describe()
