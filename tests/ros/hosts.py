@@ -1,8 +1,8 @@
 """Simulated hosts on one machine: a Linux network namespace each, joined by a bridge.
 
 Each host has its own network stack and one veth link to the bridge, with an address
-from a private test range (10.213.N.0/24, N from this process's id, so two suites on one
-machine never share a subnet). Traffic between hosts crosses the bridge as UDP, and
+from a private test range (10.213.N.0/24, N from this process's id and its pytest-xdist worker, so
+two workers of one suite never share a subnet). Traffic between hosts crosses the bridge as UDP, and
 taking a host's link down (``cut``) partitions it. Needs root and iproute2 (``ip netns``); without
 them the tests skip, saying why (a failure with CI=true: tests/conftest.py); an ``ip`` command that
 fails is an error.
@@ -48,7 +48,8 @@ class SimulatedHosts:
     def __init__(self, names: list[str]) -> None:
         tag = os.getpid() % 10000
         self.bridge = f"adrlbr{tag}"
-        subnet = f"10.213.{os.getpid() % 200 + 1}"
+        worker = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw")) % 2  # the suite's workers
+        subnet = f"10.213.{os.getpid() % 100 * 2 + worker + 1}"  # never the same for two workers of one suite
         self.hosts = {name: Host(name, f"adrl{tag}-{name}", f"{subnet}.{i + 1}", f"ar{tag}h{i}")
                       for i, name in enumerate(names)}
 
