@@ -21,7 +21,8 @@ from pathlib import Path
 
 from adrl.experiments.checkpoints import CheckpointStore
 from adrl.experiments.config import ExperimentConfig
-from adrl.experiments.runner import CHUNK, jobs_of, run_job
+from adrl.experiments.jobs import jobs_of
+from adrl.experiments.runner import CHUNK, run_job
 
 CASES = {
     "box pushing (JAL-AD, readable learners)": dict(task="box-pushing", maps=("box9",), variants=("jal-ad@0.1",),

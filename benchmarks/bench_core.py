@@ -16,10 +16,11 @@ import time
 from pathlib import Path
 
 from adrl.experiments.config import box_pushing_n, paper_box_pushing, paper_navigation
-from adrl.experiments.episode import run_episode
+from adrl.protocol.episode import run_episode
 import numpy as np
 
-from adrl.experiments.runner import Job, build_run, compiled_kernel, run_experiment
+from adrl.experiments.jobs import Job
+from adrl.experiments.runner import build_run, compiled_kernel, run_experiment
 from adrl.learners import fast_sarsa
 from adrl.learners.variants import variant_config
 from adrl.maps import resolve_map

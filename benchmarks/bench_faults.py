@@ -27,8 +27,8 @@ import time
 from pathlib import Path
 
 from adrl.checkpoint_files import write_checkpoint
-from adrl.experiments.episode import run_episode
-from adrl.experiments.runner import build_team_run
+from adrl.protocol.episode import run_episode
+from adrl.learners.registry import build_team_run
 from adrl.learners.config import LearnerConfig
 from adrl.runtime.launcher import episodes_done
 from adrl.runtime.run_checkpoints import CHECKPOINT_EVERY

@@ -20,7 +20,7 @@ import numpy as np
 from PIL import Image
 
 from adrl.maps import load_map
-from adrl.plots import plot_map
+from adrl.experiments.figures import plot_map
 
 YAML = """image: office.png
 mode: trinary

@@ -189,7 +189,7 @@ def cmd_map(args: argparse.Namespace) -> int:
     else:  # the visibility-graph search grows with the square of the obstacle corners
         print(f"# headroom: not computed for a map over {HEADROOM_MAX_TILES} tiles (--headroom computes it)")
     if args.draw:
-        from .plots import plot_map
+        from .experiments.figures import plot_map
         from .runtime.preflight import check_output_folder
 
         check_output_folder(Path(args.draw).parent)

@@ -39,7 +39,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     import numpy as np
 
     from .logs.reader import read_episodes, read_info
-    from .plots import INPUTS, plot_curves
+    from .experiments.figures import INPUTS, plot_curves
 
     groups: dict[str, list[list[Any]]] = {}
     for file in args.files:

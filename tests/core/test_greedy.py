@@ -9,8 +9,9 @@ import math
 import pytest
 
 from adrl.experiments.config import box_pushing_n, paper_box_pushing, paper_navigation
-from adrl.experiments.episode import run_episode
-from adrl.experiments.runner import Job, episodes_csv, run_job
+from adrl.protocol.episode import run_episode
+from adrl.experiments.jobs import Job
+from adrl.experiments.runner import episodes_csv, run_job
 from adrl.learners.config import LearnerConfig
 from adrl.maps import TileMap
 from adrl.worlds.environment import Environment

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from adrl.maps import shipped_map
-from adrl.runtime.env_protocol import EnvProtocol, RejectedInput
+from adrl.protocol.env_side import EnvProtocol, RejectedInput
 from adrl.worlds.environment import Environment
 from adrl.worlds.tasks import Task
 

@@ -1,6 +1,6 @@
 """No message wedges the step protocol: every transition of its state machine, under hostile input.
 
-The protocol (adrl/runtime/env_protocol.py) is, per step, a set of agents that have answered,
+The protocol (adrl/protocol/env_side.py) is, per step, a set of agents that have answered,
 at a state that is running or ended, until the run is DONE. Its transitions: an answer is
 refused (unknown agent, wrong episode, a past or future step, a malformed or invalid action, a
 different second answer), an identical second answer is ignored, a genuine answer is recorded,
@@ -17,8 +17,8 @@ import random
 import pytest
 
 from adrl.learners.config import LearnerConfig
-from adrl.experiments.runner import build_team_run
-from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput
+from adrl.learners.registry import build_team_run
+from adrl.protocol.env_side import EnvProtocol, Phase, RejectedInput
 from adrl.worlds.environment import EpisodeMetrics
 
 EPISODES = 4
@@ -87,7 +87,7 @@ class HostileProtocol(EnvProtocol):
 
 def run(task: str, variant: str, hostile_seed: int | None, monkeypatch: pytest.MonkeyPatch) -> list[EpisodeMetrics]:
     """A real team run through the in-process step loop; with ``hostile_seed``, through HostileProtocol."""
-    from adrl.experiments import episode
+    from adrl.protocol import episode
 
     with monkeypatch.context() as patch:
         if hostile_seed is not None:

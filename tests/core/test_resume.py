@@ -15,7 +15,8 @@ import pytest
 
 from adrl.experiments.checkpoints import FOLDER, CheckpointStore
 from adrl.experiments.config import ExperimentConfig
-from adrl.experiments.runner import Job, jobs_of, run_experiment
+from adrl.experiments.jobs import Job, jobs_of
+from adrl.experiments.runner import run_experiment
 from adrl.names import EPISODES_FILE, RESUMED_FILE
 from tests.core.spoiled_checkpoints import REFUSALS, spoil
 from tests.core.test_json_files import strictly

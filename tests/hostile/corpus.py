@@ -258,7 +258,7 @@ CASES: list[Case] = [
     # --- plugins ----------------------------------------------------------------------------------------------
     with_launch("plugin-not-a-learner", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y", "learner: 'mine:Learner'}\n  - {id: y"),
                 ("adrl: error: agent 'x' (learner 'mine:Learner') is not a learner: it lacks act, learn, finish, greedy_componen"
-                 't; a learner has act, learn, finish, greedy_component (adrl.learners.contract, docs/agent-contract.md)'),
+                 't; a learner has act, learn, finish, greedy_component (adrl.protocol.learner, docs/agent-contract.md)'),
                 {"mine.py": plugin("    pass")}),
     with_launch("plugin-not-a-class", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y", "learner: 'mine:LIMIT'}\n  - {id: y"),
                 "adrl: error: a learner of the team could not be built: TypeError: 'int' object is not callable",

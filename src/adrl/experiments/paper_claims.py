@@ -27,7 +27,7 @@ from ..text_table import number
 
 if TYPE_CHECKING:
     from .config import ExperimentConfig
-    from .runner import JobResult
+    from .jobs import JobResult
 
 PATHS = ("greedy_path_length", "path_length")
 """A claim about paths is judged on the learned (greedy) path and on the exploratory one."""
@@ -120,7 +120,7 @@ def judge(config: ExperimentConfig, results: list[JobResult]) -> list[dict[str, 
 
 def load_results(out_dir: Path) -> list[JobResult]:
     """The runs of a run folder's episodes.csv, as the runner returned them (without greedy paths)."""
-    from .runner import Job, JobResult
+    from .jobs import Job, JobResult
 
     runs: dict[Job, list[tuple[Any, ...]]] = {}
     with open(out_dir / EPISODES_FILE, newline="") as handle:

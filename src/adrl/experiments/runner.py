@@ -16,59 +16,28 @@ import io
 import multiprocessing
 import shutil
 import time
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, NamedTuple
+from typing import Any, Callable, Iterable
 
 from tqdm import tqdm
 
 from ..geometry import State
 import numpy as np
 
-from ..learners.config import LearnerConfig
 from ..learners import fast_sarsa, fast_team_run
-from ..learners.registry import build_team
+from ..learners.registry import build_team_run
 from ..learners.variants import variant_config
 from ..maps import resolve_map
 from ..names import EPISODES_FILE, RESUMED_FILE, SUMMARY_FILE
-from ..rng import RandomStream, agent_seeds
+from ..rng import agent_seeds
 from ..worlds.environment import METRIC_FIELDS, Environment
 from ..worlds.greedy import greedy_due, roll_out
 from ..worlds.tasks import Task
 from .checkpoints import FOLDER as CHECKPOINTS, CheckpointStore
 from .config import ExperimentConfig
-from .episode import run_episode
+from ..protocol.episode import run_episode
+from .jobs import Job, JobResult, jobs_of
 from ..json_files import write_json
-
-
-class Job(NamedTuple):
-    map_spec: str
-    variant: str
-    run: int
-
-
-@dataclass(frozen=True)
-class JobResult:
-    job: Job
-    rows: list[tuple[float | int | bool, ...]]
-    """One tuple of METRIC_FIELDS per episode."""
-    greedy_path: list[State]
-    resumed_from: int = 0
-    """The episodes a checkpoint gave this run (0: it started from the first episode)."""
-
-
-def build_team_run(
-    task_kind: str, map_spec: str, max_decisions: int, members: list[tuple[str, LearnerConfig]], seed: int, run: int,
-    engine: str = "reference",
-) -> tuple[Environment, list[Any]]:
-    """The environment and team of one run, seeded exactly as every runtime seeds them; ``engine`` 'fast'
-    hosts the learners the compiled learners implement on them (same numbers)."""
-    tile_map = resolve_map(map_spec)
-    task = Task(task_kind, tile_map.goal, len(members), (tile_map.width, tile_map.height))  # type: ignore[arg-type]
-    env = Environment(tile_map, task, max_decisions, engine=engine)
-    run_seed = np.random.SeedSequence(seed, spawn_key=(run,))
-    streams = [RandomStream(s) for s in agent_seeds(run_seed, task.num_agents)]
-    return env, build_team(task, members, env.oracle, streams, engine)
 
 
 def build_run(config: ExperimentConfig, map_spec: str, variant: str, run: int) -> tuple[Environment, list[Any]]:
@@ -163,10 +132,6 @@ def run_job(args: tuple[ExperimentConfig, Job, CheckpointStore | None]) -> JobRe
     return JobResult(job, rows, path, saved.episodes if saved is not None else 0)
 
 
-def jobs_of(config: ExperimentConfig) -> list[Job]:
-    return [Job(m, v, r) for m in config.maps for v in config.variants for r in range(config.runs)]
-
-
 def run_jobs(
     config: ExperimentConfig, progress: Callable[[JobResult], None] | None = None,
     store: CheckpointStore | None = None,
@@ -234,7 +199,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool 
     paths = {f"{r.job.map_spec}/{r.job.variant}": [list(s) for s in r.greedy_path] for r in results if r.job.run == 0}
     write_json(out_dir / "paths.json", paths, indent=1, sort_keys=True)
     if figures:
-        from ..plots import write_figures
+        from .figures import write_figures
 
         write_figures(config, results, out_dir / "figures")
     shutil.rmtree(out_dir / CHECKPOINTS, ignore_errors=True)

@@ -13,7 +13,7 @@ from .claims import welch, window_change
 
 if TYPE_CHECKING:
     from .config import ExperimentConfig
-    from .runner import JobResult
+    from .jobs import JobResult
 
 CURVE_METRICS = ("path_length", "sample_complexity", "new_actions", "decisions")
 Z95 = 1.96

@@ -24,6 +24,13 @@ REMEMBERED = 1 << 16
 """How many moves a CompiledMove keeps (a few MB): room for every (corner, joint action) a box9 run tries."""
 
 
+def compiled_move(tile_map: TileMap, task: Task) -> CompiledMove | None:
+    """The environment's compiled move for a task the compiled kernels cover (``Environment.compiled_move``)."""
+    from .fast_team_run import supports
+
+    return CompiledMove(tile_map, task) if supports(task, ()) else None
+
+
 class CompiledMove:
     """(state, joint action) -> (next state, reward, distance), compiled, and remembered: a move is a pure
     function of the map, and looking one up takes ~0.4 us where the call into compiled code takes ~3 us

@@ -1,8 +1,8 @@
-"""The learner contract: the one Protocol every runtime drives, and ``check_learner`` for plugin authors.
+"""``check_learner`` for plugin authors: the learner contract (adrl/protocol/learner.py) tried for real.
 
-docs/agent-contract.md explains it in prose; the in-process loop
-(adrl.experiments.episode), the agent node and the launch preflight all call
-exactly these methods. ``check_learner`` is to a learner what PettingZoo's API
+docs/agent-contract.md explains the contract in prose; the in-process loop
+(adrl/protocol/episode.py), the agent node and the launch preflight all call
+exactly its methods. ``check_learner`` is to a learner what PettingZoo's API
 tests are to an environment: it builds the class as adrl would, runs a few
 short episodes with it in a team through the real step protocol, and says in
 one line what is wrong, or that the contract is kept.
@@ -10,37 +10,13 @@ one line what is wrong, or that the contract is kept.
 
 from __future__ import annotations
 
-from typing import Any, Protocol, runtime_checkable
-
 from ..errors import AdrlError, ConfigError
-from ..geometry import State
-from ..worlds.environment import Discovery, StateObservation
-from ..worlds.tasks import TASKS, Component, JointAction
+from ..protocol.learner import LEARNER_METHODS, Learner, as_component
+from ..worlds.tasks import TASKS
 
-LEARNER_METHODS = ("act", "learn", "finish", "greedy_component")
-"""What the environment's side of a step calls (``greedy_component`` in greedy rollouts, docs/design.md "The
-greedy path"); ``apply`` (relayed discoveries) is the learner's own business."""
+__all__ = ["DEFAULT_MAPS", "LEARNER_METHODS", "ContractBroken", "Learner", "as_component", "check_learner"]
+
 DEFAULT_MAPS = {"navigation": "g1", "box-pushing": "box9", "box-pushing-n": "box9"}
-
-
-@runtime_checkable
-class Learner(Protocol):
-    """Built as ``cls(task, agent_index, config, cost, rng)``; then, per step of every episode:
-
-    ``learn(joint)`` the previous joint action (from step 1 on) -> discoveries;
-    ``act(obs)`` -> this agent's component at ``obs.state`` (one of its set there, or of its
-    discoveries in this answer), or at the episode's end ``finish(obs)`` -> discoveries.
-    In a greedy rollout (after some episodes): ``greedy_component(state)`` -> the learned policy's
-    component at ``state``, one of its set there, without drawing from its random stream or learning.
-    """
-
-    def act(self, obs: StateObservation) -> Component: ...
-
-    def learn(self, joint: JointAction) -> list[Discovery]: ...
-
-    def finish(self, obs: StateObservation) -> list[Discovery]: ...
-
-    def greedy_component(self, state: State) -> Component: ...
 
 
 class ContractBroken(ConfigError):
@@ -51,8 +27,8 @@ def check_learner(learner: type | str, task: str = "navigation", agent: int = 0,
                   map: str | None = None, episodes: int = 3, max_decisions: int = 150, seed: int = 0) -> str:
     """Run ``learner`` (a class, or a learner spec) as agent ``agent`` of a short run; ContractBroken in one
     line if it breaks the contract, else a one-line report. The other agents are JAL-AD."""
-    from ..experiments.episode import run_episode
-    from ..experiments.runner import build_team_run
+    from ..protocol.episode import run_episode
+    from .registry import build_team_run
     from ..learners.config import LearnerConfig
 
     name = learner if isinstance(learner, str) else f"{learner.__module__}:{learner.__qualname__}"
@@ -87,10 +63,3 @@ def check_learner(learner: type | str, task: str = "navigation", agent: int = 0,
             raise ContractBroken(f"{name}: episode {episode}: {type(err).__name__}: {err}") from None
     return (f"{name} keeps the learner contract: {episodes} episodes of {task} on {env.tile_map.name} as agent "
             f"{agent} of {n}")
-
-
-def as_component(value: Any) -> tuple[int, ...]:
-    """An action as the protocol takes it: a tuple of ints (ConfigError naming what came instead)."""
-    if isinstance(value, tuple) and all(isinstance(v, int) and not isinstance(v, bool) for v in value):
-        return value
-    raise ConfigError(f"an action is a tuple of ints, got {value!r} ({type(value).__name__})")

@@ -1,7 +1,7 @@
 """The compiled in-process run of a box-pushing team: the environment's step and the protocol's order
 around the compiled learners of adrl/learners/fast_team.py.
 
-``run_team`` is ``run_episode`` (adrl/experiments/episode.py) over ``Environment`` and ``EnvProtocol``
+``run_team`` is ``run_episode`` (adrl/protocol/episode.py) over ``Environment`` and ``EnvProtocol``
 written over arrays: each agent learns from the previous joint action and then acts (or finishes), in
 agent order; the discoveries of the answers go to the environment's ledger in agent order and are relayed
 with the next state; then the joint action is executed. ``TeamKernel`` is one run of it that goes on in

@@ -16,8 +16,12 @@ from dataclasses import replace
 from importlib.metadata import entry_points
 from typing import Any
 
+import numpy as np
+
 from ..errors import ConfigError
-from ..rng import RandomStream
+from ..maps import TileMap, resolve_map
+from ..rng import RandomStream, agent_seeds
+from ..worlds.environment import Environment
 from ..worlds.tasks import Task
 from .config import LearnerConfig
 from .jal import CostFn, JointActionLearner
@@ -93,3 +97,28 @@ def build_team(
         raise ConfigError(f"a team of {task.num_agents} needs as many learners and streams, "
                           f"got {len(members)} and {len(streams)}")
     return [build_learner(spec, task, i, config, cost, streams[i], engine) for i, (spec, config) in enumerate(members)]
+
+
+def build_environment(tile_map: TileMap, task: Task, max_decisions: int, engine: str = "reference") -> Environment:
+    """The world of one run; ``engine`` 'fast' hands it the compiled move the in-process kernel uses
+    (adrl/learners/compiled_step.py) where the compiled kernels cover the task. Same numbers."""
+    if engine == "fast":
+        from .compiled_step import compiled_move
+
+        return Environment(tile_map, task, max_decisions, compiled_move=compiled_move)
+    return Environment(tile_map, task, max_decisions)
+
+
+def build_team_run(
+    task_kind: str, map_spec: str, max_decisions: int, members: list[tuple[str, LearnerConfig]], seed: int, run: int,
+    engine: str = "reference",
+) -> tuple[Environment, list[Any]]:
+    """The environment and team of one run, seeded exactly as every runtime seeds them (docs/design.md, "Runs,
+    seeds and stops"); ``engine`` 'fast' hosts the learners the compiled learners implement on them (same
+    numbers)."""
+    tile_map = resolve_map(map_spec)
+    task = Task(task_kind, tile_map.goal, len(members), (tile_map.width, tile_map.height))  # type: ignore[arg-type]
+    env = build_environment(tile_map, task, max_decisions, engine)
+    run_seed = np.random.SeedSequence(seed, spawn_key=(run,))
+    streams = [RandomStream(s) for s in agent_seeds(run_seed, task.num_agents)]
+    return env, build_team(task, members, env.oracle, streams, engine)

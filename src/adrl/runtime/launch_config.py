@@ -32,7 +32,6 @@ from ..worlds.greedy import GREEDY_EVERY
 from .run_checkpoints import CHECKPOINT_EVERY
 from ..worlds.tasks import TASK_KINDS, Task
 from .network import NetworkSpec
-from .supervision import RESTART_POLICIES
 from .node_configs import AGENT_RANGES, ENV_RANGES, check_engine
 
 AGENT_ID = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -63,6 +62,10 @@ class WorldSpec:
     """Shipped map name or map file path."""
     max_decisions: int = 1000
     """Episode cap on decisions."""
+
+
+RESTART_POLICIES = ("on-failure", "never")
+"""What a full launch does when a node dies or hangs (adrl/runtime/supervision.py)."""
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,8 @@ import os
 from pathlib import Path
 
 from ..errors import AdrlError, ConfigError
-from ..experiments.runner import build_team_run
-from ..learners.contract import LEARNER_METHODS, as_component
+from ..learners.registry import build_team_run
+from ..protocol.learner import LEARNER_METHODS, as_component
 from .launch_config import LaunchConfig
 
 
@@ -40,7 +40,7 @@ def check_run(config: LaunchConfig, out: Path | None = None) -> None:
         missing = [m for m in LEARNER_METHODS if not callable(getattr(learner, m, None))]
         if missing:
             raise ConfigError(f"{who} is not a learner: it lacks {', '.join(missing)}; a learner has "
-                              f"{', '.join(LEARNER_METHODS)} (adrl.learners.contract, docs/agent-contract.md)")
+                              f"{', '.join(LEARNER_METHODS)} (adrl.protocol.learner, docs/agent-contract.md)")
         try:
             component = learner.act(obs)
         except Exception as err:  # noqa: BLE001 - the plugin's own failure, in one line

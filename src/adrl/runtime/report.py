@@ -117,7 +117,7 @@ def _greedy(summary: dict[str, Any]) -> str:
 def write_run_report(out: Path, label: str, map_spec: str, window: int) -> dict[str, Any]:
     """summary.json and figures/ for a finished distributed run."""
     from ..maps import resolve_map
-    from ..plots import INPUTS, plot_curves, plot_map
+    from ..experiments.figures import INPUTS, plot_curves, plot_map
 
     episodes = read_episode_table(out / EPISODES_FILE)
     if not episodes:

@@ -13,17 +13,12 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from ..checkpoint_files import config_hash
 from ..errors import AdrlError
 from ..names import SILENT_FILE
+from .launch_config import LaunchConfig
 from .run_checkpoints import ENV_NODE, agent_node
-
-if TYPE_CHECKING:
-    from .launch_config import LaunchConfig
-
-RESTART_POLICIES = ("on-failure", "never")
 
 
 class NodeHung(AdrlError):

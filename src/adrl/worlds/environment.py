@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple, Sequence
+from typing import Any, Callable, NamedTuple, Sequence
 
 from ..errors import ProtocolError
 from ..geometry import CostOracle, State
@@ -17,6 +17,9 @@ from ..maps import TileMap
 from .action_sets import ActionSets
 from .greedy import NOT_EVALUATED
 from .tasks import Component, JointAction, Task, duration
+
+Move = Callable[[State, JointAction], "tuple[State, float, float]"]
+"""(state, joint action) -> (next state, reward, distance moved): ``Environment.transition``'s answer."""
 
 
 class Discovery(NamedTuple):
@@ -97,10 +100,11 @@ class Environment:
     last_distance: float = field(init=False, default=0.0)
     """Distance moved by the last step (0 when blocked or not moving)."""
     _pending: list[Discovery] = field(init=False, default_factory=list)
-    engine: str = "reference"
-    """'fast': a box-pushing task moves the box with the compiled step the in-process kernel uses
-    (adrl/learners/compiled_step.py); 'reference': with the code of ``step`` below. Same numbers."""
-    move: Any = field(init=False, default=None)
+    compiled_move: Callable[[TileMap, Task], Move | None] | None = None
+    """Builds the compiled move the in-process kernel uses (``adrl.learners.compiled_step.compiled_move``,
+    handed in by ``adrl.learners.registry.build_environment`` for the compiled engine), or gives None for a
+    task it does not cover; None: the readable code of ``transition`` below. Same numbers."""
+    move: Move | None = field(init=False, default=None)
 
     def __post_init__(self) -> None:
         self.oracle = CostOracle(self.tile_map)
@@ -108,15 +112,8 @@ class Environment:
         self.state = self.tile_map.start
         self.move = self._compiled_move()
 
-    def _compiled_move(self) -> Any:
-        if self.engine == "fast":
-            from ..learners import fast_team_run
-
-            if fast_team_run.supports(self.task, ()):
-                from ..learners.compiled_step import CompiledMove
-
-                return CompiledMove(self.tile_map, self.task)
-        return None
+    def _compiled_move(self) -> Move | None:
+        return self.compiled_move(self.tile_map, self.task) if self.compiled_move is not None else None
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickled (checkpoints) without the compiled move, whose numba handles do not pickle; built again."""
@@ -149,7 +146,7 @@ class Environment:
 
     def step(self, joint: JointAction) -> StateObservation:
         """Execute a joint action chosen at the current state (checked by the step protocol, which
-        is the only caller: adrl.runtime.env_protocol)."""
+        is the only caller: adrl.protocol.env_side)."""
         m = self.metrics
         m.decisions += 1
         m.sample_complexity += self.sets.size(self.state)

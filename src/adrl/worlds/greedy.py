@@ -6,7 +6,7 @@ last one, each agent's ``greedy_component`` is followed from the start: no rando
 discovery, and no relay (docs/design.md, "The greedy path"). The policy is a function of the state alone, so
 a rollout that comes back to a state it has been at can never reach the goal: it ends there, as failed,
 as does one that reaches the decision cap. Every runtime follows these rules: the step protocol
-(adrl/runtime/env_protocol.py, for the in-process loop and the environment node) with ``Rollout``, the
+(adrl/protocol/env_side.py, for the in-process loop and the environment node) with ``Rollout``, the
 compiled kernels with the same checks in the same order (tests compare the numbers byte for byte).
 """
 

@@ -18,45 +18,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
 
 from ..errors import ConfigError
 from ..geometry import State
 
-Component = tuple[int, ...]
-JointAction = tuple[Component, ...]
-Displacement = tuple[int, int]
+from .task_rules import box_pushing, box_pushing_n, navigation
+from .task_types import Component, Displacement, JointAction, TaskRules
 
-
-class TaskRules(Protocol):
-    """The rules of one kind of task (one module in ``task_rules/``)."""
-
-    name: str
-    agents: tuple[int, int]
-    """Accepted team sizes, inclusive."""
-    component_length: int
-    blocked_reward: float
-    """Reward when the joint action is infeasible and nothing moves."""
-    mover: str
-    """What the state is the position of: ``agent`` (navigation) or ``box`` (the viewers' frames, adrl/views.py)."""
-
-    def initial_components(self, agent: int) -> tuple[Component, ...]:
-        """A0 of one agent (the same in every state)."""
-        ...
-
-    def displacement(self, joint: JointAction) -> Displacement:
-        """Where the joint action means to move the agent or the box."""
-        ...
-
-    def combine(self, first: JointAction, second: JointAction, displacement: Displacement) -> JointAction | None:
-        """The joint action a_{s1 s3} for a displacement made by two joint actions, or None when the
-        task's components cannot express it."""
-        ...
-
-    def well_formed(self, component: Component) -> bool:
-        """A component of the right shape (its length is checked by Task)."""
-        ...
-
+__all__ = ["TASKS", "TASK_KINDS", "Component", "Displacement", "JointAction", "Task", "TaskRules", "duration",
+           "register_task"]
 
 TASKS: dict[str, TaskRules] = {}
 """Every kind of task by name."""
@@ -121,8 +91,6 @@ def duration(displacement: Displacement) -> float:
     """
     return math.sqrt(displacement[0] ** 2 + displacement[1] ** 2)
 
-
-from .task_rules import box_pushing, box_pushing_n, navigation  # noqa: E402  (they use the types above)
 
 register_task(navigation.RULES)
 register_task(box_pushing.RULES)

@@ -1,6 +1,6 @@
 """The environment node: owns the world, runs the lockstep step protocol over topics.
 
-A thin adapter over ``adrl.runtime.env_protocol.EnvProtocol``: callbacks turn
+A thin adapter over ``adrl.protocol.env_side.EnvProtocol``: callbacks turn
 messages into protocol calls and protocol results into messages.
 """
 
@@ -35,14 +35,15 @@ from adrl.names import (  # noqa: E402
     RECORDED_TOPICS, REGISTER_SERVICE, RUN_END_TOPIC, SILENT_EXIT_CODE, SILENT_FILE, STATE_TOPIC, TF_STATIC_TOPIC, TF_TOPIC,
 )
 from adrl.runtime.auth import agent_keys, answer_tag_problem, read_secret  # noqa: E402
-from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput  # noqa: E402
+from adrl.protocol.env_side import EnvProtocol, Phase, RejectedInput  # noqa: E402
 from adrl.worlds.greedy import greedy_due  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
 from adrl.runtime.report import EpisodeTable  # noqa: E402
 from adrl.runtime.silence import SilenceWatch  # noqa: E402
 from adrl.runtime.step_timeline import StepTimeline, now  # noqa: E402
 from adrl.views import RunViews  # noqa: E402
-from adrl.worlds.environment import EpisodeMetrics, Environment, StateObservation  # noqa: E402
+from adrl.learners.registry import build_environment  # noqa: E402
+from adrl.worlds.environment import EpisodeMetrics, StateObservation  # noqa: E402
 from adrl.worlds.tasks import JointAction, Task  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 from adrl_ros.backpressure import publish_patiently  # noqa: E402
@@ -83,8 +84,8 @@ class EnvNode(Node):
         task = Task(self.config.task, self.tile_map.goal, len(self.config.agent_ids))  # type: ignore[arg-type]
         self.checkpoints = EnvCheckpoints(self.config)
         resumed, earlier = self.checkpoints.resumed() or (None, [])
-        env = resumed.environment if resumed is not None else Environment(
-            self.tile_map, task, self.config.max_decisions, engine=self.config.engine)
+        env = resumed.environment if resumed is not None else build_environment(
+            self.tile_map, task, self.config.max_decisions, self.config.engine)
         self.protocol = EnvProtocol(env, self.config.agent_ids, self.config.episodes, lambda episode: greedy_due(
             episode, self.config.episodes, self.config.greedy_every))
         if resumed is not None:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..tasks import Component, Displacement, JointAction
+from ..task_types import Component, Displacement, JointAction
 
 
 @dataclass(frozen=True)

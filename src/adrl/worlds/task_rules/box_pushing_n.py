@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..tasks import Component, Displacement, JointAction
+from ..task_types import Component, Displacement, JointAction
 
 ORIENTED_PUSHES: tuple[Component, ...] = ((0, 0), (1, 0), (-1, 0), (0, 1), (0, -1))
 

@@ -11,15 +11,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .experiments.summary import Z95, band, metric_matrix, moving_window  # noqa: E402
-from .worlds.greedy import FAILED, REACHED  # noqa: E402
-from .geometry import State  # noqa: E402
-from .headroom import HEADROOM_MAX_TILES, Headroom, headroom  # noqa: E402
-from .maps import TileMap, resolve_map  # noqa: E402
+from .summary import Z95, band, metric_matrix, moving_window  # noqa: E402
+from ..worlds.greedy import FAILED, REACHED  # noqa: E402
+from ..geometry import State  # noqa: E402
+from ..headroom import HEADROOM_MAX_TILES, Headroom, headroom  # noqa: E402
+from ..maps import TileMap, resolve_map  # noqa: E402
 
 if TYPE_CHECKING:
-    from .experiments.config import ExperimentConfig
-    from .experiments.runner import JobResult
+    from .config import ExperimentConfig
+    from .jobs import JobResult
 
 PANELS = (
     ("path_length", "solution quality: path length"),

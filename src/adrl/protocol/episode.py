@@ -5,8 +5,8 @@ from __future__ import annotations
 from typing import Callable, Protocol, Sequence
 
 from ..worlds.environment import Discovery, EpisodeMetrics, Environment, StateObservation
-from ..runtime.env_protocol import EnvProtocol
-from ..learners.contract import Learner
+from .env_side import EnvProtocol
+from .learner import Learner
 from ..worlds.tasks import Component, JointAction
 
 
@@ -26,7 +26,7 @@ class EpisodeTap(Protocol):
 
 def run_episode(env: Environment, agents: Sequence[Learner], tap: EpisodeTap | None = None,
                 agent_ids: Sequence[str] | None = None, greedy: bool = False) -> EpisodeMetrics:
-    """One episode through the environment's step protocol (adrl.runtime.env_protocol), as the ROS
+    """One episode through the environment's step protocol (adrl/protocol/env_side.py), as the ROS
     runtime drives it, without transport.
 
     Each agent first learns from the previous joint action, then chooses (or, at

@@ -9,7 +9,7 @@ One round trip per step, for every episode:
        ledger (in agent order), the joint action is executed, and 1 follows
        with the next state; after a terminal or truncated state the episode's
        summary is closed and the next episode starts
-The in-process loop (``adrl.experiments.episode``) makes the same calls in the
+The in-process loop (``adrl.protocol.episode``) makes the same calls in the
 same order, which is why both runtimes give identical results.
 
 After an episode that ``evaluate`` names, a greedy rollout (adrl/worlds/greedy.py)

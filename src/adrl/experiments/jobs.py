@@ -1,0 +1,35 @@
+"""The unit of an experiment: one run of one variant on one map (a job), and what it gives back.
+
+Apart from the runner so that what reads results (the summary, the claims, the figures) imports
+these records and not the code that makes them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from ..geometry import State
+from .config import ExperimentConfig
+
+__all__ = ["Job", "JobResult", "jobs_of"]
+
+
+class Job(NamedTuple):
+    map_spec: str
+    variant: str
+    run: int
+
+
+@dataclass(frozen=True)
+class JobResult:
+    job: Job
+    rows: list[tuple[float | int | bool, ...]]
+    """One tuple of METRIC_FIELDS per episode."""
+    greedy_path: list[State]
+    resumed_from: int = 0
+    """The episodes a checkpoint gave this run (0: it started from the first episode)."""
+
+
+def jobs_of(config: ExperimentConfig) -> list[Job]:
+    return [Job(m, v, r) for m in config.maps for v in config.variants for r in range(config.runs)]
