@@ -4,7 +4,7 @@
 1. distributed two-agent box pushing on one host (localhost discovery) and on four simulated
    hosts (a network namespace each, joined by a bridge: UDP between them, subnet discovery),
    joint steps per second from the recorded episode summaries, repeats alternating;
-2. what the answer tags cost per step (adrl/runtime/auth.py): two agents sign, the environment
+2. what the answer tags cost per step (adrl/auth.py): two agents sign, the environment
    checks two.
 
 Usage: .venv/bin/python benchmarks/bench_hosts.py [--episodes N] [--repeats N]
@@ -25,7 +25,7 @@ sys.path.insert(0, str(ROOT))
 
 from adrl.logs.reader import read_episodes  # noqa: E402
 from adrl.messages import Wire  # noqa: E402
-from adrl.runtime.auth import agent_key, answer_tag_problem, create_secret  # noqa: E402
+from adrl.auth import agent_key, answer_tag_problem, create_secret  # noqa: E402
 from adrl.worlds.environment import StateObservation  # noqa: E402
 from tests.conftest import hold_domain  # noqa: E402
 from tests.ros.hosts import SimulatedHosts  # noqa: E402

@@ -19,3 +19,7 @@ class ProtocolError(AdrlError):
 
 class RunStopped(AdrlError):
     """The run was stopped (a signal to the launcher or to the environment) before its last episode."""
+
+
+class LogError(AdrlError):
+    """A log file is missing, not MCAP, truncated, or not an adrl run."""

@@ -74,7 +74,7 @@ def resume_launch(out: Path, args: argparse.Namespace) -> int:
 
 def cmd_secret(args: argparse.Namespace) -> int:
     """A new run secret for a multi-host run (mode 0600); an existing file is kept."""
-    from .runtime.auth import create_secret, read_secret
+    from .auth import create_secret, read_secret
 
     path = Path(args.file)
     existed = path.exists()

@@ -30,9 +30,9 @@ from .cdr_layouts import (
     CDR_HEADER, CLOCK, FRAME, SUMMARY, NotPlain, TfLayout, plain_answer_struct, plain_state_struct, read_plain_answer,
     read_plain_state, transition_struct,
 )
-from .runtime.auth import TAG_LENGTH, sign_answer
+from .auth import TAG_LENGTH, sign_answer
 from .geometry import State
-from .logs.msgdefs import msg_text
+from .msgdefs import msg_text
 from .maps import OBSTACLE, TileMap
 from .names import MAP_FRAME
 from .worlds.environment import Discovery, EpisodeMetrics, StateObservation
@@ -116,7 +116,7 @@ class Wire:
 
     def answer(self, agent_id: str, obs: StateObservation, component: Sequence[int] | None,
                found: Sequence[Discovery], agent_ids: Sequence[str], key: bytes | None = None) -> bytes:
-        """An agent's answer, tagged with its key when the run has a secret (adrl/runtime/auth.py)."""
+        """An agent's answer, tagged with its key when the run has a secret (adrl/auth.py)."""
         if not found:  # packed: the generic encoder's bytes (tests/core/test_views.py)
             values = list(component) if component is not None else []
             name = agent_id.encode() + b"\x00"

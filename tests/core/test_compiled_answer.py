@@ -18,7 +18,7 @@ from adrl.cdr_layouts import cdr_offsets, plain_state_fields
 from adrl.maps import parse_map, resolve_map
 from adrl.messages import Wire
 from adrl.rng import stream_for
-from adrl.runtime.auth import agent_key
+from adrl.auth import agent_key
 from adrl.worlds.environment import Environment, StateObservation
 from adrl.worlds.tasks import Task
 

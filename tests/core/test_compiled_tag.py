@@ -1,4 +1,4 @@
-"""The compiled answer tag equals Python's hmac with SHA-256 (adrl/runtime/auth.py signs with it)."""
+"""The compiled answer tag equals Python's hmac with SHA-256 (adrl/auth.py signs with it)."""
 
 from __future__ import annotations
 

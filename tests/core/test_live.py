@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from adrl.logs.errors import LogError
+from adrl.errors import LogError
 from adrl.logs.in_process import LogTap
 from adrl.logs.live import LiveServer, parse_address
 from adrl.logs.sinks import add_run_topics

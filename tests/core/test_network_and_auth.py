@@ -10,7 +10,7 @@ import pytest
 
 from adrl.errors import ConfigError
 from adrl.messages import Wire
-from adrl.runtime.auth import (
+from adrl.auth import (
     AuthError, agent_key, answer_tag_problem, create_secret, read_secret, registration_tag, registration_tag_problem,
 )
 from adrl.runtime.launch_config import LaunchConfig

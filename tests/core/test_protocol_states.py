@@ -6,7 +6,7 @@ refused (unknown agent, wrong episode, a past or future step, a malformed or inv
 different second answer), an identical second answer is ignored, a genuine answer is recorded,
 the last genuine answer executes the step, ends the episode, or ends the run, and anything after
 that is refused. Answers from outside the team cannot be forged once answers are tagged
-(adrl/runtime/auth.py); everything else an outsider or a confused agent can send is tried here, at
+(adrl/auth.py); everything else an outsider or a confused agent can send is tried here, at
 every state of real runs, and the run must finish exactly as an undisturbed one.
 """
 

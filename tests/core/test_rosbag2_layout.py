@@ -11,7 +11,7 @@ import yaml
 from mcap.reader import make_reader
 
 from adrl.cli import main
-from adrl.logs.errors import LogError
+from adrl.errors import LogError
 from adrl.logs.in_process import record_in_process
 from adrl.logs.reader import read_info, repair
 from adrl.logs.rosbag2 import BAG_METADATA_FILE, DURATION_INFINITE, RECORD_NAME

@@ -177,7 +177,7 @@ def test_packed_states_and_transitions_equal_the_generic_encoder(previous, termi
 def test_packed_answers_equal_the_generic_encoder(component, agent_id, keyed):
     import numpy as np
 
-    from adrl.runtime.auth import TAG_LENGTH, agent_key, sign_answer
+    from adrl.auth import TAG_LENGTH, agent_key, sign_answer
 
     wire = Wire()
     wire.begin_step()

@@ -1,7 +1,7 @@
 """Mallory: a process that forges answers and states during a run, then stops the run once every refusal is seen.
 
 Besides junk and unknown ids it makes the three attacks a tester on the same domain made before
-answers were tagged (adrl/runtime/auth.py), all under agent x's valid id and with a made-up tag:
+answers were tagged (adrl/auth.py), all under agent x's valid id and with a made-up tag:
 the valid empty answer plus two feasible fake discoveries at each episode's end, an answer for x at
 every step, and answers for x's next step before it comes.
 

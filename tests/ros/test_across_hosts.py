@@ -14,7 +14,7 @@ import yaml
 
 from adrl.api import launch
 from adrl.logs.reader import read_info
-from adrl.runtime.auth import create_secret
+from adrl.auth import create_secret
 from adrl.runtime.launch_config import LaunchConfig
 from adrl.runtime.launcher import episodes_done
 from adrl.runtime.network import DISCOVERY_SERVER_PORT

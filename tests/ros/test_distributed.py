@@ -211,8 +211,8 @@ def test_a_repeated_registration_is_answered_again(launch_config, tmp_path: Path
 
 
 def test_with_a_secret_an_untagged_registration_is_refused(launch_config, tmp_path: Path, ros_env):
-    """A process that knows a valid agent id but not the run's secret cannot join (adrl/runtime/auth.py)."""
-    from adrl.runtime.auth import create_secret
+    """A process that knows a valid agent id but not the run's secret cannot join (adrl/auth.py)."""
+    from adrl.auth import create_secret
     from adrl.runtime.launcher import node_commands
 
     secret = tmp_path / "run.secret"

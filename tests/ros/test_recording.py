@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from adrl.cli import main
-from adrl.logs.errors import LogError
+from adrl.errors import LogError
 from adrl.logs.reader import read_episodes, read_info, repair
 from adrl.logs.rerun import rerun
 from adrl.runtime.launcher import NodeDied, launch

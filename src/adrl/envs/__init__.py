@@ -7,5 +7,7 @@ import gymnasium
 
 NAVIGATION_ID = "adrl/Navigation-v0"
 
+__all__ = ["NAVIGATION_ID", "box_pushing_v0", "navigation", "world"]
+
 if NAVIGATION_ID not in gymnasium.registry:
     gymnasium.register(id=NAVIGATION_ID, entry_point="adrl.envs.navigation:NavigationEnv")

@@ -47,7 +47,7 @@ def compile_agent() -> None:
     from ..rng import RandomStream
     from ..worlds.environment import Discovery, StateObservation
     from ..messages import Wire
-    from ..runtime.auth import TAG_LENGTH
+    from ..auth import TAG_LENGTH
     from .compiled_answer import CompiledAnswer
     from .compiled_learner import CompiledLearner
     from .config import LearnerConfig

@@ -18,8 +18,8 @@ import threading
 from typing import Any
 
 from ..names import RECORDED_TOPICS, RUN_CONFIG_TOPIC
-from .errors import LogError
-from .msgdefs import full_definition
+from ..errors import LogError
+from ..msgdefs import full_definition
 from .sinks import add_run_topics
 
 DEFAULT_PORT = 8765

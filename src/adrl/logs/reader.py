@@ -24,7 +24,7 @@ from mcap_ros2.decoder import DecoderFactory
 
 from ..names import EPISODE_TOPIC
 from ..worlds.environment import METRIC_FIELDS, EpisodeMetrics
-from .errors import LogError
+from ..errors import LogError
 from . import rosbag2
 from .recorder import ADRL_METADATA
 

@@ -23,8 +23,8 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
-from .errors import LogError
-from .msgdefs import full_definition
+from ..errors import LogError
+from ..msgdefs import full_definition
 from .rosbag2 import RECORD_NAME, TopicRecord, bag_metadata, qos_yaml, record_text, type_hash, write_bag_directory_file
 from ..json_files import dumps
 

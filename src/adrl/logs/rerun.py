@@ -8,7 +8,7 @@ from pathlib import Path
 from ..runtime.in_process import run_in_process
 from ..runtime.launch_config import LaunchConfig
 from ..runtime.report import metric_rows
-from .errors import LogError
+from ..errors import LogError
 from .reader import read_episodes, read_info
 
 

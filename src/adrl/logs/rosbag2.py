@@ -24,7 +24,7 @@ from typing import Any
 import yaml
 
 from ..names import BAG_METADATA_FILE
-from .msgdefs import normalise, prefixes
+from ..msgdefs import normalise, prefixes
 
 RECORD_NAME = "rosbag2"
 """Name of the MCAP metadata record rosbag2 reads."""

@@ -34,7 +34,7 @@ from ..names import (
     SECRET_FILE, SILENT_EXIT_CODE, STOPPED_EXIT_CODE, SUMMARY_FILE,
 )
 from .launch_config import LaunchConfig
-from .auth import create_secret, read_secret
+from ..auth import create_secret, read_secret
 from .network import CLEARED_VARIABLES, NetworkSpec, discovery_environment, node_names
 from .low_latency import cpu_latency_request
 from .node_process import BIN, NodeProcess, write_params
@@ -167,7 +167,7 @@ class LaunchResult:
 def compare_counts(out: Path) -> dict[str, int]:
     """Per topic, messages the environment made (published.json's "made") that the recording, read back
     message by message, lacks (negative: holds too many)."""
-    from ..logs.errors import LogError
+    from ..errors import LogError
     from ..logs.reader import count_messages
 
     try:
@@ -180,7 +180,7 @@ def compare_counts(out: Path) -> dict[str, int]:
 
 def kept_outputs(out: Path, record: bool) -> str:
     """What a stopped or failed run left in its folder, in one line."""
-    from ..logs.errors import LogError
+    from ..errors import LogError
     from ..logs.reader import read_info
 
     kept = [f"{EPISODES_FILE} ({episodes_done(out)} episodes)"]
@@ -235,7 +235,7 @@ def launch(
     and the message says what was kept. A configuration that cannot run is refused first, before any
     process starts (preflight). ``only`` (oracle, env, agent:ID) starts just those nodes, with the
     parameters a full launch gives them: each host of a multi-host run starts its part from the same file,
-    and the same ``secret`` (a full launch writes a new one into the run folder, adrl/runtime/auth.py);
+    and the same ``secret`` (a full launch writes a new one into the run folder, adrl/auth.py);
     the launcher supervises only full launches.
     """
     check_run(config, out)

@@ -70,7 +70,7 @@ class EnvNodeConfig:
     """Seconds an agent may stay silent before the run stops, naming it and its host."""
     secret_file: str = ""
     """The run's secret (mode 0600): registrations and answers must carry their agent's tag
-    (adrl/runtime/auth.py). Empty: untagged answers are accepted."""
+    (adrl/auth.py). Empty: untagged answers are accepted."""
     checkpoint_dir: str = ""
     """The run folder the checkpoints go to (adrl/runtime/run_checkpoints.py); empty: none."""
     checkpoint_every: int = 0

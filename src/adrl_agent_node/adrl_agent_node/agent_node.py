@@ -35,7 +35,7 @@ from adrl.learners.config import LEARNER_RANGES, LearnerConfig  # noqa: E402
 from adrl.learners.registry import build_learner  # noqa: E402
 from adrl.learners.warm import compile_agent  # noqa: E402
 from adrl.messages import Wire, to_state  # noqa: E402
-from adrl.runtime.auth import agent_key, read_secret, registration_tag  # noqa: E402
+from adrl.auth import agent_key, read_secret, registration_tag  # noqa: E402
 from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, HOST_VARIABLE, REGISTER_SERVICE, STATE_TOPIC  # noqa: E402
 from adrl.rng import stream_for  # noqa: E402
 from adrl.runtime.node_configs import AGENT_RANGES, AgentNodeConfig  # noqa: E402
@@ -69,7 +69,7 @@ class AgentNode(Node):
         self.rejections = RejectionCounter(self, lambda: self.wire.stamp_ns)
         self.key = agent_key(read_secret(self.config.secret_file), self.config.agent_id) \
             if self.config.secret_file else None
-        """This agent's key: it tags the registration and every answer (adrl/runtime/auth.py)."""
+        """This agent's key: it tags the registration and every answer (adrl/auth.py)."""
         self.session = uuid.uuid4().hex
         """Names this process to the environment: a repeated registration (its answer was lost) is
         answered again, another process under the same id is refused."""

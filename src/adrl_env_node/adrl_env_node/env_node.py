@@ -34,7 +34,7 @@ from adrl.names import (  # noqa: E402
     ACTION_TOPIC, CLOCK_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, LAST_PATH_FILE, MAP_TOPIC, PATH_TOPIC,
     RECORDED_TOPICS, REGISTER_SERVICE, RUN_END_TOPIC, SILENT_EXIT_CODE, SILENT_FILE, STATE_TOPIC, TF_STATIC_TOPIC, TF_TOPIC,
 )
-from adrl.runtime.auth import agent_keys, answer_tag_problem, read_secret  # noqa: E402
+from adrl.auth import agent_keys, answer_tag_problem, read_secret  # noqa: E402
 from adrl.protocol.env_side import EnvProtocol, Phase, RejectedInput  # noqa: E402
 from adrl.worlds.greedy import greedy_due  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402

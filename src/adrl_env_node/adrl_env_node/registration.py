@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from adrl.maps import TileMap
-from adrl.runtime.auth import registration_tag_problem
+from adrl.auth import registration_tag_problem
 from adrl.runtime.node_configs import EnvNodeConfig
 
 

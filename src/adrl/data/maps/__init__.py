@@ -1,0 +1,3 @@
+"""Package data."""
+
+__all__: list[str] = []

@@ -24,7 +24,7 @@ import struct
 from pathlib import Path
 from typing import Sequence
 
-from ..errors import AdrlError
+from .errors import AdrlError
 
 TAG_LENGTH = 32
 _TAG_FIELD = struct.pack("<I", TAG_LENGTH)
