@@ -22,8 +22,11 @@ State = tuple[int, int]
 class Occupancy(Protocol):
     """What the segment test needs to know of a map."""
 
-    width: int
-    height: int
+    @property
+    def width(self) -> int: ...
+
+    @property
+    def height(self) -> int: ...
 
     def is_obstacle(self, col: int, row: int) -> bool:
         """True for obstacle tiles and for every tile outside the map."""

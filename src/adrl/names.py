@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 NAMESPACE = "/adrl"
 STATE_TOPIC = f"{NAMESPACE}/state"
@@ -61,7 +62,7 @@ class RecordedTopic:
     depth: int = STEP_QUEUE_DEPTH
 
 
-LATCHED_TOPIC = dict(durability="transient_local", history="keep_last", depth=1)
+LATCHED_TOPIC: dict[str, Any] = dict(durability="transient_local", history="keep_last", depth=1)
 """Late joiners still get the last message: the map, /tf_static, the run record."""
 
 RECORDED_TOPICS: dict[str, RecordedTopic] = {

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Mapping, Sequence
 
 import matplotlib
 
@@ -82,7 +82,7 @@ def plot_curves(
     return path
 
 
-def plot_map(tile_map: TileMap, paths: dict[str, Sequence[State]], path: Path) -> Path:
+def plot_map(tile_map: TileMap, paths: Mapping[str, Sequence[State]], path: Path) -> Path:
     """The tiles, start and goal, and one greedy path per variant."""
     fig, ax = plt.subplots(figsize=(6, 6 * tile_map.height / tile_map.width + 0.3))
     grid = tile_map.obstacle_grid().astype(np.uint8)

@@ -95,6 +95,7 @@ def run_job(args: tuple[ExperimentConfig, Job, CheckpointStore | None]) -> JobRe
     if saved is not None and saved.finished:
         return JobResult(job, saved.payload["rows"], saved.payload["path"], saved.episodes)
     rows: list[tuple[Any, ...]] = list(saved.payload["rows"]) if saved is not None else []
+    advance: Callable[[int], list[tuple[Any, ...]]]
     if uses_fast_kernel(config):
         kernel = compiled_kernel(config, job)
         if saved is not None:

@@ -213,7 +213,7 @@ class CompiledAnswer:
             learned = self.learner.answered(episode, step - 1)
             _, _, _, state, reward, terminal, truncated, _, _, _ = read_plain_state(raw)
             self._found = learned + self.learner.finish(
-                StateObservation(episode, step, state, reward, terminal, truncated, ()))
+                StateObservation(episode, step, state, reward, terminal, truncated, ()))  # type: ignore[arg-type]
         elif self.ended:  # the final update's discoveries are tagged with the last state's step
             self.learner.acted_at(episode, step)
             self._found = self.learner.answered(episode, step) if status == ENDED_FOUND else []
@@ -236,7 +236,8 @@ class CompiledAnswer:
 
     def stamp_ns(self) -> int:
         """The answered state's time (the answer's header carries it)."""
-        sec, nanosec = STAMP.unpack_from(self.end_answer if self.ended else self.answer, int(self.answer_at[0]))
+        sec, nanosec = STAMP.unpack_from(self.end_answer if self.ended else self.answer,  # type: ignore[arg-type]
+                                         int(self.answer_at[0]))  # an ndarray of uint8 is a buffer
         return int(sec) * 1_000_000_000 + int(nanosec)
 
     def found(self) -> list[Discovery]:
@@ -245,7 +246,7 @@ class CompiledAnswer:
         return self._found
 
 
-def _template(name: bytes, length: int, tag_bytes: int) -> tuple[np.ndarray, list[int]]:
+def _template(name: bytes, length: int, tag_bytes: int) -> tuple[np.ndarray, tuple[int, ...]]:
     """A plain answer's bytes (zeros where the step writes) and its value offsets."""
     layout = plain_answer_struct(len(name), length, tag_bytes)
     template = np.frombuffer(bytearray(layout.pack(CDR_HEADER, 0, 0, len(FRAME), FRAME, len(name), name, 0, 0, length,

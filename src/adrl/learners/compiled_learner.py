@@ -65,7 +65,8 @@ class CompiledLearner:
 
     def _world(self) -> ta.World:
         """What the learner knows of the world: the task, the map's size, the oracle called back from compiled code."""
-        return new_world(self.task, *self.task.extent, None, register_oracle(self.cost))  # type: ignore[misc]
+        width, height = self.task.extent  # type: ignore[misc]  # checked in __init__
+        return new_world(self.task, width, height, None, register_oracle(self.cost))
 
     def _build(self, world: ta.World, struct: Any) -> None:
         """The handles around the world and the learner's arrays."""

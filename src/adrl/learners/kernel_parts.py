@@ -26,7 +26,7 @@ try:
     callback = numba.njit(cache=True)
     """For the call back into Python (object mode holds the GIL, so no nogil)."""
 except ImportError:  # pragma: no cover - numba is pinned in the lock file
-    numba = None
+    numba = None  # type: ignore[assignment]
 
     def njit(function: Any) -> Any:
         return function
@@ -153,7 +153,7 @@ def pcg64_state(generator: np.random.Generator, unread: int = 0) -> np.ndarray:
     """numpy's PCG64 state as four uint64 (state high, low, increment high, low), ``unread`` draws back
     (a RandomStream's block drawn ahead but not used yet: PCG64 can step backwards)."""
     bits = np.random.PCG64()
-    bits.state = generator.bit_generator.state
+    bits.state = generator.bit_generator.state  # type: ignore[assignment]  # a PCG64's state, as numpy gives it
     if unread:
         bits.advance(-unread)
     state, inc = bits.state["state"]["state"], bits.state["state"]["inc"]

@@ -14,7 +14,7 @@ from __future__ import annotations
 import importlib
 from dataclasses import replace
 from importlib.metadata import entry_points
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -89,7 +89,7 @@ def check_spec(spec: str) -> None:
 
 
 def build_team(
-    task: Task, members: list[tuple[str, LearnerConfig]], cost: CostFn, streams: list[RandomStream],
+    task: Task, members: Sequence[tuple[str | type, LearnerConfig]], cost: CostFn, streams: list[RandomStream],
     engine: str = "reference",
 ) -> list[Any]:
     """One learner per (spec, config), agent i getting stream i."""
@@ -110,7 +110,8 @@ def build_environment(tile_map: TileMap, task: Task, max_decisions: int, engine:
 
 
 def build_team_run(
-    task_kind: str, map_spec: str, max_decisions: int, members: list[tuple[str, LearnerConfig]], seed: int, run: int,
+    task_kind: str, map_spec: str, max_decisions: int, members: Sequence[tuple[str | type, LearnerConfig]], seed: int,
+    run: int,
     engine: str = "reference",
 ) -> tuple[Environment, list[Any]]:
     """The environment and team of one run, seeded exactly as every runtime seeds them (docs/design.md, "Runs,

@@ -285,6 +285,7 @@ def launch(
                 if not (supervised and faulty and len(restarts) < config.max_restarts):
                     break
                 resume_from = _boundary(config, out, "")
+                assert failure is not None  # faulty
                 restarts.append(Restart(len(restarts) + 1, _fault(failure), at, done, resume_from))
                 print(f"\nadrl: {restarts[-1]}", flush=True)
                 failure = None

@@ -101,12 +101,12 @@ def segments(folder: Path) -> dict[str, float]:
     for k in steps:
         start, published = sent[k]
         first, last = min(answers[k]), max(answers[k])
-        mine = [a[k] for a in agents]
+        stamps = [a[k] for a in agents]
         parts["environment: build and publish the state"].append(published - start)
-        parts["delivery to the first agent's callback"].append(min(m[0] for m in mine) - published)
-        parts["agent: read, learn, act, encode (the slower agent)"].append(max(m[1] - m[0] for m in mine))
-        parts["agent: publish the answer (the slower agent)"].append(max(m[2] - m[1] for m in mine))
-        parts["delivery of the last answer to the environment's callback"].append(last - max(m[1] for m in mine))
+        parts["delivery to the first agent's callback"].append(min(m[0] for m in stamps) - published)
+        parts["agent: read, learn, act, encode (the slower agent)"].append(max(m[1] - m[0] for m in stamps))
+        parts["agent: publish the answer (the slower agent)"].append(max(m[2] - m[1] for m in stamps))
+        parts["delivery of the last answer to the environment's callback"].append(last - max(m[1] for m in stamps))
         parts["environment: first answer to last answer"].append(last - first)
         parts["environment: last answer to the next state's build"].append(sent[following[k]][0] - last)
         parts["the whole step"].append(sent[following[k]][0] - start)

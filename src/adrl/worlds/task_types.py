@@ -16,14 +16,26 @@ Displacement = tuple[int, int]
 class TaskRules(Protocol):
     """The rules of one kind of task (one module in ``task_rules/``)."""
 
-    name: str
-    agents: tuple[int, int]
-    """Accepted team sizes, inclusive."""
-    component_length: int
-    blocked_reward: float
-    """Reward when the joint action is infeasible and nothing moves."""
-    mover: str
-    """What the state is the position of: ``agent`` (navigation) or ``box`` (the viewers' frames, adrl/views.py)."""
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def agents(self) -> tuple[int, int]:
+        """Accepted team sizes, inclusive."""
+        ...
+
+    @property
+    def component_length(self) -> int: ...
+
+    @property
+    def blocked_reward(self) -> float:
+        """Reward when the joint action is infeasible and nothing moves."""
+        ...
+
+    @property
+    def mover(self) -> str:
+        """What the state is the position of: ``agent`` (navigation) or ``box`` (the viewers' frames, adrl/views.py)."""
+        ...
 
     def initial_components(self, agent: int) -> tuple[Component, ...]:
         """A0 of one agent (the same in every state)."""
