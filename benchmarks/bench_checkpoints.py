@@ -68,7 +68,7 @@ def main() -> None:
                         else:
                             plain.append(timed(plain_config, None)[0])
             count = args.episodes // every  # every chunk but the last, and the final one
-            cost = statistics.median(c - p for c, p in zip(checked, plain)) / count
+            cost = statistics.median(c - p for c, p in zip(checked, plain, strict=False)) / count
             print(f"{name}, {args.episodes} episodes: {statistics.median(plain):.2f} s without checkpoints, "
                   f"{statistics.median(checked):.2f} s with one every {every} episodes ({count}): "
                   f"{1000 * cost:.1f} ms and {statistics.median(sizes) / 1e6:.2f} MB each; at the default "

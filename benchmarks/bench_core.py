@@ -15,15 +15,15 @@ import tempfile
 import time
 from pathlib import Path
 
-from adrl.experiments.config import box_pushing_n, paper_box_pushing, paper_navigation
-from adrl.protocol.episode import run_episode
 import numpy as np
 
+from adrl.experiments.config import box_pushing_n, paper_box_pushing, paper_navigation
 from adrl.experiments.jobs import Job
 from adrl.experiments.runner import build_run, compiled_kernel, run_experiment
 from adrl.learners import fast_sarsa
 from adrl.learners.variants import variant_config
 from adrl.maps import resolve_map
+from adrl.protocol.episode import run_episode
 
 MUSHROOM_US_PER_STEP = 26.0
 
@@ -66,15 +66,15 @@ def main() -> None:
     print(f"target: {target:,.0f} decisions/s (20x MushroomRL's {1e6 / MUSHROOM_US_PER_STEP:,.0f})")
     nav = paper_navigation(runs=1)
     for variant in nav.variants:
-        rate, n = decisions_per_second(nav, "g1", variant, args.episodes)
-        fast, m = fast_decisions_per_second(nav, "g1", variant, args.episodes * 10)
+        rate, _ = decisions_per_second(nav, "g1", variant, args.episodes)
+        fast, _ = fast_decisions_per_second(nav, "g1", variant, args.episodes * 10)
         print(f"G1   {variant:<12} reference {rate:>10,.0f} decisions/s ({1e6 / rate:.2f} us each); "
               f"compiled {fast:>12,.0f} decisions/s ({1e6 / fast:.3f} us each, {fast / target:.1f}x target)")
     for agents in (2, 3, 4):
         box = paper_box_pushing(runs=1) if agents == 2 else box_pushing_n(agents, runs=1)
         for variant in box.variants:
-            rate, n = decisions_per_second(box, "box9", variant, args.episodes)
-            fast, m = team_decisions_per_second(box, variant, args.episodes * 10)
+            rate, _n = decisions_per_second(box, "box9", variant, args.episodes)
+            fast, _m = team_decisions_per_second(box, variant, args.episodes * 10)
             print(f"box9 {box.task} n={agents} {variant:<11} reference {rate:>9,.0f} joint decisions/s; compiled "
                   f"{fast:>11,.0f} ({fast / rate:.0f}x; target 20x)")
     if args.full:

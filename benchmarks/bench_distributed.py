@@ -38,19 +38,19 @@ from pathlib import Path
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("ROS_DOMAIN_ID", "97")
 
-import rclpy  # noqa: E402
-from adrl_interfaces.msg import EpisodeSummary  # noqa: E402
-from adrl_interfaces.srv import CostBatch  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
-from std_msgs.msg import Int64  # noqa: E402
+import rclpy
+from adrl_ros.executors import make_executor
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Int64
 
-from adrl.names import COST_BATCH_SERVICE, EPISODE_TOPIC, RUN_END_TOPIC  # noqa: E402
-from adrl.runtime.launch_config import LaunchConfig  # noqa: E402
-from adrl.runtime.launcher import BIN, launch  # noqa: E402
-from adrl.runtime.low_latency import cpu_latency_request  # noqa: E402
-from adrl_ros import qos  # noqa: E402
-from adrl_ros.executors import make_executor  # noqa: E402
+from adrl.names import COST_BATCH_SERVICE, EPISODE_TOPIC, RUN_END_TOPIC
+from adrl.runtime.launch_config import LaunchConfig
+from adrl.runtime.launcher import BIN, launch
+from adrl.runtime.low_latency import cpu_latency_request
+from adrl_interfaces.msg import EpisodeSummary
+from adrl_interfaces.srv import CostBatch
+from adrl_ros import qos
 
 ROOT = Path(__file__).resolve().parent.parent
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -144,9 +144,8 @@ except (KeyboardInterrupt, ExternalShutdownException):
 
 def lockstep_ceiling(rounds: int, agents: int = 2) -> float:
     """Steps per second of the lockstep exchange alone: a StepState out, every agent's ActionComponent back."""
-    from adrl_interfaces.msg import ActionComponent, StepState
-
     from adrl.runtime.step_timeline import StepTimeline, now
+    from adrl_interfaces.msg import ActionComponent, StepState
 
     timeline = StepTimeline.from_environment("null-env")
 
@@ -323,9 +322,8 @@ def _timed_calls(name: str, calls: int, new_executor) -> float:  # type: ignore[
 
 def service_round_trips(calls: int) -> dict[str, float]:
     """Milliseconds per cost query with different client set-ups."""
-    from rclpy.experimental.events_executor import EventsExecutor
-
     from adrl_agent_node.oracle_client import OracleClient
+    from rclpy.experimental.events_executor import EventsExecutor
 
     oracle = subprocess.Popen([str(BIN / "oracle_node"), "--ros-args", "-p", "map:=box9"],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -417,11 +415,11 @@ def measure(args: argparse.Namespace) -> None:
                   f"{100 * plain_rates[-1] / ceilings[-1]:.0f}% of the ceiling), "
                   f"recorded {recorded_rates[-1]:,.0f}/s, recorded + live viewer {live_rates[-1]:,.0f}/s", flush=True)
         bound, plain = (statistics.median(v) for v in (bounds, plain_rates))
-        recording_cost = statistics.median(1 - r / p for r, p in zip(recorded_rates, plain_rates))
-        live_cost = statistics.median(1 - r / p for r, p in zip(live_rates, plain_rates))
-        ratio = statistics.median(p / b for p, b in zip(plain_rates, bounds))
-        ceiling_ratio = statistics.median(c / b for c, b in zip(ceilings, bounds))
-        of_ceiling = statistics.median(p / c for p, c in zip(plain_rates, ceilings))
+        recording_cost = statistics.median(1 - r / p for r, p in zip(recorded_rates, plain_rates, strict=False))
+        live_cost = statistics.median(1 - r / p for r, p in zip(live_rates, plain_rates, strict=False))
+        ratio = statistics.median(p / b for p, b in zip(plain_rates, bounds, strict=False))
+        ceiling_ratio = statistics.median(c / b for c, b in zip(ceilings, bounds, strict=False))
+        of_ceiling = statistics.median(p / c for p, c in zip(plain_rates, ceilings, strict=False))
         print(f"raw rclpy pub/sub round trips (2 processes, Int64, reliable): {bound:,.0f}/s "
               f"({1000 / bound:.3f} ms each; median of {args.repeats})")
         print(f"lockstep transport ceiling (same message types, QoS, executor; 2 agents answering at once): "

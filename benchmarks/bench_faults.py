@@ -27,9 +27,9 @@ import time
 from pathlib import Path
 
 from adrl.checkpoint_files import write_checkpoint
-from adrl.protocol.episode import run_episode
-from adrl.learners.registry import build_team_run
 from adrl.learners.config import LearnerConfig
+from adrl.learners.registry import build_team_run
+from adrl.protocol.episode import run_episode
 from adrl.runtime.launcher import episodes_done
 from adrl.runtime.run_checkpoints import CHECKPOINT_EVERY
 
@@ -45,8 +45,9 @@ agents: [{{id: x, learner: jal-ad@0.1}}, {{id: y, learner: jal-ad@0.1}}]
 
 
 def node_checkpoints(episodes: int) -> None:
+    from adrl_env_node.checkpointing import EnvSnapshot
+
     from adrl.learners.warm import compile_agent
-    from adrl_env_node.checkpointing import EnvSnapshot  # noqa: F401 - the class the env node pickles
 
     compile_agent()  # as every agent node does before it registers
     for engine in ("fast", "reference"):

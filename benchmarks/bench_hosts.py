@@ -23,12 +23,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from adrl.logs.reader import read_episodes  # noqa: E402
-from adrl.messages import Wire  # noqa: E402
-from adrl.auth import agent_key, answer_tag_problem, create_secret  # noqa: E402
-from adrl.worlds.environment import StateObservation  # noqa: E402
 from tests.conftest import hold_domain  # noqa: E402
 from tests.ros.hosts import SimulatedHosts  # noqa: E402
+
+from adrl.auth import agent_key, answer_tag_problem, create_secret  # noqa: E402
+from adrl.logs.reader import read_episodes  # noqa: E402
+from adrl.messages import Wire  # noqa: E402
+from adrl.worlds.environment import StateObservation  # noqa: E402
 
 ADRL = str(Path(sys.executable).parent / "adrl")
 PARTS = {"oracle": "oracle", "env": "env", "x": "agent:x", "y": "agent:y"}
@@ -111,7 +112,7 @@ def main() -> None:
                   f"four simulated hosts {four[-1]:,.0f} joint steps/s", flush=True)
     finally:
         lock.close()
-    ratio = statistics.median(f / o for f, o in zip(four, one))
+    ratio = statistics.median(f / o for f, o in zip(four, one, strict=False))
     print(f"distributed box pushing, 2 JAL-AD agents, {args.episodes} episodes: one host "
           f"{statistics.median(one):,.0f} joint steps/s; four hosts over UDP (network namespaces on a bridge, "
           f"subnet discovery) {statistics.median(four):,.0f} joint steps/s = {100 * ratio:.0f}% of one host "

@@ -19,10 +19,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import bench_distributed as bench  # noqa: E402  (sets the ROS environment before rclpy is imported)
-import rclpy  # noqa: E402
+import bench_distributed as bench
+import rclpy
 
-from adrl.runtime.step_timeline import PARTS, TIMELINE_VARIABLE, segments  # noqa: E402
+from adrl.runtime.step_timeline import PARTS, TIMELINE_VARIABLE, segments
 
 
 def stamped(folder: Path, run) -> tuple[float, dict[str, float]]:  # type: ignore[no-untyped-def]

@@ -27,10 +27,10 @@ from adrl.worlds.action_sets import ActionSets
 class GreedyPusher:
     """Agent y of box pushing: mostly the push along its own axis that brings the box closest to the goal."""
 
-    def __init__(self, task, agent, config, cost, rng):  # noqa: ANN001 - the learner contract's arguments
+    def __init__(self, task, agent, config, cost, rng):
         self.task, self.agent, self.rng, self.sets = task, agent, rng, ActionSets(task)
 
-    def act(self, obs):  # noqa: ANN001, ANN201
+    def act(self, obs):
         for discovery in obs.discoveries:
             self.apply(discovery)
         own = self.sets.get(obs.state)[self.agent]
@@ -38,17 +38,17 @@ class GreedyPusher:
             return own[self.rng.index(len(own))]
         return self.greedy_component(obs.state)
 
-    def greedy_component(self, state):  # noqa: ANN001, ANN201 - its policy without exploration
+    def greedy_component(self, state):
         gap = self.task.goal[self.agent] - state[self.agent]
         return min(self.sets.get(state)[self.agent], key=lambda c: abs(gap - c[0]))
 
-    def learn(self, joint):  # noqa: ANN001, ANN201
+    def learn(self, joint):
         return []
 
-    def finish(self, obs):  # noqa: ANN001, ANN201
+    def finish(self, obs):
         return []
 
-    def apply(self, discovery):  # noqa: ANN001, ANN201
+    def apply(self, discovery):
         self.sets.add(discovery.state, discovery.joint)
 
 

@@ -26,7 +26,6 @@ from adrl_ros.environment import ensure_ros_environment
 ensure_ros_environment()
 
 import rclpy  # noqa: E402
-from adrl_interfaces.msg import StepState  # noqa: E402
 
 import adrl.api as adrl  # noqa: E402
 from adrl.learners.config import LearnerConfig  # noqa: E402
@@ -36,6 +35,7 @@ from adrl.messages import Wire  # noqa: E402
 from adrl.names import STATE_TOPIC  # noqa: E402
 from adrl.runtime.launcher import acquire_domain  # noqa: E402
 from adrl.worlds.tasks import Task  # noqa: E402
+from adrl_interfaces.msg import StepState  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 
 LAUNCH_FILE = Path(__file__).resolve().parent.parent / "launch" / "box_pushing.yaml"

@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from adrl.maps import load_map
 from adrl.experiments.figures import plot_map
+from adrl.maps import load_map
 
 YAML = """image: office.png
 mode: trinary

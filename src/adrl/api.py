@@ -17,17 +17,18 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any
 
 from .experiments.config import ExperimentConfig
+from .json_files import read_json
 from .names import EPISODES_FILE, RECORDING_FILE, SUMMARY_FILE
 from .runtime.launch_config import LaunchConfig
 from .worlds.environment import EpisodeMetrics
-from .json_files import read_json
 
-__all__ = ["Log", "RunResult", "ExperimentResult", "launch", "load_launch", "open_log", "run_experiment"]
+__all__ = ["ExperimentResult", "Log", "RunResult", "launch", "load_launch", "open_log", "run_experiment"]
 
 
 @dataclass(frozen=True)

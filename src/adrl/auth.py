@@ -21,8 +21,8 @@ import os
 import secrets
 import stat
 import struct
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from .errors import AdrlError
 

@@ -13,8 +13,9 @@ generic encoder and fuzz the readers against the generic decoder
 from __future__ import annotations
 
 import struct
+from collections.abc import Sequence
 from functools import lru_cache
-from typing import Any, Sequence
+from typing import Any
 
 from .names import MAP_FRAME
 
@@ -53,9 +54,9 @@ class TfLayout:
 
     def pack(self, sec: int, nanosec: int, transforms: Sequence[Any]) -> bytes:
         out = bytearray(self.template)
-        for at, tr in zip(self.stamps, transforms):
+        for at, _ in zip(self.stamps, transforms, strict=False):
             STAMP.pack_into(out, at, sec, nanosec)
-        for at, tr in zip(self.translations, transforms):
+        for at, tr in zip(self.translations, transforms, strict=False):
             XY.pack_into(out, at, tr.x, tr.y)
         return bytes(out)
 
@@ -176,7 +177,7 @@ def _padding(raw: bytes, end: int) -> bool:
     return rest == 0 or (rest < 4 and len(raw) % 4 == 0 and not any(raw[end:]))
 
 
-_ANSWER_HEAD = cdr_struct(plain_answer_fields(0, 0, 0)[:3] + ["I"])
+_ANSWER_HEAD = cdr_struct([*plain_answer_fields(0, 0, 0)[:3], "I"])
 """An ActionComponent up to its agent id's length."""
 
 
@@ -198,7 +199,7 @@ def read_plain_answer(raw: bytes) -> tuple[str, int, int, list[int]]:
         if count * 4 > len(raw):
             raise NotPlain
         layout = plain_answer_struct(id_size, count, 0)  # up to the tag's length; the tag's bytes follow
-        header, _, _, frame_size, frame, id_size_again, name, episode, step, _, *values = layout.unpack_from(raw)
+        header, _, _, frame_size, frame, _id_size_again, name, episode, step, _, *values = layout.unpack_from(raw)
     except struct.error:
         raise NotPlain from None
     action, (discoveries, tag_size) = values[:count], values[count:]

@@ -19,6 +19,7 @@ import os
 import pickle
 from pathlib import Path
 from typing import Any
+
 from .json_files import dumps
 
 FORMAT = "adrl-checkpoint"

@@ -20,26 +20,27 @@ Commands:
 from __future__ import annotations
 
 import argparse
-import os
 import dataclasses
 import json
+import os
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn, Sequence
+from typing import Any, NoReturn
 
-from .errors import AdrlError, RunStopped
 from .api import default_out
+from .errors import AdrlError, RunStopped
 from .experiments.claims import format_test
-from .headroom import HEADROOM_MAX_TILES
-from .names import RESUMED_FILE, SUMMARY_FILE
 from .experiments.config import PRESETS, ExperimentConfig, box_pushing_n
-from .learners.config import LearnerConfig, field_docs
-from .logs.live import DEFAULT_PORT as DEFAULT_FOXGLOVE_PORT
-from .runtime.network import DISCOVERY_SERVER_PORT
-from .launch_commands import cmd_demo, cmd_discovery_server, cmd_launch, cmd_secret
-from .log_commands import cmd_info, cmd_plot, cmd_repair, cmd_replay, cmd_rerun
+from .headroom import HEADROOM_MAX_TILES
 from .json_files import read_json
+from .launch_commands import cmd_demo, cmd_discovery_server, cmd_launch, cmd_secret
+from .learners.config import LearnerConfig, field_docs
+from .log_commands import cmd_info, cmd_plot, cmd_repair, cmd_replay, cmd_rerun
+from .logs.live import DEFAULT_PORT as DEFAULT_FOXGLOVE_PORT
+from .names import RESUMED_FILE, SUMMARY_FILE
+from .runtime.network import DISCOVERY_SERVER_PORT
 from .text_table import mean_ci, text_table
 
 LIST_FIELDS = ("maps", "variants")
@@ -225,7 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce_cmd = sub.add_parser("reproduce", help="regenerate the paper's figures for a task",
                          description="The paper's parameters; 20 runs x 10,000 episodes by default "
                                      "(box-pushing-n: 20 runs x 20,000 episodes for each number of agents; 5 and 6 when asked).")
-    reproduce_cmd.add_argument("task", choices=sorted(PRESETS) + ["box-pushing-n"])
+    reproduce_cmd.add_argument("task", choices=[*sorted(PRESETS), "box-pushing-n"])
     reproduce_cmd.add_argument("--runs", type=int, help="runs per map and variant (default 20)")
     reproduce_cmd.add_argument("--episodes", type=int, help="episodes per run (default 10000; 20000 for box-pushing-n)")
     reproduce_cmd.add_argument("--agents", type=int, nargs="+", default=[2, 3, 4],

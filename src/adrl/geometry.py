@@ -12,9 +12,11 @@ two tiles thick) is not.
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Sequence
 from fractions import Fraction
-from typing import Protocol, Sequence
+from typing import Protocol
 
 State = tuple[int, int]
 
@@ -68,7 +70,7 @@ def segment_feasible(occupancy: Occupancy, start: State, end: State) -> bool:
             return False
     dx, dy = x1 - x0, y1 - y0
     ts = breakpoints(dx, dy)
-    samples = ts + [(a + b) / 2 for a, b in zip(ts, ts[1:])]
+    samples = ts + [(a + b) / 2 for a, b in itertools.pairwise(ts)]
     return not any(point_blocked(occupancy, x0 + t * dx, y0 + t * dy) for t in samples)
 
 

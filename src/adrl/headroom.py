@@ -14,12 +14,11 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Callable, Iterable
 
 from .geometry import CostOracle, State
 from .maps import ATOMIC_MOVES, TileMap
-
 
 HEADROOM_MAX_TILES = 10_000
 """`adrl map` and the figures compute the headroom by default only up to this size (100 x 100): the search

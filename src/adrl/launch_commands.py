@@ -13,8 +13,8 @@ from typing import Any
 
 from .api import run_folder
 from .errors import AdrlError
-from .names import LAUNCH_DIR_FILE, LAUNCH_FILE_COPY, SUMMARY_FILE
 from .logs.live import parse_address, url_of
+from .names import LAUNCH_DIR_FILE, LAUNCH_FILE_COPY, SUMMARY_FILE
 
 SHIPPED_LAUNCH = Path(__file__).resolve().parent / "data" / "launch"
 """The shipped launch files (package data; `launch/` at the top of a checkout links here)."""

@@ -38,8 +38,8 @@ def cmd_rerun(args: argparse.Namespace) -> int:
 def cmd_plot(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .logs.reader import read_episodes, read_info
     from .experiments.figures import INPUTS, plot_curves
+    from .logs.reader import read_episodes, read_info
 
     groups: dict[str, list[list[Any]]] = {}
     for file in args.files:

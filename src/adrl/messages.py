@@ -20,20 +20,30 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from .errors import ProtocolError
-from .cdr_layouts import (
-    CDR_HEADER, CLOCK, FRAME, SUMMARY, NotPlain, TfLayout, plain_answer_struct, plain_state_struct, read_plain_answer,
-    read_plain_state, transition_struct,
-)
 from .auth import TAG_LENGTH, sign_answer
+from .cdr_layouts import (
+    CDR_HEADER,
+    CLOCK,
+    FRAME,
+    SUMMARY,
+    NotPlain,
+    TfLayout,
+    plain_answer_struct,
+    plain_state_struct,
+    read_plain_answer,
+    read_plain_state,
+    transition_struct,
+)
+from .errors import ProtocolError
 from .geometry import State
-from .msgdefs import msg_text
 from .maps import OBSTACLE, TileMap
+from .msgdefs import msg_text
 from .names import MAP_FRAME
 from .worlds.environment import Discovery, EpisodeMetrics, StateObservation
 from .worlds.tasks import JointAction

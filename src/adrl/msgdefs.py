@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import re
 import sys
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 from .errors import LogError
@@ -26,7 +26,7 @@ FIELD = re.compile(r"^\s*([A-Za-z][\w/]*)(?:<=\d+)?(\[[^\]]*\])?\s+[A-Za-z]\w*")
 
 def prefixes() -> list[Path]:
     paths = [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
-    return paths + [Path(sys.prefix)]
+    return [*paths, Path(sys.prefix)]
 
 
 def normalise(type_name: str) -> tuple[str, str]:
@@ -39,7 +39,7 @@ def normalise(type_name: str) -> tuple[str, str]:
     raise LogError(f"message type {type_name!r} is not of the form pkg/msg/Type")
 
 
-@lru_cache(maxsize=None)
+@cache
 def msg_text(package: str, name: str) -> str:
     for prefix in prefixes():
         path = prefix / "share" / package / "msg" / f"{name}.msg"
@@ -70,7 +70,7 @@ def dependencies(package: str, text: str) -> list[tuple[str, str]]:
     return found
 
 
-@lru_cache(maxsize=None)
+@cache
 def full_definition(type_name: str) -> str:
     """The rosbag2-style definition text of a type with all of its dependencies."""
     package, name = normalise(type_name)

@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 __all__ = ["NO_VALUE", "mean_ci", "number", "text_table"]
 
@@ -28,6 +28,6 @@ def text_table(header: Sequence[str], rows: Sequence[Sequence[object]], left: in
     between columns."""
     cells = [[str(c) for c in header]] + [[str(c) for c in row] for row in rows]
     widths = [max(len(row[i]) for row in cells) for i in range(len(header))]
-    lines = ["  ".join(cell.ljust(w) if i < left else cell.rjust(w) for i, (cell, w) in enumerate(zip(row, widths)))
+    lines = ["  ".join(cell.ljust(w) if i < left else cell.rjust(w) for i, (cell, w) in enumerate(zip(row, widths, strict=False)))
              for row in cells]
     return "\n".join(indent + line.rstrip() for line in lines)

@@ -18,7 +18,8 @@ same time, so a player can run on sim time.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple
 
 from .geometry import State
 from .maps import TileMap
@@ -80,7 +81,7 @@ class BodyFrames:
                 if side is not None:
                     self._sides[agent] = side
         return [Transform(MAP_FRAME, BOX_FRAME, x, y)] + [
-            Transform(BOX_FRAME, frame, *side) for frame, side in zip(self.frames, self._sides)]
+            Transform(BOX_FRAME, frame, *side) for frame, side in zip(self.frames, self._sides, strict=False)]
 
     def _side(self, agent: int, joint: JointAction) -> tuple[float, float] | None:
         """Opposite the agent's own share of the box's displacement (the joint action with the others idle)."""

@@ -9,16 +9,16 @@ import struct
 import numpy as np
 import pytest
 
+from adrl.auth import agent_key
+from adrl.cdr_layouts import cdr_offsets, plain_state_fields
 from adrl.geometry import CostOracle
 from adrl.learners.compiled_answer import CompiledAnswer
 from adrl.learners.compiled_learner import CompiledLearner
 from adrl.learners.config import LearnerConfig
 from adrl.learners.registry import build_learner
-from adrl.cdr_layouts import cdr_offsets, plain_state_fields
 from adrl.maps import parse_map, resolve_map
 from adrl.messages import Wire
 from adrl.rng import stream_for
-from adrl.auth import agent_key
 from adrl.worlds.environment import Environment, StateObservation
 from adrl.worlds.tasks import Task
 
@@ -125,8 +125,8 @@ def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_s
             obs = env.step(previous)
     assert plain > 100 and taken == plain and firsts >= 10 and ends >= 10
     assert (found_at_end > 0) == spec.startswith("jal-ad"), "the last states' discoveries are compared too"
-    for a, b in zip(general, compiled):
-        assert all(np.array_equal(x, y) for x, y in zip(a.__getstate__()["learners"], b.__getstate__()["learners"]))
+    for a, b in zip(general, compiled, strict=False):
+        assert all(np.array_equal(x, y) for x, y in zip(a.__getstate__()["learners"], b.__getstate__()["learners"], strict=False))
 
 
 def not_finite(raw: bytes) -> bytes:
@@ -175,7 +175,7 @@ def test_odd_states_are_left_to_the_general_path_and_change_nothing():
         assert not answer.take(raw), why
         assert answer.disarm() is None, why  # nothing answered: the caller's expectation stands
     after = learner.__getstate__()["learners"]
-    assert all(np.array_equal(x, y) for x, y in zip(before, after)), "a state not taken changed the learner"
+    assert all(np.array_equal(x, y) for x, y in zip(before, after, strict=False)), "a state not taken changed the learner"
     answer.arm(0, 1, component)
     assert answer.take(padded(wire.state(good, (component, (0,)), AGENTS[:2])))
     assert answer.answer.tobytes() == wire.answer("x", good, answer.component, [], AGENTS[:2])

@@ -30,7 +30,7 @@ def test_navigation_starts_with_the_atomic_moves_and_shows_discoveries_in_the_ma
         obs, info = env.reset()
         corners, done = [tuple(obs["corner"])], False
         while not done:
-            obs, reward, terminated, truncated, info = env.step(int(rng.choice(np.flatnonzero(info["action_mask"]))))
+            obs, _reward, terminated, truncated, info = env.step(int(rng.choice(np.flatnonzero(info["action_mask"]))))
             corners.append(tuple(obs["corner"]))
             discovered += [(corners[-3], d) for d in info["discovered"]]
             done = terminated or truncated
@@ -44,7 +44,7 @@ def test_a_masked_out_action_stays_put_and_says_so():
     env = gym.make("adrl/Navigation-v0", map="g1").unwrapped
     obs, _ = env.reset(seed=0)
     far = env.displacements.index((5, 5))
-    after, reward, terminated, truncated, info = env.step(far)
+    after, reward, _terminated, _truncated, info = env.step(far)
     assert info["invalid_action"] and (after["corner"] == obs["corner"]).all() and reward == 0.0
 
 

@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 
 from adrl.experiments.config import paper_box_pushing
-from adrl.protocol.episode import run_episode
 from adrl.experiments.runner import run_experiment, uses_fast_kernel
-from adrl.learners.registry import build_team_run
 from adrl.learners import fast_team_run
 from adrl.learners.config import LearnerConfig
 from adrl.learners.kernel_parts import pcg64_state
+from adrl.learners.registry import build_team_run
+from adrl.protocol.episode import run_episode
 from adrl.worlds.environment import METRIC_FIELDS
 
 GOAL_IN_A_CORNER = """\

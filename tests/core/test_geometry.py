@@ -5,8 +5,7 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 
 from adrl.geometry import CostOracle, segment_feasible
 from adrl.maps import TileMap
@@ -53,15 +52,15 @@ def reference_feasible(m: TileMap, a: tuple[int, int], b: tuple[int, int]) -> bo
                 continue
             if hits_open_box(F(c), F(c + 1), F(r), F(r + 1)):
                 return False
-            if m.is_obstacle(c + 1, r) and hits_open_box(F(c + 1), F(c + 1), F(r), F(r + 1)):
-                # open seam x = c+1 between (c, r) and (c+1, r), excluding its end points
-                if hits_open_box(F(c + 1), F(c + 1), F(r) + F(1, 10**9), F(r + 1) - F(1, 10**9)):
-                    return False
+            # open seam x = c+1 between (c, r) and (c+1, r), excluding its end points
+            if (m.is_obstacle(c + 1, r) and hits_open_box(F(c + 1), F(c + 1), F(r), F(r + 1))
+                    and hits_open_box(F(c + 1), F(c + 1), F(r) + F(1, 10**9), F(r + 1) - F(1, 10**9))):
+                return False
             if m.is_obstacle(c, r + 1) and hits_open_box(F(c) + F(1, 10**9), F(c + 1) - F(1, 10**9), F(r + 1), F(r + 1)):
                 return False
-            if all(m.is_obstacle(cc, rr) for cc in (c, c + 1) for rr in (r, r + 1)):
-                if hits_open_box(F(c + 1), F(c + 1), F(r + 1), F(r + 1)):
-                    return False
+            if (all(m.is_obstacle(cc, rr) for cc in (c, c + 1) for rr in (r, r + 1))
+                    and hits_open_box(F(c + 1), F(c + 1), F(r + 1), F(r + 1))):
+                return False
     return True
 
 

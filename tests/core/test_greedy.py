@@ -9,11 +9,11 @@ import math
 import pytest
 
 from adrl.experiments.config import box_pushing_n, paper_box_pushing, paper_navigation
-from adrl.protocol.episode import run_episode
 from adrl.experiments.jobs import Job
 from adrl.experiments.runner import episodes_csv, run_job
 from adrl.learners.config import LearnerConfig
 from adrl.maps import TileMap
+from adrl.protocol.episode import run_episode
 from adrl.worlds.environment import Environment
 from adrl.worlds.greedy import FAILED, NOT_EVALUATED, REACHED, greedy_due
 from adrl.worlds.tasks import Task

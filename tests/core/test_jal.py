@@ -46,7 +46,7 @@ DIAGONAL = ((1,), (1,))
 
 def test_discovery_grows_every_agents_sets_and_joint_table():
     env, agents = team()
-    found, obs = drive(env, agents, [DIAGONAL] * 4)
+    found, _obs = drive(env, agents, [DIAGONAL] * 4)
     assert [len(f) for f in found] == [0, 0, 0, 2], "both agents run the test and find the same action"
     assert {d.joint for d in found[3]} == {((2,), (2,))}
     for agent in agents:

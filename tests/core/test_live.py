@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import time
 from pathlib import Path
@@ -28,10 +29,8 @@ def flush_until(server: LiveServer, client: FoxgloveClient, done, timeout: float
     while not done():
         assert time.monotonic() < deadline, f"no {what} within {timeout} s"
         server.maybe_flush()
-        try:
+        with contextlib.suppress(AssertionError):
             client.receive_until(done, timeout=0.2, what=what)
-        except AssertionError:
-            pass
 
 
 def wait_subscribed(server: LiveServer, topics: list[str], timeout: float = 30) -> None:

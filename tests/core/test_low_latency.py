@@ -29,9 +29,8 @@ def test_the_request_holds_the_bound_while_the_block_runs_and_drops_it_after() -
 @needs_pm_qos
 def test_the_bound_is_dropped_when_the_block_raises() -> None:
     before = current_bound_us()
-    with pytest.raises(KeyError):
-        with cpu_latency_request(True):
-            raise KeyError("a run that failed")
+    with pytest.raises(KeyError), cpu_latency_request(True):
+        raise KeyError("a run that failed")
     assert current_bound_us() == before
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+import operator
 from pathlib import Path
 
 import numpy as np
@@ -65,7 +67,7 @@ def test_missing_file_is_named(tmp_path: Path):
 
 def write_map_server(tmp_path: Path, pixels: list[list[int]], **meta) -> Path:
     h, w = len(pixels), len(pixels[0])
-    (tmp_path / "m.pgm").write_bytes(b"P5\n# made by a test\n%d %d\n255\n" % (w, h) + bytes(sum(pixels, [])))
+    (tmp_path / "m.pgm").write_bytes(b"P5\n# made by a test\n%d %d\n255\n" % (w, h) + bytes(functools.reduce(operator.iadd, pixels, [])))
     lines = ["image: m.pgm", "resolution: 0.05", "origin: [0.0, 0.0, 0.0]", "negate: 0",
              "occupied_thresh: 0.65", "free_thresh: 0.196"] + [f"{k}: {v}" for k, v in meta.items()]
     path = tmp_path / "m.yaml"
@@ -116,7 +118,7 @@ def test_map_server_modes_follow_map_server(tmp_path: Path):
 def test_a_16_bit_pgm_reads_like_its_8_bit_twin(tmp_path: Path):
     eight = [[254, 254, 254], [254, 0, 205], [254, 254, 254]]
     path = write_map_server(tmp_path, eight, start="[0, 0]", goal="[3, 3]")
-    sixteen = b"".join(int(v * 257).to_bytes(2, "big") for v in sum(eight, []))
+    sixteen = b"".join(int(v * 257).to_bytes(2, "big") for v in functools.reduce(operator.iadd, eight, []))
     (tmp_path / "m.pgm").write_bytes(b"P5\n# sixteen bit\n3 3\n65535\n" + sixteen)
     assert load_map(path).rows == ("...", ".##", "...")
 

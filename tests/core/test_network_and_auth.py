@@ -8,11 +8,17 @@ from pathlib import Path
 
 import pytest
 
+from adrl.auth import (
+    AuthError,
+    agent_key,
+    answer_tag_problem,
+    create_secret,
+    read_secret,
+    registration_tag,
+    registration_tag_problem,
+)
 from adrl.errors import ConfigError
 from adrl.messages import Wire
-from adrl.auth import (
-    AuthError, agent_key, answer_tag_problem, create_secret, read_secret, registration_tag, registration_tag_problem,
-)
 from adrl.runtime.launch_config import LaunchConfig
 from adrl.runtime.network import NetworkSpec, discovery_environment, node_names
 from adrl.worlds.environment import StateObservation

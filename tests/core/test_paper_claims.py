@@ -40,7 +40,7 @@ def test_a_reproduction_writes_one_judged_row_per_claim_map_and_measure(tmp_path
     out = run_experiment(config, tmp_path / "run", show_progress=False, figures=False)
     assert episodes_csv(load_results(out)) == episodes_csv(run_jobs(config)), "the folder reads back as run"
     printed = write_claims(config, out)
-    rows = list(csv.DictReader(open(out / "claims.csv")))
+    rows = list(csv.DictReader((out / "claims.csv").read_text().splitlines()))
     per_map = sum(len(c.metrics) * (len(c.maps) or 2) for c in NAVIGATION)
     assert len(rows) == per_map and printed.count("\n") == per_map + 1
     assert {r["metric"] for r in rows} >= {"greedy_path_length", "path_length", "sample_complexity"}

@@ -3,6 +3,7 @@ goes on from its checkpoints to the same episodes.csv; bad checkpoints are refus
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -37,10 +38,8 @@ CASES = {
 def headers(folder: Path) -> list[dict]:
     found = []
     for path in sorted((folder / FOLDER).glob("*.ckpt")):
-        try:
+        with contextlib.suppress(OSError, ValueError):  # being replaced right now
             found.append(strictly(path.read_bytes().partition(b"\n")[0].decode()))  # a header is strict JSON
-        except (OSError, ValueError):
-            pass  # being replaced right now
     return found
 
 

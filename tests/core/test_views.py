@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import pytest
@@ -11,6 +12,7 @@ from adrl.messages import Wire
 from adrl.views import BodyFrames, RunViews, Transform, static_frames
 from adrl.worlds.environment import StateObservation
 from adrl.worlds.tasks import Task
+
 
 def generic_tf(wire: Wire, transforms: list[Transform]) -> bytes:
     """The TFMessage through rosbags' generic encoder: what the packed layout must equal."""
@@ -38,7 +40,7 @@ def test_packed_tf_and_clock_bytes_equal_the_generic_encoders(transforms):
 def test_the_clock_only_goes_forward():
     wire = Wire()
     stamps = [wire.begin_step() for _ in range(1000)]
-    assert all(a < b for a, b in zip(stamps, stamps[1:]))
+    assert all(a < b for a, b in itertools.pairwise(stamps))
 
 
 def test_navigation_puts_the_agent_frame_on_the_state():
@@ -116,7 +118,7 @@ def assert_one_clock(path: Path) -> None:
     forward, once per state, and each state and its frames carry their step's /clock value."""
     messages = read_stamps(path)
     clock = [s[0] for topic, s in messages if topic == "/clock"]
-    assert clock and all(a < b for a, b in zip(clock, clock[1:]))
+    assert clock and all(a < b for a, b in itertools.pairwise(clock))
     ticks = set(clock)
     for topic, stamps in messages:
         if topic != "/rosout":  # rcl's logger stamps its own lines

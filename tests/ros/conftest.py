@@ -9,7 +9,8 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from adrl.runtime.launch_config import LaunchConfig  # noqa: E402
+from adrl.runtime.launch_config import LaunchConfig
+
 
 @pytest.fixture
 def launch_config(worker_domain: int):

@@ -32,13 +32,13 @@ class GoalSeeker:
     It never discovers, but takes every relayed discovery into its set and uses it.
     """
 
-    def __init__(self, task, agent, config, cost, rng) -> None:  # noqa: ANN001 - the plugin contract
+    def __init__(self, task, agent, config, cost, rng) -> None:
         from adrl.worlds.action_sets import ActionSets
 
         self.task, self.agent, self.rng, self.epsilon = task, agent, rng, config.epsilon
         self.sets = ActionSets(task)
 
-    def act(self, obs):  # noqa: ANN001, ANN201
+    def act(self, obs):
         for discovery in obs.discoveries:
             self.apply(discovery)
         own = self.sets.get(obs.state)[self.agent]
@@ -46,10 +46,10 @@ class GoalSeeker:
             return own[self.rng.index(len(own))]
         return self.greedy_component(obs.state)
 
-    def greedy_component(self, state):  # noqa: ANN001, ANN201
+    def greedy_component(self, state):
         gx, gy = self.task.goal
 
-        def gap(component):  # noqa: ANN001, ANN202
+        def gap(component):
             joint = tuple(component if i == self.agent else self.sets.get(state)[i][0]
                           for i in range(self.task.num_agents))
             dx, dy = self.task.displacement(joint)
@@ -57,13 +57,13 @@ class GoalSeeker:
 
         return min(self.sets.get(state)[self.agent], key=gap)
 
-    def learn(self, joint):  # noqa: ANN001, ANN201
+    def learn(self, joint):
         return []
 
-    def finish(self, obs):  # noqa: ANN001, ANN201
+    def finish(self, obs):
         return []
 
-    def apply(self, discovery):  # noqa: ANN001, ANN201
+    def apply(self, discovery):
         self.sets.add(discovery.state, discovery.joint)
 
 

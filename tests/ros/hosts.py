@@ -83,7 +83,7 @@ class SimulatedHosts:
 
     def start(self, host: str, command: list[str], log: Path, **kwargs: Any) -> subprocess.Popen[str]:
         """A process on ``host`` (in its namespace, going by the host's name: ADRL_HOST), output to ``log``."""
-        handle = open(log, "w")
+        handle = open(log, "w")  # noqa: SIM115 - held open beyond this block, closed by its owner
         env = {**os.environ, HOST_VARIABLE: host}
         return subprocess.Popen(["ip", "netns", "exec", self.hosts[host].namespace, *command], stdout=handle,
                                 stderr=subprocess.STDOUT, text=True, env=env, **kwargs)

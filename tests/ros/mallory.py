@@ -21,12 +21,12 @@ import time
 from pathlib import Path
 
 import rclpy
-from adrl_interfaces.msg import ActionComponent, DiscoveredAction, StepState
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 
 from adrl.names import ACTION_TOPIC, DIAGNOSTICS_TOPIC, STATE_TOPIC
 from adrl.runtime.launcher import episodes_done
+from adrl_interfaces.msg import ActionComponent, DiscoveredAction, StepState
 from adrl_ros import qos
 
 GARBAGE = b"\x00\x01\x00\x00\xff\xff\xff\x7fnot a message"

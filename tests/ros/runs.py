@@ -5,8 +5,8 @@ from __future__ import annotations
 import subprocess
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from adrl.names import EPISODES_FILE
 from adrl.runtime.in_process import run_in_process

@@ -3,9 +3,9 @@ bridge by each of Jazzy's discovery modes, with the same results as the in-proce
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
-import re
 import time
 from pathlib import Path
 
@@ -13,8 +13,8 @@ import pytest
 import yaml
 
 from adrl.api import launch
-from adrl.logs.reader import read_info
 from adrl.auth import create_secret
+from adrl.logs.reader import read_info
 from adrl.runtime.launch_config import LaunchConfig
 from adrl.runtime.launcher import episodes_done
 from adrl.runtime.network import DISCOVERY_SERVER_PORT
@@ -97,7 +97,7 @@ def diagnostics_notes(recording: Path) -> dict[str, str]:
 
     wire, notes = Wire(), {}
     with open(recording, "rb") as handle:
-        for _, channel, message in make_reader(handle).iter_messages(topics=["/diagnostics"]):
+        for _, _channel, message in make_reader(handle).iter_messages(topics=["/diagnostics"]):
             for status in wire.decode(message.data, "diagnostic_msgs/msg/DiagnosticArray").status:
                 notes.update({kv.key: kv.value for kv in status.values})
     return notes
@@ -117,7 +117,7 @@ def test_a_three_second_partition_of_an_agent_is_survived_and_reported(tmp_path:
     said = (tmp_path / "env.out").read_text()
     assert "agent 'x' on x was silent for" in said, "the launcher names the agent, its host and the silence"
     silence = diagnostics_notes(tmp_path / "env" / "run.mcap")["silence of agent x"]  # "longest 3.1 s of 1 (on x)"
-    assert silence.startswith("longest ") and silence.endswith("(on x)") and 2.5 <= float(silence.split()[1]), \
+    assert silence.startswith("longest ") and silence.endswith("(on x)") and float(silence.split()[1]) >= 2.5, \
         silence
 
 

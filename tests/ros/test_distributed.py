@@ -15,7 +15,6 @@ from adrl.names import EPISODES_FILE
 from adrl.runtime.launch_config import AgentSpec, WorldSpec
 from adrl.runtime.launcher import NodeDied, episodes_done, launch
 from adrl.runtime.report import read_episode_table
-
 from tests.ros.runs import distributed_rows, in_process_rows, kill_9_once_running, wait_for
 
 pytestmark = pytest.mark.ros
@@ -35,11 +34,11 @@ def test_the_run_end_is_told_once_and_the_oracle_leaves_on_it(launch_config, tmp
     import threading
 
     import rclpy
-    from adrl_interfaces.msg import EpisodeSummary
+    from adrl_ros.executors import make_executor
 
     from adrl.names import RUN_END_TOPIC
+    from adrl_interfaces.msg import EpisodeSummary
     from adrl_ros import qos
-    from adrl_ros.executors import make_executor
 
     for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
         monkeypatch.setenv(key, ros_env[key])

@@ -91,17 +91,18 @@ def test_a_run_survives_five_kills_and_a_stopped_agent(tmp_path: Path, worker_do
 
     going_on_from = 0
     for number, (signum, who, _) in enumerate(faults, start=1):
-        wait_for(lambda: episodes_done(out) >= going_on_from + 15 or proc.poll() is not None, timeout=240,
+        wait_for(lambda: episodes_done(out) >= going_on_from + 15 or proc.poll() is not None,  # noqa: B023 - now
+                 timeout=240,
                  what=f"15 episodes past the checkpoint after {going_on_from}")
         assert proc.poll() is None, stderr.read_text()
         os.kill(pid_of(f"{who}.*{out}"), signum)
-        wait_for(lambda: len(restarts()) >= number or proc.poll() is not None, timeout=120,
+        wait_for(lambda: len(restarts()) >= number or proc.poll() is not None, timeout=120,  # noqa: B023 - now
                  what=f"restart {number} ({who}, {signum.name})")
         going_on_from = int(re.search(r"from the checkpoint after (\d+) episodes", restarts()[-1]).group(1))
     assert proc.wait(timeout=600) == 0, stderr.read_text()
     said = stdout.read_text()
     assert len(restarts()) == len(faults), said
-    for line, (_, _, fault) in zip(restarts(), faults):
+    for line, (_, _, fault) in zip(restarts(), faults, strict=False):
         assert fault in line and "every node goes on from the checkpoint after" in line, line
     assert "stopped by a signal" in restarts()[-1] or "left a state unanswered" in restarts()[-1], restarts()[-1]
     assert "after 6 restart(s)" in said and "messages published but not recorded: none" in said, said

@@ -213,9 +213,9 @@ def test_an_mcap_file_that_is_not_an_adrl_run_is_named(tmp_path: Path):
 def test_replay_waits_for_a_subscriber_that_starts_with_it(recorded: Path, ros_env, monkeypatch, attempt):
     """A subscriber started at the same moment as `adrl replay --wait-for-subscribers 1` gets every message."""
     import rclpy
-    from adrl_interfaces.msg import EpisodeSummary, StepState
     from rclpy.executors import SingleThreadedExecutor
 
+    from adrl_interfaces.msg import EpisodeSummary, StepState
     from adrl_ros import qos
 
     for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):

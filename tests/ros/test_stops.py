@@ -17,11 +17,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from adrl_ros.startup import TEARDOWN_LIMIT
 
 from adrl.logs.reader import read_episodes, read_info
 from adrl.runtime.launcher import compare_counts
 from adrl.runtime.report import read_episode_table as read_table
-from adrl_ros.startup import TEARDOWN_LIMIT
 from tests.ros.runs import wait_for
 
 pytestmark = pytest.mark.ros

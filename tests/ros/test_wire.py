@@ -5,14 +5,13 @@ from __future__ import annotations
 import math
 
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 from rclpy.serialization import deserialize_message, serialize_message
 
 from adrl.errors import ProtocolError
+from adrl.messages import ANSWER_TYPE, STATE_TYPE, Wire
 from adrl.worlds.environment import Discovery, StateObservation
 from adrl_interfaces.msg import ActionComponent, DiscoveredAction, StepState, Transition
-from adrl.messages import ANSWER_TYPE, STATE_TYPE, Wire
 
 pytestmark = pytest.mark.ros
 AGENTS = ("x", "y")
@@ -118,13 +117,13 @@ def test_well_formed_but_wrong_stepstates_are_refused(field: str, value, expecte
 
 def test_every_recorded_message_is_what_rclpy_reads():
     """The rarer messages come from the same codec as the per-step ones: rclpy reads each one back."""
-    from adrl_interfaces.msg import Discoveries, EpisodeSummary
     from nav_msgs.msg import OccupancyGrid
     from std_msgs.msg import String
     from visualization_msgs.msg import Marker, MarkerArray
 
     from adrl.maps import shipped_map
     from adrl.worlds.environment import EpisodeMetrics
+    from adrl_interfaces.msg import Discoveries, EpisodeSummary
 
     metrics = EpisodeMetrics(4, 12.5, 9, 81, 3, 1.0, 120, False)
     summary = deserialize_message(WIRE.episode_summary(metrics), EpisodeSummary)

@@ -31,7 +31,7 @@ def parallel_env(num_agents: int = 2, map: str | TileMap = "box9", max_decisions
 
 
 class BoxPushingParallelEnv(ParallelEnv):
-    metadata = {"name": "adrl_box_pushing_v0", "render_modes": ["ansi"], "is_parallelizable": True}
+    metadata = {"name": "adrl_box_pushing_v0", "render_modes": ["ansi"], "is_parallelizable": True}  # noqa: RUF012
 
     def __init__(self, num_agents: int = 2, map: str | TileMap = "box9", max_decisions: int = 1000,
                  discovery: str = "potential", delta: float = 0.1, gamma: float = 0.9,
@@ -46,11 +46,11 @@ class BoxPushingParallelEnv(ParallelEnv):
     def components(self, agent: str) -> tuple[tuple[int, ...], ...]:
         return self.world.spaces[self.possible_agents.index(agent)].components
 
-    @functools.lru_cache(maxsize=None)  # noqa: B019 - PettingZoo's idiom: one space object per agent
+    @functools.cache  # noqa: B019 - PettingZoo's idiom: one space object per agent
     def action_space(self, agent: str) -> spaces.Discrete:
         return spaces.Discrete(len(self.components(agent)))
 
-    @functools.lru_cache(maxsize=None)  # noqa: B019
+    @functools.cache  # noqa: B019
     def observation_space(self, agent: str) -> spaces.Dict:
         tile_map = self.world.tile_map
         return spaces.Dict({

@@ -27,7 +27,7 @@ from .world import DiscoveringWorld, WorldOptions
 class NavigationEnv(gym.Env):
     """One agent, a tile map, and action discovery (kwargs: map, max_decisions, discovery, delta, gamma)."""
 
-    metadata = {"render_modes": ["ansi"], "render_fps": 4}
+    metadata = {"render_modes": ["ansi"], "render_fps": 4}  # noqa: RUF012 - Gymnasium's class attribute
 
     def __init__(self, map: str | TileMap = "g1", max_decisions: int = 1000, discovery: str = "potential",
                  delta: float = 0.0, gamma: float = 0.9, render_mode: str | None = None) -> None:

@@ -81,7 +81,7 @@ class DiscoveringWorld:
 
     def masks(self) -> list[np.ndarray]:
         sets = self.env.sets.get(self.env.state)
-        return [space.mask(own) for space, own in zip(self.spaces, sets)]
+        return [space.mask(own) for space, own in zip(self.spaces, sets, strict=False)]
 
     def step(self, indices: list[int]) -> tuple[StateObservation, float, list[bool], list[Discovery]]:
         """(observation, the joint action's duration c for SMDP discounting (gamma ** c), per agent
@@ -92,7 +92,7 @@ class DiscoveringWorld:
         """
         sets = self.env.sets.get(self.env.state)
         chosen, invalid = [], []
-        for space, own, index in zip(self.spaces, sets, indices):
+        for space, own, index in zip(self.spaces, sets, indices, strict=False):
             component = space.components[int(index)]
             invalid.append(component not in own)
             chosen.append(component if component in own else None)

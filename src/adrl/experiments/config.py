@@ -7,12 +7,12 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
+from ..json_files import dumps
 from ..learners.config import LearnerConfig
 from ..learners.variants import variant_config
 from ..validation import STRICT, parse, read_yaml
 from ..worlds.greedy import GREEDY_EVERY
 from ..worlds.tasks import TASK_KINDS, Task
-from ..json_files import dumps
 
 PAPER_NAVIGATION_VARIANTS = ("sarsa", "all-actions", "sarsa-ad@0", "sarsa-ad@1")
 PAPER_BOX_VARIANTS = ("jal", "jal-ad@0.1")

@@ -2,20 +2,21 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from .summary import Z95, band, metric_matrix, moving_window  # noqa: E402
-from ..worlds.greedy import FAILED, REACHED  # noqa: E402
-from ..geometry import State  # noqa: E402
-from ..headroom import HEADROOM_MAX_TILES, Headroom, headroom  # noqa: E402
-from ..maps import TileMap, resolve_map  # noqa: E402
+from ..geometry import State
+from ..headroom import HEADROOM_MAX_TILES, Headroom, headroom
+from ..maps import TileMap, resolve_map
+from ..worlds.greedy import FAILED, REACHED
+from .summary import Z95, band, metric_matrix, moving_window
 
 if TYPE_CHECKING:
     from .config import ExperimentConfig
@@ -27,7 +28,7 @@ PANELS = (
     ("new_actions", "new actions: sum of |A_t(s) - A_0(s)|"),
     ("greedy_path_length", "learned policy: greedy path length"),
 )
-INPUTS = tuple(metric for metric, _ in PANELS) + ("greedy_reached",)
+INPUTS = (*tuple(metric for metric, _ in PANELS), "greedy_reached")
 """The per-episode metrics plot_curves reads (the greedy panel also needs each rollout's outcome)."""
 MAX_POINTS = 400
 
@@ -50,7 +51,7 @@ def plot_curves(
     """One row of panels; ``curves[variant][metric]`` is a runs x episodes array (of every metric in INPUTS).
     With the map's ``room`` the path panels show its two shortest paths (adrl.headroom) as dashed lines."""
     fig, axes = plt.subplots(1, len(PANELS), figsize=(4.8 * len(PANELS), 4.0))
-    for ax, (metric, label) in zip(axes, PANELS):
+    for ax, (metric, label) in zip(axes, PANELS, strict=False):
         for variant, matrices in curves.items():
             if metric == "greedy_path_length":
                 x, mean, half = greedy_points(matrices[metric], matrices["greedy_reached"])
@@ -89,7 +90,7 @@ def plot_map(tile_map: TileMap, paths: Mapping[str, Sequence[State]], path: Path
     ax.imshow(grid, cmap="Greys", origin="lower", extent=(0, tile_map.width, 0, tile_map.height), vmin=0, vmax=1.4)
     styles = ["-", "--", ":", "-."]
     for i, (name, states) in enumerate(paths.items()):
-        xs, ys = zip(*states) if states else ((), ())
+        xs, ys = zip(*states, strict=False) if states else ((), ())
         ax.plot(xs, ys, styles[i % len(styles)], marker="o", markersize=3, linewidth=2, label=name)
     ax.plot(*tile_map.start, "s", color="tab:green", markersize=10, label="start")
     ax.plot(*tile_map.goal, "*", color="tab:red", markersize=14, label="goal")

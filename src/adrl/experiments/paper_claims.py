@@ -18,12 +18,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..json_files import write_json
 from ..names import EPISODES_FILE
+from ..text_table import number
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
 from .claims import ALPHA, welch, window_change
 from .summary import final_window, greedy_final, metric_matrix
-from ..json_files import write_json
-from ..text_table import number
 
 if TYPE_CHECKING:
     from .config import ExperimentConfig

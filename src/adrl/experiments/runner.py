@@ -16,28 +16,28 @@ import io
 import multiprocessing
 import shutil
 import time
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any
 
+import numpy as np
 from tqdm import tqdm
 
 from ..geometry import State
-import numpy as np
-
+from ..json_files import write_json
 from ..learners import fast_sarsa, fast_team_run
 from ..learners.registry import build_team_run
 from ..learners.variants import variant_config
 from ..maps import resolve_map
 from ..names import EPISODES_FILE, RESUMED_FILE, SUMMARY_FILE
+from ..protocol.episode import run_episode
 from ..rng import agent_seeds
 from ..worlds.environment import METRIC_FIELDS, Environment
 from ..worlds.greedy import greedy_due, roll_out
 from ..worlds.tasks import Task
 from .checkpoints import FOLDER as CHECKPOINTS, CheckpointStore
 from .config import ExperimentConfig
-from ..protocol.episode import run_episode
 from .jobs import Job, JobResult, jobs_of
-from ..json_files import write_json
 
 
 def build_run(config: ExperimentConfig, map_spec: str, variant: str, run: int) -> tuple[Environment, list[Any]]:
@@ -161,7 +161,7 @@ def episodes_csv(results: list[JobResult]) -> str:
     """The long-format table; floats in repr form so equal runs give equal bytes."""
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(("map", "variant", "run") + METRIC_FIELDS)
+    writer.writerow(("map", "variant", "run", *METRIC_FIELDS))
     for result in results:
         prefix = (result.job.map_spec, result.job.variant, result.job.run)
         writer.writerows(prefix + tuple(int(v) if isinstance(v, bool) else v for v in row) for row in result.rows)

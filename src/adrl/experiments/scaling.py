@@ -10,7 +10,8 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
+
 from ..json_files import read_json, write_json
 
 METRICS = ("greedy_path_length", "path_length", "sample_complexity", "new_actions")
@@ -87,7 +88,7 @@ def _change(row: dict[str, Any], metric: str) -> str:
 
 def _plot(out: Path, rows: list[dict[str, Any]], team_sizes: list[int]) -> None:
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
-    for ax, metric in zip(axes, ("greedy_path_length", "path_length", "sample_complexity")):
+    for ax, metric in zip(axes, ("greedy_path_length", "path_length", "sample_complexity"), strict=False):
         for variant in dict.fromkeys(r["variant"] for r in rows):
             sel = [r for r in rows if r["variant"] == variant]
             ax.errorbar([r["agents"] for r in sel], [r[metric] for r in sel],

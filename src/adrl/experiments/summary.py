@@ -6,9 +6,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..json_files import why_null
 from ..worlds.environment import METRIC_FIELDS
 from ..worlds.greedy import FAILED, REACHED
-from ..json_files import why_null
 from .claims import welch, window_change
 
 if TYPE_CHECKING:
@@ -24,7 +24,7 @@ def moving_window(values: np.ndarray, window: int) -> np.ndarray:
     first ``window`` episodes, each next point moves the window by one episode."""
     window = min(window, values.shape[-1])
     cumulative = np.cumsum(values, axis=-1, dtype=float)
-    cumulative = np.concatenate([np.zeros(values.shape[:-1] + (1,)), cumulative], axis=-1)
+    cumulative = np.concatenate([np.zeros((*values.shape[:-1], 1)), cumulative], axis=-1)
     return (cumulative[..., window:] - cumulative[..., :-window]) / window
 
 
@@ -76,7 +76,7 @@ def greedy_entry(results: list[JobResult], config: ExperimentConfig, map_spec: s
     final, rollouts, failed = greedy_final(results, config, map_spec, variant)
     kept = final[~np.isnan(final)]
     mean, half = band(kept[:, None]) if len(kept) else (np.array([np.nan]), np.array([np.nan]))
-    entry: dict[str, Any] = {"mean": float(mean[0]), "ci95": float(half[0]), "runs": int(len(kept)),
+    entry: dict[str, Any] = {"mean": float(mean[0]), "ci95": float(half[0]), "runs": len(kept),
                              **why_null("mean", "no run's greedy rollout reached the goal in the final window"),
                              **why_null("ci95", "fewer than two runs' greedy rollouts reached the goal"),
                              "rollouts": rollouts, "failed": failed,

@@ -18,13 +18,21 @@ the same answers byte for byte.
 from __future__ import annotations
 
 import math
+
 import numpy as np
 
+from ..auth import TAG_LENGTH
 from ..cdr_layouts import (
-    CDR_HEADER, FRAME, STAMP, cdr_offsets, plain_answer_fields, plain_answer_struct, plain_state_fields, plain_state_struct,
+    CDR_HEADER,
+    FRAME,
+    STAMP,
+    cdr_offsets,
+    plain_answer_fields,
+    plain_answer_struct,
+    plain_state_fields,
+    plain_state_struct,
     read_plain_state,
 )
-from ..auth import TAG_LENGTH
 from ..worlds.environment import Discovery, StateObservation
 from ..worlds.tasks import Task
 from . import fast_team as ft

@@ -10,12 +10,13 @@ from compiled code and remembered there: the agent still knows the map only thro
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
-from ..geometry import State
 from ..errors import ProtocolError
+from ..geometry import State
 from ..rng import RandomStream
 from ..worlds.environment import Discovery, StateObservation
 from ..worlds.tasks import Component, JointAction, Task

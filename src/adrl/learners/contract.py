@@ -27,9 +27,9 @@ def check_learner(learner: type | str, task: str = "navigation", agent: int = 0,
                   map: str | None = None, episodes: int = 3, max_decisions: int = 150, seed: int = 0) -> str:
     """Run ``learner`` (a class, or a learner spec) as agent ``agent`` of a short run; ContractBroken in one
     line if it breaks the contract, else a one-line report. The other agents are JAL-AD."""
+    from ..learners.config import LearnerConfig
     from ..protocol.episode import run_episode
     from .registry import build_team_run
-    from ..learners.config import LearnerConfig
 
     name = learner if isinstance(learner, str) else f"{learner.__module__}:{learner.__qualname__}"
     if task not in TASKS:
@@ -42,7 +42,7 @@ def check_learner(learner: type | str, task: str = "navigation", agent: int = 0,
         env, team = build_team_run(task, map or DEFAULT_MAPS.get(task, "g1"), max_decisions, members, seed, 0)
     except AdrlError:
         raise
-    except Exception as err:  # noqa: BLE001 - the class's own failure, named
+    except Exception as err:
         raise ContractBroken(f"{name}: building it as cls(task, agent, config, cost, rng) raised "
                              f"{type(err).__name__}: {err}") from None
     built = team[agent]
@@ -59,7 +59,7 @@ def check_learner(learner: type | str, task: str = "navigation", agent: int = 0,
             run_episode(env, team, greedy=episode == episodes - 1)  # the last with a greedy rollout
         except AdrlError as err:
             raise ContractBroken(f"{name}: episode {episode}: {err}") from None
-        except Exception as err:  # noqa: BLE001
+        except Exception as err:
             raise ContractBroken(f"{name}: episode {episode}: {type(err).__name__}: {err}") from None
     return (f"{name} keeps the learner contract: {episodes} episodes of {task} on {env.tile_map.name} as agent "
             f"{agent} of {n}")

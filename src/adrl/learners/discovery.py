@@ -8,13 +8,12 @@ discover on their agents' behalf) calls it, so the rule is written once.
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 from ..geometry import State
 from ..maps import potential
 from ..worlds.action_sets import ActionSets
 from ..worlds.tasks import JointAction, Task
-
 
 
 def discover_joint(

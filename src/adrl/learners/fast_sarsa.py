@@ -19,10 +19,22 @@ from ..geometry import State
 from ..maps import ATOMIC_MOVES, TileMap
 from ..rng import BLOCK
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
-from .config import LearnerConfig
 from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED
-from .kernel_parts import (COMPILED, available, cost as segment_cost, greedy_due, index, inline,  # noqa: F401
-                           new_cost_cache, njit as _njit, numba, phi, uniform, write_metrics)
+from .config import LearnerConfig
+from .kernel_parts import (  # noqa: F401
+    COMPILED,
+    available,
+    cost as segment_cost,
+    greedy_due,
+    index,
+    inline,
+    new_cost_cache,
+    njit as _njit,
+    numba,
+    phi,
+    uniform,
+    write_metrics,
+)
 
 CAPACITY = 512
 """Most actions one state may hold; a run that needs more stops with an error."""

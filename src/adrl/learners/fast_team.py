@@ -17,9 +17,7 @@ import numpy as np
 
 from .kernel_parts import inline
 from .team_arrays import ALPHA, DELTA, GAMMA, INDEPENDENT, widen_sets, widen_trajectory
-from .team_tables import (c, cell_of, choose, combine, comp_index, displacement, duration, ensure, grow,
-                          has_joint, potential)
-
+from .team_tables import c, cell_of, choose, combine, comp_index, displacement, duration, ensure, grow, has_joint, potential
 
 # --- the step protocol: JointActionLearner ---------------------------------------------------------
 

@@ -11,7 +11,8 @@ box-pushing runs with ``engine: fast``.
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba.experimental import structref
@@ -20,13 +21,13 @@ from ..geometry import State
 from ..maps import TileMap
 from ..rng import RandomStream
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
+from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED
 from ..worlds.tasks import Task
 from . import fast_team as ft, team_arrays as ta, team_tables as tt
 from .config import LearnerConfig
-from .variants import VARIANTS
 from .fast_sarsa import DISCOVERY_MODES
-from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED
 from .kernel_parts import COMPILED, greedy_due, new_cost_cache, njit, numba, pcg64_state, write_metrics
+from .variants import VARIANTS
 
 KINDS = {**{name: ta.JAL for name in VARIANTS}, "independent": ta.INDEPENDENT}
 """The learner specs the compiled learners implement: every variant (JointActionLearner with a discovery

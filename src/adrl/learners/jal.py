@@ -19,9 +19,9 @@ Step protocol (the same in-process and over ROS):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
-from typing import Callable
 
 from ..geometry import State
 from ..maps import potential
@@ -63,7 +63,7 @@ class JointActionLearner:
             return own[self.rng.index(len(own))]
         values = self.expected_values(obs.state)
         best = max(values)
-        ties = [c for c, v in zip(own, values) if v == best]
+        ties = [c for c, v in zip(own, values, strict=False) if v == best]
         return ties[0] if len(ties) == 1 else ties[self.rng.index(len(ties))]
 
     def learn(self, joint: JointAction) -> list[Discovery]:

@@ -8,8 +8,8 @@ one tensor contraction (JAL's action selection), whatever the number of agents.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from itertools import product
-from typing import Callable, Sequence
 
 import numpy as np
 
@@ -34,10 +34,10 @@ class JointTable:
             return (index[0][joint[0]],)
         if len(joint) == 2:
             return index[0][joint[0]], index[1][joint[1]]
-        return tuple(i[c] for i, c in zip(index, joint))
+        return tuple(i[c] for i, c in zip(index, joint, strict=False))
 
     def _joint(self, cell: tuple[int, ...]) -> JointAction:
-        return tuple(own[k] for own, k in zip(self._components, cell))
+        return tuple(own[k] for own, k in zip(self._components, cell, strict=False))
 
     def __getitem__(self, joint: JointAction) -> float:
         return float(self.values[self._cell(joint)])
@@ -61,7 +61,7 @@ class JointTable:
         grown = np.empty(new_shape)
         grown[tuple(slice(0, n) for n in old_shape)] = self.values
         for cell in product(*(range(n) for n in new_shape)):
-            if any(k >= n for k, n in zip(cell, old_shape)):
+            if any(k >= n for k, n in zip(cell, old_shape, strict=False)):
                 grown[cell] = init(self._joint(cell))
         self.values = grown
 
@@ -75,7 +75,7 @@ class JointTable:
         """
         values = self.values
         others = [a for a in range(values.ndim) if a != agent]
-        for axis, probabilities in zip(reversed(others), reversed(list(marginals))):
+        for axis, probabilities in zip(reversed(others), reversed(list(marginals)), strict=False):
             values = contract(values, axis, probabilities)
         return values.tolist()  # type: ignore[no-any-return]
 

@@ -8,7 +8,8 @@ kernel's numbers equal the reference learner's bit for bit (docs/design.md, "Com
 from __future__ import annotations
 
 import math
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -94,7 +95,7 @@ def feasible(obst, width, height, x0, y0, x1, y1):
     dx, dy = x1 - x0, y1 - y0
     scale = 2 * max(1, abs(dx)) * max(1, abs(dy))
     # every breakpoint t = i/|dx| or j/|dy| and every midpoint between them is k/scale for some k
-    for k in range(scale + 1):
+    for k in range(scale + 1):  # noqa: SIM110 - compiled code: a loop, not a generator
         if blocked_point(obst, width, height, x0 * scale + dx * k, y0 * scale + dy * k, scale):
             return False
     return True

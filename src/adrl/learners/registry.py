@@ -12,9 +12,10 @@ implements the learner contract ``adrl.learners.contract.Learner`` (check it wit
 from __future__ import annotations
 
 import importlib
+from collections.abc import Sequence
 from dataclasses import replace
 from importlib.metadata import entry_points
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 

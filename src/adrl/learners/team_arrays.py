@@ -11,7 +11,8 @@ The functions over them: adrl/learners/team_tables.py and fast_team.py.
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import typed

@@ -104,7 +104,7 @@ def comp_index(ls, li, s, j, c0, c1):
 
 @inline
 def has_joint(ls, li, s, joint):
-    for j in range(joint.shape[0]):
+    for j in range(joint.shape[0]):  # noqa: SIM110 - compiled code: a loop, not a generator
         if comp_index(ls, li, s, j, joint[j, 0], joint[j, 1]) < 0:
             return False
     return True

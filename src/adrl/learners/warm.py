@@ -14,7 +14,6 @@ from typing import Any
 import numpy as np
 
 
-
 def compile_all() -> None:
     """Run each kernel once on a small world (navigation's, the team kernel, a compiled agent's calls)."""
     from ..maps import resolve_map
@@ -42,12 +41,12 @@ def _box9_task() -> Any:
 def compile_agent() -> None:
     """Every call of a compiled agent, once: an agent node runs this before it registers, so a cold cache
     is compiled before the run starts and never while the environment waits for an answer."""
+    from ..auth import TAG_LENGTH
     from ..geometry import CostOracle
     from ..maps import resolve_map
+    from ..messages import Wire
     from ..rng import RandomStream
     from ..worlds.environment import Discovery, StateObservation
-    from ..messages import Wire
-    from ..auth import TAG_LENGTH
     from .compiled_answer import CompiledAnswer
     from .compiled_learner import CompiledLearner
     from .config import LearnerConfig

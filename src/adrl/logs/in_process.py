@@ -7,10 +7,12 @@ this needs no ROS runtime and cannot drift from what the nodes write.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from contextlib import closing
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
+from ..json_files import dumps
 from ..maps import TileMap
 from ..messages import Wire
 from ..names import DISCOVERIES_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, RUN_CONFIG_TOPIC, STATE_TOPIC
@@ -20,7 +22,6 @@ from ..worlds.tasks import Component, JointAction, Task
 from .live import LiveServer
 from .recorder import McapRecorder
 from .sinks import MessageSink, add_run_topics, joined
-from ..json_files import dumps
 
 
 class LogTap:

@@ -17,9 +17,9 @@ from __future__ import annotations
 import threading
 from typing import Any
 
-from ..names import RECORDED_TOPICS, RUN_CONFIG_TOPIC
 from ..errors import LogError
 from ..msgdefs import full_definition
+from ..names import RECORDED_TOPICS, RUN_CONFIG_TOPIC
 from .sinks import add_run_topics
 
 DEFAULT_PORT = 8765

@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import json
 from collections import Counter
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
@@ -22,9 +23,9 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 from mcap_ros2.decoder import DecoderFactory
 
+from ..errors import LogError
 from ..names import EPISODE_TOPIC
 from ..worlds.environment import METRIC_FIELDS, EpisodeMetrics
-from ..errors import LogError
 from . import rosbag2
 from .recorder import ADRL_METADATA
 
@@ -115,7 +116,7 @@ def run_record(metadata: Iterator[Metadata]) -> tuple[dict[str, Any], int | None
 
 def format_info(info: LogInfo) -> str:
     def stamp(ns: int) -> str:
-        when = datetime.fromtimestamp(ns / 1e9, tz=timezone.utc)
+        when = datetime.fromtimestamp(ns / 1e9, tz=UTC)
         seconds, fraction = divmod(ns, 1_000_000_000)
         return f"{when:%b %d %Y %H:%M:%S}.{fraction:09d} UTC ({seconds}.{fraction:09d})"
 
@@ -195,7 +196,7 @@ def repair(source: str | Path, output: str | Path | None = None) -> RepairReport
     qos: dict[int, str] = {}
     first = last = 0
     try:
-        dst = open(output, "wb")
+        dst = open(output, "wb")  # noqa: SIM115 - held open beyond this block, closed by its owner
     except OSError as err:
         raise LogError(f"cannot write the repaired file {output}: {err.strerror}") from err
     with open(source, "rb") as src, dst:
@@ -224,7 +225,7 @@ def repair(source: str | Path, output: str | Path | None = None) -> RepairReport
                     last = max(last, record.log_time)
                 elif isinstance(record, Metadata) and record.name != rosbag2.RECORD_NAME:
                     writer.add_metadata(record.name, record.metadata)
-        except Exception as err:  # noqa: BLE001 - a cut record can fail in any of the decoder's layers
+        except Exception as err:
             complete, error = False, describe(err)
         if not started:
             writer.start(profile=profile, library="adrl repair")

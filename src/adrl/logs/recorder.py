@@ -24,9 +24,9 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from ..errors import LogError
+from ..json_files import dumps
 from ..msgdefs import full_definition
 from .rosbag2 import RECORD_NAME, TopicRecord, bag_metadata, qos_yaml, record_text, type_hash, write_bag_directory_file
-from ..json_files import dumps
 
 __all__ = ["ADRL_METADATA", "McapRecorder", "qos_yaml"]
 
@@ -41,7 +41,7 @@ class McapRecorder:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.flush_period = flush_period
-        self._file: IO[bytes] = open(self.path, "wb")
+        self._file: IO[bytes] = open(self.path, "wb")  # noqa: SIM115 - held open beyond this block, closed by its owner
         self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(profile="ros2", library="adrl")
         self._schemas: dict[str, int] = {}
@@ -115,7 +115,7 @@ class McapRecorder:
                         topic = topics[record.channel_id]
                         if self.counts[topic] < counts[topic]:
                             self.write(topic, record.data, record.log_time, record.publish_time)
-            except Exception:  # noqa: BLE001, S110 - the crash cut the file: what came before the cut is read
+            except Exception:
                 pass
         short = {topic: n - self.counts[topic] for topic, n in counts.items() if self.counts[topic] < n}
         if short:

@@ -5,10 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import LogError
 from ..runtime.in_process import run_in_process
 from ..runtime.launch_config import LaunchConfig
 from ..runtime.report import metric_rows
-from ..errors import LogError
 from .reader import read_episodes, read_info
 
 
@@ -33,7 +33,7 @@ def rerun(path: str | Path) -> RerunReport:
     if not recorded:
         raise LogError(f"{path}: the log holds no episode summary to compare with")
     fresh = metric_rows(run_in_process(config, episodes=len(recorded)))
-    for i, (a, b) in enumerate(zip(recorded, fresh)):
+    for i, (a, b) in enumerate(zip(recorded, fresh, strict=False)):
         if a != b:
             return RerunReport(len(recorded), i, f"episode {i}: recorded {a}, re-run {b}")
     return RerunReport(len(recorded), None)

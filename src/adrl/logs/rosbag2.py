@@ -23,8 +23,8 @@ from typing import Any
 
 import yaml
 
-from ..names import BAG_METADATA_FILE
 from ..msgdefs import normalise, prefixes
+from ..names import BAG_METADATA_FILE
 
 RECORD_NAME = "rosbag2"
 """Name of the MCAP metadata record rosbag2 reads."""

@@ -7,7 +7,8 @@ now and then, ``close`` at the end.
 
 from __future__ import annotations
 
-from typing import Protocol, Sequence
+from collections.abc import Sequence
+from typing import Protocol
 
 from ..names import LATCHED_TOPIC, RECORDED_TOPICS, RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE
 from .rosbag2 import qos_yaml

@@ -18,7 +18,7 @@ from .pgm import read_pgm
 from .validate import check_image_size
 
 PILLOW_SUFFIXES = (".png", ".bmp")
-SUFFIXES = (".pgm",) + PILLOW_SUFFIXES
+SUFFIXES = (".pgm", *PILLOW_SUFFIXES)
 
 
 def read_image(path: Path) -> tuple[int, np.ndarray, np.ndarray]:

@@ -84,7 +84,7 @@ def validate_map(tile_map: TileMap, source: str) -> None:
 def reachable(tile_map: TileMap, start: State) -> set[State]:
     """Corners reachable from start with feasible atomic moves."""
     ys, xs = np.nonzero(reachable_mask(tile_map, start))
-    return {(int(x), int(y)) for x, y in zip(xs, ys)}
+    return {(int(x), int(y)) for x, y in zip(xs, ys, strict=False)}
 
 
 def reachable_mask(tile_map: TileMap, start: State) -> np.ndarray:

@@ -35,11 +35,12 @@ plus what its own answer reports discovering (docs/agent-contract.md).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from enum import Enum
-from typing import Callable, NamedTuple, Sequence
+from typing import NamedTuple
 
 from ..errors import ProtocolError
-from ..worlds.environment import Discovery, EpisodeMetrics, Environment, StateObservation
+from ..worlds.environment import Discovery, Environment, EpisodeMetrics, StateObservation
 from ..worlds.greedy import FAILED, REACHED, Rollout
 from ..worlds.tasks import Component, JointAction
 

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Callable, Protocol, Sequence
+from collections.abc import Callable, Sequence
+from typing import Protocol
 
-from ..worlds.environment import Discovery, EpisodeMetrics, Environment, StateObservation
+from ..worlds.environment import Discovery, Environment, EpisodeMetrics, StateObservation
+from ..worlds.tasks import Component, JointAction
 from .env_side import EnvProtocol
 from .learner import Learner
-from ..worlds.tasks import Component, JointAction
 
 
 class EpisodeTap(Protocol):
@@ -48,7 +49,7 @@ def run_episode(env: Environment, agents: Sequence[Learner], tap: EpisodeTap | N
             tap.state(obs, joint)
         ended = obs.terminal or obs.truncated
         result = None
-        for agent_id, agent in zip(ids, agents):
+        for agent_id, agent in zip(ids, agents, strict=False):
             found, component = [], None
             if obs.greedy:
                 component = None if ended else agent.greedy_component(obs.state)

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ..protocol.episode import EpisodeTap, run_episode
 from ..learners.registry import build_team_run
+from ..protocol.episode import EpisodeTap, run_episode
 from ..worlds.environment import EpisodeMetrics
 from ..worlds.greedy import greedy_due
 from .launch_config import LaunchConfig

@@ -29,10 +29,10 @@ from ..learners.config import LearnerConfig, Range, check_range, check_ranges
 from ..learners.registry import check_spec
 from ..validation import STRICT, parse, read_yaml
 from ..worlds.greedy import GREEDY_EVERY
-from .run_checkpoints import CHECKPOINT_EVERY
 from ..worlds.tasks import TASK_KINDS, Task
 from .network import NetworkSpec
 from .node_configs import AGENT_RANGES, ENV_RANGES, check_engine
+from .run_checkpoints import CHECKPOINT_EVERY
 
 AGENT_ID = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 DOMAIN_IDS = Range(0, 101)

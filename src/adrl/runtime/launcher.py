@@ -23,25 +23,32 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any, Callable
+from typing import IO, Any
 
-
+from ..auth import create_secret, read_secret
 from ..errors import AdrlError, ConfigError, RunStopped
+from ..json_files import dumps, write_json
 from ..names import (
-    EPISODES_FILE, LAUNCH_DIR_FILE, LAUNCH_FILE_COPY, PUBLISHED_COUNTS_FILE, RECORDING_FILE,
-    SECRET_FILE, SILENT_EXIT_CODE, STOPPED_EXIT_CODE, SUMMARY_FILE,
+    EPISODES_FILE,
+    LAUNCH_DIR_FILE,
+    LAUNCH_FILE_COPY,
+    PUBLISHED_COUNTS_FILE,
+    RECORDING_FILE,
+    SECRET_FILE,
+    SILENT_EXIT_CODE,
+    STOPPED_EXIT_CODE,
+    SUMMARY_FILE,
 )
 from .launch_config import LaunchConfig
-from ..auth import create_secret, read_secret
-from .network import CLEARED_VARIABLES, NetworkSpec, discovery_environment, node_names
 from .low_latency import cpu_latency_request
+from .network import CLEARED_VARIABLES, NetworkSpec, discovery_environment, node_names
 from .node_process import BIN, NodeProcess, write_params
 from .preflight import check_run
 from .run_checkpoints import FOLDER as CHECKPOINTS, common_boundary
 from .supervision import NodeHung, Restart, checkpoint_nodes, is_stopped, launch_hash, restartable, silent_agent
-from ..json_files import dumps, write_json
 
 LOCK_DIR = Path("/tmp/adrl-ros-domains")
 CHECKPOINT_GRACE = 15.0
@@ -69,7 +76,7 @@ def acquire_domain(preferred: int | None) -> tuple[int, IO[str] | None]:
     start = os.getpid() % 90 + next(_DOMAIN_ROTATION)  # never the domain this process used last
     for offset in range(101):
         domain = 1 + (start + offset) % 101
-        handle = open(LOCK_DIR / f"{domain}.lock", "w")
+        handle = open(LOCK_DIR / f"{domain}.lock", "w")  # noqa: SIM115 - held open beyond this block, closed by its owner
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -131,7 +138,8 @@ def host_nodes(config: LaunchConfig, out: Path, chosen: set[str] | None, env_ove
     return nodes if chosen is None else [n for n in nodes if n.name in chosen]
 
 
-def node_environment(domain: int, extra_paths: list[Path], network: NetworkSpec = NetworkSpec()) -> dict[str, str]:
+def node_environment(domain: int, extra_paths: list[Path],
+                     network: NetworkSpec = NetworkSpec()) -> dict[str, str]:  # noqa: B008 - frozen, never changed
     """The node processes' variables: the domain, the run's discovery (it replaces inherited settings),
     the import path for plugins."""
     env = {k: v for k, v in os.environ.items() if k not in CLEARED_VARIABLES}
@@ -281,7 +289,7 @@ def launch(
                         failure.args = (f"{failure.args[0]}; {_checkpoint_before_stop(nodes, out)}",)
                 finally:
                     _stop_all(nodes)
-                faulty = isinstance(failure, NodeHung) or isinstance(failure, NodeDied) and failure.restartable
+                faulty = isinstance(failure, NodeHung) or (isinstance(failure, NodeDied) and failure.restartable)
                 if not (supervised and faulty and len(restarts) < config.max_restarts):
                     break
                 resume_from = _boundary(config, out, "")
@@ -372,7 +380,7 @@ def _watch(nodes: list[NodeProcess], signals: _StopSignals, out: Path, episodes:
             for line in node.notices():
                 print(f"\n{line}", flush=True)
         codes = [node.poll() for node in nodes]
-        for node, node_code in zip(nodes, codes):
+        for node, node_code in zip(nodes, codes, strict=False):
             if node_code is None or node is env_node:
                 continue
             early = node.role == "service" and env_node is not None and episodes_done(out) < episodes

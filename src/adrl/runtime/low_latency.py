@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import os
 import struct
+from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Iterator
 
 CPU_LATENCY_FILE = "/dev/cpu_dma_latency"
 LATENCY_BOUND_US = 0

@@ -6,6 +6,7 @@ file, its output a log file.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -55,7 +56,7 @@ class NodeProcess:
 
     def start(self, env: dict[str, str], restart: str = "") -> None:
         """``restart``: the line that heads this process's part of a log kept across restarts."""
-        self._log = open(self.log_path, "ab" if restart else "wb")
+        self._log = open(self.log_path, "ab" if restart else "wb")  # noqa: SIM115 - held open beyond this block, closed by its owner
         if restart:
             self._log.write(f"--- {restart} ---\n".encode())
             self._log.flush()
@@ -95,10 +96,8 @@ class NodeProcess:
             return
         if not is_stopped(self.process.pid):  # a stopped process would take SIGINT only once continued
             self.process.send_signal(signal.SIGINT)
-            try:
+            with contextlib.suppress(subprocess.TimeoutExpired):
                 self.process.wait(STOP_GRACE)
-            except subprocess.TimeoutExpired:
-                pass
         if self.process.poll() is None:
             self.process.kill()
             self.process.wait()

@@ -17,7 +17,6 @@ from ..protocol.learner import LEARNER_METHODS, as_component
 from .launch_config import LaunchConfig
 
 
-
 def check_run(config: LaunchConfig, out: Path | None = None) -> None:
     """Load the map, build the team as every runtime builds it, and let each learner act once at the start."""
     if out is not None:
@@ -32,10 +31,10 @@ def check_run(config: LaunchConfig, out: Path | None = None) -> None:
                                      config.seed, config.run, config.engine)
     except AdrlError:
         raise
-    except Exception as err:  # noqa: BLE001 - a plugin's constructor: name it, never a traceback
+    except Exception as err:
         raise ConfigError(f"a learner of the team could not be built: {type(err).__name__}: {err}") from None
     obs = env.reset()
-    for index, (spec, learner) in enumerate(zip(config.agents, agents)):
+    for index, (spec, learner) in enumerate(zip(config.agents, agents, strict=False)):
         who = f"agent {spec.id!r} (learner {spec.learner!r})"
         missing = [m for m in LEARNER_METHODS if not callable(getattr(learner, m, None))]
         if missing:
@@ -43,7 +42,7 @@ def check_run(config: LaunchConfig, out: Path | None = None) -> None:
                               f"{', '.join(LEARNER_METHODS)} (adrl.protocol.learner, docs/agent-contract.md)")
         try:
             component = learner.act(obs)
-        except Exception as err:  # noqa: BLE001 - the plugin's own failure, in one line
+        except Exception as err:
             raise ConfigError(f"{who}: act() at the start state raised {type(err).__name__}: {err}") from None
         try:
             env.check_component(index, as_component(component))

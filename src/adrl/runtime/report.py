@@ -5,16 +5,17 @@ from __future__ import annotations
 import csv
 import itertools
 import json
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
 from ..errors import AdrlError
+from ..json_files import write_json
 from ..names import EPISODES_FILE, LAST_PATH_FILE, SUMMARY_FILE
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES, EpisodeMetrics
 from ..worlds.greedy import NOT_EVALUATED, REACHED
-from ..json_files import write_json
 
 SUMMARY_METRICS = ("path_length", "decisions", "sample_complexity", "new_actions")
 METRIC_PARSERS: dict[str, Callable[[str], Any]] = {
@@ -31,7 +32,7 @@ class EpisodeTable:
         self._file = None
         if output_dir:
             Path(output_dir).mkdir(parents=True, exist_ok=True)
-            self._file = open(Path(output_dir) / EPISODES_FILE, "w", newline="")
+            self._file = open(Path(output_dir) / EPISODES_FILE, "w", newline="")  # noqa: SIM115 - closed by close()
             self._writer = csv.writer(self._file, lineterminator="\n")
             self._writer.writerow(METRIC_FIELDS)
             for metrics in rows:
@@ -116,8 +117,8 @@ def _greedy(summary: dict[str, Any]) -> str:
 
 def write_run_report(out: Path, label: str, map_spec: str, window: int) -> dict[str, Any]:
     """summary.json and figures/ for a finished distributed run."""
-    from ..maps import resolve_map
     from ..experiments.figures import INPUTS, plot_curves, plot_map
+    from ..maps import resolve_map
 
     episodes = read_episode_table(out / EPISODES_FILE)
     if not episodes:

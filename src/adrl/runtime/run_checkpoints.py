@@ -12,8 +12,9 @@ line and an older boundary is used.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 from ..checkpoint_files import CheckpointRefused, read_checkpoint, write_checkpoint
 

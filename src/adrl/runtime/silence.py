@@ -8,7 +8,7 @@ last spoke, whichever is later (a resend does not reset it). A silence of at lea
 
 from __future__ import annotations
 
-from typing import Iterable
+from collections.abc import Iterable
 
 
 class SilenceWatch:

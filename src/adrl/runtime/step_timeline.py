@@ -12,12 +12,14 @@ lockstep side by side). Off, a node pays one ``is None`` test per message.
 from __future__ import annotations
 
 import atexit
+import itertools
 import json
 import os
 import statistics
 import time
 from pathlib import Path
 from typing import Any
+
 from ..json_files import dumps
 
 TIMELINE_VARIABLE = "ADRL_STEP_TIMELINE"
@@ -91,7 +93,7 @@ def segments(folder: Path) -> dict[str, float]:
         if mine:
             agents.append(mine)
     order = sorted(sent)
-    following = dict(zip(order, order[1:]))
+    following = dict(itertools.pairwise(order))
     steps = [k for k in order if k in following and len(answers.get(k, ())) == len(agents) >= 1
              and all(k in a for a in agents)]
     steps = steps[int(len(steps) * WARM_UP):]

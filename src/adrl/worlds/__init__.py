@@ -5,5 +5,10 @@ Each module is public API; ``__all__`` names them (import what you use, e.g.
 ``from adrl.worlds.environment import ...``: importing the package alone loads nothing heavy)."""
 
 __all__ = [
-    "action_sets", "environment", "greedy", "task_types", "tasks", "task_rules"
+    "action_sets",
+    "environment",
+    "greedy",
+    "task_rules",
+    "task_types",
+    "tasks"
 ]

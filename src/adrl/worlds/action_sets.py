@@ -37,12 +37,12 @@ class ActionSets:
 
     def has_joint(self, state: State, joint: JointAction) -> bool:
         sets = self.get(state)
-        return all(component in own for component, own in zip(joint, sets))
+        return all(component in own for component, own in zip(joint, sets, strict=False))
 
     def add(self, state: State, joint: JointAction) -> list[int]:
         """Append each agent's component to its set at state; returns the agents whose set grew."""
         grown = []
-        for agent, (component, own) in enumerate(zip(joint, self.get(state))):
+        for agent, (component, own) in enumerate(zip(joint, self.get(state), strict=False)):
             if component not in own:
                 own.append(component)
                 grown.append(agent)

@@ -12,7 +12,7 @@ compiled kernels with the same checks in the same order (tests compare the numbe
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from ..geometry import State
 from .tasks import JointAction

@@ -21,7 +21,6 @@ from dataclasses import dataclass, field
 
 from ..errors import ConfigError
 from ..geometry import State
-
 from .task_rules import box_pushing, box_pushing_n, navigation
 from .task_types import Component, Displacement, JointAction, TaskRules
 

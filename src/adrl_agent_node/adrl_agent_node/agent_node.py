@@ -24,33 +24,33 @@ from adrl_ros.environment import ensure_ros_environment
 ensure_ros_environment()
 
 import rclpy  # noqa: E402
-from adrl_interfaces.msg import ActionComponent, Discoveries, StepState  # noqa: E402
-from adrl_interfaces.srv import Register  # noqa: E402
+from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
+from adrl_ros.executors import spinning  # noqa: E402
+from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, wait_until  # noqa: E402
+from adrl_ros.params import declare_config  # noqa: E402
+from adrl_ros.service_calls import call_patiently  # noqa: E402
+from adrl_ros.startup import Stopped, run_node, settle_heap  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
+from adrl.auth import agent_key, read_secret, registration_tag  # noqa: E402
 from adrl.checkpoint_files import CheckpointRefused  # noqa: E402
 from adrl.errors import AdrlError, ProtocolError  # noqa: E402
-from adrl.runtime.run_checkpoints import NodeCheckpoints, agent_node, checkpoint_due  # noqa: E402
 from adrl.learners.config import LEARNER_RANGES, LearnerConfig  # noqa: E402
 from adrl.learners.registry import build_learner  # noqa: E402
 from adrl.learners.warm import compile_agent  # noqa: E402
 from adrl.messages import Wire, to_state  # noqa: E402
-from adrl.auth import agent_key, read_secret, registration_tag  # noqa: E402
 from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, HOST_VARIABLE, REGISTER_SERVICE, STATE_TOPIC  # noqa: E402
 from adrl.rng import stream_for  # noqa: E402
 from adrl.runtime.node_configs import AGENT_RANGES, AgentNodeConfig  # noqa: E402
+from adrl.runtime.run_checkpoints import NodeCheckpoints, agent_node, checkpoint_due  # noqa: E402
 from adrl.runtime.step_timeline import StepTimeline, now  # noqa: E402
 from adrl.worlds.environment import Discovery, StateObservation  # noqa: E402
 from adrl.worlds.greedy import greedy_due  # noqa: E402
 from adrl.worlds.tasks import Task  # noqa: E402
 from adrl_agent_node.oracle_client import OracleClient  # noqa: E402
+from adrl_interfaces.msg import ActionComponent, Discoveries, StepState  # noqa: E402
+from adrl_interfaces.srv import Register  # noqa: E402
 from adrl_ros import qos  # noqa: E402
-from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
-from adrl_ros.executors import spinning  # noqa: E402
-from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, wait_until  # noqa: E402
-from adrl_ros.startup import Stopped, run_node, settle_heap  # noqa: E402
-from adrl_ros.params import declare_config  # noqa: E402
-from adrl_ros.service_calls import call_patiently  # noqa: E402
 
 
 class RegistrationRefused(AdrlError):
@@ -131,7 +131,7 @@ class AgentNode(Node):
         self.heard_at = time.monotonic()
         if self.timeline is not None:
             self._arrived = now()
-        try:
+        try:  # noqa: SIM105 - the step's hot path: a plain try costs nothing when nothing is raised
             self._answer(raw)
         except Stopped:  # a stop came while the learner waited for the oracle: no answer, the loop ends
             pass

@@ -11,7 +11,9 @@ from __future__ import annotations
 import math
 import threading
 
-from adrl_interfaces.srv import CostBatch
+from adrl_ros.lifecycle import StopRequest, wait_until
+from adrl_ros.service_calls import call_patiently
+from adrl_ros.startup import Stopped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.task import Future
@@ -19,9 +21,7 @@ from rclpy.task import Future
 from adrl.errors import AdrlError
 from adrl.geometry import State
 from adrl.names import COST_BATCH_SERVICE
-from adrl_ros.lifecycle import StopRequest, wait_until
-from adrl_ros.service_calls import call_patiently
-from adrl_ros.startup import Stopped
+from adrl_interfaces.srv import CostBatch
 
 
 class OracleUnavailable(AdrlError):
@@ -68,7 +68,7 @@ class OracleClient:
         if len(costs) != len(pairs) or any(c != c or c < 0 for c in costs):
             raise OracleUnavailable(f"cost oracle answered {costs!r} for {len(pairs)} pairs")
         self.service_calls += 1
-        for (a, b), cost in zip(pairs, costs):
+        for (a, b), cost in zip(pairs, costs, strict=False):
             self._cache[(a, b) if a <= b else (b, a)] = cost if math.isfinite(cost) else math.inf
         return costs
 

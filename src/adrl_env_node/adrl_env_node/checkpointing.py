@@ -20,7 +20,7 @@ from adrl.names import EPISODES_FILE
 from adrl.runtime.node_configs import EnvNodeConfig
 from adrl.runtime.report import read_episode_table
 from adrl.runtime.run_checkpoints import ENV_NODE, NodeCheckpoints, checkpoint_due
-from adrl.worlds.environment import EpisodeMetrics, Environment, StateObservation
+from adrl.worlds.environment import Environment, EpisodeMetrics, StateObservation
 
 
 @dataclass(frozen=True)

@@ -17,35 +17,6 @@ from adrl_ros.environment import ensure_ros_environment
 ensure_ros_environment()
 
 import rclpy  # noqa: E402
-from adrl_interfaces.msg import ActionComponent, EpisodeSummary, StepState, Transition  # noqa: E402
-from adrl_interfaces.srv import Register  # noqa: E402
-from nav_msgs.msg import OccupancyGrid  # noqa: E402
-from rosgraph_msgs.msg import Clock  # noqa: E402
-from tf2_msgs.msg import TFMessage  # noqa: E402
-from rclpy.duration import Duration  # noqa: E402
-from rclpy.executors import ExternalShutdownException  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from visualization_msgs.msg import MarkerArray  # noqa: E402
-
-from adrl.errors import ProtocolError  # noqa: E402
-from adrl.maps import resolve_map  # noqa: E402
-from adrl.messages import Wire  # noqa: E402
-from adrl.names import (  # noqa: E402
-    ACTION_TOPIC, CLOCK_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, LAST_PATH_FILE, MAP_TOPIC, PATH_TOPIC,
-    RECORDED_TOPICS, REGISTER_SERVICE, RUN_END_TOPIC, SILENT_EXIT_CODE, SILENT_FILE, STATE_TOPIC, TF_STATIC_TOPIC, TF_TOPIC,
-)
-from adrl.auth import agent_keys, answer_tag_problem, read_secret  # noqa: E402
-from adrl.protocol.env_side import EnvProtocol, Phase, RejectedInput  # noqa: E402
-from adrl.worlds.greedy import greedy_due  # noqa: E402
-from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
-from adrl.runtime.report import EpisodeTable  # noqa: E402
-from adrl.runtime.silence import SilenceWatch  # noqa: E402
-from adrl.runtime.step_timeline import StepTimeline, now  # noqa: E402
-from adrl.views import RunViews  # noqa: E402
-from adrl.learners.registry import build_environment  # noqa: E402
-from adrl.worlds.environment import EpisodeMetrics, StateObservation  # noqa: E402
-from adrl.worlds.tasks import JointAction, Task  # noqa: E402
-from adrl_ros import qos  # noqa: E402
 from adrl_ros.backpressure import publish_patiently  # noqa: E402
 from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
 from adrl_ros.executors import spinning  # noqa: E402
@@ -53,11 +24,52 @@ from adrl_ros.lifecycle import CONTEXT_SHUT_DOWN, STOPPED_EXIT_CODE, StopRequest
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.run_log import RunLog  # noqa: E402
 from adrl_ros.startup import run_node  # noqa: E402
+from nav_msgs.msg import OccupancyGrid  # noqa: E402
+from rclpy.duration import Duration  # noqa: E402
+from rclpy.executors import ExternalShutdownException  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from tf2_msgs.msg import TFMessage  # noqa: E402
+from visualization_msgs.msg import MarkerArray  # noqa: E402
+
+from adrl.auth import agent_keys, answer_tag_problem, read_secret  # noqa: E402
+from adrl.errors import ProtocolError  # noqa: E402
+from adrl.json_files import write_json  # noqa: E402
+from adrl.learners.registry import build_environment  # noqa: E402
+from adrl.maps import resolve_map  # noqa: E402
+from adrl.messages import Wire  # noqa: E402
+from adrl.names import (  # noqa: E402
+    ACTION_TOPIC,
+    CLOCK_TOPIC,
+    EPISODE_TOPIC,
+    JOINT_ACTION_TOPIC,
+    LAST_PATH_FILE,
+    MAP_TOPIC,
+    PATH_TOPIC,
+    RECORDED_TOPICS,
+    REGISTER_SERVICE,
+    RUN_END_TOPIC,
+    SILENT_EXIT_CODE,
+    SILENT_FILE,
+    STATE_TOPIC,
+    TF_STATIC_TOPIC,
+    TF_TOPIC,
+)
+from adrl.protocol.env_side import EnvProtocol, Phase, RejectedInput  # noqa: E402
+from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
+from adrl.runtime.report import EpisodeTable  # noqa: E402
+from adrl.runtime.silence import SilenceWatch  # noqa: E402
+from adrl.runtime.step_timeline import StepTimeline, now  # noqa: E402
+from adrl.views import RunViews  # noqa: E402
+from adrl.worlds.environment import EpisodeMetrics, StateObservation  # noqa: E402
+from adrl.worlds.greedy import greedy_due  # noqa: E402
+from adrl.worlds.tasks import JointAction, Task  # noqa: E402
 from adrl_env_node.checkpointing import EnvCheckpoints, EnvSnapshot  # noqa: E402
 from adrl_env_node.outputs import close_outputs  # noqa: E402
 from adrl_env_node.registration import Team  # noqa: E402
-from adrl.json_files import write_json  # noqa: E402
-
+from adrl_interfaces.msg import ActionComponent, EpisodeSummary, StepState, Transition  # noqa: E402
+from adrl_interfaces.srv import Register  # noqa: E402
+from adrl_ros import qos  # noqa: E402
 
 SILENCE_NOTICE = 1.0
 """Seconds without an answer from an agent after which its silence is reported once it speaks again

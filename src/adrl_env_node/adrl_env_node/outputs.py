@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
+from adrl.json_files import write_json
 from adrl.names import PUBLISHED_COUNTS_FILE, SUMMARY_FILE
 from adrl.runtime.report import summary_window, write_summary
-from adrl.json_files import write_json
 
 
 def close_outputs(node: Any, ended: str) -> None:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from adrl.maps import TileMap
 from adrl.auth import registration_tag_problem
+from adrl.maps import TileMap
 from adrl.runtime.node_configs import EnvNodeConfig
 
 

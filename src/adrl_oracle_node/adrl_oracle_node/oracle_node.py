@@ -12,20 +12,20 @@ from adrl_ros.environment import ensure_ros_environment
 
 ensure_ros_environment()
 
-from adrl_interfaces.msg import EpisodeSummary  # noqa: E402
-from adrl_interfaces.srv import Cost, CostBatch  # noqa: E402
+from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
+from adrl_ros.executors import spin_until_shutdown  # noqa: E402
+from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest  # noqa: E402
+from adrl_ros.params import declare_config  # noqa: E402
+from adrl_ros.startup import run_node  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from adrl.geometry import CostOracle  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
 from adrl.names import COST_BATCH_SERVICE, COST_SERVICE, RUN_END_TOPIC  # noqa: E402
 from adrl.runtime.node_configs import RANGES, OracleNodeConfig  # noqa: E402
+from adrl_interfaces.msg import EpisodeSummary  # noqa: E402
+from adrl_interfaces.srv import Cost, CostBatch  # noqa: E402
 from adrl_ros import qos  # noqa: E402
-from adrl_ros.diagnostics import RejectionCounter  # noqa: E402
-from adrl_ros.executors import spin_until_shutdown  # noqa: E402
-from adrl_ros.params import declare_config  # noqa: E402
-from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest  # noqa: E402
-from adrl_ros.startup import run_node  # noqa: E402
 
 
 def check_state(values: list[int]) -> tuple[int, int]:

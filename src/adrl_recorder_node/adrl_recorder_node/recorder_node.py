@@ -19,22 +19,22 @@ from adrl_ros.environment import ensure_ros_environment
 ensure_ros_environment()
 
 import rclpy  # noqa: E402
+from adrl_ros.executors import spinning  # noqa: E402
+from adrl_ros.lifecycle import StopRequest  # noqa: E402
+from adrl_ros.params import declare_config  # noqa: E402
+from adrl_ros.startup import run_node  # noqa: E402
+from adrl_ros.types import message_class  # noqa: E402
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from adrl.errors import AdrlError  # noqa: E402
+from adrl.json_files import dumps  # noqa: E402
 from adrl.logs.recorder import McapRecorder  # noqa: E402
 from adrl.logs.sinks import add_run_topics  # noqa: E402
 from adrl.messages import Wire  # noqa: E402
 from adrl.names import RECORDED_TOPICS, RUN_CONFIG_TOPIC  # noqa: E402
 from adrl.runtime.node_configs import RECORDER_RANGES, RecorderNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
-from adrl_ros.lifecycle import StopRequest  # noqa: E402
-from adrl_ros.executors import spinning  # noqa: E402
-from adrl_ros.params import declare_config  # noqa: E402
-from adrl_ros.startup import run_node  # noqa: E402
-from adrl_ros.types import message_class  # noqa: E402
-from adrl.json_files import dumps  # noqa: E402
 
 DRAIN_IDLE_WAITS = 6
 RECORDER_NICENESS = 19

@@ -23,6 +23,11 @@ from adrl_ros.environment import ensure_ros_environment
 
 ensure_ros_environment()
 
+from adrl_ros.executors import spinning  # noqa: E402
+from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, wait_until  # noqa: E402
+from adrl_ros.params import declare_config  # noqa: E402
+from adrl_ros.startup import run_node  # noqa: E402
+from adrl_ros.types import message_class  # noqa: E402
 from rclpy.duration import Duration  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
@@ -32,11 +37,6 @@ from adrl.logs.reader import iter_raw, read_info  # noqa: E402
 from adrl.names import RECORDED_TOPICS, REPLAY_RESUME_SERVICE, RecordedTopic  # noqa: E402
 from adrl.runtime.node_configs import REPLAY_RANGES, ReplayNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
-from adrl_ros.executors import spinning  # noqa: E402
-from adrl_ros.lifecycle import STOPPED_EXIT_CODE, StopRequest, wait_until  # noqa: E402
-from adrl_ros.startup import run_node  # noqa: E402
-from adrl_ros.params import declare_config  # noqa: E402
-from adrl_ros.types import message_class  # noqa: E402
 
 
 class ReplayNode(Node):
@@ -81,10 +81,10 @@ class ReplayNode(Node):
             if config.wait_for_subscribers:
                 wanted = config.wait_for_subscribers
                 print(f"waiting for {wanted} subscription(s) on {sorted(self.topics)}", flush=True)
-                if not wait_until(lambda t: spin_for(t) or self.matched() >= wanted, config.wait_timeout, stop):
-                    if not stop.requested:
-                        raise AdrlError(f"only {self.matched()} of {wanted} subscriptions matched on "
-                                        f"{sorted(self.topics)} within wait_timeout={config.wait_timeout} s")
+                waited = wait_until(lambda t: spin_for(t) or self.matched() >= wanted, config.wait_timeout, stop)
+                if not waited and not stop.requested:
+                    raise AdrlError(f"only {self.matched()} of {wanted} subscriptions matched on "
+                                    f"{sorted(self.topics)} within wait_timeout={config.wait_timeout} s")
             else:
                 wait_until(lambda t: spin_for(t) and False, 0.5, stop)  # a short grace for discovery
             if config.start_paused:
@@ -124,7 +124,8 @@ class ReplayNode(Node):
         deadline = time.monotonic() + self.config.ack_timeout
         for topic, publisher in self.publishers_by_topic.items():
             left = deadline - time.monotonic()
-            if not wait_until(lambda t: publisher.wait_for_all_acked(Duration(seconds=t)), max(left, 0.0), stop):
+            if not wait_until(lambda t, publisher=publisher: publisher.wait_for_all_acked(Duration(seconds=t)),
+                              max(left, 0.0), stop):
                 if not stop.requested:
                     print(f"adrl_replay: warning: readers of {topic} did not acknowledge every message within "
                           f"ack_timeout={self.config.ack_timeout} s", flush=True)

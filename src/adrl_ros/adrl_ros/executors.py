@@ -9,8 +9,9 @@ the per-callback overhead of the wait-set executors dominates the lockstep step.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any, Callable, Iterator
+from typing import Any
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor

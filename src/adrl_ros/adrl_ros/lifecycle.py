@@ -19,8 +19,8 @@ from __future__ import annotations
 import os
 import signal
 import time
+from collections.abc import Callable
 from types import FrameType
-from typing import Callable
 
 import rclpy
 from rclpy.signals import SignalHandlerOptions

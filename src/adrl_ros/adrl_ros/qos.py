@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from adrl.names import STEP_QUEUE_DEPTH, RecordedTopic
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from adrl.names import STEP_QUEUE_DEPTH, RecordedTopic
 
 STEP = QoSProfile(depth=STEP_QUEUE_DEPTH, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL)
 """Lockstep traffic: reliable and keep-all, so a reader that falls behind (the recorder on a

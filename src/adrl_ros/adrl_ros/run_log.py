@@ -14,22 +14,23 @@ from __future__ import annotations
 import json
 import os
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
-from adrl_interfaces.msg import Discoveries
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Log
 from rclpy.node import Node
 
 from adrl.errors import AdrlError
+from adrl.json_files import dumps
 from adrl.logs.live import LiveServer
 from adrl.logs.recorder import McapRecorder
 from adrl.logs.sinks import MessageSink, add_run_topics, joined
 from adrl.messages import Wire
 from adrl.names import DIAGNOSTICS_TOPIC, DISCOVERIES_TOPIC, RECORDED_TOPICS, ROSOUT_TOPIC, RUN_CONFIG_TOPIC
+from adrl_interfaces.msg import Discoveries
 from adrl_ros import qos
-from adrl.json_files import dumps
 
 
 class RunLog:

@@ -11,7 +11,8 @@ the cure (docs/design.md, "Services on Jazzy").
 from __future__ import annotations
 
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from rclpy.task import Future
 
@@ -34,7 +35,7 @@ def call_patiently(client: Any, request: Any, timeout: float, stop: StopRequest 
     while True:
         future = client.call_async(request)
         left = deadline - time.monotonic()
-        if wait_until(lambda t: wait_done(future, t), min(patience, max(left, 0.0)), stop) and \
+        if wait_until(lambda t, future=future: wait_done(future, t), min(patience, max(left, 0.0)), stop) and \
                 future.result() is not None:
             return future.result(), retries
         client.remove_pending_request(future)

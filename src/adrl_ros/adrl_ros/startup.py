@@ -10,7 +10,8 @@ from __future__ import annotations
 import gc
 import os
 import threading
-from typing import Callable, NoReturn, TypeVar
+from collections.abc import Callable
+from typing import NoReturn, TypeVar
 
 import rclpy
 from rclpy.executors import ExternalShutdownException

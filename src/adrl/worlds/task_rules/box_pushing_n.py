@@ -31,7 +31,7 @@ class BoxPushingN:
         return sum(c[0] for c in joint), sum(c[1] for c in joint)
 
     def combine(self, first: JointAction, second: JointAction, displacement: Displacement) -> JointAction | None:
-        joint = tuple((a[0] + b[0], a[1] + b[1]) for a, b in zip(first, second))
+        joint = tuple((a[0] + b[0], a[1] + b[1]) for a, b in zip(first, second, strict=False))
         if any(not self.well_formed(c) for c in joint) or self.displacement(joint) != displacement:
             return None
         return joint
