@@ -227,6 +227,13 @@ CASES: list[Case] = [
                 "adrl: error: {dir}/run.yaml: agent id 'x y' is not accepted; use letters, digits and '_', starting with a letter"),
     with_launch("launch-duplicate-ids", swap(LAUNCH, "{id: y,", "{id: x,"), ("adrl: error: {dir}/run.yaml: agent ids ['x', 'x'] "
                                                                              'are not distinct')),
+    with_launch("launch-delta-stated-twice", swap(LAUNCH, "delta: 0.1}", "delta: 0.2}"),
+                "adrl: error: {dir}/run.yaml: agent 'x': learner 'jal-ad@0.1' says delta 0.1 but learner.delta says 0.2; "
+                "state delta once (either alone, or both equal)"),
+    with_launch("launch-delta-in-params-differs", swap(LAUNCH, "{id: y, learner: jal-ad@0.1}",
+                                                       "{id: y, learner: jal-ad@0.1, params: {delta: 0.5}}"),
+                "adrl: error: {dir}/run.yaml: agent 'y': learner 'jal-ad@0.1' says delta 0.1 but agent 'y' params says "
+                "0.5; state delta once (either alone, or both equal)"),
     with_launch("launch-unknown-learner", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y", "learner: telepathy}\n  - {id: y"),
                 ("adrl: error: {dir}/run.yaml: unknown learner 'telepathy'; accepted are sarsa, all-actions, sarsa-ad[@DELTA], j"
                  "al, jal-ad[@DELTA], independent, observer, package.module:Class, or an 'adrl.learners' entry point")),

@@ -27,7 +27,7 @@ from . import fast_team as ft, team_arrays as ta, team_tables as tt
 from .config import LearnerConfig
 from .fast_sarsa import DISCOVERY_MODES
 from .kernel_parts import COMPILED, greedy_due, new_cost_cache, njit, numba, pcg64_state, write_metrics
-from .variants import VARIANTS
+from .variants import VARIANTS, parse_spec
 
 KINDS = {**{name: ta.JAL for name in VARIANTS}, "independent": ta.INDEPENDENT}
 """The learner specs the compiled learners implement: every variant (JointActionLearner with a discovery
@@ -37,7 +37,7 @@ mode, which comes with its config) and independent Sarsa."""
 def supports(task: Task, specs: Sequence[str]) -> bool:
     """True when the compiled learners can host this team (otherwise the reference learners do)."""
     return (numba is not None and task.kind in ta.TASK_CODES and 1 <= task.num_agents <= ta.MAX_AGENTS
-            and all(spec.partition("@")[0] in KINDS for spec in specs))
+            and all(parse_spec(spec).name in KINDS for spec in specs))
 
 
 def capacity(task: Task, width: int, height: int) -> int:
@@ -72,7 +72,7 @@ def new_learners(world: ta.World, task: Task, members: Sequence[tuple[int, str, 
     q = ta.empty_tables(n_learners * n_states)
     return ta.Learners(
         agent=np.array([a for a, _, _ in members], np.int64),
-        kind=np.array([KINDS[spec.partition("@")[0]] for _, spec, _ in members], np.int64),
+        kind=np.array([KINDS[parse_spec(spec).name] for _, spec, _ in members], np.int64),
         mode=np.array([DISCOVERY_MODES[cfg.discovery] for _, _, cfg in members], np.int64),
         flags=np.array([(cfg.q_init == "backup", cfg.test_final_window) for _, _, cfg in members], np.bool_),
         rates=np.array([(cfg.alpha, cfg.gamma, cfg.epsilon, cfg.delta) for _, _, cfg in members], np.float64),

@@ -26,7 +26,7 @@ from ..worlds.environment import Environment
 from ..worlds.tasks import Task
 from .config import LearnerConfig
 from .jal import CostFn, JointActionLearner
-from .variants import VARIANT_HELP, VARIANTS, variant_config
+from .variants import VARIANT_HELP, VARIANTS, parse_spec, variant_config
 
 ENTRY_POINT_GROUP = "adrl.learners"
 SHIPPED: dict[str, str] = {
@@ -66,7 +66,7 @@ def build_learner(
     """One agent's learner from its spec (or from a class, for check_learner)."""
     if isinstance(spec, type):
         return spec(task, agent, replace(base), cost, rng)
-    name = spec.partition("@")[0]
+    name = parse_spec(spec).name
     if engine == "fast" and task.extent is not None:
         from . import fast_team_run
 
@@ -83,7 +83,7 @@ def build_learner(
 
 def check_spec(spec: str) -> None:
     """Raise ConfigError now if a spec cannot be built later."""
-    if spec.partition("@")[0] in VARIANTS:
+    if parse_spec(spec).is_variant:
         variant_config(spec, LearnerConfig())
     else:
         load_class(SHIPPED.get(spec, spec))

@@ -27,6 +27,7 @@ from typing import Any
 from ..errors import ConfigError
 from ..learners.config import LearnerConfig, Range, check_range, check_ranges
 from ..learners.registry import check_spec
+from ..learners.variants import one_delta
 from ..validation import STRICT, parse, read_yaml
 from ..worlds.greedy import GREEDY_EVERY
 from ..worlds.tasks import TASK_KINDS, Task
@@ -161,7 +162,17 @@ class LaunchConfig:
         for folder in (str(Path(path).resolve().parent), os.getcwd()):
             if folder not in sys.path:
                 sys.path.insert(0, folder)
-        return cls.from_dict(read_yaml(path, "launch file"), str(path))
+        data = read_yaml(path, "launch file")
+        config = cls.from_dict(data, str(path))
+        team_delta = (data.get("learner") or {}).get("delta")
+        for agent, written in zip(config.agents, data["agents"], strict=True):
+            own = (written.get("params") or {}).get("delta")
+            try:  # the file may state delta beside a spec's @DELTA only with the same value
+                one_delta(agent.learner, own if own is not None else team_delta,
+                          f"agent {agent.id!r} params" if own is not None else "learner.delta")
+            except ConfigError as err:
+                raise ConfigError(f"{path}: agent {agent.id!r}: {err}") from None
+        return config
 
 
 LAUNCH_RANGES = {
