@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import struct
 from pathlib import Path
@@ -199,3 +200,31 @@ def test_a_silence_counts_from_the_later_of_the_request_and_the_last_word():
     assert watch.ended["x"] == (2, pytest.approx(3.5)), "the longest silence is kept"
     watch.asked(110.0)
     assert watch.beyond_timeout(["y"], 120.5) == ("y", pytest.approx(10.5))
+
+
+NOT_FROM_THE_LAUNCH_FILE = {
+    # node config field: why the launcher does not set it from the launch file
+    ("env", "extra_subscribers"): "readers the tests add (a standalone recorder); env_overrides",
+    ("env", "foxglove"): "adrl launch --foxglove, not a launch-file key; env_overrides",
+    ("env", "flush_period"): "the recording's chunk period, the recorder's own setting (docs/running.md)",
+    ("agent", "register_timeout"): "how long a hand-started agent waits for an environment; the launcher starts both",
+}
+
+
+def test_every_node_config_field_is_set_from_the_launch_file_or_listed_with_why(tmp_path: Path):
+    """A field added to a node's config that the launcher does not derive from the launch file fails here:
+    the node would run on its own default, which nothing keeps equal to the launch file's."""
+    import yaml
+
+    from adrl.runtime.launcher import host_nodes
+    from adrl.runtime.node_configs import AgentNodeConfig, EnvNodeConfig, OracleNodeConfig
+
+    config = LaunchConfig.load(ROOT / "launch" / "box_pushing.yaml")
+    secret = tmp_path / "run.secret"
+    create_secret(secret)
+    host_nodes(config, tmp_path, None, secret=secret)
+    params = {name: next(iter(yaml.safe_load((tmp_path / "params" / f"{file}.yaml").read_text()).values()))
+              ["ros__parameters"] for name, file in (("oracle", "oracle"), ("env", "env"), ("agent", "agent_x"))}
+    for name, cls in (("oracle", OracleNodeConfig), ("env", EnvNodeConfig), ("agent", AgentNodeConfig)):
+        unset = {f.name for f in dataclasses.fields(cls)} - set(params[name])
+        assert unset == {field for node, field in NOT_FROM_THE_LAUNCH_FILE if node == name}, (name, unset)
