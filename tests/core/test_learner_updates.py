@@ -29,11 +29,13 @@ class Draws:
 
     def __init__(self, *uniforms: float) -> None:
         self.uniforms = list(uniforms)
+        self.asked: list[int] = []
 
     def uniform(self) -> float:
         return self.uniforms.pop(0)
 
     def index(self, n: int) -> int:
+        self.asked.append(n)
         return 0
 
 
@@ -104,9 +106,11 @@ def test_a_draw_equal_to_epsilon_exploits():
     agent = JointActionLearner(task, 0, config, env.oracle, Draws(0.5))  # type: ignore[arg-type]
     o = env.reset()
     assert agent.act(o) == agent.greedy_component(o.state) == (1, 0)
-    explorer = JointActionLearner(task, 0, config, env.oracle, Draws(0.4999))  # type: ignore[arg-type]
+    draws = Draws(0.4999)
+    explorer = JointActionLearner(task, 0, config, env.oracle, draws)  # type: ignore[arg-type]
     first = explorer.sets.get(o.state)[0][0]
     assert explorer.act(o) == first != (1, 0)
+    assert draws.asked == [8], "one of the 8 atomic moves, uniformly"
 
 
 def test_a_joint_with_a_component_another_agent_just_discovered_grows_the_sets():
@@ -251,7 +255,8 @@ def test_a_truncated_episode_ends_without_a_terminal_update_and_the_next_starts_
 
 
 def test_independent_sarsa_acts_greedily_on_its_own_table_and_explores_below_epsilon():
-    _, learner = independent(agent=0, epsilon=0.5, random=Draws(0.5, 0.5, 0.4999))  # type: ignore[arg-type]
+    draws = Draws(0.5, 0.5, 0.4999)
+    _, learner = independent(agent=0, epsilon=0.5, random=draws)  # type: ignore[arg-type]
     table = learner._table((0, 0))
     table[(0,)] = 9.0
     assert learner.act(obs((0, 0))) == (0,), "u = epsilon: greedy"
@@ -259,13 +264,13 @@ def test_independent_sarsa_acts_greedily_on_its_own_table_and_explores_below_eps
     table[(1,)] = 9.0
     assert learner.act(obs((0, 0))) == (0,), "a tie goes to the stream's pick among the best: index 0 of [(0,), (1,)]"
     assert learner.act(obs((0, 0))) == (-1,), "u < epsilon: index 0 of the whole set"
+    assert draws.asked == [2, 3], "a pick among the 2 best, then among all 3"
 
 
 def test_ties_are_broken_by_the_stream_and_a_single_best_needs_no_draw():
     class Picks(Draws):
         def __init__(self) -> None:
             super().__init__(0.9, 0.9)
-            self.asked: list[int] = []
 
         def index(self, n: int) -> int:
             self.asked.append(n)
