@@ -157,3 +157,9 @@ def test_metrics_rows_name_every_figure():
     row = EpisodeMetrics(3, path_length=2.5, decisions=4).as_row()
     assert row["episode"] == 3 and row["path_length"] == 2.5 and row["decisions"] == 4
     assert row["greedy_reached"] == -1 and row["truncated"] is False and len(row) == 10
+
+
+def test_a_new_environment_stands_at_the_maps_start():
+    assert navigation(WALLED).state == (0, 0)
+    shifted = TileMap("shifted", ("...", "..."), (1, 2), (3, 0))
+    assert navigation(shifted).state == (1, 2)

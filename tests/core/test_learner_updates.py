@@ -297,3 +297,17 @@ def test_a_relayed_discovery_adds_the_own_component_at_the_potential():
     learner.apply(Discovery(0, 0, 1, (1, 1), ((3,), (2,))))  # another agent's new component: not ours to track
     assert learner.sets.get((1, 1))[0] == [(-1,), (0,), (1,)] and learner.q[(1, 1)][(2,)] == 7.0
     assert learner.greedy_component((1, 1)) == (2,)
+
+
+def test_independent_sarsa_chooses_among_its_components_at_the_state_discoveries_included():
+    _, learner = independent(agent=0)
+    found = Discovery(1, 0, 0, (0, 0), ((2,), (0,)))
+    learner.act(obs((0, 0), discoveries=[found]))
+    learner._table((0, 0))[(2,)] = 9.0
+    assert learner.act(obs((0, 0))) == (2,) == learner.greedy_component((0, 0))
+
+
+def test_learning_before_any_state_is_a_programming_error():
+    _, learner = independent(agent=0)
+    with pytest.raises(AssertionError):
+        learner.learn(((1,), (1,)))
