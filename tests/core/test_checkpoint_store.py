@@ -127,6 +127,14 @@ def test_a_refused_newest_checkpoint_falls_back_to_the_previous_one_in_one_line(
     assert store.load(job()) is None, "a missing newest and a bad previous: start over"
 
 
+def test_a_kill_between_the_two_renames_leaves_the_previous_checkpoint_which_is_used(tmp_path: Path):
+    store = CheckpointStore(tmp_path, "{}")
+    store.save(job(), 20, False, "twenty")
+    store.save(job(), 40, False, "forty")
+    store.path(job()).unlink()  # the newest moved to .prev, the new one not yet in place
+    assert store.load(job()) == Checkpoint(20, False, "twenty")
+
+
 def test_another_jobs_or_configurations_checkpoint_is_refused(tmp_path: Path):
     store = CheckpointStore(tmp_path, "{}")
     store.save(job(run=1), 20, False, "one")
@@ -180,6 +188,18 @@ def test_a_nodes_checkpoint_is_its_own_and_its_boundarys(tmp_path: Path):
     assert agent.verified(10) == f"checkpoint {agent.path(10)} refused: its node is 'env', expected 'agent_a'"
     other = NodeCheckpoints(tmp_path, "agent_a", "h2")
     assert "written for another configuration" in other.verified(10)
+
+
+def test_a_nodes_externals_are_the_loaders_and_a_file_is_verified_without_them(tmp_path: Path):
+    agent = NodeCheckpoints(tmp_path, "agent_a", "h")
+    mine, theirs = Oracle(), Oracle()
+    agent.save(10, {"oracle": mine, "q": 1.5}, externals={"oracle": mine})
+    assert agent.verified(10) is None, "checked whole (length, checksum) without unpickling"
+    loaded = agent.load(10, externals={"oracle": theirs})
+    assert loaded["oracle"] is theirs and loaded["q"] == 1.5
+    with pytest.raises(CheckpointRefused, match="unreadable payload"):
+        agent.load(10)
+    assert common_boundary(tmp_path, ["agent_a"], "h") == (10, [])
 
 
 def test_the_boundary_to_go_on_from_is_the_newest_one_every_node_has_whole(tmp_path: Path):

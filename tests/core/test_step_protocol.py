@@ -214,3 +214,12 @@ def test_resume_goes_on_from_a_first_state_not_yet_sent():
     protocol.resume(first)
     assert protocol.observation == first and protocol.joint is None and protocol.phase == Phase.ACTIONS
     assert protocol.offer("w", 1, 0, [1, 0]).observation.state == (1, 0)
+
+
+def test_before_the_start_nothing_is_taken():
+    env = Environment(LINE, Task("navigation", LINE.goal, 1), max_decisions=5)
+    protocol = EnvProtocol(env, ("w",), episodes=1)
+    assert protocol.phase == Phase.ACTIONS and protocol.observation is None and protocol.rollout is None
+    assert protocol.expected() == "waiting for the agents' answers from ['w'] at start"
+    err = refused(protocol, "w", 0, 0, [1, 0])
+    assert err.reason == "unexpected" and str(err) == "message from 'w' while waiting for the agents' answers"
