@@ -7,10 +7,12 @@ import datetime
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import pytest
 
 from adrl.errors import ConfigError
+from adrl import validation
 from adrl.learners.config import LearnerConfig
 from adrl.validation import STRICT, _dataclass_in, _owner, _show, parse, read_yaml
 
@@ -36,6 +38,39 @@ class Outer:
             raise ConfigError(f"ratio={self.ratio} is out of range; accepted is [0, inf)")
         if self.ratio > 100:
             raise ValueError(f"ratio={self.ratio} is too large")
+
+
+@dataclass(frozen=True)
+class Mid:
+    inner: Inner = Inner()
+    name: str = ""
+    __pydantic_config__ = STRICT
+
+
+@dataclass(frozen=True)
+class Deep:
+    mids: tuple[Mid, ...] = ()
+    __pydantic_config__ = STRICT
+
+
+@dataclass(frozen=True)
+class Asserted:
+    r: float = 0.0
+    __pydantic_config__ = STRICT
+
+    def __post_init__(self) -> None:
+        if self.r >= 5:  # an assert here would be rewritten by pytest
+            raise AssertionError(f"r={self.r} must be below 5")
+
+
+class Pair(NamedTuple):
+    """Not a dataclass: pydantic refuses its unknown keys as extra_forbidden."""
+    x: int
+    y: int = 0
+
+
+class Pairs(NamedTuple):
+    pair: Pair
 
 
 # the same shape with real (not string) annotations, as a module without `from __future__ import annotations` has
@@ -120,3 +155,33 @@ def test_an_unreadable_configuration_file_is_one_config_error(tmp_path: Path):
         read_yaml(tmp_path / "missing.yaml", "launch file")
     (tmp_path / "ok.yaml").write_text("a: 1\n")
     assert read_yaml(tmp_path / "ok.yaml", "launch file") == {"a": 1}
+
+
+def test_an_unknown_key_deep_in_a_list_of_nested_dataclasses_names_the_innermost_keys():
+    assert said({"mids": [{}, {"inner": {"c": 1}}]}, cls=Deep) == ("run.yaml: unknown key 'mids.1.inner.c'; "
+                                                                  "accepted there are a, b")
+    assert said({"mids": [{"nick": 1}]}, cls=Deep) == "run.yaml: unknown key 'mids.0.nick'; accepted there are inner, name"
+
+
+def test_a_type_that_is_no_dataclass_has_no_keys_to_list():
+    assert said([1], cls=Pair) == "run.yaml: expected a mapping of keys at the top level, got [1]; accepted keys are (none)"
+    assert said({"x": 1, "z": 2}, cls=Pair) == "run.yaml: unknown key 'z'; accepted there are (none)"
+    assert said({"pair": {"x": 1, "z": 2}}, cls=Pairs) == "run.yaml: unknown key 'pair.z'; accepted there are (none)"
+    assert parse(Pair, {"x": 1}, "f") == Pair(1, 0)
+
+
+def test_an_error_of_the_whole_document_is_named_at_the_top_level():
+    assert said({"a": 1}, cls=int) == "run.yaml: (top level): input should be a valid integer, got {'a': 1}"
+
+
+def test_an_assertion_of_a_dataclass_comes_through_as_pydantic_words_it():
+    assert said({"r": 9.0}, cls=Asserted) == "run.yaml: Assertion failed, r=9.0 must be below 5"
+
+
+def test_each_class_is_compiled_to_a_validator_once(monkeypatch):
+    monkeypatch.setattr(validation, "_ADAPTERS", {})
+    assert parse(Inner, {"a": 1}, "f") == Inner(1)
+    (adapter,) = validation._ADAPTERS.values()
+    assert list(validation._ADAPTERS) == [Inner]
+    assert parse(Inner, {"a": 2}, "f") == Inner(2)
+    assert validation._ADAPTERS[Inner] is adapter
