@@ -42,6 +42,8 @@ def test_a_goal_s3_passes_even_when_its_discount_underflows_to_zero():
 def test_a_goal_s2_never_lets_s3_pass():
     assert not passes_potential_test(0.9, 0.0, 1.0, 100.0, 1.0, math.inf)
     assert not passes_potential_test(0.9, 0.0, 1.0, math.inf, 1.0, math.inf)
+    # whatever the slack: the Gymnasium worlds (adrl.envs) pass WorldOptions.delta through unchecked
+    assert not passes_potential_test(0.9, -2.0, 1.0, 100.0, 1.0, math.inf)
 
 
 def test_the_potential_test_uses_its_slack_delta():
