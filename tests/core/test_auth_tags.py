@@ -15,9 +15,17 @@ from pathlib import Path
 
 import pytest
 
-from adrl.runtime.auth import (
-    TAG_LENGTH, AuthError, agent_key, agent_keys, answer_tag_problem, create_secret, read_secret, registration_tag,
-    registration_tag_problem, sign_answer,
+from adrl.auth import (
+    TAG_LENGTH,
+    AuthError,
+    agent_key,
+    agent_keys,
+    answer_tag_problem,
+    create_secret,
+    read_secret,
+    registration_tag,
+    registration_tag_problem,
+    sign_answer,
 )
 
 SECRET = bytes(range(32))

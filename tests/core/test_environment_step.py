@@ -8,6 +8,7 @@ import pickle
 import pytest
 
 from adrl.errors import ProtocolError
+from adrl.learners.registry import build_environment
 from adrl.maps import TileMap
 from adrl.worlds.environment import Discovery, Environment, EpisodeMetrics
 from adrl.worlds.tasks import Task
@@ -18,7 +19,7 @@ OPEN = TileMap("open", ("....",) * 3, (0, 0), (4, 0))
 
 
 def navigation(tile_map=OPEN, max_decisions=10, engine="reference"):
-    return Environment(tile_map, Task("navigation", tile_map.goal, 1), max_decisions=max_decisions, engine=engine)
+    return build_environment(tile_map, Task("navigation", tile_map.goal, 1), max_decisions, engine)
 
 
 def test_a_move_changes_the_state_and_every_figure_of_the_episode():
@@ -141,11 +142,11 @@ def test_box_pushing_team_components_are_checked_per_agent():
 
 
 def test_a_pickled_environment_rebuilds_its_compiled_move():
-    fast = Environment(OPEN, Task("box-pushing", OPEN.goal, 2), max_decisions=10, engine="fast")
+    fast = build_environment(OPEN, Task("box-pushing", OPEN.goal, 2), 10, "fast")
     assert fast.move is not None
     assert fast.__getstate__()["move"] is None
     again = pickle.loads(pickle.dumps(fast))
-    assert again.move is not None and again.engine == "fast"
+    assert again.move is not None and again.compiled_move is fast.compiled_move
     fast.reset()
     again.reset()
     assert again.transition((0, 0), ((1,), (1,))) == fast.transition((0, 0), ((1,), (1,)))

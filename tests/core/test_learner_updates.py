@@ -69,7 +69,7 @@ def drive(env, agent, moves):
 
 
 def test_a_discovery_names_its_finder_episode_and_step():
-    env, agent = sarsa(discovery="all")
+    _env, agent = sarsa(discovery="all")
     for step in range(4):
         agent.act(obs((0, step), episode=1, step=step))
         found = agent.learn(((0, 1),))
@@ -94,7 +94,7 @@ def test_the_final_window_adds_both_rewards_and_nothing_past_the_goal():
 
 
 def test_q_of_the_goal_is_zero():
-    env, agent = sarsa()
+    _env, agent = sarsa()
     assert agent._q(LINE.goal, ((1, 0),)) == 0.0
 
 

@@ -6,7 +6,7 @@ import pytest
 
 from adrl.errors import ProtocolError
 from adrl.maps import TileMap
-from adrl.runtime.env_protocol import EnvProtocol, Phase, RejectedInput, StepResult
+from adrl.protocol.env_side import EnvProtocol, Phase, RejectedInput, StepResult
 from adrl.worlds.environment import Discovery, Environment
 from adrl.worlds.greedy import FAILED, NOT_EVALUATED, REACHED
 from adrl.worlds.tasks import Task

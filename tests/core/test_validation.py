@@ -11,8 +11,8 @@ from typing import NamedTuple
 
 import pytest
 
-from adrl.errors import ConfigError
 from adrl import validation
+from adrl.errors import ConfigError
 from adrl.learners.config import LearnerConfig
 from adrl.validation import STRICT, _dataclass_in, _owner, _show, parse, read_yaml
 
