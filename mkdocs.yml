@@ -21,6 +21,7 @@ nav:
   - Performance: docs/performance.md
   - Design decisions: docs/design.md
   - The agent contract: docs/agent-contract.md
+  - Mutation testing: docs/mutation.md
   - Contributing: CONTRIBUTING.md
   - Changes: CHANGES.md
 validation:
