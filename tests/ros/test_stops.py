@@ -125,3 +125,20 @@ def test_a_node_whose_teardown_hangs_still_exits_with_its_status(worker_domain: 
     probe = subprocess.run([sys.executable, "-c", TEARDOWN_HANGS], capture_output=True, text=True, timeout=120, env=env)
     assert probe.returncode == 3, probe.stdout + probe.stderr
     assert f"probe: teardown did not finish within {TEARDOWN_LIMIT} s; exiting" in probe.stdout
+
+
+WAIT_HANGS = """
+import time
+from adrl_ros.startup import leave_after
+with leave_after(0.5, "probe", 3, "the wait for readers' acknowledgements"):
+    time.sleep(3600)
+"""
+
+
+def test_a_node_whose_wait_for_acknowledgements_hangs_still_exits_with_its_status():
+    """The environment waits for its readers' acknowledgements after closing its outputs; a wait seen to spin in
+    rmw for minutes under load must not keep the run's end from coming: the node leaves with its status."""
+    probe = subprocess.run([sys.executable, "-c", WAIT_HANGS], capture_output=True, text=True, timeout=120)
+    assert probe.returncode == 3, probe.stdout + probe.stderr
+    assert "probe: the wait for readers' acknowledgements did not finish within 0.5 s; exiting" in probe.stdout
+

@@ -23,7 +23,7 @@ from adrl_ros.executors import spinning  # noqa: E402
 from adrl_ros.lifecycle import CONTEXT_SHUT_DOWN, STOPPED_EXIT_CODE, StopRequest  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.run_log import RunLog  # noqa: E402
-from adrl_ros.startup import run_node  # noqa: E402
+from adrl_ros.startup import TEARDOWN_LIMIT, leave_after, run_node  # noqa: E402
 from nav_msgs.msg import OccupancyGrid  # noqa: E402
 from rclpy.duration import Duration  # noqa: E402
 from rclpy.executors import ExternalShutdownException  # noqa: E402
@@ -380,13 +380,13 @@ def run(node: EnvNode, stop: StopRequest) -> int:
     completed = node.protocol.phase == Phase.DONE
     close_outputs(node, "completed" if completed else (stop.reason or node.failure or "stopped"))
     stop.ignore_further()
-    if rclpy.ok():
-        node.wait_for_delivery(timeout=5.0 if completed else 1.0)
-    if completed:
-        return 0
-    if stop.requested or node.checkpoints.stopped:
-        return STOPPED_EXIT_CODE
-    return SILENT_EXIT_CODE if node.silent_exit else 1
+    status = 0 if completed else STOPPED_EXIT_CODE if stop.requested or node.checkpoints.stopped else \
+        SILENT_EXIT_CODE if node.silent_exit else 1
+    wait = 5.0 if completed else 1.0
+    with leave_after(wait + TEARDOWN_LIMIT, "adrl_env", status, "the wait for readers' acknowledgements"):
+        if rclpy.ok():  # the outputs are closed: a wait that hangs in rmw loses nothing
+            node.wait_for_delivery(timeout=wait)
+    return status
 
 
 def main(args: list[str] | None = None) -> None:

@@ -10,7 +10,8 @@ from __future__ import annotations
 import gc
 import os
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import NoReturn, TypeVar
 
 import rclpy
@@ -32,6 +33,20 @@ TEARDOWN_LIMIT = 5.0
 """Seconds a node may take to tear ROS down once its work is done. rclpy's ``destroy_node`` was seen to
 spin at 100% CPU forever waiting for a node "in use" (an agent after its launcher's death, an environment
 after a completed run); a node must never outlive its run for that (docs/agent-contract.md, "Stopping")."""
+
+
+@contextmanager
+def leave_after(seconds: float, name: str, status: int, what: str) -> Iterator[None]:
+    """Once a node's work is done and its outputs are closed, ``what`` (tearing ROS down, waiting for readers'
+    acknowledgements) may not keep the process alive beyond ``seconds``: then it leaves with ``status``, saying
+    so. Both were seen to spin forever inside rmw (docs/agent-contract.md, "Stopping")."""
+    timer = threading.Timer(seconds, lambda: _exit_now(name, status, what, seconds))
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
 
 
 def settle_heap() -> None:
@@ -62,20 +77,17 @@ def run_node(name: str, factory: Callable[[StopRequest], N], work: Callable[[N, 
         status = 1  # the traceback follows; a teardown that hangs then leaves with 1 too
         raise
     finally:
-        deadline = threading.Timer(TEARDOWN_LIMIT, lambda: _exit_now(name, status))
-        deadline.daemon = True
-        deadline.start()
-        if node is not None:
-            if close is not None:
-                close(node)
-            gc.collect()  # an executor left in a reference cycle keeps the node "in use" until collected
-            node.destroy_node()
-        rclpy.try_shutdown()
-        deadline.cancel()
+        with leave_after(TEARDOWN_LIMIT, name, status, "teardown"):
+            if node is not None:
+                if close is not None:
+                    close(node)
+                gc.collect()  # an executor left in a reference cycle keeps the node "in use" until collected
+                node.destroy_node()
+            rclpy.try_shutdown()
     raise SystemExit(status)
 
 
-def _exit_now(name: str, status: int) -> None:
-    """The node's work is done and its outputs closed, but tearing ROS down hangs: leave anyway."""
-    print(f"{name}: teardown did not finish within {TEARDOWN_LIMIT} s; exiting", flush=True)
+def _exit_now(name: str, status: int, what: str, seconds: float) -> None:
+    """The node's work is done and its outputs closed, but ``what`` hangs: leave anyway."""
+    print(f"{name}: {what} did not finish within {seconds} s; exiting", flush=True)
     os._exit(status)
