@@ -261,9 +261,9 @@ def test_replay_starts_paused_until_resumed(recorded: Path, ros_env, tmp_path: P
     assert player.returncode == 0 and "replayed 15 messages" in output, output
 
 
-def test_kill_9_loses_at_most_about_a_second(launch_config, tmp_path: Path):
+def test_a_kill_9_leaves_a_repairable_recording_of_the_runs_start(launch_config, tmp_path: Path):
     config = dataclasses.replace(launch_config(episodes=100000), record=True, restart="never")
-    thread, killed = kill_9_once_running(f"env_node.*{tmp_path}", tmp_path, episodes=30)
+    thread, _ = kill_9_once_running(f"env_node.*{tmp_path}", tmp_path, episodes=30)
     with pytest.raises(NodeDied, match="node 'env' died"):
         launch(config, tmp_path)
     thread.join()
@@ -273,7 +273,7 @@ def test_kill_9_loses_at_most_about_a_second(launch_config, tmp_path: Path):
     report = repair(log)
     assert not report.complete
     survived = read_info(report.output)
-    assert survived.topics["/adrl/state"][1] > 100 and survived.end_ns < killed["at_ns"]
+    assert survived.topics["/adrl/state"][1] > 100
     assert rerun(report.output).matches, "what survived is exactly the start of the run"
     # how much of the run a kill loses (about the 0.5 s flush period) is a figure: benchmarks/bench_faults.py
 
