@@ -46,8 +46,9 @@ from std_msgs.msg import Int64
 
 from adrl.names import COST_BATCH_SERVICE, EPISODE_TOPIC, RUN_END_TOPIC
 from adrl.runtime.launch_config import LaunchConfig
-from adrl.runtime.launcher import BIN, launch
+from adrl.runtime.launcher import launch
 from adrl.runtime.low_latency import cpu_latency_request
+from adrl.runtime.node_process import BIN
 from adrl_interfaces.msg import EpisodeSummary
 from adrl_interfaces.srv import CostBatch
 from adrl_ros import qos

@@ -67,7 +67,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     import tempfile
 
     from .logs.reader import read_info
-    from .runtime.launcher import BIN, write_params
+    from .runtime.node_process import BIN, write_params
 
     read_info(args.file)
     values = {"input": str(Path(args.file).resolve()), "rate": args.rate, "loop": args.loop,

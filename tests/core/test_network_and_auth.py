@@ -59,7 +59,7 @@ def test_each_discovery_mode_sets_jazzys_variables_and_udp_off_one_host():
 
 
 def test_the_launcher_replaces_inherited_discovery_settings(monkeypatch):
-    from adrl.runtime.launcher import node_environment
+    from adrl.runtime.node_commands import node_environment
 
     monkeypatch.setenv("ROS_STATIC_PEERS", "elsewhere")
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET")
@@ -163,8 +163,8 @@ def test_only_starts_the_named_nodes_with_the_parameters_of_a_full_launch(only: 
                                                                           tmp_path: Path):
     """--only starts just the named nodes, each with the params file a full launch writes, byte for byte, so
     hosts started from the same file cannot drift apart."""
-    from adrl.runtime.launcher import host_nodes
     from adrl.runtime.network import node_names
+    from adrl.runtime.node_commands import host_nodes
 
     config = LaunchConfig.load(ROOT / "launch" / "across_hosts.yaml")
     secret = tmp_path / "run.secret"
@@ -216,7 +216,7 @@ def test_every_node_config_field_is_set_from_the_launch_file_or_listed_with_why(
     the node would run on its own default, which nothing keeps equal to the launch file's."""
     import yaml
 
-    from adrl.runtime.launcher import host_nodes
+    from adrl.runtime.node_commands import host_nodes
     from adrl.runtime.node_configs import AgentNodeConfig, EnvNodeConfig, OracleNodeConfig
 
     config = LaunchConfig.load(ROOT / "launch" / "box_pushing.yaml")

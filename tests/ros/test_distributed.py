@@ -137,7 +137,8 @@ agents:
 
 def test_unknown_and_duplicate_agent_ids_are_refused(launch_config, tmp_path: Path):
     """Intruders are answered while the run is held: it cannot start before the configured team is in."""
-    from adrl.runtime.launcher import NodeProcess, node_commands, node_environment, write_params
+    from adrl.runtime.node_commands import node_commands, node_environment
+    from adrl.runtime.node_process import NodeProcess, write_params
 
     config = launch_config(episodes=3)
     nodes = {n.name: n for n in node_commands(config, tmp_path)}
@@ -192,7 +193,7 @@ for session in sys.argv[1:]:
 def test_a_repeated_registration_is_answered_again(launch_config, tmp_path: Path, ros_env):
     """An agent whose registration answer was lost asks again under its session token and is let in
     again (same index); another process under the same id is still a duplicate."""
-    from adrl.runtime.launcher import node_commands
+    from adrl.runtime.node_commands import node_commands
 
     nodes = {n.name: n for n in node_commands(launch_config(episodes=2), tmp_path)}
     try:
@@ -212,7 +213,7 @@ def test_a_repeated_registration_is_answered_again(launch_config, tmp_path: Path
 def test_with_a_secret_an_untagged_registration_is_refused(launch_config, tmp_path: Path, ros_env):
     """A process that knows a valid agent id but not the run's secret cannot join (adrl/auth.py)."""
     from adrl.auth import create_secret
-    from adrl.runtime.launcher import node_commands
+    from adrl.runtime.node_commands import node_commands
 
     secret = tmp_path / "run.secret"
     create_secret(secret)

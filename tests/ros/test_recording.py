@@ -300,7 +300,7 @@ def test_in_process_runs_record_alike(recorded: Path, tmp_path: Path):
 def test_the_standalone_recorder_records_a_run_like_ros2_bag_record(launch_config, tmp_path: Path):
     import sys
 
-    from adrl.runtime.launcher import NodeProcess, write_params
+    from adrl.runtime.node_process import NodeProcess, write_params
 
     config = launch_config(episodes=6)
     bag = tmp_path / "bag.mcap"
