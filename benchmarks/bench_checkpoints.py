@@ -28,7 +28,7 @@ CASES = {
     "box pushing (JAL-AD, readable learners)": dict(task="box-pushing", maps=("box9",), variants=("jal-ad@0.1",),
                                                      num_agents=2, engine="reference"),
     "navigation (Sarsa-AD, compiled kernel)": dict(task="navigation", maps=("g1",), variants=("sarsa-ad@0.5",),
-                                                    engine="fast"),
+                                                    engine="compiled"),
 }
 
 

@@ -4,6 +4,9 @@ of the paper reproductions.
 
 Usage: .venv/bin/python benchmarks/bench_core.py [--episodes N] [--full]
 
+Navigation runs on its own kernel and, beside it, as a team of one on the team kernel (issue 31: the
+team kernel would replace it if within 10%).
+
 Reference (issue 3): MushroomRL 1.10 tabular SARSA takes about 26 us per step on a
 21 x 21 GridWorld here; the target is 20x its steps per second (about 770,000/s).
 """
@@ -20,10 +23,12 @@ import numpy as np
 from adrl.experiments.config import box_pushing_n, paper_box_pushing, paper_navigation
 from adrl.experiments.jobs import Job
 from adrl.experiments.runner import build_run, compiled_kernel, run_experiment
-from adrl.learners import fast_sarsa
-from adrl.learners.variants import variant_config
+from adrl.kernels.navigation_run import NavigationKernel
+from adrl.kernels.team_run import TeamKernel
+from adrl.learners.compiled import member
 from adrl.maps import resolve_map
 from adrl.protocol.episode import run_episode
+from adrl.worlds.tasks import Task
 
 MUSHROOM_US_PER_STEP = 26.0
 
@@ -36,11 +41,24 @@ def decisions_per_second(config, map_spec: str, variant: str, episodes: int) -> 
     return decisions / (time.perf_counter() - started), decisions
 
 
-def fast_decisions_per_second(config, map_spec: str, variant: str, episodes: int) -> tuple[float, int]:
-    """The compiled kernel (compiled before timing)."""
-    tile_map, learner = resolve_map(map_spec), variant_config(variant, config.learner)
-    fast_sarsa.NavigationKernel(tile_map, learner, config.max_decisions, np.random.SeedSequence(0)).advance(2)
-    kernel = fast_sarsa.NavigationKernel(tile_map, learner, config.max_decisions, np.random.SeedSequence(1))
+def navigation_kernel(config, map_spec: str, variant: str, seed: int) -> NavigationKernel:
+    """Navigation's own compiled kernel."""
+    return NavigationKernel(resolve_map(map_spec), member(0, variant, config.learner), config.max_decisions,
+                            np.random.SeedSequence(seed))
+
+
+def navigation_on_team_kernel(config, map_spec: str, variant: str, seed: int) -> TeamKernel:
+    """Navigation as a team of one on the team kernel (the same numbers: tests/core/test_team_kernel.py)."""
+    tile_map = resolve_map(map_spec)
+    task = Task("navigation", tile_map.goal, 1, extent=(tile_map.width, tile_map.height))
+    return TeamKernel(tile_map, task, [member(0, variant, config.learner)], config.max_decisions,
+                      [np.random.SeedSequence(seed)])
+
+
+def compiled_decisions_per_second(make, config, map_spec: str, variant: str, episodes: int) -> tuple[float, int]:
+    """A compiled kernel made by ``make`` (loaded or compiled before timing)."""
+    make(config, map_spec, variant, 0).advance(2)
+    kernel = make(config, map_spec, variant, 1)
     started = time.perf_counter()
     rows = kernel.advance(episodes)
     decisions = sum(r[2] for r in rows)
@@ -67,9 +85,11 @@ def main() -> None:
     nav = paper_navigation(runs=1)
     for variant in nav.variants:
         rate, _ = decisions_per_second(nav, "g1", variant, args.episodes)
-        fast, _ = fast_decisions_per_second(nav, "g1", variant, args.episodes * 10)
+        fast, _ = compiled_decisions_per_second(navigation_kernel, nav, "g1", variant, args.episodes * 10)
+        team, _ = compiled_decisions_per_second(navigation_on_team_kernel, nav, "g1", variant, args.episodes * 10)
         print(f"G1   {variant:<12} reference {rate:>10,.0f} decisions/s ({1e6 / rate:.2f} us each); "
-              f"compiled {fast:>12,.0f} decisions/s ({1e6 / fast:.3f} us each, {fast / target:.1f}x target)")
+              f"compiled {fast:>12,.0f} decisions/s ({1e6 / fast:.3f} us each, {fast / target:.1f}x target); "
+              f"on the team kernel {team:>11,.0f} ({team / fast:.2f}x navigation's kernel)")
     for agents in (2, 3, 4):
         box = paper_box_pushing(runs=1) if agents == 2 else box_pushing_n(agents, runs=1)
         for variant in box.variants:

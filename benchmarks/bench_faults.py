@@ -47,10 +47,10 @@ agents: [{{id: x, learner: jal-ad@0.1}}, {{id: y, learner: jal-ad@0.1}}]
 def node_checkpoints(episodes: int) -> None:
     from adrl_env_node.checkpointing import EnvSnapshot
 
-    from adrl.learners.warm import compile_agent
+    from adrl.kernels.warm import compile_agent
 
     compile_agent()  # as every agent node does before it registers
-    for engine in ("fast", "reference"):
+    for engine in ("compiled", "reference"):
         env, agents = build_team_run("box-pushing", "box9", 1000, [("jal-ad@0.1", LEARNER)] * 2, 0, 0, engine)
         for _ in range(episodes):
             run_episode(env, agents)

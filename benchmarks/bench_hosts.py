@@ -79,7 +79,7 @@ def tag_cost_us(calls: int = 20000) -> tuple[float, float, float]:
     usual step; here one call of its own, inside that step none), and checking it (the environment), in us."""
     import numpy as np
 
-    from adrl.learners.compiled_tag import hmac_sha256, key_pads
+    from adrl.kernels.tag import hmac_sha256, key_pads
 
     wire, key = Wire(), agent_key(bytes(32), "x")
     obs = StateObservation(3, 40, (4, 5), 0.0, False, False, ())

@@ -205,13 +205,16 @@ def install_packages(quiet: bool) -> None:
     mark_done("packages", stamp)
 
 
-KERNELS = ROOT / "src" / "adrl" / "learners"
-KERNEL_IMPORTS = (ROOT / "src" / "adrl" / "worlds" / "greedy.py",)
-"""Sources outside learners/ the kernels compile code from (numba's cache does not notice them change)."""
+KERNELS = ROOT / "src" / "adrl" / "kernels"
+KERNEL_IMPORTS = (*(ROOT / "src" / "adrl" / "worlds" / name for name in ("greedy.py", "discovery.py")),
+                  ROOT / "src" / "adrl" / "maps" / "tile_map.py",
+                  *sorted((ROOT / "src" / "adrl" / "worlds" / "task_rules").glob("*.py")))
+"""Sources outside kernels/ the kernels compile code from (numba's cache does not notice them change): the
+greedy schedule, the discovery rule, Phi and each task's compiled rules."""
 
 
 def compile_kernels(quiet: bool) -> None:
-    """Compile the numba kernels once (adrl/learners/warm.py): numba keys its cache by each source's size
+    """Compile the numba kernels once (adrl/kernels/warm.py): numba keys its cache by each source's size
     and time, so the stamp does too."""
     sources = sorted(KERNELS.glob("*.py")) + list(KERNEL_IMPORTS)
     stamp = fingerprint(*sources, LOCK, extra=" ".join(f"{p.name}:{p.stat().st_mtime_ns}" for p in sources))
@@ -220,7 +223,7 @@ def compile_kernels(quiet: bool) -> None:
     log("compiling the numba kernels (once per machine, about 2 minutes)")
     for stale in (KERNELS / "__pycache__").glob("*.nb[ic]"):  # an old index may name types that moved: numba
         stale.unlink()  # then fails while reading it instead of compiling anew
-    run([str(venv_python()), "-m", "adrl.learners.warm"], quiet, env=ros_environment())
+    run([str(venv_python()), "-m", "adrl.kernels.warm"], quiet, env=ros_environment())
     mark_done("kernels", stamp)
 
 

@@ -72,7 +72,7 @@ def cdr_struct(fields: Sequence[str]) -> struct.Struct:
 def cdr_offsets(fields: Sequence[str]) -> tuple[int, ...]:
     """Where each value of ``cdr_struct(fields)`` lies in the message (bytes from its start; the
     encapsulation header, value 0, at 0), for compiled code that reads or writes the bytes in place
-    (adrl/learners/compiled_answer.py)."""
+    (adrl/kernels/wire.py)."""
     return _layout(fields)[1]
 
 

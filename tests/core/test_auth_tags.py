@@ -1,7 +1,7 @@
 """The run secret, the agents' keys and the tags on what agents send (docs/agent-contract.md, "Who may answer").
 
 The keys and tags are pinned to values of HMAC-SHA256 over the bytes the contract names, so another
-implementation of an agent (or the compiled tag, adrl/learners/compiled_tag.py) can check itself against them.
+implementation of an agent (or the compiled tag, adrl/kernels/tag.py) can check itself against them.
 """
 
 from __future__ import annotations

@@ -17,18 +17,20 @@ class Listener(event.Listener):
     def on_end(self, e):
         compiled.append(type(e.data["dispatcher"]).__name__ + " " + getattr(e.data["dispatcher"], "__qualname__", "?"))
 event.register("numba:compile", Listener())
-from adrl.learners import warm
+from adrl.kernels import warm
 if sys.argv[1] == "worker":
     import numpy as np
+    from adrl.learners.compiled import member
     from adrl.learners.config import LearnerConfig
-    from adrl.learners.fast_sarsa import NavigationKernel
-    from adrl.learners.fast_team_run import TeamKernel
+    from adrl.kernels.navigation_run import NavigationKernel
+    from adrl.kernels.team_run import TeamKernel
     from adrl.maps import resolve_map
     seeds = np.random.SeedSequence(1).spawn(2)
-    kernel = TeamKernel(resolve_map("box9"), warm._box9_task(), [("jal-ad", LearnerConfig())] * 2, 50, seeds)
+    members = [member(i, "jal-ad", LearnerConfig()) for i in range(2)]
+    kernel = TeamKernel(resolve_map("box9"), warm.warm_task("box-pushing"), members, 50, seeds)
     kernel.advance(2)
     kernel.restore(kernel.state())
-    NavigationKernel(resolve_map("g1"), LearnerConfig(), 50, seeds[0]).advance(2)
+    NavigationKernel(resolve_map("g1"), member(0, "sarsa-ad", LearnerConfig()), 50, seeds[0]).advance(2)
 else:
     warm.compile_agent()
 print(json.dumps(compiled))

@@ -12,8 +12,8 @@ import pytest
 from adrl.auth import agent_key
 from adrl.cdr_layouts import cdr_offsets, plain_state_fields
 from adrl.geometry import CostOracle
-from adrl.learners.compiled_answer import CompiledAnswer
-from adrl.learners.compiled_learner import CompiledLearner
+from adrl.kernels.agent import CompiledLearner
+from adrl.kernels.wire import CompiledAnswer
 from adrl.learners.config import LearnerConfig
 from adrl.learners.registry import build_learner
 from adrl.maps import parse_map, resolve_map
@@ -46,7 +46,7 @@ def padded(raw: bytes) -> bytes:
 def team(task: Task, tile_map, spec: str, seed: int, q_init: str) -> list[CompiledLearner]:
     base = LearnerConfig(alpha=0.25, gamma=0.9, epsilon=0.1, delta=0.1, q_init=q_init)
     learners = [build_learner(spec, task, i, base, CostOracle(tile_map), stream_for(seed, 0, i, task.num_agents),
-                              "fast") for i in range(task.num_agents)]
+                              "compiled") for i in range(task.num_agents)]
     assert all(isinstance(learner, CompiledLearner) for learner in learners)
     return learners
 

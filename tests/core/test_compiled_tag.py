@@ -8,7 +8,7 @@ import hmac
 import numpy as np
 import pytest
 
-from adrl.learners.compiled_tag import BLOCK, hmac_sha256, key_pads
+from adrl.kernels.tag import BLOCK, hmac_sha256, key_pads
 
 
 def tag(key: bytes, message: bytes) -> bytes:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
-from adrl.learners.discovery import discover_joint, discovered_value, passes_potential_test
 from adrl.worlds.action_sets import ActionSets
+from adrl.worlds.discovery import discover_joint, discovered_value, passes_potential_test
 from adrl.worlds.tasks import Task
 
 GOAL = (10, 0)

@@ -142,7 +142,7 @@ def test_box_pushing_team_components_are_checked_per_agent():
 
 
 def test_a_pickled_environment_rebuilds_its_compiled_move():
-    fast = build_environment(OPEN, Task("box-pushing", OPEN.goal, 2), 10, "fast")
+    fast = build_environment(OPEN, Task("box-pushing", OPEN.goal, 2), 10, "compiled")
     assert fast.move is not None
     assert fast.__getstate__()["move"] is None
     again = pickle.loads(pickle.dumps(fast))

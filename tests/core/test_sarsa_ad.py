@@ -9,10 +9,10 @@ import pytest
 
 from adrl.errors import ConfigError
 from adrl.learners.config import LearnerConfig
-from adrl.learners.discovery import discovered_value, passes_potential_test
 from adrl.learners.jal import JointActionLearner
 from adrl.maps import TileMap, potential
 from adrl.rng import RandomStream
+from adrl.worlds.discovery import discovered_value, passes_potential_test
 from adrl.worlds.environment import Environment
 from adrl.worlds.tasks import Task
 

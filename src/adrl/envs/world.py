@@ -3,7 +3,7 @@
 Gymnasium and PettingZoo expect action spaces that never change, so each agent
 gets one fixed Discrete space of components (``ComponentSpace``) and a mask of
 the components available at the current state. Learners of other libraries do
-not discover, so the world runs Algorithm 1's test (adrl.learners.discovery,
+not discover, so the world runs Algorithm 1's test (adrl.worlds.discovery,
 the same rule and oracle as the core learners) on every window of three states
 and grows the action sets; a discovered component appears in the mask.
 """
@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..learners.config import DiscoveryMode
-from ..learners.discovery import discover_joint
 from ..maps import TileMap, resolve_map
+from ..worlds.discovery import discover_joint
 from ..worlds.environment import Discovery, Environment, StateObservation
 from ..worlds.tasks import Component, JointAction, Task, duration
 

@@ -9,6 +9,7 @@ from typing import Any
 from ..errors import ConfigError
 from ..json_files import dumps
 from ..learners.config import LearnerConfig
+from ..learners.registry import check_engine
 from ..learners.variants import variant_config
 from ..validation import STRICT, parse, read_yaml
 from ..worlds.greedy import GREEDY_EVERY
@@ -47,9 +48,9 @@ class ExperimentConfig:
     adrl/worlds/greedy.py)."""
     workers: int = 2
     """Processes used to run jobs in parallel (>= 1)."""
-    engine: str = "fast"
-    """'fast': the compiled kernels (identical results), for navigation and for box-pushing teams of up to
-    6 agents (adrl/learners/fast_sarsa.py, fast_team.py); 'reference': the readable Python learners."""
+    engine: str = "compiled"
+    """'compiled': the compiled kernels (identical results), for every task whose module names compiled rules,
+    teams of up to 6 agents (adrl/kernels/); 'reference': the readable Python learners."""
     learner: LearnerConfig = field(default_factory=LearnerConfig)
     """Learner parameters shared by every variant (a variant sets discovery and delta)."""
     checkpoint_period: float = 10.0
@@ -74,8 +75,7 @@ class ExperimentConfig:
                               "seconds (0: no checkpoints)")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"seed={self.seed!r} must be a whole number >= 0")
-        if self.engine not in ("fast", "reference"):
-            raise ConfigError(f"engine={self.engine!r} is not accepted; use 'fast' or 'reference'")
+        check_engine(self.engine)
         if not self.maps or not self.variants:
             raise ConfigError("an experiment needs at least one map and one variant")
         for variant in self.variants:

@@ -25,9 +25,10 @@ from tqdm import tqdm
 
 from ..geometry import State
 from ..json_files import write_json
-from ..learners import fast_sarsa, fast_team_run
+from ..kernels.navigation_run import NavigationKernel
+from ..kernels.team_run import TeamKernel
+from ..learners.compiled import check_compiled, member, supports
 from ..learners.registry import build_team_run
-from ..learners.variants import variant_config
 from ..maps import resolve_map
 from ..names import EPISODES_FILE, RESUMED_FILE, SUMMARY_FILE
 from ..protocol.episode import run_episode
@@ -52,33 +53,32 @@ def greedy_path(env: Environment, agents: list[Any]) -> list[State]:
                     lambda state: tuple(agent.greedy_component(state) for agent in agents), env.transition).path
 
 
-def uses_fast_kernel(config: ExperimentConfig) -> bool:
-    """True when the runs go to a compiled kernel: navigation's, or the box-pushing teams' (n <= 6)."""
-    if config.engine != "fast" or not fast_sarsa.available():
+def uses_compiled_kernel(config: ExperimentConfig) -> bool:
+    """True when the runs go to a compiled kernel: navigation's, or the team kernel (n <= 6)."""
+    if config.engine != "compiled":
         return False
-    if config.task == "navigation":
-        return True
     task = Task(config.task, (0, 0), config.num_agents)  # type: ignore[arg-type]
-    return fast_team_run.supports(task, config.variants)
+    check_compiled(task)
+    return supports(task, config.variants)
 
 
-def compiled_kernel(config: ExperimentConfig, job: Job) -> fast_sarsa.NavigationKernel | fast_team_run.TeamKernel:
+def compiled_kernel(config: ExperimentConfig, job: Job) -> NavigationKernel | TeamKernel:
     """The compiled run of one job, seeded as the reference's (build_run) is."""
     run_seed = np.random.SeedSequence(config.seed, spawn_key=(job.run,))
-    tile_map, learner = resolve_map(job.map_spec), variant_config(job.variant, config.learner)
+    tile_map = resolve_map(job.map_spec)
     if config.task == "navigation":
-        return fast_sarsa.NavigationKernel(tile_map, learner, config.max_decisions, agent_seeds(run_seed, 1)[0],
-                                           config.episodes, config.greedy_every)
+        return NavigationKernel(tile_map, member(0, job.variant, config.learner), config.max_decisions,
+                                agent_seeds(run_seed, 1)[0], config.episodes, config.greedy_every)
     task = Task(config.task, tile_map.goal, config.num_agents)  # type: ignore[arg-type]
-    return fast_team_run.TeamKernel(tile_map, task, [(job.variant, learner)] * config.num_agents,
-                                    config.max_decisions, agent_seeds(run_seed, config.num_agents),
-                                    config.episodes, config.greedy_every)
+    return TeamKernel(tile_map, task, [member(i, job.variant, config.learner) for i in range(config.num_agents)],
+                      config.max_decisions, agent_seeds(run_seed, config.num_agents), config.episodes,
+                      config.greedy_every)
 
 
 def compile_kernels(config: ExperimentConfig) -> None:
     """Run the experiment's compiled kernel for one episode here, before any worker starts: a cold cache
     is then compiled and written once, and every worker loads it (numba's cache, one per machine)."""
-    if uses_fast_kernel(config):
+    if uses_compiled_kernel(config):
         compiled_kernel(config, jobs_of(config)[0]).advance(1)
 
 
@@ -96,7 +96,7 @@ def run_job(args: tuple[ExperimentConfig, Job, CheckpointStore | None]) -> JobRe
         return JobResult(job, saved.payload["rows"], saved.payload["path"], saved.episodes)
     rows: list[tuple[Any, ...]] = list(saved.payload["rows"]) if saved is not None else []
     advance: Callable[[int], list[tuple[Any, ...]]]
-    if uses_fast_kernel(config):
+    if uses_compiled_kernel(config):
         kernel = compiled_kernel(config, job)
         if saved is not None:
             kernel.restore(saved.payload["kernel"])

@@ -4,8 +4,4 @@ Sarsa, the observer, the plugin registry, the learner contract's checker, and th
 Each module is public API; ``__all__`` names them (import what you use, e.g.
 ``from adrl.learners.jal import ...``: importing the package alone loads nothing heavy)."""
 
-__all__ = [
-    "compiled_answer", "compiled_learner", "compiled_step", "compiled_tag", "config", "contract", "discovery",
-    "fast_sarsa", "fast_team", "fast_team_run", "independent", "jal", "joint_table", "kernel_parts", "observer",
-    "registry", "team_arrays", "team_tables", "variants", "warm"
-]
+__all__ = ["compiled", "config", "contract", "independent", "jal", "joint_table", "observer", "registry", "variants"]

@@ -27,10 +27,10 @@ from ..geometry import State
 from ..maps import potential
 from ..rng import RandomStream
 from ..worlds.action_sets import ActionSets
+from ..worlds.discovery import discover_joint, discovered_value
 from ..worlds.environment import Discovery, StateObservation
 from ..worlds.tasks import Component, JointAction, Task, duration
 from .config import LearnerConfig
-from .discovery import discover_joint, discovered_value
 from .joint_table import JointTable
 
 CostFn = Callable[[State, State], float]

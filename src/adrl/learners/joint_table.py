@@ -71,7 +71,7 @@ class JointTable:
         ``marginals`` holds one probability vector per other agent, in agent order. The others' axes are
         summed out from the last to the first, each term by term in component order (``contract``): one
         fixed order of roundings, so the numbers do not depend on the BLAS build, and the compiled kernel
-        (adrl/learners/fast_team.py) sums in the same order to the same bits.
+        (adrl/kernels/choice.py) sums in the same order to the same bits.
         """
         values = self.values
         others = [a for a in range(values.ndim) if a != agent]

@@ -54,9 +54,19 @@ def load_class(spec: str) -> type:
     raise ConfigError(f"unknown learner {spec!r}; accepted are {SPEC_HELP}")
 
 
-ENGINES = ("fast", "reference")
-"""'fast': the compiled learners host the specs they implement (adrl/learners/compiled_learner.py);
+ENGINES = ("compiled", "reference")
+"""'compiled': the compiled learners host the specs they implement (adrl/kernels/agent.py);
 'reference': the readable classes host every spec. Both give the same numbers."""
+RENAMED_ENGINES = {"fast": "compiled"}
+"""Engine names of earlier versions, refused with their new name."""
+
+
+def check_engine(engine: str) -> None:
+    """ConfigError in one line unless ``engine`` is one of ENGINES."""
+    if engine in ENGINES:
+        return
+    hint = f" ('{engine}' is now called {RENAMED_ENGINES[engine]!r})" if engine in RENAMED_ENGINES else ""
+    raise ConfigError(f"engine={engine!r} is not accepted; use {' or '.join(repr(e) for e in ENGINES)}{hint}")
 
 
 def build_learner(
@@ -67,14 +77,14 @@ def build_learner(
     if isinstance(spec, type):
         return spec(task, agent, replace(base), cost, rng)
     name = parse_spec(spec).name
-    if engine == "fast" and task.extent is not None:
-        from . import fast_team_run
+    if engine == "compiled" and task.extent is not None:
+        from .compiled import check_compiled, member, supports
 
-        if fast_team_run.supports(task, [spec]):
-            from .compiled_learner import CompiledLearner
+        check_compiled(task)
+        if supports(task, [spec]):
+            from ..kernels.agent import CompiledLearner
 
-            config = variant_config(spec, base) if name in VARIANTS else replace(base)
-            return CompiledLearner(task, agent, config, cost, rng, spec)
+            return CompiledLearner(task, member(agent, spec, base), cost, rng)
     if name in VARIANTS:
         return JointActionLearner(task, agent, variant_config(spec, base), cost, rng)
     cls = load_class(SHIPPED.get(spec, spec))
@@ -101,12 +111,15 @@ def build_team(
 
 
 def build_environment(tile_map: TileMap, task: Task, max_decisions: int, engine: str = "reference") -> Environment:
-    """The world of one run; ``engine`` 'fast' hands it the compiled move the in-process kernel uses
-    (adrl/learners/compiled_step.py) where the compiled kernels cover the task. Same numbers."""
-    if engine == "fast":
-        from .compiled_step import compiled_move
+    """The world of one run; ``engine`` 'compiled' hands it the compiled move the in-process kernel uses
+    (adrl/kernels/move.py) where the task's module names compiled rules. Same numbers."""
+    if engine == "compiled":
+        from ..kernels.move import CompiledMove
+        from .compiled import check_compiled
 
-        return Environment(tile_map, task, max_decisions, compiled_move=compiled_move)
+        check_compiled(task)
+
+        return Environment(tile_map, task, max_decisions, compiled_move=CompiledMove)
     return Environment(tile_map, task, max_decisions)
 
 
@@ -116,7 +129,7 @@ def build_team_run(
     engine: str = "reference",
 ) -> tuple[Environment, list[Any]]:
     """The environment and team of one run, seeded exactly as every runtime seeds them (docs/design.md, "Runs,
-    seeds and stops"); ``engine`` 'fast' hosts the learners the compiled learners implement on them (same
+    seeds and stops"); ``engine`` 'compiled' hosts the learners the compiled learners implement on them (same
     numbers)."""
     tile_map = resolve_map(map_spec)
     task = Task(task_kind, tile_map.goal, len(members), (tile_map.width, tile_map.height))  # type: ignore[arg-type]

@@ -26,13 +26,13 @@ from typing import Any
 
 from ..errors import ConfigError
 from ..learners.config import LearnerConfig, Range, check_range, check_ranges
-from ..learners.registry import check_spec
+from ..learners.registry import check_engine, check_spec
 from ..learners.variants import one_delta
 from ..validation import STRICT, parse, read_yaml
 from ..worlds.greedy import GREEDY_EVERY
 from ..worlds.tasks import TASK_KINDS, Task
 from .network import NetworkSpec
-from .node_configs import AGENT_RANGES, ENV_RANGES, check_engine
+from .node_configs import AGENT_RANGES, ENV_RANGES
 from .run_checkpoints import CHECKPOINT_EVERY
 
 AGENT_ID = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -97,8 +97,8 @@ class LaunchConfig:
     """Seconds before the environment resends an unanswered state."""
     network: NetworkSpec = field(default_factory=NetworkSpec)
     """How the nodes find each other, on one host or several (adrl/runtime/network.py)."""
-    engine: str = "fast"
-    """'fast': agents host the compiled learners where they implement the spec (jal, jal-ad, independent,
+    engine: str = "compiled"
+    """'compiled': agents host the compiled learners where they implement the spec (jal, jal-ad, independent,
     ...; box-pushing tasks, up to 6 agents); 'reference': the readable learners. Same numbers either way."""
     checkpoint_every: int = CHECKPOINT_EVERY
     """Episodes between checkpoints of every node (0: none; adrl/runtime/run_checkpoints.py)."""

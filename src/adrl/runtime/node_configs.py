@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from ..errors import ConfigError
 from ..learners.config import Range, check_ranges
+from ..learners.registry import check_engine
 from ..names import RECORDING_FILE
 from ..worlds.greedy import GREEDY_EVERY
 from ..worlds.tasks import TASK_KINDS
@@ -63,8 +64,8 @@ class EnvNodeConfig:
     """Seconds between chunk flushes of the recording: at most about this much is lost on SIGKILL."""
     foxglove: str = ""
     """[HOST:]PORT to serve the run live over the Foxglove WebSocket protocol (empty: no server)."""
-    engine: str = "fast"
-    """'fast': box-pushing moves go through the compiled step the in-process kernel uses; 'reference': the
+    engine: str = "compiled"
+    """'compiled': moves go through the compiled step the in-process kernel uses; 'reference': the
     readable Environment.step. Same numbers."""
     peer_timeout: float = 10.0
     """Seconds an agent may stay silent before the run stops, naming it and its host."""
@@ -117,8 +118,8 @@ class AgentNodeConfig:
     secret_file: str = ""
     """The run's secret (mode 0600): this agent tags its registration and answers with the key derived
     from it. Empty: no tags (for an environment without a secret)."""
-    engine: str = "fast"
-    """'fast': the compiled learner where it implements the spec; 'reference': the readable one."""
+    engine: str = "compiled"
+    """'compiled': the compiled learner where it implements the spec; 'reference': the readable one."""
     checkpoint_dir: str = ""
     """The run folder the checkpoints go to (adrl/runtime/run_checkpoints.py); empty: none."""
     checkpoint_every: int = 0
@@ -133,13 +134,6 @@ class AgentNodeConfig:
             raise ConfigError("agent_id must be a non-empty string")
         check_ranges(self, AGENT_RANGES)
         check_engine(self.engine)
-
-
-def check_engine(engine: str) -> None:
-    from ..learners.registry import ENGINES
-
-    if engine not in ENGINES:
-        raise ConfigError(f"engine={engine!r} is not accepted; use {' or '.join(repr(e) for e in ENGINES)}")
 
 
 ENV_RANGES = {

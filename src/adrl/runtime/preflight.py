@@ -14,6 +14,7 @@ from pathlib import Path
 from ..errors import AdrlError, ConfigError
 from ..learners.registry import build_team_run
 from ..protocol.learner import LEARNER_METHODS, as_component
+from ..worlds.tasks import TASKS
 from .launch_config import LaunchConfig
 
 
@@ -22,10 +23,10 @@ def check_run(config: LaunchConfig, out: Path | None = None) -> None:
     if out is not None:
         check_output_folder(out)
     members = [(a.learner, config.agent_learner_config(a)) for a in config.agents]
-    if config.engine == "fast":
-        from ..learners.warm import compile_agent
+    if config.engine == "compiled" and TASKS[config.world.task].compiled is not None:
+        from ..kernels.warm import compile_agent
 
-        compile_agent()  # here, once: agents starting together then load it instead of each compiling it
+        compile_agent(config.world.task)  # here, once: agents starting together then load it instead of each compiling it
     try:
         env, agents = build_team_run(config.world.task, config.world.map, config.world.max_decisions, members,
                                      config.seed, config.run, config.engine)

@@ -102,7 +102,7 @@ class Environment:
     """Distance moved by the last step (0 when blocked or not moving)."""
     _pending: list[Discovery] = field(init=False, default_factory=list)
     compiled_move: Callable[[TileMap, Task], Move | None] | None = None
-    """Builds the compiled move the in-process kernel uses (``adrl.learners.compiled_step.compiled_move``,
+    """Builds the compiled move the in-process kernel uses (``adrl.kernels.move.CompiledMove``,
     handed in by ``adrl.learners.registry.build_environment`` for the compiled engine), or gives None for a
     task it does not cover; None: the readable code of ``transition`` below. Same numbers."""
     move: Move | None = field(init=False, default=None)

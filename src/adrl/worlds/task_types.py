@@ -4,13 +4,27 @@ registry (``tasks.py``) import one way."""
 
 from __future__ import annotations
 
-from typing import Protocol
+from collections.abc import Callable
+from typing import Any, NamedTuple, Protocol
 
-__all__ = ["Component", "Displacement", "JointAction", "TaskRules"]
+__all__ = ["CompiledRules", "Component", "Displacement", "JointAction", "TaskRules"]
 
 Component = tuple[int, ...]
 JointAction = tuple[Component, ...]
 Displacement = tuple[int, int]
+
+
+class CompiledRules(NamedTuple):
+    """A task's rules over arrays, for the compiled engine: plain functions numba compiles into each kernel
+    (adrl/kernels/rules.py). A joint action is an (N, 2) int array (a one-int component as (d, 0));
+    ``rules`` is the task's numba type and is not read. Each mirrors the readable method of its name, and
+    tests hold the two equal (tests/core/test_task_rules.py)."""
+
+    displacement: Callable[[Any, Any], tuple[int, int]]
+    """(rules, joint) -> (dx, dy)."""
+    combine: Callable[[Any, Any, Any, int, int, Any], bool]
+    """(rules, first, second, dx, dy, out) -> whether the components can express (dx, dy); the joint
+    action into ``out``."""
 
 
 class TaskRules(Protocol):
@@ -52,4 +66,10 @@ class TaskRules(Protocol):
 
     def well_formed(self, component: Component) -> bool:
         """A component of the right shape (its length is checked by Task)."""
+        ...
+
+    @property
+    def compiled(self) -> CompiledRules | None:
+        """The same rules over arrays for the compiled engine, or None (the task then runs on the reference
+        engine only)."""
         ...

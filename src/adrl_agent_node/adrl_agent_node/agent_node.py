@@ -35,9 +35,9 @@ from rclpy.node import Node  # noqa: E402
 from adrl.auth import agent_key, read_secret, registration_tag  # noqa: E402
 from adrl.checkpoint_files import CheckpointRefused  # noqa: E402
 from adrl.errors import AdrlError, ProtocolError  # noqa: E402
+from adrl.kernels.warm import compile_agent  # noqa: E402
 from adrl.learners.config import LEARNER_RANGES, LearnerConfig  # noqa: E402
 from adrl.learners.registry import build_learner  # noqa: E402
-from adrl.learners.warm import compile_agent  # noqa: E402
 from adrl.messages import Wire, to_state  # noqa: E402
 from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, HOST_VARIABLE, REGISTER_SERVICE, STATE_TOPIC  # noqa: E402
 from adrl.rng import stream_for  # noqa: E402
@@ -86,8 +86,6 @@ class AgentNode(Node):
 
     def join(self) -> None:
         """Wait for the oracle, register with the environment, build the learner, start listening."""
-        if self.config.engine == "fast":
-            compile_agent()  # loads the compiled learner (compiles it once on a cold cache) before the run
         self.oracle.wait(self.config.register_timeout)
         reply = self._register()
         self.agent_ids = tuple(reply.agent_ids)
@@ -97,6 +95,8 @@ class AgentNode(Node):
         extent = (int(reply.extent[0]), int(reply.extent[1])) if len(reply.extent) == 2 else None
         task = Task(reply.task, to_state(list(reply.goal)), len(self.agent_ids), extent)  # type: ignore[arg-type]
         self.task = task
+        if self.config.engine == "compiled" and task.rules.compiled is not None:
+            compile_agent(task.kind)  # loads the compiled learner (compiles it on a cold cache) before the first state
         rng = stream_for(self.config.seed, self.config.run, self.index, task.num_agents)
         self.checkpoints = NodeCheckpoints(Path(self.config.checkpoint_dir), agent_node(self.config.agent_id),
                                            self.config.checkpoint_hash) if self.config.checkpoint_dir else None
@@ -109,10 +109,10 @@ class AgentNode(Node):
         self._last_reply: bytes | None = None
         self._sent: tuple[int, ...] | None = None
         self.compiled: Any = None
-        """The usual step in one compiled call (adrl/learners/compiled_answer.py); None: a readable learner."""
-        if self.config.engine == "fast":
-            from adrl.learners.compiled_answer import CompiledAnswer
-            from adrl.learners.compiled_learner import CompiledLearner
+        """The usual step in one compiled call (adrl/kernels/wire.py); None: a readable learner."""
+        if self.config.engine == "compiled":
+            from adrl.kernels.agent import CompiledLearner
+            from adrl.kernels.wire import CompiledAnswer
 
             if isinstance(self.learner, CompiledLearner):
                 self.compiled = CompiledAnswer(self.learner, self.config.agent_id, self.key)

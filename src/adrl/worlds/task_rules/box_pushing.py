@@ -7,8 +7,9 @@ displacement; +1 at the goal, -1 when the box is blocked, 0 otherwise.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
-from ..task_types import Component, Displacement, JointAction
+from ..task_types import CompiledRules, Component, Displacement, JointAction
 
 
 @dataclass(frozen=True)
@@ -18,6 +19,7 @@ class BoxPushing:
     component_length: int = 1
     mover: str = "box"
     blocked_reward: float = -1.0
+    compiled: CompiledRules | None = None
 
     def initial_components(self, agent: int) -> tuple[Component, ...]:
         return ((-1,), (0,), (1,))
@@ -32,4 +34,13 @@ class BoxPushing:
         return True
 
 
-RULES = BoxPushing()
+def _displacement(rules: Any, joint: Any) -> tuple[int, int]:
+    return joint[0, 0], joint[1, 0]
+
+
+def _combine(rules: Any, first: Any, second: Any, dx: int, dy: int, out: Any) -> bool:
+    out[0, 0], out[0, 1], out[1, 0], out[1, 1] = dx, 0, dy, 0
+    return True
+
+
+RULES = BoxPushing(compiled=CompiledRules(_displacement, _combine))

@@ -10,8 +10,9 @@ zero), and otherwise is not expressible (docs/design.md, "Box pushing").
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
-from ..task_types import Component, Displacement, JointAction
+from ..task_types import CompiledRules, Component, Displacement, JointAction
 
 ORIENTED_PUSHES: tuple[Component, ...] = ((0, 0), (1, 0), (-1, 0), (0, 1), (0, -1))
 
@@ -23,6 +24,7 @@ class BoxPushingN:
     component_length: int = 2
     mover: str = "box"
     blocked_reward: float = -1.0
+    compiled: CompiledRules | None = None
 
     def initial_components(self, agent: int) -> tuple[Component, ...]:
         return ORIENTED_PUSHES
@@ -40,4 +42,24 @@ class BoxPushingN:
         return component[0] == 0 or component[1] == 0
 
 
-RULES = BoxPushingN()
+def _displacement(rules: Any, joint: Any) -> tuple[int, int]:
+    dx, dy = 0, 0
+    for j in range(joint.shape[0]):
+        dx += joint[j, 0]
+        dy += joint[j, 1]
+    return dx, dy
+
+
+def _combine(rules: Any, first: Any, second: Any, dx: int, dy: int, out: Any) -> bool:
+    sx, sy = 0, 0
+    for j in range(first.shape[0]):
+        out[j, 0] = first[j, 0] + second[j, 0]
+        out[j, 1] = first[j, 1] + second[j, 1]
+        if out[j, 0] != 0 and out[j, 1] != 0:  # well_formed: along one axis
+            return False
+        sx += out[j, 0]
+        sy += out[j, 1]
+    return sx == dx and sy == dy
+
+
+RULES = BoxPushingN(compiled=CompiledRules(_displacement, _combine))

@@ -1,12 +1,12 @@
-"""The compiled in-process run of a box-pushing team: the environment's step and the protocol's order
-around the compiled learners of adrl/learners/fast_team.py.
+"""The compiled in-process run of a team (navigation is a team of one): the environment's step and the protocol's order
+around the compiled learners of adrl/kernels/learners.py.
 
 ``run_team`` is ``run_episode`` (adrl/protocol/episode.py) over ``Environment`` and ``EnvProtocol``
 written over arrays: each agent learns from the previous joint action and then acts (or finishes), in
 agent order; the discoveries of the answers go to the environment's ledger in agent order and are relayed
 with the next state; then the joint action is executed. ``TeamKernel`` is one run of it that goes on in
 parts (checkpoints), as ``NavigationKernel`` is for navigation; the experiment runner uses it for
-box-pushing runs with ``engine: fast``.
+team runs with ``engine: compiled``.
 """
 
 from __future__ import annotations
@@ -23,89 +23,11 @@ from ..rng import RandomStream
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
 from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED
 from ..worlds.tasks import Task
-from . import fast_team as ft, team_arrays as ta, team_tables as tt
-from .config import LearnerConfig
-from .fast_sarsa import DISCOVERY_MODES
-from .kernel_parts import COMPILED, greedy_due, new_cost_cache, njit, numba, pcg64_state, write_metrics
-from .variants import VARIANTS, parse_spec
-
-KINDS = {**{name: ta.JAL for name in VARIANTS}, "independent": ta.INDEPENDENT}
-"""The learner specs the compiled learners implement: every variant (JointActionLearner with a discovery
-mode, which comes with its config) and independent Sarsa."""
-
-
-def supports(task: Task, specs: Sequence[str]) -> bool:
-    """True when the compiled learners can host this team (otherwise the reference learners do)."""
-    return (numba is not None and task.kind in ta.TASK_CODES and 1 <= task.num_agents <= ta.MAX_AGENTS
-            and all(parse_spec(spec).name in KINDS for spec in specs))
-
-
-def capacity(task: Task, width: int, height: int) -> int:
-    """Room for components in one agent's set at one state, to start with: A0 and every displacement the
-    map allows. Sets may grow past it (pushes that cancel: docs/design.md, "Box pushing"); compiled code then
-    widens the bundle (``team_arrays.widen_sets``)."""
-    return len(task.initial_components(0)) + 2 * (width + height)
-
-
-def new_world(task: Task, width: int, height: int, obst: np.ndarray | None, oracle: int = COMPILED) -> ta.World:
-    """The learners' view of a world; ``obst`` only with the compiled oracle (the map at hand)."""
-    stride = height + 1
-    a0 = np.array([c + (0,) * (2 - len(c)) for c in task.initial_components(0)], np.int64)
-    cache = new_cost_cache()
-    grid = obst if obst is not None else np.zeros((0, 0), np.bool_)
-    near = np.full(((width + 1) * stride, 2 * ta.NEAR + 1, 2 * ta.NEAR + 1), np.nan)
-    return ta.World(grid, width, height, stride, task.goal[0] * stride + task.goal[1], ta.TASK_CODES[task.kind],
-                    task.num_agents, a0, cache, near, oracle)
-
-
-def new_learners(world: ta.World, task: Task, members: Sequence[tuple[int, str, LearnerConfig]],
-                 streams: Sequence[RandomStream], trajectory: int) -> ta.Learners:
-    """Learners for (agent index, spec, config) each, drawing what their random streams would draw next,
-    before any state is seen."""
-    n_learners, n_agents = len(members), task.num_agents
-    n_states = (world.width + 1) * world.stride
-    k = capacity(task, world.width, world.height)
-    n_comp = np.zeros((n_learners, n_states, n_agents), np.int64)
-    comps = np.zeros((n_learners, n_states, n_agents, k, 2), np.int64)
-    n_comp[...] = len(world.a0)
-    comps[:, :, :, :len(world.a0)] = world.a0
-    q = ta.empty_tables(n_learners * n_states)
-    return ta.Learners(
-        agent=np.array([a for a, _, _ in members], np.int64),
-        kind=np.array([KINDS[parse_spec(spec).name] for _, spec, _ in members], np.int64),
-        mode=np.array([DISCOVERY_MODES[cfg.discovery] for _, _, cfg in members], np.int64),
-        flags=np.array([(cfg.q_init == "backup", cfg.test_final_window) for _, _, cfg in members], np.bool_),
-        rates=np.array([(cfg.alpha, cfg.gamma, cfg.epsilon, cfg.delta) for _, _, cfg in members], np.float64),
-        n_comp=n_comp, comps=comps, made=np.zeros((n_learners, n_states), np.bool_), q=q,
-        counts=np.zeros((n_learners, n_states, n_agents, k)),
-        t_states=np.zeros((n_learners, trajectory), np.int64),
-        t_joints=np.zeros((n_learners, trajectory, n_agents, 2), np.int64),
-        t_rewards=np.zeros((n_learners, trajectory)), t_len=np.zeros((n_learners, 3), np.int64),
-        ind=np.zeros((n_learners, 4), np.int64), ind_f=np.zeros((n_learners, 2)),
-        rng=np.array([pcg64_state(stream.generator, stream.unread) for stream in streams],
-                     np.uint64).reshape(n_learners, 4),
-        found_s=np.zeros((n_learners, ta.FOUND), np.int64),
-        found_j=np.zeros((n_learners, ta.FOUND, n_agents, 2), np.int64), n_found=np.zeros(n_learners, np.int64),
-        probs=np.zeros((n_learners, n_agents, k)), steps=np.zeros((n_learners, n_agents), np.int64),
-        ev=np.zeros((n_learners, k)),
-        others=np.array([[j for j in range(n_agents) if j != a] for a, _, _ in members], np.int64).reshape(
-            n_learners, n_agents - 1),
-        acc=np.zeros((n_learners, n_agents)), kk=np.zeros((n_learners, n_agents), np.int64),
-        bases=np.zeros((n_learners, n_agents), np.int64))
-
-
-ARRAYS = tuple(name for name in ta.Learners._fields if name != "q")
-
-
-def learners_state(ls: ta.Learners) -> dict[str, Any]:
-    """A picklable copy of the learners' whole state (their tables, trajectories and random streams)."""
-    return {**{name: getattr(ls, name).copy() for name in ARRAYS}, "q": ta.tables_copy(ls.q)}
-
-
-def restore_learners(state: dict[str, Any]) -> ta.Learners:
-    """Learners from ``learners_state`` (room as they had when saved)."""
-    q = ta.new_tables(state["q"])
-    return ta.Learners(**{name: state[name].copy() for name in ARRAYS}, q=q)
+from . import learners as cl
+from .base import Struct, greedy_due, njit, write_metrics
+from .choice import greedy_component
+from .tables import FOUND, Learners, Member, arrays_of, learners_state, learners_struct, new_learners, restore_learners
+from .world import new_world, transition, world_struct
 
 
 class Ledger(NamedTuple):
@@ -120,7 +42,7 @@ class Ledger(NamedTuple):
 
 
 @structref.register
-class LedgerType(ta._Struct):
+class LedgerType(Struct):
     pass
 
 
@@ -133,7 +55,7 @@ structref.define_proxy(LedgerStruct, LedgerType, list(Ledger._fields))
 
 @njit
 def _ledger_struct(fields):
-    return LedgerStruct(*fields)  # made in compiled code: cached (team_arrays.struct)
+    return LedgerStruct(*fields)  # made in compiled code: cached (tables.learners_struct)
 
 
 @njit
@@ -176,8 +98,8 @@ def rollout(world, ls, start, max_decisions, visited, trail):
     visited[s] = True
     while True:
         for i in range(world.num_agents):
-            joint[i, 0], joint[i, 1] = tt.greedy_component(world, ls, i, s)
-        s, _, distance = tt.box_move(world, s, joint)  # the environment's move (learners/compiled_step.py)
+            joint[i, 0], joint[i, 1] = greedy_component(world, ls, i, s)
+        s, _, distance = transition(world, s, joint)  # the environment's move (kernels/move.py)
         decisions += 1
         length += distance
         trail[decisions] = s
@@ -213,11 +135,11 @@ def run_team(world, ls, ledger, start, max_decisions, first_episode, episodes, t
             for i in range(n_agents):
                 ls.n_found[i] = 0
                 if has_prev:
-                    ft.learn(world, ls, i, joint)
+                    cl.learn(world, ls, i, joint)
                 if ended:
-                    ft.finish(world, ls, i, s, reward, terminal, relay_s, relay_j, n_relay)
+                    cl.finish(world, ls, i, s, reward, terminal, relay_s, relay_j, n_relay)
                 else:
-                    k = ft.act(world, ls, i, s, reward, relay_s, relay_j, n_relay)
+                    k = cl.act(world, ls, i, s, reward, relay_s, relay_j, n_relay)
                     chosen[i] = ls.comps[i, s, i, k]
             for i in range(n_agents):
                 for f in range(ls.n_found[i]):
@@ -231,7 +153,7 @@ def run_team(world, ls, ledger, start, max_decisions, first_episode, episodes, t
             decisions += 1
             for j in range(n_agents):
                 complexity += ledger.n[s, j]
-            s, reward, distance = tt.box_move(world, s, joint)
+            s, reward, distance = transition(world, s, joint)
             path += distance
             ret += reward
             total_steps += 1
@@ -250,31 +172,29 @@ def run_team(world, ls, ledger, start, max_decisions, first_episode, episodes, t
 
 
 class TeamKernel:
-    """One compiled box-pushing run that goes on in parts; ``state()`` / ``restore()`` make a checkpoint."""
+    """One compiled team run that goes on in parts; ``state()`` / ``restore()`` make a checkpoint."""
 
-    def __init__(self, tile_map: TileMap, task: Task, members: Sequence[tuple[str, LearnerConfig]],
+    def __init__(self, tile_map: TileMap, task: Task, members: Sequence[Member],
                  max_decisions: int, seeds: Sequence[np.random.SeedSequence], episodes: int = 0,
                  greedy_every: int = 0) -> None:
         """``episodes``: the run's length, and ``greedy_every`` its greedy schedule (adrl/worlds/greedy.py)."""
-        if task.blocked_reward != -1.0:  # pragma: no cover - both box tasks; run_team writes it as a constant
-            raise ValueError(f"run_team assumes a blocked reward of -1, task {task.kind} has {task.blocked_reward}")
         self.tile_map, self.task, self.max_decisions = tile_map, task, max_decisions
         self.total, self.greedy_every = episodes, greedy_every
         obst = np.array([[ch == "#" for ch in row] for row in tile_map.rows], dtype=np.bool_)
         self.world = new_world(task, tile_map.width, tile_map.height, obst)
-        self.world_struct = ta.struct(self.world)
-        learners = new_learners(self.world, task, [(i, spec, cfg) for i, (spec, cfg) in enumerate(members)],
+        self.world_struct = world_struct(self.world)
+        learners = new_learners(self.world, task, members,
                                 [RandomStream(seed) for seed in seeds], max_decisions + 2)
         n_states, n_agents, room = learners.made.shape[1], task.num_agents, learners.comps.shape[3]
         ledger_c = np.zeros((n_states, n_agents, room, 2), np.int64)
         ledger_c[:, :, :len(self.world.a0)] = self.world.a0
         ledger = Ledger(np.full((n_states, n_agents), len(self.world.a0), np.int64), ledger_c,
-                        np.zeros(ta.FOUND * n_agents, np.int64), np.zeros((ta.FOUND * n_agents, n_agents, 2), np.int64),
+                        np.zeros(FOUND * n_agents, np.int64), np.zeros((FOUND * n_agents, n_agents, 2), np.int64),
                         np.zeros(3, np.int64))
         self._set(learners, ledger, 0)
 
-    def _set(self, learners: ta.Learners, ledger: Ledger, episodes: int) -> None:
-        self.learners_struct, self.ledger_struct = ta.struct(learners), _ledger_struct(tuple(ledger))
+    def _set(self, learners: Learners, ledger: Ledger, episodes: int) -> None:
+        self.learners_struct, self.ledger_struct = learners_struct(learners), _ledger_struct(tuple(ledger))
         self.episodes = episodes
 
     def advance(self, episodes: int) -> list[tuple[Any, ...]]:
@@ -296,7 +216,7 @@ class TeamKernel:
         return [(int(s) // stride, int(s) % stride) for s in trail[:n]]
 
     def state(self) -> dict[str, Any]:
-        learners = ta.Learners(*ta.arrays_of(self.learners_struct))
+        learners = Learners(*arrays_of(self.learners_struct))
         ledger = Ledger(*ledger_arrays(self.ledger_struct))
         return {"learners": learners_state(learners), "ledger": {k: v.copy() for k, v in ledger._asdict().items()},
                 "episodes": self.episodes}

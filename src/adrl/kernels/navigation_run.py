@@ -5,7 +5,7 @@ It is the same algorithm as ``JointActionLearner`` with one agent driven by
 action list of displacements with their Q values, the segment test on
 integers, and the agent's random stream consumed in the same order. Tests run
 both on the same seeds and compare every episode's metrics exactly; the
-experiment runner uses this kernel for navigation runs (``engine: fast``).
+experiment runner uses this kernel for navigation runs (``engine: compiled``).
 """
 
 from __future__ import annotations
@@ -20,25 +20,13 @@ from ..maps import ATOMIC_MOVES, TileMap
 from ..rng import BLOCK
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
 from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED
-from .config import LearnerConfig
-from .kernel_parts import (  # noqa: F401
-    COMPILED,
-    available,
-    cost as segment_cost,
-    greedy_due,
-    index,
-    inline,
-    new_cost_cache,
-    njit as _njit,
-    numba,
-    phi,
-    uniform,
-    write_metrics,
-)
+from .base import greedy_due, index, inline, njit as _njit, uniform, write_metrics
+from .discovery import potential_test, window_value
+from .geometry import COMPILED, cost as segment_cost, new_cost_cache, phi
+from .tables import Member
 
 CAPACITY = 512
 """Most actions one state may hold; a run that needs more stops with an error."""
-DISCOVERY_MODES = {"none": 0, "all": 1, "potential": 2}
 
 
 @_njit
@@ -217,20 +205,16 @@ def window(obst, width, height, cache, stride, states, acts, rewards, end, q3_in
     for k in range(n_act[s1]):
         if disp[s1, k, 0] == dx and disp[s1, k, 1] == dy:
             return 0
-    if mode == 2:
-        p3 = phi(s3 // stride, s3 % stride, gx, gy)
-        p2 = phi(s2 // stride, s2 % stride, gx, gy)
-        lhs = math.inf if p3 == math.inf else gamma ** c13 * p3
-        rhs = math.inf if p2 == math.inf else (1.0 + delta) * gamma ** segment_cost(
-            obst, width, height, cache, s1, s2, stride, COMPILED) * p2
-        if not lhs > rhs:
-            return 0
+    if mode == 2 and not potential_test(
+            gamma, delta, c13, phi(s3 // stride, s3 % stride, gx, gy),
+            segment_cost(obst, width, height, cache, s1, s2, stride, COMPILED), phi(s2 // stride, s2 % stride, gx, gy)):
+        return 0
     q3 = 0.0 if (s3 == goal or end > q3_index) else q[s3, acts[end]]
     k = n_act[s1]
     if k == disp.shape[1]:
         raise ValueError("a state ran out of action capacity")
     disp[s1, k, 0], disp[s1, k, 1] = dx, dy
-    q[s1, k] = rewards[end - 2] + rewards[end - 1] + gamma ** c13 * q3
+    q[s1, k] = window_value(rewards[end - 2], rewards[end - 1], gamma, c13, q3)
     n_act[s1] = k + 1
     return 1
 
@@ -239,10 +223,10 @@ class NavigationKernel:
     """One compiled navigation run that goes on in parts: its whole state is these arrays and the
     generator, so ``state()`` / ``restore()`` make a checkpoint (adrl/experiments/checkpoints.py)."""
 
-    def __init__(self, tile_map: TileMap, config: LearnerConfig, max_decisions: int,
+    def __init__(self, tile_map: TileMap, member: Member, max_decisions: int,
                  seed: np.random.SeedSequence, episodes: int = 0, greedy_every: int = 0) -> None:
         """``episodes``: the run's length, and ``greedy_every`` its greedy schedule (adrl/worlds/greedy.py)."""
-        self.tile_map, self.config, self.max_decisions = tile_map, config, max_decisions
+        self.tile_map, self.member, self.max_decisions = tile_map, member, max_decisions
         self.total, self.greedy_every = episodes, greedy_every
         width, height = tile_map.width, tile_map.height
         self.stride = height + 1
@@ -261,15 +245,14 @@ class NavigationKernel:
 
     def advance(self, episodes: int) -> list[tuple[Any, ...]]:
         """The next ``episodes`` episodes' metric rows (METRIC_FIELDS order)."""
-        tile_map, config = self.tile_map, self.config
+        tile_map, m = self.tile_map, self.member
         out = np.zeros((episodes, len(METRIC_FIELDS)), np.float64)
         start = tile_map.start[0] * self.stride + tile_map.start[1]
         goal = tile_map.goal[0] * self.stride + tile_map.goal[1]
-        run(self.obst, tile_map.width, tile_map.height, start, goal, np.array(ATOMIC_MOVES, np.int64), config.alpha,
-            config.gamma, config.epsilon, DISCOVERY_MODES[config.discovery], config.delta, config.q_init == "backup",
-            config.test_final_window, self.max_decisions, self.episodes, episodes, self.counters, self.gen,
-            self.block, self.pos, self.n_act, self.disp, self.q, self.seen, self.cache, self.total, self.greedy_every,
-            out)
+        run(self.obst, tile_map.width, tile_map.height, start, goal, np.array(ATOMIC_MOVES, np.int64), m.alpha,
+            m.gamma, m.epsilon, m.discovery, m.delta, m.q_backup, m.test_final_window, self.max_decisions,
+            self.episodes, episodes, self.counters, self.gen, self.block, self.pos, self.n_act, self.disp, self.q,
+            self.seen, self.cache, self.total, self.greedy_every, out)
         self.episodes += episodes
         return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
 
@@ -280,7 +263,7 @@ class NavigationKernel:
         trail = np.empty(self.max_decisions + 1, np.int64)
         _, _, n = rollout(self.obst, tile_map.width, tile_map.height, self.cache, stride,
                           tile_map.start[0] * stride + tile_map.start[1], goal, tile_map.goal[0], tile_map.goal[1],
-                          np.array(ATOMIC_MOVES, np.int64), self.config.gamma, self.config.q_init == "backup",
+                          np.array(ATOMIC_MOVES, np.int64), self.member.gamma, self.member.q_backup,
                           self.max_decisions, self.n_act, self.disp, self.q, self.seen,
                           np.zeros(self.n_act.shape[0], np.bool_), trail)
         return [(int(s) // stride, int(s) % stride) for s in trail[:n]]

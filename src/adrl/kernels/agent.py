@@ -1,9 +1,9 @@
 """One agent's JAL, JAL-AD or independent Sarsa on the compiled learners: the learner contract, one
 compiled call per step.
 
-The agent node (and an in-process launch with ``engine: fast``) hosts this class where the reference
+The agent node (and an in-process launch with ``engine: compiled``) hosts this class where the reference
 hosts ``JointActionLearner`` or ``IndependentSarsa``: the calls are the compiled functions the in-process
-team kernel runs (adrl/learners/fast_team.py), so both paths share one implementation, and tests hold
+team kernel runs (adrl/kernels/learners.py), so both paths share one implementation, and tests hold
 both to the reference's numbers. c(s, s') is the agent's cost function (its oracle client), called back
 from compiled code and remembered there: the agent still knows the map only through the oracle.
 """
@@ -20,10 +20,12 @@ from ..geometry import State
 from ..rng import RandomStream
 from ..worlds.environment import Discovery, StateObservation
 from ..worlds.tasks import Component, JointAction, Task
-from . import fast_team as ft, team_arrays as ta, team_tables as tt
-from .config import LearnerConfig
-from .fast_team_run import learners_state, new_learners, new_world, restore_learners
-from .kernel_parts import njit, register_oracle
+from . import learners as cl
+from .base import njit
+from .choice import greedy_component
+from .geometry import register_oracle
+from .tables import Learners, Member, arrays_of, found_of, learners_state, learners_struct, new_learners, restore_learners
+from .world import World, new_world, world_struct
 
 TRAJECTORY = 1024
 """Room for one episode's states to start with (doubled when an episode runs longer)."""
@@ -32,51 +34,50 @@ TRAJECTORY = 1024
 @njit
 def step_learn(world, ls, joint):
     ls.n_found[0] = 0
-    ft.learn(world, ls, 0, joint)
+    cl.learn(world, ls, 0, joint)
 
 
 @njit
 def step_finish(world, ls, s, reward, terminal, relay_s, relay_j, n_relay):
     ls.n_found[0] = 0
-    ft.finish(world, ls, 0, s, reward, terminal, relay_s, relay_j, n_relay)
+    cl.finish(world, ls, 0, s, reward, terminal, relay_s, relay_j, n_relay)
 
 
 @njit
 def step_apply(world, ls, s, joint):
-    ft.apply(world, ls, 0, s, joint)
+    cl.apply(world, ls, 0, s, joint)
 
 
 @njit
 def step_act_component(world, ls, s, reward, relay_s, relay_j, n_relay):
-    k = ft.act(world, ls, 0, s, reward, relay_s, relay_j, n_relay)
+    k = cl.act(world, ls, 0, s, reward, relay_s, relay_j, n_relay)
     return ls.comps[0, s, ls.agent[0], k, 0], ls.comps[0, s, ls.agent[0], k, 1]
 
 
 class CompiledLearner:
     """The learner contract (docs/agent-contract.md) over one compiled learner."""
 
-    def __init__(self, task: Task, agent: int, config: LearnerConfig, cost: Any, rng: RandomStream,
-                 spec: str = "jal-ad") -> None:
+    def __init__(self, task: Task, member: Member, cost: Any, rng: RandomStream) -> None:
         if task.extent is None:
             raise ValueError("the compiled learners need the task's extent (the map's width and height)")
-        self.task, self.agent, self.config, self.spec, self.cost = task, agent, config, spec, cost
+        self.task, self.member, self.agent, self.cost = task, member, member.agent, cost
         world = self._world()
-        self._build(world, ta.struct(new_learners(world, task, [(agent, spec, config)], [rng], TRAJECTORY)))
+        self._build(world, learners_struct(new_learners(world, task, [member], [rng], TRAJECTORY)))
         self._where = (0, 0)
 
-    def _world(self) -> ta.World:
+    def _world(self) -> World:
         """What the learner knows of the world: the task, the map's size, the oracle called back from compiled code."""
         width, height = self.task.extent  # type: ignore[misc]  # checked in __init__
         return new_world(self.task, width, height, None, register_oracle(self.cost))
 
-    def _build(self, world: ta.World, struct: Any) -> None:
+    def _build(self, world: World, struct: Any) -> None:
         """The handles around the world and the learner's arrays."""
         task = self.task
         height = task.extent[1]  # type: ignore[index]
         self.world = world
-        self.world_struct = ta.struct(world)
+        self.world_struct = world_struct(world)
         self.struct = struct
-        self.found_s, self.found_j, self.n_found = ta.found_of(self.struct)
+        self.found_s, self.found_j, self.n_found = found_of(self.struct)
         self._stride, self._length = height + 1, task.component_length
         self._joint = np.zeros((task.num_agents, 2), np.int64)
         self._no_relay = (np.zeros(0, np.int64), np.zeros((0, task.num_agents, 2), np.int64))
@@ -84,13 +85,13 @@ class CompiledLearner:
     def __getstate__(self) -> dict[str, Any]:
         """A checkpoint of the learner: its arrays (tables, sets, counts, random stream); the cost oracle is
         the loader's (adrl/checkpoint_files.py, externals), and remembered costs are asked again."""
-        return {"task": self.task, "agent": self.agent, "config": self.config, "spec": self.spec, "cost": self.cost,
-                "where": self._where, "learners": learners_state(ta.Learners(*ta.arrays_of(self.struct)))}
+        return {"task": self.task, "member": self.member, "cost": self.cost, "where": self._where,
+                "learners": learners_state(Learners(*arrays_of(self.struct)))}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.task, self.agent, self.config, self.spec, self.cost = (state[k] for k in ("task", "agent", "config",
-                                                                                       "spec", "cost"))
-        self._build(self._world(), ta.struct(restore_learners(state["learners"])))
+        self.task, self.member, self.cost = state["task"], state["member"], state["cost"]
+        self.agent = self.member.agent
+        self._build(self._world(), learners_struct(restore_learners(state["learners"])))
         self._where = state["where"]
 
     # --- the step protocol -----------------------------------------------------------------
@@ -117,7 +118,7 @@ class CompiledLearner:
         step_apply(self.world_struct, self.struct, self._index(discovery.state), self._array(discovery.joint))
 
     def answered(self, episode: int, step: int) -> list[Discovery]:
-        """The compiled step (adrl/learners/compiled_answer.py) learned and acted at (episode, step): what it
+        """The compiled step (adrl/kernels/wire.py) learned and acted at (episode, step): what it
         found, tagged as ``learn`` tags it (with the step the learner last acted at); then the learner is there."""
         found = self._found()
         self.acted_at(episode, step)
@@ -133,7 +134,7 @@ class CompiledLearner:
         return self._no_relay
 
     def greedy_component(self, state: State) -> Component:
-        component = tt.greedy_component(self.world_struct, self.struct, 0, self._index(state))
+        component = greedy_component(self.world_struct, self.struct, 0, self._index(state))
         return tuple(int(v) for v in component[:self._length])
 
     # --- internals ---------------------------------------------------------------------------

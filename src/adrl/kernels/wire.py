@@ -5,13 +5,13 @@ Nearly every state an agent gets is plain: no relayed discoveries, not a rollout
 layout, the expected (episode, step), the state on the map, the previous joint action well formed and
 holding this agent's own last component), learns from the previous joint action (an episode's first
 state has none) and acts, or at the episode's last state makes the final update, and writes the answer
-into a template of its bytes, tag included (learners/compiled_tag.py): one compiled call instead of ~100
+into a template of its bytes, tag included (kernels/tag.py): one compiled call instead of ~100
 Python operations, each costing several times its idle-machine price right after a message woke the
 process (docs/design.md, "Distributed speed"). From one state to the next it keeps the agent's
 expectation itself (``arm``/``disarm``), so the node's Python on the usual step is the call and the
 publish. A state it does not take, or one that fails a check, changes nothing and goes to the general
 path, which reads it with adrl.messages and names what is wrong. The calls are the compiled learner's own
-(``ft.learn``, ``ft.act``, ``ft.finish``); the general path stays the reference, and tests hold the two to
+(``learners.learn``, ``learners.act``, ``learners.finish``); the general path stays the reference, and tests hold the two to
 the same answers byte for byte.
 """
 
@@ -35,10 +35,10 @@ from ..cdr_layouts import (
 )
 from ..worlds.environment import Discovery, StateObservation
 from ..worlds.tasks import Task
-from . import fast_team as ft
-from .compiled_learner import CompiledLearner
-from .compiled_tag import hmac_sha256, key_pads
-from .kernel_parts import njit
+from . import learners as cl
+from .agent import CompiledLearner
+from .base import njit
+from .tag import hmac_sha256, key_pads
 
 NOT_TAKEN, ANSWERED, ANSWERED_FOUND, ENDED, ENDED_FOUND, LEARNED_AT_END = range(6)
 """What ``answer_plain`` did: nothing (the general path answers); answered, or answered with discoveries found
@@ -115,18 +115,18 @@ def answer_plain(world, ls, buf, mid_at, mid_size, first_at, first_size, frame, 
                 return NOT_TAKEN
     ls.n_found[0] = 0
     if not first:
-        ft.learn(world, ls, 0, joint)
+        cl.learn(world, ls, 0, joint)
     s = x * (extent[1] + 1) + y
     expect[1] = step + 1
     if ended:
         _stamp(end_answer, answer_at, buf, at, episode, step)
         if ls.n_found[0]:
             return LEARNED_AT_END
-        ft.finish(world, ls, 0, s, reward, terminal == 1, no_s, no_j, 0)
+        cl.finish(world, ls, 0, s, reward, terminal == 1, no_s, no_j, 0)
         if end_body:
             hmac_sha256(pads, end_answer[:end_body], end_answer[end_body + 4:end_body + 4 + TAG_LENGTH])
         return ENDED_FOUND if ls.n_found[0] else ENDED
-    k = ft.act(world, ls, 0, s, reward, no_s, no_j, 0)
+    k = cl.act(world, ls, 0, s, reward, no_s, no_j, 0)
     _stamp(answer, answer_at, buf, at, episode, step)
     for c in range(length):
         sent[c] = ls.comps[0, s, me, k, c]

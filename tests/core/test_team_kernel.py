@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from adrl.experiments.config import paper_box_pushing
-from adrl.experiments.runner import run_experiment, uses_fast_kernel
-from adrl.learners import fast_team_run
+from adrl.experiments.runner import run_experiment, uses_compiled_kernel
+from adrl.kernels import tables
+from adrl.kernels.base import pcg64_state
 from adrl.learners.config import LearnerConfig
-from adrl.learners.kernel_parts import pcg64_state
 from adrl.learners.registry import build_team_run
 from adrl.protocol.episode import run_episode
 from adrl.worlds.environment import METRIC_FIELDS
@@ -63,8 +63,8 @@ def test_the_compiled_team_kernel_equals_the_reference(tmp_path, task, agents, m
     base = paper_box_pushing(task=task, num_agents=agents, maps=(map_spec,), variants=("jal", "jal-ad@0.1"),
                              runs=2, episodes=episodes, window=10, seed=seed, workers=1, learner=learner,
                              checkpoint_period=0)
-    assert uses_fast_kernel(base) and not uses_fast_kernel(dataclasses.replace(base, engine="reference"))
-    fast = csv_of(tmp_path, base, "fast")
+    assert uses_compiled_kernel(base) and not uses_compiled_kernel(dataclasses.replace(base, engine="reference"))
+    fast = csv_of(tmp_path, base, "compiled")
     assert fast == csv_of(tmp_path, dataclasses.replace(base, engine="reference"), "reference")
     table = fast.decode().partition("\n{")[0]
     assert table.count("\n") == 2 * 2 * episodes
@@ -82,7 +82,7 @@ def metrics(engine: str, members, task="box-pushing-n", episodes=150, seed=0):
 def test_a_mixed_team_of_compiled_agents_equals_the_reference():
     base = LearnerConfig(alpha=0.25, gamma=0.9, epsilon=0.05, delta=0.1)
     members = [("jal-ad@0.1", base), ("independent", base), ("jal", dataclasses.replace(base, q_init="backup"))]
-    fast, kinds = metrics("fast", members)
+    fast, kinds = metrics("compiled", members)
     reference, reference_kinds = metrics("reference", members)
     assert kinds == ["CompiledLearner"] * 3
     assert reference_kinds == ["JointActionLearner", "IndependentSarsa", "JointActionLearner"]
@@ -90,23 +90,23 @@ def test_a_mixed_team_of_compiled_agents_equals_the_reference():
 
 
 def test_sets_that_outgrow_their_room_are_widened_with_the_same_numbers(monkeypatch):
-    monkeypatch.setattr(fast_team_run, "capacity", lambda task, width, height: 6)  # A0 is 5: room for one more
+    monkeypatch.setattr(tables, "capacity", lambda task, width, height: 6)  # A0 is 5: room for one more
     members = [("jal-ad@0.1", LearnerConfig(alpha=0.25, gamma=0.9, epsilon=0.05, delta=0.1))] * 3
-    fast, _ = metrics("fast", members, episodes=200, seed=11)
+    fast, _ = metrics("compiled", members, episodes=200, seed=11)
     reference, _ = metrics("reference", members, episodes=200, seed=11)
     assert fast == reference and fast[-1][METRIC_FIELDS.index("new_actions")] > 3
 
 
 def test_learners_outside_the_kernel_stay_on_the_reference():
     members = [("observer", LearnerConfig()), ("jal-ad", LearnerConfig())]
-    _, kinds = metrics("fast", members, task="box-pushing", episodes=0)
+    _, kinds = metrics("compiled", members, task="box-pushing", episodes=0)
     assert kinds == ["Observer", "CompiledLearner"]
 
 
 def test_the_compiled_random_stream_is_numpys_pcg64():
     import numba
 
-    from adrl.learners.kernel_parts import pcg64_double
+    from adrl.kernels.base import pcg64_double
 
     @numba.njit
     def draws(state, n):
@@ -126,23 +126,42 @@ def test_the_compiled_random_stream_is_numpys_pcg64():
 
 def test_a_fresh_process_loads_the_compiled_kernels_from_the_cache():
     """Compiled once per machine (bootstrap, or the runner's parent): another process compiles nothing."""
-    code = ("from adrl.learners import warm, fast_team_run, compiled_learner, compiled_step, fast_sarsa; "
-            "warm.compile_all(); print(sum(len(f.stats.cache_misses) for f in (fast_team_run.run_team, "
-            "compiled_learner.step_learn, compiled_learner.step_act_component, compiled_step.step_box, fast_sarsa.run)))")
+    code = ("from adrl.kernels import warm, team_run, agent, move, navigation_run; "
+            "warm.compile_all(); print(sum(len(f.stats.cache_misses) for f in (team_run.run_team, "
+            "agent.step_learn, agent.step_act_component, move.step, navigation_run.run)))")
     subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, timeout=600)  # warm, if cold
     again = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, timeout=120)
     assert again.stdout.strip() == "0"
 
 
 def test_the_environment_moves_on_the_compiled_step_with_the_same_numbers():
-    """engine 'fast': the environment (in-process, as in the environment node) moves the box with the compiled
+    """engine 'compiled': the environment (in-process, as in the environment node) moves the box with the compiled
     step of the team kernel; the episodes are the readable Environment.step's."""
     base = LearnerConfig(alpha=0.25, gamma=0.9, epsilon=0.2, delta=0.1)
     members = [("jal-ad@0.1", base), ("jal", base)]
-    env, _ = build_team_run("box-pushing-n", "box9", 1000, members, 3, 0, "fast")
+    env, _ = build_team_run("box-pushing-n", "box9", 1000, members, 3, 0, "compiled")
     assert env.move is not None
-    fast, _ = metrics("fast", members, episodes=120, seed=3)
+    fast, _ = metrics("compiled", members, episodes=120, seed=3)
     reference, _ = metrics("reference", members, episodes=120, seed=3)
     assert fast == reference
     blocked = [row for row in fast if row[METRIC_FIELDS.index("episode_return")] < 1]
     assert blocked, "blocked pushes (reward -1) were exercised"
+
+
+@pytest.mark.parametrize("variant, q_init", [("sarsa", "state"), ("all-actions", "backup"), ("sarsa-ad@1", "state")])
+def test_navigation_as_a_team_of_one_on_the_team_kernel_equals_navigations_kernel(variant, q_init):
+    """Navigation's compiled rules run on the team kernel to the numbers of navigation's own kernel (and so
+    the reference's: tests/core/test_fast_kernel.py holds that one to it)."""
+    from adrl.kernels.navigation_run import NavigationKernel
+    from adrl.kernels.team_run import TeamKernel
+    from adrl.learners.compiled import member
+    from adrl.maps import resolve_map
+    from adrl.worlds.tasks import Task
+
+    tile_map = resolve_map("g1")
+    task = Task("navigation", tile_map.goal, 1, extent=(tile_map.width, tile_map.height))
+    one = member(0, variant, LearnerConfig(alpha=0.25, gamma=0.9, epsilon=0.1, q_init=q_init))
+    seed = np.random.SeedSequence(5)
+    rows = TeamKernel(tile_map, task, [one], 1000, [seed], 300, 50).advance(300)
+    assert rows == NavigationKernel(tile_map, one, 1000, seed, 300, 50).advance(300)
+    assert rows[-1][METRIC_FIELDS.index("new_actions")] > 0 or variant == "sarsa"

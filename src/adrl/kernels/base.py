@@ -1,14 +1,13 @@
-"""What the compiled kernels share: numba's jit settings, the segment test, Phi and the random stream.
+"""What every compiled kernel shares: numba's jit settings, the StructRef base, the random stream and the
+metric columns.
 
-Each function here is the compiled twin of a readable one (the segment test of adrl/geometry.py,
-Phi of adrl/maps, RandomStream of adrl/rng.py), written to round exactly as its twin does, so a
-kernel's numbers equal the reference learner's bit for bit (docs/design.md, "Compiled kernels").
+Each function here is the compiled twin of a readable one (RandomStream of adrl/rng.py, the greedy
+schedule of adrl/worlds/greedy.py, EpisodeMetrics' row), written to round and draw exactly as its twin
+does, so a kernel's numbers equal the reference learner's bit for bit (docs/design.md, "Compiled kernels").
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -41,94 +40,9 @@ EPISODE, PATH_LENGTH, DECISIONS, SAMPLE_COMPLEXITY, NEW_ACTIONS, EPISODE_RETURN,
 """The kernels' metric columns, named after EpisodeMetrics' fields (compile-time constants to numba)."""
 
 
-@njit
-def new_cost_cache():
-    """An empty c(s, s') cache (numba typed Dict, corner pair -> cost), made in compiled code: made from
-    Python, numba compiles its constructor anew in every process (~0.1 s), cached here like any kernel."""
-    return numba.typed.Dict.empty(numba.types.int64, numba.types.float64)
-
-
-COMPILED = -1
-"""The ``oracle`` argument of ``cost`` when the map is at hand (in-process kernels): the segment test runs
-compiled. Any other value is a handle in ``ORACLES`` (an agent node asks its cost oracle service)."""
-ORACLES: dict[int, Callable[[tuple[int, int], tuple[int, int]], float]] = {}
-"""c(s, s') functions that compiled code calls back (the agent node's oracle client), by handle."""
-
 
 def available() -> bool:
     return numba is not None
-
-
-def register_oracle(cost: Callable[[tuple[int, int], tuple[int, int]], float]) -> int:
-    """A handle for ``cost`` that compiled code may call back."""
-    handle = len(ORACLES)
-    ORACLES[handle] = cost
-    return handle
-
-
-def _ask_oracle(handle: int, x0: int, y0: int, x1: int, y1: int) -> float:
-    return float(ORACLES[handle]((x0, y0), (x1, y1)))
-
-
-@njit
-def blocked_point(obst, width, height, xs, ys, scale):
-    # tiles whose closure holds the point (xs/scale, ys/scale); blocked when all are obstacles
-    if xs % scale == 0:
-        c0, c1 = xs // scale - 1, xs // scale
-    else:
-        c0 = c1 = xs // scale
-    if ys % scale == 0:
-        r0, r1 = ys // scale - 1, ys // scale
-    else:
-        r0 = r1 = ys // scale
-    for c in (c0, c1):
-        for r in (r0, r1):
-            if 0 <= c < width and 0 <= r < height and not obst[r, c]:
-                return False
-    return True
-
-
-@njit
-def feasible(obst, width, height, x0, y0, x1, y1):
-    if not (0 <= x1 <= width and 0 <= y1 <= height and 0 <= x0 <= width and 0 <= y0 <= height):
-        return False
-    dx, dy = x1 - x0, y1 - y0
-    scale = 2 * max(1, abs(dx)) * max(1, abs(dy))
-    # every breakpoint t = i/|dx| or j/|dy| and every midpoint between them is k/scale for some k
-    for k in range(scale + 1):  # noqa: SIM110 - compiled code: a loop, not a generator
-        if blocked_point(obst, width, height, x0 * scale + dx * k, y0 * scale + dy * k, scale):
-            return False
-    return True
-
-
-@njit
-def cost(obst, width, height, cache, a, b, stride, oracle):
-    """c(s, s') between corner indices a = x * stride + y and b, memoised in ``cache``."""
-    x0, y0 = a // stride, a % stride
-    x1, y1 = b // stride, b % stride
-    key = min(a, b) * 2147483648 + max(a, b)
-    if key in cache:
-        return cache[key]
-    if oracle == COMPILED:
-        value = math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2) if feasible(obst, width, height, x0, y0, x1, y1) \
-            else math.inf
-    else:
-        value = ask_oracle(oracle, x0, y0, x1, y1)
-    cache[key] = value
-    return value
-
-
-@callback
-def ask_oracle(oracle, x0, y0, x1, y1):
-    with numba.objmode(value="float64"):
-        value = _ask_oracle(oracle, x0, y0, x1, y1)
-    return value
-
-
-@njit
-def phi(x, y, gx, gy):
-    d = math.sqrt((gx - x) ** 2 + (gy - y) ** 2)
-    return math.inf if d == 0 else 1.0 / d
 
 
 @njit
@@ -204,3 +118,14 @@ def write_metrics(out, row, episode, path, decisions, complexity, new_actions, e
 
 greedy_due = inline(worlds_greedy.greedy_due)
 """The greedy schedule compiled from its one definition (adrl/worlds/greedy.py)."""
+
+
+if numba is not None:
+    from numba.core import types
+
+    class Struct(types.StructRef):
+        """A numba StructRef: compiled code takes it by reference. (A NamedTuple is passed by value: every
+        call, even inlined, counts a reference to each of its arrays, and a Learners bundle holds 27.)"""
+
+        def preprocess_fields(self, fields: Any) -> Any:
+            return tuple((name, types.unliteral(typ)) for name, typ in fields)

@@ -12,8 +12,8 @@ from collections.abc import Callable
 
 from ..geometry import State
 from ..maps import potential
-from ..worlds.action_sets import ActionSets
-from ..worlds.tasks import JointAction, Task
+from .action_sets import ActionSets
+from .tasks import JointAction, Task
 
 
 def discover_joint(

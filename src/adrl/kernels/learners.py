@@ -1,12 +1,12 @@
-"""The compiled (numba) learners of box-pushing teams: JAL, JAL-AD and independent Sarsa, step by step.
+"""The compiled learners: JAL, JAL-AD (and so the paper's variants) and independent Sarsa, step by step.
 
-One implementation serves both runtimes: the in-process team kernel (adrl/learners/fast_team_run.py)
+One implementation serves both runtimes: the in-process team kernel (adrl/kernels/team_run.py)
 calls these functions for every agent inside one compiled loop, and an agent node calls the same
-functions once per message through ``CompiledLearner`` (adrl/learners/compiled_learner.py). They are
+functions once per message through ``CompiledLearner`` (adrl/kernels/agent.py). They are
 ``JointActionLearner`` and ``IndependentSarsa`` (the readable references) written over arrays, statement
 for statement, with the same roundings and the same draws from each agent's random stream; tests compare
-every episode's metrics of the two byte for byte. The arrays: adrl/learners/team_arrays.py; the sets,
-tables and action choice: adrl/learners/team_tables.py.
+every episode's metrics of the two byte for byte. The arrays, sets and tables: adrl/kernels/tables.py; the
+action choice: adrl/kernels/choice.py.
 """
 
 from __future__ import annotations
@@ -15,9 +15,23 @@ import math
 
 import numpy as np
 
-from .kernel_parts import inline
-from .team_arrays import ALPHA, DELTA, GAMMA, INDEPENDENT, widen_sets, widen_trajectory
-from .team_tables import c, cell_of, choose, combine, comp_index, displacement, duration, ensure, grow, has_joint, potential
+from .base import inline
+from .choice import choose
+from .discovery import potential_test, window_value
+from .tables import (
+    ALPHA,
+    DELTA,
+    GAMMA,
+    INDEPENDENT,
+    cell_of,
+    comp_index,
+    ensure,
+    grow,
+    has_joint,
+    widen_sets,
+    widen_trajectory,
+)
+from .world import c, combine, displacement, duration, potential
 
 # --- the step protocol: JointActionLearner ---------------------------------------------------------
 
@@ -68,16 +82,13 @@ def test_window(world, ls, li, offset):
                    s3 % stride - s1 % stride, joint) or has_joint(ls, li, s1, joint):
         return
     gamma = ls.rates[li, GAMMA]
-    if ls.mode[li] == 2:
-        phi_3, phi_2 = potential(world, s3), potential(world, s2)
-        lhs = math.inf if math.isinf(phi_3) else gamma ** c13 * phi_3
-        rhs = math.inf if math.isinf(phi_2) else (1.0 + ls.rates[li, DELTA]) * gamma ** c(world, s1, s2) * phi_2
-        if not lhs > rhs:
-            return
+    if ls.mode[li] == 2 and not potential_test(gamma, ls.rates[li, DELTA], c13, potential(world, s3),
+                                               c(world, s1, s2), potential(world, s2)):
+        return
     q_3 = 0.0
     if end < ls.t_len[li, 1] and s3 != world.goal:
         q_3 = q_at(ls, li, s3, ls.t_joints[li, end])
-    value = ls.t_rewards[li, end - 2] + ls.t_rewards[li, end - 1] + gamma ** c13 * q_3
+    value = window_value(ls.t_rewards[li, end - 2], ls.t_rewards[li, end - 1], gamma, c13, q_3)
     grow(world, ls, li, s1, joint, True, value)
     n = ls.n_found[li]
     ls.found_s[li, n] = s1

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernel_parts import inline, njit
+from .base import inline, njit
 
 BLOCK = 64
 """SHA-256's block, in bytes: keys up to it are used as they are (longer ones are not needed here)."""
