@@ -7,10 +7,11 @@ import json
 from pathlib import Path
 
 import pytest
+import yaml
 
 from adrl.cli import main
 from adrl.errors import ConfigError
-from adrl.experiments.config import ExperimentConfig, paper_box_pushing
+from adrl.experiments.config import ExperimentConfig, paper_box_pushing, paper_navigation
 from adrl.experiments.runner import run_experiment
 from adrl.learners.config import LearnerConfig
 
@@ -69,6 +70,35 @@ def test_box_pushing_runs_and_jal_ad_discovers(tmp_path: Path):
 def test_bad_configuration_is_named(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         ExperimentConfig(**kwargs)
+
+
+def test_an_experiment_file_that_states_delta_twice_with_two_values_is_refused(tmp_path: Path):
+    """learner.delta beside a variant's @DELTA: the suffix would silently win, so the file is refused in one line
+    naming both; stated once, or twice alike, it is read."""
+    path = tmp_path / "exp.yaml"
+    head = "task: box-pushing\nmaps: [box9]\nnum_agents: 2\nvariants: [jal, jal-ad@0.1]\n"
+    path.write_text(head + "learner: {delta: 0.2}\n")
+    with pytest.raises(ConfigError) as refused:
+        ExperimentConfig.load(path)
+    assert str(refused.value) == (f"{path}: variant 'jal-ad@0.1' says delta 0.1 but learner.delta says 0.2; "
+                                  "state delta once (either alone, or both equal)")
+    for learner in ("learner: {delta: 0.1}\n", "learner: {alpha: 0.25}\n", ""):
+        path.write_text(head + learner)
+        assert ExperimentConfig.load(path).variants == ("jal", "jal-ad@0.1")
+
+
+def test_a_run_record_is_read_as_recorded_though_it_states_learner_delta_beside_other_deltas(tmp_path: Path):
+    """config.json states every field: the navigation experiment's learner.delta 0 beside sarsa-ad@1 is its record,
+    not a second statement, so `adrl run --config RUNDIR/config.json` re-runs it; the same keys as YAML are refused."""
+    config = paper_navigation(runs=1)
+    assert config.variants == ("sarsa", "all-actions", "sarsa-ad@0", "sarsa-ad@1") and config.learner.delta == 0
+    record = tmp_path / "config.json"
+    record.write_text(config.to_json() + "\n")
+    assert ExperimentConfig.load(record) == config
+    written = tmp_path / "exp.yaml"
+    written.write_text(yaml.safe_dump(json.loads(config.to_json())))
+    with pytest.raises(ConfigError, match=r"variant 'sarsa-ad@1' says delta 1 but learner.delta says 0;"):
+        ExperimentConfig.load(written)
 
 
 @pytest.mark.parametrize("verb", ["run", "reproduce", "launch", "map", "demo", "info", "plot", "rerun"])

@@ -234,6 +234,11 @@ CASES: list[Case] = [
                                                        "{id: y, learner: jal-ad@0.1, params: {delta: 0.5}}"),
                 "adrl: error: {dir}/run.yaml: agent 'y': learner 'jal-ad@0.1' says delta 0.1 but agent 'y' params says "
                 "0.5; state delta once (either alone, or both equal)"),
+    Case("experiment-delta-stated-twice", ("run", "--config", "{dir}/exp.yaml", "--out", "{dir}/out"),
+         {"exp.yaml": "task: box-pushing\nmaps: [box9]\nnum_agents: 2\nvariants: [jal, jal-ad@0.1]\n"
+                      "learner: {delta: 0.2}\n"},
+         message="adrl: error: {dir}/exp.yaml: variant 'jal-ad@0.1' says delta 0.1 but learner.delta says 0.2; "
+                 "state delta once (either alone, or both equal)"),
     with_launch("launch-unknown-learner", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y", "learner: telepathy}\n  - {id: y"),
                 ("adrl: error: {dir}/run.yaml: unknown learner 'telepathy'; accepted are sarsa, all-actions, sarsa-ad[@DELTA], j"
                  "al, jal-ad[@DELTA], independent, observer, package.module:Class, or an 'adrl.learners' entry point")),

@@ -9,7 +9,7 @@ from typing import Any
 from ..errors import ConfigError
 from ..json_files import dumps
 from ..learners.config import LearnerConfig
-from ..learners.variants import variant_config
+from ..learners.variants import one_delta, variant_config
 from ..validation import STRICT, parse, read_yaml
 from ..worlds.greedy import GREEDY_EVERY
 from ..worlds.tasks import TASK_KINDS, Task
@@ -92,8 +92,23 @@ class ExperimentConfig:
 
     @classmethod
     def load(cls, path: str | Path) -> ExperimentConfig:
-        """An experiment file: the JSON a run folder records (config.json), or the same keys in YAML."""
-        return cls.from_dict(read_yaml(path, "experiment configuration"), str(path))
+        """An experiment file: the JSON a run folder records (config.json), or the same keys in YAML.
+
+        A delta the file states for the team (``learner.delta``) beside a variant's '@DELTA' must agree, or
+        the suffix would silently win. A run record is read as recorded: it states every field, learner.delta
+        (the delta of variants without '@') whatever its variants say, so the paper's sarsa-ad@0 and
+        sarsa-ad@1 re-run from their config.json."""
+        data = read_yaml(path, "experiment configuration")
+        config = cls.from_dict(data, str(path))
+        if Path(path).read_text().strip() == config.to_json():
+            return config
+        team_delta = (data.get("learner") or {}).get("delta")
+        for variant in config.variants:
+            try:
+                one_delta(variant, team_delta, "learner.delta", kind="variant")
+            except ConfigError as err:
+                raise ConfigError(f"{path}: {err}") from None
+        return config
 
 
 def paper_navigation(**overrides: Any) -> ExperimentConfig:

@@ -55,9 +55,10 @@ def variant_config(variant: str, base: LearnerConfig) -> LearnerConfig:
     return config if spec.delta is None else replace(config, delta=spec.delta)
 
 
-def one_delta(spec: str, delta: float | None, where: str) -> None:
-    """A spec's '@DELTA' and a delta stated beside it (``where``) must agree: ConfigError naming both."""
+def one_delta(spec: str, delta: float | None, where: str, kind: str = "learner") -> None:
+    """A spec's '@DELTA' and a delta stated beside it (``where``) must agree: ConfigError naming both (the spec
+    as a ``kind``: a launch file's learner, an experiment's variant)."""
     suffix = parse_spec(spec).delta
     if suffix is not None and delta is not None and float(delta) != suffix:
-        raise ConfigError(f"learner {spec!r} says delta {suffix:g} but {where} says {float(delta):g}; "
+        raise ConfigError(f"{kind} {spec!r} says delta {suffix:g} but {where} says {float(delta):g}; "
                           "state delta once (either alone, or both equal)")
