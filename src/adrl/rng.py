@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 BLOCK = 4096
+ROOT_SEED = 0
+"""The root seed when none is given: ExperimentConfig and LaunchConfig (and from it every node) take it."""
 
 
 class RandomStream:

@@ -9,13 +9,19 @@ from typing import Any
 from ..errors import ConfigError
 from ..json_files import dumps
 from ..learners.config import LearnerConfig
+from ..learners.registry import ENGINE, check_engine
 from ..learners.variants import one_delta, variant_config
+from ..rng import ROOT_SEED
 from ..validation import STRICT, parse, read_yaml
+from ..worlds.environment import MAX_DECISIONS
 from ..worlds.greedy import GREEDY_EVERY
 from ..worlds.tasks import TASK_KINDS, Task
 
 PAPER_NAVIGATION_VARIANTS = ("sarsa", "all-actions", "sarsa-ad@0", "sarsa-ad@1")
 PAPER_BOX_VARIANTS = ("jal", "jal-ad@0.1")
+PAPER_EPISODES = 10000
+"""Episodes per run in the paper's experiments (section 4), an experiment's default; not a launch's
+(LaunchConfig.episodes: one distributed run, short enough to watch)."""
 
 
 @dataclass(frozen=True)
@@ -32,11 +38,11 @@ class ExperimentConfig:
     """Learner variants: sarsa, all-actions, sarsa-ad[@DELTA], jal, jal-ad[@DELTA]."""
     runs: int = 20
     """Independent runs per map and variant (>= 1)."""
-    episodes: int = 10000
+    episodes: int = PAPER_EPISODES
     """Episodes per run (>= 1)."""
-    seed: int = 0
+    seed: int = ROOT_SEED
     """Root seed; run i uses SeedSequence(seed).spawn(runs)[i], one stream per agent."""
-    max_decisions: int = 1000
+    max_decisions: int = MAX_DECISIONS
     """Episode cap on decisions; capped episodes are counted as truncated."""
     num_agents: int = 1
     """Agents (1 for navigation, 2 for box-pushing, 1..16 for box-pushing-n)."""
@@ -47,7 +53,7 @@ class ExperimentConfig:
     adrl/worlds/greedy.py)."""
     workers: int = 2
     """Processes used to run jobs in parallel (>= 1)."""
-    engine: str = "fast"
+    engine: str = ENGINE
     """'fast': the compiled kernels (identical results), for navigation and for box-pushing teams of up to
     6 agents (adrl/learners/fast_sarsa.py, fast_team.py); 'reference': the readable Python learners."""
     learner: LearnerConfig = field(default_factory=LearnerConfig)
@@ -74,8 +80,7 @@ class ExperimentConfig:
                               "seconds (0: no checkpoints)")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"seed={self.seed!r} must be a whole number >= 0")
-        if self.engine not in ("fast", "reference"):
-            raise ConfigError(f"engine={self.engine!r} is not accepted; use 'fast' or 'reference'")
+        check_engine(self.engine)
         if not self.maps or not self.variants:
             raise ConfigError("an experiment needs at least one map and one variant")
         for variant in self.variants:

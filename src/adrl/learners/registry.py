@@ -57,6 +57,14 @@ def load_class(spec: str) -> type:
 ENGINES = ("fast", "reference")
 """'fast': the compiled learners host the specs they implement (adrl/learners/compiled_learner.py);
 'reference': the readable classes host every spec. Both give the same numbers."""
+ENGINE = "fast"
+"""The engine when none is named: ExperimentConfig and LaunchConfig (and from it every node) take it."""
+
+
+def check_engine(engine: str) -> None:
+    """ConfigError in one line unless ``engine`` is one of ENGINES."""
+    if engine not in ENGINES:
+        raise ConfigError(f"engine={engine!r} is not accepted; use {' or '.join(repr(e) for e in ENGINES)}")
 
 
 def build_learner(

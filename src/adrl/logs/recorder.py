@@ -28,16 +28,19 @@ from ..json_files import dumps
 from ..msgdefs import full_definition
 from .rosbag2 import RECORD_NAME, TopicRecord, bag_metadata, qos_yaml, record_text, type_hash, write_bag_directory_file
 
-__all__ = ["ADRL_METADATA", "McapRecorder", "qos_yaml"]
+__all__ = ["ADRL_METADATA", "FLUSH_PERIOD", "McapRecorder", "qos_yaml"]
 
 ADRL_METADATA = "adrl_run"
 """Name of the metadata record that holds the run's configuration and seed."""
+FLUSH_PERIOD = 0.5
+"""Seconds between chunk flushes of a recording when none is given: at most about this much is lost on SIGKILL
+(the env node's and the standalone recorder's flush_period)."""
 
 
 class McapRecorder:
     """An MCAP file being written; one channel per topic."""
 
-    def __init__(self, path: str | Path, flush_period: float = 0.5, chunk_size: int = 256 * 1024) -> None:
+    def __init__(self, path: str | Path, flush_period: float = FLUSH_PERIOD, chunk_size: int = 256 * 1024) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.flush_period = flush_period

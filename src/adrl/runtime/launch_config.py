@@ -26,13 +26,15 @@ from typing import Any
 
 from ..errors import ConfigError
 from ..learners.config import LearnerConfig, Range, check_range, check_ranges
-from ..learners.registry import check_spec
+from ..learners.registry import ENGINE, check_engine, check_spec
 from ..learners.variants import one_delta
+from ..rng import ROOT_SEED
 from ..validation import STRICT, parse, read_yaml
+from ..worlds.environment import MAX_DECISIONS
 from ..worlds.greedy import GREEDY_EVERY
 from ..worlds.tasks import TASK_KINDS, Task
 from .network import NetworkSpec
-from .node_configs import AGENT_RANGES, ENV_RANGES, check_engine
+from .node_configs import AGENT_RANGES, ENV_RANGES
 from .run_checkpoints import CHECKPOINT_EVERY
 
 AGENT_ID = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -61,7 +63,7 @@ class WorldSpec:
     """navigation, box-pushing or box-pushing-n."""
     map: str = "box9"
     """Shipped map name or map file path."""
-    max_decisions: int = 1000
+    max_decisions: int = MAX_DECISIONS
     """Episode cap on decisions."""
 
 
@@ -78,10 +80,11 @@ class LaunchConfig:
     world: WorldSpec = field(default_factory=WorldSpec)
     agents: tuple[AgentSpec, ...] = (AgentSpec("x"), AgentSpec("y"))
     episodes: int = 300
-    """Episodes to run (>= 1)."""
+    """Episodes to run (>= 1); a distributed run short enough to watch, not the paper's length
+    (experiments.config.PAPER_EPISODES). The nodes' default, as every default here (node_commands.node_defaults)."""
     greedy_every: int = GREEDY_EVERY
     """Episodes between greedy rollouts of the learned policy, and one after the last (0: none)."""
-    seed: int = 0
+    seed: int = ROOT_SEED
     """Root seed; agent i of run r uses SeedSequence(seed).spawn(...)[r].spawn(n)[i]."""
     run: int = 0
     """Run index under the root seed."""
@@ -97,7 +100,7 @@ class LaunchConfig:
     """Seconds before the environment resends an unanswered state."""
     network: NetworkSpec = field(default_factory=NetworkSpec)
     """How the nodes find each other, on one host or several (adrl/runtime/network.py)."""
-    engine: str = "fast"
+    engine: str = ENGINE
     """'fast': agents host the compiled learners where they implement the spec (jal, jal-ad, independent,
     ...; box-pushing tasks, up to 6 agents); 'reference': the readable learners. Same numbers either way."""
     checkpoint_every: int = CHECKPOINT_EVERY

@@ -47,6 +47,11 @@ class StateObservation(NamedTuple):
     """A state of a greedy rollout (adrl/worlds/greedy.py): answer with the greedy component, learn nothing."""
 
 
+MAX_DECISIONS = 1000
+"""The episode cap on decisions when none is given: ExperimentConfig, the launch file's world (and from it the
+env node) take it."""
+
+
 @dataclass
 class EpisodeMetrics:
     """The per-episode figures of merit (docs/design.md and docs/results.md)."""
