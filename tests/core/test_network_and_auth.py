@@ -228,3 +228,88 @@ def test_every_node_config_field_is_set_from_the_launch_file_or_listed_with_why(
     for name, cls in (("oracle", OracleNodeConfig), ("env", EnvNodeConfig), ("agent", AgentNodeConfig)):
         unset = {f.name for f in dataclasses.fields(cls)} - set(params[name])
         assert unset == {field for node, field in NOT_FROM_THE_LAUNCH_FILE if node == name}, (name, unset)
+
+
+OWN_SETTINGS = {
+    # node config: the fields with a default of their own (no launch-file key decides them)
+    "oracle": set(), "agent": {"register_timeout"},
+    "env": {"extra_subscribers", "foxglove", "flush_period"},
+    "recorder": {"output", "run_config", "flush_period"},  # a standalone recorder: no launch starts one
+}
+OTHER_MEANING = {("recorder", "output"): "the MCAP file to write; a launch file's output is the run folder"}
+"""A node's own setting named like a launch-file key of the same type, with why it does not follow it."""
+
+
+def _launch_keys(config: LaunchConfig) -> set[str]:
+    return {f.name for source in (config, config.world, config.network) for f in dataclasses.fields(source)}
+
+
+def test_a_node_started_by_hand_runs_the_default_launch_file():
+    """No node config has a default of its own for what a launch file decides: a node declares its parameters
+    with the values its derivation gives for the default launch file, so neither can disagree. A default planted
+    in a node config (episodes: int = 100) fails here, whether it equals the launch file's or not."""
+    from adrl.runtime.node_commands import (
+        agent_config,
+        env_config,
+        launch_key,
+        node_defaults,
+        oracle_config,
+        recorder_config,
+    )
+    from adrl.runtime.node_configs import AgentNodeConfig, EnvNodeConfig, OracleNodeConfig, RecorderNodeConfig
+
+    launch = LaunchConfig()
+    derived = {"oracle": (OracleNodeConfig, oracle_config(launch)), "env": (EnvNodeConfig, env_config(launch, None)),
+               "agent": (AgentNodeConfig, agent_config(launch, launch.agents[0], None)),
+               "recorder": (RecorderNodeConfig, recorder_config(launch, None))}
+    for name, (cls, config) in derived.items():
+        own = {f.name for f in dataclasses.fields(cls) if f.default is not dataclasses.MISSING}
+        assert own == OWN_SETTINGS[name], (name, own)
+        shadowed = {key for key in own & _launch_keys(launch) if (name, key) not in OTHER_MEANING}
+        assert not shadowed, (name, shadowed)
+        assert node_defaults(cls) == config, name
+        for f in dataclasses.fields(cls):  # every key of the same name and type (step_timeout: only if watched)
+            same = launch_key(launch, f.name, str(f.type))
+            if same and f.name not in own and f.name != "step_timeout":
+                assert getattr(config, f.name) == same[0], (name, f.name)
+    env, agent = node_defaults(EnvNodeConfig), node_defaults(AgentNodeConfig)
+    assert (env.episodes, env.seed, env.engine, env.checkpoint_every) == (300, 0, "fast", 100)
+    assert (agent.agent_id, agent.learner) == (launch.agents[0].id, launch.agents[0].learner)
+    assert node_defaults(OracleNodeConfig).episodes == launch.episodes
+    assert env.step_timeout == 0.0, "unwatched: nothing would restart an environment that ended a silent run"
+
+
+def test_every_node_config_field_follows_its_launch_file_key():
+    """Every value a launch file decides reaches the node config: a launch with no default value anywhere."""
+    from adrl.runtime.launch_config import AgentSpec, WorldSpec
+    from adrl.runtime.network import NetworkSpec
+    from adrl.runtime.node_commands import RunFolder, agent_config, env_config, oracle_config, recorder_config
+
+    launch = LaunchConfig(world=WorldSpec("navigation", "g2", 77), agents=(AgentSpec("a", "sarsa-ad@0.5"),),
+                          episodes=9, greedy_every=4, seed=5, run=2, resend_period=0.25,
+                          network=NetworkSpec(start_timeout=33.0, peer_timeout=22.0), engine="reference",
+                          checkpoint_every=3, step_timeout=11.0)
+    folder = RunFolder(Path("/runs/r"), Path("/runs/r.secret"), resume_from=6, watched=True)
+    env, agent = env_config(launch, folder), agent_config(launch, launch.agents[0], folder)
+    assert oracle_config(launch) == type(oracle_config(launch))(map="g2", episodes=9)
+    assert (env.task, env.map, env.max_decisions, env.agent_ids) == ("navigation", "g2", 77, ("a",))
+    assert (env.episodes, env.greedy_every, env.seed, env.resend_period, env.engine) == (9, 4, 5, 0.25, "reference")
+    assert (env.start_timeout, env.peer_timeout, env.checkpoint_every, env.step_timeout) == (33.0, 22.0, 3, 11.0)
+    assert (env.output_dir, env.record, env.checkpoint_dir, env.resume_from) == ("/runs/r", "/runs/r/run.mcap",
+                                                                                 "/runs/r", 6)
+    assert env.secret_file == agent.secret_file == "/runs/r.secret" and env.checkpoint_hash == agent.checkpoint_hash
+    assert (agent.agent_id, agent.learner, agent.seed, agent.run, agent.peer_timeout, agent.engine,
+            agent.checkpoint_every, agent.resume_from) == ("a", "sarsa-ad@0.5", 5, 2, 22.0, "reference", 3, 6)
+    assert env_config(launch, dataclasses.replace(folder, watched=False)).step_timeout == 0.0
+    assert recorder_config(launch, folder).seed == 5
+
+
+def test_an_experiment_and_a_launch_share_their_run_defaults():
+    """The root seed, the engine, the episode cap and the greedy period have one owner each; the episodes are two
+    facts: the paper's run length for an experiment, a short distributed run for a launch."""
+    from adrl.experiments.config import PAPER_EPISODES, ExperimentConfig
+
+    experiment, launch = ExperimentConfig(), LaunchConfig()
+    assert (experiment.seed, experiment.engine, experiment.max_decisions, experiment.greedy_every) == (
+        launch.seed, launch.engine, launch.world.max_decisions, launch.greedy_every)
+    assert experiment.episodes == PAPER_EPISODES == 10000 and launch.episodes == 300

@@ -93,7 +93,7 @@ def test_two_nodes_exchange_cost_queries(ros_env, monkeypatch):
         ("agent_node", ["-p", "alpha:=1.5"], "alpha=1.5 is out of range; accepted is (0.0, 1.0]"),
         ("agent_node", ["-p", "epsilon:=-0.1"], "parameter 'epsilon': value out of range; accepted is [0.0, 1.0]"),
         ("env_node", ["-p", "episodes:=0"], "parameter 'episodes': value out of range; accepted is [1, 1000000000]"),
-        ("env_node", ["-p", "episodes:=abc"], "expected a value of type int, like 100"),
+        ("env_node", ["-p", "episodes:=abc"], "expected a value of type int, like 300"),
         ("env_node", ["-p", "task:=chess"], "task='chess' is unknown; accepted are navigation"),
         ("oracle_node", ["-p", "map:=/nonexistent.map"], "map file not found: /nonexistent.map"),
     ],

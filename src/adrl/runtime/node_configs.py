@@ -1,9 +1,15 @@
-"""Configurations of the three nodes: frozen dataclasses the ROS parameters are declared from.
+"""Configurations of the nodes: frozen dataclasses the ROS parameters are declared from.
 
 Each field becomes one read-only ROS parameter of the same name, with the
 field's docstring as its description and, where listed in ``RANGES``, its
 accepted range; the node builds the dataclass from the parameter values, so
 the same validation runs in-process and in a node.
+
+A field the launch file decides has no default here: the launcher derives it
+(adrl/runtime/node_commands.py, one function per node), and a node started by
+hand declares it with the value derived from the default launch file
+(``node_defaults``), so no node default can disagree with the launch file's.
+Only a node's own settings, which no launch file states, have defaults here.
 """
 
 from __future__ import annotations
@@ -12,74 +18,75 @@ from dataclasses import dataclass
 
 from ..errors import ConfigError
 from ..learners.config import Range, check_ranges
+from ..learners.registry import check_engine
+from ..logs.recorder import FLUSH_PERIOD
 from ..names import RECORDING_FILE
-from ..worlds.greedy import GREEDY_EVERY
 from ..worlds.tasks import TASK_KINDS
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class OracleNodeConfig:
     """Parameters of adrl_oracle."""
 
-    map: str = "g1"
+    map: str
     """Shipped map name (g1, g2, box9) or a .map / map_server .yaml path."""
-    episodes: int = 0
+    episodes: int
     """The run's episodes: the oracle leaves once the environment reports the last one on /adrl/run_end (0: serve
     until stopped)."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class EnvNodeConfig:
     """Parameters of adrl_env."""
 
-    task: str = "navigation"
+    task: str
     """navigation, box-pushing or box-pushing-n."""
-    map: str = "g1"
+    map: str
     """Shipped map name (g1, g2, box9) or a .map / map_server .yaml path."""
-    agent_ids: tuple[str, ...] = ("agent",)
+    agent_ids: tuple[str, ...]
     """The configured agent ids, in joint-action order; only these may register."""
-    episodes: int = 100
+    episodes: int
     """Episodes to run before the node exits."""
-    max_decisions: int = 1000
+    max_decisions: int
     """Episode cap on decisions (truncated episodes are counted)."""
-    greedy_every: int = GREEDY_EVERY
+    greedy_every: int
     """Episodes between greedy rollouts of the team's learned policy, and one after the last (0: none;
     adrl/worlds/greedy.py); agents learn it at registration."""
-    output_dir: str = ""
+    output_dir: str
     """Folder for episodes.csv (per-episode metrics); empty: do not write."""
-    resend_period: float = 1.0
+    resend_period: float
     """Seconds without an expected reply before the last request is published again."""
-    start_timeout: float = 60.0
+    start_timeout: float
     """Seconds to wait for every agent to register and subscribe."""
     extra_subscribers: int = 0
     """Subscribers besides the agents (a recorder) that must be listening before the run starts."""
-    record: str = ""
+    record: str
     """MCAP file the environment records the run to (empty: no recording)."""
-    run_config: str = "{}"
+    run_config: str
     """The run's resolved configuration as JSON, stored in the recording."""
-    seed: int = 0
+    seed: int
     """The run's root seed, stored in the recording."""
-    flush_period: float = 0.5
+    flush_period: float = FLUSH_PERIOD
     """Seconds between chunk flushes of the recording: at most about this much is lost on SIGKILL."""
     foxglove: str = ""
     """[HOST:]PORT to serve the run live over the Foxglove WebSocket protocol (empty: no server)."""
-    engine: str = "fast"
+    engine: str
     """'fast': box-pushing moves go through the compiled step the in-process kernel uses; 'reference': the
     readable Environment.step. Same numbers."""
-    peer_timeout: float = 10.0
+    peer_timeout: float
     """Seconds an agent may stay silent before the run stops, naming it and its host."""
-    secret_file: str = ""
+    secret_file: str
     """The run's secret (mode 0600): registrations and answers must carry their agent's tag
     (adrl/auth.py). Empty: untagged answers are accepted."""
-    checkpoint_dir: str = ""
+    checkpoint_dir: str
     """The run folder the checkpoints go to (adrl/runtime/run_checkpoints.py); empty: none."""
-    checkpoint_every: int = 0
+    checkpoint_every: int
     """Episodes between checkpoints (0: none)."""
-    checkpoint_hash: str = ""
+    checkpoint_hash: str
     """The run configuration's hash: a checkpoint of another configuration is refused."""
-    resume_from: int = 0
+    resume_from: int
     """Go on from the checkpoint after this many episodes (0: start the run)."""
-    step_timeout: float = 0.0
+    step_timeout: float
     """Seconds an agent may leave a state unanswered before the environment ends the run with exit status
     SILENT_EXIT_CODE, for its launcher to restart or stop it (0: off; full launches set it)."""
 
@@ -96,36 +103,36 @@ class EnvNodeConfig:
             parse_address(self.foxglove)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class AgentNodeConfig:
     """Parameters of adrl_agent (the learner's own parameters are LearnerConfig's)."""
 
-    agent_id: str = "agent"
+    agent_id: str
     """This agent's id; it must be one of the environment's agent_ids."""
-    learner: str = "sarsa-ad"
+    learner: str
     """A variant (sarsa, all-actions, sarsa-ad[@DELTA], jal, jal-ad[@DELTA], independent, observer)
     or a plugin: 'package.module:Class' or an 'adrl.learners' entry point name."""
-    seed: int = 0
+    seed: int
     """Root seed of the run; the agent's stream is SeedSequence(seed).spawn(...)[run].spawn(n)[index]."""
-    run: int = 0
+    run: int
     """Run index under the root seed."""
     register_timeout: float = 60.0
     """Seconds to wait for the environment's registration service."""
-    peer_timeout: float = 10.0
+    peer_timeout: float
     """Seconds without any state from the environment (it resends at least every resend_period) after
     which the agent stops, saying so."""
-    secret_file: str = ""
+    secret_file: str
     """The run's secret (mode 0600): this agent tags its registration and answers with the key derived
     from it. Empty: no tags (for an environment without a secret)."""
-    engine: str = "fast"
+    engine: str
     """'fast': the compiled learner where it implements the spec; 'reference': the readable one."""
-    checkpoint_dir: str = ""
+    checkpoint_dir: str
     """The run folder the checkpoints go to (adrl/runtime/run_checkpoints.py); empty: none."""
-    checkpoint_every: int = 0
+    checkpoint_every: int
     """Episodes between checkpoints (0: none)."""
-    checkpoint_hash: str = ""
+    checkpoint_hash: str
     """The run configuration's hash: a checkpoint of another configuration is refused."""
-    resume_from: int = 0
+    resume_from: int
     """Go on from the checkpoint after this many episodes (0: start the run)."""
 
     def __post_init__(self) -> None:
@@ -133,13 +140,6 @@ class AgentNodeConfig:
             raise ConfigError("agent_id must be a non-empty string")
         check_ranges(self, AGENT_RANGES)
         check_engine(self.engine)
-
-
-def check_engine(engine: str) -> None:
-    from ..learners.registry import ENGINES
-
-    if engine not in ENGINES:
-        raise ConfigError(f"engine={engine!r} is not accepted; use {' or '.join(repr(e) for e in ENGINES)}")
 
 
 ENV_RANGES = {
@@ -170,17 +170,17 @@ RANGES: dict[type, dict[str, Range]] = {
 """Accepted ranges per node configuration (learner fields use LEARNER_RANGES)."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RecorderNodeConfig:
-    """Parameters of adrl_recorder."""
+    """Parameters of adrl_recorder (which no launch starts: the environment records a launched run)."""
 
     output: str = RECORDING_FILE
     """The MCAP file to write."""
     run_config: str = "{}"
     """The run's resolved configuration as JSON (recorded as metadata and on /adrl/run_config)."""
-    seed: int = 0
+    seed: int
     """The run's root seed (recorded with the configuration)."""
-    flush_period: float = 0.5
+    flush_period: float = FLUSH_PERIOD
     """Seconds between chunk flushes: at most about this much of a run is lost on SIGKILL."""
 
 

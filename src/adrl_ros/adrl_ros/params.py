@@ -16,6 +16,7 @@ from rclpy.node import Node
 
 from adrl.errors import ConfigError
 from adrl.learners.config import Range, field_docs
+from adrl.runtime.node_commands import node_defaults
 
 T = TypeVar("T")
 
@@ -35,14 +36,16 @@ def _descriptor(description: str, accepted: Range | None, default: Any) -> Param
 
 
 def declare_config(node: Node, cls: type[T], ranges: dict[str, Range], prefix: str = "") -> T:
-    """Declare one parameter per field of ``cls`` and build the config from their values.
+    """Declare one parameter per field of ``cls``, with ``node_defaults(cls)`` as defaults, and build the
+    config from their values.
 
     Raises ConfigError naming the parameter, its value and what is accepted.
     """
     docs = field_docs(cls)
+    defaults = node_defaults(cls)  # a field the launch file decides: its value in the default launch file
     values: dict[str, Any] = {}
     for f in dataclasses.fields(cls):  # type: ignore[arg-type]
-        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+        default = getattr(defaults, f.name)
         ros_default = list(default) if isinstance(default, tuple) else default
         accepted = ranges.get(f.name)
         name = prefix + f.name
