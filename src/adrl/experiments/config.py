@@ -9,14 +9,19 @@ from typing import Any
 from ..errors import ConfigError
 from ..json_files import dumps
 from ..learners.config import LearnerConfig
-from ..learners.registry import check_engine
-from ..learners.variants import variant_config
+from ..learners.registry import ENGINE, check_engine
+from ..learners.variants import one_delta, variant_config
+from ..rng import ROOT_SEED
 from ..validation import STRICT, parse, read_yaml
+from ..worlds.environment import MAX_DECISIONS
 from ..worlds.greedy import GREEDY_EVERY
 from ..worlds.tasks import TASK_KINDS, Task
 
 PAPER_NAVIGATION_VARIANTS = ("sarsa", "all-actions", "sarsa-ad@0", "sarsa-ad@1")
 PAPER_BOX_VARIANTS = ("jal", "jal-ad@0.1")
+PAPER_EPISODES = 10000
+"""Episodes per run in the paper's experiments (section 4), an experiment's default; not a launch's
+(LaunchConfig.episodes: one distributed run, short enough to watch)."""
 
 
 @dataclass(frozen=True)
@@ -33,11 +38,11 @@ class ExperimentConfig:
     """Learner variants: sarsa, all-actions, sarsa-ad[@DELTA], jal, jal-ad[@DELTA]."""
     runs: int = 20
     """Independent runs per map and variant (>= 1)."""
-    episodes: int = 10000
+    episodes: int = PAPER_EPISODES
     """Episodes per run (>= 1)."""
-    seed: int = 0
+    seed: int = ROOT_SEED
     """Root seed; run i uses SeedSequence(seed).spawn(runs)[i], one stream per agent."""
-    max_decisions: int = 1000
+    max_decisions: int = MAX_DECISIONS
     """Episode cap on decisions; capped episodes are counted as truncated."""
     num_agents: int = 1
     """Agents (1 for navigation, 2 for box-pushing, 1..16 for box-pushing-n)."""
@@ -48,7 +53,7 @@ class ExperimentConfig:
     adrl/worlds/greedy.py)."""
     workers: int = 2
     """Processes used to run jobs in parallel (>= 1)."""
-    engine: str = "compiled"
+    engine: str = ENGINE
     """'compiled': the compiled kernels (identical results), for every task whose module names compiled rules,
     teams of up to 6 agents (adrl/kernels/); 'reference': the readable Python learners."""
     learner: LearnerConfig = field(default_factory=LearnerConfig)
@@ -92,8 +97,23 @@ class ExperimentConfig:
 
     @classmethod
     def load(cls, path: str | Path) -> ExperimentConfig:
-        """An experiment file: the JSON a run folder records (config.json), or the same keys in YAML."""
-        return cls.from_dict(read_yaml(path, "experiment configuration"), str(path))
+        """An experiment file: the JSON a run folder records (config.json), or the same keys in YAML.
+
+        A delta the file states for the team (``learner.delta``) beside a variant's '@DELTA' must agree, or
+        the suffix would silently win. A run record is read as recorded: it states every field, learner.delta
+        (the delta of variants without '@') whatever its variants say, so the paper's sarsa-ad@0 and
+        sarsa-ad@1 re-run from their config.json."""
+        data = read_yaml(path, "experiment configuration")
+        config = cls.from_dict(data, str(path))
+        if Path(path).read_text().strip() == config.to_json():
+            return config
+        team_delta = (data.get("learner") or {}).get("delta")
+        for variant in config.variants:
+            try:
+                one_delta(variant, team_delta, "learner.delta", kind="variant")
+            except ConfigError as err:
+                raise ConfigError(f"{path}: {err}") from None
+        return config
 
 
 def paper_navigation(**overrides: Any) -> ExperimentConfig:

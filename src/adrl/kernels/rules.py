@@ -4,7 +4,8 @@ Each task module in adrl/worlds/task_rules/ names its compiled rules (``TaskRule
 functions over arrays, beside the readable ones they mirror). ``rules_of`` gives a World the task as a
 numba type (``TaskRulesType``), and ``displacement_rule`` / ``combine_rule`` resolve to that task's
 functions when a kernel is compiled: a kernel is compiled (and cached) once per task, with its rules
-linked in (not numba-inlined: numba 0.68 miscompiles an inlined overload's loops), and adding a task needs no change here (docs/design.md, "Compiled kernels").
+linked in (not numba-inlined: numba 0.68 compiled the team learners wrongly with them inlined), and
+adding a task needs no change here (docs/design.md, "Compiled kernels").
 """
 
 from __future__ import annotations

@@ -57,6 +57,8 @@ def load_class(spec: str) -> type:
 ENGINES = ("compiled", "reference")
 """'compiled': the compiled learners host the specs they implement (adrl/kernels/agent.py);
 'reference': the readable classes host every spec. Both give the same numbers."""
+ENGINE = "compiled"
+"""The engine when none is named: ExperimentConfig and LaunchConfig (and from it every node) take it."""
 RENAMED_ENGINES = {"fast": "compiled"}
 """Engine names of earlier versions, refused with their new name."""
 
