@@ -142,14 +142,14 @@ def test_box_pushing_team_components_are_checked_per_agent():
 
 
 def test_a_pickled_environment_rebuilds_its_compiled_move():
-    fast = build_environment(OPEN, Task("box-pushing", OPEN.goal, 2), 10, "compiled")
-    assert fast.move is not None
-    assert fast.__getstate__()["move"] is None
-    again = pickle.loads(pickle.dumps(fast))
-    assert again.move is not None and again.compiled_move is fast.compiled_move
-    fast.reset()
+    compiled = build_environment(OPEN, Task("box-pushing", OPEN.goal, 2), 10, "compiled")
+    assert compiled.move is not None
+    assert compiled.__getstate__()["move"] is None
+    again = pickle.loads(pickle.dumps(compiled))
+    assert again.move is not None and again.compiled_move is compiled.compiled_move
+    compiled.reset()
     again.reset()
-    assert again.transition((0, 0), ((1,), (1,))) == fast.transition((0, 0), ((1,), (1,)))
+    assert again.transition((0, 0), ((1,), (1,))) == compiled.transition((0, 0), ((1,), (1,)))
     reference = pickle.loads(pickle.dumps(navigation()))
     assert reference.move is None and reference.tile_map == OPEN
 

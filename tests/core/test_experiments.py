@@ -142,11 +142,11 @@ def test_compiled_kernel_matches_the_reference_learner(tmp_path: Path, map_spec)
 
     base = paper_navigation(maps=(map_spec,), runs=2, episodes=150, window=10, max_decisions=400, seed=5,
                             learner=LearnerConfig(alpha=0.125, epsilon=0.15, q_init="backup", test_final_window=True))
-    fast = run_experiment(base, tmp_path / "fast", show_progress=False, figures=False)
+    compiled = run_experiment(base, tmp_path / "compiled", show_progress=False, figures=False)
     ref = run_experiment(dataclasses.replace(base, engine="reference"), tmp_path / "ref", show_progress=False,
                          figures=False)
-    assert (fast / "episodes.csv").read_bytes() == (ref / "episodes.csv").read_bytes()
-    assert (fast / "paths.json").read_text() == (ref / "paths.json").read_text()
+    assert (compiled / "episodes.csv").read_bytes() == (ref / "episodes.csv").read_bytes()
+    assert (compiled / "paths.json").read_text() == (ref / "paths.json").read_text()
 
 
 def test_reproduce_box_pushing_n_prints_table_sizes_and_peak_memory(tmp_path, capsys):

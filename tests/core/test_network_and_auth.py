@@ -273,7 +273,7 @@ def test_a_node_started_by_hand_runs_the_default_launch_file():
             if same and f.name not in own and f.name != "step_timeout":
                 assert getattr(config, f.name) == same[0], (name, f.name)
     env, agent = node_defaults(EnvNodeConfig), node_defaults(AgentNodeConfig)
-    assert (env.episodes, env.seed, env.engine, env.checkpoint_every) == (300, 0, "fast", 100)
+    assert (env.episodes, env.seed, env.engine, env.checkpoint_every) == (300, 0, "compiled", 100)
     assert (agent.agent_id, agent.learner) == (launch.agents[0].id, launch.agents[0].learner)
     assert node_defaults(OracleNodeConfig).episodes == launch.episodes
     assert env.step_timeout == 0.0, "unwatched: nothing would restart an environment that ended a silent run"

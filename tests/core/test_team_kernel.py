@@ -151,7 +151,7 @@ def test_the_environment_moves_on_the_compiled_step_with_the_same_numbers():
 @pytest.mark.parametrize("variant, q_init", [("sarsa", "state"), ("all-actions", "backup"), ("sarsa-ad@1", "state")])
 def test_navigation_as_a_team_of_one_on_the_team_kernel_equals_navigations_kernel(variant, q_init):
     """Navigation's compiled rules run on the team kernel to the numbers of navigation's own kernel (and so
-    the reference's: tests/core/test_fast_kernel.py holds that one to it)."""
+    the reference's: test_experiments.py holds that one to it)."""
     from adrl.kernels.navigation_run import NavigationKernel
     from adrl.kernels.team_run import TeamKernel
     from adrl.learners.compiled import member

@@ -32,24 +32,24 @@ TRAJECTORY = 1024
 
 
 @njit
-def step_learn(world, ls, joint):
+def step_learn(world: Any, ls: Any, joint: Any) -> Any:
     ls.n_found[0] = 0
     cl.learn(world, ls, 0, joint)
 
 
 @njit
-def step_finish(world, ls, s, reward, terminal, relay_s, relay_j, n_relay):
+def step_finish(world: Any, ls: Any, s: Any, reward: Any, terminal: Any, relay_s: Any, relay_j: Any, n_relay: Any) -> Any:
     ls.n_found[0] = 0
     cl.finish(world, ls, 0, s, reward, terminal, relay_s, relay_j, n_relay)
 
 
 @njit
-def step_apply(world, ls, s, joint):
+def step_apply(world: Any, ls: Any, s: Any, joint: Any) -> Any:
     cl.apply(world, ls, 0, s, joint)
 
 
 @njit
-def step_act_component(world, ls, s, reward, relay_s, relay_j, n_relay):
+def step_act_component(world: Any, ls: Any, s: Any, reward: Any, relay_s: Any, relay_j: Any, n_relay: Any) -> Any:
     k = cl.act(world, ls, 0, s, reward, relay_s, relay_j, n_relay)
     return ls.comps[0, s, ls.agent[0], k, 0], ls.comps[0, s, ls.agent[0], k, 1]
 

@@ -10,28 +10,20 @@ from __future__ import annotations
 
 from typing import Any
 
+import numba
 import numpy as np
+from numba.core import types
 
 from ..worlds import greedy as worlds_greedy
 from ..worlds.environment import METRIC_FIELDS
 
-try:
-    import numba
-
-    # module-level kernels, cached on disk: compiled once per machine, loaded by every process
-    njit = numba.njit(cache=True, nogil=True)
-    inline = numba.njit(cache=True, nogil=True, inline="always")
-    """For the small steps of a hot loop: inlined where called, as a call costs a reference count per array
-    of a bundle passed to it (a Learners bundle holds 27)."""
-    callback = numba.njit(cache=True)
-    """For the call back into Python (object mode holds the GIL, so no nogil)."""
-except ImportError:  # pragma: no cover - numba is pinned in the lock file
-    numba = None  # type: ignore[assignment]
-
-    def njit(function: Any) -> Any:
-        return function
-
-    inline = callback = njit
+# module-level kernels, cached on disk: compiled once per machine, loaded by every process
+njit = numba.njit(cache=True, nogil=True)
+inline = numba.njit(cache=True, nogil=True, inline="always")
+"""For the small steps of a hot loop: inlined where called, as a call costs a reference count per array
+of a bundle passed to it (a Learners bundle holds 27)."""
+callback = numba.njit(cache=True)
+"""For the call back into Python (object mode holds the GIL, so no nogil)."""
 
 EPISODE, PATH_LENGTH, DECISIONS, SAMPLE_COMPLEXITY, NEW_ACTIONS, EPISODE_RETURN, STEPS, TRUNCATED, GREEDY_LENGTH, \
     GREEDY_REACHED = (METRIC_FIELDS.index(name) for name in (
@@ -40,13 +32,8 @@ EPISODE, PATH_LENGTH, DECISIONS, SAMPLE_COMPLEXITY, NEW_ACTIONS, EPISODE_RETURN,
 """The kernels' metric columns, named after EpisodeMetrics' fields (compile-time constants to numba)."""
 
 
-
-def available() -> bool:
-    return numba is not None
-
-
 @njit
-def uniform(gen, block, pos):
+def uniform(gen: Any, block: Any, pos: Any) -> Any:
     if pos[0] == block.shape[0]:
         block[:] = gen.random(block.shape[0])
         pos[0] = 0
@@ -56,7 +43,7 @@ def uniform(gen, block, pos):
 
 
 @njit
-def index(gen, block, pos, n):
+def index(gen: Any, block: Any, pos: Any, n: Any) -> Any:
     return min(int(uniform(gen, block, pos) * n), n - 1)
 
 
@@ -77,7 +64,7 @@ def pcg64_state(generator: np.random.Generator, unread: int = 0) -> np.ndarray:
 
 
 @inline
-def _mul_high(a, b):
+def _mul_high(a: Any, b: Any) -> Any:
     """The high 64 bits of the 128-bit product of two uint64."""
     a_lo, a_hi, b_lo, b_hi = a & _LOW32, a >> _SHIFT32, b & _LOW32, b >> _SHIFT32
     p1, p2 = a_lo * b_hi, a_hi * b_lo
@@ -86,7 +73,7 @@ def _mul_high(a, b):
 
 
 @inline
-def pcg64_double(rng):
+def pcg64_double(rng: Any) -> Any:
     """Generator.random() of numpy's PCG64 (XSL-RR 128/64) on the state in ``rng``: the same doubles."""
     hi, lo, inc_hi, inc_lo = rng[0], rng[1], rng[2], rng[3]
     m_hi, m_lo = PCG64_MULTIPLIER
@@ -101,8 +88,8 @@ def pcg64_double(rng):
 
 
 @inline
-def write_metrics(out, row, episode, path, decisions, complexity, new_actions, episode_return, steps, truncated,
-                  greedy_length, greedy_reached):
+def write_metrics(out: Any, row: Any, episode: Any, path: Any, decisions: Any, complexity: Any, new_actions: Any,
+                  episode_return: Any, steps: Any, truncated: Any, greedy_length: Any, greedy_reached: Any) -> Any:
     """One episode's row of EpisodeMetrics, in METRIC_FIELDS order."""
     out[row, EPISODE] = episode
     out[row, PATH_LENGTH] = path
@@ -120,12 +107,9 @@ greedy_due = inline(worlds_greedy.greedy_due)
 """The greedy schedule compiled from its one definition (adrl/worlds/greedy.py)."""
 
 
-if numba is not None:
-    from numba.core import types
+class Struct(types.StructRef):
+    """A numba StructRef: compiled code takes it by reference. (A NamedTuple is passed by value: every
+    call, even inlined, counts a reference to each of its arrays, and a Learners bundle holds 27.)"""
 
-    class Struct(types.StructRef):
-        """A numba StructRef: compiled code takes it by reference. (A NamedTuple is passed by value: every
-        call, even inlined, counts a reference to each of its arrays, and a Learners bundle holds 27.)"""
-
-        def preprocess_fields(self, fields: Any) -> Any:
-            return tuple((name, types.unliteral(typ)) for name, typ in fields)
+    def preprocess_fields(self, fields: Any) -> Any:
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)

@@ -4,12 +4,14 @@ tie-breaks, and the greedy (learned) component, drawing from each learner's stre
 
 from __future__ import annotations
 
+from typing import Any
+
 from .base import inline, njit, pcg64_double
 from .tables import EPSILON, INDEPENDENT, ensure
 
 
 @inline
-def expected_values(ls, li, s):
+def expected_values(ls: Any, li: Any, s: Any) -> Any:
     """JointTable.expected_values into ``ls.ev[l]``: the others' axes summed out last to first, each term by
     term in component order. That is the sums nested in axis order (the last axis innermost): each
     intermediate value is made by the same operations, here one subtree at a time (no tensors)."""
@@ -67,7 +69,7 @@ def expected_values(ls, li, s):
 
 
 @inline
-def own_values(world, ls, li, s):
+def own_values(world: Any, ls: Any, li: Any, s: Any) -> Any:
     """The values the learner chooses its component by, in the order of its own set."""
     ensure(world, ls, li, s)
     if ls.kind[li] == INDEPENDENT:
@@ -76,19 +78,19 @@ def own_values(world, ls, li, s):
 
 
 @inline
-def draw(ls, li):
+def draw(ls: Any, li: Any) -> Any:
     """RandomStream.uniform of learner l."""
     return pcg64_double(ls.rng[li])
 
 
 @inline
-def draw_index(ls, li, n):
+def draw_index(ls: Any, li: Any, n: Any) -> Any:
     """RandomStream.index."""
     return min(int(draw(ls, li) * n), n - 1)
 
 
 @inline
-def choose(world, ls, li, s):
+def choose(world: Any, ls: Any, li: Any, s: Any) -> Any:
     """epsilon-greedy over own_values, ties broken at random (both references' act)."""
     n_own = ls.n_comp[li, s, ls.agent[li]]
     if draw(ls, li) < ls.rates[li, EPSILON]:
@@ -112,14 +114,14 @@ def choose(world, ls, li, s):
 
 
 @njit
-def greedy_component(world, ls, li, s):
+def greedy_component(world: Any, ls: Any, li: Any, s: Any) -> Any:
     """The learner's greedy component at s, as its two values."""
     k = greedy(world, ls, li, s)
     return ls.comps[li, s, ls.agent[li], k, 0], ls.comps[li, s, ls.agent[li], k, 1]
 
 
 @inline
-def greedy(world, ls, li, s):
+def greedy(world: Any, ls: Any, li: Any, s: Any) -> Any:
     """The own component index of highest value, first on ties (the learned policy)."""
     values = own_values(world, ls, li, s)
     best = 0

@@ -10,13 +10,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
+
+import numba
 
 from ..maps import tile_map
-from .base import callback, inline, njit, numba
+from .base import callback, inline, njit
 
 
 @njit
-def new_cost_cache():
+def new_cost_cache() -> Any:
     """An empty c(s, s') cache (numba typed Dict, corner pair -> cost), made in compiled code: made from
     Python, numba compiles its constructor anew in every process (~0.1 s), cached here like any kernel."""
     return numba.typed.Dict.empty(numba.types.int64, numba.types.float64)
@@ -28,9 +31,6 @@ compiled. Any other value is a handle in ``ORACLES`` (an agent node asks its cos
 ORACLES: dict[int, Callable[[tuple[int, int], tuple[int, int]], float]] = {}
 """c(s, s') functions that compiled code calls back (the agent node's oracle client), by handle."""
 
-
-def available() -> bool:
-    return numba is not None
 
 
 def register_oracle(cost: Callable[[tuple[int, int], tuple[int, int]], float]) -> int:
@@ -45,7 +45,7 @@ def _ask_oracle(handle: int, x0: int, y0: int, x1: int, y1: int) -> float:
 
 
 @njit
-def blocked_point(obst, width, height, xs, ys, scale):
+def blocked_point(obst: Any, width: Any, height: Any, xs: Any, ys: Any, scale: Any) -> Any:
     # tiles whose closure holds the point (xs/scale, ys/scale); blocked when all are obstacles
     if xs % scale == 0:
         c0, c1 = xs // scale - 1, xs // scale
@@ -63,7 +63,7 @@ def blocked_point(obst, width, height, xs, ys, scale):
 
 
 @njit
-def feasible(obst, width, height, x0, y0, x1, y1):
+def feasible(obst: Any, width: Any, height: Any, x0: Any, y0: Any, x1: Any, y1: Any) -> Any:
     if not (0 <= x1 <= width and 0 <= y1 <= height and 0 <= x0 <= width and 0 <= y0 <= height):
         return False
     dx, dy = x1 - x0, y1 - y0
@@ -76,7 +76,7 @@ def feasible(obst, width, height, x0, y0, x1, y1):
 
 
 @njit
-def cost(obst, width, height, cache, a, b, stride, oracle):
+def cost(obst: Any, width: Any, height: Any, cache: Any, a: Any, b: Any, stride: Any, oracle: Any) -> Any:
     """c(s, s') between corner indices a = x * stride + y and b, memoised in ``cache``."""
     x0, y0 = a // stride, a % stride
     x1, y1 = b // stride, b % stride
@@ -93,7 +93,7 @@ def cost(obst, width, height, cache, a, b, stride, oracle):
 
 
 @callback
-def ask_oracle(oracle, x0, y0, x1, y1):
+def ask_oracle(oracle: Any, x0: Any, y0: Any, x1: Any, y1: Any) -> Any:
     with numba.objmode(value="float64"):
         value = _ask_oracle(oracle, x0, y0, x1, y1)
     return value
@@ -105,5 +105,5 @@ potential_of = inline(tile_map.potential)
 
 
 @inline
-def phi(x, y, gx, gy):
+def phi(x: Any, y: Any, gx: Any, gy: Any) -> Any:
     return potential_of((x, y), (gx, gy))

@@ -12,6 +12,7 @@ action choice: adrl/kernels/choice.py.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -37,19 +38,19 @@ from .world import c, combine, displacement, duration, potential
 
 
 @inline
-def q_at(ls, li, s, joint):
+def q_at(ls: Any, li: Any, s: Any, joint: Any) -> Any:
     return ls.q[li * ls.made.shape[1] + s][cell_of(ls, li, s, joint)]
 
 
 @inline
-def update(ls, li, s, joint, target):
+def update(ls: Any, li: Any, s: Any, joint: Any, target: Any) -> Any:
     table = ls.q[li * ls.made.shape[1] + s]
     cell = cell_of(ls, li, s, joint)
     table[cell] = table[cell] + ls.rates[li, ALPHA] * (target - table[cell])
 
 
 @inline
-def take(world, ls, li, s, reward, relay_s, relay_j, n_relay):
+def take(world: Any, ls: Any, li: Any, s: Any, reward: Any, relay_s: Any, relay_j: Any, n_relay: Any) -> Any:
     """JointActionLearner._take: apply the relayed discoveries, then record the state and its reward."""
     for r in range(n_relay):
         apply(world, ls, li, relay_s[r], relay_j[r])
@@ -65,7 +66,7 @@ def take(world, ls, li, s, reward, relay_s, relay_j, n_relay):
 
 
 @inline
-def test_window(world, ls, li, offset):
+def test_window(world: Any, ls: Any, li: Any, offset: Any) -> Any:
     """JointActionLearner._test_window (Algorithm 1, lines 16-18); a discovery goes to the found buffer."""
     end = ls.t_len[li, 0] - 1 - offset
     if end < 2 or ls.mode[li] == 0:
@@ -97,7 +98,7 @@ def test_window(world, ls, li, offset):
 
 
 @inline
-def learn(world, ls, li, joint):
+def learn(world: Any, ls: Any, li: Any, joint: Any) -> Any:
     """Learner.learn: back up the previous step with Q(s, joint), then test the window. Discoveries are
     added to the found buffer, which the caller empties before each answer (``finish`` adds to it too)."""
     if ls.kind[li] == INDEPENDENT:
@@ -122,7 +123,7 @@ def learn(world, ls, li, joint):
 
 
 @inline
-def act(world, ls, li, s, reward, relay_s, relay_j, n_relay):
+def act(world: Any, ls: Any, li: Any, s: Any, reward: Any, relay_s: Any, relay_j: Any, n_relay: Any) -> Any:
     """Learner.act: the index of the chosen component in the learner's own set at s."""
     if ls.kind[li] == INDEPENDENT:
         independent_observe(world, ls, li, s, reward, relay_s, relay_j, n_relay)
@@ -132,7 +133,8 @@ def act(world, ls, li, s, reward, relay_s, relay_j, n_relay):
 
 
 @inline
-def finish(world, ls, li, s, reward, terminal, relay_s, relay_j, n_relay):
+def finish(world: Any, ls: Any, li: Any, s: Any, reward: Any, terminal: Any, relay_s: Any, relay_j: Any,
+           n_relay: Any) -> Any:
     """Learner.finish: the terminal update (none on truncation) and the last window tests."""
     if ls.kind[li] == INDEPENDENT:
         independent_observe(world, ls, li, s, reward, relay_s, relay_j, n_relay)
@@ -151,7 +153,7 @@ def finish(world, ls, li, s, reward, terminal, relay_s, relay_j, n_relay):
 
 
 @inline
-def apply(world, ls, li, s, joint):
+def apply(world: Any, ls: Any, li: Any, s: Any, joint: Any) -> Any:
     """Learner.apply: add a relayed discovery to the learner's tables (a no-op when already known)."""
     if ls.kind[li] != INDEPENDENT:
         grow(world, ls, li, s, joint, False, 0.0)
@@ -172,7 +174,7 @@ def apply(world, ls, li, s, joint):
 
 
 @inline
-def independent_observe(world, ls, li, s, reward, relay_s, relay_j, n_relay):
+def independent_observe(world: Any, ls: Any, li: Any, s: Any, reward: Any, relay_s: Any, relay_j: Any, n_relay: Any) -> Any:
     for r in range(n_relay):
         apply(world, ls, li, relay_s[r], relay_j[r])
     ls.ind_f[li, 1] = reward
@@ -180,13 +182,13 @@ def independent_observe(world, ls, li, s, reward, relay_s, relay_j, n_relay):
 
 
 @inline
-def independent_update(ls, li, s, k, target):
+def independent_update(ls: Any, li: Any, s: Any, k: Any, target: Any) -> Any:
     table = ls.q[li * ls.made.shape[1] + s]
     table[k] = table[k] + ls.rates[li, ALPHA] * (target - table[k])
 
 
 @inline
-def independent_learn(world, ls, li, joint):
+def independent_learn(world: Any, ls: Any, li: Any, joint: Any) -> Any:
     agent, state = ls.agent[li], ls.ind[li, 3]
     k = comp_index(ls, li, state, agent, joint[agent, 0], joint[agent, 1])
     ensure(world, ls, li, state)

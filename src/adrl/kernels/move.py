@@ -6,6 +6,8 @@ with (``world.transition``), so both runtimes move the agent or the box with one
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..geometry import State
@@ -16,7 +18,7 @@ from .world import new_world, transition, world_struct
 
 
 @njit
-def step(world, s, joint):
+def step(world: Any, s: Any, joint: Any) -> Any:
     return transition(world, s, joint)
 
 

@@ -30,9 +30,10 @@ CAPACITY = 512
 
 
 @_njit
-def run(obst, width, height, start, goal, atomic, alpha, gamma, epsilon, mode, delta, q_backup,
-        final_window, max_decisions, first_episode, episodes, counters, gen, block, pos, n_act, disp, q, seen, cache,
-        total, every, out):
+def run(obst: Any, width: Any, height: Any, start: Any, goal: Any, atomic: Any, alpha: Any, gamma: Any,
+        epsilon: Any, mode: Any, delta: Any, q_backup: Any, final_window: Any, max_decisions: Any,
+        first_episode: Any, episodes: Any, counters: Any, gen: Any, block: Any, pos: Any, n_act: Any, disp: Any,
+        q: Any, seen: Any, cache: Any, total: Any, every: Any, out: Any) -> Any:
     """Episodes first_episode .. first_episode + episodes - 1 of a run of ``total``, with a greedy rollout
     after those greedy_due names; the run's counters (new actions, steps) come in and go out through
     ``counters``, so a run can go on in parts (checkpoints) with the same numbers."""
@@ -129,7 +130,8 @@ def run(obst, width, height, start, goal, atomic, alpha, gamma, epsilon, mode, d
 
 
 @inline
-def first_visit(obst, width, height, cache, stride, s, goal, gx, gy, atomic, gamma, q_backup, n_act, disp, q, seen):
+def first_visit(obst: Any, width: Any, height: Any, cache: Any, stride: Any, s: Any, goal: Any, gx: Any, gy: Any,
+                atomic: Any, gamma: Any, q_backup: Any, n_act: Any, disp: Any, q: Any, seen: Any) -> Any:
     """A0 and Q0 at a state on its first sight (JointActionLearner._ensure with one agent)."""
     if seen[s] or s == goal:
         return
@@ -150,7 +152,7 @@ def first_visit(obst, width, height, cache, stride, s, goal, gx, gy, atomic, gam
 
 
 @inline
-def move(obst, width, height, cache, stride, s, dx, dy):
+def move(obst: Any, width: Any, height: Any, cache: Any, stride: Any, s: Any, dx: Any, dy: Any) -> Any:
     """Environment.transition: the corner a displacement leads to from s, and the distance moved."""
     sx, sy = s // stride, s % stride
     t = (sx + dx) * stride + (sy + dy)
@@ -161,8 +163,9 @@ def move(obst, width, height, cache, stride, s, dx, dy):
 
 
 @_njit
-def rollout(obst, width, height, cache, stride, start, goal, gx, gy, atomic, gamma, q_backup, max_decisions, n_act,
-            disp, q, seen, visited, trail):
+def rollout(obst: Any, width: Any, height: Any, cache: Any, stride: Any, start: Any, goal: Any, gx: Any, gy: Any,
+            atomic: Any, gamma: Any, q_backup: Any, max_decisions: Any, n_act: Any, disp: Any, q: Any, seen: Any,
+            visited: Any, trail: Any) -> Any:
     """The greedy rollout (adrl/worlds/greedy.py, Rollout): (length, REACHED or FAILED, corners in ``trail``)."""
     s, length, decisions = start, 0.0, 0
     trail[0] = s
@@ -189,8 +192,9 @@ def rollout(obst, width, height, cache, stride, start, goal, gx, gy, atomic, gam
 
 
 @_njit
-def window(obst, width, height, cache, stride, states, acts, rewards, end, q3_index, mode, delta, gamma,
-           gx, gy, n_act, disp, q, goal, q_backup, atomic):
+def window(obst: Any, width: Any, height: Any, cache: Any, stride: Any, states: Any, acts: Any, rewards: Any,
+           end: Any, q3_index: Any, mode: Any, delta: Any, gamma: Any, gx: Any, gy: Any, n_act: Any, disp: Any,
+           q: Any, goal: Any, q_backup: Any, atomic: Any) -> Any:
     # Algorithm 1 lines 16-18 on (s1, s2, s3) = states[end-2 .. end]; Q(s3, a3) = q[s3, acts[end]]
     # when end <= q3_index (a3 was chosen), else 0 (s3 is the goal)
     if mode == 0 or end < 2:

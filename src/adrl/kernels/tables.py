@@ -114,7 +114,7 @@ structref.define_proxy(LearnersStruct, LearnersType, list(Learners._fields))
 
 
 @njit
-def _learners_struct(fields):
+def _learners_struct(fields: Any) -> Any:
     return LearnersStruct(*fields)
 
 
@@ -127,7 +127,7 @@ TABLE = types.float64[::1]
 
 
 @njit
-def _tables(flat, offsets):
+def _tables(flat: Any, offsets: Any) -> Any:
     tables = typed.List.empty_list(TABLE)
     for i in range(len(offsets) - 1):
         tables.append(flat[offsets[i]:offsets[i + 1]].copy())
@@ -135,7 +135,7 @@ def _tables(flat, offsets):
 
 
 @njit
-def _flat(tables):
+def _flat(tables: Any) -> Any:
     offsets = np.zeros(len(tables) + 1, np.int64)
     for i in range(len(tables)):
         offsets[i + 1] = offsets[i] + len(tables[i])
@@ -164,7 +164,7 @@ def tables_copy(tables: Any) -> list[np.ndarray]:
 
 
 @njit
-def widen_sets(ls):
+def widen_sets(ls: Any) -> Any:
     """Twice the room for components in every set: sets outgrow any bound set in advance (pushes that
     cancel grow without end: docs/design.md, "Box pushing"). A StructRef's arrays can be replaced in place."""
     ls.comps = np.concatenate((ls.comps, np.zeros_like(ls.comps)), axis=3)
@@ -174,7 +174,7 @@ def widen_sets(ls):
 
 
 @njit
-def widen_trajectory(ls):
+def widen_trajectory(ls: Any) -> Any:
     """Twice the room for one episode's trajectory."""
     ls.t_states = np.concatenate((ls.t_states, np.zeros_like(ls.t_states)), axis=1)
     ls.t_joints = np.concatenate((ls.t_joints, np.zeros_like(ls.t_joints)), axis=1)
@@ -182,13 +182,13 @@ def widen_trajectory(ls):
 
 
 @njit
-def found_of(ls):
+def found_of(ls: Any) -> Any:
     """The found buffers (never replaced: their shape does not depend on the room)."""
     return ls.found_s, ls.found_j, ls.n_found
 
 
 @njit
-def arrays_of(ls):
+def arrays_of(ls: Any) -> Any:
     """The bundle's arrays as they are now (compiled code may have replaced some: widen_sets)."""
     return (ls.agent, ls.kind, ls.mode, ls.flags, ls.rates, ls.n_comp, ls.comps, ls.made, ls.q, ls.counts,
             ls.t_states, ls.t_joints, ls.t_rewards, ls.t_len, ls.ind, ls.ind_f, ls.rng, ls.found_s,
@@ -254,7 +254,7 @@ def restore_learners(state: dict[str, Any]) -> Learners:
 
 
 @inline
-def comp_index(ls, li, s, j, c0, c1):
+def comp_index(ls: Any, li: Any, s: Any, j: Any, c0: Any, c1: Any) -> Any:
     for k in range(ls.n_comp[li, s, j]):
         if ls.comps[li, s, j, k, 0] == c0 and ls.comps[li, s, j, k, 1] == c1:
             return k
@@ -262,7 +262,7 @@ def comp_index(ls, li, s, j, c0, c1):
 
 
 @inline
-def has_joint(ls, li, s, joint):
+def has_joint(ls: Any, li: Any, s: Any, joint: Any) -> Any:
     for j in range(joint.shape[0]):  # noqa: SIM110 - compiled code: a loop, not a generator
         if comp_index(ls, li, s, j, joint[j, 0], joint[j, 1]) < 0:
             return False
@@ -270,7 +270,7 @@ def has_joint(ls, li, s, joint):
 
 
 @inline
-def cell_of(ls, li, s, joint):
+def cell_of(ls: Any, li: Any, s: Any, joint: Any) -> Any:
     """The flat index of a joint action in the state's table (every component is in its set)."""
     flat = 0
     for j in range(joint.shape[0]):
@@ -279,7 +279,7 @@ def cell_of(ls, li, s, joint):
 
 
 @inline
-def joint_of(ls, li, s, flat, dims, out):
+def joint_of(ls: Any, li: Any, s: Any, flat: Any, dims: Any, out: Any) -> Any:
     for j in range(dims.shape[0] - 1, -1, -1):
         k = flat % dims[j]
         flat //= dims[j]
@@ -287,7 +287,7 @@ def joint_of(ls, li, s, flat, dims, out):
 
 
 @inline
-def initial_value(world, ls, li, s, joint):
+def initial_value(world: Any, ls: Any, li: Any, s: Any, joint: Any) -> Any:
     """JointActionLearner.initial_value: Q0 from Phi (docs/design.md, "Q initialisation")."""
     if not ls.flags[li, 0]:
         return potential(world, s)
@@ -303,14 +303,14 @@ def initial_value(world, ls, li, s, joint):
 
 
 @inline
-def ensure(world, ls, li, s):
+def ensure(world: Any, ls: Any, li: Any, s: Any) -> Any:
     """The state's table on first sight (JointActionLearner._ensure, IndependentSarsa._table)."""
     if not ls.made[li, s]:
         make_table(world, ls, li, s)
 
 
 @njit
-def make_table(world, ls, li, s):
+def make_table(world: Any, ls: Any, li: Any, s: Any) -> Any:
     """JAL's Q0 over A(s) and counts of 1; independent Sarsa's Phi."""
     ls.made[li, s] = True
     n_states = ls.made.shape[1]
@@ -334,7 +334,7 @@ def make_table(world, ls, li, s):
 
 
 @njit
-def grow(world, ls, li, s, joint, has_value, value):
+def grow(world: Any, ls: Any, li: Any, s: Any, joint: Any, has_value: Any, value: Any) -> Any:
     """JointActionLearner._grow: append the joint action's components to the sets at s; new cells get Q0."""
     ensure(world, ls, li, s)
     n_agents = joint.shape[0]

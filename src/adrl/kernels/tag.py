@@ -12,6 +12,8 @@ messages, and the agent's answers to ``Wire.answer``'s bytes (tests/core/test_co
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .base import inline, njit
@@ -35,12 +37,12 @@ _MASK = 0xFFFFFFFF
 
 
 @inline
-def _rotr(x, n):
+def _rotr(x: Any, n: Any) -> Any:
     return ((x >> n) | (x << (32 - n))) & _MASK
 
 
 @njit
-def _compress(h, block, w):
+def _compress(h: Any, block: Any, w: Any) -> Any:
     """One SHA-256 block (64 bytes) into the state ``h`` (8 words held in int64); ``w``: 64 words of scratch."""
     for i in range(16):
         w[i] = (np.int64(block[4 * i]) << 24) | (np.int64(block[4 * i + 1]) << 16) | \
@@ -59,7 +61,7 @@ def _compress(h, block, w):
 
 
 @njit
-def _finish(h, message, before, out, scratch):
+def _finish(h: Any, message: Any, before: Any, out: Any, scratch: Any) -> Any:
     """SHA-256 of (``before`` bytes already in ``h``) + ``message`` into the 32 bytes of ``out``; ``scratch``:
     64 int64 words of work area."""
     w, block = scratch[:64], np.zeros(BLOCK, np.uint8)
@@ -83,7 +85,7 @@ def _finish(h, message, before, out, scratch):
 
 
 @njit
-def hmac_pads(key):
+def hmac_pads(key: Any) -> Any:
     """The states after the key's inner and outer blocks (RFC 2104): (2, 8) int64, for ``hmac_sha256``."""
     pads = np.zeros((2, 8), np.int64)
     w = np.zeros(64, np.int64)
@@ -97,7 +99,7 @@ def hmac_pads(key):
 
 
 @njit
-def hmac_sha256(pads, message, out):
+def hmac_sha256(pads: Any, message: Any, out: Any) -> Any:
     """HMAC-SHA256 of ``message`` under the key of ``pads`` (``hmac_pads``) into the 32 bytes of ``out``."""
     scratch = np.zeros(64, np.int64)
     inner_h, inner = pads[0].copy(), np.zeros(32, np.uint8)
@@ -110,4 +112,5 @@ def key_pads(key: bytes) -> np.ndarray:
     """``hmac_pads`` of a key of up to BLOCK bytes (adrl/auth.py's agent keys are 32)."""
     if len(key) > BLOCK:
         raise ValueError(f"a key of {len(key)} bytes; compiled tags take keys of up to {BLOCK} bytes")
-    return hmac_pads(np.frombuffer(key, np.uint8))
+    pads: np.ndarray = hmac_pads(np.frombuffer(key, np.uint8))
+    return pads

@@ -54,17 +54,17 @@ structref.define_proxy(LedgerStruct, LedgerType, list(Ledger._fields))
 
 
 @njit
-def _ledger_struct(fields):
+def _ledger_struct(fields: Any) -> Any:
     return LedgerStruct(*fields)  # made in compiled code: cached (tables.learners_struct)
 
 
 @njit
-def ledger_arrays(ledger):
+def ledger_arrays(ledger: Any) -> Any:
     return ledger.n, ledger.c, ledger.pend_s, ledger.pend_j, ledger.counters
 
 
 @njit
-def ledger_add(ledger, s, joint):
+def ledger_add(ledger: Any, s: Any, joint: Any) -> Any:
     """ActionSets.add on the environment's ledger; returns how many sets grew."""
     grown = 0
     for j in range(joint.shape[0]):
@@ -86,7 +86,7 @@ def ledger_add(ledger, s, joint):
 
 
 @njit
-def rollout(world, ls, start, max_decisions, visited, trail):
+def rollout(world: Any, ls: Any, start: Any, max_decisions: Any, visited: Any, trail: Any) -> Any:
     """The team's greedy rollout (adrl/worlds/greedy.py, Rollout): (length, REACHED or FAILED, corners in
     ``trail``). Nothing is relayed: each learner follows its own sets, as in the step protocol."""
     s, length, decisions = start, 0.0, 0
@@ -111,7 +111,8 @@ def rollout(world, ls, start, max_decisions, visited, trail):
 
 
 @njit
-def run_team(world, ls, ledger, start, max_decisions, first_episode, episodes, total, every, out):
+def run_team(world: Any, ls: Any, ledger: Any, start: Any, max_decisions: Any, first_episode: Any, episodes: Any,
+             total: Any, every: Any, out: Any) -> Any:
     """Episodes first_episode .. of a run of ``total``, with a greedy rollout after those greedy_due names;
     ``counters`` holds (new actions, steps, pending relays) between parts."""
     n_agents = world.num_agents

@@ -18,6 +18,7 @@ the same answers byte for byte.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -52,18 +53,19 @@ _HEADER, _SEC, _NANOSEC, _FRAME_SIZE, _FRAME, _EPISODE, _STEP, _STATE_SIZE, _X, 
 
 
 @njit
-def _u32(buf, at):
+def _u32(buf: Any, at: Any) -> Any:
     return buf[at:at + 4].view(np.uint32)[0]
 
 
 @njit
-def _i32(buf, at):
+def _i32(buf: Any, at: Any) -> Any:
     return buf[at:at + 4].view(np.int32)[0]
 
 
 @njit
-def answer_plain(world, ls, buf, mid_at, mid_size, first_at, first_size, frame, expect, sent, extent, axis_only,
-                 joint, no_s, no_j, answer, answer_at, pads, body, end_answer, end_body):
+def answer_plain(world: Any, ls: Any, buf: Any, mid_at: Any, mid_size: Any, first_at: Any, first_size: Any,
+                 frame: Any, expect: Any, sent: Any, extent: Any, axis_only: Any, joint: Any, no_s: Any, no_j: Any,
+                 answer: Any, answer_at: Any, pads: Any, body: Any, end_answer: Any, end_body: Any) -> Any:
     """The checks, the learning and the act (or the final update) of one plain state; NOT_TAKEN changes nothing.
 
     ``mid_at``/``mid_size``: the value offsets and size of a state that carries the previous joint action
@@ -137,7 +139,7 @@ def answer_plain(world, ls, buf, mid_at, mid_size, first_at, first_size, frame, 
 
 
 @njit
-def _stamp(answer, answer_at, buf, at, episode, step):
+def _stamp(answer: Any, answer_at: Any, buf: Any, at: Any, episode: Any, step: Any) -> Any:
     """The answer carries the state's time and its (episode, step)."""
     answer[answer_at[0]:answer_at[0] + 4].view(np.int32)[0] = _i32(buf, at[_SEC])
     answer[answer_at[1]:answer_at[1] + 4].view(np.uint32)[0] = _u32(buf, at[_NANOSEC])

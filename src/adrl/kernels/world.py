@@ -65,7 +65,7 @@ structref.define_proxy(WorldStruct, WorldType, list(World._fields))
 # called from Python), numba compiles its constructor anew in every process: ~1 s of each agent node's
 # start-up and of each worker's (docs/design.md, "Compiled kernels").
 @njit
-def _world_struct(fields):
+def _world_struct(fields: Any) -> Any:
     return WorldStruct(*fields)
 
 
@@ -89,24 +89,24 @@ def new_world(task: Task, width: int, height: int, obst: np.ndarray | None, orac
 
 
 @inline
-def displacement(world, joint):
+def displacement(world: Any, joint: Any) -> Any:
     return displacement_rule(world.rules, joint)
 
 
 @inline
-def duration(dx, dy):
+def duration(dx: Any, dy: Any) -> Any:
     return math.sqrt(dx * dx + dy * dy)
 
 
 
 @inline
-def combine(world, first, second, dx, dy, out):
+def combine(world: Any, first: Any, second: Any, dx: Any, dy: Any, out: Any) -> Any:
     """Task.combine: the joint action s1 -> s3 into ``out``; False when the components cannot express it."""
     return combine_rule(world.rules, first, second, dx, dy, out)
 
 
 @inline
-def c(world, a, b):
+def c(world: Any, a: Any, b: Any) -> Any:
     """c(s, s'): short moves from the dense ``near`` table, the rest from the pair cache."""
     stride = world.stride
     dx, dy = b // stride - a // stride, b % stride - a % stride
@@ -120,12 +120,12 @@ def c(world, a, b):
 
 
 @inline
-def potential(world, s):
+def potential(world: Any, s: Any) -> Any:
     return phi(s // world.stride, s % world.stride, world.goal // world.stride, world.goal % world.stride)
 
 
 @inline
-def moved(world, s, dx, dy):
+def moved(world: Any, s: Any, dx: Any, dy: Any) -> Any:
     """The corner s + (dx, dy) when that move is feasible, else -1."""
     x, y = s // world.stride + dx, s % world.stride + dy
     if not (0 <= x <= world.width and 0 <= y <= world.height):
@@ -135,7 +135,7 @@ def moved(world, s, dx, dy):
 
 
 @inline
-def transition(world, s, joint):
+def transition(world: Any, s: Any, joint: Any) -> Any:
     """Environment.step's move of the agent or the box: (next corner, reward, distance). Both runtimes step
     with it: the in-process team run and the environment node (adrl/kernels/move.py)."""
     dx, dy = displacement(world, joint)

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ..kernels.base import available
 from ..kernels.rules import rules_of
 from ..kernels.tables import DISCOVERY_MODES, INDEPENDENT, JAL, MAX_AGENTS, Member
 from ..worlds.tasks import Task
@@ -23,7 +22,7 @@ mode, which comes with its config) and independent Sarsa."""
 
 def supports(task: Task, specs: Sequence[str]) -> bool:
     """True when the compiled learners can host this team (otherwise the reference learners do)."""
-    return (available() and task.rules.compiled is not None and 1 <= task.num_agents <= MAX_AGENTS
+    return (task.rules.compiled is not None and 1 <= task.num_agents <= MAX_AGENTS
             and all(parse_spec(spec).name in KINDS for spec in specs))
 
 
