@@ -184,7 +184,7 @@ def test_only_starts_the_named_nodes_with_the_parameters_of_a_full_launch(only: 
 
 
 def test_a_silence_counts_from_the_later_of_the_request_and_the_last_word():
-    from adrl.runtime.silence import SilenceWatch
+    from adrl.protocol.silence import SilenceWatch
 
     watch = SilenceWatch(notice_after=1.0, timeout=10.0)
     watch.asked(100.0)

@@ -55,10 +55,10 @@ from adrl.names import (  # noqa: E402
     TF_STATIC_TOPIC,
     TF_TOPIC,
 )
+from adrl.protocol.env_policy import EnvPolicy  # noqa: E402
 from adrl.protocol.env_side import EnvProtocol, Phase, RejectedInput  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
 from adrl.runtime.report import EpisodeTable  # noqa: E402
-from adrl.runtime.silence import SilenceWatch  # noqa: E402
 from adrl.runtime.step_timeline import StepTimeline, now  # noqa: E402
 from adrl.views import RunViews  # noqa: E402
 from adrl.worlds.environment import EpisodeMetrics, StateObservation  # noqa: E402
@@ -71,18 +71,10 @@ from adrl_interfaces.msg import ActionComponent, EpisodeSummary, StepState, Tran
 from adrl_interfaces.srv import Register  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 
-SILENCE_NOTICE = 1.0
-"""Seconds without an answer from an agent after which its silence is reported once it speaks again
-(a healthy agent answers within milliseconds; resends come every resend_period)."""
-
 PROGRESS_PERIOD = 1.0
 """Seconds between the progress lines of the environment's log: the first and the last episode and one a
 second between (every episode's figures are in episodes.csv; a line each is a write at each episode's
 first step, and hundreds of lines a second for the launcher to read)."""
-
-DISAGREE_AFTER = 2
-"""Resends of one step after which an invalid answer is taken for a disagreement: a learner that
-follows the protocol answers every resend the same (docs/agent-contract.md), a forger rarely keeps up."""
 
 
 class EnvNode(Node):
@@ -109,11 +101,11 @@ class EnvNode(Node):
             if self.config.secret_file else None
         """Each agent's key (None: the run has no secret and takes untagged answers)."""
         self.team = Team(self.config, self.tile_map, self.keys, self.rejections, self.get_logger())
-        self.silences = SilenceWatch(SILENCE_NOTICE, self.config.step_timeout or self.config.peer_timeout)
+        self.policy = EnvPolicy(self.protocol, self.config.resend_period, self.config.peer_timeout,
+                                self.config.step_timeout)
         self.started = False
         self.done = False
         self._last_sent: bytes | None = None
-        self._last_sent_at = 0.0
         self.views = RunViews(self.wire, self.tile_map, task, self.config.agent_ids)
         self.made: Counter[str] = Counter(resumed.made if resumed is not None else {})
         """Messages of the run per topic, sent or not (what the recording must hold, docs/design.md)."""
@@ -125,8 +117,6 @@ class EnvNode(Node):
         self.silent_exit = False
         """An agent was silent beyond step_timeout: the run ends for the launcher to restart it."""
         signal.signal(signal.SIGUSR1, lambda signum, frame: self.checkpoints.stop_soon())
-        self._resends: tuple[tuple[int, int], int] = ((-1, -1), 0)
-        """(episode, step) of the last resend and how often that step was resent."""
         self.log = RunLog.open(self, self.wire, self.config, resumed.recorded if resumed is not None else None)
         self.timeline = StepTimeline.from_environment("env")
 
@@ -179,8 +169,9 @@ class EnvNode(Node):
             result = self.protocol.offer(agent_id, episode, step, action, items)
         except RejectedInput as err:
             self.rejections.reject(err.reason, str(err))
-            if err.reason == "invalid_action" and before is not None and self._resends_of(before) >= DISAGREE_AFTER:
-                self._disagree(str(err))
+            failure = self.policy.disagreement(err, before)
+            if failure is not None:
+                self._fail(failure)
             return
         except ProtocolError as err:
             self.rejections.reject("malformed", f"ActionComponent: {err}")
@@ -213,43 +204,26 @@ class EnvNode(Node):
         """An agent spoke: if it had been silent long enough to notice, say for how long (log, launcher, /diagnostics)."""
         if agent_id not in self.team.registered:
             return
-        silent = self.silences.heard(agent_id, time.monotonic())
-        if silent is not None:
-            notice = f"agent {agent_id!r} on {self.team.hosts[agent_id]} was silent for {silent:.1f} s; the run goes on"
+        heard = self.policy.heard(agent_id, self.team.hosts[agent_id], time.monotonic())
+        if heard is not None:
+            notice, self.rejections.notes[f"silence of agent {agent_id}"] = heard
             self.get_logger().warning(notice)
             print(f"adrl_env: {notice}", flush=True)
-            count, longest = self.silences.ended[agent_id]
-            self.rejections.notes[f"silence of agent {agent_id}"] = (
-                f"longest {longest:.1f} s of {count} (on {self.team.hosts[agent_id]})")
             self.rejections.publish()
 
     def _check_silence(self) -> None:
         """Stop the run when an agent the current state waits for is silent beyond peer_timeout."""
-        beyond = self.silences.beyond_timeout(self.protocol.missing(), time.monotonic())
-        if beyond is not None:
-            agent_id, silent = beyond
-            host = self.team.hosts.get(agent_id, "an unknown host")
-            if self.config.step_timeout:
-                self.failure = (f"agent {agent_id!r} on {host} has been silent for {silent:.1f} s (step_timeout "
-                                f"{self.config.step_timeout} s): the run stops (its launcher may restart it)")
-                self.silent_exit = True
-                if self.config.output_dir:
-                    write_json(Path(self.config.output_dir) / SILENT_FILE,
-                               {"agent": agent_id, "host": host, "silent": round(silent, 1)}, indent=None)
-            else:
-                self.failure = (f"agent {agent_id!r} on {host} has been silent for {silent:.1f} s (peer_timeout "
-                                f"{self.config.peer_timeout} s): the run stops")
-            self.get_logger().error(self.failure)
-            print(f"adrl_env: error: {self.failure}", flush=True)
-            self.done = True
+        stop = self.policy.silence_stop(self.team.hosts, time.monotonic())
+        if stop is not None:
+            self.silent_exit = stop.restartable
+            if stop.restartable and self.config.output_dir:
+                write_json(Path(self.config.output_dir) / SILENT_FILE,
+                           {"agent": stop.agent_id, "host": stop.host, "silent": round(stop.silent, 1)}, indent=None)
+            self._fail(stop.failure)
 
-    def _resends_of(self, obs: StateObservation) -> int:
-        return self._resends[1] if self._resends[0] == (obs.episode, obs.step) else 0
-
-    def _disagree(self, detail: str) -> None:
-        """An agent answered a resend with an action outside the set the environment granted it: the
-        two disagree about the action sets, and resending cannot change that, so the run stops."""
-        self.failure = f"an agent and the environment disagree about its action set: {detail}"
+    def _fail(self, failure: str) -> None:
+        """The run cannot go on (a disagreement, a silence): say why in one line, and stop."""
+        self.failure = failure
         self.get_logger().error(self.failure)
         print(f"adrl_env: error: {self.failure}", flush=True)
         self.done = True
@@ -281,13 +255,9 @@ class EnvNode(Node):
         self._check_silence()
         if self.done:
             return
-        if self._last_sent is not None and time.monotonic() - self._last_sent_at > self.config.resend_period:
+        if self._last_sent is not None and self.policy.resend_due(time.monotonic()):
             self.get_logger().warning(f"no reply in {self.config.resend_period} s, resending: {self.protocol.expected()}")
             self._send(self._last_sent)
-            obs = self.protocol.observation
-            if obs is not None:
-                key = (obs.episode, obs.step)
-                self._resends = (key, self._resends[1] + 1 if self._resends[0] == key else 1)
         self.rejections.publish_if_changed()
         if self.log is not None:
             self.log.flush_if_due()
@@ -307,7 +277,7 @@ class EnvNode(Node):
         self._send(self.wire.state(obs, previous, self.config.agent_ids))
         if self.timeline is not None:
             self.timeline.sent(obs.episode, obs.step, started)
-        self.silences.asked(time.monotonic())  # after the send: a reader holding it back is no agent's silence
+        self.policy.asked(time.monotonic())  # after the send: a reader holding it back is no agent's silence
         if self._wanted[TF_TOPIC] or self._wanted[CLOCK_TOPIC]:
             for topic, raw in self.views.frames(obs, previous):
                 self._publish_if_listened(self.view_pubs[topic], raw)
@@ -333,7 +303,8 @@ class EnvNode(Node):
 
     def _send(self, raw: bytes) -> None:
         """Publish StepState bytes (kept for a resend)."""
-        self._last_sent, self._last_sent_at = raw, time.monotonic()
+        self._last_sent = raw
+        self.policy.sent(time.monotonic())
         self._publish(self.state_pub, raw)
 
     def _publish_transition(self, before: StateObservation, joint: JointAction, after: StateObservation, distance: float) -> None:

@@ -1,6 +1,6 @@
 """Which agents have gone silent, for how long (docs/agent-contract.md, "Silence, partitions and hosts").
 
-ROS-free bookkeeping for the environment node: an agent is silent while the current
+ROS-free bookkeeping for the environment's side (adrl.protocol.env_policy): an agent is silent while the current
 state waits for its answer, counted from when that state was first sent or the agent
 last spoke, whichever is later (a resend does not reset it). A silence of at least
 ``notice_after`` seconds is reported when it ends; one beyond ``timeout`` stops the run.
