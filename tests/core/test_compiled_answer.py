@@ -18,6 +18,7 @@ from adrl.learners.config import LearnerConfig
 from adrl.learners.registry import build_learner
 from adrl.maps import parse_map, resolve_map
 from adrl.messages import Wire
+from adrl.protocol.agent_side import AgentSide
 from adrl.rng import stream_for
 from adrl.worlds.environment import Environment, StateObservation
 from adrl.worlds.tasks import Task
@@ -51,6 +52,16 @@ def team(task: Task, tile_map, spec: str, seed: int, q_init: str) -> list[Compil
     return learners
 
 
+def sides(learners: list[CompiledLearner], ids, keys) -> list[AgentSide]:
+    """Each learner's side of the step protocol with the compiled answer as its fast path, as the node has it."""
+    out = []
+    for i, learner in enumerate(learners):
+        side = AgentSide(learner, i, learner.task, 10**6, lambda episode: False)
+        side.fast = CompiledAnswer(learner, ids[i], keys[i], side.expect, side.sent)
+        out.append(side)
+    return out
+
+
 @pytest.mark.parametrize("kind, agents, spec, map_spec, q_init", [
     ("box-pushing", 2, "jal-ad@0.1", "box9", "state"),
     ("box-pushing", 2, "jal", "box9", "backup"),
@@ -59,61 +70,49 @@ def team(task: Task, tile_map, spec: str, seed: int, q_init: str) -> list[Compil
 ])
 def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_spec, q_init):
     """Twin teams on the same states: one answers through the general calls (learn, act, finish, the wire's
-    encoder), the other through CompiledAnswer wherever it takes the state; every answer, discovery and
-    table entry is the same, and it takes every plain state, an episode's first and last included."""
+    encoder), the other through its agent's side, whose fast path (CompiledAnswer) takes every plain state,
+    an episode's first and last included, and whose general path takes the rest over the same expectation;
+    every answer, discovery and table entry is the same."""
     tile_map = parse_map(NEXT_TO_GOAL, "next-to-goal") if map_spec == "next-to-goal" else resolve_map(map_spec)
     task = Task(kind, tile_map.goal, agents, (tile_map.width, tile_map.height))
     env = Environment(tile_map, task, 200)
     ids = AGENTS[:agents]
     general, compiled = team(task, tile_map, spec, 3, q_init), team(task, tile_map, spec, 3, q_init)
     keys = [agent_key(bytes(32), a) for a in ids]
-    answers = [CompiledAnswer(learner, ids[i], keys[i]) for i, learner in enumerate(compiled)]
-    for answer in answers:
-        answer.arm(0, 0, None)  # as the node arms it when it starts
-    wire, taken, plain, firsts, ends, found_at_end = Wire(), 0, 0, 0, 0, 0
+    agent_sides = sides(compiled, ids, keys)
+    wire, taken, plain, firsts, ends, found_at_end, general_path = Wire(), 0, 0, 0, 0, 0, 0
     for _ in range(12):
-        obs, previous, sent = env.reset(), None, [None] * agents
-        answered_since_arm = [False] * agents
+        obs, previous = env.reset(), None
         while True:
             raw = padded(wire.state(obs, previous, ids))
             ended = obs.terminal or obs.truncated
             components, reported = [], []
-            for i in range(agents):
+            for i, side in enumerate(agent_sides):
                 found = general[i].learn(previous) if previous is not None else []
                 if ended:
                     found += general[i].finish(obs)
-                if obs.discoveries:  # the general path, as the agent node takes it: handed over first
-                    assert not answers[i].take(raw)
-                    handed = answers[i].disarm()
-                    assert handed == (((obs.episode, obs.step), sent[i]) if answered_since_arm[i] else None)
-                    assert (compiled[i].learn(previous) if previous is not None else []) + (
-                        compiled[i].finish(obs) if ended else []) == found
-                    if ended:
-                        answers[i].arm(obs.episode + 1, 0, None)  # the next episode's first state
-                        reported += found
-                        continue
-                    component = general[i].act(obs)
-                    assert compiled[i].act(obs) == component
-                    answers[i].arm(obs.episode, obs.step + 1, component)  # as the node arms it after its act
-                    answered_since_arm[i] = False
+                component = general[i].act(obs) if not ended else None
+                expected = wire.answer(ids[i], obs, component, found, ids, keys[i])
+                if obs.discoveries:  # relayed discoveries: the general path, over the same expectation
+                    assert not side.take(raw)
+                    answer = side.offer(*wire.observation(raw, ids, agents))
+                    assert answer is not None and (answer.component, answer.found) == (component, found)
+                    general_path += 1
                 else:
-                    component = general[i].act(obs) if not ended else None
                     plain += 1
                     firsts += previous is None
                     ends += ended
-                    taken += answers[i].take(raw)
-                    answered_since_arm[i] = True
-                    assert answers[i].ended == ended and answers[i].armed == (not ended)
-                    assert answers[i].found() == found and answers[i].answered_at() == (obs.episode, obs.step)
+                    taken += side.take(raw)
+                    fast = side.fast
+                    assert fast.ended == ended and fast.found() == found
+                    assert side.last_key == (obs.episode, obs.step, False)
                     if not found:
-                        assert answers[i].reply() == wire.answer(ids[i], obs, component, found, ids, keys[i])
-                    if ended:  # it disarmed itself: the node arms it for what comes next
-                        found_at_end += bool(found)
-                        answers[i].arm(obs.episode + 1, 0, None)
-                        reported += found
-                        continue
-                    assert answers[i].component == component
-                sent[i] = component
+                        assert fast.reply() == expected
+                    if not ended:
+                        assert fast.component == component
+                    found_at_end += ended and bool(found)
+                side.reply = expected
+                assert side.expected == ((obs.episode + 1, 0, False) if ended else (obs.episode, obs.step + 1, False))
                 components.append(component)
                 reported += found
             if reported:
@@ -124,9 +123,32 @@ def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_s
             previous = tuple(components)
             obs = env.step(previous)
     assert plain > 100 and taken == plain and firsts >= 10 and ends >= 10
+    assert (general_path > 0) == spec.startswith("jal-ad"), "states with relays go the general way"
     assert (found_at_end > 0) == spec.startswith("jal-ad"), "the last states' discoveries are compared too"
     for a, b in zip(general, compiled, strict=False):
         assert all(np.array_equal(x, y) for x, y in zip(a.__getstate__()["learners"], b.__getstate__()["learners"], strict=False))
+
+
+def test_a_resent_state_after_a_compiled_answer_gets_the_cached_reply():
+    """The general path finds the key the fast path answered and its component: a repeat is answered from the
+    cache without touching the learner, and the next state goes through the fast path again."""
+    tile_map = resolve_map("box9")
+    task = Task("box-pushing", tile_map.goal, 2, (tile_map.width, tile_map.height))
+    (side, _) = sides(team(task, tile_map, "jal-ad@0.1", 0, "state"), AGENTS[:2], [None, None])
+    wire = Wire()
+    first = StateObservation(0, 0, tile_map.start, 0.0, False, False, ())
+    assert side.take(padded(wire.state(first, None, AGENTS[:2])))
+    side.reply = side.fast.reply()
+    component = side.fast.component
+    second = first._replace(step=1, reward=-1.0)
+    raw = padded(wire.state(second, (component, (0,)), AGENTS[:2]))
+    assert side.take(raw)
+    side.reply, before = side.fast.reply(), copy.deepcopy(side.learner.__getstate__()["learners"])
+    assert not side.take(raw), "a repeat is not the fast path's"
+    assert side.offer(*wire.observation(raw, AGENTS[:2], 2)) is None
+    assert all(np.array_equal(x, y) for x, y in zip(before, side.learner.__getstate__()["learners"], strict=False))
+    third = second._replace(step=2)
+    assert side.take(padded(wire.state(third, (side.fast.component, (0,)), AGENTS[:2])))
 
 
 def not_finite(raw: bytes) -> bytes:
@@ -145,7 +167,8 @@ def test_odd_states_are_left_to_the_general_path_and_change_nothing():
     (learner, _) = team(task, tile_map, "jal-ad@0.1", 0, "state")
     wire = Wire()
     component = learner.act(StateObservation(0, 0, tile_map.start, 0.0, False, False, ()))
-    answer = CompiledAnswer(learner, "x", None)
+    expect, sent = np.zeros(3, np.int64), np.zeros(1, np.int64)
+    answer = CompiledAnswer(learner, "x", None, expect, sent)
     good = StateObservation(0, 1, tile_map.start, -1.0, False, False, ())
     before = copy.deepcopy(learner.__getstate__()["learners"])
     other = ((component[0] + 1) % 3,)
@@ -170,22 +193,12 @@ def test_odd_states_are_left_to_the_general_path_and_change_nothing():
         "a first state of another episode": (padded(wire.state(good._replace(episode=1, step=0), None,
                                                                AGENTS[:2])), 0, 0, None),
     }
-    for why, (raw, episode, step, sent) in odd.items():
-        answer.arm(episode, step, sent)
+    for why, (raw, episode, step, last) in odd.items():
+        expect[:], sent[:] = (episode, step, 0), last if last is not None else 0
         assert not answer.take(raw), why
-        assert answer.disarm() is None, why  # nothing answered: the caller's expectation stands
+        assert list(expect) == [episode, step, 0] and list(sent) == list(last or (0,)), why  # nothing moved
     after = learner.__getstate__()["learners"]
     assert all(np.array_equal(x, y) for x, y in zip(before, after, strict=False)), "a state not taken changed the learner"
-    answer.arm(0, 1, component)
+    expect[:], sent[:] = (0, 1, 0), component
     assert answer.take(padded(wire.state(good, (component, (0,)), AGENTS[:2])))
     assert answer.answer.tobytes() == wire.answer("x", good, answer.component, [], AGENTS[:2])
-
-
-def test_only_an_episodes_first_state_follows_no_component():
-    tile_map = resolve_map("box9")
-    task = Task("box-pushing", tile_map.goal, 2, (tile_map.width, tile_map.height))
-    answer = CompiledAnswer(team(task, tile_map, "jal", 0, "state")[0], "x", None)
-    with pytest.raises(ValueError, match="only an episode's first state"):
-        answer.arm(3, 4, None)
-    with pytest.raises(ValueError, match="only an episode's first state"):
-        answer.arm(3, 0, (1,))

@@ -7,8 +7,9 @@ holding this agent's own last component), learns from the previous joint action 
 state has none) and acts, or at the episode's last state makes the final update, and writes the answer
 into a template of its bytes, tag included (learners/compiled_tag.py): one compiled call instead of ~100
 Python operations, each costing several times its idle-machine price right after a message woke the
-process (docs/design.md, "Distributed speed"). From one state to the next it keeps the agent's
-expectation itself (``arm``/``disarm``), so the node's Python on the usual step is the call and the
+process (docs/design.md, "Distributed speed"). It is the fast path of the agent's side of the step
+protocol (adrl/protocol/agent_side.py) and works over that side's own expectation (its ``expect`` and
+``sent`` arrays), moving it on in place, so the node's Python on the usual step is the call and the
 publish. A state it does not take, or one that fails a check, changes nothing and goes to the general
 path, which reads it with adrl.messages and names what is wrong. The calls are the compiled learner's own
 (``ft.learn``, ``ft.act``, ``ft.finish``); the general path stays the reference, and tests hold the two to
@@ -146,11 +147,12 @@ def _stamp(answer, answer_at, buf, at, episode, step):
 
 
 class CompiledAnswer:
-    """``answer_plain`` around one agent's compiled learner: the layouts, the template, the scratch and, while
-    ``armed``, the agent's expectation (the next (episode, step) and its last component), which the compiled
-    step moves on itself; the agent node takes it back (``disarm``) when a state goes to the general path."""
+    """``answer_plain`` around one agent's compiled learner: the layouts, the template, the scratch, over the
+    expectation of the agent's side (``expect``: the next (episode, step, greedy); ``sent``: its last
+    component), which the compiled step checks and moves on itself (the side's ``FastPath``)."""
 
-    def __init__(self, learner: CompiledLearner, agent_id: str, key: bytes | None) -> None:
+    def __init__(self, learner: CompiledLearner, agent_id: str, key: bytes | None, expect: np.ndarray,
+                 sent: np.ndarray) -> None:
         task = learner.task
         self.learner = learner
         self.length = task.component_length
@@ -165,13 +167,9 @@ class CompiledAnswer:
         body = answer_at[11 + self.length] if key is not None else 0  # where the tag's length field starts
         end_body = end_at[11] if key is not None else 0
         pads = key_pads(key) if key is not None else np.zeros((2, 8), np.int64)
-        self.expect = np.zeros(2, np.int64)
-        self.sent = np.zeros(self.length, np.int64)
-        self.armed = False
+        self.expect, self.sent = expect, sent
         self.ended = False
         """Whether the last state taken was the episode's last (then ``reply`` is its acknowledgement)."""
-        self._answered = False
-        """Whether the compiled step answered a state since ``arm``."""
         self._found: list[Discovery] = []
         self._before = (learner.world_struct, learner.struct)
         self._after = (*_layout(task.num_agents * self.length), *_layout(0), np.frombuffer(FRAME, np.uint8),
@@ -179,39 +177,21 @@ class CompiledAnswer:
                        _axis_only(task), np.zeros((task.num_agents, 2), np.int64), *learner.no_relay, self.answer,
                        self.answer_at, pads, body, self.end_answer, end_body)
 
-    def arm(self, episode: int, step: int, sent: tuple[int, ...] | None) -> None:
-        """The general path answered: the next state it expects is (``episode``, ``step``), and ``sent`` the
-        component it just sent (None: it ended an episode, and step 0 of the next comes with no joint action
-        to check); from here the compiled step keeps both."""
-        if (sent is None) != (step == 0):
-            raise ValueError(f"arm at step {step} with component {sent}: only an episode's first state (step 0) "
-                             f"follows no component")
-        self.expect[0], self.expect[1] = episode, step
-        self.sent[:] = sent if sent is not None else 0
-        self.armed, self._answered = True, False
-
-    def disarm(self) -> tuple[tuple[int, int], tuple[int, ...]] | None:
-        """Hand the expectation back: ((episode, step) expected next, the last component sent), or None when
-        the compiled step answered nothing since ``arm`` (the caller's own expectation stands); the learner
-        is left where the last compiled answer left it (``CompiledLearner.acted_at``)."""
-        self.armed = False
-        if not self._answered:
-            return None
-        episode, step = int(self.expect[0]), int(self.expect[1])
-        self.learner.acted_at(episode, step - 1)
-        return (episode, step), self.component
+    def caught_up(self) -> None:
+        """The general path answers next: the learner tags later discoveries as if it had acted at the state
+        last answered here (``CompiledLearner.acted_at``)."""
+        self.learner.acted_at(*self.answered_at())
 
     def take(self, raw: bytes) -> bool:
         """Answer the state in ``raw`` if it is plain, the expected (episode, step) and (past step 0) holds the
         last component sent as this agent's: then ``reply`` is the plain answer's bytes, tagged when the run
         has a secret, unless discoveries were found (``found``: the answer is not plain, the caller encodes
-        it). At the episode's last state (``ended``) it makes the final update, as ``CompiledLearner.finish``,
-        and disarms: what comes next (a rollout, the next episode) is the caller's to say. False: nothing
-        changed."""
+        it). At the episode's last state (``ended``) it makes the final update, as ``CompiledLearner.finish``;
+        what comes next (a rollout, the next episode) is the caller's to say. False: nothing changed."""
         status = answer_plain(*self._before, np.frombuffer(raw, np.uint8), *self._after)
         if status == NOT_TAKEN:
             return False
-        self._answered, self._found, self.ended = True, [], status >= ENDED
+        self._found, self.ended = [], status >= ENDED
         episode, step = self.answered_at()
         if status == ANSWERED_FOUND:  # tagged as ``learn`` tags them: with the step the learner last acted at
             self.learner.acted_at(episode, step - 1)
@@ -225,8 +205,6 @@ class CompiledAnswer:
         elif self.ended:  # the final update's discoveries are tagged with the last state's step
             self.learner.acted_at(episode, step)
             self._found = self.learner.answered(episode, step) if status == ENDED_FOUND else []
-        if self.ended:
-            self.armed = self._answered = False
         return True
 
     def reply(self) -> bytes:
@@ -234,7 +212,7 @@ class CompiledAnswer:
         return (self.end_answer if self.ended else self.answer).tobytes()
 
     def answered_at(self) -> tuple[int, int]:
-        """The (episode, step) of the last state answered."""
+        """The (episode, step) of the last state answered (until the caller moves ``expect`` on)."""
         return int(self.expect[0]), int(self.expect[1]) - 1
 
     @property

@@ -57,8 +57,8 @@ def compile_agent() -> None:
     obs = StateObservation(0, 0, tile_map.start, 0.0, False, False, ())
     component = learner.act(obs)
     state = Wire().state(obs._replace(step=1), (component, (0,)), ["x", "y"])
-    answer = CompiledAnswer(learner, "x", bytes(TAG_LENGTH))  # with a key: its tag is compiled too
-    answer.arm(0, 1, component)
+    answer = CompiledAnswer(learner, "x", bytes(TAG_LENGTH),  # with a key: its tag is compiled too
+                            np.array([0, 1, 0], np.int64), np.array(component, np.int64))
     answer.take(state)  # the agent node's usual step
     learner.learn((component, (0,)))
     learner.apply(Discovery(1, 0, 0, tile_map.start, ((1,), (1,))))

@@ -1,12 +1,12 @@
 """One learning agent per process: hosts a core learner and speaks the step protocol.
 
-The one callback translates a StepState (raw CDR bytes, see ``adrl.messages``)
-into learner.learn (the previous joint action), then learner.act or, at the
-episode's end, learner.finish, and publishes the answer (component plus
-discoveries); a greedy rollout's state (docs/design.md, "The greedy path") into
-learner.greedy_component alone. A repeated request (the environment
-resends after a timeout) gets the same cached reply, so the learner's random
-stream never advances twice for one step.
+The one callback hands a StepState (raw CDR bytes, see ``adrl.messages``) to the
+agent's side of the step protocol (``adrl.protocol.agent_side``): its fast path
+(the compiled answer) takes the usual plain state as bytes, anything else is
+parsed and offered; the side checks it against what it expects, learns and acts
+(or finishes, or answers a greedy rollout) and keeps the reply for a repeat. The
+node encodes and publishes the answer and checkpoints where the side says an
+episode closes.
 """
 
 from __future__ import annotations
@@ -40,6 +40,9 @@ from adrl.learners.registry import build_learner  # noqa: E402
 from adrl.learners.warm import compile_agent  # noqa: E402
 from adrl.messages import Wire, to_state  # noqa: E402
 from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, HOST_VARIABLE, REGISTER_SERVICE, STATE_TOPIC  # noqa: E402
+from adrl.protocol.agent_side import AgentSide  # noqa: E402
+from adrl.protocol.env_side import RejectedInput  # noqa: E402
+from adrl.protocol.events import events_from_environment  # noqa: E402
 from adrl.rng import stream_for  # noqa: E402
 from adrl.runtime.node_configs import AGENT_RANGES, AgentNodeConfig  # noqa: E402
 from adrl.runtime.run_checkpoints import NodeCheckpoints, agent_node, checkpoint_due  # noqa: E402
@@ -103,20 +106,16 @@ class AgentNode(Node):
         resumed = self._resumed()
         self.learner = resumed if resumed is not None else build_learner(
             self.config.learner, task, self.index, self.learner_config, self.oracle, rng, self.config.engine)
-        self._expect: tuple[int, int, bool] = (self.config.resume_from, 0, False)
-        """The next state's (episode, step, greedy): the lockstep order, rollouts included."""
-        self._last_key: tuple[int, int, bool] | None = None
-        self._last_reply: bytes | None = None
-        self._sent: tuple[int, ...] | None = None
-        self.compiled: Any = None
-        """The usual step in one compiled call (adrl/learners/compiled_answer.py); None: a readable learner."""
+        self.side = AgentSide(self.learner, self.index, task, self.episodes, lambda episode: greedy_due(
+            episode, self.episodes, self.greedy_every), self.config.resume_from,
+            events_from_environment(f"agent-{self.config.agent_id}"))
         if self.config.engine == "fast":
             from adrl.learners.compiled_answer import CompiledAnswer
             from adrl.learners.compiled_learner import CompiledLearner
 
-            if isinstance(self.learner, CompiledLearner):
-                self.compiled = CompiledAnswer(self.learner, self.config.agent_id, self.key)
-                self.compiled.arm(self.config.resume_from, 0, None)
+            if isinstance(self.learner, CompiledLearner):  # the usual step in one compiled call
+                self.side.fast = CompiledAnswer(self.learner, self.config.agent_id, self.key, self.side.expect,
+                                                self.side.sent)
 
         self.action_pub = self.create_publisher(ActionComponent, ACTION_TOPIC, qos.STEP)
         self.discoveries_pub = self.create_publisher(Discoveries, DISCOVERIES_TOPIC, qos.STEP)
@@ -131,110 +130,61 @@ class AgentNode(Node):
         self.heard_at = time.monotonic()
         if self.timeline is not None:
             self._arrived = now()
-        try:  # noqa: SIM105 - the step's hot path: a plain try costs nothing when nothing is raised
-            self._answer(raw)
+        try:
+            side = self.side
+            if not side.take(raw):
+                self._offer(raw)
+            elif side.fast.ended or side.fast.found() or self.timeline is not None:
+                self._answered_fast()
+            else:  # the usual step: its bytes are ready, tag and all
+                side.reply = answer = side.fast.reply()
+                self.action_pub.publish(answer)
         except Stopped:  # a stop came while the learner waited for the oracle: no answer, the loop ends
             pass
 
-    def _answer(self, raw: bytes) -> None:
-        """Learn from the previous joint action, then act (or finish the episode), and publish the answer."""
-        compiled = self.compiled
-        if compiled is not None and compiled.armed:
-            if compiled.take(raw):
-                if compiled.ended:
-                    self._acknowledged_end()
-                elif compiled.found():
-                    self._answered_found()
-                elif self.timeline is None:  # the usual step: its bytes are ready, tag and all
-                    self._last_reply = answer = compiled.reply()
-                    self.action_pub.publish(answer)
-                else:
-                    self._publish(compiled.reply(), *compiled.answered_at(), [])
-                return
-            handed = compiled.disarm()  # the general path takes over from here
-            if handed is not None:  # else the general path's own expectation stands
-                (episode, step), self._sent = handed
-                self._expect, self._last_key = (episode, step, False), (episode, step - 1, False)
+    def _offer(self, raw: bytes) -> None:
+        """The general path: the state parsed, offered to the agent's side, its answer encoded."""
         try:
             obs, previous = self.wire.observation(raw, self.agent_ids, self.task.num_agents)
         except ProtocolError as err:
             self.rejections.reject("malformed", f"StepState: {err}")
             return
-        off_map = [s for s in (obs.state, *(d.state for d in obs.discoveries)) if not self._on_map(s)]
-        if off_map:  # before the step is taken: a forged state must not use up the real one's (episode, step)
-            self.rejections.reject("malformed", f"StepState: state {list(off_map[0])} is not a corner of the "
-                                                f"{self.task.extent[0]} x {self.task.extent[1]} map")
+        try:
+            answer = self.side.offer(obs, previous)
+        except RejectedInput as err:
+            self.rejections.reject(err.reason, str(err))
             return
-        if not self._accept(obs.episode, obs.step, obs.greedy):
+        if answer is None:  # a repeat: the same reply again
+            self.action_pub.publish(self.side.reply)
             return
-        if previous is not None:
-            try:
-                self._check_previous(previous)
-            except ProtocolError as err:
-                self.rejections.reject("malformed", f"StepState: {err}")
-                self._last_key = None
-                return
-        ended = obs.terminal or obs.truncated
-        found, component, closes = [], None, False
-        if not ended and not obs.greedy:  # most steps
-            found = self.learner.learn(previous) if previous is not None else []
-            component = self.learner.act(obs)
-            self._expect = (obs.episode, obs.step + 1, False)
-        elif obs.greedy:  # a rollout of the learned policy: no learning, no discoveries
-            if not ended:
-                component = self.learner.greedy_component(obs.state)
-            self._expect = (obs.episode + 1, 0, False) if ended else (obs.episode, obs.step + 1, True)
-            closes = ended
-        else:
-            found = (self.learner.learn(previous) if previous is not None else []) + self.learner.finish(obs)
-            closes = not self._after_the_end(obs.episode, obs.step)
-        self._sent = component
-        if compiled is not None and not self._expect[2] and (component is not None or self._expect[1] == 0):
-            compiled.arm(*self._expect[:2], component)  # the next state, mid-episode or an episode's first
-        answer = self.wire.answer(self.config.agent_id, obs, component, found, self.agent_ids, self.key)
-        if closes:
+        encoded = self.wire.answer(self.config.agent_id, obs, answer.component, answer.found, self.agent_ids, self.key)
+        if answer.closes:
             self._close(obs.episode)
-        self._publish(answer, obs.episode, obs.step, found)
+        self._publish(encoded, obs.episode, obs.step, answer.found)
 
-    def _after_the_end(self, episode: int, step: int) -> bool:
-        """The episode's last state is answered: expect the greedy rollout that follows it, if one does
-        (True), or the next episode's first state."""
-        rollout = greedy_due(episode, self.episodes, self.greedy_every)
-        self._expect = (episode, step + 1, True) if rollout else (episode + 1, 0, False)
-        return rollout
-
-    def _close(self, episode: int) -> None:
-        """This agent's last answer of the episode is about to go: the run's end, a checkpoint when due."""
-        self.done = episode + 1 >= self.episodes
-        if self.checkpoints is not None and (self.checkpoint_every_end or checkpoint_due(
-                episode, self.episodes, self.config.checkpoint_every)):
-            self.checkpoints.save(episode + 1, self.learner, {"cost": self.oracle})
-
-    def _acknowledged_end(self) -> None:
-        """The compiled step made the final update of the episode's last state: the bookkeeping of the general
-        path's last state, then the acknowledgement (plain, or through the general encoder with discoveries)."""
-        compiled = self.compiled
-        episode, step = compiled.answered_at()
-        found = compiled.found()
-        answer = self._encoded(None) if found else compiled.reply()  # before ``arm`` moves its expectation on
-        self._last_key, self._sent = (episode, step, False), None
-        if not self._after_the_end(episode, step):
-            compiled.arm(episode + 1, 0, None)
+    def _answered_fast(self) -> None:
+        """The compiled step's answer when it is not the usual plain one: with discoveries (the general
+        encoder writes it, at the state's time), at an episode's end (a checkpoint may be due), or timed."""
+        fast = self.side.fast
+        episode, step, _ = self.side.last_key
+        found = fast.found()
+        if found:
+            self.wire.stamp_ns = fast.stamp_ns()
+            obs = StateObservation(episode, step, (0, 0), 0.0, False, False, ())  # only its (episode, step) is used
+            component = None if fast.ended else fast.component
+            answer = self.wire.answer(self.config.agent_id, obs, component, found, self.agent_ids, self.key)
+        else:
+            answer = fast.reply()
+        if fast.ended and self.side.closes:
             self._close(episode)
         self._publish(answer, episode, step, found)
 
-    def _answered_found(self) -> None:
-        episode, step = self.compiled.answered_at()
-        self._publish(self._encoded(self.compiled.component), episode, step, self.compiled.found())
-
-    def _encoded(self, component: tuple[int, ...] | None) -> bytes:
-        """The compiled step's answer when it found discoveries: not a plain answer, the general encoder
-        writes it (at the state's time)."""
-        compiled = self.compiled
-        episode, step = compiled.answered_at()
-        self.wire.stamp_ns = compiled.stamp_ns()
-        obs = StateObservation(episode, step, (0, 0), 0.0, False, False, ())  # only its (episode, step) is used
-        return self.wire.answer(self.config.agent_id, obs, component, compiled.found(), self.agent_ids, self.key)
+    def _close(self, episode: int) -> None:
+        """This agent's last answer of the episode is about to go: the run's end, a checkpoint when due."""
+        self.done = self.side.done
+        if self.checkpoints is not None and (self.checkpoint_every_end or checkpoint_due(
+                episode, self.episodes, self.config.checkpoint_every)):
+            self.checkpoints.save(episode + 1, self.learner, {"cost": self.oracle})
 
     def _publish(self, answer: bytes, episode: int, step: int, found: list[Discovery]) -> None:
         if self.timeline is None:
@@ -243,39 +193,12 @@ class AgentNode(Node):
             decided = now()
             self.action_pub.publish(answer)
             self.timeline.decided(episode, step, self._arrived, decided)
-        self._last_reply = answer
+        self.side.reply = answer
         if found:
             self.discoveries_pub.publish(
                 self.wire.discoveries(self.config.agent_id, episode, step, found, self.agent_ids))
 
     # --- helpers ---------------------------------------------------------------------
-
-    def _accept(self, episode: int, step: int, greedy: bool) -> bool:
-        """True for the expected next state; a repeat gets the cached answer again."""
-        key = (episode, step, greedy)
-        if key == self._last_key and self._last_reply is not None:
-            self.action_pub.publish(self._last_reply)
-            return False
-        if key != self._expect:
-            def name(k: tuple[int, int, bool]) -> str:
-                return f"episode {k[0]} step {k[1]}{' (greedy rollout)' if k[2] else ''}"
-            self.rejections.reject("wrong_step", f"got a state for {name(key)}, expected {name(self._expect)}")
-            return False
-        self._last_key = key
-        return True
-
-    def _on_map(self, state: tuple[int, int]) -> bool:
-        extent = self.task.extent
-        return extent is None or (0 <= state[0] <= extent[0] and 0 <= state[1] <= extent[1])
-
-    def _check_previous(self, joint: tuple[tuple[int, ...], ...]) -> None:
-        """The previous joint action must be well formed and hold this agent's own component.
-
-        Other agents' components are not checked against this agent's sets: an agent may use a
-        component it discovered this very step, before the relay reaches the others.
-        """
-        if joint[self.index] != self._sent or not self.task.contains(joint):
-            raise ProtocolError(f"previous joint action {joint} does not hold this agent's action {self._sent}")
 
     def _resumed(self) -> Any:
         """The learner as the checkpoint after ``resume_from`` episodes left it (None: a fresh start)."""
