@@ -43,6 +43,7 @@ from ..errors import ProtocolError
 from ..worlds.environment import Discovery, Environment, EpisodeMetrics, StateObservation
 from ..worlds.greedy import FAILED, REACHED, Rollout
 from ..worlds.tasks import Component, JointAction
+from .events import Event
 
 
 class Phase(Enum):
@@ -78,7 +79,7 @@ class EnvProtocol:
     """Drives an Environment from untrusted messages, one lockstep step at a time."""
 
     def __init__(self, env: Environment, agent_ids: Sequence[str], episodes: int,
-                 evaluate: Callable[[int], bool] = lambda episode: False) -> None:
+                 evaluate: Callable[[int], bool] = lambda episode: False, events: list[Event] | None = None) -> None:
         if len(agent_ids) != env.task.num_agents:
             raise ProtocolError(f"{len(agent_ids)} agent ids for a task of {env.task.num_agents} agents")
         self.env = env
@@ -96,12 +97,15 @@ class EnvProtocol:
         self._answers: dict[str, tuple[Component, list[Discovery]]] = {}
         self.dropped: list[RejectedInput] = []
         """Discoveries refused inside otherwise valid acknowledgements; the caller drains it."""
+        self.events = events
+        """Where the side records its steps (adrl/protocol/events.py); None: nowhere."""
 
     # --- driving ---------------------------------------------------------------------
 
     def start(self) -> StateObservation:
         self.observation = self.env.reset()
         self.phase = Phase.ACTIONS
+        self._record(self.observation, "state")
         return self.observation
 
     def resume(self, observation: StateObservation) -> None:
@@ -151,6 +155,9 @@ class EnvProtocol:
             return self._start_rollout() if self.evaluate(obs.episode) else self._next_episode()
         self.joint = tuple(component for component, _ in answers)
         self.observation = self.env.step(self.joint)  # every component was checked as it came in
+        if self.events is not None:
+            self._record(obs, "executed")
+            self._record(self.observation, "state")
         return StepResult(self.observation, joint=self.joint, before=obs, distance=self.env.last_distance)
 
     def take_dropped(self) -> list[RejectedInput]:
@@ -182,6 +189,7 @@ class EnvProtocol:
         assert rollout is not None
         self.observation = StateObservation(closed.episode, closed.decisions + 1 + rollout.decisions, rollout.state,
                                             0.0, rollout.reached == REACHED, rollout.reached == FAILED, (), greedy=True)
+        self._record(self.observation, "greedy state")
         return self.observation
 
     def _greedy_answer(self, agent_id: str, index: int, component: Component, ended: bool,
@@ -212,12 +220,18 @@ class EnvProtocol:
 
     def _next_episode(self) -> StepResult:
         metrics = self.env.end_episode()
+        if self.observation is not None:
+            self._record(self.observation, "closed")
         self.joint = None
         if metrics.episode + 1 >= self.episodes:
             self.phase = Phase.DONE
             self.observation = None
             return StepResult(None, finished=metrics)
         return StepResult(self.start(), finished=metrics)
+
+    def _record(self, obs: StateObservation, what: str) -> None:
+        if self.events is not None:
+            self.events.append((obs.episode, obs.step, what))
 
     def _index(self, agent_id: str) -> int:
         index = self._positions.get(agent_id)

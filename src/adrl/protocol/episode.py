@@ -7,7 +7,9 @@ from typing import Protocol
 
 from ..worlds.environment import Discovery, Environment, EpisodeMetrics, StateObservation
 from ..worlds.tasks import Component, JointAction
+from .agent_side import AgentSide
 from .env_side import EnvProtocol
+from .events import Event
 from .learner import Learner
 
 
@@ -26,40 +28,39 @@ class EpisodeTap(Protocol):
 
 
 def run_episode(env: Environment, agents: Sequence[Learner], tap: EpisodeTap | None = None,
-                agent_ids: Sequence[str] | None = None, greedy: bool = False) -> EpisodeMetrics:
-    """One episode through the environment's step protocol (adrl/protocol/env_side.py), as the ROS
-    runtime drives it, without transport.
+                agent_ids: Sequence[str] | None = None, greedy: bool = False,
+                events: dict[str, list[Event]] | None = None) -> EpisodeMetrics:
+    """One episode through both sides of the step protocol (adrl/protocol/env_side.py, agent_side.py), as
+    the ROS runtime drives them, without transport.
 
-    Each agent first learns from the previous joint action, then chooses (or, at
+    Each agent's side first learns from the previous joint action, then chooses (or, at
     the episode's end, makes its final update), and its answer goes to the
-    protocol, which checks it and grants its discoveries exactly as it does for a
+    environment's side, which checks it and grants its discoveries exactly as it does for a
     message; once every agent has answered, the joint action is executed and the
-    discoveries are relayed with the next state. An answer the protocol refuses
+    discoveries are relayed with the next state. An answer either side refuses
     is a disagreement between a learner and the environment: ProtocolError.
     With ``greedy``, the episode's greedy rollout follows (adrl/worlds/greedy.py): each
-    agent answers its states with ``greedy_component`` and learns nothing.
+    agent answers its states with ``greedy_component`` and learns nothing. ``events``: each
+    side's ordered events (``env``, ``agent-<id>``: the nodes' roles, adrl/protocol/events.py).
     """
     ids = tuple(agent_ids) if agent_ids is not None else tuple(str(i) for i in range(len(agents)))
     protocol = EnvProtocol(env, ids, episodes=env.episode + 2,  # exactly one more episode of this env
-                           evaluate=lambda episode: greedy)
+                           evaluate=lambda episode: greedy, events=_events(events, "env"))
     obs: StateObservation | None = protocol.start()
+    assert obs is not None
+    sides = [AgentSide(agent, i, env.task, obs.episode + 1, lambda episode: greedy, obs.episode,
+                       _events(events, f"agent-{ids[i]}")) for i, agent in enumerate(agents)]
     joint: JointAction | None = None
     while obs is not None:
         if tap is not None:
             tap.state(obs, joint)
-        ended = obs.terminal or obs.truncated
         result = None
-        for agent_id, agent in zip(ids, agents, strict=False):
-            found, component = [], None
-            if obs.greedy:
-                component = None if ended else agent.greedy_component(obs.state)
-            elif ended:
-                found = (agent.learn(joint) if joint is not None else []) + agent.finish(obs)
-            else:
-                found = agent.learn(joint) if joint is not None else []
-                component = agent.act(obs)
+        for index, (agent_id, side) in enumerate(zip(ids, sides, strict=False)):
+            answer = side.offer(obs, joint)
+            assert answer is not None, "in-process, no state comes twice"
+            component, found = answer.component, answer.found
             if tap is not None:
-                tap.answer(ids.index(agent_id), obs, component, found)
+                tap.answer(index, obs, component, found)
             result = protocol.offer(agent_id, obs.episode, obs.step, component or (), [
                 (d.state, [v for c in d.joint for v in c], len(d.joint[0])) for d in found])
             dropped = protocol.take_dropped()
@@ -75,6 +76,10 @@ def run_episode(env: Environment, agents: Sequence[Learner], tap: EpisodeTap | N
             assert obs is not None and result.before is not None
             tap.transition(result.before, joint, obs, result.distance)
     raise AssertionError("the protocol ended without closing the episode")
+
+
+def _events(events: dict[str, list[Event]] | None, role: str) -> list[Event] | None:
+    return None if events is None else events.setdefault(role, [])
 
 
 def run_episodes(

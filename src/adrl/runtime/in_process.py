@@ -4,18 +4,20 @@ from __future__ import annotations
 
 from ..learners.registry import build_team_run
 from ..protocol.episode import EpisodeTap, run_episode
+from ..protocol.events import Event
 from ..worlds.environment import EpisodeMetrics
 from ..worlds.greedy import greedy_due
 from .launch_config import LaunchConfig
 
 
-def run_in_process(config: LaunchConfig, episodes: int | None = None,
-                   tap: EpisodeTap | None = None) -> list[EpisodeMetrics]:
+def run_in_process(config: LaunchConfig, episodes: int | None = None, tap: EpisodeTap | None = None,
+                   events: dict[str, list[Event]] | None = None) -> list[EpisodeMetrics]:
     """The per-episode metrics of ``config`` run in this process (first ``episodes`` only, if given);
-    ``tap`` sees what the distributed runtime would publish."""
+    ``tap`` sees what the distributed runtime would publish, ``events`` gets each protocol side's events."""
     members = [(a.learner, config.agent_learner_config(a)) for a in config.agents]
     env, agents = build_team_run(config.world.task, config.world.map, config.world.max_decisions, members,
                                  config.seed, config.run, config.engine)
     count = config.episodes if episodes is None else episodes
     return [run_episode(env, agents, tap, config.agent_ids, greedy_due(env.episode + 1, config.episodes,
-                                                                       config.greedy_every)) for _ in range(count)]
+                                                                       config.greedy_every), events)
+            for _ in range(count)]
