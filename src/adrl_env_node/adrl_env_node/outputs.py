@@ -1,4 +1,5 @@
-"""The environment node's outputs at the end of a run, however it ends (docs/agent-contract.md, "Stopping")."""
+"""The environment node's run loop, and its outputs at the end of a run however it ends
+(docs/agent-contract.md, "Stopping")."""
 
 from __future__ import annotations
 
@@ -6,8 +7,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import rclpy
+from adrl_ros.executors import spinning
+from adrl_ros.lifecycle import CONTEXT_SHUT_DOWN, STOPPED_EXIT_CODE, StopRequest
+from adrl_ros.startup import TEARDOWN_LIMIT, leave_after
+from rclpy.executors import ExternalShutdownException
+
 from adrl.json_files import write_json
-from adrl.names import PUBLISHED_COUNTS_FILE, SUMMARY_FILE
+from adrl.names import PUBLISHED_COUNTS_FILE, SILENT_EXIT_CODE, SUMMARY_FILE
+from adrl.protocol.env_side import Phase
 from adrl.runtime.report import summary_window, write_summary
 
 
@@ -34,3 +42,24 @@ def close_outputs(node: Any, ended: str) -> None:
             node.get_logger().error(f"could not close the {what}: {type(err).__name__}: {err}")
     node.get_logger().info(f"run {ended} after {len(node.finished)} of {node.config.episodes} episodes; "
                            f"outputs closed")
+
+
+def run(node: Any, stop: StopRequest) -> int:
+    """Step until the run is over or a stop is requested; then close the run's files, and only then wait
+    a moment for readers' acknowledgements (docs/agent-contract.md, "Stopping")."""
+    with spinning(node) as executor:
+        try:
+            while not node.done and not stop.requested:  # requested: also when the context is shut down
+                executor.spin_once(timeout_sec=0.1)
+        except ExternalShutdownException:
+            stop.reason = stop.reason or CONTEXT_SHUT_DOWN
+    completed = node.protocol.phase == Phase.DONE
+    close_outputs(node, "completed" if completed else (stop.reason or node.failure or "stopped"))
+    stop.ignore_further()
+    status = 0 if completed else STOPPED_EXIT_CODE if stop.requested or node.checkpoints.stopped else \
+        SILENT_EXIT_CODE if node.silent_exit else 1
+    wait = 5.0 if completed else 1.0
+    with leave_after(wait + TEARDOWN_LIMIT, "adrl_env", status, "the wait for readers' acknowledgements"):
+        if rclpy.ok():  # the outputs are closed: a wait that hangs in rmw loses nothing
+            node.wait_for_delivery(timeout=wait)
+    return status

@@ -1,0 +1,117 @@
+"""The agent node's joining: the registration with the environment, the learner (fresh or resumed from a
+checkpoint) and its side of the step protocol, with the compiled answer as its fast path.
+
+A mixin of ``AgentNode`` (agent_node.py); nothing here runs once the run has started.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+from pathlib import Path
+from typing import Any
+
+from adrl_ros.executors import spinning
+from adrl_ros.lifecycle import wait_until
+from adrl_ros.service_calls import call_patiently
+from adrl_ros.startup import Stopped, settle_heap
+
+from adrl.auth import registration_tag
+from adrl.checkpoint_files import CheckpointRefused
+from adrl.errors import AdrlError
+from adrl.learners.registry import build_learner
+from adrl.learners.warm import compile_agent
+from adrl.messages import to_state
+from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, HOST_VARIABLE, REGISTER_SERVICE, STATE_TOPIC
+from adrl.protocol.agent_side import AgentSide
+from adrl.protocol.events import events_from_environment
+from adrl.rng import stream_for
+from adrl.runtime.run_checkpoints import NodeCheckpoints, agent_node
+from adrl.worlds.greedy import greedy_due
+from adrl.worlds.tasks import Task
+from adrl_interfaces.msg import ActionComponent, Discoveries, StepState
+from adrl_interfaces.srv import Register
+from adrl_ros import qos
+
+
+class RegistrationRefused(AdrlError):
+    """The environment refused this agent's id."""
+
+
+class Joining:
+    """The joining half of ``AgentNode`` (its attributes are the node's)."""
+
+    def join(self: Any) -> None:
+        """Wait for the oracle, register with the environment, build the learner, start listening."""
+        if self.config.engine == "fast":
+            compile_agent()  # loads the compiled learner (compiles it once on a cold cache) before the run
+        self.oracle.wait(self.config.register_timeout)
+        reply = self._register()
+        self.agent_ids = tuple(reply.agent_ids)
+        self.index = reply.index
+        self.episodes = reply.episodes
+        self.greedy_every = reply.greedy_every
+        extent = (int(reply.extent[0]), int(reply.extent[1])) if len(reply.extent) == 2 else None
+        task = Task(reply.task, to_state(list(reply.goal)), len(self.agent_ids), extent)  # type: ignore[arg-type]
+        self.task = task
+        rng = stream_for(self.config.seed, self.config.run, self.index, task.num_agents)
+        self.checkpoints = NodeCheckpoints(Path(self.config.checkpoint_dir), agent_node(self.config.agent_id),
+                                           self.config.checkpoint_hash) if self.config.checkpoint_dir else None
+        resumed = self._resumed()
+        self.learner = resumed if resumed is not None else build_learner(
+            self.config.learner, task, self.index, self.learner_config, self.oracle, rng, self.config.engine)
+        self.side = AgentSide(self.learner, self.index, task, self.episodes, lambda episode: greedy_due(
+            episode, self.episodes, self.greedy_every), self.config.resume_from,
+            events_from_environment(f"agent-{self.config.agent_id}"))
+        if self.config.engine == "fast":
+            from adrl.learners.compiled_answer import CompiledAnswer
+            from adrl.learners.compiled_learner import CompiledLearner
+
+            if isinstance(self.learner, CompiledLearner):  # the usual step in one compiled call
+                self.side.fast = CompiledAnswer(self.learner, self.config.agent_id, self.key, self.side.expect,
+                                                self.side.sent)
+
+        self.action_pub = self.create_publisher(ActionComponent, ACTION_TOPIC, qos.STEP)
+        self.discoveries_pub = self.create_publisher(Discoveries, DISCOVERIES_TOPIC, qos.STEP)
+        self.create_subscription(StepState, STATE_TOPIC, self.state_callback, qos.STEP, raw=True)
+        self.get_logger().info(f"agent {self.config.agent_id!r} is agent {self.index} of {list(self.agent_ids)}, "
+                               f"learner {self.config.learner}")
+        settle_heap()  # the learner and its kernels are built: out of the collector's sight
+
+    def _resumed(self: Any) -> Any:
+        """The learner as the checkpoint after ``resume_from`` episodes left it (None: a fresh start)."""
+        if not self.config.resume_from:
+            return None
+        if self.checkpoints is None:
+            raise AdrlError(f"resume_from={self.config.resume_from} needs checkpoint_dir (the run folder)")
+        try:
+            return self.checkpoints.load(self.config.resume_from, {"cost": self.oracle})
+        except CheckpointRefused as err:
+            raise AdrlError(str(err)) from None
+
+    def _register(self: Any) -> Register.Response:
+        client = self.create_client(Register, REGISTER_SERVICE)
+        timeout = self.config.register_timeout
+        if not wait_until(lambda t: client.wait_for_service(timeout_sec=t), timeout, self.stop):
+            self._raise_if_stopped()
+            raise RegistrationRefused(f"no environment answered on {REGISTER_SERVICE} within {timeout} s")
+        request = Register.Request(agent_id=self.config.agent_id, learner=self.config.learner, session=self.session,
+                                   host=os.environ.get(HOST_VARIABLE) or socket.gethostname())
+        if self.key is not None:
+            request.tag = list(registration_tag(self.key, request.agent_id, request.learner, request.session,
+                                                request.host))
+        with spinning(self) as executor:
+            response, _ = call_patiently(
+                client, request, timeout, self.stop,
+                lambda future, t: executor.spin_until_future_complete(future, timeout_sec=t) or future.done())
+        self._raise_if_stopped()
+        if response is None:
+            raise RegistrationRefused(f"registration of {self.config.agent_id!r} got no answer within {timeout} s")
+        if not response.accepted:
+            raise RegistrationRefused(f"registration refused: {response.message}")
+        self.destroy_client(client)
+        return response
+
+    def _raise_if_stopped(self: Any) -> None:
+        if self.stop is not None and self.stop.requested:
+            raise Stopped(self.stop.reason or "stopped")
