@@ -6,5 +6,5 @@ Each module is public API; ``__all__`` names them (import what you use, e.g.
 
 __all__ = [
     "in_process", "launch_config", "launcher", "low_latency", "network", "node_configs", "node_process",
-    "preflight", "report", "run_checkpoints", "silence", "step_timeline", "supervision"
+    "preflight", "report", "run_checkpoints", "step_timeline", "supervision"
 ]
