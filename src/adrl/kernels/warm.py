@@ -72,8 +72,8 @@ def compile_agent(kind: str = "box-pushing") -> None:
     names = ["x", "y"][:task.num_agents]
     others = tuple(task.initial_components(j)[0] for j in range(1, task.num_agents))
     state = Wire().state(obs._replace(step=1), (component, *others), names)
-    answer = CompiledAnswer(learner, "x", bytes(TAG_LENGTH))  # with a key: its tag is compiled too
-    answer.arm(0, 1, component)
+    answer = CompiledAnswer(learner, "x", bytes(TAG_LENGTH),  # with a key: its tag is compiled too
+                            np.array([0, 1, 0], np.int64), np.array(component, np.int64))
     answer.take(state)  # the agent node's usual step
     learner.learn((component, *others))
     discovered = tuple(task.initial_components(j)[-1] for j in range(task.num_agents))
