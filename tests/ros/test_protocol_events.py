@@ -7,8 +7,8 @@ builds, the joint actions it executes, the episodes it closes; each agent's side
 updates and greedy answers, on its general path and its compiled fast path alike. The nodes write theirs
 at exit (``ADRL_PROTOCOL_EVENTS``). Repeats and refusals of late states depend on delivery times, not
 on the protocol, and are left out of the comparison. The compiled in-process team kernel
-(learners/fast_team_run.py) runs the protocol's order inside one numba loop and records no events (it
-is held to the in-process loop's results by tests/core/test_fast_team.py).
+(kernels/team_run.py) runs the protocol's order inside one numba loop and records no events (it
+is held to the in-process loop's results by tests/core/test_team_kernel.py).
 """
 
 from __future__ import annotations
