@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
+import pytest
 from hypothesis import given, settings, strategies as st
 
 from adrl.geometry import CostOracle, segment_feasible
@@ -120,3 +121,25 @@ def test_oracle_costs_and_caches():
     assert oracle((0, 0), (3, 1)) == math.hypot(3, 1)
     assert oracle((0, 0), (3, 3)) == math.inf
     assert oracle((3, 3), (0, 0)) == math.inf and len(oracle) == 2
+
+
+@pytest.mark.parametrize("name", ["g1", "g2", "box9"])
+def test_the_compiled_segment_test_equals_the_readable_one_on_the_shipped_maps(name):
+    """kernels/geometry.feasible (integers) is the one compiled segment test: every segment of a shipped map
+    from each corner to each corner within 4 tiles along each axis, and every 7th corner to every corner."""
+    import numpy as np
+
+    from adrl.kernels.geometry import feasible
+    from adrl.maps import shipped_map
+
+    m = shipped_map(name)
+    obst = np.array([[ch == "#" for ch in row] for row in m.rows], dtype=np.bool_)
+    corners = [(x, y) for x in range(m.width + 1) for y in range(m.height + 1)]
+    pairs = [(a, b) for a in corners for b in corners if abs(a[0] - b[0]) <= 4 and abs(a[1] - b[1]) <= 4]
+    pairs += [(a, b) for a in corners[::7] for b in corners]
+    blocked = 0
+    for a, b in pairs:
+        expected = segment_feasible(m, a, b)
+        assert feasible(obst, m.width, m.height, a[0], a[1], b[0], b[1]) == expected, (a, b)
+        blocked += not expected
+    assert blocked > 0, "blocked segments were exercised"
