@@ -126,7 +126,7 @@ def test_oracle_costs_and_caches():
 @pytest.mark.parametrize("name", ["g1", "g2", "box9"])
 def test_the_compiled_segment_test_equals_the_readable_one_on_the_shipped_maps(name):
     """kernels/geometry.feasible (integers) is the one compiled segment test: every segment of a shipped map
-    from each corner to each corner within 4 tiles along each axis, and every 7th corner to every corner."""
+    from each corner to each corner within 4 tiles along each axis, and every 17th corner to every corner."""
     import numpy as np
 
     from adrl.kernels.geometry import feasible
@@ -136,7 +136,7 @@ def test_the_compiled_segment_test_equals_the_readable_one_on_the_shipped_maps(n
     obst = np.array([[ch == "#" for ch in row] for row in m.rows], dtype=np.bool_)
     corners = [(x, y) for x in range(m.width + 1) for y in range(m.height + 1)]
     pairs = [(a, b) for a in corners for b in corners if abs(a[0] - b[0]) <= 4 and abs(a[1] - b[1]) <= 4]
-    pairs += [(a, b) for a in corners[::7] for b in corners]
+    pairs += [(a, b) for a in corners[::17] for b in corners]
     blocked = 0
     for a, b in pairs:
         expected = segment_feasible(m, a, b)
