@@ -25,7 +25,7 @@ def ros_env(worker_domain: int) -> dict[str, str]:
 
 def hold_domain():
     """A ROS domain id held (file lock) against every other adrl run and test suite on this machine."""
-    from adrl.runtime.launcher import acquire_domain
+    from adrl.runtime.domain_locks import acquire_domain
 
     domain, lock = acquire_domain(None)
     return domain, lock

@@ -5,6 +5,6 @@ Each module is public API; ``__all__`` names them (import what you use, e.g.
 ``from adrl.runtime.launcher import ...``: importing the package alone loads nothing heavy)."""
 
 __all__ = [
-    "in_process", "launch_config", "launcher", "low_latency", "network", "node_configs", "node_process",
+    "domain_locks", "in_process", "launch_config", "launcher", "low_latency", "network", "node_configs", "node_process",
     "preflight", "report", "run_checkpoints", "step_timeline", "supervision"
 ]

@@ -12,10 +12,7 @@ nodes are processes to it.
 
 from __future__ import annotations
 
-import fcntl
-import itertools
 import json
-import os
 import shutil
 import signal
 import subprocess
@@ -24,7 +21,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 from ..auth import create_secret, read_secret
 from ..errors import AdrlError, ConfigError, RunStopped
@@ -40,6 +37,7 @@ from ..names import (
     STOPPED_EXIT_CODE,
     SUMMARY_FILE,
 )
+from .domain_locks import acquire_domain
 from .launch_config import LaunchConfig
 from .low_latency import cpu_latency_request
 from .network import node_names
@@ -49,7 +47,6 @@ from .preflight import check_run
 from .run_checkpoints import FOLDER as CHECKPOINTS, common_boundary
 from .supervision import NodeHung, Restart, checkpoint_nodes, is_stopped, launch_hash, restartable, silent_agent
 
-LOCK_DIR = Path("/tmp/adrl-ros-domains")
 CHECKPOINT_GRACE = 15.0
 """Seconds the environment gets, after the launcher's SIGTERM, to reach an episode end and checkpoint there."""
 
@@ -62,27 +59,6 @@ class NodeDied(AdrlError):
         self.node = name
         self.code = code
         self.restartable = restartable(code, role)
-
-
-_DOMAIN_ROTATION = itertools.count()
-
-
-def acquire_domain(preferred: int | None) -> tuple[int, IO[str] | None]:
-    """A ROS domain id no other adrl run on this machine holds (held by a file lock)."""
-    if preferred is not None:
-        return preferred, None
-    LOCK_DIR.mkdir(parents=True, exist_ok=True)
-    start = os.getpid() % 90 + next(_DOMAIN_ROTATION)  # never the domain this process used last
-    for offset in range(101):
-        domain = 1 + (start + offset) % 101
-        handle = open(LOCK_DIR / f"{domain}.lock", "w")  # noqa: SIM115 - held open beyond this block, closed by its owner
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            handle.close()
-            continue
-        return domain, handle
-    raise AdrlError(f"no free ROS domain id in 1..101 (locks in {LOCK_DIR})")
 
 
 def episodes_done(out: Path) -> int:
