@@ -40,6 +40,7 @@ from .learners.config import LearnerConfig, field_docs
 from .log_commands import cmd_info, cmd_plot, cmd_repair, cmd_replay, cmd_rerun
 from .logs.live import DEFAULT_PORT as DEFAULT_FOXGLOVE_PORT
 from .names import RESUMED_FILE, SUMMARY_FILE
+from .runtime.launch_config import TRUST_PLUGINS_HELP
 from .runtime.network import DISCOVERY_SERVER_PORT
 from .text_table import mean_ci, text_table
 
@@ -253,6 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
     launch_cmd.add_argument("--resume", metavar="RUNDIR",
                             help="go on with a launched run whose launcher was killed, from the last checkpoint "
                                  "every node reached (its own configuration and secret; same final results)")
+    launch_cmd.add_argument("--trust-plugins", action="store_true", help=f"with --resume: {TRUST_PLUGINS_HELP}")
     launch_cmd.add_argument("--episodes", type=int, help="override the file's episodes")
     launch_cmd.add_argument("--seed", type=int, help="override the file's seed")
     launch_cmd.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")
@@ -314,6 +316,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     rerun_cmd = sub.add_parser("rerun", help="re-run a log's configuration and seed; exit 1 unless the episodes match")
     rerun_cmd.add_argument("file", help="an MCAP file written by adrl")
+    rerun_cmd.add_argument("--trust-plugins", action="store_true", help=TRUST_PLUGINS_HELP)
     rerun_cmd.set_defaults(func=cmd_rerun)
 
     repair_cmd = sub.add_parser("repair", help="rebuild a truncated log from its complete chunks")

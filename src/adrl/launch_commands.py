@@ -45,7 +45,7 @@ def cmd_launch(args: argparse.Namespace) -> int:
 def resume_launch(out: Path, args: argparse.Namespace) -> int:
     """`adrl launch --resume RUNDIR`: the run folder's own configuration, secret and plugin folder, from its
     last common checkpoint."""
-    from .runtime.launch_config import LaunchConfig
+    from .runtime.launch_config import LaunchConfig, check_trusted
 
     given = [flag for flag, value in (("a launch file", args.config), ("--episodes", args.episodes),
                                       ("--seed", args.seed), ("--out", args.out), ("--only", args.only),
@@ -57,9 +57,11 @@ def resume_launch(out: Path, args: argparse.Namespace) -> int:
         raise AdrlError(f"{out} is not a launched run's folder (it has no {LAUNCH_FILE_COPY}); expected the folder "
                         "`adrl launch` wrote")
     try:
-        config = LaunchConfig.from_dict(json.loads(record.read_text()), str(record))
+        raw = json.loads(record.read_text())
     except json.JSONDecodeError as err:
         raise AdrlError(f"{record} is not JSON ({err}); expected the run's launch configuration") from None
+    check_trusted(raw, str(record), args.trust_plugins)
+    config = LaunchConfig.from_dict(raw, str(record))
     summary = out / SUMMARY_FILE
     if summary.is_file() and json.loads(summary.read_text()).get("ended") == "completed":
         print(f"{out}: the run is complete ({summary}); nothing to resume")

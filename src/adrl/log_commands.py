@@ -27,7 +27,7 @@ def cmd_repair(args: argparse.Namespace) -> int:
 def cmd_rerun(args: argparse.Namespace) -> int:
     from .logs.rerun import rerun
 
-    report = rerun(args.file)
+    report = rerun(args.file, trust_plugins=args.trust_plugins)
     if report.matches:
         print(f"match: all {report.episodes} recorded episodes are reproduced exactly")
         return 0

@@ -12,7 +12,7 @@ implements the learner contract ``adrl.learners.contract.Learner`` (check it wit
 from __future__ import annotations
 
 import importlib
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import replace
 from importlib.metadata import entry_points
 from typing import Any
@@ -91,6 +91,19 @@ def build_learner(
         return JointActionLearner(task, agent, variant_config(spec, base), cost, rng)
     cls = load_class(SHIPPED.get(spec, spec))
     return cls(task, agent, replace(base), cost, rng)
+
+
+def plugin_imports(specs: Iterable[str]) -> list[str]:
+    """What building ``specs`` would import that adrl does not ship, as a user should read it: "module 'm'" for
+    'm:Class', "entry point 'e'" for an entry point's name (variants and shipped learners import nothing)."""
+    found: list[str] = []
+    for spec in specs:
+        if parse_spec(spec).is_variant or spec in SHIPPED:
+            continue
+        what = f"module {spec.partition(':')[0]!r}" if ":" in spec else f"entry point {spec!r}"
+        if what not in found:
+            found.append(what)
+    return found
 
 
 def check_spec(spec: str) -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..errors import LogError
 from ..runtime.in_process import run_in_process
-from ..runtime.launch_config import LaunchConfig
+from ..runtime.launch_config import LaunchConfig, check_trusted
 from ..runtime.report import metric_rows
 from .reader import read_episodes, read_info
 
@@ -24,10 +24,13 @@ class RerunReport:
         return self.mismatch is None
 
 
-def rerun(path: str | Path) -> RerunReport:
+def rerun(path: str | Path, trust_plugins: bool = False) -> RerunReport:
+    """Re-run the log's recorded launch configuration in-process; a record that names plugin learners is only
+    read with ``trust_plugins`` (``check_trusted``)."""
     info = read_info(path)
     if "launch" not in info.run:
         raise LogError(f"{path}: the run record has no launch configuration; cannot re-run it")
+    check_trusted(info.run["launch"], str(path), trust_plugins)
     config = LaunchConfig.from_dict(info.run["launch"], f"{path} (run record)")
     recorded = metric_rows(read_episodes(path))
     if not recorded:

@@ -26,7 +26,7 @@ from typing import Any
 
 from ..errors import ConfigError
 from ..learners.config import LearnerConfig, Range, check_range, check_ranges
-from ..learners.registry import ENGINE, check_engine, check_spec
+from ..learners.registry import ENGINE, check_engine, check_spec, plugin_imports
 from ..learners.variants import one_delta
 from ..rng import ROOT_SEED
 from ..validation import STRICT, parse, read_yaml
@@ -69,6 +69,24 @@ class WorldSpec:
 
 RESTART_POLICIES = ("on-failure", "never")
 """What a full launch does when a node dies or hangs (adrl/runtime/supervision.py)."""
+
+
+TRUST_PLUGINS_HELP = "import the plugin learners a recorded run names (their modules run as this user)"
+
+
+def check_trusted(raw: Any, where: str, trusted: bool) -> None:
+    """A recorded launch configuration (``raw``, before it is read, which imports its learners) that names plugin
+    learners is refused in one line saying what it would import, unless ``trusted`` (--trust-plugins): a run
+    folder or a log may come from anyone, and reading it must not run their code unasked."""
+    agents = raw.get("agents") if isinstance(raw, dict) else None
+    specs = [a["learner"] for a in agents if isinstance(a, dict) and isinstance(a.get("learner"), str)] \
+        if isinstance(agents, list) else []
+    imports = plugin_imports(specs)
+    if imports and not trusted:
+        raise ConfigError(f"{where} names plugin learners: reading it imports {', '.join(imports)}; pass "
+                          f"--trust-plugins to import them")
+    if imports:
+        print(f"{where}: importing {', '.join(imports)} (--trust-plugins)", flush=True)
 
 
 @dataclass(frozen=True)
