@@ -220,7 +220,7 @@ def compile_kernels(quiet: bool) -> None:
     stamp = fingerprint(*sources, LOCK, extra=" ".join(f"{p.name}:{p.stat().st_mtime_ns}" for p in sources))
     if up_to_date("kernels", stamp):
         return
-    log("compiling the numba kernels (once per machine, about 2 minutes)")
+    log("compiling the numba kernels (once per machine and task, about 6 minutes)")
     for stale in (KERNELS / "__pycache__").glob("*.nb[ic]"):  # an old index may name types that moved: numba
         stale.unlink()  # then fails while reading it instead of compiling anew
     run([str(venv_python()), "-m", "adrl.kernels.warm"], quiet, env=ros_environment())

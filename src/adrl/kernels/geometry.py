@@ -2,8 +2,8 @@
 callback to an agent's oracle client, and Phi compiled from its one definition (adrl/maps/tile_map.py).
 
 ``feasible`` is the only compiled segment test (both kernels and the agents' tables call ``cost``); it is
-written over integers where the readable one uses fractions, and tests hold the two equal on every segment
-of the shipped maps (tests/core/test_kernels_equal.py).
+written over integers where the readable one uses fractions, and tests hold the two equal on the shipped
+maps' segments (tests/core/test_geometry.py).
 """
 
 from __future__ import annotations
