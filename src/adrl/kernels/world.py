@@ -4,7 +4,7 @@ its dense table of short moves, Phi, and the environment's move of the agent or 
 Each function is the twin of a readable one (Task's rules, the cost oracle, Environment.step's move),
 written to round exactly as it does (docs/design.md, "Compiled kernels"). The task's rules are the
 compiled rules its own module names (``TaskRules.compiled``, adrl/worlds/task_rules/): ``World.rules``
-carries the task as a numba type, so each task's kernels are compiled with its rules inlined.
+carries the task as a numba type, so each task's kernels are compiled with its own rules.
 """
 
 from __future__ import annotations
