@@ -63,7 +63,8 @@ def test_a_silence_is_noticed_when_it_ends_and_stops_the_run_beyond_the_timeout(
     watch.protocol.offer("a", 0, 0, [0, 0])  # a has answered: only b is waited for
     watch.sent(105.0)  # a resend: b's silence still counts from the state's first send
     stop = watch.silence_stop({"a": "host-a"}, 110.5)
-    assert stop is not None and (stop.agent_id, stop.host, stop.restartable) == ("b", "an unknown host", False)
+    assert stop is not None and (stop.agent_id, stop.host, stop.silent, stop.restartable) == (
+        "b", "an unknown host", 10.5, False)
     assert stop.failure == "agent 'b' on an unknown host has been silent for 10.5 s (peer_timeout 10.0 s): the run stops"
 
 
@@ -72,6 +73,23 @@ def test_with_a_step_timeout_a_silence_ends_the_run_for_its_launcher_to_restart(
     watch.asked(0.0)
     assert watch.silence_stop({}, 2.9) is None
     stop = watch.silence_stop({"a": "h"}, 3.5)
-    assert stop is not None and stop.restartable and stop.agent_id == "a"
+    assert stop is not None and stop.restartable and (stop.agent_id, stop.host, stop.silent) == ("a", "h", 3.5)
     assert stop.failure == ("agent 'a' on h has been silent for 3.5 s (step_timeout 3.0 s): the run stops (its "
                             "launcher may restart it)")
+
+
+def test_resends_are_counted_per_step():
+    """A step never resent has none; the resends of one step do not carry over to the next."""
+    watch = policy()
+    first = watch.protocol.observation
+    assert watch.resends_of(first) == 0
+    watch.sent(0.0)
+    assert watch.resend_due(1.5)
+    watch.sent(1.5)
+    watch.protocol.offer("a", 0, 0, [0, 0])
+    watch.protocol.offer("b", 0, 0, [0, 0])  # the step is answered: the next state goes out
+    after = watch.protocol.observation
+    assert (after.episode, after.step) != (first.episode, first.step)
+    assert watch.resends_of(after) == 0
+    assert watch.resend_due(3.0)
+    assert watch.resends_of(after) == 1 and watch.resends_of(first) == 0

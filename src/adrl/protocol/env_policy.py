@@ -42,14 +42,16 @@ class EnvPolicy:
     """When to resend, when an invalid answer is a disagreement, when a silence stops the run."""
 
     def __init__(self, protocol: EnvProtocol, resend_period: float, peer_timeout: float,
-                 step_timeout: float = 0.0) -> None:
+                 step_timeout: float) -> None:
         self.protocol, self.resend_period = protocol, resend_period
         self.peer_timeout, self.step_timeout = peer_timeout, step_timeout
         self.silences = SilenceWatch(SILENCE_NOTICE, step_timeout or peer_timeout)
         self._sent_at: float | None = None
         """When a state last went out (None: none yet)."""
-        self._resends: tuple[tuple[int, int], int] = ((-1, -1), 0)
-        """(episode, step) of the last resend and how often that step was resent."""
+        self._resent_step: tuple[int, int] | None = None
+        """(episode, step) of the last resend (None: none yet)."""
+        self._resends = 0
+        """How often that step was resent."""
 
     def sent(self, now: float) -> None:
         """A state went out, new or resent: the next resend is due ``resend_period`` from now."""
@@ -67,11 +69,12 @@ class EnvPolicy:
         obs = self.protocol.observation
         if obs is not None:
             key = (obs.episode, obs.step)
-            self._resends = (key, self._resends[1] + 1 if self._resends[0] == key else 1)
+            self._resends = self._resends + 1 if key == self._resent_step else 1
+            self._resent_step = key
         return True
 
     def resends_of(self, obs: StateObservation) -> int:
-        return self._resends[1] if self._resends[0] == (obs.episode, obs.step) else 0
+        return self._resends if self._resent_step == (obs.episode, obs.step) else 0
 
     def disagreement(self, err: RejectedInput, before: StateObservation | None) -> str | None:
         """Why the run stops, when a refused answer to the state ``before`` is a disagreement about the
