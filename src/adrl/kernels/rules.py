@@ -62,10 +62,15 @@ def compiled_rules(kind: str) -> CompiledRules | None:
     return None if rules is None else rules.compiled
 
 
+def compiled_tasks() -> list[str]:
+    """Every task kind whose module names compiled rules."""
+    return [kind for kind in TASKS if compiled_rules(kind) is not None]
+
+
 def rules_of(task: Task) -> CompiledTask:
     """The task for a World; a task whose module names no compiled rules is refused in one line."""
     if compiled_rules(task.kind) is None:
-        compiled = ", ".join(kind for kind in TASKS if compiled_rules(kind) is not None)
+        compiled = ", ".join(compiled_tasks())
         raise ConfigError(f"task {task.kind!r} has no compiled rules, so engine 'compiled' cannot run it; "
                           f"use engine 'reference' (tasks with compiled rules: {compiled})")
     return CompiledTask(task.kind)

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..maps import resolve_map
 from ..worlds.tasks import TASKS, Task
+from .rules import compiled_tasks
 from .tables import DISCOVERY_MODES, JAL, Member
 
 WARM_MEMBER = Member(agent=0, kind=JAL, discovery=DISCOVERY_MODES["potential"], alpha=0.5, gamma=0.9, epsilon=0.1,
@@ -22,11 +23,6 @@ WARM_MEMBER = Member(agent=0, kind=JAL, discovery=DISCOVERY_MODES["potential"], 
 """A learner to compile with: only the types of its values reach the compiler."""
 WARM_MAPS = {"navigation": "g1", "box-pushing": "box9", "box-pushing-n": "box9"}
 """A small shipped map per task to compile on (a task not named here is compiled on box9)."""
-
-
-def compiled_tasks() -> list[str]:
-    """Every task kind whose module names compiled rules."""
-    return [kind for kind, rules in TASKS.items() if rules.compiled is not None]
 
 
 def warm_task(kind: str, agents: int | None = None) -> Task:
