@@ -70,14 +70,14 @@ def load_launch(path: str | Path) -> LaunchConfig:
 
 def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, in_process: bool = False,
            progress: Callable[[int, int, float], None] | None = None, config_dir: Path | None = None,
-           foxglove: str = "", only: tuple[str, ...] = (), secret: str | Path | None = None,
+           foxglove: str = "", only: tuple[str, ...] = (), keys: tuple[str | Path, ...] = (),
            resume: bool = False, **overrides: Any) -> RunResult:
     """Run a launch file or config to the end, as nodes (default) or in this process, and return its outputs.
 
     ``overrides`` replace top-level fields (``episodes=20``, ``seed=3``, ``record=False``);
     ``config_dir`` (default: the launch file's folder) is put on the nodes' import path, for plugins.
-    ``only`` (oracle, env, agent:ID) starts just those nodes, for one host of a multi-host run; every host
-    passes the same ``secret`` file (a full launch writes its own into the run folder).
+    ``only`` (oracle, env, agent:ID) starts just those nodes, for one host of a multi-host run, with ``keys``,
+    the key files of those parties (``adrl keys``; a full launch makes every party's in the run folder).
     ``foxglove`` ([HOST:]PORT) also serves the run live over the Foxglove WebSocket protocol (adrl/logs/live.py).
     ``resume`` goes on with the run in ``out`` from its last checkpoint (its launcher was killed).
     Raises adrl.errors.AdrlError subclasses for bad input (before anything starts), RunStopped or NodeDied.
@@ -94,7 +94,7 @@ def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, 
     from .runtime.launcher import launch as launch_nodes
 
     result = launch_nodes(cfg, folder, config_dir=config_dir, progress=progress, only=only,
-                          secret=Path(secret) if secret is not None else None,
+                          keys=tuple(Path(k) for k in keys),
                           env_overrides={"foxglove": foxglove} if foxglove else None, resume=resume)
     if only and "env" not in only:
         return RunResult(folder, cfg, [], {}, None, [], result.wall_time, False, result.domain)

@@ -117,11 +117,13 @@ SUMMARY = cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "d", "I", "Q", "Q", "d", 
 first state, so its packing is on that step's way."""
 
 
-def plain_state_fields(joint_values: int) -> list[str]:
+def plain_state_fields(joint_values: int, tag_bytes: int = 0) -> list[str]:
     """The one definition of a StepState that relays no discoveries (most steps), for the writer, the
-    reader and the agent's compiled step. Its bools are bytes ('B'): packed from True/False they are the
-    same bytes, and read back anything but 0 or 1 is not plain."""
-    return ["i", "I", f"S{len(FRAME)}", "I", "I", "#2i", "d", "B", "B", f"#{joint_values}i", "I", "I", "B"]
+    reader and the agent's compiled step; ``tag_bytes``: its agents' tags (adrl/auth/tags.py). Its bools
+    are bytes ('B'): packed from True/False they are the same bytes, and read back anything but 0 or 1 is
+    not plain."""
+    return ["i", "I", f"S{len(FRAME)}", "I", "I", "#2i", "d", "B", "B", f"#{joint_values}i", "I", "I", "B",
+            f"#{tag_bytes}B"]
 
 
 def plain_answer_fields(agent_id_bytes: int, action_values: int, tag_bytes: int) -> list[str]:
@@ -131,8 +133,8 @@ def plain_answer_fields(agent_id_bytes: int, action_values: int, tag_bytes: int)
 
 
 @lru_cache(maxsize=64)
-def plain_state_struct(joint_values: int) -> struct.Struct:
-    return cdr_struct(plain_state_fields(joint_values))
+def plain_state_struct(joint_values: int, tag_bytes: int = 0) -> struct.Struct:
+    return cdr_struct(plain_state_fields(joint_values, tag_bytes))
 
 
 @lru_cache(maxsize=256)
@@ -152,19 +154,21 @@ def read_plain_state(raw: bytes) -> tuple[int, int, int, tuple[int, ...], float,
                                           bool]:
     """(stamp ns, episode, step, state, reward, terminal, truncated, joint values, component length, greedy) of
     a StepState in frame ``map`` that relays no discoveries, in two unpacks (it is read at every step by
-    every agent); NotPlain for anything else."""
+    every agent; its tags, if any, are checked by adrl/auth/tags.py on the raw bytes); NotPlain for anything
+    else."""
     try:
         count = _STATE_HEAD.unpack_from(raw)[-1]
         if count * 4 > len(raw):
             raise NotPlain
-        layout = plain_state_struct(count)
+        layout = plain_state_struct(count)  # up to the tags' length; the tags' bytes follow
         (header, sec, nanosec, frame_size, frame, episode, step, state_size, x, y, reward, terminal, truncated, _,
          *values) = layout.unpack_from(raw)
     except struct.error:
         raise NotPlain from None
-    joint, (length, discoveries, greedy) = tuple(values[:count]), values[count:]
+    joint, (length, discoveries, greedy, tag_size) = tuple(values[:count]), values[count:]
     if (header[:2] != CDR_HEADER[:2] or frame_size != len(FRAME) or frame != FRAME or state_size != 2
-            or discoveries or terminal > 1 or truncated > 1 or greedy > 1 or not _padding(raw, layout.size)):
+            or discoveries or terminal > 1 or truncated > 1 or greedy > 1 or layout.size + tag_size > len(raw)
+            or not _padding(raw, layout.size + tag_size)):
         raise NotPlain
     return (sec * 1_000_000_000 + nanosec, episode, step, (x, y), reward, bool(terminal), bool(truncated), joint,
             length, bool(greedy))

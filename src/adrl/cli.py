@@ -6,7 +6,7 @@ Commands:
   launch      start the environment, the oracle and every agent of a launch file as
               separate ROS 2 processes and run them to the end (--only NODE: this host's part)
   discovery-server  a Fast DDS discovery server for runs across hosts (network: discovery: server)
-  secret      write the shared secret of a multi-host run (agents' answers are tagged with it)
+  keys        write the key files of a multi-host run, one per party (each host gets its own)
   run         run maps x variants x runs in-process and write a run folder
   reproduce   regenerate the paper's figures (navigation or box-pushing) with its parameters
   map         check a map file and print it, or draw it
@@ -35,7 +35,7 @@ from .experiments.claims import format_test
 from .experiments.config import PRESETS, ExperimentConfig, box_pushing_n
 from .headroom import HEADROOM_MAX_TILES
 from .json_files import read_json
-from .launch_commands import cmd_demo, cmd_discovery_server, cmd_launch, cmd_secret
+from .launch_commands import cmd_demo, cmd_discovery_server, cmd_keys, cmd_launch
 from .learners.config import LearnerConfig, field_docs
 from .log_commands import cmd_info, cmd_plot, cmd_repair, cmd_replay, cmd_rerun
 from .logs.live import DEFAULT_PORT as DEFAULT_FOXGLOVE_PORT
@@ -253,7 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
     launch_cmd.add_argument("config", nargs="?", help="launch YAML file (see launch/*.yaml)")
     launch_cmd.add_argument("--resume", metavar="RUNDIR",
                             help="go on with a launched run whose launcher was killed, from the last checkpoint "
-                                 "every node reached (its own configuration and secret; same final results)")
+                                 "every node reached (its own configuration and keys; same final results)")
     launch_cmd.add_argument("--trust-plugins", action="store_true", help=f"with --resume: {TRUST_PLUGINS_HELP}")
     launch_cmd.add_argument("--episodes", type=int, help="override the file's episodes")
     launch_cmd.add_argument("--seed", type=int, help="override the file's seed")
@@ -266,8 +266,9 @@ def build_parser() -> argparse.ArgumentParser:
     launch_cmd.add_argument("--only", action="append", metavar="NODE",
                             help="start only this node of the run here (oracle, env or agent:ID; repeatable): one "
                                  "host's part of a multi-host run, with the parameters a full launch gives it")
-    launch_cmd.add_argument("--secret", metavar="FILE",
-                            help="the run's secret (with --only; the same file on every host: `adrl secret FILE`)")
+    launch_cmd.add_argument("--key", action="append", metavar="FILE", type=Path,
+                            help="with --only: the key file of a party this host starts (repeatable; made by "
+                                 "`adrl keys DIR --agents ID...`, one file per party, each host only its own)")
     launch_cmd.add_argument("--in-process", action="store_true",
                      help="run the same team in this process, without ROS (identical results, recorded alike)")
     launch_cmd.set_defaults(func=cmd_launch)
@@ -279,12 +280,16 @@ def build_parser() -> argparse.ArgumentParser:
     server.add_argument("--listen", default="0.0.0.0", help="address to listen on (default every interface)")
     server.set_defaults(func=cmd_discovery_server)
 
-    secret_cmd = sub.add_parser("secret", help="write a run secret for a multi-host run (mode 600)",
-                                description="Write a random secret to FILE, readable by its owner only. Every host "
-                                            "of a multi-host run passes the same file: adrl launch FILE --only NODE "
-                                            "--secret SECRET. Agents tag what they send with keys derived from it.")
-    secret_cmd.add_argument("file", help="where to write it (kept if it exists)")
-    secret_cmd.set_defaults(func=cmd_secret)
+    keys_cmd = sub.add_parser("keys", help="write the key files of a multi-host run, one per party (mode 600)",
+                              description="Write one key file per party of a run into DIR (mode 700): env.key, "
+                                          "oracle.key and agent-ID.key for each agent, each readable by its owner "
+                                          "only and holding only the keys its party shares with the others. Copy "
+                                          "each host the files of the nodes it starts: adrl launch FILE --only NODE "
+                                          "--key FILE. A node started with another party's file is refused.")
+    keys_cmd.add_argument("folder", metavar="DIR", help="where to write them (refused if it holds key files already)")
+    keys_cmd.add_argument("--agents", nargs="+", metavar="ID", required=True,
+                          help="the run's agent ids, as in the launch file (agents: [{id: ...}])")
+    keys_cmd.set_defaults(func=cmd_keys)
 
     info = sub.add_parser("info", help="what an MCAP log holds (like ros2 bag info)")
     info.add_argument("file", help="an MCAP file written by adrl")

@@ -1,5 +1,5 @@
 """The CLI's run verbs for the distributed runtime: launch (all nodes, or one host's part), demo,
-secret and discovery-server; each a thin layer over adrl.api and adrl.runtime (cli.py holds the parser)."""
+keys and discovery-server; each a thin layer over adrl.api and adrl.runtime (cli.py holds the parser)."""
 
 from __future__ import annotations
 
@@ -38,18 +38,19 @@ def cmd_launch(args: argparse.Namespace) -> int:
     if args.only and args.in_process:
         raise AdrlError("--only starts some of a run's nodes on this host; --in-process runs the whole team here")
     launch_and_report(config, in_process=args.in_process, config_dir=Path(args.config).resolve().parent,
-                      foxglove=args.foxglove, only=tuple(args.only or ()), secret=args.secret)
+                      foxglove=args.foxglove, only=tuple(args.only or ()), keys=tuple(args.key or ()))
     return 0
 
 
 def resume_launch(out: Path, args: argparse.Namespace) -> int:
-    """`adrl launch --resume RUNDIR`: the run folder's own configuration, secret and plugin folder, from its
+    """`adrl launch --resume RUNDIR`: the run folder's own configuration, keys and plugin folder, from its
     last common checkpoint."""
     from .runtime.launch_config import LaunchConfig, check_trusted
 
     given = [flag for flag, value in (("a launch file", args.config), ("--episodes", args.episodes),
                                       ("--seed", args.seed), ("--out", args.out), ("--only", args.only),
-                                      ("--in-process", args.in_process), ("--no-record", args.no_record)) if value]
+                                      ("--in-process", args.in_process), ("--no-record", args.no_record),
+                                      ("--key", args.key)) if value]
     if given:
         raise AdrlError(f"--resume goes on with the run as it was configured; drop {', '.join(given)}")
     record = out / LAUNCH_FILE_COPY
@@ -74,16 +75,20 @@ def resume_launch(out: Path, args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_secret(args: argparse.Namespace) -> int:
-    """A new run secret for a multi-host run (mode 0600); an existing file is kept."""
-    from .auth import create_secret, read_secret
+def cmd_keys(args: argparse.Namespace) -> int:
+    """The key files of a multi-host run, one per party (mode 0600, adrl/auth/keys.py)."""
+    from .auth import make_keys
+    from .runtime.launch_config import AGENT_ID
 
-    path = Path(args.file)
-    existed = path.exists()
-    create_secret(path)
-    read_secret(path)
-    print(f"{'kept the existing' if existed else 'wrote a new'} secret {path} (mode 600): copy it to every host "
-          f"of the run and pass --secret {path} with --only")
+    bad = [a for a in args.agents if not AGENT_ID.match(a)]
+    if bad or len(set(args.agents)) != len(args.agents):
+        raise AdrlError(f"--agents {' '.join(args.agents)}: accepted are distinct ids of letters, digits and _ "
+                        f"starting with a letter, as in the launch file")
+    files = make_keys(Path(args.folder), args.agents)
+    print(f"wrote {len(files)} key files to {args.folder} (mode 600), one per party:")
+    for party, path in files.items():
+        print(f"  {party:<12} {path}   -> adrl launch FILE --only {party} --key {path.name}")
+    print("copy each host only the files of the nodes it starts")
     return 0
 
 
@@ -102,7 +107,7 @@ def cmd_discovery_server(args: argparse.Namespace) -> int:
 
 
 def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | None = None,
-                      foxglove: str = "", only: tuple[str, ...] = (), secret: str | None = None,
+                      foxglove: str = "", only: tuple[str, ...] = (), keys: tuple[Path, ...] = (),
                       resume: bool = False) -> Path:
     """Run a launch configuration (adrl.api.launch) and print what it did and where it put it."""
     from .api import launch
@@ -119,7 +124,7 @@ def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | 
     elif only:
         print(f"launching {', '.join(only)} of {config.world.task} on {config.world.map} [{team}] on this host "
               f"({config.network.discovery} discovery, ROS domain {config.domain_id}); output {out}", flush=True)
-        result = launch(config, config_dir=config_dir, foxglove=foxglove, only=only, secret=secret,
+        result = launch(config, config_dir=config_dir, foxglove=foxglove, only=only, keys=keys,
                         progress=progress_line() if "env" in only else None)
         print(f"\nthis host's nodes finished in {result.wall_time:.1f} s")
         if "env" not in only:

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from .auth import TAG_LENGTH, sign_answer
+from .auth.tags import TAG_LENGTH, sign_answer, sign_state
 from .cdr_layouts import (
     CDR_HEADER,
     CLOCK,
@@ -110,23 +110,29 @@ class Wire:
 
     # --- the per-step messages ---------------------------------------------------------
 
-    def state(self, obs: StateObservation, previous: JointAction | None, agent_ids: Sequence[str]) -> bytes:
+    def state(self, obs: StateObservation, previous: JointAction | None, agent_ids: Sequence[str],
+              keys: Sequence[bytes] | None = None) -> bytes:
+        """A StepState, with one tag per agent when ``keys`` (their session keys, in agent order) are given."""
         if not math.isfinite(obs.reward):
             raise ProtocolError(f"reward {obs.reward} is not finite")
         flat, length = flatten(previous)
+        tag_bytes = TAG_LENGTH * len(keys) if keys is not None else 0
         if not obs.discoveries:  # packed: the same bytes, a fifth of the time (tests/core/test_views.py)
-            return plain_state_struct(len(flat)).pack(
+            raw = plain_state_struct(len(flat), tag_bytes).pack(
                 CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(FRAME), FRAME, obs.episode, obs.step,
                 2, *obs.state, float(obs.reward), obs.terminal, obs.truncated, len(flat), *flat, length, 0,
-                obs.greedy)
-        return self._encode(STATE_TYPE, header=self._header(), episode=obs.episode, step=obs.step,
-                            state=_int32(obs.state), reward=float(obs.reward), terminal=obs.terminal,
-                            truncated=obs.truncated, joint_action=_int32(flat), component_length=length,
-                            discoveries=[self._discovery(d, agent_ids) for d in obs.discoveries], greedy=obs.greedy)
+                obs.greedy, tag_bytes, *bytes(tag_bytes))
+        else:
+            raw = self._encode(STATE_TYPE, header=self._header(), episode=obs.episode, step=obs.step,
+                               state=_int32(obs.state), reward=float(obs.reward), terminal=obs.terminal,
+                               truncated=obs.truncated, joint_action=_int32(flat), component_length=length,
+                               discoveries=[self._discovery(d, agent_ids) for d in obs.discoveries],
+                               greedy=obs.greedy, tags=np.zeros(tag_bytes, dtype=np.uint8))
+        return sign_state(keys, raw) if keys is not None else raw
 
     def answer(self, agent_id: str, obs: StateObservation, component: Sequence[int] | None,
                found: Sequence[Discovery], agent_ids: Sequence[str], key: bytes | None = None) -> bytes:
-        """An agent's answer, tagged with its key when the run has a secret (adrl/auth.py)."""
+        """An agent's answer, tagged with its session key when the run has keys (adrl/auth/tags.py)."""
         if not found:  # packed: the generic encoder's bytes (tests/core/test_views.py)
             values = list(component) if component is not None else []
             name = agent_id.encode() + b"\x00"

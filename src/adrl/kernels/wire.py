@@ -174,7 +174,9 @@ class CompiledAnswer:
         """Whether the last state taken was the episode's last (then ``reply`` is its acknowledgement)."""
         self._found: list[Discovery] = []
         self._before = (learner.world_struct, learner.struct)
-        self._after = (*_layout(task.num_agents * self.length), *_layout(0), np.frombuffer(FRAME, np.uint8),
+        state_tags = TAG_LENGTH * task.num_agents if key is not None else 0
+        self._after = (*_layout(task.num_agents * self.length, state_tags), *_layout(0, state_tags),
+                       np.frombuffer(FRAME, np.uint8),
                        self.expect, self.sent, np.array(task.extent, np.int64),
                        _axis_only(task), np.zeros((task.num_agents, 2), np.int64), *learner.no_relay, self.answer,
                        self.answer_at, pads, body, self.end_answer, end_body)
@@ -187,7 +189,7 @@ class CompiledAnswer:
     def take(self, raw: bytes) -> bool:
         """Answer the state in ``raw`` if it is plain, the expected (episode, step) and (past step 0) holds the
         last component sent as this agent's: then ``reply`` is the plain answer's bytes, tagged when the run
-        has a secret, unless discoveries were found (``found``: the answer is not plain, the caller encodes
+        has keys, unless discoveries were found (``found``: the answer is not plain, the caller encodes
         it). At the episode's last state (``ended``) it makes the final update, as ``CompiledLearner.finish``;
         what comes next (a rollout, the next episode) is the caller's to say. False: nothing changed."""
         status = answer_plain(*self._before, np.frombuffer(raw, np.uint8), *self._after)
@@ -242,9 +244,11 @@ def _template(name: bytes, length: int, tag_bytes: int) -> tuple[np.ndarray, tup
     return template, cdr_offsets(plain_answer_fields(len(name), length, tag_bytes))
 
 
-def _layout(joint_values: int) -> tuple[np.ndarray, int]:
-    """The value offsets and the size of a plain StepState carrying ``joint_values`` joint action values."""
-    return np.array(cdr_offsets(plain_state_fields(joint_values)), np.int64), plain_state_struct(joint_values).size
+def _layout(joint_values: int, tag_bytes: int) -> tuple[np.ndarray, int]:
+    """The value offsets and the size of a plain StepState carrying ``joint_values`` joint action values and
+    ``tag_bytes`` of tags (checked before the compiled step, adrl/auth/tags.py)."""
+    return (np.array(cdr_offsets(plain_state_fields(joint_values, tag_bytes)), np.int64),
+            plain_state_struct(joint_values, tag_bytes).size)
 
 
 def _axis_only(task: Task) -> bool:

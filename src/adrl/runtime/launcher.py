@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..auth import create_secret, read_secret
+from ..auth import existing_keys, make_keys, read_keys
 from ..errors import AdrlError, ConfigError, RunStopped
 from ..json_files import write_json
 from ..names import (
@@ -32,7 +32,7 @@ from ..names import (
     LAUNCH_FILE_COPY,
     PUBLISHED_COUNTS_FILE,
     RECORDING_FILE,
-    SECRET_FILE,
+    KEYS_FOLDER,
     SILENT_EXIT_CODE,
     STOPPED_EXIT_CODE,
     SUMMARY_FILE,
@@ -49,6 +49,30 @@ from .supervision import NodeHung, Restart, checkpoint_nodes, is_stopped, launch
 
 CHECKPOINT_GRACE = 15.0
 """Seconds the environment gets, after the launcher's SIGTERM, to reach an episode end and checkpoint there."""
+
+
+def _host_keys(config: LaunchConfig, out: Path, only: tuple[str, ...], given: tuple[Path, ...]) -> dict[str, Path]:
+    """Each party's key file this host hands its nodes: a full launch's own (made in the run folder the first
+    time, kept for --resume), or, with --only, the files given, one for each party started here and no
+    other's; ConfigError or AuthError in one line otherwise."""
+    if not only:
+        if given:
+            raise ConfigError("--key is for --only: a full launch makes every party's key in the run folder")
+        folder = out / KEYS_FOLDER
+        return existing_keys(folder, config.agent_ids) or make_keys(folder, config.agent_ids)
+    files = {}
+    for path in given:
+        party = read_keys(path).party  # refused here, in one line, rather than by the node
+        if party not in only:
+            raise ConfigError(f"--key {path} is {party}'s, and this host starts only {', '.join(only)}: "
+                              f"hand each host the key files of its own parties")
+        files[party] = path
+    missing = [party for party in only if party not in files]
+    if missing:
+        raise ConfigError(f"--only {' '.join(only)} needs the key file of {', '.join(missing)} (--key FILE): make "
+                          f"them once with `adrl keys DIR --agents {' '.join(config.agent_ids)}` and copy each "
+                          f"host its own")
+    return files
 
 
 class NodeDied(AdrlError):
@@ -139,7 +163,7 @@ def launch(
     extra_nodes: Callable[[Path], list[NodeProcess]] | None = None,
     env_overrides: dict[str, Any] | None = None,
     only: tuple[str, ...] = (),
-    secret: Path | None = None,
+    keys: tuple[Path, ...] = (),
     resume: bool = False,
 ) -> LaunchResult:
     """Run the distributed system to the end.
@@ -152,21 +176,16 @@ def launch(
     and the message says what was kept. A configuration that cannot run is refused first, before any
     process starts (preflight). ``only`` (oracle, env, agent:ID) starts just those nodes, with the
     parameters a full launch gives them: each host of a multi-host run starts its part from the same file,
-    and the same ``secret`` (a full launch writes a new one into the run folder, adrl/auth.py);
-    the launcher supervises only full launches.
+    with ``keys``, the key files of the parties it starts (`adrl keys`); a full launch makes every party's
+    in the run folder and hands each node its own (adrl/auth/keys.py). The launcher supervises only full
+    launches.
     """
     check_run(config, out)
     chosen = node_names(only, config.agent_ids) if only else None
     if chosen is not None and config.domain_id is None:
         raise ConfigError("--only needs domain_id in the launch file: every host must join the same ROS domain")
-    if chosen is not None and secret is None:
-        raise ConfigError("--only needs the run's secret (--secret FILE): make it once with `adrl secret FILE` "
-                          "and copy it to every host")
     out.mkdir(parents=True, exist_ok=True)
-    if secret is None:
-        secret = out / SECRET_FILE
-        create_secret(secret)  # a run folder's own secret is kept: --resume goes on with it
-    read_secret(secret)  # refused here, in one line, rather than by every node
+    party_keys = _host_keys(config, out, only, keys)
     write_json(out / LAUNCH_FILE_COPY, config.to_dict(), sort_keys=True)
     if config_dir is not None:
         (out / LAUNCH_DIR_FILE).write_text(f"{config_dir.resolve()}\n")
@@ -184,7 +203,7 @@ def launch(
             print(f"adrl: {latency}", flush=True)
         try:
             while True:
-                nodes = host_nodes(config, out, chosen, env_overrides, secret, resume_from, watched)
+                nodes = host_nodes(config, out, chosen, env_overrides, party_keys, resume_from, watched)
                 if extra_nodes is not None:
                     nodes = extra_nodes(out) + nodes
                 heading = str(restarts[-1]) if restarts else f"resumed after {resume_from} episodes" if resume else ""

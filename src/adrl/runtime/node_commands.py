@@ -34,11 +34,12 @@ T = TypeVar("T")
 
 @dataclass(frozen=True)
 class RunFolder:
-    """What the launcher adds to the launch file for its nodes: the run folder they write to, the secret their
-    answers are tagged with, the checkpoint they go on from, and whether it watches them for silence."""
+    """What the launcher adds to the launch file for its nodes: the run folder they write to, each party's key
+    file (adrl/auth/keys.py: a node is handed its own alone), the checkpoint they go on from, and whether it
+    watches them for silence."""
 
     out: Path
-    secret: Path | None = None
+    keys: Mapping[str, Path] = dataclasses.field(default_factory=dict)
     resume_from: int = 0
     watched: bool = False
 
@@ -64,29 +65,33 @@ def _from_launch(cls: type[T], config: LaunchConfig, given: dict[str, Any]) -> T
     return cls(**values)
 
 
-def _run_files(config: LaunchConfig, folder: RunFolder | None) -> dict[str, Any]:
-    """The run folder's part of a checkpointing node's config: where to checkpoint and tag, and from when."""
-    if folder is None:  # started by hand: no run folder, no secret, no checkpoints
-        return {"secret_file": "", "checkpoint_dir": "", "checkpoint_hash": "", "resume_from": 0}
-    return {"secret_file": str(folder.secret.resolve()) if folder.secret is not None else "",
-            "checkpoint_dir": str(folder.out.resolve()), "checkpoint_hash": launch_hash(config),
-            "resume_from": folder.resume_from}
+def _key_file(folder: RunFolder | None, party: str) -> dict[str, str]:
+    key = folder.keys.get(party) if folder is not None else None
+    return {"key_file": str(key.resolve()) if key is not None else ""}
+
+
+def _run_files(config: LaunchConfig, folder: RunFolder | None, party: str) -> dict[str, Any]:
+    """The run folder's part of a checkpointing node's config: its key file, where to checkpoint, from when."""
+    if folder is None:  # started by hand: no run folder, no keys, no checkpoints
+        return {**_key_file(folder, party), "checkpoint_dir": "", "checkpoint_hash": "", "resume_from": 0}
+    return {**_key_file(folder, party), "checkpoint_dir": str(folder.out.resolve()),
+            "checkpoint_hash": launch_hash(config), "resume_from": folder.resume_from}
 
 
 def _run_record(config: LaunchConfig) -> str:
     return dumps({"launch": config.to_dict()}, sort_keys=True)
 
 
-def oracle_config(config: LaunchConfig) -> OracleNodeConfig:
-    """The oracle's config: the world's map; it leaves after the run's episodes."""
-    return _from_launch(OracleNodeConfig, config, {})
+def oracle_config(config: LaunchConfig, folder: RunFolder | None = None) -> OracleNodeConfig:
+    """The oracle's config: the world's map and its key file; it leaves after the run's episodes."""
+    return _from_launch(OracleNodeConfig, config, _key_file(folder, ORACLE))
 
 
 def env_config(config: LaunchConfig, folder: RunFolder | None, overrides: dict[str, Any] | None = None
                ) -> EnvNodeConfig:
     """The environment's config; ``overrides`` set its own settings (extra_subscribers, foxglove). Watched, it
     ends a run whose agent leaves a state unanswered for step_timeout; otherwise nothing would restart it."""
-    given: dict[str, Any] = {"agent_ids": config.agent_ids, **_run_files(config, folder), **(overrides or {})}
+    given: dict[str, Any] = {"agent_ids": config.agent_ids, **_run_files(config, folder, ENV), **(overrides or {})}
     if folder is None:
         given.update(output_dir="", record="", run_config="{}", step_timeout=0.0)
     else:
@@ -98,7 +103,8 @@ def env_config(config: LaunchConfig, folder: RunFolder | None, overrides: dict[s
 def agent_config(config: LaunchConfig, agent: AgentSpec, folder: RunFolder | None) -> AgentNodeConfig:
     """One agent's config (its learner's parameters are ``config.agent_learner_config(agent)``)."""
     return _from_launch(AgentNodeConfig, config,
-                        {"agent_id": agent.id, "learner": agent.learner, **_run_files(config, folder)})
+                        {"agent_id": agent.id, "learner": agent.learner,
+                         **_run_files(config, folder, agent_party(agent.id))})
 
 
 def recorder_config(config: LaunchConfig, folder: RunFolder | None) -> RecorderNodeConfig:
@@ -141,18 +147,20 @@ def launch_params(node_config: Any, stated: Iterable[str] = ()) -> dict[str, Any
 
 
 def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any] | None = None,
-                  secret: Path | None = None, resume_from: int = 0, watched: bool = False) -> list[NodeProcess]:
-    """The processes of a run: oracle, environment, then the agents in joint-action order; with ``secret``,
-    the environment takes only answers tagged with keys derived from it, and the agents tag theirs. Every
-    node but the oracle checkpoints into the run folder and goes on from ``resume_from`` episodes."""
-    folder = RunFolder(out, secret, resume_from, watched)
+                  keys: Mapping[str, Path] | None = None, resume_from: int = 0, watched: bool = False
+                  ) -> list[NodeProcess]:
+    """The processes of a run: oracle, environment, then the agents in joint-action order; each is handed its
+    own party's file of ``keys`` (party -> key file) and nothing else. Every node but the oracle checkpoints
+    into the run folder and goes on from ``resume_from`` episodes."""
+    folder = RunFolder(out, dict(keys or {}), resume_from, watched)
     params = out / "params"
     params.mkdir(parents=True, exist_ok=True)
     logs = out / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     nodes = [
         NodeProcess("oracle", [str(BIN / "oracle_node"), "--ros-args", "--params-file", str(write_params(
-            params / "oracle.yaml", launch_params(oracle_config(config))))], logs / "oracle.log", role="service"),
+            params / "oracle.yaml", launch_params(oracle_config(config, folder))))], logs / "oracle.log",
+                    role="service"),
         NodeProcess("env", [str(BIN / "env_node"), "--ros-args", "--params-file", str(write_params(
             params / "env.yaml", launch_params(env_config(config, folder, env_overrides), env_overrides or ())))], logs / "env.log",
                     role="env"),
@@ -169,11 +177,12 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
 
 
 def host_nodes(config: LaunchConfig, out: Path, chosen: set[str] | None, env_overrides: dict[str, Any] | None = None,
-               secret: Path | None = None, resume_from: int = 0, watched: bool = False) -> list[NodeProcess]:
+               keys: Mapping[str, Path] | None = None, resume_from: int = 0, watched: bool = False
+               ) -> list[NodeProcess]:
     """The processes this host starts: every node of the run, or those ``chosen`` (``--only``, as
     network.node_names gives them). The parameters are those of a full launch whatever is chosen, so hosts
     started from the same file cannot drift apart."""
-    nodes = node_commands(config, out, env_overrides, secret, resume_from, watched)
+    nodes = node_commands(config, out, env_overrides, keys, resume_from, watched)
     return nodes if chosen is None else [n for n in nodes if n.name in chosen]
 
 

@@ -33,6 +33,9 @@ class OracleNodeConfig:
     episodes: int
     """The run's episodes: the oracle leaves once the environment reports the last one on /adrl/run_end (0: serve
     until stopped)."""
+    key_file: str = ""
+    """The oracle's key file (mode 0600, adrl/auth/keys.py): it tags its answers to each agent with the key
+    they share. Empty: untagged answers (a run without keys)."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -75,9 +78,9 @@ class EnvNodeConfig:
     readable Environment.step. Same numbers."""
     peer_timeout: float
     """Seconds an agent may stay silent before the run stops, naming it and its host."""
-    secret_file: str
-    """The run's secret (mode 0600): registrations and answers must carry their agent's tag
-    (adrl/auth.py). Empty: untagged answers are accepted."""
+    key_file: str
+    """The environment's key file (mode 0600, adrl/auth/keys.py): registrations, answers and states are tagged
+    with the keys it shares with each agent. Empty: a run without keys (untagged answers are accepted)."""
     checkpoint_dir: str
     """The run folder the checkpoints go to (adrl/runtime/run_checkpoints.py); empty: none."""
     checkpoint_every: int
@@ -121,9 +124,9 @@ class AgentNodeConfig:
     peer_timeout: float
     """Seconds without any state from the environment (it resends at least every resend_period) after
     which the agent stops, saying so."""
-    secret_file: str
-    """The run's secret (mode 0600): this agent tags its registration and answers with the key derived
-    from it. Empty: no tags (for an environment without a secret)."""
+    key_file: str
+    """This agent's key file (mode 0600, adrl/auth/keys.py): the keys it shares with the environment and the
+    oracle, nothing else. Empty: no tags (for an environment without keys)."""
     engine: str
     """'compiled': the compiled learner where it implements the spec; 'reference': the readable one."""
     checkpoint_dir: str

@@ -27,7 +27,7 @@ from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.startup import Stopped, run_node  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
-from adrl.auth import agent_key, read_secret  # noqa: E402
+from adrl.auth import ORACLE, agent_party, read_keys, state_tag_problem  # noqa: E402
 from adrl.errors import ProtocolError  # noqa: E402
 from adrl.learners.config import LEARNER_RANGES, LearnerConfig  # noqa: E402
 from adrl.messages import Wire  # noqa: E402
@@ -50,13 +50,17 @@ class AgentNode(Joining, Node):
         self.learner_config = declare_config(self, LearnerConfig, LEARNER_RANGES)
         self.wire = Wire()
         self.rejections = RejectionCounter(self, lambda: self.wire.stamp_ns)
-        self.key = agent_key(read_secret(self.config.secret_file), self.config.agent_id) \
-            if self.config.secret_file else None
-        """This agent's key: it tags the registration and every answer (adrl/auth.py)."""
+        self.keys = read_keys(self.config.key_file, agent_party(self.config.agent_id)) \
+            if self.config.key_file else None
+        """This agent's keys: those it shares with the environment and the oracle (adrl/auth/keys.py)."""
+        self.key: bytes | None = None
+        """The session key, once registered with keys: it tags every answer and checks every state."""
         self.session = uuid.uuid4().hex
         """Names this process to the environment: a repeated registration (its answer was lost) is
         answered again, another process under the same id is refused."""
-        self.oracle = OracleClient(f"adrl_agent_{self.config.agent_id}_oracle", stop=stop)
+        self.oracle = OracleClient(f"adrl_agent_{self.config.agent_id}_oracle", self.config.agent_id,
+                                   self.keys.with_peer(ORACLE) if self.keys is not None else None,
+                                   self.rejections, stop=stop)
         self.done = False
         self.checkpoint_every_end = False
         """After SIGUSR1 (the launcher got SIGTERM): a checkpoint at every episode end, whatever is due."""
@@ -70,6 +74,12 @@ class AgentNode(Joining, Node):
     # --- callbacks -------------------------------------------------------------------
 
     def state_callback(self, raw: bytes) -> None:
+        if self.key is not None:
+            problem = state_tag_problem(self.key, raw, self.index, len(self.agent_ids))
+            if problem is not None:  # not the environment's, or not this run's: as if it never came
+                self.rejections.reject(f"state_{problem}", f"a StepState without the environment's tag for agent "
+                                                           f"{self.config.agent_id!r} ({len(raw)} bytes)")
+                return
         self.heard_at = time.monotonic()
         if self.timeline is not None:
             self._arrived = now()

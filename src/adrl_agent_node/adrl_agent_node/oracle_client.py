@@ -3,14 +3,20 @@
 The first answer for any pair comes from the service; the oracle is
 deterministic, so answers are cached. The client runs on its own node and
 executor thread, so the learner can call it synchronously from inside a
-subscription callback of the agent node.
+subscription callback of the agent node. With the key the agent shares with the
+oracle, every question carries a fresh challenge and only an answer with the
+oracle's tag over it is taken (adrl/auth/tags.py); any other is counted and
+waited past, so a forger cannot hide or invent feasible moves.
 """
 
 from __future__ import annotations
 
 import math
+import secrets
 import threading
+from typing import Any
 
+from adrl_ros.checked_client import check_answers
 from adrl_ros.lifecycle import StopRequest, wait_until
 from adrl_ros.service_calls import call_patiently
 from adrl_ros.startup import Stopped
@@ -18,6 +24,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.task import Future
 
+from adrl.auth import NONCE_LENGTH, cost_tag_problem
 from adrl.errors import AdrlError
 from adrl.geometry import State
 from adrl.names import COST_BATCH_SERVICE
@@ -31,12 +38,20 @@ class OracleUnavailable(AdrlError):
 class OracleClient:
     """c(s, s') over ROS, with a cache; call ``close`` when done."""
 
-    def __init__(self, name: str, timeout: float = 10.0, stop: StopRequest | None = None) -> None:
+    def __init__(self, name: str, agent_id: str = "", key: bytes | None = None, rejections: Any = None,
+                 timeout: float = 10.0, stop: StopRequest | None = None) -> None:
         self.node = Node(name)
+        self.agent_id, self.key, self.rejections = agent_id, key, rejections
+        """Who asks, the key it shares with the oracle (None: untagged answers are taken) and where refused
+        answers are counted (a RejectionCounter)."""
         self.timeout = timeout
         self.stop = stop
         """A stop request ends a wait for an answer at once (Stopped)."""
         self._client = self.node.create_client(CostBatch, COST_BATCH_SERVICE)
+        self._asked: CostBatch.Request | None = None
+        """The question being asked (one at a time): its challenge is what the answer's tag must cover."""
+        if key is not None:
+            check_answers(self._client, self._check, self._refused)
         self._executor = SingleThreadedExecutor()  # thread-safe hand-off of call_async; the EventsExecutor is not
         self._executor.add_node(self.node)
         self._closing = threading.Event()
@@ -63,6 +78,8 @@ class OracleClient:
         """Ask the service for several pairs in one call, and cache the answers."""
         request = CostBatch.Request(dim=2, from_states=[v for a, _ in pairs for v in a],
                                     to_states=[v for _, b in pairs for v in b])
+        if self.key is not None:
+            request.agent_id, request.challenge = self.agent_id, list(secrets.token_bytes(NONCE_LENGTH))
         response = self._call(request)
         costs = list(response.costs)
         if len(costs) != len(pairs) or any(c != c or c < 0 for c in costs):
@@ -71,6 +88,18 @@ class OracleClient:
         for (a, b), cost in zip(pairs, costs, strict=False):
             self._cache[(a, b) if a <= b else (b, a)] = cost if math.isfinite(cost) else math.inf
         return costs
+
+    def _check(self, response: CostBatch.Response) -> str | None:
+        asked = self._asked
+        if asked is None or self.key is None:
+            return "unasked"
+        return cost_tag_problem(self.key, bytes(response.tag), self.agent_id, bytes(asked.challenge), asked.dim,
+                                list(asked.from_states), list(asked.to_states), list(response.costs))
+
+    def _refused(self, problem: str, response: CostBatch.Response) -> None:
+        if self.rejections is not None:
+            self.rejections.reject(f"cost_{problem}", f"a cost answer without the oracle's tag for agent "
+                                   f"{self.agent_id!r}: {list(response.costs)}")
 
     def _call(self, request: CostBatch.Request) -> CostBatch.Response:
         """One answer, asking again when one is overdue (adrl_ros.service_calls); queries are pure."""
@@ -81,6 +110,7 @@ class OracleClient:
             future.add_done_callback(lambda _: done.set())
             return done.wait(slice_)
 
+        self._asked = request
         response, retries = call_patiently(self._client, request, self.timeout, self.stop, wait_done)
         self.retries += retries
         if response is not None:

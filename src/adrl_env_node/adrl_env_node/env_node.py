@@ -22,7 +22,7 @@ from adrl_ros.run_log import RunLog  # noqa: E402
 from adrl_ros.startup import run_node  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
-from adrl.auth import agent_keys, read_secret  # noqa: E402
+from adrl.auth import ENV, read_keys  # noqa: E402
 from adrl.errors import ProtocolError  # noqa: E402
 from adrl.learners.registry import build_environment  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
@@ -68,9 +68,8 @@ class EnvNode(Publishing, Watching, Node):
         self.table = EpisodeTable(self.config.output_dir, earlier)
         self.wire = Wire()
         self.rejections = RejectionCounter(self, lambda: self.wire.stamp_ns)
-        self.keys = agent_keys(read_secret(self.config.secret_file), self.config.agent_ids) \
-            if self.config.secret_file else None
-        """Each agent's key (None: the run has no secret and takes untagged answers)."""
+        self.keys = read_keys(self.config.key_file, ENV) if self.config.key_file else None
+        """The environment's keys (None: a run without keys, which takes untagged answers)."""
         self.team = Team(self.config, self.tile_map, self.keys, self.rejections, self.get_logger())
         self.policy = EnvPolicy(self.protocol, self.config.resend_period, self.config.peer_timeout,
                                 self.config.step_timeout)

@@ -75,7 +75,7 @@ class Publishing:
         recorded) while the agents think."""
         started = now() if self.timeline is not None else 0
         self.views.begin(obs)
-        self._send(self.wire.state(obs, previous, self.config.agent_ids))
+        self._send(self.wire.state(obs, previous, self.config.agent_ids, self.team.state_keys()))
         if self.timeline is not None:
             self.timeline.sent(obs.episode, obs.step, started)
         self.policy.asked(time.monotonic())  # after the send: a reader holding it back is no agent's silence

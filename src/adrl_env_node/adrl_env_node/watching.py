@@ -67,11 +67,13 @@ class Watching:
         self.done = True
 
     def _forged(self: Any, agent_id: str, episode: int, step: int, raw: bytes) -> bool:
-        """An answer under an agent's id without its key's tag (counted and dropped)."""
-        if self.keys is None or agent_id not in self.keys:
+        """An answer under a configured agent's id without the tag of its session key (counted and dropped);
+        an unknown id is the protocol's to refuse."""
+        if self.keys is None or agent_id not in self.config.agent_ids:
             return False
-        problem = answer_tag_problem(self.keys[agent_id], raw)
+        key = self.team.session_keys.get(agent_id)
+        problem = answer_tag_problem(key, raw) if key is not None else "unregistered"
         if problem is not None:
             self.rejections.reject(problem, f"an answer under agent id {agent_id!r} for episode {episode} step "
-                                            f"{step} without its key's tag")
+                                            f"{step} without the tag of its session key")
         return problem is not None

@@ -11,6 +11,6 @@ int32[] action
 # (and, at the episode's end, from its final update).
 DiscoveredAction[] discoveries
 # HMAC-SHA256 over every byte of the serialized message before this field's length (the CDR
-# encapsulation header included), with the agent's key (docs/agent-contract.md, "Who may answer");
-# empty when the run has no secret. It must be the last field.
+# encapsulation header included), with the session key the agent shares with the environment
+# (docs/agent-contract.md, "Who may answer"); empty when the run has no keys. It must be the last field.
 uint8[] tag

@@ -21,3 +21,8 @@ DiscoveredAction[] discoveries
 # A state of a greedy rollout of the learned policy (docs/design.md, "The greedy path"): answer with the
 # greedy component (empty at a terminal or truncated state), learn nothing; no joint action, no relays.
 bool greedy
+# One HMAC-SHA256 tag per agent, in agent order (32 bytes each): agent i's over every byte of the
+# serialized message before this field's length (the CDR encapsulation header included), with the
+# session key it shares with the environment (docs/agent-contract.md, "Who may answer"); empty when
+# the run has no keys. It must be the last field.
+uint8[] tags

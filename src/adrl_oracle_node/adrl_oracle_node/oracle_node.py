@@ -19,6 +19,7 @@ from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.startup import run_node  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
+from adrl.auth import ORACLE, agent_party, cost_tag, read_keys  # noqa: E402
 from adrl.geometry import CostOracle  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
 from adrl.names import COST_BATCH_SERVICE, COST_SERVICE, RUN_END_TOPIC  # noqa: E402
@@ -47,6 +48,8 @@ class OracleNode(Node):
         self.config = declare_config(self, OracleNodeConfig, RANGES[OracleNodeConfig])
         self.tile_map = resolve_map(self.config.map)
         self.oracle = CostOracle(self.tile_map)
+        self.keys = read_keys(self.config.key_file, ORACLE) if self.config.key_file else None
+        """The keys the oracle shares with each agent: it tags its answers to each (adrl/auth/tags.py)."""
         self.rejections = RejectionCounter(self)
         self.create_service(Cost, COST_SERVICE, self.cost_callback)
         self.create_service(CostBatch, COST_BATCH_SERVICE, self.cost_batch_callback)
@@ -79,8 +82,12 @@ class OracleNode(Node):
                 "bad_batch", f"dim must be 2 and both state lists of equal even length, got dim={request.dim}, "
                 f"{len(starts)} and {len(ends)} values")
             return response
-        response.costs = [self.oracle((starts[i], starts[i + 1]), (ends[i], ends[i + 1]))
-                          for i in range(0, len(starts), 2)]
+        costs = [self.oracle((starts[i], starts[i + 1]), (ends[i], ends[i + 1])) for i in range(0, len(starts), 2)]
+        response.costs = costs
+        key = self.keys.peers.get(agent_party(request.agent_id)) if self.keys is not None else None
+        if key is not None:  # an agent of the run asks: the answer is tagged for it alone
+            response.tag = list(cost_tag(key, request.agent_id, bytes(request.challenge), request.dim, starts, ends,
+                                         costs))
         return response
 
 
