@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT))
 from tests.conftest import hold_domain  # noqa: E402
 from tests.ros.hosts import SimulatedHosts  # noqa: E402
 
-from adrl.auth import agent_key, answer_tag_problem, create_secret  # noqa: E402
+from adrl.auth import answer_tag_problem, make_keys  # noqa: E402
 from adrl.logs.reader import read_episodes  # noqa: E402
 from adrl.messages import Wire  # noqa: E402
 from adrl.worlds.environment import StateObservation  # noqa: E402
@@ -63,11 +63,10 @@ def one_host(folder: Path, domain: int, episodes: int) -> float:
 
 def four_hosts(folder: Path, domain: int, episodes: int) -> float:
     launch = write_launch(folder, "subnet", domain, episodes)
-    secret = folder / "run.secret"
-    create_secret(secret)
+    keys = make_keys(folder / "keys", ["x", "y"])
     with SimulatedHosts(list(PARTS)) as hosts:
         parts = [hosts.start(host, [ADRL, "launch", str(launch), "--only", node, "--out", str(folder / host),
-                                    "--secret", str(secret)], folder / f"{host}.out") for host, node in PARTS.items()]
+                                    "--key", str(keys[node])], folder / f"{host}.out") for host, node in PARTS.items()]
         for process in parts:
             if process.wait(timeout=900) != 0:
                 raise SystemExit(f"a host failed: see {folder}")
@@ -81,7 +80,7 @@ def tag_cost_us(calls: int = 20000) -> tuple[float, float, float]:
 
     from adrl.kernels.tag import hmac_sha256, key_pads
 
-    wire, key = Wire(), agent_key(bytes(32), "x")
+    wire, key = Wire(), bytes(range(32))  # a session key
     obs = StateObservation(3, 40, (4, 5), 0.0, False, False, ())
     plain = timeit.timeit(lambda: wire.answer("x", obs, (1,), [], ["x", "y"]), number=calls) / calls
     signed = timeit.timeit(lambda: wire.answer("x", obs, (1,), [], ["x", "y"], key), number=calls) / calls

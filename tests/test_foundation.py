@@ -135,7 +135,9 @@ def test_docker_files_run_real_entry_points_and_copy_real_files():
 
 def test_the_multi_host_compose_file_starts_each_part_of_the_shipped_launch_file():
     """docker/compose.hosts.yaml: host networking, and every node of launch/across_hosts.yaml as a service
-    that runs `adrl launch ... --only NODE --secret ...` (the launch file parses and needs no edits to load)."""
+    that runs `adrl launch ... --only NODE --key FILE` with that node's own key file (the launch file parses and
+    needs no edits to load)."""
+    from adrl.auth import key_file_name
     from adrl.cli import build_parser
     from adrl.runtime.launch_config import LaunchConfig
 
@@ -149,7 +151,8 @@ def test_the_multi_host_compose_file_starts_each_part_of_the_shipped_launch_file
         assert command[0] == "adrl"
         args = build_parser().parse_args(command[1:])
         if command[1] == "launch":
-            assert Path(args.config).name == "across_hosts.yaml" and args.secret
+            assert Path(args.config).name == "across_hosts.yaml"
+            assert [p.name for p in args.key] == [key_file_name(node) for node in args.only], name
             parts.update(args.only)
     assert parts == {"oracle", "env", "agent:x", "agent:y"}
 

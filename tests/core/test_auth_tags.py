@@ -1,6 +1,6 @@
-"""The run secret, the agents' keys and the tags on what agents send (docs/agent-contract.md, "Who may answer").
+"""The party key files and the tags on a run's messages (docs/agent-contract.md, "Who may answer").
 
-The keys and tags are pinned to values of HMAC-SHA256 over the bytes the contract names, so another
+The tags are pinned to values of HMAC-SHA256 over the bytes the contract names, so another
 implementation of an agent (or the compiled tag, adrl/kernels/tag.py) can check itself against them.
 """
 
@@ -8,87 +8,128 @@ from __future__ import annotations
 
 import hashlib
 import hmac
+import json
 import os
 import stat
 import struct
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
 from adrl.auth import (
     TAG_LENGTH,
     AuthError,
-    agent_key,
-    agent_keys,
     answer_tag_problem,
-    create_secret,
-    read_secret,
+    cost_tag,
+    cost_tag_problem,
+    existing_keys,
+    folder_key,
+    make_keys,
+    read_keys,
+    registered_tag,
+    registered_tag_problem,
     registration_tag,
     registration_tag_problem,
+    session_key,
     sign_answer,
+    sign_state,
+    state_tag_problem,
 )
 
-SECRET = bytes(range(32))
-KEY_X = bytes.fromhex("9a1df3af601220a6bffbb2d7d2b15a19194ddc1e43553acf2f73f0f7237be6f3")
-"""HMAC-SHA256(bytes 0..31, b"adrl agent key\\0x")."""
+
+def test_each_party_gets_one_owner_only_file_with_the_keys_it_shares_and_no_other(tmp_path: Path):
+    folder = tmp_path / "keys"
+    files = make_keys(folder, ["x", "y"])
+    assert list(files) == ["oracle", "env", "agent:x", "agent:y"]
+    assert sorted(p.name for p in folder.iterdir()) == ["agent-x.key", "agent-y.key", "env.key", "oracle.key"]
+    assert stat.S_IMODE(folder.stat().st_mode) == 0o700
+    keys = {party: read_keys(path, party) for party, path in files.items()}
+    for party, path in files.items():
+        assert stat.S_IMODE(path.stat().st_mode) == 0o600, party
+    assert sorted(keys["env"].peers) == ["agent:x", "agent:y", "oracle"]
+    assert sorted(keys["oracle"].peers) == ["agent:x", "agent:y", "env"]
+    assert sorted(keys["agent:x"].peers) == ["env", "oracle"], "an agent shares no key with another agent"
+    for a, b in [("env", "agent:x"), ("env", "agent:y"), ("oracle", "agent:x"), ("env", "oracle")]:
+        assert keys[a].with_peer(b) == keys[b].with_peer(a), (a, b)
+    x_holds = set(keys["agent:x"].peers.values()) | {keys["agent:x"].own}
+    y_only = {keys["agent:y"].with_peer("env"), keys["agent:y"].with_peer("oracle"), keys["agent:y"].own,
+              keys["env"].own, keys["oracle"].own, keys["env"].with_peer("oracle")}
+    assert not x_holds & y_only, "agent x holds nothing to tag as y, or as the environment or oracle to y"
+    assert len({k.key_set for k in keys.values()}) == 1
+    other = {party: read_keys(path, party) for party, path in make_keys(tmp_path / "other", ["x", "y"]).items()}
+    assert other["agent:x"].with_peer("env") != keys["agent:x"].with_peer("env"), "each set is drawn anew"
+    assert other["env"].key_set != keys["env"].key_set
 
 
-def private(path: Path, text: str, mode: int = 0o600) -> Path:
-    path.write_text(text)
-    os.chmod(path, mode)
-    return path
+def test_keys_are_never_overwritten_and_a_run_folder_goes_on_with_all_of_its_own(tmp_path: Path):
+    folder = tmp_path / "keys"
+    assert existing_keys(folder, ["x"]) is None
+    files = make_keys(folder, ["x"])
+    before = {p: p.read_bytes() for p in files.values()}
+    with pytest.raises(AuthError) as err:
+        make_keys(folder, ["x"])
+    assert str(err.value) == (f"{folder} already holds key files (agent-x.key, env.key, oracle.key); keys are never "
+                              f"overwritten: remove them or pick another folder")
+    assert {p: p.read_bytes() for p in files.values()} == before
+    assert existing_keys(folder, ["x"]) == files
+    (folder / "oracle.key").unlink()
+    with pytest.raises(AuthError) as err:
+        existing_keys(folder, ["x"])
+    assert str(err.value) == f"{folder} holds only some of the run's key files (missing oracle.key)"
 
 
-def test_a_new_secret_is_64_hex_digits_for_its_owner_only_in_a_new_folder(tmp_path: Path):
-    path = tmp_path / "a" / "b" / "run.secret"
-    create_secret(path)
-    text = path.read_text()
-    assert text.endswith("\n") and len(text) == 65 and bytes.fromhex(text.strip())
-    assert stat.S_IMODE(path.stat().st_mode) == 0o600
-    assert read_secret(path) == bytes.fromhex(text.strip())
-    create_secret(path)
-    assert path.read_text() == text
-    other = tmp_path / "a" / "b" / "other.secret"
-    create_secret(other)
-    assert other.read_text() != text, "each secret is drawn anew"
-
-
-def test_a_secret_is_read_stripped_and_needs_at_least_32_hex_digits(tmp_path: Path):
-    assert read_secret(private(tmp_path / "s", "  " + "ab" * 16 + "\n\n")) == bytes([0xAB]) * 16
-    assert read_secret(str(private(tmp_path / "t", "0f" * 40))) == bytes([0x0F]) * 40
-    for name, text in [("short", "ab" * 15), ("odd", "a" * 33), ("not-hex", "zz" * 16), ("empty", "")]:
-        path = private(tmp_path / name, text)
+def test_a_key_file_of_another_party_open_to_others_or_malformed_is_refused_in_one_line(tmp_path: Path):
+    files = make_keys(tmp_path / "keys", ["x", "y"])
+    with pytest.raises(AuthError) as err:
+        read_keys(files["agent:y"], "agent:x")
+    assert str(err.value) == (f"the key file {files['agent:y']} is agent:y's, not agent:x's: each node takes its own "
+                              f"party's file (agent-x.key)")
+    with pytest.raises(AuthError) as err:
+        read_keys(files["agent:x"], "env")
+    assert "is agent:x's, not env's" in str(err.value)
+    os.chmod(files["env"], 0o640)
+    with pytest.raises(AuthError) as err:
+        read_keys(files["env"], "env")
+    assert str(err.value) == (f"the key file {files['env']} is open to others (mode 640); accepted is 600: "
+                              f"chmod 600 {files['env']}")
+    data = json.loads(files["oracle"].read_text())
+    for name, spoiled in [("short", {**data, "own": "ab" * 16}), ("format", {**data, "format": "other"}),
+                          ("no-peers", {k: v for k, v in data.items() if k != "peers"}), ("list", [1])]:
+        path = tmp_path / name
+        path.write_text(json.dumps(spoiled))
+        os.chmod(path, 0o600)
         with pytest.raises(AuthError) as err:
-            read_secret(path)
-        assert str(err.value) == f"the run's secret {path} is not at least 32 hex digits; make one with `adrl secret FILE`"
-
-
-@pytest.mark.parametrize("mode", [0o640, 0o604, 0o610, 0o601, 0o620, 0o602, 0o666])
-def test_a_secret_open_to_the_group_or_others_is_refused(tmp_path: Path, mode: int):
-    path = private(tmp_path / "s", "ab" * 16, mode)
+            read_keys(path, "oracle")
+        assert str(err.value) == (f"the key file {path} is not an adrl key file; make one with "
+                                  f"`adrl keys DIR --agents ID...`"), name
+    missing = tmp_path / "missing.key"
     with pytest.raises(AuthError) as err:
-        read_secret(path)
-    assert str(err.value) == f"the run's secret {path} is open to others (mode {mode:o}); accepted is 600: chmod 600 {path}"
+        read_keys(missing, "env")
+    assert str(err.value).startswith(f"cannot read the key file {missing} (No such file or directory)")
+    link = tmp_path / "link.key"
+    link.symlink_to(files["env"])
+    with pytest.raises(AuthError):
+        read_keys(link, "env")
 
 
-def test_an_owner_only_secret_may_have_any_owner_bits(tmp_path: Path):
-    assert read_secret(private(tmp_path / "s", "ab" * 16, 0o700)) == bytes([0xAB]) * 16
-    assert read_secret(private(tmp_path / "r", "ab" * 16, 0o400)) == bytes([0xAB]) * 16
+def test_a_folders_key_is_made_once_for_its_owner_and_read_back(tmp_path: Path):
+    path = tmp_path / "run.key"
+    key = folder_key(path)
+    assert len(key) == 32 and stat.S_IMODE(path.stat().st_mode) == 0o600
+    assert folder_key(path) == key
+    assert folder_key(tmp_path / "other.key") != key
+    os.chmod(path, 0o644)
+    with pytest.raises(AuthError):
+        folder_key(path)
 
 
-def test_a_missing_secret_says_where_one_comes_from(tmp_path: Path):
-    path = tmp_path / "missing.secret"
-    with pytest.raises(AuthError) as err:
-        read_secret(path)
-    assert str(err.value) == (f"cannot read the run's secret {path} (No such file or directory); expected the file "
-                              f"`adrl launch` wrote to the run folder, or one made with `adrl secret FILE`")
-
-
-def test_each_agents_key_is_the_hmac_of_its_id():
-    assert agent_key(SECRET, "x") == KEY_X
-    assert agent_key(SECRET, "y") != KEY_X and agent_key(bytes(32), "x") != KEY_X
-    assert agent_keys(SECRET, ["x", "y"]) == {"x": KEY_X, "y": agent_key(SECRET, "y")}
-    assert agent_keys(SECRET, []) == {}
+def test_a_session_key_is_bound_to_the_pair_the_runs_nonce_and_the_session():
+    key = session_key(bytes(32), bytes(16), "s")
+    assert key == hmac.new(bytes(32), b"adrl session key\0" + struct.pack("<I", 16) + bytes(16)
+                           + struct.pack("<I", 1) + b"s", hashlib.sha256).digest()
+    assert len({key, session_key(bytes([1]) * 32, bytes(16), "s"), session_key(bytes(32), bytes([1]) * 16, "s"),
+                session_key(bytes(32), bytes(16), "t")}) == 4
 
 
 def answer(body: bytes) -> bytes:
@@ -126,14 +167,79 @@ def test_an_answer_without_room_for_a_tag_or_without_its_length_field_has_none()
     assert answer_tag_problem(b"k", signed[:-1] + bytes([signed[-1] ^ 1])) == "bad_tag"
 
 
-def test_a_registrations_tag_covers_each_of_its_fields_apart():
-    key = bytes(32)
-    tag = registration_tag(key, "x", "jal", "s1", "h")
-    assert tag == bytes.fromhex("86fa643eaf345ed73faa73318bd57b2f7bd93b360ae523dcfa70ff60b90f75c4")
-    assert registration_tag_problem(key, tag, "x", "jal", "s1", "h") is None
-    assert registration_tag_problem(key, bytearray(tag), "x", "jal", "s1", "h") is None, "as a message field gives it"
-    assert registration_tag_problem(key, b"", "x", "jal", "s1", "h") == "missing_tag"
+def test_a_registrations_tag_covers_the_runs_nonce_and_each_of_its_fields_apart():
+    key, nonce = bytes(32), bytes(range(16))
+    tag = registration_tag(key, nonce, "x", "jal", "s1", "h")
+    assert tag == hmac.new(key, b"adrl register\0" + b"".join(struct.pack("<I", len(f)) + f for f in (
+        nonce, b"x", b"jal", b"s1", b"h")), hashlib.sha256).digest()
+    assert registration_tag_problem(key, tag, nonce, "x", "jal", "s1", "h") is None
+    assert registration_tag_problem(key, bytearray(tag), nonce, "x", "jal", "s1", "h") is None, "as a field gives it"
+    assert registration_tag_problem(key, b"", nonce, "x", "jal", "s1", "h") == "missing_tag"
     for fields in [("y", "jal", "s1", "h"), ("x", "sarsa", "s1", "h"), ("x", "jal", "s2", "h"), ("x", "jal", "s1", "g"),
                    ("xj", "al", "s1", "h")]:
-        assert registration_tag_problem(key, tag, *fields) == "bad_tag", fields
-    assert registration_tag_problem(bytes([1]) * 32, tag, "x", "jal", "s1", "h") == "bad_tag"
+        assert registration_tag_problem(key, tag, nonce, *fields) == "bad_tag", fields
+    assert registration_tag_problem(key, tag, bytes(16), "x", "jal", "s1", "h") == "bad_tag", "another run's nonce"
+    assert registration_tag_problem(bytes([1]) * 32, tag, nonce, "x", "jal", "s1", "h") == "bad_tag"
+
+
+def registered(**fields: object) -> SimpleNamespace:
+    base = dict(accepted=True, message="m", index=1, agent_ids=["x", "y"], task="box-pushing", goal=[4, 4],
+                extent=[9, 9], episodes=300, greedy_every=10)
+    return SimpleNamespace(**{**base, **fields})
+
+
+def test_the_answer_to_a_registration_is_tagged_over_the_session_the_nonce_and_every_field():
+    key, nonce = bytes(32), bytes(range(16))
+    answer = registered()
+    answer.tag = registered_tag(key, nonce, "s1", answer)
+    assert registered_tag_problem(key, nonce, "s1", answer) is None
+    assert registered_tag_problem(key, nonce, "s2", answer) == "bad_tag", "another process's answer"
+    assert registered_tag_problem(key, bytes(16), "s1", answer) == "bad_tag", "another run's answer"
+    for field, value in [("accepted", False), ("message", "n"), ("index", 0), ("agent_ids", ["y", "x"]),
+                         ("task", "navigation"), ("goal", [4, 5]), ("extent", [9, 8]), ("episodes", 30),
+                         ("greedy_every", 0)]:
+        spoiled = registered(**{field: value})
+        spoiled.tag = answer.tag
+        assert registered_tag_problem(key, nonce, "s1", spoiled) == "bad_tag", field
+    answer.tag = b""
+    assert registered_tag_problem(key, nonce, "s1", answer) == "missing_tag"
+
+
+def state(body: bytes, agents: int) -> bytes:
+    """A state as an encoder writes it: the content, the tags' CDR length and 32 zero bytes per agent."""
+    return body + struct.pack("<I", 32 * agents) + bytes(32 * agents)
+
+
+def test_a_state_carries_one_tag_per_agent_each_under_its_own_key_over_every_byte_before_the_tags():
+    body = b"\x00\x01\x00\x00" + b"the state"
+    keys = [b"kx", b"ky", b"kz"]
+    signed = sign_state(keys, state(body, 3))
+    assert signed[:len(body)] == body and signed[len(body):len(body) + 4] == struct.pack("<I", 96)
+    for i, key in enumerate(keys):
+        assert signed[len(body) + 4 + 32 * i:len(body) + 36 + 32 * i] == hmac.new(key, body, hashlib.sha256).digest()
+        assert state_tag_problem(key, signed, i, 3) is None
+    assert state_tag_problem(b"kx", signed, 1, 3) == "bad_tag", "x's tag is not y's"
+    assert state_tag_problem(b"other", signed, 0, 3) == "bad_tag"
+    assert state_tag_problem(b"kx", signed, 0, 2) == "missing_tag", "a state for another team size"
+    assert state_tag_problem(b"kx", body, 0, 3) == "missing_tag"
+    assert state_tag_problem(b"kx", state(body, 3), 0, 3) == "bad_tag", "zeros are no tag"
+    y_tag = range(len(body) + 36, len(body) + 68)
+    for i in range(len(signed)):
+        spoiled = bytearray(signed)
+        spoiled[i] ^= 0x40
+        others = len(body) + 4 <= i < len(body) + 100 and i not in y_tag
+        assert state_tag_problem(b"ky", bytes(spoiled), 1, 3) == (None if others else "bad_tag" if i in y_tag or
+                                                                    i < len(body) else "missing_tag"), i
+
+
+def test_the_oracles_answer_is_tagged_over_who_asked_its_challenge_the_question_and_the_costs():
+    key, challenge = bytes(32), bytes(range(16))
+    question = ("x", challenge, 2, [0, 0, 1, 1], [1, 1, 2, 2])
+    tag = cost_tag(key, *question, [1.4142135623730951, float("inf")])
+    assert cost_tag_problem(key, tag, *question, [1.4142135623730951, float("inf")]) is None
+    assert cost_tag_problem(key, tag, *question, [1.4142135623730951, 1.0]) == "bad_tag", "a false feasible"
+    assert cost_tag_problem(key, tag, "y", *question[1:], [1.4142135623730951, float("inf")]) == "bad_tag"
+    assert cost_tag_problem(key, tag, "x", bytes(16), *question[2:], [1.4142135623730951, float("inf")]) == "bad_tag"
+    assert cost_tag_problem(key, tag, "x", challenge, 2, [0, 0, 1, 2], [1, 1, 2, 2],
+                            [1.4142135623730951, float("inf")]) == "bad_tag"
+    assert cost_tag_problem(key, b"", *question, [1.4142135623730951, float("inf")]) == "missing_tag"

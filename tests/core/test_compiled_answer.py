@@ -9,7 +9,6 @@ import struct
 import numpy as np
 import pytest
 
-from adrl.auth import agent_key
 from adrl.cdr_layouts import cdr_offsets, plain_state_fields
 from adrl.geometry import CostOracle
 from adrl.kernels.agent import CompiledLearner
@@ -78,13 +77,13 @@ def test_the_compiled_step_answers_as_the_general_path(kind, agents, spec, map_s
     env = Environment(tile_map, task, 200)
     ids = AGENTS[:agents]
     general, compiled = team(task, tile_map, spec, 3, q_init), team(task, tile_map, spec, 3, q_init)
-    keys = [agent_key(bytes(32), a) for a in ids]
+    keys = [bytes([i + 1]) * 32 for i in range(len(ids))]  # each agent's session key
     agent_sides = sides(compiled, ids, keys)
     wire, taken, plain, firsts, ends, found_at_end, general_path = Wire(), 0, 0, 0, 0, 0, 0
     for _ in range(12):
         obs, previous = env.reset(), None
         while True:
-            raw = padded(wire.state(obs, previous, ids))
+            raw = padded(wire.state(obs, previous, ids, keys))
             ended = obs.terminal or obs.truncated
             components, reported = [], []
             for i, side in enumerate(agent_sides):

@@ -1,4 +1,4 @@
-"""The launch file's network section, --only, and the run secret: what is accepted, and one-line refusals."""
+"""The launch file's network section, --only, and the key files: what is accepted, and one-line refusals."""
 
 from __future__ import annotations
 
@@ -9,15 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from adrl.auth import (
-    AuthError,
-    agent_key,
-    answer_tag_problem,
-    create_secret,
-    read_secret,
-    registration_tag,
-    registration_tag_problem,
-)
+from adrl.auth import answer_tag_problem, make_keys, read_keys
 from adrl.errors import ConfigError
 from adrl.messages import Wire
 from adrl.runtime.launch_config import LaunchConfig
@@ -75,39 +67,35 @@ def test_only_names_nodes_of_the_run():
         node_names(["agent:z"], ("x", "y"))
 
 
-@pytest.mark.parametrize("what", ["domain", "secret"])
-def test_only_needs_the_shared_domain_and_secret(tmp_path: Path, what: str):
+def test_only_needs_the_shared_domain(tmp_path: Path):
     from adrl.runtime.launcher import launch
 
     config = LaunchConfig.load(ROOT / "launch" / "box_pushing.yaml")
-    if what == "secret":
-        config = config.__class__.from_dict({**config.to_dict(), "domain_id": 7})
-    with pytest.raises(ConfigError, match="--only needs domain_id" if what == "domain" else "--only needs the run's secret"):
+    with pytest.raises(ConfigError, match="--only needs domain_id"):
         launch(config, tmp_path / "out", only=("agent:x",))
 
 
-def test_secrets_are_private_and_well_formed(tmp_path: Path):
-    secret = tmp_path / "run.secret"
-    create_secret(secret)
-    assert secret.stat().st_mode & 0o777 == 0o600 and len(read_secret(secret)) == 32
-    first = secret.read_text()
-    create_secret(secret)
-    assert secret.read_text() == first, "an existing secret is kept"
-    os.chmod(secret, 0o644)
-    with pytest.raises(AuthError, match=r"is open to others \(mode 644\); accepted is 600"):
-        read_secret(secret)
-    short = tmp_path / "short.secret"
-    short.write_text("abcd\n")
-    os.chmod(short, 0o600)
-    with pytest.raises(AuthError, match="is not at least 32 hex digits"):
-        read_secret(short)
-    with pytest.raises(AuthError, match="cannot read the run's secret"):
-        read_secret(tmp_path / "missing")
+def test_only_takes_the_key_files_of_the_parties_it_starts_and_no_other(tmp_path: Path):
+    from adrl.runtime.launcher import launch
+
+    config = LaunchConfig.from_dict({**LaunchConfig.load(ROOT / "launch" / "box_pushing.yaml").to_dict(),
+                                     "domain_id": 7})
+    files = make_keys(tmp_path / "keys", config.agent_ids)
+    with pytest.raises(ConfigError) as refused:
+        launch(config, tmp_path / "out", only=("agent:x",))
+    assert str(refused.value) == ("--only agent:x needs the key file of agent:x (--key FILE): make them once with "
+                                  "`adrl keys DIR --agents x y` and copy each host its own")
+    with pytest.raises(ConfigError) as refused:
+        launch(config, tmp_path / "out", only=("agent:x",), keys=(files["agent:x"], files["agent:y"]))
+    assert str(refused.value) == (f"--key {files['agent:y']} is agent:y's, and this host starts only agent:x: hand "
+                                  f"each host the key files of its own parties")
+    with pytest.raises(ConfigError, match="--key is for --only"):
+        launch(config, tmp_path / "out", keys=(files["env"],))
 
 
-def test_an_answer_is_accepted_only_with_its_own_agents_tag():
-    wire, secret = Wire(), bytes(range(32))
-    key_x, key_y = agent_key(secret, "x"), agent_key(secret, "y")
+def test_an_answer_is_accepted_only_with_its_own_session_key():
+    wire = Wire()
+    key_x, key_y = bytes(range(32)), bytes(range(1, 33))
     obs = StateObservation(3, 4, (1, 2), 0.0, False, False, ())
     tagged = wire.answer("x", obs, (1,), [], ["x", "y"], key_x)
     assert answer_tag_problem(key_x, tagged) is None
@@ -122,23 +110,21 @@ def test_an_answer_is_accepted_only_with_its_own_agents_tag():
     assert struct.unpack("<I", tagged[-36:-32]) == (32,)
 
 
-def test_a_registration_is_accepted_only_with_its_tag():
-    key = agent_key(bytes(32), "x")
-    tag = registration_tag(key, "x", "jal", "s1", "h")
-    assert registration_tag_problem(key, tag, "x", "jal", "s1", "h") is None
-    assert registration_tag_problem(key, b"", "x", "jal", "s1", "h") == "missing_tag"
-    assert registration_tag_problem(key, tag, "x", "jal", "s2", "h") == "bad_tag", "another session"
-
-
-def test_adrl_secret_writes_a_private_secret_and_keeps_an_existing_one(tmp_path: Path, capsys):
+def test_adrl_keys_writes_one_private_file_per_party_and_never_overwrites(tmp_path: Path, capsys):
     from adrl.cli import main
 
-    path = tmp_path / "hosts" / "run.secret"
-    assert main(["secret", str(path)]) == 0
-    assert "wrote a new secret" in capsys.readouterr().out and path.stat().st_mode & 0o777 == 0o600
-    first = path.read_text()
-    assert main(["secret", str(path)]) == 0
-    assert "kept the existing secret" in capsys.readouterr().out and path.read_text() == first
+    folder = tmp_path / "hosts"
+    assert main(["keys", str(folder), "--agents", "x", "y"]) == 0
+    said = capsys.readouterr().out
+    assert "wrote 4 key files" in said and "--only agent:y --key agent-y.key" in said
+    assert {p.name: p.stat().st_mode & 0o777 for p in folder.iterdir()} == {
+        "env.key": 0o600, "oracle.key": 0o600, "agent-x.key": 0o600, "agent-y.key": 0o600}
+    assert read_keys(folder / "agent-y.key").party == "agent:y"
+    first = (folder / "env.key").read_text()
+    assert main(["keys", str(folder), "--agents", "x", "y"]) != 0
+    assert "already holds key files" in capsys.readouterr().err and (folder / "env.key").read_text() == first
+    assert main(["keys", str(tmp_path / "k"), "--agents", "x", "x"]) != 0
+    assert "--agents x x: accepted are distinct ids" in capsys.readouterr().err
 
 
 def test_only_and_in_process_do_not_mix(capsys):
@@ -167,11 +153,11 @@ def test_only_starts_the_named_nodes_with_the_parameters_of_a_full_launch(only: 
     from adrl.runtime.node_commands import host_nodes
 
     config = LaunchConfig.load(ROOT / "launch" / "across_hosts.yaml")
-    secret = tmp_path / "run.secret"
-    create_secret(secret)
-    full = host_nodes(config, tmp_path / "full", None, secret=secret)
+    keys = make_keys(tmp_path / "keys", config.agent_ids)
+    full = host_nodes(config, tmp_path / "full", None, keys=keys)
     assert [n.name for n in full] == ["oracle", "env", "agent x", "agent y"]
-    host = host_nodes(config, tmp_path / "host", node_names(only, config.agent_ids), secret=secret)
+    host = host_nodes(config, tmp_path / "host", node_names(only, config.agent_ids),
+                      keys={party: keys[party] for party in only})
     assert [n.name for n in host] == started
     for node in host:
         params = Path(node.command[node.command.index("--params-file") + 1])
@@ -180,7 +166,11 @@ def test_only_starts_the_named_nodes_with_the_parameters_of_a_full_launch(only: 
             tmp_path / "full" / "params" / params.name).read_text().replace(str(tmp_path / "full"), "OUT")
     env_params = (tmp_path / "full" / "params" / "env.yaml").read_text()
     assert '"peer_timeout": 10.0' in env_params and '"start_timeout": 300.0' in env_params
-    assert secret.read_text().strip() not in env_params, "nodes get the secret's path, never its content"
+    for node, party in [("oracle", "oracle"), ("env", "env"), ("agent_x", "agent:x"), ("agent_y", "agent:y")]:
+        params = (tmp_path / "full" / "params" / f"{node}.yaml").read_text()
+        handed = [p for p, path in keys.items() if str(path.resolve()) in params]
+        assert handed == [party], f"{node} is handed its own key file alone, by path, never its content"
+        assert read_keys(keys[party]).own.hex() not in params
 
 
 def test_a_silence_counts_from_the_later_of_the_request_and_the_last_word():
@@ -220,9 +210,7 @@ def test_every_node_config_field_is_set_from_the_launch_file_or_listed_with_why(
     from adrl.runtime.node_configs import AgentNodeConfig, EnvNodeConfig, OracleNodeConfig
 
     config = LaunchConfig.load(ROOT / "launch" / "box_pushing.yaml")
-    secret = tmp_path / "run.secret"
-    create_secret(secret)
-    host_nodes(config, tmp_path, None, secret=secret)
+    host_nodes(config, tmp_path, None, keys=make_keys(tmp_path / "keys", config.agent_ids))
     params = {name: next(iter(yaml.safe_load((tmp_path / "params" / f"{file}.yaml").read_text()).values()))
               ["ros__parameters"] for name, file in (("oracle", "oracle"), ("env", "env"), ("agent", "agent_x"))}
     for name, cls in (("oracle", OracleNodeConfig), ("env", EnvNodeConfig), ("agent", AgentNodeConfig)):
@@ -289,15 +277,18 @@ def test_every_node_config_field_follows_its_launch_file_key():
                           episodes=9, greedy_every=4, seed=5, run=2, resend_period=0.25,
                           network=NetworkSpec(start_timeout=33.0, peer_timeout=22.0), engine="reference",
                           checkpoint_every=3, step_timeout=11.0)
-    folder = RunFolder(Path("/runs/r"), Path("/runs/r.secret"), resume_from=6, watched=True)
+    folder = RunFolder(Path("/runs/r"), {"env": Path("/runs/r/keys/env.key"), "agent:a": Path("/runs/r/keys/a.key"),
+                                         "oracle": Path("/runs/r/keys/oracle.key")}, resume_from=6, watched=True)
     env, agent = env_config(launch, folder), agent_config(launch, launch.agents[0], folder)
-    assert oracle_config(launch) == type(oracle_config(launch))(map="g2", episodes=9)
+    assert oracle_config(launch, folder) == type(oracle_config(launch))(map="g2", episodes=9,
+                                                                        key_file="/runs/r/keys/oracle.key")
     assert (env.task, env.map, env.max_decisions, env.agent_ids) == ("navigation", "g2", 77, ("a",))
     assert (env.episodes, env.greedy_every, env.seed, env.resend_period, env.engine) == (9, 4, 5, 0.25, "reference")
     assert (env.start_timeout, env.peer_timeout, env.checkpoint_every, env.step_timeout) == (33.0, 22.0, 3, 11.0)
     assert (env.output_dir, env.record, env.checkpoint_dir, env.resume_from) == ("/runs/r", "/runs/r/run.mcap",
                                                                                  "/runs/r", 6)
-    assert env.secret_file == agent.secret_file == "/runs/r.secret" and env.checkpoint_hash == agent.checkpoint_hash
+    assert (env.key_file, agent.key_file) == ("/runs/r/keys/env.key", "/runs/r/keys/a.key")
+    assert env.checkpoint_hash == agent.checkpoint_hash
     assert (agent.agent_id, agent.learner, agent.seed, agent.run, agent.peer_timeout, agent.engine,
             agent.checkpoint_every, agent.resume_from) == ("a", "sarsa-ad@0.5", 5, 2, 22.0, "reference", 3, 6)
     assert env_config(launch, dataclasses.replace(folder, watched=False)).step_timeout == 0.0

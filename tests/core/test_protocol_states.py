@@ -118,3 +118,101 @@ def test_after_the_run_nothing_is_taken():
 @pytest.mark.parametrize("hostile_seed", [0, 1, 2])
 def test_hostile_messages_at_every_state_change_nothing(task: str, variant: str, hostile_seed: int, monkeypatch):
     assert run(task, variant, hostile_seed, monkeypatch) == run(task, variant, None, monkeypatch)
+
+
+# --- the agents' side: hostile states at every state ----------------------------------------------------------
+
+AGENT_IDS = ("x", "y")
+SESSION_KEYS = [bytes([1]) * 32, bytes([2]) * 32]
+"""Each agent's session key with the environment (adrl/auth/tags.py), as registration leaves them."""
+
+
+def deliver(side, raw: bytes, wire):  # type: ignore[no-untyped-def]
+    """What the agent node does with StepState bytes (adrl_agent_node/agent_node.py, state_callback): the tag,
+    then the fast path or the parsed state offered; an Answer, None (a repeat: the reply again) or the reason
+    it was refused."""
+    from adrl.errors import ProtocolError
+
+    problem = side.admit(raw)
+    if problem is not None:
+        return problem
+    try:
+        obs, previous = wire.observation(raw, AGENT_IDS, 2)
+        return side.offer(obs, previous)
+    except RejectedInput as err:
+        return err.reason
+    except ProtocolError:
+        return "malformed"
+
+
+def hostile_states(raw: bytes, obs, previous, index: int, earlier: list[bytes], wire, chaos: random.Random
+                   ) -> list[tuple[str, bytes]]:
+    """States a forger on the domain (holding agent ``1 - index``'s keys) or a replayer can send agent ``index``
+    before the real ``raw``: false contents under tags it can make, and this run's earlier states as they were
+    sent (valid tags: the environment's own)."""
+    from adrl.worlds.environment import Discovery
+
+    other = SESSION_KEYS[1 - index]
+    false_reward = obs._replace(reward=obs.reward + 100.0)
+    false_found = obs._replace(discoveries=(Discovery(0, obs.episode, obs.step, (2, 2), ((1,), (-1,))),))
+    false_joint = ((1,), (1,)) if previous is not None else None
+    forged = [
+        ("false reward, untagged", wire.state(false_reward, previous, AGENT_IDS)),
+        ("false reward, the other agent's key", wire.state(false_reward, previous, AGENT_IDS, [other, other])),
+        ("false joint action, tags swapped", wire.state(obs, false_joint, AGENT_IDS, SESSION_KEYS[::-1])),
+        ("false discoveries, another run's keys", wire.state(false_found, previous, AGENT_IDS,
+                                                             [bytes([9]) * 32, bytes([8]) * 32])),
+        ("the real state, its tags cut", raw[:-7]),
+        ("the real state, a byte changed", raw[:12] + bytes([raw[12] ^ 1]) + raw[13:]),
+        ("the real state, tags zeroed", raw[:-64] + bytes(64)),
+    ]
+    replays = [("an earlier state of this run", state) for state in chaos.sample(earlier, min(3, len(earlier)))]
+    return forged + replays
+
+
+def wired_run(task: str, variant: str, hostile_seed: int | None, greedy_every: int = 2) -> list[EpisodeMetrics]:
+    """A real team run whose every state and answer goes through the wire and the agents' sides, tagged as a
+    launched run's; with ``hostile_seed``, hostile states go to each agent before every real one, and each
+    must be refused, or answered as a repeat of the state last answered (the same reply: nothing learnt)."""
+    from adrl.messages import Wire
+    from adrl.protocol.agent_side import AgentSide
+    from adrl.worlds.greedy import greedy_due
+
+    env, agents = build_team_run(task, "box9", 60, [(variant, LearnerConfig(delta=0.1))] * 2, seed=3, run=0)
+    rollout = lambda episode: greedy_due(episode, EPISODES, greedy_every)  # noqa: E731
+    protocol = EnvProtocol(env, AGENT_IDS, EPISODES, rollout)
+    sides = [AgentSide(agent, i, env.task, EPISODES, rollout) for i, agent in enumerate(agents)]
+    for side, key in zip(sides, SESSION_KEYS, strict=True):
+        side.session_key = key
+    wire, chaos, earlier, finished = Wire(), random.Random(hostile_seed), [], []
+    obs, previous = protocol.start(), None
+    while obs is not None:
+        raw = wire.state(obs, previous, AGENT_IDS, SESSION_KEYS)
+        result = None
+        for i, side in enumerate(sides):
+            if hostile_seed is not None:
+                for what, hostile in hostile_states(raw, obs, previous, i, earlier, wire, chaos):
+                    got = deliver(side, hostile, wire)
+                    assert got is None or isinstance(got, str), (what, got)
+            answer = deliver(side, raw, wire)
+            assert answer is not None and not isinstance(answer, str), answer
+            sent = wire.answer(AGENT_IDS[i], answer.obs, answer.component, answer.found, AGENT_IDS, SESSION_KEYS[i])
+            result = protocol.offer(*wire.answer_fields(sent))
+        earlier.append(raw)
+        assert result is not None
+        if result.finished is not None:
+            finished.append(result.finished)
+        obs, previous = result.observation, result.joint
+    return finished
+
+
+@pytest.mark.parametrize("task, variant", [("box-pushing", "jal-ad"), ("box-pushing-n", "jal-ad")])
+@pytest.mark.parametrize("hostile_seed", [0, 1])
+def test_hostile_states_at_every_state_change_nothing_an_agent_learns(task: str, variant: str, hostile_seed: int,
+                                                                      monkeypatch):
+    """Forged states (false rewards, joint actions and discoveries, under every tag a forger can make) and this
+    run's earlier states replayed, sent to each agent before every real state: the run is the undisturbed one,
+    through the wire and the agents' sides, and the in-process one."""
+    undisturbed = wired_run(task, variant, None)
+    assert wired_run(task, variant, hostile_seed) == undisturbed
+    assert wired_run(task, variant, None, greedy_every=0) == run(task, variant, None, monkeypatch)

@@ -153,6 +153,7 @@ def generic(wire: Wire, type_name: str, **fields) -> bytes:
 def test_packed_states_and_transitions_equal_the_generic_encoder(previous, terminal, greedy):
     import numpy as np
 
+    from adrl.auth import sign_state
     from adrl.messages import flatten
 
     wire = Wire()
@@ -164,7 +165,12 @@ def test_packed_states_and_transitions_equal_the_generic_encoder(previous, termi
     assert wire.state(obs, previous, ["x", "y"]) == generic(
         wire, "adrl_interfaces/msg/StepState", episode=7, step=obs.step, state=as_int32(obs.state), reward=obs.reward,
         terminal=terminal, truncated=not terminal, joint_action=as_int32(flat), component_length=length, discoveries=[],
-        greedy=greedy)
+        greedy=greedy, tags=np.zeros(0, np.uint8))
+    keys = [b"kx", b"ky"]  # each agent's session key: the packed state, tagged, is the generic one tagged alike
+    assert wire.state(obs, previous, ["x", "y"], keys) == sign_state(keys, generic(
+        wire, "adrl_interfaces/msg/StepState", episode=7, step=obs.step, state=as_int32(obs.state), reward=obs.reward,
+        terminal=terminal, truncated=not terminal, joint_action=as_int32(flat), component_length=length, discoveries=[],
+        greedy=greedy, tags=np.zeros(64, np.uint8)))
     if previous is not None:
         after = StateObservation(7, 13, (5, 6), 2.5, terminal, False, ())
         assert wire.transition(obs, previous, after, 1.4142) == generic(
@@ -179,11 +185,11 @@ def test_packed_states_and_transitions_equal_the_generic_encoder(previous, termi
 def test_packed_answers_equal_the_generic_encoder(component, agent_id, keyed):
     import numpy as np
 
-    from adrl.auth import TAG_LENGTH, agent_key, sign_answer
+    from adrl.auth import TAG_LENGTH, sign_answer
 
     wire = Wire()
     wire.begin_step()
-    key = agent_key(bytes(32), agent_id) if keyed else None
+    key = bytes(range(32)) if keyed else None
     obs = StateObservation(4, 9, (1, 1), 0.0, False, False, ())
     generic = wire._encode("adrl_interfaces/msg/ActionComponent", header=wire._header(), agent_id=agent_id,
                            episode=4, step=9, action=np.array(component or [], dtype=np.int32), discoveries=[],
@@ -250,13 +256,15 @@ def test_the_fast_readers_agree_with_the_generic_decoder_on_valid_truncated_and_
     assert taken > len(samples) // 2, "the common messages do take the fast way"
 
 
-def test_the_fast_state_reader_takes_dds_padding_and_nothing_more():
+def test_a_state_ends_at_a_multiple_of_four_bytes_and_the_fast_reader_takes_nothing_more():
+    """The tags' length (and the tags, each 32 bytes) end every StepState, so DDS adds no padding: the agents'
+    tag check finds the tags at the end (adrl/auth/tags.py), and any byte after them is not plain."""
     from adrl.cdr_layouts import NotPlain as _NotPlain, read_plain_state
 
     wire = Wire()
-    raw = wire.state(StateObservation(1, 2, (3, 4), 0.0, False, False, ()), ((1,), (0,)), ["x", "y"])
-    padding = -len(raw) % 4
-    assert padding and read_plain_state(raw + bytes(padding)) == read_plain_state(raw)
-    for spoiled in (raw + b"\x01" * padding, raw + bytes(padding + 4), raw + bytes(padding + 1)):
-        with pytest.raises(_NotPlain):
-            read_plain_state(spoiled)
+    for keys in (None, [b"kx", b"ky"]):
+        raw = wire.state(StateObservation(1, 2, (3, 4), 0.0, False, False, ()), ((1,), (0,)), ["x", "y"], keys)
+        assert len(raw) % 4 == 0 and read_plain_state(raw)[1:3] == (1, 2)
+        for spoiled in (raw + b"\x01", raw + bytes(1), raw + bytes(3), raw + bytes(4), raw[:-1]):
+            with pytest.raises(_NotPlain):
+                read_plain_state(spoiled)

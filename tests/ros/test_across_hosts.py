@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from adrl.api import launch
-from adrl.auth import create_secret
+from adrl.auth import make_keys
 from adrl.logs.reader import read_info
 from adrl.runtime.launch_config import LaunchConfig
 from adrl.runtime.launcher import episodes_done
@@ -37,11 +37,10 @@ def write_launch(folder: Path, network: dict, domain: int, episodes: int, **extr
 
 
 def start_parts(hosts: SimulatedHosts, launch_file: Path, folder: Path) -> dict[str, subprocess.Popen[str]]:
-    """Every host starts its part from the same launch file and the same secret."""
-    secret = folder / "run.secret"
-    create_secret(secret)
+    """Every host starts its part from the same launch file, with its own party's key file alone."""
+    keys = make_keys(folder / "keys", [party[len("agent:"):] for party in PARTS.values() if party.startswith("agent:")])
     return {host: hosts.start(host, [ADRL, "launch", str(launch_file), "--only", node, "--out", str(folder / host),
-                                     "--secret", str(secret)], folder / f"{host}.out")
+                                     "--key", str(keys[node])], folder / f"{host}.out")
             for host, node in PARTS.items()}
 
 

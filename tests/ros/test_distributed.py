@@ -183,9 +183,16 @@ rclpy.init()
 node = rclpy.create_node("registrar")
 client = node.create_client(Register, "/adrl/register")
 assert client.wait_for_service(timeout_sec=60.0)
+def ask(request):
+    response, _ = call_patiently(client, request, 60.0, None,
+                                 lambda f, t: rclpy.spin_until_future_complete(node, f, timeout_sec=t) or f.done())
+    return response
 for session in sys.argv[1:]:
-    response, _ = call_patiently(client, Register.Request(agent_id="x", learner="jal", session=session), 60.0,
-                                 None, lambda f, t: rclpy.spin_until_future_complete(node, f, timeout_sec=t) or f.done())
+    request = Register.Request(agent_id="x", learner="jal", session=session)
+    response = ask(request)
+    if len(response.nonce):  # a run with keys: it answered the nonce; register with it, but with no tag
+        request.nonce = response.nonce
+        response = ask(request)
     print(session, response.accepted, response.index, response.message, flush=True)
 """
 
@@ -210,14 +217,15 @@ def test_a_repeated_registration_is_answered_again(launch_config, tmp_path: Path
     assert (tmp_path / "logs" / "env.log").read_text().count("agent 'x' (jal) registered") == 1
 
 
-def test_with_a_secret_an_untagged_registration_is_refused(launch_config, tmp_path: Path, ros_env):
-    """A process that knows a valid agent id but not the run's secret cannot join (adrl/auth.py)."""
-    from adrl.auth import create_secret
+def test_with_keys_an_untagged_registration_is_refused(launch_config, tmp_path: Path, ros_env):
+    """A process that knows a valid agent id and the run's nonce (anyone can ask for it) but not the agent's
+    key cannot join (adrl/auth/tags.py)."""
+    from adrl.auth import make_keys
     from adrl.runtime.node_commands import node_commands
 
-    secret = tmp_path / "run.secret"
-    create_secret(secret)
-    nodes = {n.name: n for n in node_commands(launch_config(episodes=2), tmp_path, secret=secret)}
+    config = launch_config(episodes=2)
+    keys = make_keys(tmp_path / "keys", config.agent_ids)
+    nodes = {n.name: n for n in node_commands(config, tmp_path, keys=keys)}
     try:
         nodes["env"].start(ros_env)
         answers = subprocess.run([sys.executable, "-c", REGISTRAR, "intruder"], env=ros_env,
@@ -228,6 +236,22 @@ def test_with_a_secret_an_untagged_registration_is_refused(launch_config, tmp_pa
     assert answers.stdout.split()[:2] == ["intruder", "False"]
     assert "registration of 'x' refused (missing_tag)" in answers.stdout
     assert "rejected (missing_tag)" in (tmp_path / "logs" / "env.log").read_text()
+
+
+def test_an_agent_started_with_another_agents_key_file_is_refused_naming_both(launch_config, tmp_path: Path,
+                                                                             ros_env):
+    from adrl.auth import make_keys
+    from adrl.runtime.node_commands import node_commands
+
+    config = launch_config(episodes=2)
+    keys = make_keys(tmp_path / "keys", config.agent_ids)
+    nodes = {n.name: n for n in node_commands(config, tmp_path, keys={**keys, "agent:x": keys["agent:y"]})}
+    nodes["agent x"].start(ros_env)
+    wait_for(lambda: nodes["agent x"].poll() is not None, 60, "agent x to stop")
+    assert nodes["agent x"].poll() == 2
+    log = nodes["agent x"].log_path.read_text()
+    assert f"the key file {keys['agent:y'].resolve()} is agent:y's, not agent:x's: each node takes its own party's " \
+           f"file (agent-x.key)" in log and "Traceback" not in log
 
 
 VIEWER = """

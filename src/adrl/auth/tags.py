@@ -22,7 +22,6 @@ A tag's content is unambiguous: a label, then each field with its length (``_con
 
 from __future__ import annotations
 
-import hashlib
 import hmac
 import struct
 from collections.abc import Sequence
@@ -109,9 +108,9 @@ def registration_tag_problem(key: bytes, tag: bytes, nonce: bytes, agent_id: str
 def registered_fields(response: object) -> tuple[str, ...]:
     """What of a Register response its tag covers: every field but the tag (Register.srv)."""
     r: object = response
-    values = (getattr(r, "accepted"), getattr(r, "message"), getattr(r, "index"), list(getattr(r, "agent_ids")),
-              getattr(r, "task"), list(getattr(r, "goal")), list(getattr(r, "extent")), getattr(r, "episodes"),
-              getattr(r, "greedy_every"))
+    values = (r.accepted, r.message, r.index, list(r.agent_ids),
+              r.task, list(r.goal), list(r.extent), r.episodes,
+              r.greedy_every)
     return tuple(repr(v) for v in values)
 
 
@@ -122,7 +121,7 @@ def registered_tag(key: bytes, nonce: bytes, session: str, response: object) -> 
 
 
 def registered_tag_problem(key: bytes, nonce: bytes, session: str, response: object) -> str | None:
-    return _problem(bytes(getattr(response, "tag")), registered_tag(key, nonce, session, response))
+    return _problem(bytes(response.tag), registered_tag(key, nonce, session, response))
 
 
 # --- the oracle's answers ----------------------------------------------------------------------------------

@@ -22,6 +22,7 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
+from ..auth.tags import state_tag_problem
 from ..geometry import State
 from ..worlds.environment import Discovery, StateObservation
 from ..worlds.tasks import Component, JointAction, Task
@@ -97,6 +98,18 @@ class AgentSide:
         self.done = False
         """The run's last episode is closed: this agent's work is over."""
         self.events = events
+        self.session_key: bytes | None = None
+        """With keys, the session key this agent shares with the environment (adrl/auth/tags.py): a state
+        without its tag for this agent is not the environment's, or not this run's (``admit``)."""
+
+    def admit(self, raw: bytes) -> str | None:
+        """None when the StepState bytes carry this agent's tag from the environment (or the run has no keys);
+        else why not (state_missing_tag, state_bad_tag): then the state is as if it never came, whatever it
+        says, so a forger cannot use up the real state's (episode, step)."""
+        if self.session_key is None:
+            return None
+        problem = state_tag_problem(self.session_key, raw, self.index, self.task.num_agents)
+        return None if problem is None else f"state_{problem}"
 
     @property
     def expected(self) -> Key:

@@ -28,11 +28,11 @@ from ..errors import AdrlError, ConfigError, RunStopped
 from ..json_files import write_json
 from ..names import (
     EPISODES_FILE,
+    KEYS_FOLDER,
     LAUNCH_DIR_FILE,
     LAUNCH_FILE_COPY,
     PUBLISHED_COUNTS_FILE,
     RECORDING_FILE,
-    KEYS_FOLDER,
     SILENT_EXIT_CODE,
     STOPPED_EXIT_CODE,
     SUMMARY_FILE,

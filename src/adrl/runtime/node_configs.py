@@ -33,7 +33,7 @@ class OracleNodeConfig:
     episodes: int
     """The run's episodes: the oracle leaves once the environment reports the last one on /adrl/run_end (0: serve
     until stopped)."""
-    key_file: str = ""
+    key_file: str
     """The oracle's key file (mode 0600, adrl/auth/keys.py): it tags its answers to each agent with the key
     they share. Empty: untagged answers (a run without keys)."""
 

@@ -27,7 +27,7 @@ from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.startup import Stopped, run_node  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
-from adrl.auth import ORACLE, agent_party, read_keys, state_tag_problem  # noqa: E402
+from adrl.auth import ORACLE, agent_party, read_keys  # noqa: E402
 from adrl.errors import ProtocolError  # noqa: E402
 from adrl.learners.config import LEARNER_RANGES, LearnerConfig  # noqa: E402
 from adrl.messages import Wire  # noqa: E402
@@ -74,12 +74,11 @@ class AgentNode(Joining, Node):
     # --- callbacks -------------------------------------------------------------------
 
     def state_callback(self, raw: bytes) -> None:
-        if self.key is not None:
-            problem = state_tag_problem(self.key, raw, self.index, len(self.agent_ids))
-            if problem is not None:  # not the environment's, or not this run's: as if it never came
-                self.rejections.reject(f"state_{problem}", f"a StepState without the environment's tag for agent "
-                                                           f"{self.config.agent_id!r} ({len(raw)} bytes)")
-                return
+        problem = self.side.admit(raw)
+        if problem is not None:  # not the environment's, or not this run's: as if it never came
+            self.rejections.reject(problem, f"a StepState without the environment's tag for agent "
+                                            f"{self.config.agent_id!r} ({len(raw)} bytes)")
+            return
         self.heard_at = time.monotonic()
         if self.timeline is not None:
             self._arrived = now()

@@ -64,6 +64,7 @@ class Joining:
         self.side = AgentSide(self.learner, self.index, task, self.episodes, lambda episode: greedy_due(
             episode, self.episodes, self.greedy_every), self.config.resume_from,
             events_from_environment(f"agent-{self.config.agent_id}"))
+        self.side.session_key = self.key
         if self.config.engine == "compiled":
             from adrl.kernels.agent import CompiledLearner
             from adrl.kernels.wire import CompiledAnswer
