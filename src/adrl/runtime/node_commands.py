@@ -13,11 +13,12 @@ import dataclasses
 import functools
 import os
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
+from ..auth import ENV, ORACLE, agent_party
 from ..json_files import dumps
 from ..names import RECORDING_FILE
 from .launch_config import AgentSpec, LaunchConfig
