@@ -34,6 +34,8 @@ from adrl.runtime.launcher import episodes_done
 from adrl.runtime.run_checkpoints import CHECKPOINT_EVERY
 
 LEARNER = LearnerConfig(alpha=0.25, gamma=0.9, epsilon=0.01, delta=0.1)
+KEY = bytes(32)
+"""The MAC key of the timed writes (any 32 bytes: the MAC costs the same)."""
 RUN = """
 world: {{task: box-pushing, map: box9}}
 episodes: {episodes}
@@ -64,7 +66,8 @@ def node_checkpoints(episodes: int) -> None:
                 times = []
                 for _ in range(5):
                     started = time.perf_counter()
-                    size = write_checkpoint(Path(tmp, "x.ckpt"), {"config": "bench"}, payload, {"cost": env.oracle})
+                    size = write_checkpoint(Path(tmp, "x.ckpt"), {"config": "bench"}, payload, KEY,
+                                            {"cost": env.oracle})
                     times.append(time.perf_counter() - started)
                 print(f"one checkpoint after {episodes} episodes, {name}: {1000 * statistics.median(times):.1f} ms "
                       f"(median of 5), {size / 1e3:.0f} kB", flush=True)

@@ -96,6 +96,9 @@ SUMMARY_FILE = "summary.json"
 """Final-window means of the finished episodes and how the run ended."""
 RESUMED_FILE = "resumed.json"
 """After `adrl run --resume`: the episode each job continued from (0: it started over)."""
+RUN_KEY_FILE = "run.key"
+"""An `adrl run` folder's key (64 hex digits, mode 0600, made by its first run; adrl/auth/keys.py folder_key): the
+MAC of its checkpoints, so an edited checkpoint, or another run's, is refused by `adrl run --resume`."""
 PUBLISHED_COUNTS_FILE = "published.json"
 """Messages per topic the environment made ("made": what the recording must hold) and of those "sent" (published
 on the wire: per-step records go only to listeners); the no-loss check reads the recording back against it."""

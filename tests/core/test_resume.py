@@ -105,7 +105,7 @@ def test_a_bad_checkpoint_is_refused_in_one_line_and_the_previous_one_is_used(ho
     assert saves == [20, 40]
     newest = store.path(job)
     assert newest.with_suffix(".ckpt.prev").exists(), "the 20-episode checkpoint is kept as the previous one"
-    spoil(newest, how)
+    spoil(newest, how, store.key)
     capsys.readouterr()
     resumed = runner.run_job((config, job, store))
     said = capsys.readouterr().err.strip().splitlines()
@@ -125,3 +125,40 @@ def test_with_no_good_checkpoint_the_run_starts_over(tmp_path: Path, capsys):
     started_over = runner.run_job((config, job, store))
     assert started_over.resumed_from == 0 and started_over.rows == runner.run_job((config, job, None)).rows
     assert "not an adrl checkpoint" in capsys.readouterr().err
+
+
+def interrupted_run(config: ExperimentConfig, out: Path, monkeypatch, at: int = 40) -> None:
+    """``adrl run`` of ``config`` into ``out``, killed (KeyboardInterrupt) right after its checkpoint at ``at``."""
+    original = CheckpointStore.save
+
+    def save_then_stop(self, job, episodes, finished, payload):  # type: ignore[no-untyped-def]
+        original(self, job, episodes, finished, payload)
+        if episodes == at:
+            raise KeyboardInterrupt
+
+    with monkeypatch.context() as killed:
+        killed.setattr(CheckpointStore, "save", save_then_stop)
+        with pytest.raises(KeyboardInterrupt):
+            run_experiment(config, out, show_progress=False, figures=False)
+
+
+def test_a_resume_refuses_tampered_checkpoints_in_one_line_each_and_starts_that_run_over(tmp_path: Path, monkeypatch,
+                                                                                      capsys):
+    from adrl.cli import main
+
+    config, out = small_config(), tmp_path / "run"
+    interrupted_run(config, out, monkeypatch)
+    newest = CheckpointStore(out, config.to_json()).path(jobs_of(config)[0])
+    tampered = [newest, newest.with_suffix(".ckpt.prev")]
+    for path in tampered:  # the episodes done, raised
+        line, _, rest = path.read_bytes().partition(b"\n")
+        path.write_bytes(line.replace(b'"episodes": ', b'"episodes": 5') + b"\n" + rest)
+    capsys.readouterr()
+    assert main(["run", "--resume", str(out), "--no-figures"]) == 0
+    err = capsys.readouterr().err  # a refusal may follow the progress bar on its line
+    said = [line[line.index("adrl: "):] for line in err.splitlines() if "adrl: " in line]
+    assert said == [f"adrl: checkpoint {path} refused: its MAC does not match: tampered, or written with another "
+                    f"run's key; using the previous one" for path in tampered]
+    assert json.loads((out / RESUMED_FILE).read_text())["started_over"] == 1
+    whole = run_experiment(config, tmp_path / "whole", show_progress=False, figures=False)
+    assert (out / EPISODES_FILE).read_bytes() == (whole / EPISODES_FILE).read_bytes()

@@ -14,14 +14,15 @@ from adrl.runtime.run_checkpoints import KEEP, NodeCheckpoints, checkpoint_due, 
 from adrl.runtime.supervision import Restart, is_stopped, restartable
 from tests.core.spoiled_checkpoints import REFUSALS, spoil
 
-NODES = ["env", "agent_x", "agent_y"]
+NODES = {"env": b"e" * 32, "agent_x": b"x" * 32, "agent_y": b"y" * 32}
+"""Each node and its own key."""
 HASH = "0123456789abcdef"
 
 
 def stores(tmp_path: Path, boundaries: dict[str, list[int]]) -> dict[str, NodeCheckpoints]:
     made = {}
     for node in NODES:
-        made[node] = NodeCheckpoints(tmp_path, node, HASH)
+        made[node] = NodeCheckpoints(tmp_path, node, HASH, NODES[node])
         for episodes in boundaries.get(node, [10, 20, 30]):
             made[node].save(episodes, {"node": node, "episodes": episodes})
     return made
@@ -38,7 +39,7 @@ def test_the_newest_boundary_every_node_has_is_the_one_to_go_on_from(tmp_path: P
 @pytest.mark.parametrize("how", list(REFUSALS))
 def test_a_bad_checkpoint_is_refused_in_one_line_and_an_older_boundary_is_used(tmp_path: Path, how: str):
     made = stores(tmp_path, {})
-    spoil(made["agent_x"].path(30), how)
+    spoil(made["agent_x"].path(30), how, NODES["agent_x"])
     boundary, refused = common_boundary(tmp_path, NODES, HASH)
     assert boundary == 20
     assert len(refused) == 1 and str(made["agent_x"].path(30)) in refused[0] and REFUSALS[how] in refused[0]
@@ -81,3 +82,60 @@ def test_a_restart_says_what_failed_and_what_is_run_again():
     said = str(Restart(2, "node 'env' was killed by SIGKILL", "12:00:01", 57, 50))
     assert said == ("restart 2: node 'env' was killed by SIGKILL at 12:00:01 after 57 episodes; every node goes on "
                     "from the checkpoint after 50 episodes, 7 episodes to run again")
+
+
+# --- the launcher's side: each node's own key ---------------------
+
+
+def launched_run(tmp_path: Path, monkeypatch, old_code_at: tuple[int, ...] = ()):
+    """A launch's run folder with its key files and every node's checkpoints at 10, 20 and 30 episodes, those
+    at ``old_code_at`` written by another version of adrl."""
+    from adrl import checkpoint_files
+    from adrl.auth import make_keys
+    from adrl.runtime.launch_config import LaunchConfig
+    from adrl.runtime.supervision import checkpoint_keys, launch_hash
+
+    config = LaunchConfig()
+    key_files = make_keys(tmp_path / "keys", config.agent_ids)
+    keys = checkpoint_keys(config, key_files)
+    assert sorted(keys) == ["agent_x", "agent_y", "env"] and len(set(keys.values())) == 3, "each node its own key"
+    for node, key in keys.items():
+        for episodes in (10, 20, 30):
+            with monkeypatch.context() as code:
+                if episodes in old_code_at:
+                    code.setattr(checkpoint_files, "code_version", lambda: {"adrl": "0.0.9", "commit": None})
+                NodeCheckpoints(tmp_path, node, launch_hash(config), key).save(episodes, episodes)
+    return config, key_files
+
+
+def test_the_launcher_verifies_each_nodes_checkpoints_with_that_nodes_own_key(tmp_path: Path, monkeypatch, capsys):
+    from adrl.runtime.launcher import _boundary
+
+    config, key_files = launched_run(tmp_path, monkeypatch)
+    assert _boundary(config, tmp_path, key_files, "the run goes on") == 30
+    env = NodeCheckpoints(tmp_path, "env", "", b"")
+    env.path(20).write_bytes(NodeCheckpoints(tmp_path, "agent_x", "", b"").path(20).read_bytes())
+    env.path(30).write_bytes(env.path(30).read_bytes().replace(b'"node": "env"', b'"node": "env" '))
+    capsys.readouterr()
+    assert _boundary(config, tmp_path, key_files, "the run goes on") == 10
+    bad_mac = "its MAC does not match: tampered, or written with another run's key; using an older boundary"
+    assert capsys.readouterr().out.splitlines() == [f"adrl: checkpoint {env.path(30)} refused: {bad_mac}",
+                                                    f"adrl: checkpoint {env.path(20)} refused: {bad_mac}",
+                                                    "adrl: the run goes on from the checkpoint after 10 episodes"]
+
+
+def test_a_node_that_checkpoints_needs_its_key_file():
+    from adrl.errors import ConfigError
+    from adrl.runtime.launch_config import LaunchConfig
+    from adrl.runtime.node_commands import RunFolder, agent_config, env_config
+
+    config = LaunchConfig()
+    keys = {"env": Path("/r/keys/env.key"), "agent:x": Path("/r/keys/agent-x.key")}
+    folder = RunFolder(Path("/r"), keys)
+    env, agent = env_config(config, folder), agent_config(config, config.agents[0], folder)
+    for node in (env, agent):
+        with pytest.raises(ConfigError, match=r"^checkpoint_dir='/r' needs key_file \(the node's checkpoints carry a "
+                                              r"MAC with its own key\); accepted are both, as a launch gives them, or "
+                                              r"neither$"):
+            type(node)(**{**node.__dict__, "key_file": ""})
+    assert type(env)(**{**env.__dict__, "key_file": "", "checkpoint_dir": ""}).checkpoint_dir == ""

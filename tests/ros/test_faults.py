@@ -111,7 +111,7 @@ def test_a_run_survives_five_kills_and_a_stopped_agent(tmp_path: Path, worker_do
 
 def test_resume_after_the_whole_process_group_was_killed(tmp_path: Path, worker_domain: int):
     """The launcher and its nodes die at once; `adrl launch --resume` goes on from the last common checkpoint,
-    and a corrupt newest checkpoint is refused in one line for the one before."""
+    and a corrupt newest checkpoint is refused in one line (its MAC fails) for the one before."""
     episodes = 120
     launch_file = write_run(tmp_path, worker_domain, episodes)
     out = tmp_path / "killed"
@@ -121,7 +121,7 @@ def test_resume_after_the_whole_process_group_was_killed(tmp_path: Path, worker_
     proc.communicate(timeout=120)
     wait_for(lambda: subprocess.run(["pgrep", "-f", str(out)], capture_output=True).returncode != 0, timeout=120,
              what="every node to notice its launcher is gone")
-    env = NodeCheckpoints(out, "env", "")
+    env = NodeCheckpoints(out, "env", "", b"")  # its files only: neither hash nor key is needed
     newest = env.boundaries()[0]
     assert newest >= 40
     spoiled = env.path(newest)
@@ -130,7 +130,8 @@ def test_resume_after_the_whole_process_group_was_killed(tmp_path: Path, worker_
     resumed = start(None, out, "--resume", str(out))  # type: ignore[arg-type]
     said, err = resumed.communicate(timeout=600)
     assert resumed.returncode == 0, err
-    assert f"checkpoint {spoiled} refused: corrupt" in said, said
+    assert (f"checkpoint {spoiled} refused: its MAC does not match: tampered, or written with another run's key; "
+            f"corrupt too (its payload does not match its SHA-256); using an older boundary") in said, said
     assert f"the run goes on from the checkpoint after {newest - 10} episodes" in said, said
     assert_whole(out, undisturbed(launch_file, tmp_path), episodes)
     again = start(None, out, "--resume", str(out))  # type: ignore[arg-type]

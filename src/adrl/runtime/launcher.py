@@ -45,7 +45,7 @@ from .node_commands import host_nodes, node_environment
 from .node_process import NodeProcess
 from .preflight import check_run
 from .run_checkpoints import FOLDER as CHECKPOINTS, common_boundary
-from .supervision import NodeHung, Restart, checkpoint_nodes, is_stopped, launch_hash, restartable, silent_agent
+from .supervision import NodeHung, Restart, checkpoint_keys, is_stopped, launch_hash, restartable, silent_agent
 
 CHECKPOINT_GRACE = 15.0
 """Seconds the environment gets, after the launcher's SIGTERM, to reach an episode end and checkpoint there."""
@@ -184,15 +184,17 @@ def launch(
     chosen = node_names(only, config.agent_ids) if only else None
     if chosen is not None and config.domain_id is None:
         raise ConfigError("--only needs domain_id in the launch file: every host must join the same ROS domain")
+    if chosen is not None and resume:
+        raise ConfigError("--resume goes on with a whole launch (every node on this host); --only cannot resume")
     out.mkdir(parents=True, exist_ok=True)
     party_keys = _host_keys(config, out, only, keys)
     write_json(out / LAUNCH_FILE_COPY, config.to_dict(), sort_keys=True)
     if config_dir is not None:
         (out / LAUNCH_DIR_FILE).write_text(f"{config_dir.resolve()}\n")
+    resume_from = _boundary(config, out, party_keys, "the run goes on") if resume else 0
     domain, lock = acquire_domain(config.domain_id)
     watched = chosen is None  # a full launch watches for hung nodes; with restart: on-failure it restarts them
     supervised = watched and config.restart == "on-failure"
-    resume_from = _boundary(config, out, "the run goes on") if resume else 0
     env = node_environment(domain, [p for p in (config_dir, Path.cwd()) if p is not None], config.network)
     started = time.monotonic()
     failure: AdrlError | None = None
@@ -220,7 +222,7 @@ def launch(
                 faulty = isinstance(failure, NodeHung) or (isinstance(failure, NodeDied) and failure.restartable)
                 if not (supervised and faulty and len(restarts) < config.max_restarts):
                     break
-                resume_from = _boundary(config, out, "")
+                resume_from = _boundary(config, out, party_keys, "")
                 assert failure is not None  # faulty
                 restarts.append(Restart(len(restarts) + 1, _fault(failure), at, done, resume_from))
                 print(f"\nadrl: {restarts[-1]}", flush=True)
@@ -263,9 +265,10 @@ def _checkpoint_before_stop(nodes: list[NodeProcess], out: Path) -> str:
     return f"every node checkpointed after {episodes_done(out)} episodes: `adrl launch --resume {out}` goes on from it"
 
 
-def _boundary(config: LaunchConfig, out: Path, saying: str) -> int:
-    """The newest checkpoint every node of the run has (0: none), naming each file refused on the way."""
-    boundary, refused = common_boundary(out, checkpoint_nodes(config), launch_hash(config))
+def _boundary(config: LaunchConfig, out: Path, key_files: dict[str, Path], saying: str) -> int:
+    """The newest checkpoint every node of the run has (0: none), each verified with that node's own key,
+    naming each file refused on the way."""
+    boundary, refused = common_boundary(out, checkpoint_keys(config, key_files), launch_hash(config))
     for line in refused:
         print(f"adrl: {line}", flush=True)
     if saying:

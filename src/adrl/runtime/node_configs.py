@@ -95,6 +95,7 @@ class EnvNodeConfig:
 
     def __post_init__(self) -> None:
         check_engine(self.engine)
+        check_checkpoint_key(self)
         if self.task not in TASK_KINDS:
             raise ConfigError(f"task={self.task!r} is unknown; accepted are {', '.join(TASK_KINDS)}")
         if not self.agent_ids or len(set(self.agent_ids)) != len(self.agent_ids) or not all(self.agent_ids):
@@ -143,6 +144,15 @@ class AgentNodeConfig:
             raise ConfigError("agent_id must be a non-empty string")
         check_ranges(self, AGENT_RANGES)
         check_engine(self.engine)
+        check_checkpoint_key(self)
+
+
+def check_checkpoint_key(config: EnvNodeConfig | AgentNodeConfig) -> None:
+    """A node that checkpoints needs its key file: its checkpoints carry a MAC with its own key
+    (adrl/checkpoint_files.py). A launched node has both, a node started by hand neither."""
+    if config.checkpoint_dir and not config.key_file:
+        raise ConfigError(f"checkpoint_dir={config.checkpoint_dir!r} needs key_file (the node's checkpoints carry a "
+                          f"MAC with its own key); accepted are both, as a launch gives them, or neither")
 
 
 ENV_RANGES = {

@@ -11,9 +11,11 @@ undisturbed run's whenever and however often a fault came.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..auth.keys import ENV, agent_party, read_keys
 from ..checkpoint_files import config_hash
 from ..errors import AdrlError
 from ..names import SILENT_FILE
@@ -51,9 +53,11 @@ def launch_hash(config: LaunchConfig) -> str:
     return config_hash(json.dumps(data, sort_keys=True))
 
 
-def checkpoint_nodes(config: LaunchConfig) -> list[str]:
-    """The nodes that keep state between boundaries: the environment and every agent (the oracle keeps none)."""
-    return [ENV_NODE] + [agent_node(a) for a in config.agent_ids]
+def checkpoint_keys(config: LaunchConfig, key_files: Mapping[str, Path]) -> dict[str, bytes]:
+    """The nodes that keep state between boundaries, each with the key of its checkpoints' MAC (its party's own,
+    from ``key_files``, party -> file): the environment and every agent (the oracle keeps none)."""
+    parties = {ENV_NODE: ENV, **{agent_node(a): agent_party(a) for a in config.agent_ids}}
+    return {node: read_keys(key_files[party], party).own for node, party in parties.items()}
 
 
 def is_stopped(pid: int) -> bool:

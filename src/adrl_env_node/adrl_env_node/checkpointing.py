@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from adrl.auth import PartyKeys
 from adrl.checkpoint_files import CheckpointRefused
 from adrl.errors import AdrlError
 from adrl.names import EPISODES_FILE
@@ -39,10 +40,12 @@ class EnvSnapshot:
 
 
 class EnvCheckpoints:
-    def __init__(self, config: EnvNodeConfig) -> None:
+    def __init__(self, config: EnvNodeConfig, keys: PartyKeys | None) -> None:
+        """``keys``: the environment's (its own key is its checkpoints' MAC); a config with checkpoint_dir has
+        a key file (EnvNodeConfig)."""
         self.config = config
-        self.store = NodeCheckpoints(Path(config.checkpoint_dir), ENV_NODE, config.checkpoint_hash) \
-            if config.checkpoint_dir else None
+        self.store = NodeCheckpoints(Path(config.checkpoint_dir), ENV_NODE, config.checkpoint_hash, keys.own) \
+            if config.checkpoint_dir and keys else None
         self._closes_to_stop: int | None = None
         """After stop_soon: episode ends still to close before the checkpoint the run stops at."""
 

@@ -57,7 +57,9 @@ class EnvNode(Publishing, Watching, Node):
         self.config = declare_config(self, EnvNodeConfig, ENV_RANGES)
         self.tile_map = resolve_map(self.config.map)
         task = Task(self.config.task, self.tile_map.goal, len(self.config.agent_ids))  # type: ignore[arg-type]
-        self.checkpoints = EnvCheckpoints(self.config)
+        self.keys = read_keys(self.config.key_file, ENV) if self.config.key_file else None
+        """The environment's keys (None: a run without keys, which takes untagged answers)."""
+        self.checkpoints = EnvCheckpoints(self.config, self.keys)
         resumed, earlier = self.checkpoints.resumed() or (None, [])
         env = resumed.environment if resumed is not None else build_environment(
             self.tile_map, task, self.config.max_decisions, self.config.engine)
@@ -68,8 +70,6 @@ class EnvNode(Publishing, Watching, Node):
         self.table = EpisodeTable(self.config.output_dir, earlier)
         self.wire = Wire()
         self.rejections = RejectionCounter(self, lambda: self.wire.stamp_ns)
-        self.keys = read_keys(self.config.key_file, ENV) if self.config.key_file else None
-        """The environment's keys (None: a run without keys, which takes untagged answers)."""
         self.team = Team(self.config, self.tile_map, self.keys, self.rejections, self.get_logger())
         self.policy = EnvPolicy(self.protocol, self.config.resend_period, self.config.peer_timeout,
                                 self.config.step_timeout)
