@@ -71,7 +71,7 @@ def load_launch(path: str | Path) -> LaunchConfig:
 def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, in_process: bool = False,
            progress: Callable[[int, int, float], None] | None = None, config_dir: Path | None = None,
            foxglove: str = "", only: tuple[str, ...] = (), keys: tuple[str | Path, ...] = (),
-           resume: bool = False, **overrides: Any) -> RunResult:
+           resume: bool = False, allow_other_version: bool = False, **overrides: Any) -> RunResult:
     """Run a launch file or config to the end, as nodes (default) or in this process, and return its outputs.
 
     ``overrides`` replace top-level fields (``episodes=20``, ``seed=3``, ``record=False``);
@@ -79,7 +79,8 @@ def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, 
     ``only`` (oracle, env, agent:ID) starts just those nodes, for one host of a multi-host run, with ``keys``,
     the key files of those parties (``adrl keys``; a full launch makes every party's in the run folder).
     ``foxglove`` ([HOST:]PORT) also serves the run live over the Foxglove WebSocket protocol (adrl/logs/live.py).
-    ``resume`` goes on with the run in ``out`` from its last checkpoint (its launcher was killed).
+    ``resume`` goes on with the run in ``out`` from its last checkpoint (its launcher was killed); with
+    ``allow_other_version`` also from one another version of adrl wrote (refused otherwise).
     Raises adrl.errors.AdrlError subclasses for bad input (before anything starts), RunStopped or NodeDied.
     """
     if config_dir is None and isinstance(config, (str, Path)):
@@ -95,7 +96,8 @@ def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, 
 
     result = launch_nodes(cfg, folder, config_dir=config_dir, progress=progress, only=only,
                           keys=tuple(Path(k) for k in keys),
-                          env_overrides={"foxglove": foxglove} if foxglove else None, resume=resume)
+                          env_overrides={"foxglove": foxglove} if foxglove else None, resume=resume,
+                          allow_other_version=allow_other_version)
     if only and "env" not in only:
         return RunResult(folder, cfg, [], {}, None, [], result.wall_time, False, result.domain)
     collected = _collect(cfg, folder, result.wall_time, False, result.recording, result.domain, result.lost)

@@ -47,6 +47,8 @@ from .text_table import mean_ci, text_table
 LIST_FIELDS = ("maps", "variants")
 LOW_LATENCY_HELP = ("keep this host's CPUs out of deep idle states while the run is on (root; faster steps, idle "
                     "CPUs spin; a launch file's low_latency: true)")
+ALLOW_OTHER_VERSION_HELP = ("with --resume: go on from checkpoints another version of adrl (another release or git "
+                            "commit) wrote; without it they are refused and nothing is run again")
 
 
 def add_config_flags(parser: argparse.ArgumentParser) -> None:
@@ -112,7 +114,9 @@ def print_summary(out_dir: Path) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     if args.resume:
-        return resume_run(Path(args.resume), figures=not args.no_figures)
+        return resume_run(Path(args.resume), figures=not args.no_figures, allow_other_version=args.allow_other_version)
+    if args.allow_other_version:
+        raise AdrlError("--allow-other-version is for --resume RUNDIR (a run going on from its checkpoints)")
     if args.config:
         base = ExperimentConfig.load(args.config)
     elif args.preset:
@@ -125,8 +129,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def resume_run(out: Path, figures: bool = True) -> int:
-    """Go on with an interrupted `adrl run` from its folder: its config.json and checkpoints."""
+def resume_run(out: Path, figures: bool = True, allow_other_version: bool = False) -> int:
+    """Go on with an interrupted `adrl run` from its folder: its config.json and checkpoints (with
+    ``allow_other_version``, also those another version of adrl wrote)."""
     from .experiments.checkpoints import FOLDER
 
     if not (out / "config.json").is_file():
@@ -136,18 +141,19 @@ def resume_run(out: Path, figures: bool = True) -> int:
         return 0
     config = ExperimentConfig.load(out / "config.json")
     print(f"resuming {out}: finished runs are kept, the others go on from their checkpoints", flush=True)
-    run_and_report(config, out, figures=figures, resume=True)
+    run_and_report(config, out, figures=figures, resume=True, allow_other_version=allow_other_version)
     record = json.loads((out / RESUMED_FILE).read_text())
     print(f"resumed: {record['continued']} runs continued from their checkpoints, {record['started_over']} started over"
           f" ({RESUMED_FILE})")
     return 0
 
 
-def run_and_report(config: ExperimentConfig, out: Path, figures: bool = True, resume: bool = False) -> None:
+def run_and_report(config: ExperimentConfig, out: Path, figures: bool = True, resume: bool = False,
+                   allow_other_version: bool = False) -> None:
     from .experiments.runner import run_experiment
 
     started = time.perf_counter()
-    run_experiment(config, out, figures=figures, resume=resume)
+    run_experiment(config, out, figures=figures, resume=resume, allow_other_version=allow_other_version)
     print(f"done in {time.perf_counter() - started:.1f} s")
     print_summary(out)
 
@@ -220,6 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", help="run folder (default runs/TASK-TIMESTAMP)")
     run.add_argument("--resume", metavar="RUNDIR",
                      help="go on with an interrupted run from its folder (its config.json and checkpoints)")
+    run.add_argument("--allow-other-version", action="store_true", help=ALLOW_OTHER_VERSION_HELP)
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     add_config_flags(run)
     run.set_defaults(func=cmd_run)
@@ -255,6 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
                             help="go on with a launched run whose launcher was killed, from the last checkpoint "
                                  "every node reached (its own configuration and keys; same final results)")
     launch_cmd.add_argument("--trust-plugins", action="store_true", help=f"with --resume: {TRUST_PLUGINS_HELP}")
+    launch_cmd.add_argument("--allow-other-version", action="store_true", help=ALLOW_OTHER_VERSION_HELP)
     launch_cmd.add_argument("--episodes", type=int, help="override the file's episodes")
     launch_cmd.add_argument("--seed", type=int, help="override the file's seed")
     launch_cmd.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")

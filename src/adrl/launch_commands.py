@@ -25,6 +25,8 @@ def cmd_launch(args: argparse.Namespace) -> int:
 
     if args.resume:
         return resume_launch(Path(args.resume), args)
+    if args.allow_other_version:
+        raise AdrlError("--allow-other-version is for --resume RUNDIR (a run going on from its checkpoints)")
     if not args.config:
         raise AdrlError("adrl launch needs a launch file (or --resume RUNDIR)")
     config = LaunchConfig.load(args.config)
@@ -44,7 +46,7 @@ def cmd_launch(args: argparse.Namespace) -> int:
 
 def resume_launch(out: Path, args: argparse.Namespace) -> int:
     """`adrl launch --resume RUNDIR`: the run folder's own configuration, keys and plugin folder, from its
-    last common checkpoint."""
+    last common checkpoint (with --allow-other-version, also one another version of adrl wrote)."""
     from .runtime.launch_config import LaunchConfig, check_trusted
 
     given = [flag for flag, value in (("a launch file", args.config), ("--episodes", args.episodes),
@@ -71,7 +73,8 @@ def resume_launch(out: Path, args: argparse.Namespace) -> int:
         config = dataclasses.replace(config, low_latency=True)
     launched_from = out / LAUNCH_DIR_FILE
     config_dir = Path(launched_from.read_text().strip()) if launched_from.is_file() else None
-    launch_and_report(config, config_dir=config_dir, foxglove=args.foxglove, resume=True)
+    launch_and_report(config, config_dir=config_dir, foxglove=args.foxglove, resume=True,
+                      allow_other_version=args.allow_other_version)
     return 0
 
 
@@ -108,7 +111,7 @@ def cmd_discovery_server(args: argparse.Namespace) -> int:
 
 def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | None = None,
                       foxglove: str = "", only: tuple[str, ...] = (), keys: tuple[Path, ...] = (),
-                      resume: bool = False) -> Path:
+                      resume: bool = False, allow_other_version: bool = False) -> Path:
     """Run a launch configuration (adrl.api.launch) and print what it did and where it put it."""
     from .api import launch
     from .runtime.report import format_summary
@@ -136,7 +139,8 @@ def launch_and_report(config: Any, in_process: bool = False, config_dir: Path | 
               flush=True)
         if foxglove:
             print(f"Foxglove: open a Foxglove WebSocket connection to {url_of(*parse_address(foxglove))}", flush=True)
-        result = launch(config, progress=progress_line(), config_dir=config_dir, foxglove=foxglove, resume=resume)
+        result = launch(config, progress=progress_line(), config_dir=config_dir, foxglove=foxglove, resume=resume,
+                        allow_other_version=allow_other_version)
         print(f"\ndone in {result.wall_time:.1f} s on ROS domain {result.domain}"
               + (f" after {len(result.restarts)} restart(s)" if result.restarts else ""))
     print(format_summary(result.summary))

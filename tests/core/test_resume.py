@@ -162,3 +162,28 @@ def test_a_resume_refuses_tampered_checkpoints_in_one_line_each_and_starts_that_
     assert json.loads((out / RESUMED_FILE).read_text())["started_over"] == 1
     whole = run_experiment(config, tmp_path / "whole", show_progress=False, figures=False)
     assert (out / EPISODES_FILE).read_bytes() == (whole / EPISODES_FILE).read_bytes()
+
+
+def test_a_resume_stops_at_a_checkpoint_of_another_code_version_unless_allowed(tmp_path: Path, monkeypatch, capsys):
+    from adrl import checkpoint_files
+    from adrl.cli import main
+
+    config, out = small_config(), tmp_path / "run"
+    with monkeypatch.context() as old_adrl:
+        old_adrl.setattr(checkpoint_files, "code_version", lambda: {"adrl": "0.0.9", "commit": None})
+        interrupted_run(config, out, monkeypatch)
+    newest = CheckpointStore(out, config.to_json()).path(jobs_of(config)[0])
+    capsys.readouterr()
+    assert main(["run", "--resume", str(out), "--no-figures"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1] == (f"adrl: error: checkpoint {newest} refused: written by adrl 0.0.9 (no git commit), this is "
+                       f"{checkpoint_files.describe_code(checkpoint_files.code_version())}; --allow-other-version goes "
+                       f"on from it")
+    assert not any("adrl" in line for line in err[:-1]), err
+    assert not (out / EPISODES_FILE).exists() and newest.exists(), "nothing was run again, nothing removed"
+    assert main(["run", "--resume", str(out), "--no-figures", "--allow-other-version"]) == 0
+    assert json.loads((out / RESUMED_FILE).read_text())["jobs"][0]["from_episode"] == 40
+    whole = run_experiment(config, tmp_path / "whole", show_progress=False, figures=False)
+    assert (out / EPISODES_FILE).read_bytes() == (whole / EPISODES_FILE).read_bytes()
+    assert main(["run", "--allow-other-version", "--out", str(tmp_path / "x")]) == 2
+    assert "--allow-other-version is for --resume RUNDIR" in capsys.readouterr().err

@@ -84,7 +84,7 @@ def test_a_restart_says_what_failed_and_what_is_run_again():
                     "from the checkpoint after 50 episodes, 7 episodes to run again")
 
 
-# --- the launcher's side: each node's own key ---------------------
+# --- the launcher's side: each node's own key, another code version, the nodes' parameters ---------------------
 
 
 def launched_run(tmp_path: Path, monkeypatch, old_code_at: tuple[int, ...] = ()):
@@ -112,25 +112,47 @@ def test_the_launcher_verifies_each_nodes_checkpoints_with_that_nodes_own_key(tm
     from adrl.runtime.launcher import _boundary
 
     config, key_files = launched_run(tmp_path, monkeypatch)
-    assert _boundary(config, tmp_path, key_files, "the run goes on") == 30
+    assert _boundary(config, tmp_path, key_files, False, "the run goes on") == 30
     env = NodeCheckpoints(tmp_path, "env", "", b"")
     env.path(20).write_bytes(NodeCheckpoints(tmp_path, "agent_x", "", b"").path(20).read_bytes())
     env.path(30).write_bytes(env.path(30).read_bytes().replace(b'"node": "env"', b'"node": "env" '))
     capsys.readouterr()
-    assert _boundary(config, tmp_path, key_files, "the run goes on") == 10
+    assert _boundary(config, tmp_path, key_files, False, "the run goes on") == 10
     bad_mac = "its MAC does not match: tampered, or written with another run's key; using an older boundary"
     assert capsys.readouterr().out.splitlines() == [f"adrl: checkpoint {env.path(30)} refused: {bad_mac}",
                                                     f"adrl: checkpoint {env.path(20)} refused: {bad_mac}",
                                                     "adrl: the run goes on from the checkpoint after 10 episodes"]
 
 
-def test_a_node_that_checkpoints_needs_its_key_file():
+def test_a_resume_stops_before_anything_starts_at_checkpoints_of_another_code_version_unless_allowed(
+        tmp_path: Path, monkeypatch, capsys):
+    from adrl.errors import AdrlError
+    from adrl.runtime.launcher import _boundary
+
+    config, key_files = launched_run(tmp_path, monkeypatch, old_code_at=(20, 30))
+    with pytest.raises(AdrlError, match=rf"^the checkpoint after 30 episodes in {tmp_path} was written by another "
+                                        rf"version of adrl \(said above\): `adrl launch --resume {tmp_path} "
+                                        r"--allow-other-version` goes on from it; nothing was started$"):
+        _boundary(config, tmp_path, key_files, False, "the run goes on")
+    said = capsys.readouterr().out.splitlines()
+    assert len(said) == 6 and all("refused: written by adrl 0.0.9 (no git commit), this is adrl" in s for s in said)
+    assert _boundary(config, tmp_path, key_files, True, "the run goes on") == 30
+    assert all(NodeCheckpoints(tmp_path, "env", "", b"").path(e).exists() for e in (10, 20, 30)), "nothing removed"
+
+
+def test_the_nodes_are_told_whether_another_code_versions_checkpoint_will_do():
     from adrl.errors import ConfigError
     from adrl.runtime.launch_config import LaunchConfig
-    from adrl.runtime.node_commands import RunFolder, agent_config, env_config
+    from adrl.runtime.node_commands import RunFolder, agent_config, env_config, launch_params
 
     config = LaunchConfig()
     keys = {"env": Path("/r/keys/env.key"), "agent:x": Path("/r/keys/agent-x.key")}
+    for allowed in (False, True):
+        folder = RunFolder(Path("/r"), keys, resume_from=20, allow_other_version=allowed)
+        env, agent = env_config(config, folder), agent_config(config, config.agents[0], folder)
+        assert env.allow_other_version is agent.allow_other_version is allowed
+        assert launch_params(env)["allow_other_version"] is allowed, "stated in the params file"
+    assert env_config(config, None).allow_other_version is False, "a node started by hand"
     folder = RunFolder(Path("/r"), keys)
     env, agent = env_config(config, folder), agent_config(config, config.agents[0], folder)
     for node in (env, agent):

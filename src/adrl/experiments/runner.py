@@ -178,9 +178,10 @@ def resumed_record(results: list[JobResult]) -> dict[str, Any]:
 
 
 def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool = True, figures: bool = True,
-                   resume: bool = False) -> Path:
+                   resume: bool = False, allow_other_version: bool = False) -> Path:
     """Run everything, write the run folder, return its path. With ``resume``, the folder's runs go on from
-    their checkpoints (finished ones are kept); the checkpoints are removed once the outputs are written."""
+    their checkpoints (finished ones are kept; with ``allow_other_version`` also those another version of adrl
+    wrote); the checkpoints are removed once the outputs are written."""
     from . import summary as summary_mod
 
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -188,7 +189,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool 
     if not resume:
         (out_dir / "config.json").write_text(config_json + "\n")
         shutil.rmtree(out_dir / CHECKPOINTS, ignore_errors=True)  # a fresh run never continues an old one
-    store = CheckpointStore(out_dir, config_json) if config.checkpoint_period else None
+    store = CheckpointStore(out_dir, config_json, allow_other_version) if config.checkpoint_period else None
     total = len(jobs_of(config)) * config.episodes
     with tqdm(total=total, unit="ep", disable=not show_progress, desc="episodes", smoothing=0.1) as bar:
         results = run_jobs(config, progress=lambda r: bar.update(len(r.rows)), store=store)

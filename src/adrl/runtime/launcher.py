@@ -165,12 +165,14 @@ def launch(
     only: tuple[str, ...] = (),
     keys: tuple[Path, ...] = (),
     resume: bool = False,
+    allow_other_version: bool = False,
 ) -> LaunchResult:
     """Run the distributed system to the end.
 
     With ``restart: on-failure`` (the default) a node that dies or hangs is noticed and every node goes on
     from the run's last checkpoint (adrl/runtime/supervision.py), up to ``max_restarts`` times; with
-    ``resume`` the run starts from its folder's last checkpoint (after the launcher itself was killed).
+    ``resume`` the run starts from its folder's last checkpoint (after the launcher itself was killed), and
+    with ``allow_other_version`` from one another version of adrl wrote (otherwise refused: nothing starts).
     Otherwise raises RunStopped when a signal stopped it, NodeDied or NodeHung naming the node; either way
     every node is stopped (the environment first, so it closes the recording while the others still run)
     and the message says what was kept. A configuration that cannot run is refused first, before any
@@ -191,7 +193,7 @@ def launch(
     write_json(out / LAUNCH_FILE_COPY, config.to_dict(), sort_keys=True)
     if config_dir is not None:
         (out / LAUNCH_DIR_FILE).write_text(f"{config_dir.resolve()}\n")
-    resume_from = _boundary(config, out, party_keys, "the run goes on") if resume else 0
+    resume_from = _boundary(config, out, party_keys, allow_other_version, "the run goes on") if resume else 0
     domain, lock = acquire_domain(config.domain_id)
     watched = chosen is None  # a full launch watches for hung nodes; with restart: on-failure it restarts them
     supervised = watched and config.restart == "on-failure"
@@ -205,7 +207,8 @@ def launch(
             print(f"adrl: {latency}", flush=True)
         try:
             while True:
-                nodes = host_nodes(config, out, chosen, env_overrides, party_keys, resume_from, watched)
+                nodes = host_nodes(config, out, chosen, env_overrides, party_keys, resume_from, watched,
+                                   allow_other_version)
                 if extra_nodes is not None:
                     nodes = extra_nodes(out) + nodes
                 heading = str(restarts[-1]) if restarts else f"resumed after {resume_from} episodes" if resume else ""
@@ -222,7 +225,7 @@ def launch(
                 faulty = isinstance(failure, NodeHung) or (isinstance(failure, NodeDied) and failure.restartable)
                 if not (supervised and faulty and len(restarts) < config.max_restarts):
                     break
-                resume_from = _boundary(config, out, party_keys, "")
+                resume_from = _boundary(config, out, party_keys, allow_other_version, "")
                 assert failure is not None  # faulty
                 restarts.append(Restart(len(restarts) + 1, _fault(failure), at, done, resume_from))
                 print(f"\nadrl: {restarts[-1]}", flush=True)
@@ -265,12 +268,21 @@ def _checkpoint_before_stop(nodes: list[NodeProcess], out: Path) -> str:
     return f"every node checkpointed after {episodes_done(out)} episodes: `adrl launch --resume {out}` goes on from it"
 
 
-def _boundary(config: LaunchConfig, out: Path, key_files: dict[str, Path], saying: str) -> int:
-    """The newest checkpoint every node of the run has (0: none), each verified with that node's own key,
-    naming each file refused on the way."""
-    boundary, refused = common_boundary(out, checkpoint_keys(config, key_files), launch_hash(config))
+def _boundary(config: LaunchConfig, out: Path, key_files: dict[str, Path], allow_other_version: bool,
+              saying: str) -> int:
+    """The newest checkpoint every node of the run has (0: none), naming each file refused on the way. AdrlError
+    when a newer one is refused only for being another version of adrl's: going on from an older one, or from
+    the start, would throw away what the run has done (``allow_other_version`` goes on from it)."""
+    keys = checkpoint_keys(config, key_files)
+    boundary, refused = common_boundary(out, keys, launch_hash(config), allow_other_version)
     for line in refused:
         print(f"adrl: {line}", flush=True)
+    if refused and not allow_other_version:
+        usable = common_boundary(out, keys, launch_hash(config), allow_other_version=True)[0]
+        if usable > boundary:
+            raise AdrlError(f"the checkpoint after {usable} episodes in {out} was written by another version of adrl "
+                            f"(said above): `adrl launch --resume {out} --allow-other-version` goes on from it; "
+                            f"nothing was started")
     if saying:
         print(f"adrl: {saying} from the checkpoint after {boundary} episodes" if boundary else
               f"adrl: {out} holds no usable checkpoint: {saying} from the start", flush=True)

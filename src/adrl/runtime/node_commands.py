@@ -36,13 +36,14 @@ T = TypeVar("T")
 @dataclass(frozen=True)
 class RunFolder:
     """What the launcher adds to the launch file for its nodes: the run folder they write to, each party's key
-    file (adrl/auth/keys.py: a node is handed its own alone), the checkpoint they go on from, and whether it
-    watches them for silence."""
+    file (adrl/auth/keys.py: a node is handed its own alone), the checkpoint they go on from (and whether one of
+    another version of adrl is accepted), and whether it watches them for silence."""
 
     out: Path
     keys: Mapping[str, Path] = dataclasses.field(default_factory=dict)
     resume_from: int = 0
     watched: bool = False
+    allow_other_version: bool = False
 
 
 def launch_key(config: LaunchConfig, name: str, kind: str) -> tuple[Any, ...]:
@@ -74,9 +75,11 @@ def _key_file(folder: RunFolder | None, party: str) -> dict[str, str]:
 def _run_files(config: LaunchConfig, folder: RunFolder | None, party: str) -> dict[str, Any]:
     """The run folder's part of a checkpointing node's config: its key file, where to checkpoint, from when."""
     if folder is None:  # started by hand: no run folder, no keys, no checkpoints
-        return {**_key_file(folder, party), "checkpoint_dir": "", "checkpoint_hash": "", "resume_from": 0}
+        return {**_key_file(folder, party), "checkpoint_dir": "", "checkpoint_hash": "", "resume_from": 0,
+                "allow_other_version": False}
     return {**_key_file(folder, party), "checkpoint_dir": str(folder.out.resolve()),
-            "checkpoint_hash": launch_hash(config), "resume_from": folder.resume_from}
+            "checkpoint_hash": launch_hash(config), "resume_from": folder.resume_from,
+            "allow_other_version": folder.allow_other_version}
 
 
 def _run_record(config: LaunchConfig) -> str:
@@ -148,12 +151,13 @@ def launch_params(node_config: Any, stated: Iterable[str] = ()) -> dict[str, Any
 
 
 def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any] | None = None,
-                  keys: Mapping[str, Path] | None = None, resume_from: int = 0, watched: bool = False
-                  ) -> list[NodeProcess]:
+                  keys: Mapping[str, Path] | None = None, resume_from: int = 0, watched: bool = False,
+                  allow_other_version: bool = False) -> list[NodeProcess]:
     """The processes of a run: oracle, environment, then the agents in joint-action order; each is handed its
     own party's file of ``keys`` (party -> key file) and nothing else. Every node but the oracle checkpoints
-    into the run folder and goes on from ``resume_from`` episodes."""
-    folder = RunFolder(out, dict(keys or {}), resume_from, watched)
+    into the run folder and goes on from ``resume_from`` episodes (from a checkpoint of another version of
+    adrl with ``allow_other_version``)."""
+    folder = RunFolder(out, dict(keys or {}), resume_from, watched, allow_other_version)
     params = out / "params"
     params.mkdir(parents=True, exist_ok=True)
     logs = out / "logs"
@@ -178,12 +182,12 @@ def node_commands(config: LaunchConfig, out: Path, env_overrides: dict[str, Any]
 
 
 def host_nodes(config: LaunchConfig, out: Path, chosen: set[str] | None, env_overrides: dict[str, Any] | None = None,
-               keys: Mapping[str, Path] | None = None, resume_from: int = 0, watched: bool = False
-               ) -> list[NodeProcess]:
+               keys: Mapping[str, Path] | None = None, resume_from: int = 0, watched: bool = False,
+               allow_other_version: bool = False) -> list[NodeProcess]:
     """The processes this host starts: every node of the run, or those ``chosen`` (``--only``, as
     network.node_names gives them). The parameters are those of a full launch whatever is chosen, so hosts
     started from the same file cannot drift apart."""
-    nodes = node_commands(config, out, env_overrides, keys, resume_from, watched)
+    nodes = node_commands(config, out, env_overrides, keys, resume_from, watched, allow_other_version)
     return nodes if chosen is None else [n for n in nodes if n.name in chosen]
 
 

@@ -89,6 +89,9 @@ class EnvNodeConfig:
     """The run configuration's hash: a checkpoint of another configuration is refused."""
     resume_from: int
     """Go on from the checkpoint after this many episodes (0: start the run)."""
+    allow_other_version: bool
+    """Go on from a checkpoint another version of adrl wrote (`adrl launch --resume RUNDIR --allow-other-version`);
+    otherwise it is refused."""
     step_timeout: float
     """Seconds an agent may leave a state unanswered before the environment ends the run with exit status
     SILENT_EXIT_CODE, for its launcher to restart or stop it (0: off; full launches set it)."""
@@ -138,6 +141,9 @@ class AgentNodeConfig:
     """The run configuration's hash: a checkpoint of another configuration is refused."""
     resume_from: int
     """Go on from the checkpoint after this many episodes (0: start the run)."""
+    allow_other_version: bool
+    """Go on from a checkpoint another version of adrl wrote (`adrl launch --resume RUNDIR --allow-other-version`);
+    otherwise it is refused."""
 
     def __post_init__(self) -> None:
         if not self.agent_id:

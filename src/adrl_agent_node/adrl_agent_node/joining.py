@@ -58,7 +58,7 @@ class Joining:
         rng = stream_for(self.config.seed, self.config.run, self.index, task.num_agents)
         self.checkpoints = NodeCheckpoints(  # the config has a key file when it has checkpoint_dir
             Path(self.config.checkpoint_dir), agent_node(self.config.agent_id), self.config.checkpoint_hash,
-            self.keys.own) if self.config.checkpoint_dir and self.keys else None
+            self.keys.own, self.config.allow_other_version) if self.config.checkpoint_dir and self.keys else None
         resumed = self._resumed()
         self.learner = resumed if resumed is not None else build_learner(
             self.config.learner, task, self.index, self.learner_config, self.oracle, rng, self.config.engine)

@@ -44,8 +44,8 @@ class EnvCheckpoints:
         """``keys``: the environment's (its own key is its checkpoints' MAC); a config with checkpoint_dir has
         a key file (EnvNodeConfig)."""
         self.config = config
-        self.store = NodeCheckpoints(Path(config.checkpoint_dir), ENV_NODE, config.checkpoint_hash, keys.own) \
-            if config.checkpoint_dir and keys else None
+        self.store = NodeCheckpoints(Path(config.checkpoint_dir), ENV_NODE, config.checkpoint_hash, keys.own,
+                                     config.allow_other_version) if config.checkpoint_dir and keys else None
         self._closes_to_stop: int | None = None
         """After stop_soon: episode ends still to close before the checkpoint the run stops at."""
 
