@@ -153,6 +153,9 @@ def test_with_restart_never_a_hung_agent_stops_the_run_cleanly(tmp_path: Path, w
 
 
 def test_sigterm_checkpoints_where_the_run_stops_and_resume_goes_on_from_there(tmp_path: Path, worker_domain: int):
+    """SIGTERM: every node checkpoints where the run stops, and a resume goes on from there; from checkpoints
+    another version of adrl wrote only with --allow-other-version (without it the resume stops before any node
+    starts; with it the nodes are told, and read those files too)."""
     episodes = 150
     launch_file = write_run(tmp_path, worker_domain, episodes)
     out = tmp_path / "terminated"
@@ -164,8 +167,30 @@ def test_sigterm_checkpoints_where_the_run_stops_and_resume_goes_on_from_there(t
     assert proc.returncode == 130, err
     assert f"the launcher got SIGTERM; every node checkpointed after {stopped_at} episodes" in err, err
     assert "run.mcap (closed," in err, err
-    resumed = start(None, out, "--resume", str(out))  # type: ignore[arg-type]
+    relabel_as_another_adrl(out, stopped_at)
+    refused = start(None, out, "--resume", str(out))  # type: ignore[arg-type]
+    said, err = refused.communicate(timeout=300)
+    assert refused.returncode == 2, err
+    assert f"checkpoints/env/{stopped_at:09d}.ckpt refused: written by adrl 0.0.9 (no git commit), this is" in said
+    assert (f"the checkpoint after {stopped_at} episodes in {out} was written by another version of adrl (said "
+            f"above): `adrl launch --resume {out} --allow-other-version` goes on from it; nothing was started") in err
+    assert episodes_done(out) == stopped_at, "nothing ran"
+    resumed = start(None, out, "--resume", str(out), "--allow-other-version")  # type: ignore[arg-type]
     said, err = resumed.communicate(timeout=600)
     assert resumed.returncode == 0, err
     assert f"the run goes on from the checkpoint after {stopped_at} episodes" in said, said
     assert_whole(out, undisturbed(launch_file, tmp_path), episodes)
+
+
+def relabel_as_another_adrl(out: Path, episodes: int) -> None:
+    """Every node's checkpoint after ``episodes`` as another version of adrl would have written it (signed again
+    with the node's own key: only the code version differs)."""
+    from adrl.auth import ENV, agent_party, key_file_name, read_keys
+    from adrl.names import KEYS_FOLDER
+    from tests.core.spoiled_checkpoints import parts, signed
+
+    for node, party in (("env", ENV), ("agent_x", agent_party("x")), ("agent_y", agent_party("y"))):
+        path = NodeCheckpoints(out, node, "", b"").path(episodes)
+        header, _, data = parts(path)
+        key = read_keys(out / KEYS_FOLDER / key_file_name(party), party).own
+        path.write_bytes(signed({**header, "code": {"adrl": "0.0.9", "commit": None}}, data, key))
