@@ -10,6 +10,11 @@
    medians of the per-repeat ratios, so the machine's drift cancels);
 4. cost-oracle service round trips with several executor set-ups (why Jazzy services are slow).
 
+``--only auth`` measures what authentication costs (adrl/auth/tags.py): the same run launched with its
+key files (every state, answer, registration and cost answer tagged and checked) and without any
+(``authenticate=False``), alternating, as the median of the per-repeat ratios; and beside it what each
+tag costs per message, alone (benchmarks/auth_costs.py).
+
 ``--low-latency`` holds the CPU wake-up latency request of a ``low_latency`` run
 (adrl/runtime/low_latency.py) for the whole benchmark; ``--only idle`` measures the ceiling and the
 run with the CPUs' usual idle states and with the request, alternating, side by side.
@@ -19,7 +24,7 @@ run is compared with the bound measured just before it: this machine's speed dri
 +-30% over minutes, and adjacent measurements drift together.
 
 Usage: .venv/bin/python benchmarks/bench_distributed.py [--episodes N] [--rounds N] [--repeats N]
-       [--calls N] [--only pubsub|distributed|services|idle] [--low-latency]
+       [--calls N] [--only pubsub|distributed|services|idle|auth] [--low-latency]
 """
 
 from __future__ import annotations
@@ -43,6 +48,9 @@ from adrl_ros.executors import make_executor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Int64
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from benchmarks.auth_costs import print_costs
 
 from adrl.names import COST_BATCH_SERVICE, EPISODE_TOPIC, RUN_END_TOPIC
 from adrl.runtime.launch_config import LaunchConfig
@@ -237,7 +245,8 @@ def free_port() -> int:
         return int(probe.getsockname()[1])
 
 
-def distributed_steps_per_second(episodes: int, record: bool, live: bool = False) -> tuple[float, int]:
+def distributed_steps_per_second(episodes: int, record: bool, live: bool = False, authenticate: bool = True
+                                 ) -> tuple[float, int]:
     """Joint steps per second of the demo run, timed from the summary of its episode ``episodes // 4`` to its
     last: the same episodes every time (the seed is fixed), whenever the watcher's subscription matched.
 
@@ -279,7 +288,8 @@ def distributed_steps_per_second(episodes: int, record: bool, live: bool = False
         viewer.start()
     try:
         with tempfile.TemporaryDirectory() as tmp:
-            launch(config, Path(tmp), env_overrides={"foxglove": f"127.0.0.1:{port}"} if live else None)
+            launch(config, Path(tmp), env_overrides={"foxglove": f"127.0.0.1:{port}"} if live else None,
+                   authenticate=authenticate)
     finally:
         stop.set()
         spinner.join()
@@ -366,6 +376,25 @@ def idle_comparison(episodes: int, rounds: int, repeats: int) -> None:
               f"{run:>10,.0f}/s{100 * ratio:>12.0f}%")
 
 
+def auth_comparison(episodes: int, repeats: int) -> None:
+    """The run with its key files and without, alternating (the order turns each repeat), side by side."""
+    keyed, keyless = [], []
+    for repeat in range(repeats):
+        order = [True, False] if repeat % 2 == 0 else [False, True]
+        rates = {authenticate: distributed_steps_per_second(episodes, record=False, authenticate=authenticate)[0]
+                 for authenticate in order}
+        keyed.append(rates[True])
+        keyless.append(rates[False])
+        print(f"repeat {repeat + 1}/{repeats}: with keys {keyed[-1]:,.0f} joint steps/s, without "
+              f"{keyless[-1]:,.0f} joint steps/s ({100 * (1 - keyed[-1] / keyless[-1]):+.1f}%)", flush=True)
+    cost = statistics.median(1 - k / u for k, u in zip(keyed, keyless, strict=True))
+    print(f"distributed box pushing, 2 JAL-AD agents, {episodes} episodes: with authentication "
+          f"{statistics.median(keyed):,.0f} joint steps/s, without {statistics.median(keyless):,.0f} joint steps/s: "
+          f"{100 * cost:+.1f}% slower (median of {repeats} per-repeat ratios; target <= 3%)")
+    print("what the tags cost per message (each alone):")
+    print_costs()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=400, help="episodes of the distributed run (default 400)")
@@ -374,7 +403,8 @@ def main() -> None:
                              "each, like the runs they are compared with)")
     parser.add_argument("--calls", type=int, default=200, help="service calls per set-up (default 200)")
     parser.add_argument("--repeats", type=int, default=3, help="plain/recorded run pairs (default 3)")
-    parser.add_argument("--only", choices=("pubsub", "distributed", "services", "idle"), help="run one part only")
+    parser.add_argument("--only", choices=("pubsub", "distributed", "services", "idle", "auth"),
+                        help="run one part only")
     parser.add_argument("--low-latency", action="store_true", help="hold the CPU wake-up latency request throughout")
     args = parser.parse_args()
     with cpu_latency_request(args.low_latency) as said:
@@ -389,6 +419,9 @@ def measure(args: argparse.Namespace) -> None:
     try:
         if args.only == "idle":
             idle_comparison(args.episodes, args.rounds, args.repeats)
+            return
+        if args.only == "auth":
+            auth_comparison(args.episodes, args.repeats)
             return
         if args.only == "services":
             for name, ms in service_round_trips(args.calls).items():

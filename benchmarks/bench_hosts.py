@@ -4,8 +4,7 @@
 1. distributed two-agent box pushing on one host (localhost discovery) and on four simulated
    hosts (a network namespace each, joined by a bridge: UDP between them, subnet discovery),
    joint steps per second from the recorded episode summaries, repeats alternating;
-2. what the answer tags cost per step (adrl/auth.py): two agents sign, the environment
-   checks two.
+2. what the tags cost per message (adrl/auth/tags.py; benchmarks/auth_costs.py).
 
 Usage: .venv/bin/python benchmarks/bench_hosts.py [--episodes N] [--repeats N]
 """
@@ -17,19 +16,17 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import timeit
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.auth_costs import print_costs  # noqa: E402
 from tests.conftest import hold_domain  # noqa: E402
 from tests.ros.hosts import SimulatedHosts  # noqa: E402
 
-from adrl.auth import answer_tag_problem, make_keys  # noqa: E402
+from adrl.auth import make_keys  # noqa: E402
 from adrl.logs.reader import read_episodes  # noqa: E402
-from adrl.messages import Wire  # noqa: E402
-from adrl.worlds.environment import StateObservation  # noqa: E402
 
 ADRL = str(Path(sys.executable).parent / "adrl")
 PARTS = {"oracle": "oracle", "env": "env", "x": "agent:x", "y": "agent:y"}
@@ -73,24 +70,6 @@ def four_hosts(folder: Path, domain: int, episodes: int) -> float:
     return steps_per_second(folder / "env" / "run.mcap")
 
 
-def tag_cost_us(calls: int = 20000) -> tuple[float, float, float]:
-    """Signing an answer with Python's hmac (the general path), signing it in compiled code (the agents'
-    usual step; here one call of its own, inside that step none), and checking it (the environment), in us."""
-    import numpy as np
-
-    from adrl.kernels.tag import hmac_sha256, key_pads
-
-    wire, key = Wire(), bytes(range(32))  # a session key
-    obs = StateObservation(3, 40, (4, 5), 0.0, False, False, ())
-    plain = timeit.timeit(lambda: wire.answer("x", obs, (1,), [], ["x", "y"]), number=calls) / calls
-    signed = timeit.timeit(lambda: wire.answer("x", obs, (1,), [], ["x", "y"], key), number=calls) / calls
-    raw = wire.answer("x", obs, (1,), [], ["x", "y"], key)
-    pads, body, out = key_pads(key), np.frombuffer(raw[:-36], np.uint8), np.zeros(32, np.uint8)
-    compiled = timeit.timeit(lambda: hmac_sha256(pads, body, out), number=calls) / calls
-    check = timeit.timeit(lambda: answer_tag_problem(key, raw), number=calls) / calls
-    return (signed - plain) * 1e6, compiled * 1e6, check * 1e6
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=300, help="episodes per run (default 300)")
@@ -116,10 +95,8 @@ def main() -> None:
           f"{statistics.median(one):,.0f} joint steps/s; four hosts over UDP (network namespaces on a bridge, "
           f"subnet discovery) {statistics.median(four):,.0f} joint steps/s = {100 * ratio:.0f}% of one host "
           f"(median of {args.repeats} alternating pairs)")
-    sign, compiled, check = tag_cost_us()
-    print(f"answer tags: signing adds {sign:.1f} us per answer through Python's hmac, {compiled:.1f} us as a "
-          f"compiled call of its own (the agents' usual step signs inside its one call), checking costs "
-          f"{check:.1f} us (the environment, every answer)")
+    print("what the tags cost per message (each alone):")
+    print_costs()
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ learners (Sarsa-AD as the one-agent case of JAL-AD), the in-process runner and
 its statistics, MCAP logs, and the ROS-free half of the distributed runtime.
 Layers import one way, bottom to top: the leaf modules (geometry, errors, names,
 rng, json_files, text_files, text_table, data) <- maps, validation, checkpoint
-files, the run secret and tags (auth), message definitions and layouts <- worlds,
+files, the party key files and tags (auth), message definitions and layouts <- worlds,
 headroom <- the step protocol (protocol/), the message codec (messages) <-
 the compiled twins (kernels/) <- learners, views <- experiments (with their figures)
 <- runtime, logs <- api, envs <- the CLI's verbs <- cli; the ROS node packages

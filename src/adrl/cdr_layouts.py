@@ -193,7 +193,7 @@ def _plain_answer_head(agent_id_bytes: int) -> struct.Struct:
 
 def read_plain_answer(raw: bytes) -> tuple[str, int, int, list[int]]:
     """(agent id, episode, step, action) of an ActionComponent in frame ``map`` that reports no discoveries
-    (its tag, if any, is checked by adrl/auth.py on the raw bytes), in three unpacks of
+    (its tag, if any, is checked by adrl/auth/tags.py on the raw bytes), in three unpacks of
     precomputed layouts; NotPlain for anything else."""
     try:
         id_size = _ANSWER_HEAD.unpack_from(raw)[-1]

@@ -144,21 +144,23 @@ def test_every_recorded_message_is_what_rclpy_reads():
     assert deserialize_message(WIRE.run_config('{"seed": 1}'), String).data == '{"seed": 1}'
 
 
-def test_a_plain_state_as_dds_delivers_it_takes_the_fast_reader(ros_env, monkeypatch):
-    """DDS pads a payload sent to another process to a multiple of 4 bytes: a StepState (which ends in a
-    bool) reaches the agents with up to 3 zero bytes more than was published, and the fast reader must
-    still take it (it once sent every received state to the generic decoder)."""
+def test_a_plain_state_as_dds_delivers_it_takes_the_tag_check_and_the_fast_reader(ros_env, monkeypatch):
+    """DDS pads a payload sent to another process to a multiple of 4 bytes. A StepState ends in its tags'
+    length and tags, so it reaches another process exactly as published: each agent's tag check finds its
+    tag at the end (adrl/auth/tags.py), and the fast reader takes it (it once sent every received state to
+    the generic decoder, when states ended in a bool and arrived padded)."""
     import subprocess
     import sys
     import time
 
     import rclpy
 
+    from adrl.auth import state_tag_problem
     from adrl.cdr_layouts import read_plain_state
     from adrl_ros import qos
 
-    raw = WIRE.state(StateObservation(3, 5, (2, 3), -1.0, False, False, ()), ((1,), (0,)), AGENTS)
-    assert len(raw) % 4, "a state whose length DDS pads"
+    keys = [bytes([1]) * 32, bytes([2]) * 32]
+    raw = WIRE.state(StateObservation(3, 5, (2, 3), -1.0, False, False, ()), ((1,), (0,)), AGENTS, keys)
     publisher = subprocess.Popen([sys.executable, "-c", PUBLISH_REPEATEDLY, raw.hex()], env=ros_env)
     for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
         monkeypatch.setenv(key, ros_env[key])
@@ -172,7 +174,8 @@ def test_a_plain_state_as_dds_delivers_it_takes_the_fast_reader(ros_env, monkeyp
             rclpy.spin_once(node, timeout_sec=0.1)
         assert received, "nothing arrived from the publishing process within 60 s"
         got = received[0]
-        assert len(got) % 4 == 0 and got[:len(raw)] == raw and set(got[len(raw):]) <= {0}
+        assert len(got) % 4 == 0 and got == raw
+        assert [state_tag_problem(key, got, i, 2) for i, key in enumerate(keys)] == [None, None]
         assert read_plain_state(got) == read_plain_state(raw)
         assert WIRE.observation(got, AGENTS, 2) == WIRE.observation(raw, AGENTS, 2)
         node.destroy_node()

@@ -25,6 +25,7 @@ from __future__ import annotations
 import hmac
 import struct
 from collections.abc import Sequence
+from typing import Protocol
 
 TAG_LENGTH = 32
 _TAG_FIELD = struct.pack("<I", TAG_LENGTH)
@@ -105,22 +106,36 @@ def registration_tag_problem(key: bytes, tag: bytes, nonce: bytes, agent_id: str
     return _problem(tag, registration_tag(key, nonce, agent_id, learner, session, host))
 
 
-def registered_fields(response: object) -> tuple[str, ...]:
-    """What of a Register response its tag covers: every field but the tag (Register.srv)."""
-    r: object = response
-    values = (r.accepted, r.message, r.index, list(r.agent_ids),
-              r.task, list(r.goal), list(r.extent), r.episodes,
-              r.greedy_every)
-    return tuple(repr(v) for v in values)
+class RegisterAnswer(Protocol):
+    """A Register response (Register.srv) as rclpy gives it: the fields its tag covers, and the tag."""
+
+    accepted: bool
+    message: str
+    index: int
+    agent_ids: Sequence[str]
+    task: str
+    goal: Sequence[int]
+    extent: Sequence[int]
+    episodes: int
+    greedy_every: int
+    tag: Sequence[int]
 
 
-def registered_tag(key: bytes, nonce: bytes, session: str, response: object) -> bytes:
+def registered_fields(r: RegisterAnswer) -> tuple[bytes, ...]:
+    """What of a Register response its tag covers, in order: every field but the nonce (covered on its own)
+    and the tag, coded as docs/agent-contract.md says ("Who may answer")."""
+    return (bytes([bool(r.accepted)]), r.message.encode(), struct.pack("<I", r.index), "\0".join(r.agent_ids).encode(),
+            r.task.encode(), struct.pack(f"<{len(r.goal)}i", *r.goal), struct.pack(f"<{len(r.extent)}i", *r.extent),
+            struct.pack("<I", r.episodes), struct.pack("<I", r.greedy_every))
+
+
+def registered_tag(key: bytes, nonce: bytes, session: str, response: RegisterAnswer) -> bytes:
     """The environment's answer to a registration, under the pair key, over the agent's session (fresh in its
     process: an answer from another run does not carry it) and the run's nonce."""
     return _tag(key, "adrl registered", nonce, session, *registered_fields(response))
 
 
-def registered_tag_problem(key: bytes, nonce: bytes, session: str, response: object) -> str | None:
+def registered_tag_problem(key: bytes, nonce: bytes, session: str, response: RegisterAnswer) -> str | None:
     return _problem(bytes(response.tag), registered_tag(key, nonce, session, response))
 
 

@@ -1,6 +1,6 @@
-"""An answer's tag inside the agent's compiled step: HMAC with SHA-256, as adrl/auth.py signs.
+"""An answer's tag inside the agent's compiled step: HMAC with SHA-256, as adrl/auth/tags.py signs.
 
-``sign_answer`` (adrl/auth.py) tags every answer of a run with a secret through Python's hmac; on
+``sign_answer`` (adrl/auth/tags.py) tags every answer of a run with its session key through Python's hmac; on
 the agent's usual step that is a slice, a one-shot OpenSSL call and two concatenations of bytes after the
 compiled step returns, ~20 us right after a message woke the process (docs/design.md, "Distributed speed").
 Here the same tag is written into the answer's template by the compiled step itself (FIPS 180-4's SHA-256,
@@ -109,7 +109,7 @@ def hmac_sha256(pads: Any, message: Any, out: Any) -> Any:
 
 
 def key_pads(key: bytes) -> np.ndarray:
-    """``hmac_pads`` of a key of up to BLOCK bytes (adrl/auth.py's agent keys are 32)."""
+    """``hmac_pads`` of a key of up to BLOCK bytes (adrl/auth/tags.py's session keys are 32)."""
     if len(key) > BLOCK:
         raise ValueError(f"a key of {len(key)} bytes; compiled tags take keys of up to {BLOCK} bytes")
     pads: np.ndarray = hmac_pads(np.frombuffer(key, np.uint8))

@@ -166,6 +166,7 @@ def launch(
     keys: tuple[Path, ...] = (),
     resume: bool = False,
     allow_other_version: bool = False,
+    authenticate: bool = True,
 ) -> LaunchResult:
     """Run the distributed system to the end.
 
@@ -180,7 +181,8 @@ def launch(
     parameters a full launch gives them: each host of a multi-host run starts its part from the same file,
     with ``keys``, the key files of the parties it starts (`adrl keys`); a full launch makes every party's
     in the run folder and hands each node its own (adrl/auth/keys.py). The launcher supervises only full
-    launches.
+    launches. ``authenticate=False`` (for benchmarks/bench_distributed.py, which measures what authentication
+    costs) makes no key files: nothing is tagged or checked, and without keys nothing checkpoints or restarts.
     """
     check_run(config, out)
     chosen = node_names(only, config.agent_ids) if only else None
@@ -189,14 +191,16 @@ def launch(
     if chosen is not None and resume:
         raise ConfigError("--resume goes on with a whole launch (every node on this host); --only cannot resume")
     out.mkdir(parents=True, exist_ok=True)
-    party_keys = _host_keys(config, out, only, keys)
+    if not authenticate and (only or keys or resume):
+        raise ConfigError("a launch without keys (authenticate=False) is a whole launch, never resumed")
+    party_keys = _host_keys(config, out, only, keys) if authenticate else {}
     write_json(out / LAUNCH_FILE_COPY, config.to_dict(), sort_keys=True)
     if config_dir is not None:
         (out / LAUNCH_DIR_FILE).write_text(f"{config_dir.resolve()}\n")
     resume_from = _boundary(config, out, party_keys, allow_other_version, "the run goes on") if resume else 0
     domain, lock = acquire_domain(config.domain_id)
     watched = chosen is None  # a full launch watches for hung nodes; with restart: on-failure it restarts them
-    supervised = watched and config.restart == "on-failure"
+    supervised = watched and config.restart == "on-failure" and authenticate
     env = node_environment(domain, [p for p in (config_dir, Path.cwd()) if p is not None], config.network)
     started = time.monotonic()
     failure: AdrlError | None = None

@@ -73,13 +73,14 @@ def _key_file(folder: RunFolder | None, party: str) -> dict[str, str]:
 
 
 def _run_files(config: LaunchConfig, folder: RunFolder | None, party: str) -> dict[str, Any]:
-    """The run folder's part of a checkpointing node's config: its key file, where to checkpoint, from when."""
-    if folder is None:  # started by hand: no run folder, no keys, no checkpoints
-        return {**_key_file(folder, party), "checkpoint_dir": "", "checkpoint_hash": "", "resume_from": 0,
-                "allow_other_version": False}
-    return {**_key_file(folder, party), "checkpoint_dir": str(folder.out.resolve()),
-            "checkpoint_hash": launch_hash(config), "resume_from": folder.resume_from,
-            "allow_other_version": folder.allow_other_version}
+    """The run folder's part of a checkpointing node's config: its key file, where to checkpoint, from when.
+    A node without a key file (started by hand, or a launch without keys) does not checkpoint: a checkpoint
+    carries a MAC with the node's own key."""
+    key = _key_file(folder, party)
+    if folder is None or not key["key_file"]:
+        return {**key, "checkpoint_dir": "", "checkpoint_hash": "", "resume_from": 0, "allow_other_version": False}
+    return {**key, "checkpoint_dir": str(folder.out.resolve()), "checkpoint_hash": launch_hash(config),
+            "resume_from": folder.resume_from, "allow_other_version": folder.allow_other_version}
 
 
 def _run_record(config: LaunchConfig) -> str:
