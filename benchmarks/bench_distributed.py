@@ -245,8 +245,8 @@ def free_port() -> int:
         return int(probe.getsockname()[1])
 
 
-def distributed_steps_per_second(episodes: int, record: bool, live: bool = False, authenticate: bool = True
-                                 ) -> tuple[float, int]:
+def distributed_steps_per_second(episodes: int, record: bool, live: bool = False, authenticate: bool = True,
+                                 **overrides: object) -> tuple[float, int]:
     """Joint steps per second of the demo run, timed from the summary of its episode ``episodes // 4`` to its
     last: the same episodes every time (the seed is fixed), whenever the watcher's subscription matched.
 
@@ -281,7 +281,7 @@ def distributed_steps_per_second(episodes: int, record: bool, live: bool = False
     spinner.start()
     config = LaunchConfig.load(ROOT / "launch" / "box_pushing.yaml")
     config = dataclasses.replace(config, episodes=episodes, record=record,
-                                 domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+                                 domain_id=int(os.environ["ROS_DOMAIN_ID"]), **overrides)
     port = free_port()
     viewer = threading.Thread(target=watch_live, args=(port, stop), daemon=True)
     if live:
@@ -377,12 +377,14 @@ def idle_comparison(episodes: int, rounds: int, repeats: int) -> None:
 
 
 def auth_comparison(episodes: int, repeats: int) -> None:
-    """The run with its key files and without, alternating (the order turns each repeat), side by side."""
+    """The run with its key files and without, alternating (the order turns each repeat), side by side. Both
+    without checkpoints: a run without keys cannot checkpoint (its checkpoints would carry no MAC), and their
+    cost is bench_checkpoints.py's."""
     keyed, keyless = [], []
     for repeat in range(repeats):
         order = [True, False] if repeat % 2 == 0 else [False, True]
-        rates = {authenticate: distributed_steps_per_second(episodes, record=False, authenticate=authenticate)[0]
-                 for authenticate in order}
+        rates = {authenticate: distributed_steps_per_second(episodes, record=False, authenticate=authenticate,
+                                                            checkpoint_every=0)[0] for authenticate in order}
         keyed.append(rates[True])
         keyless.append(rates[False])
         print(f"repeat {repeat + 1}/{repeats}: with keys {keyed[-1]:,.0f} joint steps/s, without "

@@ -57,6 +57,7 @@ def sides(learners: list[CompiledLearner], ids, keys) -> list[AgentSide]:
     for i, learner in enumerate(learners):
         side = AgentSide(learner, i, learner.task, 10**6, lambda episode: False)
         side.fast = CompiledAnswer(learner, ids[i], keys[i], side.expect, side.sent)
+        side.session_key = keys[i]  # as the node has it once registered (adrl_agent_node/joining.py)
         out.append(side)
     return out
 
@@ -201,3 +202,40 @@ def test_odd_states_are_left_to_the_general_path_and_change_nothing():
     expect[:], sent[:] = (0, 1, 0), component
     assert answer.take(padded(wire.state(good, (component, (0,)), AGENTS[:2])))
     assert answer.answer.tobytes() == wire.answer("x", good, answer.component, [], AGENTS[:2])
+
+
+def test_the_compiled_step_takes_only_a_state_with_this_agents_tag_from_the_environment():
+    """A run with keys: the fast path checks the state's tag for this agent (adrl/auth/tags.py) before anything
+    else. Without it, with another agent's, another run's, or the bytes changed, nothing is taken or learnt
+    (the general path then refuses it by name), and the real state is taken after them."""
+    from adrl.auth import state_tag_problem
+
+    tile_map = resolve_map("box9")
+    task = Task("box-pushing", tile_map.goal, 2, (tile_map.width, tile_map.height))
+    keys = [bytes([1]) * 32, bytes([2]) * 32]
+    (x, y) = sides(team(task, tile_map, "jal-ad@0.1", 0, "state"), AGENTS[:2], keys)
+    wire = Wire()
+    first = StateObservation(0, 0, tile_map.start, 0.0, False, False, ())
+    real = wire.state(first, None, AGENTS[:2], keys)
+
+    def forged(index: int) -> dict[str, bytes]:
+        other = keys[1 - index]
+        return {
+            "untagged": wire.state(first, None, AGENTS[:2]),
+            "the other agent's key in both places": wire.state(first, None, AGENTS[:2], [other, other]),
+            "the tags swapped": wire.state(first, None, AGENTS[:2], keys[::-1]),
+            "another run's keys": wire.state(first, None, AGENTS[:2], [bytes([9]) * 32, bytes([8]) * 32]),
+            "a false reward, made-up tags": wire.state(first._replace(reward=5.0), None, AGENTS[:2], [bytes(32)] * 2),
+            "a byte changed": real[:20] + bytes([real[20] ^ 1]) + real[21:],
+            "zeroed tags": real[:-64] + bytes(64),
+        }
+
+    for side, index in ((x, 0), (y, 1)):
+        before = copy.deepcopy(side.learner.__getstate__()["learners"])
+        for what, raw in forged(index).items():
+            assert not side.take(raw), (index, what)
+            assert side.admit(raw) in ("state_bad_tag", "state_missing_tag"), (index, what)
+            assert side.expected == (0, 0, False)
+        assert all(np.array_equal(a, b) for a, b in zip(before, side.learner.__getstate__()["learners"], strict=True))
+        assert state_tag_problem(keys[index], real, index, 2) is None and side.take(real), index
+        assert side.expected == (0, 1, False)

@@ -128,11 +128,12 @@ SESSION_KEYS = [bytes([1]) * 32, bytes([2]) * 32]
 
 
 def deliver(side, raw: bytes, wire):  # type: ignore[no-untyped-def]
-    """What the agent node does with StepState bytes (adrl_agent_node/agent_node.py, state_callback): the tag,
-    then the fast path or the parsed state offered; an Answer, None (a repeat: the reply again) or the reason
-    it was refused."""
+    """What the agent node does with StepState bytes (adrl_agent_node/agent_node.py, state_callback) when its
+    learner has no fast path: the tag, then the parsed state offered; an Answer, None (a repeat: the reply
+    again) or the reason it was refused. (The fast path checks the tag itself: tests/core/test_compiled_answer.py.)"""
     from adrl.errors import ProtocolError
 
+    assert not side.take(raw), "reference learners: no fast path"
     problem = side.admit(raw)
     if problem is not None:
         return problem

@@ -66,7 +66,8 @@ def _i32(buf: Any, at: Any) -> Any:
 @njit
 def answer_plain(world: Any, ls: Any, buf: Any, mid_at: Any, mid_size: Any, first_at: Any, first_size: Any,
                  frame: Any, expect: Any, sent: Any, extent: Any, axis_only: Any, joint: Any, no_s: Any, no_j: Any,
-                 answer: Any, answer_at: Any, pads: Any, body: Any, end_answer: Any, end_body: Any) -> Any:
+                 answer: Any, answer_at: Any, pads: Any, body: Any, end_answer: Any, end_body: Any,
+                 state_tags: Any, tag: Any) -> Any:
     """The checks, the learning and the act (or the final update) of one plain state; NOT_TAKEN changes nothing.
 
     ``mid_at``/``mid_size``: the value offsets and size of a state that carries the previous joint action
@@ -76,7 +77,9 @@ def answer_plain(world: Any, ls: Any, buf: Any, mid_at: Any, mid_size: Any, firs
     ``joint``: (agents, 2) scratch; ``answer``/``answer_at``: the answer's template and the offsets of its
     stamp, episode, step and component values; ``end_answer``: the template of an answer without a component
     (the last state's acknowledgement; the same offsets up to its step); ``pads``/``body``/``end_body``: the
-    key's HMAC pads and the length of each template's tagged part (0: no tag)."""
+    key's HMAC pads and the length of each template's tagged part (0: no tag); ``state_tags``: the bytes of
+    the state's tags (0: a run without keys), this agent's checked here under the same key (adrl/auth/tags.py,
+    state_tag_problem) before anything else, with ``tag`` (32 bytes) as scratch."""
     agents, length = joint.shape[0], sent.shape[0]
     first = expect[1] == 0
     at, size = (first_at, first_size) if first else (mid_at, mid_size)
@@ -86,6 +89,15 @@ def answer_plain(world: Any, ls: Any, buf: Any, mid_at: Any, mid_size: Any, firs
         return NOT_TAKEN
     if buf[0] != 0 or buf[1] != 1 or _u32(buf, at[_FRAME_SIZE]) != len(frame) or _u32(buf, at[_STATE_SIZE]) != 2:
         return NOT_TAKEN
+    if state_tags:  # the environment's tag for this agent, or the general path refuses it by name
+        tags_from = size - state_tags
+        if _u32(buf, tags_from - 4) != state_tags:
+            return NOT_TAKEN
+        hmac_sha256(pads, buf[:tags_from - 4], tag)
+        mine = tags_from + TAG_LENGTH * ls.agent[0]
+        for i in range(TAG_LENGTH):
+            if buf[mine + i] != tag[i]:
+                return NOT_TAKEN
     for i in range(len(frame)):
         if buf[at[_FRAME] + i] != frame[i]:
             return NOT_TAKEN
@@ -179,7 +191,8 @@ class CompiledAnswer:
                        np.frombuffer(FRAME, np.uint8),
                        self.expect, self.sent, np.array(task.extent, np.int64),
                        _axis_only(task), np.zeros((task.num_agents, 2), np.int64), *learner.no_relay, self.answer,
-                       self.answer_at, pads, body, self.end_answer, end_body)
+                       self.answer_at, pads, body, self.end_answer, end_body, state_tags,
+                       np.zeros(TAG_LENGTH, np.uint8))
 
     def caught_up(self) -> None:
         """The general path answers next: the learner tags later discoveries as if it had acted at the state
@@ -187,8 +200,9 @@ class CompiledAnswer:
         self.learner.acted_at(*self.answered_at())
 
     def take(self, raw: bytes) -> bool:
-        """Answer the state in ``raw`` if it is plain, the expected (episode, step) and (past step 0) holds the
-        last component sent as this agent's: then ``reply`` is the plain answer's bytes, tagged when the run
+        """Answer the state in ``raw`` if it is plain, carries this agent's tag from the environment (a run with
+        keys), is the expected (episode, step) and (past step 0) holds the last component sent as this agent's:
+        then ``reply`` is the plain answer's bytes, tagged when the run
         has keys, unless discoveries were found (``found``: the answer is not plain, the caller encodes
         it). At the episode's last state (``ended``) it makes the final update, as ``CompiledLearner.finish``;
         what comes next (a rollout, the next episode) is the caller's to say. False: nothing changed."""

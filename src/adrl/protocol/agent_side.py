@@ -41,7 +41,8 @@ class FastPath(Protocol):
     """Whether the state last taken was the episode's last (its answer is the acknowledgement)."""
 
     def take(self, raw: bytes) -> bool:
-        """Answer the StepState bytes if they are plain and pass every check; False: nothing changed."""
+        """Answer the StepState bytes if they are plain and pass every check, this agent's tag from the
+        environment first (a run with keys: ``AgentSide.admit``'s check, compiled); False: nothing changed."""
         ...
 
     def answered_at(self) -> tuple[int, int]:
@@ -105,7 +106,8 @@ class AgentSide:
     def admit(self, raw: bytes) -> str | None:
         """None when the StepState bytes carry this agent's tag from the environment (or the run has no keys);
         else why not (state_missing_tag, state_bad_tag): then the state is as if it never came, whatever it
-        says, so a forger cannot use up the real state's (episode, step)."""
+        says, so a forger cannot use up the real state's (episode, step). The general path asks it first; the
+        fast path (``take``) checks the same tag itself."""
         if self.session_key is None:
             return None
         problem = state_tag_problem(self.session_key, raw, self.index, self.task.num_agents)

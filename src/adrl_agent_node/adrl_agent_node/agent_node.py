@@ -74,23 +74,27 @@ class AgentNode(Joining, Node):
     # --- callbacks -------------------------------------------------------------------
 
     def state_callback(self, raw: bytes) -> None:
-        problem = self.side.admit(raw)
-        if problem is not None:  # not the environment's, or not this run's: as if it never came
-            self.rejections.reject(problem, f"a StepState without the environment's tag for agent "
-                                            f"{self.config.agent_id!r} ({len(raw)} bytes)")
-            return
-        self.heard_at = time.monotonic()
+        """The fast path first (it checks the environment's tag itself); otherwise the tag, then the general
+        path. A state without the tag is as if it never came: not even the environment's silence ends."""
         if self.timeline is not None:
             self._arrived = now()
         try:
             side = self.side
-            if not side.take(raw):
-                self._offer(raw)
-            elif side.fast.ended or side.fast.found() or self.timeline is not None:
-                self._answered_fast()
-            else:  # the usual step: its bytes are ready, tag and all
-                side.reply = answer = side.fast.reply()
-                self.action_pub.publish(answer)
+            if side.take(raw):
+                self.heard_at = time.monotonic()
+                if side.fast.ended or side.fast.found() or self.timeline is not None:
+                    self._answered_fast()
+                else:  # the usual step: its bytes are ready, tag and all
+                    side.reply = answer = side.fast.reply()
+                    self.action_pub.publish(answer)
+                return
+            problem = side.admit(raw)
+            if problem is not None:  # not the environment's, or not this run's
+                self.rejections.reject(problem, f"a StepState without the environment's tag for agent "
+                                                f"{self.config.agent_id!r} ({len(raw)} bytes)")
+                return
+            self.heard_at = time.monotonic()
+            self._offer(raw)
         except Stopped:  # a stop came while the learner waited for the oracle: no answer, the loop ends
             pass
 
