@@ -39,7 +39,7 @@ from adrl.auth import (
 
 
 def test_each_party_gets_one_owner_only_file_with_the_keys_it_shares_and_no_other(tmp_path: Path):
-    folder = tmp_path / "keys"
+    folder = tmp_path / "hosts" / "keys"  # made with its parents
     files = make_keys(folder, ["x", "y"])
     assert list(files) == ["oracle", "env", "agent:x", "agent:y"]
     assert sorted(p.name for p in folder.iterdir()) == ["agent-x.key", "agent-y.key", "env.key", "oracle.key"]
@@ -56,7 +56,10 @@ def test_each_party_gets_one_owner_only_file_with_the_keys_it_shares_and_no_othe
     y_only = {keys["agent:y"].with_peer("env"), keys["agent:y"].with_peer("oracle"), keys["agent:y"].own,
               keys["env"].own, keys["oracle"].own, keys["env"].with_peer("oracle")}
     assert not x_holds & y_only, "agent x holds nothing to tag as y, or as the environment or oracle to y"
-    assert len({k.key_set for k in keys.values()}) == 1
+    assert len({k.key_set for k in keys.values()}) == 1 and len(keys["env"].key_set) == 16
+    with pytest.raises(AuthError) as err:
+        keys["agent:x"].with_peer("agent:y")
+    assert str(err.value) == "the keys of agent:x share none with agent:y; it shares keys with ['env', 'oracle']"
     other = {party: read_keys(path, party) for party, path in make_keys(tmp_path / "other", ["x", "y"]).items()}
     assert other["agent:x"].with_peer("env") != keys["agent:x"].with_peer("env"), "each set is drawn anew"
     assert other["env"].key_set != keys["env"].key_set
@@ -74,9 +77,10 @@ def test_keys_are_never_overwritten_and_a_run_folder_goes_on_with_all_of_its_own
     assert {p: p.read_bytes() for p in files.values()} == before
     assert existing_keys(folder, ["x"]) == files
     (folder / "oracle.key").unlink()
+    (folder / "env.key").unlink()
     with pytest.raises(AuthError) as err:
         existing_keys(folder, ["x"])
-    assert str(err.value) == f"{folder} holds only some of the run's key files (missing oracle.key)"
+    assert str(err.value) == f"{folder} holds only some of the run's key files (missing env.key, oracle.key)"
 
 
 def test_a_key_file_of_another_party_open_to_others_or_malformed_is_refused_in_one_line(tmp_path: Path):
@@ -108,9 +112,10 @@ def test_a_key_file_of_another_party_open_to_others_or_malformed_is_refused_in_o
         read_keys(missing, "env")
     assert str(err.value).startswith(f"cannot read the key file {missing} (No such file or directory)")
     link = tmp_path / "link.key"
-    link.symlink_to(files["env"])
-    with pytest.raises(AuthError):
-        read_keys(link, "env")
+    link.symlink_to(files["agent:x"])  # a private, well-formed file: refused only for being reached by a link
+    with pytest.raises(AuthError) as err:
+        read_keys(link, "agent:x")
+    assert str(err.value).startswith(f"cannot read the key file {link} (Too many levels of symbolic links)")
 
 
 def test_a_folders_key_is_made_once_for_its_owner_and_read_back(tmp_path: Path):
@@ -119,9 +124,16 @@ def test_a_folders_key_is_made_once_for_its_owner_and_read_back(tmp_path: Path):
     assert len(key) == 32 and stat.S_IMODE(path.stat().st_mode) == 0o600
     assert folder_key(path) == key
     assert folder_key(tmp_path / "other.key") != key
+    link = tmp_path / "link.key"
+    link.symlink_to(path)
+    with pytest.raises(AuthError) as err:
+        folder_key(link)
+    assert str(err.value) == f"the run's key {link} is not readable 64 hex digits; remove it to start the run afresh"
     os.chmod(path, 0o644)
-    with pytest.raises(AuthError):
+    with pytest.raises(AuthError) as err:
         folder_key(path)
+    assert str(err.value) == (f"the run's key {path} is open to others or not 64 hex digits (accepted: mode 600, "
+                              f"32 bytes)")
 
 
 def test_a_session_key_is_bound_to_the_pair_the_runs_nonce_and_the_session():
@@ -243,3 +255,29 @@ def test_the_oracles_answer_is_tagged_over_who_asked_its_challenge_the_question_
     assert cost_tag_problem(key, tag, "x", challenge, 2, [0, 0, 1, 2], [1, 1, 2, 2],
                             [1.4142135623730951, float("inf")]) == "bad_tag"
     assert cost_tag_problem(key, b"", *question, [1.4142135623730951, float("inf")]) == "missing_tag"
+
+
+def by_hand(key: bytes, label: bytes, *fields: bytes) -> bytes:
+    """A tag as docs/agent-contract.md spells it out ("Who may answer"): the label, a NUL, then each field as
+    its length (uint32, little endian) and its bytes, under HMAC-SHA256: another implementation's reading."""
+    content = label + b"\0" + b"".join(len(f).to_bytes(4, "little") + f for f in fields)
+    return hmac.new(key, content, hashlib.sha256).digest()
+
+
+def test_the_registration_answers_and_cost_answers_tags_are_those_the_contract_spells_out():
+    key, nonce, challenge = bytes(range(32)), bytes(range(16)), bytes(range(100, 116))
+    answer = registered(agent_ids=["x", "y", "zed"], goal=[4, -4], extent=[9, 8])
+    assert registered_tag(key, nonce, "s1", answer) == by_hand(
+        key, b"adrl registered", nonce, b"s1", b"\x01", b"m", (1).to_bytes(4, "little"), b"x\0y\0zed",
+        b"box-pushing", struct.pack("<2i", 4, -4), struct.pack("<2i", 9, 8), (300).to_bytes(4, "little"),
+        (10).to_bytes(4, "little"))
+    assert cost_tag(key, "x", challenge, 2, [0, 0, 1, -1], [1, 1, 2, 2], [1.5, float("inf")]) == by_hand(
+        key, b"adrl cost", b"x", challenge, (2).to_bytes(4, "little"), struct.pack("<4i", 0, 0, 1, -1),
+        struct.pack("<4i", 1, 1, 2, 2), struct.pack("<2d", 1.5, float("inf")))
+    assert session_key(key, nonce, "s1") == by_hand(key, b"adrl session key", nonce, b"s1")
+
+
+def test_the_shortest_taggable_state_is_its_encapsulation_header_alone():
+    signed = sign_state([b"k"], state(b"\x00\x01\x00\x00", 1))  # 4 + 4 + 32: the header, the length, one tag
+    assert len(signed) == 40 and state_tag_problem(b"k", signed, 0, 1) is None
+    assert state_tag_problem(b"k", signed[1:], 0, 1) == "missing_tag"
