@@ -13,6 +13,7 @@ in one line naming the file.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import hmac
 import json
@@ -93,10 +94,7 @@ def make_keys(folder: Path, agent_ids: Sequence[str]) -> dict[str, Path]:
                  for other in files if _talks_with(party, other)}
         content = {"format": FORMAT, "party": party, "key_set": key_set, "own": derive("adrl own key", party).hex(),
                    "peers": {other: key.hex() for other, key in sorted(peers.items())}}
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
-        with os.fdopen(fd, "w") as handle:
-            json.dump(content, handle, indent=1, sort_keys=True)
-            handle.write("\n")
+        _write_private(path, json.dumps(content, indent=1, sort_keys=True) + "\n")
     return files
 
 
@@ -118,10 +116,7 @@ def read_keys(path: str | Path, party: str | None = None) -> PartyKeys:
     file otherwise."""
     path = Path(path)
     try:
-        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
-        with os.fdopen(fd) as handle:
-            mode = os.fstat(handle.fileno()).st_mode
-            text = handle.read()
+        mode, text = _read_private(path)
     except OSError as err:
         raise AuthError(f"cannot read the key file {path} ({err.strerror}); expected a file made by "
                         f"`adrl keys DIR --agents ID...` or by `adrl launch` in the run folder") from None
@@ -143,6 +138,20 @@ def read_keys(path: str | Path, party: str | None = None) -> PartyKeys:
     return keys
 
 
+def _write_private(path: Path, text: str) -> None:
+    """A new file readable by its owner only, never through a link; FileExistsError if anything is there."""
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
+    with os.fdopen(fd, "w") as handle:
+        handle.write(text)
+
+
+def _read_private(path: Path) -> tuple[int, str]:
+    """(mode, text) of a file read without following a link (OSError otherwise): the mode is the opened file's."""
+    fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
+    with os.fdopen(fd) as handle:
+        return os.fstat(handle.fileno()).st_mode, handle.read()
+
+
 def _key(text: object) -> bytes:
     key = bytes.fromhex(str(text))
     if len(key) != KEY_LENGTH:
@@ -153,18 +162,11 @@ def _key(text: object) -> bytes:
 def folder_key(path: Path) -> bytes:
     """The key of an in-process run folder (its checkpoints' MAC): read from ``path``, made there (0600) the
     first time. Another run's folder has another key, so its checkpoints are refused here."""
+    with contextlib.suppress(FileExistsError):  # made by the folder's first run: read it
+        _write_private(path, secrets.token_hex(KEY_LENGTH) + "\n")
     try:
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
-    except FileExistsError:
-        pass
-    else:
-        with os.fdopen(fd, "w") as handle:
-            handle.write(secrets.token_hex(KEY_LENGTH) + "\n")
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
-        with os.fdopen(fd) as handle:
-            mode, text = os.fstat(handle.fileno()).st_mode, handle.read().strip()
-        key = bytes.fromhex(text)
+        mode, text = _read_private(path)
+        key = bytes.fromhex(text.strip())
     except (OSError, ValueError):
         raise AuthError(f"the run's key {path} is not readable 64 hex digits; remove it to start the run afresh"
                         ) from None
