@@ -18,7 +18,7 @@ from .text_format import parse_map
 from .tile_map import ATOMIC_MOVES, FREE, OBSTACLE, TileMap, potential
 from .validate import DEFAULT_MAX_TILES, MAX_TILES_VARIABLE, reachable, validate_map
 
-SHIPPED = ("g1", "g2", "box9")
+SHIPPED = ("g1", "g2", "box9", "four-rooms")
 MAP_SERVER_SUFFIXES = (".yaml", ".yml")
 
 __all__ = [
@@ -39,7 +39,7 @@ def load_map(path: str | Path) -> TileMap:
 
 
 def shipped_map(name: str) -> TileMap:
-    """One of the project's maps: g1, g2 (navigation) or box9 (box pushing)."""
+    """One of the project's maps: g1, g2, four-rooms (navigation) or box9 (box pushing)."""
     if name.lower() not in SHIPPED:
         raise MapError(f"unknown shipped map {name!r}; shipped maps are {', '.join(SHIPPED)}")
     text = resources.files("adrl.data.maps").joinpath(f"{name.lower()}.map").read_text()
