@@ -2,10 +2,11 @@
 """Core speed: decisions per second per variant, reference and compiled side by side, and the wall time
 of the paper reproductions.
 
-Usage: .venv/bin/python benchmarks/bench_core.py [--episodes N] [--full]
+Usage: .venv/bin/python benchmarks/bench_core.py [--episodes N] [--full] [--slips-only]
 
 Navigation runs on its own kernel and, beside it, as a team of one on the team kernel (issue 31: the
-team kernel would replace it if within 10%).
+team kernel would replace it if within 10%). Then each variant with slips on (p = 0.2, each model) beside slips
+off, on the kernel the experiment runner picks for each (issue 37: at most 30% slower).
 
 Reference (issue 3): MushroomRL 1.10 tabular SARSA takes about 26 us per step on a
 21 x 21 GridWorld here; the target is 20x its steps per second (about 770,000/s).
@@ -14,13 +15,14 @@ Reference (issue 3): MushroomRL 1.10 tabular SARSA takes about 26 us per step on
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-from adrl.experiments.config import box_pushing_n, paper_box_pushing, paper_navigation
+from adrl.experiments.config import WorldNoise, box_pushing_n, paper_box_pushing, paper_navigation
 from adrl.experiments.jobs import Job
 from adrl.experiments.runner import build_run, compiled_kernel, run_experiment
 from adrl.kernels.navigation_run import NavigationKernel
@@ -75,11 +77,40 @@ def team_decisions_per_second(config, variant: str, episodes: int) -> tuple[floa
     return decisions / (time.perf_counter() - started), decisions
 
 
+def runner_decisions_per_second(config, map_spec: str, variant: str, episodes: int) -> float:
+    """The kernel the experiment runner picks for ``config`` (loaded or compiled before timing), without
+    greedy rollouts: the learning steps alone."""
+    config = dataclasses.replace(config, greedy_every=0, episodes=episodes + 1)
+    kernel = compiled_kernel(config, Job(map_spec, variant, 0))
+    kernel.advance(1)
+    started = time.perf_counter()
+    rows = kernel.advance(episodes)
+    return sum(r[2] for r in rows) / (time.perf_counter() - started)
+
+
+def slips(episodes: int) -> None:
+    """Decisions per second with slips on beside slips off, the same seeds."""
+    worlds = {"navigation": [("drift", WorldNoise(0.2, "drift")), ("stall", WorldNoise(0.2, "stall"))],
+              "box-pushing": [("push", WorldNoise(0.2, "push"))]}
+    for config, map_spec in ((paper_navigation(runs=1), "g1"), (paper_box_pushing(runs=1), "box9")):
+        for variant in config.variants:
+            off = runner_decisions_per_second(config, map_spec, variant, episodes)
+            cells = []
+            for name, world in worlds[config.task]:
+                on = runner_decisions_per_second(dataclasses.replace(config, world=world), map_spec, variant, episodes)
+                cells.append(f"{name} p=0.2 {on:>11,.0f} ({on / off - 1:+.0%})")
+            print(f"slips {map_spec:<4} {variant:<12} off {off:>11,.0f} decisions/s; on: {'; '.join(cells)}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=2000, help="episodes per variant (default 2000)")
     parser.add_argument("--full", action="store_true", help="also time both full paper reproductions")
+    parser.add_argument("--slips-only", action="store_true", help="only slips on beside slips off")
     args = parser.parse_args()
+    if args.slips_only:
+        slips(args.episodes * 10)
+        return
     target = 20 * 1e6 / MUSHROOM_US_PER_STEP
     print(f"target: {target:,.0f} decisions/s (20x MushroomRL's {1e6 / MUSHROOM_US_PER_STEP:,.0f})")
     nav = paper_navigation(runs=1)
@@ -97,6 +128,7 @@ def main() -> None:
             fast, _m = team_decisions_per_second(box, variant, args.episodes * 10)
             print(f"box9 {box.task} n={agents} {variant:<11} reference {rate:>9,.0f} joint decisions/s; compiled "
                   f"{fast:>11,.0f} ({fast / rate:.0f}x; target 20x)")
+    slips(args.episodes * 10)
     if args.full:
         for name, config in (("navigation", paper_navigation()), ("box pushing", paper_box_pushing())):
             with tempfile.TemporaryDirectory() as tmp:

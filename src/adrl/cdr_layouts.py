@@ -112,7 +112,7 @@ def transition_struct(joint_values: int) -> struct.Struct:
     return cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "I", "#2i", f"#{joint_values}i", "I", "d", "#2i", "?", "d"])
 
 
-SUMMARY = cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "d", "I", "Q", "Q", "d", "I", "?", "d", "b"])
+SUMMARY = cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "d", "I", "Q", "Q", "d", "I", "?", "d", "b", "d"])
 """An EpisodeSummary in frame ``map``: sent once an episode, while the agents answer the next episode's
 first state, so its packing is on that step's way."""
 

@@ -32,7 +32,7 @@ from typing import Any, NoReturn
 from .api import default_out
 from .errors import AdrlError, RunStopped
 from .experiments.claims import format_test
-from .experiments.config import PRESETS, ExperimentConfig, box_pushing_n
+from .experiments.config import PRESETS, ExperimentConfig, WorldNoise, box_pushing_n
 from .headroom import HEADROOM_MAX_TILES
 from .json_files import read_json
 from .launch_commands import cmd_demo, cmd_discovery_server, cmd_keys, cmd_launch
@@ -45,6 +45,8 @@ from .runtime.network import DISCOVERY_SERVER_PORT
 from .text_table import mean_ci, text_table
 
 LIST_FIELDS = ("maps", "variants")
+SECTIONS = {"learner": LearnerConfig, "world": WorldNoise}
+"""ExperimentConfig's sections: their fields are flags of their own (--alpha, --slip, ...)."""
 LOW_LATENCY_HELP = ("keep this host's CPUs out of deep idle states while the run is on (root; faster steps, idle "
                     "CPUs spin; a launch file's low_latency: true)")
 ALLOW_OTHER_VERSION_HELP = ("with --resume: go on from checkpoints another version of adrl (another release or git "
@@ -52,10 +54,11 @@ ALLOW_OTHER_VERSION_HELP = ("with --resume: go on from checkpoints another versi
 
 
 def add_config_flags(parser: argparse.ArgumentParser) -> None:
-    """One flag per ExperimentConfig and LearnerConfig field, documented by the field's docstring."""
+    """One flag per ExperimentConfig field and per field of its sections (learner, world), documented by the
+    field's docstring."""
     group = parser.add_argument_group("experiment (defaults: the preset, else ExperimentConfig)")
     for f in dataclasses.fields(ExperimentConfig):
-        if f.name == "learner":
+        if f.name in SECTIONS:
             continue
         flag = "--" + f.name.replace("_", "-")
         help_text = field_docs(ExperimentConfig).get(f.name, "").replace("%", "%%")  # argparse formats help
@@ -63,15 +66,16 @@ def add_config_flags(parser: argparse.ArgumentParser) -> None:
             group.add_argument(flag, nargs="+", default=None, help=help_text)
         else:
             group.add_argument(flag, type=type(f.default), default=None, help=help_text)
-    learner = parser.add_argument_group("learner")
-    for f in dataclasses.fields(LearnerConfig):
-        flag = "--" + f.name.replace("_", "-")
-        help_text = field_docs(LearnerConfig).get(f.name, "").replace("%", "%%") + f" (default {f.default})"
-        if f.type in ("bool", bool):
-            learner.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=help_text)
-        else:
-            kind = float if f.type in ("float", float) else str
-            learner.add_argument(flag, type=kind, default=None, help=help_text)
+    for section, cls in SECTIONS.items():
+        flags = parser.add_argument_group(section)
+        for f in dataclasses.fields(cls):
+            flag = "--" + f.name.replace("_", "-")
+            help_text = field_docs(cls).get(f.name, "").replace("%", "%%") + f" (default {f.default!r})"
+            if f.type in ("bool", bool):
+                flags.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=help_text)
+            else:
+                kind = float if f.type in ("float", float) else str
+                flags.add_argument(flag, type=kind, default=None, help=help_text)
 
 
 def config_from_args(args: argparse.Namespace, base: ExperimentConfig) -> ExperimentConfig:
@@ -79,14 +83,14 @@ def config_from_args(args: argparse.Namespace, base: ExperimentConfig) -> Experi
     overrides: dict[str, Any] = {}
     for f in dataclasses.fields(ExperimentConfig):
         value = getattr(args, f.name, None)
-        if f.name != "learner" and value is not None:
+        if f.name not in SECTIONS and value is not None:
             overrides[f.name] = tuple(value) if f.name in LIST_FIELDS else value
-    learner = {f.name: getattr(args, f.name) for f in dataclasses.fields(LearnerConfig)
-               if getattr(args, f.name, None) is not None}
-    if learner:
-        overrides["learner"] = dataclasses.replace(base.learner, **learner)
+    for section, cls in SECTIONS.items():
+        given = {f.name: getattr(args, f.name) for f in dataclasses.fields(cls) if getattr(args, f.name, None) is not None}
+        if given:
+            overrides[section] = dataclasses.replace(getattr(base, section), **given)
     data = dataclasses.asdict(base)
-    data.update({k: dataclasses.asdict(v) if k == "learner" else v for k, v in overrides.items()})
+    data.update({k: dataclasses.asdict(v) if k in SECTIONS else v for k, v in overrides.items()})
     return ExperimentConfig.from_dict(data)
 
 
@@ -162,6 +166,15 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     overrides: dict[str, Any] = {"workers": args.workers, "seed": args.seed}
     overrides.update({k: getattr(args, k) for k in ("runs", "episodes") if getattr(args, k) is not None})
     out = Path(args.out) if args.out else default_out(f"paper-{args.task}")
+    if args.task == "noise":
+        from .experiments.noise import run_noise_study
+
+        started = time.perf_counter()
+        report = run_noise_study(out, overrides.get("runs", 20), overrides.get("episodes", 10000), args.seed,
+                                 args.workers)
+        print(report)
+        print(f"done in {time.perf_counter() - started:.1f} s; study folder: {out}")
+        return 0
     if args.task != "box-pushing-n":
         from .experiments.paper_claims import write_claims
 
@@ -234,7 +247,9 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce_cmd = sub.add_parser("reproduce", help="regenerate the paper's figures for a task",
                          description="The paper's parameters; 20 runs x 10,000 episodes by default "
                                      "(box-pushing-n: 20 runs x 20,000 episodes for each number of agents; 5 and 6 when asked).")
-    reproduce_cmd.add_argument("task", choices=[*sorted(PRESETS), "box-pushing-n"])
+    reproduce_cmd.add_argument("task", choices=[*sorted(PRESETS), "box-pushing-n", "noise"],
+                               help="navigation, box-pushing (section 4), box-pushing-n (section 6), or noise: "
+                                    "slip probabilities 0-0.3 on G1, G2, four-rooms and box9 (docs/results.md)")
     reproduce_cmd.add_argument("--runs", type=int, help="runs per map and variant (default 20)")
     reproduce_cmd.add_argument("--episodes", type=int, help="episodes per run (default 10000; 20000 for box-pushing-n)")
     reproduce_cmd.add_argument("--agents", type=int, nargs="+", default=[2, 3, 4],

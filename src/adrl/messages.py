@@ -167,7 +167,7 @@ class Wire:
         return SUMMARY.pack(CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(FRAME), FRAME, m.episode,
                             float(m.path_length), m.decisions, m.sample_complexity, m.new_actions,
                             float(m.episode_return), m.steps, bool(m.truncated), float(m.greedy_path_length),
-                            int(m.greedy_reached))
+                            int(m.greedy_reached), float(m.greedy_success))
 
     def occupancy_grid(self, tile_map: TileMap) -> bytes:
         """The map for viewers: one cell per tile, 1 m resolution, origin at corner (0, 0); 100 = obstacle."""

@@ -60,7 +60,23 @@ def agent_seeds(run_seed: np.random.SeedSequence, num_agents: int) -> list[np.ra
     return fresh.spawn(num_agents)
 
 
+ENV_STREAMS = 1 << 20
+"""The environment's streams are children ENV_STREAMS (slips) and ENV_STREAMS + 1 (greedy rollouts) of a
+run's seed, far above the agents' children 0..n-1: independent of every agent's, whatever the team size."""
+
+
+def env_seeds(run_seed: np.random.SeedSequence) -> tuple[np.random.SeedSequence, np.random.SeedSequence]:
+    """The environment's two streams of a run: the slips of its learning steps, and those of its greedy
+    rollouts (which so never change what the learners see; adrl/worlds/slip.py)."""
+    return tuple(np.random.SeedSequence(run_seed.entropy, spawn_key=(*run_seed.spawn_key, ENV_STREAMS + k))
+                 for k in range(2))  # type: ignore[return-value]
+
+
+def run_seed_of(root_seed: int, run: int) -> np.random.SeedSequence:
+    """The seed of run ``run`` under a root seed, from plain integers (nodes, kernels and runners alike)."""
+    return np.random.SeedSequence(root_seed, spawn_key=(run,))
+
+
 def stream_for(root_seed: int, run: int, agent: int, num_agents: int) -> RandomStream:
     """The random stream of one agent of one run, from plain integers (for nodes)."""
-    run_seed = np.random.SeedSequence(root_seed, spawn_key=(run,))
-    return RandomStream(agent_seeds(run_seed, num_agents)[agent])
+    return RandomStream(agent_seeds(run_seed_of(root_seed, run), num_agents)[agent])

@@ -157,7 +157,7 @@ def test_a_pickled_environment_rebuilds_its_compiled_move():
 def test_metrics_rows_name_every_figure():
     row = EpisodeMetrics(3, path_length=2.5, decisions=4).as_row()
     assert row["episode"] == 3 and row["path_length"] == 2.5 and row["decisions"] == 4
-    assert row["greedy_reached"] == -1 and row["truncated"] is False and len(row) == 10
+    assert row["greedy_reached"] == -1 and row["truncated"] is False and row["greedy_success"] == -1.0 and len(row) == 11
 
 
 def test_a_new_environment_stands_at_the_maps_start():

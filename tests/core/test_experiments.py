@@ -45,7 +45,7 @@ def test_run_folder_can_be_rerun_from_its_config(tmp_path: Path):
     assert {p.name for p in (out / "figures").iterdir()} == {"G1_curves.png", "G1_paths.png"}
     header = (out / "episodes.csv").read_text().splitlines()[0]
     assert header == ("map,variant,run,episode,path_length,decisions,sample_complexity,new_actions,"
-                      "episode_return,steps,truncated,greedy_path_length,greedy_reached")
+                      "episode_return,steps,truncated,greedy_path_length,greedy_reached,greedy_success")
     assert len((out / "episodes.csv").read_text().splitlines()) == 1 + 2 * 2 * 30
 
 

@@ -14,7 +14,7 @@ from adrl.experiments.runner import episodes_csv, run_job
 from adrl.learners.config import LearnerConfig
 from adrl.maps import TileMap
 from adrl.protocol.episode import run_episode
-from adrl.worlds.environment import Environment
+from adrl.worlds.environment import METRIC_FIELDS, Environment
 from adrl.worlds.greedy import FAILED, NOT_EVALUATED, REACHED, greedy_due
 from adrl.worlds.tasks import Task
 
@@ -99,12 +99,14 @@ def test_rollouts_are_the_same_in_every_engine_and_change_no_learning(name):
         reference = run_job((dataclasses.replace(config, engine="reference"), job, None))
         assert episodes_csv([fast]) == episodes_csv([reference])
         assert fast.greedy_path == reference.greedy_path
-        outcomes = [row[-1] for row in fast.rows]
+        reached = METRIC_FIELDS.index("greedy_reached")
+        outcomes = [row[reached] for row in fast.rows]
         assert [e for e, o in enumerate(outcomes) if o != NOT_EVALUATED] == [
             e for e in range(config.episodes) if greedy_due(e, config.episodes, config.greedy_every)]
         without = run_job((dataclasses.replace(config, greedy_every=0), job, None))
-        assert [row[:-2] for row in without.rows] == [row[:-2] for row in fast.rows]
-        assert all(row[-1] == NOT_EVALUATED for row in without.rows)
+        learning = METRIC_FIELDS.index("greedy_path_length")
+        assert [row[:learning] for row in without.rows] == [row[:learning] for row in fast.rows]
+        assert all(row[reached] == NOT_EVALUATED for row in without.rows)
 
 
 def test_the_summary_tests_the_greedy_path_like_the_other_metrics(tmp_path):

@@ -204,10 +204,10 @@ def test_a_packed_episode_summary_equals_the_generic_encoder(truncated, reached)
 
     wire = Wire()
     wire.begin_step()
-    m = EpisodeMetrics(41, 17.5, 23, 2**40 + 3, 9, -2.0, 2**31 + 5, truncated, 12.25, reached)
+    m = EpisodeMetrics(41, 17.5, 23, 2**40 + 3, 9, -2.0, 2**31 + 5, truncated, 12.25, reached, 0.7)
     fields = {name: getattr(m, name) for name in ("episode", "path_length", "decisions", "sample_complexity",
                                                   "new_actions", "episode_return", "steps", "truncated",
-                                                  "greedy_path_length", "greedy_reached")}
+                                                  "greedy_path_length", "greedy_reached", "greedy_success")}
     assert wire.episode_summary(m) == generic(wire, "adrl_interfaces/msg/EpisodeSummary", **fields)
 
 

@@ -22,7 +22,8 @@ ALPHA = 0.05
 
 
 def welch(treatment: np.ndarray, baseline: np.ndarray) -> dict[str, Any]:
-    """Treatment minus baseline: mean difference, Welch's t, its degrees of freedom, two-sided p, Hedges' g."""
+    """Treatment minus baseline: mean difference (and the half-width of its 95% Welch interval), Welch's t, its
+    degrees of freedom, two-sided p, Hedges' g."""
     a, b = np.asarray(treatment, dtype=float), np.asarray(baseline, dtype=float)
     diff = float(a.mean() - b.mean()) if len(a) and len(b) else math.nan  # none: no run's rollout reached the goal
     if len(a) < 2 or len(b) < 2:
@@ -45,8 +46,9 @@ def welch(treatment: np.ndarray, baseline: np.ndarray) -> dict[str, Any]:
     correction = 1 - 3 / (4 * (len(a) + len(b)) - 9)
     g = diff / pooled * correction if pooled > 0 else math.nan
     p = float(result.pvalue)
+    half = float(stats.t.ppf(0.975, df)) * math.sqrt(va / len(a) + vb / len(b))
     return {"diff": diff, "t": float(result.statistic), "df": float(df), "p": p, "hedges_g": float(g),
-            "significant": bool(p < ALPHA)}
+            "significant": bool(p < ALPHA), "diff_ci95": half}
 
 
 def format_test(test: dict[str, Any]) -> str:

@@ -11,10 +11,12 @@ from ..json_files import dumps
 from ..learners.config import LearnerConfig
 from ..learners.registry import ENGINE, check_engine
 from ..learners.variants import one_delta, variant_config
+from ..ranges import check_range
 from ..rng import ROOT_SEED
 from ..validation import STRICT, parse, read_yaml
 from ..worlds.environment import MAX_DECISIONS
 from ..worlds.greedy import GREEDY_EVERY
+from ..worlds.slip import GREEDY_ROLLOUTS, GREEDY_ROLLOUTS_RANGE, SLIP, Slip, check_slip
 from ..worlds.tasks import TASK_KINDS, Task
 
 PAPER_NAVIGATION_VARIANTS = ("sarsa", "all-actions", "sarsa-ad@0", "sarsa-ad@1")
@@ -22,6 +24,26 @@ PAPER_BOX_VARIANTS = ("jal", "jal-ad@0.1")
 PAPER_EPISODES = 10000
 """Episodes per run in the paper's experiments (section 4), an experiment's default; not a launch's
 (LaunchConfig.episodes: one distributed run, short enough to watch)."""
+
+
+@dataclass(frozen=True)
+class WorldNoise:
+    """The noise of a world's decisions (adrl/worlds/slip.py): an experiment file's ``world`` section, and part
+    of a launch file's."""
+
+    __pydantic_config__ = STRICT
+
+    slip: float = SLIP
+    """Probability that a decision slips, 0 <= p < 1 (0: deterministic, the paper's worlds)."""
+    slip_model: str = ""
+    """drift or stall (navigation), push (box pushing); empty: drift for navigation, push for box pushing."""
+
+    def slip_for(self, task: str, where: str = "world") -> Slip:
+        """The validated Slip for a task, its model resolved; refused in one line naming ``where``'s key."""
+        try:
+            return check_slip(self.slip, self.slip_model, task)
+        except ConfigError as err:
+            raise ConfigError(f"{where}.{err}") from None
 
 
 @dataclass(frozen=True)
@@ -51,6 +73,10 @@ class ExperimentConfig:
     greedy_every: int = GREEDY_EVERY
     """Episodes between greedy rollouts of the learned policy, and one after the last (0: none;
     adrl/worlds/greedy.py)."""
+    greedy_rollouts: int = GREEDY_ROLLOUTS
+    """Rollouts per greedy evaluation when decisions slip (each from the rollouts' own stream); one without."""
+    world: WorldNoise = field(default_factory=WorldNoise)
+    """The noise of every run's decisions: world.slip, world.slip_model (adrl/worlds/slip.py)."""
     workers: int = 2
     """Processes used to run jobs in parallel (>= 1)."""
     engine: str = ENGINE
@@ -81,11 +107,18 @@ class ExperimentConfig:
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"seed={self.seed!r} must be a whole number >= 0")
         check_engine(self.engine)
+        check_range("greedy_rollouts", self.greedy_rollouts, GREEDY_ROLLOUTS_RANGE)
+        self.world.slip_for(self.task)
         if not self.maps or not self.variants:
             raise ConfigError("an experiment needs at least one map and one variant")
         for variant in self.variants:
             variant_config(variant, self.learner)
         Task(self.task, (0, 0), self.num_agents)  # type: ignore[arg-type]
+
+    @property
+    def slip(self) -> Slip:
+        """The runs' noise, its model resolved."""
+        return self.world.slip_for(self.task)
 
     def to_json(self) -> str:
         return dumps(asdict(self), indent=2, sort_keys=True)

@@ -20,7 +20,6 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from tqdm import tqdm
 
 from ..geometry import State
@@ -32,7 +31,7 @@ from ..learners.registry import build_team_run
 from ..maps import resolve_map
 from ..names import EPISODES_FILE, RESUMED_FILE, SUMMARY_FILE
 from ..protocol.episode import run_episode
-from ..rng import agent_seeds
+from ..rng import agent_seeds, run_seed_of
 from ..worlds.environment import METRIC_FIELDS, Environment
 from ..worlds.greedy import greedy_due, roll_out
 from ..worlds.tasks import Task
@@ -44,7 +43,8 @@ from .jobs import Job, JobResult, jobs_of
 def build_run(config: ExperimentConfig, map_spec: str, variant: str, run: int) -> tuple[Environment, list[Any]]:
     """One run of an experiment: every agent hosts the same variant."""
     return build_team_run(config.task, map_spec, config.max_decisions,
-                          [(variant, config.learner)] * config.num_agents, config.seed, run)
+                          [(variant, config.learner)] * config.num_agents, config.seed, run,
+                          slip=config.slip, greedy_rollouts=config.greedy_rollouts)
 
 
 def greedy_path(env: Environment, agents: list[Any]) -> list[State]:
@@ -63,16 +63,18 @@ def uses_compiled_kernel(config: ExperimentConfig) -> bool:
 
 
 def compiled_kernel(config: ExperimentConfig, job: Job) -> NavigationKernel | TeamKernel:
-    """The compiled run of one job, seeded as the reference's (build_run) is."""
-    run_seed = np.random.SeedSequence(config.seed, spawn_key=(job.run,))
+    """The compiled run of one job, seeded as the reference's (build_run) is: navigation's own kernel for a
+    noiseless run with the noise options at their defaults, else the team kernel (a team of one)."""
+    run_seed = run_seed_of(config.seed, job.run)
     tile_map = resolve_map(job.map_spec)
-    if config.task == "navigation":
-        return NavigationKernel(tile_map, member(0, job.variant, config.learner), config.max_decisions,
-                                agent_seeds(run_seed, 1)[0], config.episodes, config.greedy_every)
+    members = [member(i, job.variant, config.learner) for i in range(config.num_agents)]
+    if config.task == "navigation" and not config.slip.on and not (members[0].window_intended
+                                                                   or members[0].success_weighted):
+        return NavigationKernel(tile_map, members[0], config.max_decisions, agent_seeds(run_seed, 1)[0],
+                                config.episodes, config.greedy_every)
     task = Task(config.task, tile_map.goal, config.num_agents)  # type: ignore[arg-type]
-    return TeamKernel(tile_map, task, [member(i, job.variant, config.learner) for i in range(config.num_agents)],
-                      config.max_decisions, agent_seeds(run_seed, config.num_agents), config.episodes,
-                      config.greedy_every)
+    return TeamKernel(tile_map, task, members, config.max_decisions, agent_seeds(run_seed, config.num_agents),
+                      config.episodes, config.greedy_every, config.slip, run_seed, config.greedy_rollouts)
 
 
 def compile_kernels(config: ExperimentConfig) -> None:

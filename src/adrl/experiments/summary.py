@@ -70,6 +70,17 @@ def greedy_final(results: list[JobResult], config: ExperimentConfig, map_spec: s
     return per_run, int((reached >= FAILED).sum()), int((reached == FAILED).sum())
 
 
+def success_final(results: list[JobResult], config: ExperimentConfig, map_spec: str, variant: str) -> np.ndarray:
+    """Per run, the mean success rate of the greedy evaluations in the final window (the fraction of their
+    rollouts that reached the goal; NaN for a run with no evaluation there)."""
+    window = min(config.window, config.episodes)
+    rates = metric_matrix(results, map_spec, variant, "greedy_success")[:, -window:]
+    evaluated = rates >= 0
+    with np.errstate(invalid="ignore"):
+        return np.where(evaluated.any(axis=1), np.where(evaluated, rates, 0.0).sum(axis=1)
+                        / np.maximum(evaluated.sum(axis=1), 1), np.nan)
+
+
 def greedy_entry(results: list[JobResult], config: ExperimentConfig, map_spec: str, variant: str,
                  baseline: str, window: int) -> dict[str, Any]:
     """The greedy path's line of the summary: as the other metrics', over the runs with a reaching rollout."""
@@ -109,6 +120,11 @@ def summarise(config: ExperimentConfig, results: list[JobResult]) -> dict[str, A
                                                                                   baseline, metric))
             entry["greedy_path_length"] = greedy_entry(results, config, map_spec, variant, baseline,
                                                        table["window"])
+            success = success_final(results, config, map_spec, variant)
+            success = success[~np.isnan(success)]
+            if len(success):
+                mean, half = band(success[:, None])
+                entry["greedy_success"] = {"mean": float(mean[0]), "ci95": float(half[0])}
             truncated = metric_matrix(results, map_spec, variant, "truncated")
             entry["truncated_episodes"] = int(truncated.sum())
             per_variant[variant] = entry

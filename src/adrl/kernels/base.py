@@ -26,9 +26,9 @@ callback = numba.njit(cache=True)
 """For the call back into Python (object mode holds the GIL, so no nogil)."""
 
 EPISODE, PATH_LENGTH, DECISIONS, SAMPLE_COMPLEXITY, NEW_ACTIONS, EPISODE_RETURN, STEPS, TRUNCATED, GREEDY_LENGTH, \
-    GREEDY_REACHED = (METRIC_FIELDS.index(name) for name in (
+    GREEDY_REACHED, GREEDY_SUCCESS = (METRIC_FIELDS.index(name) for name in (
         "episode", "path_length", "decisions", "sample_complexity", "new_actions", "episode_return", "steps",
-        "truncated", "greedy_path_length", "greedy_reached"))
+        "truncated", "greedy_path_length", "greedy_reached", "greedy_success"))
 """The kernels' metric columns, named after EpisodeMetrics' fields (compile-time constants to numba)."""
 
 
@@ -89,7 +89,8 @@ def pcg64_double(rng: Any) -> Any:
 
 @inline
 def write_metrics(out: Any, row: Any, episode: Any, path: Any, decisions: Any, complexity: Any, new_actions: Any,
-                  episode_return: Any, steps: Any, truncated: Any, greedy_length: Any, greedy_reached: Any) -> Any:
+                  episode_return: Any, steps: Any, truncated: Any, greedy_length: Any, greedy_reached: Any,
+                  greedy_success: Any) -> Any:
     """One episode's row of EpisodeMetrics, in METRIC_FIELDS order."""
     out[row, EPISODE] = episode
     out[row, PATH_LENGTH] = path
@@ -101,6 +102,7 @@ def write_metrics(out: Any, row: Any, episode: Any, path: Any, decisions: Any, c
     out[row, TRUNCATED] = 1.0 if truncated else 0.0
     out[row, GREEDY_LENGTH] = greedy_length
     out[row, GREEDY_REACHED] = greedy_reached
+    out[row, GREEDY_SUCCESS] = greedy_success
 
 
 greedy_due = inline(worlds_greedy.greedy_due)

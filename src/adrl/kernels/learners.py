@@ -18,7 +18,7 @@ import numpy as np
 
 from .base import inline
 from .choice import choose
-from .discovery import potential_test, window_value
+from .discovery import potential_test, rate_of, window_value
 from .tables import (
     ALPHA,
     DELTA,
@@ -32,7 +32,7 @@ from .tables import (
     widen_sets,
     widen_trajectory,
 )
-from .world import c, combine, displacement, duration, potential
+from .world import c, combine, displacement, intended_end, potential, taken_duration
 
 # --- the step protocol: JointActionLearner ---------------------------------------------------------
 
@@ -72,6 +72,11 @@ def test_window(world: Any, ls: Any, li: Any, offset: Any) -> Any:
     if end < 2 or ls.mode[li] == 0:
         return
     s1, s2, s3 = ls.t_states[li, end - 2], ls.t_states[li, end - 1], ls.t_states[li, end]
+    if ls.flags[li, 2]:  # window_states 'intended'
+        dx, dy = displacement(world, ls.t_joints[li, end - 2])
+        s2 = intended_end(world, s1, dx, dy)
+        dx, dy = displacement(world, ls.t_joints[li, end - 1])
+        s3 = intended_end(world, s2, dx, dy)
     if s3 == s1:
         return
     c13 = c(world, s1, s3)
@@ -83,12 +88,18 @@ def test_window(world: Any, ls: Any, li: Any, offset: Any) -> Any:
                    s3 % stride - s1 % stride, joint) or has_joint(ls, li, s1, joint):
         return
     gamma = ls.rates[li, GAMMA]
+    rho_13, rho_12 = 1.0, 1.0
+    if ls.flags[li, 3]:  # success_weighted
+        rho_13 = success(world, ls, li, s3 // stride - s1 // stride, s3 % stride - s1 % stride)
+        dx, dy = displacement(world, ls.t_joints[li, end - 2])
+        rho_12 = success(world, ls, li, dx, dy)
     if ls.mode[li] == 2 and not potential_test(gamma, ls.rates[li, DELTA], c13, potential(world, s3),
-                                               c(world, s1, s2), potential(world, s2)):
+                                               c(world, s1, s2), potential(world, s2), rho_13, rho_12):
         return
     q_3 = 0.0
-    if end < ls.t_len[li, 1] and s3 != world.goal:
-        q_3 = q_at(ls, li, s3, ls.t_joints[li, end])
+    reached_3 = ls.t_states[li, end]  # the value as observed
+    if end < ls.t_len[li, 1] and reached_3 != world.goal:
+        q_3 = q_at(ls, li, reached_3, ls.t_joints[li, end])
     value = window_value(ls.t_rewards[li, end - 2], ls.t_rewards[li, end - 1], gamma, c13, q_3)
     grow(world, ls, li, s1, joint, True, value)
     n = ls.n_found[li]
@@ -116,10 +127,33 @@ def learn(world: Any, ls: Any, li: Any, joint: Any) -> Any:
     if nj + 1 >= 2:
         prev_state = ls.t_states[li, ls.t_len[li, 0] - 2]
         dx, dy = displacement(world, ls.t_joints[li, nj - 1])
-        target = ls.t_rewards[li, ls.t_len[li, 2] - 1] + ls.rates[li, GAMMA] ** duration(dx, dy) * q_at(
-            ls, li, state, joint)
+        count(world, ls, li, prev_state, dx, dy, state)
+        target = ls.t_rewards[li, ls.t_len[li, 2] - 1] + ls.rates[li, GAMMA] ** taken_duration(
+            world, prev_state, state, dx, dy) * q_at(ls, li, state, joint)
         update(ls, li, prev_state, ls.t_joints[li, nj - 1], target)
     test_window(world, ls, li, 1)
+
+
+@inline
+def count(world: Any, ls: Any, li: Any, start: Any, dx: Any, dy: Any, reached: Any) -> Any:
+    """JointActionLearner._count: one decision's outcome, for the success-weighted potential test."""
+    if not ls.flags[li, 3] or abs(dx) > world.width or abs(dy) > world.height:
+        return
+    k = (dx + world.width) * (2 * world.height + 1) + dy + world.height
+    ls.succ[li, k, 0] += 1.0
+    if reached == intended_end(world, start, dx, dy):
+        ls.succ[li, k, 1] += 1.0
+
+
+@inline
+def success(world: Any, ls: Any, li: Any, dx: Any, dy: Any) -> Any:
+    """JointActionLearner._success: the displacement's observed success rate (1 untried)."""
+    if abs(dx) > world.width or abs(dy) > world.height:
+        return 1.0
+    k = (dx + world.width) * (2 * world.height + 1) + dy + world.height
+    if ls.succ[li, k, 0] == 0.0:
+        return 1.0
+    return rate_of(ls.succ[li, k, 0], ls.succ[li, k, 1])
 
 
 @inline
@@ -143,6 +177,9 @@ def finish(world: Any, ls: Any, li: Any, s: Any, reward: Any, terminal: Any, rel
         ls.ind[li, 0] = 0
         return
     take(world, ls, li, s, reward, relay_s, relay_j, n_relay)
+    if ls.t_len[li, 1] > 0:
+        dx, dy = displacement(world, ls.t_joints[li, ls.t_len[li, 1] - 1])
+        count(world, ls, li, ls.t_states[li, ls.t_len[li, 0] - 2], dx, dy, s)
     if terminal and ls.t_len[li, 1] > 0:
         update(ls, li, ls.t_states[li, ls.t_len[li, 0] - 2], ls.t_joints[li, ls.t_len[li, 1] - 1],
                ls.t_rewards[li, ls.t_len[li, 2] - 1])
@@ -193,8 +230,8 @@ def independent_learn(world: Any, ls: Any, li: Any, joint: Any) -> Any:
     k = comp_index(ls, li, state, agent, joint[agent, 0], joint[agent, 1])
     ensure(world, ls, li, state)
     if ls.ind[li, 0]:
-        target = ls.ind_f[li, 1] + ls.ind_f[li, 0] * ls.q[li * ls.made.shape[1] + state][k]
+        discount = ls.rates[li, GAMMA] ** taken_duration(world, ls.ind[li, 1], state, ls.ind[li, 4], ls.ind[li, 5])
+        target = ls.ind_f[li, 1] + discount * ls.q[li * ls.made.shape[1] + state][k]
         independent_update(ls, li, ls.ind[li, 1], ls.ind[li, 2], target)
     dx, dy = displacement(world, joint)
-    ls.ind[li, 0], ls.ind[li, 1], ls.ind[li, 2] = 1, state, k
-    ls.ind_f[li, 0] = ls.rates[li, GAMMA] ** duration(dx, dy)
+    ls.ind[li, 0], ls.ind[li, 1], ls.ind[li, 2], ls.ind[li, 4], ls.ind[li, 5] = 1, state, k, dx, dy

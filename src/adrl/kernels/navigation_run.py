@@ -1,11 +1,13 @@
-"""A compiled (numba) kernel for single-agent Sarsa / All-actions / Sarsa-AD runs.
+"""A compiled (numba) kernel for single-agent Sarsa / All-actions / Sarsa-AD runs without noise.
 
 It is the same algorithm as ``JointActionLearner`` with one agent driven by
 ``run_episode`` (the readable reference), specialised to arrays: per state an
 action list of displacements with their Q values, the segment test on
 integers, and the agent's random stream consumed in the same order. Tests run
 both on the same seeds and compare every episode's metrics exactly; the
-experiment runner uses this kernel for navigation runs (``engine: compiled``).
+experiment runner uses this kernel for navigation runs (``engine: compiled``) whose
+decisions cannot slip and whose learners take the noise options at their defaults;
+the others go to the team kernel (adrl/kernels/team_run.py), a team of one.
 """
 
 from __future__ import annotations
@@ -123,7 +125,7 @@ def run(obst: Any, width: Any, height: Any, start: Any, goal: Any, atomic: Any, 
                                                        gamma, q_backup, max_decisions, n_act, disp, q, seen, visited,
                                                        trail)
         write_metrics(out, episode, first_episode + episode, path, decisions, complexity, new_total, ret,
-                      total_steps, s != goal, greedy_length, greedy_reached)
+                      total_steps, s != goal, greedy_length, greedy_reached, float(greedy_reached))
     counters[0] = new_total
     counters[1] = total_steps
     return 0

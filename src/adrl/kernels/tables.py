@@ -22,7 +22,7 @@ from numba.experimental import structref
 from ..rng import RandomStream
 from ..worlds.tasks import Task
 from .base import Struct, inline, njit, pcg64_state
-from .world import World, displacement, duration, moved, potential
+from .world import World, displacement, duration, intended_end, potential
 
 JAL, INDEPENDENT = 0, 1
 """Learner kinds: JointActionLearner (jal, jal-ad and the paper's variants) and IndependentSarsa."""
@@ -53,6 +53,9 @@ class Member:
     q_backup: bool
     """LearnerConfig.q_init == 'backup'."""
     test_final_window: bool
+    window_intended: bool = False
+    """LearnerConfig.window_states == 'intended'."""
+    success_weighted: bool = False
 
 
 class Learners(NamedTuple):
@@ -63,7 +66,7 @@ class Learners(NamedTuple):
     mode: np.ndarray
     """Discovery mode per learner: 0 none, 1 all, 2 potential."""
     flags: np.ndarray
-    """(L, 2) bools: q_init is 'backup'; test_final_window."""
+    """(L, 4) bools: q_init is 'backup'; test_final_window; window_states is 'intended'; success_weighted."""
     rates: np.ndarray
     """(L, 4): alpha, gamma, epsilon, delta."""
     n_comp: np.ndarray
@@ -78,9 +81,10 @@ class Learners(NamedTuple):
     t_len: np.ndarray
     """(L, 3): states, joints and rewards of the current episode."""
     ind: np.ndarray
-    """(L, 4) independent Sarsa's memory: has a previous step, its state, its component index, current state."""
+    """(L, 6) independent Sarsa's memory: has a previous step, its state, its component index, current state,
+    the previous joint displacement (dx, dy)."""
     ind_f: np.ndarray
-    """(L, 2) independent Sarsa's memory: the previous step's discount, the last reward."""
+    """(L, 2) independent Sarsa's memory: unused, the last reward."""
     rng: np.ndarray
     """(L, 4) uint64: each learner's PCG64 state (base.pcg64_double draws the doubles numpy would)."""
     found_s: np.ndarray
@@ -98,6 +102,10 @@ class Learners(NamedTuple):
     """(L, N) scratch of the nested sums: each level's running sum, component, and table offset."""
     ev: np.ndarray
     """(L, K) scratch: the values of the learner's own components."""
+    succ: np.ndarray
+    """(L, D, 2): per joint displacement (dx, dy) within the map's extent, index (dx + W) (2 H + 1) + dy + H,
+    tries and successes (JointActionLearner.outcomes); D = 1 when no learner is success-weighted. Beyond the
+    extent a move is blocked from everywhere, so it always succeeds: not counted, rate 1, as the reference's."""
 
 
 
@@ -192,7 +200,7 @@ def arrays_of(ls: Any) -> Any:
     """The bundle's arrays as they are now (compiled code may have replaced some: widen_sets)."""
     return (ls.agent, ls.kind, ls.mode, ls.flags, ls.rates, ls.n_comp, ls.comps, ls.made, ls.q, ls.counts,
             ls.t_states, ls.t_joints, ls.t_rewards, ls.t_len, ls.ind, ls.ind_f, ls.rng, ls.found_s,
-            ls.found_j, ls.n_found, ls.probs, ls.steps, ls.others, ls.acc, ls.kk, ls.bases, ls.ev)
+            ls.found_j, ls.n_found, ls.probs, ls.steps, ls.others, ls.acc, ls.kk, ls.bases, ls.ev, ls.succ)
 
 
 def capacity(task: Task, width: int, height: int) -> int:
@@ -217,14 +225,15 @@ def new_learners(world: World, task: Task, members: Sequence[Member], streams: S
         agent=np.array([m.agent for m in members], np.int64),
         kind=np.array([m.kind for m in members], np.int64),
         mode=np.array([m.discovery for m in members], np.int64),
-        flags=np.array([(m.q_backup, m.test_final_window) for m in members], np.bool_),
+        flags=np.array([(m.q_backup, m.test_final_window, m.window_intended, m.success_weighted) for m in members],
+                       np.bool_).reshape(n_learners, 4),
         rates=np.array([(m.alpha, m.gamma, m.epsilon, m.delta) for m in members], np.float64),
         n_comp=n_comp, comps=comps, made=np.zeros((n_learners, n_states), np.bool_), q=q,
         counts=np.zeros((n_learners, n_states, n_agents, k)),
         t_states=np.zeros((n_learners, trajectory), np.int64),
         t_joints=np.zeros((n_learners, trajectory, n_agents, 2), np.int64),
         t_rewards=np.zeros((n_learners, trajectory)), t_len=np.zeros((n_learners, 3), np.int64),
-        ind=np.zeros((n_learners, 4), np.int64), ind_f=np.zeros((n_learners, 2)),
+        ind=np.zeros((n_learners, 6), np.int64), ind_f=np.zeros((n_learners, 2)),
         rng=np.array([pcg64_state(stream.generator, stream.unread) for stream in streams],
                      np.uint64).reshape(n_learners, 4),
         found_s=np.zeros((n_learners, FOUND), np.int64),
@@ -234,7 +243,9 @@ def new_learners(world: World, task: Task, members: Sequence[Member], streams: S
         others=np.array([[j for j in range(n_agents) if j != m.agent] for m in members], np.int64).reshape(
             n_learners, n_agents - 1),
         acc=np.zeros((n_learners, n_agents)), kk=np.zeros((n_learners, n_agents), np.int64),
-        bases=np.zeros((n_learners, n_agents), np.int64))
+        bases=np.zeros((n_learners, n_agents), np.int64),
+        succ=np.zeros((n_learners, (2 * world.width + 1) * (2 * world.height + 1)
+                       if any(m.success_weighted for m in members) else 1, 2)))
 
 
 ARRAYS = tuple(name for name in Learners._fields if name != "q")
@@ -292,11 +303,7 @@ def initial_value(world: Any, ls: Any, li: Any, s: Any, joint: Any) -> Any:
     if not ls.flags[li, 0]:
         return potential(world, s)
     dx, dy = displacement(world, joint)
-    outcome = s
-    if dx != 0 or dy != 0:
-        t = moved(world, s, dx, dy)
-        if t >= 0:
-            outcome = t
+    outcome = intended_end(world, s, dx, dy)
     if outcome == world.goal:
         return 1.0
     return ls.rates[li, GAMMA] ** duration(dx, dy) * potential(world, outcome)

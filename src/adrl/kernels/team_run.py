@@ -22,23 +22,29 @@ from ..maps import TileMap
 from ..rng import RandomStream
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
 from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED
+from ..worlds.slip import GREEDY_ROLLOUTS, NO_SLIP, Slip
 from ..worlds.tasks import Task
 from . import learners as cl
 from .base import Struct, greedy_due, njit, write_metrics
 from .choice import greedy_component
+from .slip import NONE, noise_arrays, slipped
 from .tables import FOUND, Learners, Member, arrays_of, learners_state, learners_struct, new_learners, restore_learners
-from .world import new_world, transition, world_struct
+from .world import new_world, world_struct
 
 
 class Ledger(NamedTuple):
     """The environment's side of a compiled run: its action sets (ActionSets), the discoveries waiting to be
-    relayed, and the counters (new actions, steps, pending relays) that go on between parts."""
+    relayed, the counters (new actions, steps, pending relays) that go on between parts, and its noise."""
 
     n: np.ndarray
     c: np.ndarray
     pend_s: np.ndarray
     pend_j: np.ndarray
     counters: np.ndarray
+    noise: np.ndarray
+    """(p, the slip model's code): adrl/kernels/slip.py."""
+    noise_rng: np.ndarray
+    """(2, 4) uint64: the slip streams of the learning steps and of the greedy rollouts."""
 
 
 @structref.register
@@ -60,7 +66,7 @@ def _ledger_struct(fields: Any) -> Any:
 
 @njit
 def ledger_arrays(ledger: Any) -> Any:
-    return ledger.n, ledger.c, ledger.pend_s, ledger.pend_j, ledger.counters
+    return ledger.n, ledger.c, ledger.pend_s, ledger.pend_j, ledger.counters, ledger.noise, ledger.noise_rng
 
 
 @njit
@@ -86,33 +92,56 @@ def ledger_add(ledger: Any, s: Any, joint: Any) -> Any:
 
 
 @njit
-def rollout(world: Any, ls: Any, start: Any, max_decisions: Any, visited: Any, trail: Any) -> Any:
+def rollout(world: Any, ls: Any, start: Any, max_decisions: Any, visited: Any, trail: Any, noise: Any,
+            rng: Any) -> Any:
     """The team's greedy rollout (adrl/worlds/greedy.py, Rollout): (length, REACHED or FAILED, corners in
-    ``trail``). Nothing is relayed: each learner follows its own sets, as in the step protocol."""
+    ``trail``). Nothing is relayed: each learner follows its own sets, as in the step protocol. Under
+    ``noise`` each move may slip (drawing from ``rng``), and only the goal, a stuck move or the cap end it."""
     s, length, decisions = start, 0.0, 0
     trail[0] = s
     if s == world.goal:
         return length, REACHED, 1
     joint = np.zeros((world.num_agents, 2), np.int64)
+    executed = np.zeros((world.num_agents, 2), np.int64)
+    revisit_fails = int(noise[1]) == NONE
     visited[:] = False
     visited[s] = True
     while True:
         for i in range(world.num_agents):
             joint[i, 0], joint[i, 1] = greedy_component(world, ls, i, s)
-        s, _, distance = transition(world, s, joint)  # the environment's move (kernels/move.py)
+        before = s
+        intended, s, _, distance = slipped(world, noise, rng, s, joint, executed)  # the environment's move
         decisions += 1
         length += distance
         trail[decisions] = s
         if s == world.goal:
             return length, REACHED, decisions + 1
-        if visited[s] or decisions >= max_decisions:
+        if intended == before or (revisit_fails and visited[s]) or decisions >= max_decisions:
             return length, FAILED, decisions + 1
         visited[s] = True
 
 
 @njit
+def evaluate(world: Any, ls: Any, start: Any, max_decisions: Any, visited: Any, trail: Any, noise: Any, rng: Any,
+             rollouts: Any) -> Any:
+    """Evaluation.summary of ``rollouts`` rollouts (one without noise): (mean length of those that reached
+    the goal, else of all; REACHED when any did; the fraction that did)."""
+    n = rollouts if int(noise[1]) != NONE else 1
+    reached_sum, all_sum, reached = 0.0, 0.0, 0
+    for _ in range(n):
+        length, outcome, _ = rollout(world, ls, start, max_decisions, visited, trail, noise, rng)
+        all_sum += length
+        if outcome == REACHED:
+            reached_sum += length
+            reached += 1
+    if reached > 0:
+        return reached_sum / reached, REACHED, reached / n
+    return all_sum / n, FAILED, reached / n
+
+
+@njit
 def run_team(world: Any, ls: Any, ledger: Any, start: Any, max_decisions: Any, first_episode: Any, episodes: Any,
-             total: Any, every: Any, out: Any) -> Any:
+             total: Any, every: Any, rollouts: Any, out: Any) -> Any:
     """Episodes first_episode .. of a run of ``total``, with a greedy rollout after those greedy_due names;
     ``counters`` holds (new actions, steps, pending relays) between parts."""
     n_agents = world.num_agents
@@ -120,6 +149,8 @@ def run_team(world: Any, ls: Any, ledger: Any, start: Any, max_decisions: Any, f
     trail = np.empty(max_decisions + 1, np.int64)
     joint = np.zeros((n_agents, 2), np.int64)
     chosen = np.zeros((n_agents, 2), np.int64)
+    executed = np.zeros((n_agents, 2), np.int64)
+    noise, noise_rng = ledger.noise, ledger.noise_rng
     pend_s, pend_j, counters = ledger.pend_s, ledger.pend_j, ledger.counters
     relay_s = np.zeros(pend_s.shape[0], np.int64)
     relay_j = np.zeros(pend_j.shape, np.int64)
@@ -154,7 +185,7 @@ def run_team(world: Any, ls: Any, ledger: Any, start: Any, max_decisions: Any, f
             decisions += 1
             for j in range(n_agents):
                 complexity += ledger.n[s, j]
-            s, reward, distance = transition(world, s, joint)
+            _, s, reward, distance = slipped(world, noise, noise_rng[0], s, joint, executed)
             path += distance
             ret += reward
             total_steps += 1
@@ -163,11 +194,12 @@ def run_team(world: Any, ls: Any, ledger: Any, start: Any, max_decisions: Any, f
             n_relay = n_pend
             relay_s[:n_relay], relay_j[:n_relay] = pend_s[:n_relay], pend_j[:n_relay]
             n_pend = 0
-        greedy_length, greedy_reached = 0.0, NOT_EVALUATED
+        greedy_length, greedy_reached, greedy_success = 0.0, NOT_EVALUATED, float(NOT_EVALUATED)
         if greedy_due(first_episode + episode, total, every):
-            greedy_length, greedy_reached, _ = rollout(world, ls, start, max_decisions, visited, trail)
+            greedy_length, greedy_reached, greedy_success = evaluate(world, ls, start, max_decisions, visited, trail,
+                                                                     noise, noise_rng[1], rollouts)
         write_metrics(out, episode, first_episode + episode, path, decisions, complexity, new_total, ret,
-                      total_steps, s != world.goal, greedy_length, greedy_reached)
+                      total_steps, s != world.goal, greedy_length, greedy_reached, greedy_success)
     counters[0], counters[1], counters[2] = new_total, total_steps, n_pend
     return 0
 
@@ -177,10 +209,12 @@ class TeamKernel:
 
     def __init__(self, tile_map: TileMap, task: Task, members: Sequence[Member],
                  max_decisions: int, seeds: Sequence[np.random.SeedSequence], episodes: int = 0,
-                 greedy_every: int = 0) -> None:
-        """``episodes``: the run's length, and ``greedy_every`` its greedy schedule (adrl/worlds/greedy.py)."""
+                 greedy_every: int = 0, slip: Slip = NO_SLIP, run_seed: np.random.SeedSequence | None = None,
+                 greedy_rollouts: int = GREEDY_ROLLOUTS) -> None:
+        """``episodes``: the run's length, and ``greedy_every`` its greedy schedule (adrl/worlds/greedy.py);
+        ``slip`` (its model resolved) the noise, drawn from the environment's streams of ``run_seed``."""
         self.tile_map, self.task, self.max_decisions = tile_map, task, max_decisions
-        self.total, self.greedy_every = episodes, greedy_every
+        self.total, self.greedy_every, self.greedy_rollouts = episodes, greedy_every, greedy_rollouts
         obst = np.array([[ch == "#" for ch in row] for row in tile_map.rows], dtype=np.bool_)
         self.world = new_world(task, tile_map.width, tile_map.height, obst)
         self.world_struct = world_struct(self.world)
@@ -191,7 +225,7 @@ class TeamKernel:
         ledger_c[:, :, :len(self.world.a0)] = self.world.a0
         ledger = Ledger(np.full((n_states, n_agents), len(self.world.a0), np.int64), ledger_c,
                         np.zeros(FOUND * n_agents, np.int64), np.zeros((FOUND * n_agents, n_agents, 2), np.int64),
-                        np.zeros(3, np.int64))
+                        np.zeros(3, np.int64), *noise_arrays(slip, run_seed))
         self._set(learners, ledger, 0)
 
     def _set(self, learners: Learners, ledger: Ledger, episodes: int) -> None:
@@ -203,17 +237,19 @@ class TeamKernel:
         out = np.zeros((episodes, len(METRIC_FIELDS)), np.float64)
         start = self.tile_map.start[0] * self.world.stride + self.tile_map.start[1]
         run_team(self.world_struct, self.learners_struct, self.ledger_struct, start, self.max_decisions,
-                 self.episodes, episodes, self.total, self.greedy_every, out)
+                 self.episodes, episodes, self.total, self.greedy_every, self.greedy_rollouts, out)
         self.episodes += episodes
         return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
 
     def greedy_path(self) -> list[State]:
-        """The team's greedy rollout from the start now (the same as after the last episode)."""
+        """The team's greedy rollout from the start now, without noise (the figures' path: where the learned
+        policy means to go)."""
         stride = self.world.stride
         trail = np.empty(self.max_decisions + 1, np.int64)
         visited = np.zeros((self.tile_map.width + 1) * stride, np.bool_)
+        noise, rngs = noise_arrays(NO_SLIP, None)
         _, _, n = rollout(self.world_struct, self.learners_struct, self.tile_map.start[0] * stride
-                          + self.tile_map.start[1], self.max_decisions, visited, trail)
+                          + self.tile_map.start[1], self.max_decisions, visited, trail, noise, rngs[1])
         return [(int(s) // stride, int(s) % stride) for s in trail[:n]]
 
     def state(self) -> dict[str, Any]:

@@ -135,6 +135,25 @@ def moved(world: Any, s: Any, dx: Any, dy: Any) -> Any:
 
 
 @inline
+def intended_end(world: Any, s: Any, dx: Any, dy: Any) -> Any:
+    """JointActionLearner.intended_end: s + (dx, dy) when that move is feasible, else s."""
+    if dx != 0 or dy != 0:
+        t = moved(world, s, dx, dy)
+        if t >= 0:
+            return t
+    return s
+
+
+@inline
+def taken_duration(world: Any, start: Any, reached: Any, dx: Any, dy: Any) -> Any:
+    """tasks.taken_duration: the length of the move made, or the intended one's when nothing moved."""
+    if reached == start:
+        return duration(dx, dy)
+    stride = world.stride
+    return duration(reached // stride - start // stride, reached % stride - start % stride)
+
+
+@inline
 def transition(world: Any, s: Any, joint: Any) -> Any:
     """Environment.step's move of the agent or the box: (next corner, reward, distance). Both runtimes step
     with it: the in-process team run and the environment node (adrl/kernels/move.py)."""

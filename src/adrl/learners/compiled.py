@@ -40,4 +40,5 @@ def member(agent: int, spec: str, config: LearnerConfig) -> Member:
         config = variant_config(spec, config)
     return Member(agent=agent, kind=KINDS[name], discovery=DISCOVERY_MODES[config.discovery], alpha=config.alpha,
                   gamma=config.gamma, epsilon=config.epsilon, delta=config.delta, q_backup=config.q_init == "backup",
-                  test_final_window=config.test_final_window)
+                  test_final_window=config.test_final_window, window_intended=config.window_states == "intended",
+                  success_weighted=config.success_weighted)

@@ -7,10 +7,12 @@ from dataclasses import dataclass, fields
 from typing import Literal
 
 from ..errors import ConfigError
+from ..ranges import Range, check_ranges
 from ..validation import STRICT
 
 QInit = Literal["state", "backup"]
 DiscoveryMode = Literal["none", "all", "potential"]
+WindowStates = Literal["reached", "intended"]
 
 
 @dataclass(frozen=True)
@@ -33,6 +35,13 @@ class LearnerConfig:
     """Phi initialisation: 'state' Q0(s,a) = Phi(s); 'backup' Q0(s,a_ss') = gamma**c Phi(s')."""
     test_final_window: bool = False
     """Also test the window whose third state is the goal (Algorithm 1 never does)."""
+    window_states: WindowStates = "reached"
+    """Under noise, the states a window's discovery is built from: 'reached' (Algorithm 1 as written: where
+    the decisions ended) or 'intended' (each decision's end without a slip, chained from s1: what the two
+    decisions meant to do). The same without noise (docs/design.md, "Noisy actions")."""
+    success_weighted: bool = False
+    """Under noise, weight each side of the potential test by its action's observed success rate (per
+    displacement; untried: 1). The same without noise (docs/design.md, "Noisy actions")."""
 
     def __post_init__(self) -> None:
         check_ranges(self, LEARNER_RANGES)
@@ -40,19 +49,8 @@ class LearnerConfig:
             raise ConfigError(f"discovery={self.discovery!r} is not accepted; use 'none', 'all' or 'potential'")
         if self.q_init not in ("state", "backup"):
             raise ConfigError(f"q_init={self.q_init!r} is not accepted; use 'state' or 'backup'")
-
-
-@dataclass(frozen=True)
-class Range:
-    """An accepted interval; the single source of validation and of ROS parameter descriptors."""
-
-    low: float
-    high: float
-    low_open: bool = False
-    high_open: bool = False
-
-    def __str__(self) -> str:
-        return f"{'(' if self.low_open else '['}{self.low}, {self.high}{')' if self.high_open else ']'}"
+        if self.window_states not in ("reached", "intended"):
+            raise ConfigError(f"window_states={self.window_states!r} is not accepted; use 'reached' or 'intended'")
 
 
 LEARNER_RANGES = {
@@ -61,21 +59,6 @@ LEARNER_RANGES = {
     "epsilon": Range(0.0, 1.0),
     "delta": Range(0.0, 1e9),
 }
-
-
-def check_ranges(config: object, ranges: dict[str, Range]) -> None:
-    for name, accepted in ranges.items():
-        check_range(name, getattr(config, name), accepted)
-
-
-def check_range(name: str, value: float, accepted: Range) -> None:
-    """Raise ConfigError naming the value and its accepted interval."""
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and value == value
-    if ok:
-        ok = (value > accepted.low if accepted.low_open else value >= accepted.low) and (
-            value < accepted.high if accepted.high_open else value <= accepted.high)
-    if not ok:
-        raise ConfigError(f"{name}={value!r} is out of range; accepted is {accepted}")
 
 
 def field_docs(cls: type) -> dict[str, str]:

@@ -13,7 +13,7 @@ from ..maps import potential
 from ..rng import RandomStream
 from ..worlds.action_sets import ActionSets
 from ..worlds.environment import Discovery, StateObservation
-from ..worlds.tasks import Component, JointAction, Task, duration
+from ..worlds.tasks import Component, Displacement, JointAction, Task, taken_duration
 from .config import LearnerConfig
 from .jal import CostFn
 
@@ -25,7 +25,8 @@ class IndependentSarsa:
         self.task, self.agent, self.config, self.rng = task, agent, config, rng
         self.sets = ActionSets(task)
         self.q: dict[State, dict[Component, float]] = {}
-        self._previous: tuple[State, Component, float] | None = None
+        self._previous: tuple[State, Component, Displacement] | None = None
+        """The last decision: its state, this agent's component and the joint displacement."""
         self._reward = 0.0
         self._state: State | None = None
 
@@ -43,9 +44,10 @@ class IndependentSarsa:
         assert self._state is not None
         component = joint[self.agent]
         if self._previous is not None:
-            state, prev_component, discount = self._previous
+            state, prev_component, displacement = self._previous
+            discount = self.config.gamma ** taken_duration(state, self._state, displacement)  # SMDP, as it went
             self._update(state, prev_component, self._reward + discount * self._table(self._state)[component])
-        self._previous = (self._state, component, self.config.gamma ** duration(self.task.displacement(joint)))
+        self._previous = (self._state, component, self.task.displacement(joint))
         return []
 
     def finish(self, obs: StateObservation) -> list[Discovery]:

@@ -27,9 +27,9 @@ from ..geometry import State
 from ..maps import potential
 from ..rng import RandomStream
 from ..worlds.action_sets import ActionSets
-from ..worlds.discovery import discover_joint, discovered_value
+from ..worlds.discovery import discover_joint, discovered_value, success_rate
 from ..worlds.environment import Discovery, StateObservation
-from ..worlds.tasks import Component, JointAction, Task, duration
+from ..worlds.tasks import Component, Displacement, JointAction, Task, duration, taken_duration
 from .config import LearnerConfig
 from .joint_table import JointTable
 
@@ -51,6 +51,9 @@ class JointActionLearner:
         self.q: dict[State, JointTable] = {}
         self.counts: dict[State, list[dict[Component, int]]] = {}
         self._others = [j for j in range(task.num_agents) if j != agent]
+        self.outcomes: dict[Displacement, list[int]] = {}
+        """Per displacement, [tries, successes] (LearnerConfig.success_weighted): a decision succeeds when it
+        ends at its intended end."""
         self._reset_trajectory()
 
     # --- the step protocol ---------------------------------------------------------
@@ -78,7 +81,8 @@ class JointActionLearner:
             self.counts[state][other][joint[other]] += 1
         if len(self._joints) >= 2:
             prev_state, prev_joint = self._states[-2], self._joints[-2]
-            target = self._rewards[-1] + self._discount(prev_joint) * self.q[state][joint]
+            self._count(prev_state, prev_joint, state)
+            target = self._rewards[-1] + self._discount(prev_state, prev_joint, state) * self.q[state][joint]
             self._update(prev_state, prev_joint, target)
         return self._test_window(offset=1)
 
@@ -86,6 +90,8 @@ class JointActionLearner:
         """End of episode: terminal update (none on truncation) and the last window tests."""
         self._take(obs)
         found: list[Discovery] = []
+        if self._joints:
+            self._count(self._states[-2], self._joints[-1], self._states[-1])
         if obs.terminal and self._joints:
             self._update(self._states[-2], self._joints[-1], self._rewards[-1])
             found = self._test_window(offset=1)
@@ -119,12 +125,17 @@ class JointActionLearner:
         goal = self.task.goal
         if self.config.q_init == "state":
             return potential(state, goal)
-        dx, dy = self.task.displacement(joint)
-        target = (state[0] + dx, state[1] + dy)
-        outcome = target if (dx, dy) != (0, 0) and math.isfinite(self.cost(state, target)) else state
+        outcome = self.intended_end(state, joint)
         if outcome == goal:
             return 1.0
-        return self.config.gamma ** duration((dx, dy)) * potential(outcome, goal)
+        return self.config.gamma ** duration(self.task.displacement(joint)) * potential(outcome, goal)
+
+    def intended_end(self, state: State, joint: JointAction) -> State:
+        """Where ``joint`` at ``state`` leads without a slip (the cost oracle's word): the target, or ``state``
+        when the move is blocked or moves nothing."""
+        dx, dy = self.task.displacement(joint)
+        target = (state[0] + dx, state[1] + dy)
+        return target if (dx, dy) != (0, 0) and math.isfinite(self.cost(state, target)) else state
 
     def greedy_component(self, state: State) -> Component:
         """The own component of highest expected value (first on ties): the learned policy."""
@@ -156,8 +167,27 @@ class JointActionLearner:
         self.q[state] = JointTable(sets, lambda joint: self.initial_value(state, joint))
         self.counts[state] = [{c: 1 for c in own} for own in sets]
 
-    def _discount(self, joint: JointAction) -> float:
-        return self.config.gamma ** duration(self.task.displacement(joint))
+    def _discount(self, start: State, joint: JointAction, reached: State) -> float:
+        """SMDP: gamma to the duration the decision took (``taken_duration``: its nominal one without noise)."""
+        return self.config.gamma ** taken_duration(start, reached, self.task.displacement(joint))
+
+    def _count(self, start: State, joint: JointAction, reached: State) -> None:
+        """Count one decision's outcome for the success-weighted potential test (no cost asked otherwise)."""
+        displacement = self.task.displacement(joint)
+        if self.config.success_weighted and self._within_extent(displacement):
+            tally = self.outcomes.setdefault(displacement, [0, 0])
+            tally[0] += 1
+            tally[1] += reached == self.intended_end(start, joint)
+
+    def _within_extent(self, displacement: Displacement) -> bool:
+        """Rates are kept for displacements within the map's extent: beyond it a move is blocked from every
+        state (taken at rate 1, as the compiled learners' bounded table does)."""
+        extent = self.task.extent
+        return extent is None or (abs(displacement[0]) <= extent[0] and abs(displacement[1]) <= extent[1])
+
+    def _success(self, displacement: Displacement) -> float:
+        tally = self.outcomes.get(displacement)
+        return 1.0 if tally is None else success_rate(tally[0], tally[1])
 
     def _update(self, state: State, joint: JointAction, target: float) -> None:
         table = self.q[state]
@@ -172,12 +202,17 @@ class JointActionLearner:
         if end < 2:
             return []
         s1, s2, s3 = self._states[end - 2 : end + 1]
+        joints = (self._joints[end - 2], self._joints[end - 1])
+        if self.config.window_states == "intended":
+            s2 = self.intended_end(s1, joints[0])
+            s3 = self.intended_end(s2, joints[1])
         found = discover_joint(self.task, self.sets, self.cost, self.config.discovery, self.config.gamma,
-                               self.config.delta, (s1, s2, s3), (self._joints[end - 2], self._joints[end - 1]))
+                               self.config.delta, (s1, s2, s3), joints,
+                               self._success if self.config.success_weighted else None)
         if found is None:
             return []
         joint, cost_13 = found
-        q_3 = self._q(s3, self._joints[end]) if end < len(self._joints) else 0.0
+        q_3 = self._q(self._states[end], self._joints[end]) if end < len(self._joints) else 0.0  # as observed
         value = discovered_value(self._rewards[end - 2], self._rewards[end - 1], self.config.gamma, cost_13, q_3)
         self._grow(s1, joint, value)
         return [Discovery(self.agent, self._episode, self._step, s1, joint)]

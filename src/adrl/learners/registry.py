@@ -21,8 +21,9 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..maps import TileMap, resolve_map
-from ..rng import RandomStream, agent_seeds
+from ..rng import RandomStream, agent_seeds, run_seed_of
 from ..worlds.environment import Environment
+from ..worlds.slip import GREEDY_ROLLOUTS, NO_SLIP, Slip
 from ..worlds.tasks import Task
 from .config import LearnerConfig
 from .jal import CostFn, JointActionLearner
@@ -125,30 +126,35 @@ def build_team(
     return [build_learner(spec, task, i, config, cost, streams[i], engine) for i, (spec, config) in enumerate(members)]
 
 
-def build_environment(tile_map: TileMap, task: Task, max_decisions: int, engine: str = "reference") -> Environment:
+def build_environment(tile_map: TileMap, task: Task, max_decisions: int, engine: str = "reference",
+                      slip: Slip = NO_SLIP, seed: np.random.SeedSequence | None = None,
+                      greedy_rollouts: int = GREEDY_ROLLOUTS) -> Environment:
     """The world of one run; ``engine`` 'compiled' hands it the compiled move the in-process kernel uses
-    (adrl/kernels/move.py) where the task's module names compiled rules. Same numbers."""
+    (adrl/kernels/move.py) where the task's module names compiled rules. Same numbers. Under a ``slip`` the
+    environment draws from its own streams of the run's ``seed`` (adrl/worlds/slip.py)."""
+    compiled_move = None
     if engine == "compiled":
         from ..kernels.move import CompiledMove
         from .compiled import check_compiled
 
         check_compiled(task)
-
-        return Environment(tile_map, task, max_decisions, compiled_move=CompiledMove)
-    return Environment(tile_map, task, max_decisions)
+        compiled_move = CompiledMove
+    return Environment(tile_map, task, max_decisions, slip, seed, greedy_rollouts, compiled_move=compiled_move)
 
 
 def build_team_run(
     task_kind: str, map_spec: str, max_decisions: int, members: Sequence[tuple[str | type, LearnerConfig]], seed: int,
     run: int,
     engine: str = "reference",
+    slip: Slip = NO_SLIP,
+    greedy_rollouts: int = GREEDY_ROLLOUTS,
 ) -> tuple[Environment, list[Any]]:
     """The environment and team of one run, seeded exactly as every runtime seeds them (docs/design.md, "Runs,
     seeds and stops"); ``engine`` 'compiled' hosts the learners the compiled learners implement on them (same
-    numbers)."""
+    numbers); ``slip`` (its model resolved) the noise of the run's decisions."""
     tile_map = resolve_map(map_spec)
     task = Task(task_kind, tile_map.goal, len(members), (tile_map.width, tile_map.height))  # type: ignore[arg-type]
-    env = build_environment(tile_map, task, max_decisions, engine)
-    run_seed = np.random.SeedSequence(seed, spawn_key=(run,))
+    run_seed = run_seed_of(seed, run)
+    env = build_environment(tile_map, task, max_decisions, engine, slip, run_seed, greedy_rollouts)
     streams = [RandomStream(s) for s in agent_seeds(run_seed, task.num_agents)]
     return env, build_team(task, members, env.oracle, streams, engine)

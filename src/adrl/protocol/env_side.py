@@ -19,7 +19,11 @@ from the episode's last step, that every agent answers with its greedy component
 ``Environment.transition`` (the episode's figures do not change); its last state
 is terminal (the goal) or truncated (a revisit or the cap) and is acknowledged
 with an empty answer, like an episode's end. The rollout's length and outcome go
-into the episode's summary.
+into the episode's summary. Under noise an evaluation is several rollouts
+(``Environment.rollouts``, stepped with ``Environment.rollout_move``): each one
+that ends before the last is followed at once by the next one's start state, on
+the same numbering, so an agent answers greedy states as they come and only the
+last rollout's end is acknowledged.
 
 Every input is checked: an unknown agent, a wrong (episode, step) or an action
 outside the agent's set raises RejectedInput with a short reason; the caller
@@ -41,7 +45,7 @@ from typing import NamedTuple
 
 from ..errors import ProtocolError
 from ..worlds.environment import Discovery, Environment, EpisodeMetrics, StateObservation
-from ..worlds.greedy import FAILED, REACHED, Rollout
+from ..worlds.greedy import FAILED, REACHED, Evaluation, Rollout
 from ..worlds.tasks import Component, JointAction
 from .events import Event
 
@@ -90,6 +94,9 @@ class EnvProtocol:
         self.evaluate = evaluate
         """Whether a greedy rollout follows an episode (greedy_due of the run's schedule)."""
         self.rollout: Rollout | None = None
+        self.evaluation: Evaluation | None = None
+        self._greedy_steps = 0
+        """Greedy states of this evaluation before the current one (the rollouts' step numbering)."""
         self.phase = Phase.ACTIONS
         self.observation: StateObservation | None = None
         self.joint: JointAction | None = None
@@ -179,16 +186,27 @@ class EnvProtocol:
     # --- internals -------------------------------------------------------------------
 
     def _start_rollout(self) -> StepResult:
-        self.rollout = Rollout(self.env.tile_map.start, self.env.tile_map.goal, self.env.max_decisions)
+        self.evaluation, self._greedy_steps = Evaluation(self.env.rollouts), 0
+        self._next_rollout()
         self.phase = Phase.GREEDY
         return StepResult(self._rollout_state())
 
+    def _next_rollout(self) -> Rollout:
+        env = self.env
+        self.rollout = Rollout(env.tile_map.start, env.tile_map.goal, env.max_decisions, not env.slip.on)
+        return self.rollout
+
     def _rollout_state(self) -> StateObservation:
-        """The rollout's current state as a StepState: numbered on from the episode's last step."""
-        rollout, closed = self.rollout, self.env.metrics
-        assert rollout is not None
-        self.observation = StateObservation(closed.episode, closed.decisions + 1 + rollout.decisions, rollout.state,
+        """The rollout's current state as a StepState: numbered on from the episode's last step. A rollout
+        that ended before the evaluation's last is counted and the next one starts in its place."""
+        rollout, evaluation, closed = self.rollout, self.evaluation, self.env.metrics
+        assert rollout is not None and evaluation is not None
+        while rollout.ended and len(evaluation.lengths) + 1 < evaluation.rollouts:
+            evaluation.add(rollout)
+            rollout = self._next_rollout()
+        self.observation = StateObservation(closed.episode, closed.decisions + 1 + self._greedy_steps, rollout.state,
                                             0.0, rollout.reached == REACHED, rollout.reached == FAILED, (), greedy=True)
+        self._greedy_steps += 1
         self._record(self.observation, "greedy state")
         return self.observation
 
@@ -210,12 +228,15 @@ class EnvProtocol:
         joint = tuple(self._answers[a][0] for a in self.agent_ids)
         self._answers = {}
         if ended:
+            evaluation = self.evaluation
+            assert evaluation is not None
+            evaluation.add(rollout)
             metrics = self.env.metrics
-            metrics.greedy_path_length, metrics.greedy_reached = rollout.length, rollout.reached
-            self.rollout, self.phase = None, Phase.ACTIONS
+            metrics.greedy_path_length, metrics.greedy_reached, metrics.greedy_success = evaluation.summary()
+            self.rollout, self.evaluation, self.phase = None, None, Phase.ACTIONS
             return self._next_episode()
-        state, _, distance = self.env.transition(rollout.state, joint)
-        rollout.advance(state, distance)
+        outcome = self.env.rollout_move(rollout.state, joint)
+        rollout.advance(outcome.reached, outcome.distance, outcome.intended == rollout.state)
         return StepResult(self._rollout_state())
 
     def _next_episode(self) -> StepResult:

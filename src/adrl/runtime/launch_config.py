@@ -25,9 +25,10 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
-from ..learners.config import LearnerConfig, Range, check_range, check_ranges
+from ..learners.config import LearnerConfig
 from ..learners.registry import ENGINE, check_engine, check_spec, plugin_imports
 from ..learners.variants import one_delta
+from ..ranges import Range, check_range, check_ranges
 from ..rng import ROOT_SEED
 from ..validation import STRICT, parse, read_yaml
 from ..worlds.environment import MAX_DECISIONS

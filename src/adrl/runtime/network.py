@@ -21,7 +21,7 @@ import re
 from dataclasses import dataclass
 
 from ..errors import ConfigError
-from ..learners.config import Range, check_range
+from ..ranges import Range, check_range
 from ..validation import STRICT
 
 DISCOVERY_MODES = ("localhost", "subnet", "static", "server")

@@ -17,10 +17,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..errors import ConfigError
-from ..learners.config import Range, check_ranges
 from ..learners.registry import check_engine
 from ..logs.recorder import FLUSH_PERIOD
 from ..names import RECORDING_FILE
+from ..ranges import Range, check_ranges
 from ..worlds.tasks import TASK_KINDS
 
 

@@ -12,11 +12,15 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
+import numpy as np
+
 from ..errors import ProtocolError
 from ..geometry import CostOracle, State
 from ..maps import TileMap
+from ..rng import RandomStream, env_seeds
 from .action_sets import ActionSets
 from .greedy import NOT_EVALUATED
+from .slip import GREEDY_ROLLOUTS, NO_SLIP, Outcome, Slip, slipped
 from .tasks import Component, JointAction, Task, duration
 
 Move = Callable[[State, JointAction], "tuple[State, float, float]"]
@@ -67,7 +71,10 @@ class EpisodeMetrics:
     greedy_path_length: float = 0.0
     """The greedy rollout after this episode: its path length (0 without one; adrl/worlds/greedy.py)."""
     greedy_reached: int = NOT_EVALUATED
-    """-1: no rollout after this episode; 0: the rollout did not reach the goal; 1: it did."""
+    """-1: no rollout after this episode; 0: the rollout did not reach the goal; 1: it did (under noise: any
+    of the evaluation's rollouts did, and ``greedy_path_length`` is the mean of those)."""
+    greedy_success: float = float(NOT_EVALUATED)
+    """The fraction of the evaluation's rollouts that reached the goal (-1: no evaluation after this episode)."""
 
     def as_row(self) -> dict[str, float | int | bool]:
         return {name: getattr(self, name) for name in METRIC_FIELDS}
@@ -75,7 +82,7 @@ class EpisodeMetrics:
 
 METRIC_FIELDS: tuple[str, ...] = (
     "episode", "path_length", "decisions", "sample_complexity", "new_actions",
-    "episode_return", "steps", "truncated", "greedy_path_length", "greedy_reached",
+    "episode_return", "steps", "truncated", "greedy_path_length", "greedy_reached", "greedy_success",
 )
 METRIC_TYPES: dict[str, type] = {
     f.name: {"int": int, "float": float, "bool": bool}[str(f.type)] for f in dataclasses.fields(EpisodeMetrics)
@@ -90,12 +97,20 @@ class Environment:
     Episode: starts at the map's start corner; ends when the goal corner is
     reached (terminal) or after ``max_decisions`` joint actions (truncated).
     Reward: ``Task.blocked_reward`` for an infeasible joint action (nothing
-    moves), 1 for the action that reaches the goal, 0 otherwise.
+    moves), 1 for the action that reaches the goal, 0 otherwise. Under a
+    ``slip`` a decision may end elsewhere than it aimed (adrl/worlds/slip.py):
+    all of this then holds of where it really ended.
     """
 
     tile_map: TileMap
     task: Task
     max_decisions: int
+    slip: Slip = NO_SLIP
+    """The run's noise, its model resolved (``slip.check_slip``); none by default."""
+    seed: np.random.SeedSequence | None = None
+    """The run's seed: the environment's own streams (``rng.env_seeds``) come from it. Needed under noise."""
+    greedy_rollouts: int = GREEDY_ROLLOUTS
+    """Rollouts per greedy evaluation under noise (one without: it is deterministic)."""
     oracle: CostOracle = field(init=False)
     """c(s, s') of this world: whether a joint action or a reported discovery is feasible."""
     sets: ActionSets = field(init=False)
@@ -111,12 +126,26 @@ class Environment:
     handed in by ``adrl.learners.registry.build_environment`` for the compiled engine), or gives None for a
     task it does not cover; None: the readable code of ``transition`` below. Same numbers."""
     move: Move | None = field(init=False, default=None)
+    last_intended: State = field(init=False)
+    """Where the last step aimed (its end without a slip): the intended end beside the reached ``state``."""
+    streams: tuple[RandomStream, RandomStream] | None = field(init=False, default=None)
+    """The slip streams of the learning steps and of the greedy rollouts (None without noise: no draws)."""
 
     def __post_init__(self) -> None:
         self.oracle = CostOracle(self.tile_map)
         self.sets = ActionSets(self.task)
-        self.state = self.tile_map.start
+        self.state = self.last_intended = self.tile_map.start
         self.move = self._compiled_move()
+        if self.slip.on:
+            if self.seed is None:
+                raise ValueError("an Environment with a slip needs the run's seed for its slip streams")
+            learning, greedy = env_seeds(self.seed)
+            self.streams = (RandomStream(learning), RandomStream(greedy))
+
+    @property
+    def rollouts(self) -> int:
+        """Rollouts per greedy evaluation: several under noise, one without."""
+        return self.greedy_rollouts if self.slip.on else 1
 
     def _compiled_move(self) -> Move | None:
         return self.compiled_move(self.tile_map, self.task) if self.compiled_move is not None else None
@@ -156,7 +185,12 @@ class Environment:
         m = self.metrics
         m.decisions += 1
         m.sample_complexity += self.sets.size(self.state)
-        self.state, reward, self.last_distance = self.transition(self.state, joint)
+        if self.streams is None:
+            self.state, reward, self.last_distance = self.transition(self.state, joint)
+            self.last_intended = self.state
+        else:
+            self.last_intended, self.state, reward, self.last_distance = slipped(
+                self.slip, self.task, self.oracle, self.transition, self.state, joint, self.streams[0])
         m.path_length += self.last_distance
         m.episode_return += reward
         self.total_steps += 1
@@ -176,6 +210,14 @@ class Environment:
         if math.isfinite(self.oracle(state, target)):
             return target, 1.0 if target == self.tile_map.goal else 0.0, duration((dx, dy))
         return state, self.task.blocked_reward, 0.0
+
+    def rollout_move(self, state: State, joint: JointAction) -> Outcome:
+        """A greedy rollout's step: ``transition``, under noise slipped with draws from the rollouts' own
+        stream (so evaluating never changes what the learners see)."""
+        if self.streams is None:
+            reached, reward, distance = self.transition(state, joint)
+            return Outcome(reached, reached, reward, distance)
+        return slipped(self.slip, self.task, self.oracle, self.transition, state, joint, self.streams[1])
 
     def report(self, discoveries: list[Discovery]) -> None:
         """Take the agents' discoveries: grow the ledger and relay them at the next step."""

@@ -29,10 +29,13 @@ def greedy_due(episode: int, episodes: int, every: int) -> bool:
 
 
 class Rollout:
-    """One greedy rollout's bookkeeping: where it is, how far it went, and how it ended."""
+    """One greedy rollout's bookkeeping: where it is, how far it went, and how it ended.
 
-    def __init__(self, start: State, goal: State, cap: int) -> None:
-        self.goal, self.cap = goal, cap
+    ``revisit_fails``: a deterministic rollout that comes back to a state can never reach the goal, so it
+    ends there; under noise (adrl/worlds/slip.py) it may, so it goes on to the goal or the cap."""
+
+    def __init__(self, start: State, goal: State, cap: int, revisit_fails: bool = True) -> None:
+        self.goal, self.cap, self.revisit_fails = goal, cap, revisit_fails
         self.state = start
         self.path = [start]
         self.length = 0.0
@@ -45,24 +48,53 @@ class Rollout:
     def ended(self) -> bool:
         return self.reached != NOT_EVALUATED
 
-    def advance(self, state: State, distance: float) -> None:
-        """The joint action chosen at ``self.state`` led to ``state`` over ``distance``."""
+    def advance(self, state: State, distance: float, stuck: bool = False) -> None:
+        """The joint action chosen at ``self.state`` led to ``state`` over ``distance``; ``stuck``: it was
+        blocked or moved nothing (its intended end is where it was), so no slip can ever move it on: failed
+        (without noise the revisit rule says the same at the same decision)."""
         self.decisions += 1
         self.length += distance
         self.path.append(state)
         self.state = state
         if state == self.goal:
             self.reached = REACHED
-        elif state in self._seen or self.decisions >= self.cap:
+        elif stuck or (self.revisit_fails and state in self._seen) or self.decisions >= self.cap:
             self.reached = FAILED
         self._seen.add(state)
 
 
+class Evaluation:
+    """The rollouts of one evaluation, summed up: under noise a rollout is a random experiment, so an
+    evaluation runs several (``Environment.greedy_rollouts``) and reports how many reached the goal and
+    how long those were; without noise one rollout stands for all."""
+
+    def __init__(self, rollouts: int) -> None:
+        self.rollouts = rollouts
+        self.lengths: list[float] = []
+        self.reached: list[bool] = []
+
+    @property
+    def done(self) -> bool:
+        return len(self.lengths) == self.rollouts
+
+    def add(self, rollout: Rollout) -> None:
+        self.lengths.append(rollout.length)
+        self.reached.append(rollout.reached == REACHED)
+
+    def summary(self) -> tuple[float, int, float]:
+        """(greedy path length, greedy_reached, success rate): the mean length of the rollouts that reached
+        the goal (of all of them when none did), REACHED when any did, and the fraction that did."""
+        reached = [length for length, ok in zip(self.lengths, self.reached, strict=True) if ok]
+        lengths = reached or self.lengths
+        return sum(lengths) / len(lengths), REACHED if reached else FAILED, len(reached) / len(self.lengths)
+
+
 def roll_out(start: State, goal: State, cap: int, choose: Callable[[State], JointAction],
-             move: Callable[[State, JointAction], tuple[State, float, float]]) -> Rollout:
+             move: Callable[[State, JointAction], tuple[State, float, float]], revisit_fails: bool = True) -> Rollout:
     """A whole rollout in one call: ``choose`` gives the team's greedy joint action at a state, ``move`` the
-    environment's (next state, reward, distance) for it (Environment.transition)."""
-    rollout = Rollout(start, goal, cap)
+    environment's (next state, reward, distance) for it (Environment.transition, or under noise
+    Environment.rollout_move)."""
+    rollout = Rollout(start, goal, cap, revisit_fails)
     while not rollout.ended:
         state, _, distance = move(rollout.state, choose(rollout.state))
         rollout.advance(state, distance)

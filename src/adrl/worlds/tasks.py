@@ -25,7 +25,7 @@ from .task_rules import box_pushing, box_pushing_n, navigation
 from .task_types import Component, Displacement, JointAction, TaskRules
 
 __all__ = ["TASKS", "TASK_KINDS", "Component", "Displacement", "JointAction", "Task", "TaskRules", "duration",
-           "register_task"]
+           "register_task", "taken_duration"]
 
 TASKS: dict[str, TaskRules] = {}
 """Every kind of task by name."""
@@ -89,6 +89,16 @@ def duration(displacement: Displacement) -> float:
     stays, and the duration stays the nominal length (docs/design.md, "Moves, rewards and discounting").
     """
     return math.sqrt(displacement[0] ** 2 + displacement[1] ** 2)
+
+
+def taken_duration(start: State, reached: State, displacement: Displacement) -> float:
+    """The duration a decision really took (SMDP under noise, adrl/worlds/slip.py): the length of the move
+    made when the agent or the box moved, else the nominal length of the intended displacement (a blocked
+    move's rule above; 0 for a no-op). Without noise this is ``duration(displacement)`` to the last bit, and
+    a learner computes it from what it sees: where the decision started and where it ended."""
+    if reached == start:
+        return duration(displacement)
+    return duration((reached[0] - start[0], reached[1] - start[1]))
 
 
 register_task(navigation.RULES)

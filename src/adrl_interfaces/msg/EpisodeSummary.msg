@@ -15,3 +15,6 @@ bool truncated
 # its path length (0 without one), and -1 (no rollout), 0 (it did not reach the goal) or 1 (it did).
 float64 greedy_path_length
 int8 greedy_reached
+# The fraction of the evaluation's rollouts that reached the goal (-1: no evaluation; under noise an
+# evaluation is several rollouts, and greedy_path_length is the mean of those that reached it).
+float64 greedy_success

@@ -15,7 +15,8 @@ from rclpy.exceptions import InvalidParameterValueException, ParameterException
 from rclpy.node import Node
 
 from adrl.errors import ConfigError
-from adrl.learners.config import Range, field_docs
+from adrl.learners.config import field_docs
+from adrl.ranges import Range
 from adrl.runtime.node_commands import node_defaults
 
 T = TypeVar("T")
