@@ -90,16 +90,19 @@ def runner_decisions_per_second(config, map_spec: str, variant: str, episodes: i
 
 def slips(episodes: int) -> None:
     """Decisions per second with slips on beside slips off, the same seeds."""
-    worlds = {"navigation": [("drift", WorldNoise(0.2, "drift")), ("stall", WorldNoise(0.2, "stall"))],
-              "box-pushing": [("push", WorldNoise(0.2, "push"))]}
+    worlds = {"navigation": [("drift", WorldNoise(slip=0.2, slip_model="drift")), ("stall", WorldNoise(slip=0.2, slip_model="stall"))],
+              "box-pushing": [("push", WorldNoise(slip=0.2, slip_model="push"))]}
     for config, map_spec in ((paper_navigation(runs=1), "g1"), (paper_box_pushing(runs=1), "box9")):
         for variant in config.variants:
             off = runner_decisions_per_second(config, map_spec, variant, episodes)
             cells = []
+            if config.task == "navigation":  # navigation with slips runs on the team kernel: its speed without them
+                team = compiled_decisions_per_second(navigation_on_team_kernel, config, map_spec, variant, episodes)[0]
+                cells.append(f"team kernel off {team:>11,.0f} ({team / off - 1:+.0%})")
             for name, world in worlds[config.task]:
                 on = runner_decisions_per_second(dataclasses.replace(config, world=world), map_spec, variant, episodes)
                 cells.append(f"{name} p=0.2 {on:>11,.0f} ({on / off - 1:+.0%})")
-            print(f"slips {map_spec:<4} {variant:<12} off {off:>11,.0f} decisions/s; on: {'; '.join(cells)}")
+            print(f"slips {map_spec:<4} {variant:<12} off {off:>11,.0f} decisions/s; {'; '.join(cells)}")
 
 
 def main() -> None:

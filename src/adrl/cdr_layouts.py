@@ -109,7 +109,8 @@ FRAME = MAP_FRAME.encode() + b"\x00"
 
 @lru_cache(maxsize=64)
 def transition_struct(joint_values: int) -> struct.Struct:
-    return cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "I", "#2i", f"#{joint_values}i", "I", "d", "#2i", "?", "d"])
+    return cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "I", "#2i", f"#{joint_values}i", "I", "d", "#2i", "?", "d",
+                       "#2i"])
 
 
 SUMMARY = cdr_struct(["i", "I", f"S{len(FRAME)}", "I", "d", "I", "Q", "Q", "d", "I", "?", "d", "b", "d"])

@@ -148,12 +148,12 @@ class Wire:
         return sign_answer(key, raw) if key is not None else raw
 
     def transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
-                   distance: float) -> bytes:
+                   distance: float, intended: State) -> bytes:
         flat, length = flatten(joint)
         return transition_struct(len(flat)).pack(  # packed: the generic encoder's bytes (tests/core/test_views.py)
             CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(FRAME), FRAME, before.episode, before.step,
             2, *before.state, len(flat), *flat, length, float(after.reward), 2, *after.state, after.terminal,
-            float(distance))
+            float(distance), 2, *intended)
 
     # --- the rarer messages ------------------------------------------------------------
 

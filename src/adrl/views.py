@@ -8,7 +8,9 @@ Frames: ``map`` is the root (one metre per tile, corner (0, 0) at the origin).
 ``/tf_static`` holds map -> ``goal`` and map -> ``start``. ``/tf`` holds, at
 every step, map -> ``agent_<id>`` in navigation, and map -> ``box`` with
 box -> ``agent_<id>`` in box pushing: each agent stands on the side of the box
-it last pushed from (a ring around the box until it pushes).
+it last pushed from (a ring around the box until it pushes). When decisions can
+slip, map -> ``intended`` is where the last joint action aimed (its end without the
+slip), so a viewer shows the intended end beside where the agent or the box is.
 
 Clock: every message of a step carries the step's time, taken once when the
 environment produced the state (``Wire.begin_step``); ``/clock`` carries the
@@ -30,6 +32,8 @@ from .worlds.tasks import JointAction, Task
 
 GOAL_FRAME = "goal"
 START_FRAME = "start"
+INTENDED_FRAME = "intended"
+"""Under noise, where the last joint action aimed the agent or the box (beside where it is: adrl/worlds/slip.py)."""
 BOX_FRAME = "box"
 PUSH_OFFSET = 0.35
 """How far (in tiles) an agent's frame stands from the box it pushes."""
@@ -94,10 +98,13 @@ class BodyFrames:
 class RunViews:
     """The viewer messages of one run, as (topic, CDR bytes), in the order they are published."""
 
-    def __init__(self, wire: Wire, tile_map: TileMap, task: Task, agent_ids: Sequence[str]) -> None:
+    def __init__(self, wire: Wire, tile_map: TileMap, task: Task, agent_ids: Sequence[str], noisy: bool = False) -> None:
         self.wire = wire
         self.tile_map = tile_map
         self.bodies = BodyFrames(task, agent_ids)
+        self.noisy = noisy
+        """Decisions can slip: every step also shows the ``intended`` frame."""
+        self._aimed: State | None = None
         self.path: list[State] = []
         """The corners of the current episode so far."""
         self._episode = -1
@@ -124,10 +131,19 @@ class RunViews:
         if not obs.greedy:
             self.path.append(obs.state)
 
+    def aimed(self, intended: State) -> None:
+        """The joint action just executed aimed at ``intended``: the next state's ``intended`` frame."""
+        self._aimed = intended
+
     def frames(self, obs: StateObservation, previous: JointAction | None) -> list[tuple[str, bytes]]:
         """The clock and the moving frames of the state ``begin`` started (the environment node sends them
         after the state itself, while the agents think)."""
-        return [(CLOCK_TOPIC, self.wire.clock()), (TF_TOPIC, self.wire.tf(self.bodies.at(obs.state, previous)))]
+        frames = self.bodies.at(obs.state, previous)
+        if self.noisy:
+            aimed = self._aimed if previous is not None and self._aimed is not None and not obs.greedy else obs.state
+            frames = [*frames, Transform(MAP_FRAME, INTENDED_FRAME, float(aimed[0]), float(aimed[1]))]
+        self._aimed = None
+        return [(CLOCK_TOPIC, self.wire.clock()), (TF_TOPIC, self.wire.tf(frames))]
 
     def path_of(self, episode: int) -> list[State]:
         """The corners of the current or the previous episode."""

@@ -85,6 +85,26 @@ def test_the_path_of_a_finished_episode_survives_the_next_episodes_first_state()
     assert views.path_of(1) == [(0, 0)]
 
 
+def test_under_noise_each_step_shows_where_the_last_joint_action_aimed_beside_where_it_ended():
+    tile_map = resolve_map("g1")
+    wire = Wire()
+    views = RunViews(wire, tile_map, Task("navigation", tile_map.goal, 1), ["agent"], noisy=True)
+
+    def frames(obs, previous):
+        (_, tf), = [(topic, raw) for topic, raw in views.step(obs, previous) if topic == "/tf"]
+        return {t.child_frame_id: (t.transform.translation.x, t.transform.translation.y)
+                for t in wire.decode(tf, "tf2_msgs/msg/TFMessage").transforms}
+
+    assert frames(StateObservation(0, 0, (1, 1), 0.0, False, False, ()), None)["intended"] == (1.0, 1.0)
+    views.aimed((3, 3))  # aimed two tiles on, stalled after one
+    shown = frames(StateObservation(0, 1, (2, 2), 0.0, False, False, ()), (((2, 2),)))
+    assert shown["intended"] == (3.0, 3.0) and shown["agent_agent"] == (2.0, 2.0)
+    calm = RunViews(wire, tile_map, Task("navigation", tile_map.goal, 1), ["agent"])
+    (_, tf), = [(t, raw) for t, raw in calm.step(StateObservation(0, 0, (1, 1), 0.0, False, False, ()), None)
+                if t == "/tf"]
+    assert [t.child_frame_id for t in wire.decode(tf, "tf2_msgs/msg/TFMessage").transforms] == ["agent_agent"]
+
+
 def read_stamps(path: Path) -> list[tuple[str, list[int]]]:
     """(topic, every header stamp in ns) per message in log order."""
     from mcap.reader import make_reader
@@ -173,10 +193,10 @@ def test_packed_states_and_transitions_equal_the_generic_encoder(previous, termi
         greedy=greedy, tags=np.zeros(64, np.uint8)))
     if previous is not None:
         after = StateObservation(7, 13, (5, 6), 2.5, terminal, False, ())
-        assert wire.transition(obs, previous, after, 1.4142) == generic(
+        assert wire.transition(obs, previous, after, 1.4142, (6, 7)) == generic(
             wire, "adrl_interfaces/msg/Transition", episode=7, step=12, state=as_int32(obs.state),
             joint_action=as_int32(flat), component_length=length, reward=2.5, next_state=as_int32((5, 6)),
-            terminal=terminal, distance=1.4142)
+            terminal=terminal, distance=1.4142, intended_state=as_int32((6, 7)))
 
 
 @pytest.mark.parametrize("component", [None, (1,), (2, -1), (0, 0, 1)])

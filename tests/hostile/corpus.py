@@ -206,12 +206,13 @@ CASES: list[Case] = [
     with_launch("launch-q-init-bogus", swap(LAUNCH, "delta: 0.1}", "delta: 0.1, q_init: maybe}"),
                 "adrl: error: {dir}/run.yaml: learner.q_init: input should be 'state' or 'backup', got 'maybe'"),
     with_launch("launch-unknown-key", LAUNCH + "colour: red\n", ("adrl: error: {dir}/run.yaml: unknown key 'colour'; accepted th"
-                                                                 'ere are world, agents, episodes, greedy_every, seed, run, lear'
-                                                                 'ner, record, output, domain_id, resend_period, network, engine'
-                                                                 ', checkpoint_every, restart, max_restarts, step_timeout, low_l'
-                                                                 'atency')),
+                                                                 'ere are world, agents, episodes, greedy_every, greedy_rollouts'
+                                                                 ', seed, run, learner, record, output, domain_id, resend_period'
+                                                                 ', network, engine, checkpoint_every, restart, max_restarts, st'
+                                                                 'ep_timeout, low_latency')),
     with_launch("launch-unknown-world-key", swap(LAUNCH, "max_decisions: 50}", "max_decisions: 50, size: 3}"),
-                "adrl: error: {dir}/run.yaml: unknown key 'world.size'; accepted there are task, map, max_decisions"),
+                ("adrl: error: {dir}/run.yaml: unknown key 'world.size'; accepted there are slip, slip_model, task, map, "
+                 "max_decisions")),
     with_launch("launch-task-unknown", swap(LAUNCH, "task: box-pushing", "task: juggling"),
                 ("adrl: error: {dir}/run.yaml: world.task='juggling' is unknown; accepted are navigation, box-pushing, box-pushi"
                  'ng-n')),
@@ -252,8 +253,9 @@ CASES: list[Case] = [
                                                                        "olumn 1: key 'episodes' appears twice")),
     with_launch("launch-a-list", "- world: {}\n", ('adrl: error: {dir}/run.yaml: expected a mapping of keys at the top level, go'
                                                    "t [{'world': {}}]; accepted keys are world, agents, episodes, greedy_every, "
-                                                   'seed, run, learner, record, output, domain_id, resend_period, network, engin'
-                                                   'e, checkpoint_every, restart, max_restarts, step_timeout, low_latency')),
+                                                   'greedy_rollouts, seed, run, learner, record, output, domain_id, resend_perio'
+                                                   'd, network, engine, checkpoint_every, restart, max_restarts, step_timeout, l'
+                                                   'ow_latency')),
     with_launch("launch-a-date", LAUNCH + "output: 2024-01-01\n", ('adrl: error: {dir}/run.yaml: value datetime.date(2024, 1, 1)'
                                                                    ' (date) is not accepted; use numbers, strings, true/false, l'
                                                                    'ists and mappings')),

@@ -75,6 +75,31 @@ def test_navigation_matches_in_process(launch_config, tmp_path: Path):
     assert distributed_rows(tmp_path) == in_process_rows(config)
 
 
+def test_navigation_with_slips_matches_in_process_and_records_where_each_move_aimed(launch_config, tmp_path: Path):
+    """The environment node draws the slips from its own stream, as the in-process run does; the agent learns
+    under both noise options; the recorded transitions carry the intended and the reached corner."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from adrl.names import JOINT_ACTION_TOPIC
+
+    config = launch_config(
+        world=WorldSpec(task="navigation", map="g1", max_decisions=400, slip=0.2, slip_model="stall"), episodes=12,
+        seed=5, greedy_every=4, greedy_rollouts=3, agents=(AgentSpec("walker", "sarsa-ad@0"),),
+    )
+    config = dataclasses.replace(config, record=True)
+    config = dataclasses.replace(config, learner=dataclasses.replace(
+        config.learner, alpha=0.125, epsilon=0.15, window_states="intended", success_weighted=True))
+    launch(config, tmp_path)
+    assert distributed_rows(tmp_path) == in_process_rows(config)
+    with open(tmp_path / "run.mcap", "rb") as handle:
+        moves = [(tuple(m.state), tuple(m.intended_state), tuple(m.next_state)) for _, _, _, m in
+                 make_reader(handle, decoder_factories=[DecoderFactory()]).iter_decoded_messages([JOINT_ACTION_TOPIC])]
+    slipped = [m for m in moves if m[1] != m[2]]
+    assert moves and slipped, "some moves stalled short of where they aimed"
+    assert all(reached != aimed for _, aimed, reached in slipped)
+
+
 def test_launcher_reports_which_node_died(launch_config, tmp_path: Path):
     """With restart: never (the default restarts it: tests/ros/test_faults.py)."""
     config = launch_config(episodes=100000, restart="never")

@@ -70,13 +70,13 @@ def test_answer_bytes_are_the_actioncomponent_rclpy_reads_and_back(obs, action, 
 
 
 @settings(max_examples=30, deadline=None)
-@given(observation, joint, observation, st.floats(0, 100))
-def test_transition_bytes_are_the_transition_rclpy_reads(before, executed, after, distance):
-    msg = deserialize_message(WIRE.transition(before, executed, after, distance), Transition)
+@given(observation, joint, observation, st.floats(0, 100), observation)
+def test_transition_bytes_are_the_transition_rclpy_reads(before, executed, after, distance, aimed):
+    msg = deserialize_message(WIRE.transition(before, executed, after, distance, aimed.state), Transition)
     assert (msg.episode, msg.step, tuple(msg.state), list(msg.joint_action), msg.component_length) == (
         before.episode, before.step, before.state, [v for c in executed for v in c], 1)
-    assert (msg.reward, tuple(msg.next_state), msg.terminal, msg.distance) == (
-        after.reward, after.state, after.terminal, distance)
+    assert (msg.reward, tuple(msg.next_state), msg.terminal, msg.distance, tuple(msg.intended_state)) == (
+        after.reward, after.state, after.terminal, distance, aimed.state)
 
 
 def test_step_zero_has_no_previous_joint_action():

@@ -9,10 +9,13 @@ then every other well-formed one within the map's size); its observation is
 ``{"box": [x, y], "action_mask": int8[n]}`` (the mask is also in its info). All
 agents share the reward (+1 at the goal, -1 when the box is blocked). Discovery
 runs inside the environment on the joint trajectory (the core's rule and oracle).
+With ``slip`` > 0 each agent's push fails with that probability (adrl/worlds/slip.py):
+``info["intended"]`` is where the pushes aimed the box; ``reset(seed=...)`` seeds the slips.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from typing import Any
 
@@ -26,8 +29,8 @@ from .world import DiscoveringWorld, WorldOptions
 
 def parallel_env(num_agents: int = 2, map: str | TileMap = "box9", max_decisions: int = 1000,
                  discovery: str = "potential", delta: float = 0.1, gamma: float = 0.9,
-                 render_mode: str | None = None) -> BoxPushingParallelEnv:
-    return BoxPushingParallelEnv(num_agents, map, max_decisions, discovery, delta, gamma, render_mode)
+                 render_mode: str | None = None, slip: float = 0.0, slip_model: str = "") -> BoxPushingParallelEnv:
+    return BoxPushingParallelEnv(num_agents, map, max_decisions, discovery, delta, gamma, render_mode, slip, slip_model)
 
 
 class BoxPushingParallelEnv(ParallelEnv):
@@ -35,9 +38,10 @@ class BoxPushingParallelEnv(ParallelEnv):
 
     def __init__(self, num_agents: int = 2, map: str | TileMap = "box9", max_decisions: int = 1000,
                  discovery: str = "potential", delta: float = 0.1, gamma: float = 0.9,
-                 render_mode: str | None = None) -> None:
+                 render_mode: str | None = None, slip: float = 0.0, slip_model: str = "") -> None:
         task = "box-pushing" if num_agents == 2 else "box-pushing-n"
-        self.options = WorldOptions(task, map, num_agents, max_decisions, discovery, delta, gamma)  # type: ignore[arg-type]
+        self.options = WorldOptions(task, map, num_agents, max_decisions, discovery, delta, gamma,  # type: ignore[arg-type]
+                                    slip, slip_model)
         self.world = DiscoveringWorld(self.options)
         self.possible_agents = [f"agent_{i}" for i in range(num_agents)]
         self.agents: list[str] = []
@@ -59,7 +63,8 @@ class BoxPushingParallelEnv(ParallelEnv):
         })
 
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
-        self.world = DiscoveringWorld(self.options) if seed is not None else self.world  # a seed starts afresh
+        if seed is not None:  # a seed starts afresh, and seeds the slips
+            self.world = DiscoveringWorld(dataclasses.replace(self.options, seed=seed))
         obs = self.world.reset()
         self.agents = list(self.possible_agents)
         observations = self._observations(obs.state)
@@ -72,8 +77,9 @@ class BoxPushingParallelEnv(ParallelEnv):
         rewards = {a: float(obs.reward) for a in self.agents}
         terminations = {a: bool(obs.terminal) for a in self.agents}
         truncations = {a: bool(obs.truncated) for a in self.agents}
+        intended = np.array(self.world.env.last_intended, dtype=np.int64)
         infos = {a: {"action_mask": observations[a]["action_mask"], "duration": duration,
-                     "invalid_action": invalid[i], "discovered": [d.joint[i] for d in found]}
+                     "invalid_action": invalid[i], "discovered": [d.joint[i] for d in found], "intended": intended}
                  for i, a in enumerate(self.agents)}
         if obs.terminal or obs.truncated:
             self.agents = []

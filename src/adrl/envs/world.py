@@ -19,7 +19,8 @@ from ..learners.config import DiscoveryMode
 from ..maps import TileMap, resolve_map
 from ..worlds.discovery import discover_joint
 from ..worlds.environment import Discovery, Environment, StateObservation
-from ..worlds.tasks import Component, JointAction, Task, duration
+from ..worlds.slip import SLIP, check_slip
+from ..worlds.tasks import Component, JointAction, Task, taken_duration
 
 
 class ComponentSpace:
@@ -56,6 +57,12 @@ class WorldOptions:
     discovery: DiscoveryMode = "potential"
     delta: float = 0.0
     gamma: float = 0.9
+    slip: float = SLIP
+    """Probability that a decision slips (adrl/worlds/slip.py); the slips come from the seed of the reset."""
+    slip_model: str = ""
+    """drift or stall (navigation), push (box pushing); empty: the task's default."""
+    seed: int | None = None
+    """The seed the slips are drawn from (the environments' ``reset(seed=...)``); None: fresh entropy."""
 
 
 class DiscoveringWorld:
@@ -65,7 +72,9 @@ class DiscoveringWorld:
         self.options = options
         self.tile_map = options.map if isinstance(options.map, TileMap) else resolve_map(options.map)
         self.task = Task(options.task, self.tile_map.goal, options.num_agents)  # type: ignore[arg-type]
-        self.env = Environment(self.tile_map, self.task, options.max_decisions)
+        slip = check_slip(options.slip, options.slip_model, options.task)
+        self.env = Environment(self.tile_map, self.task, options.max_decisions, slip,
+                               np.random.SeedSequence(options.seed))
         reach = max(self.tile_map.width, self.tile_map.height)
         self.spaces = [ComponentSpace(self.task, i, reach) for i in range(options.num_agents)]
         self.obs: StateObservation | None = None
@@ -84,8 +93,9 @@ class DiscoveringWorld:
         return [space.mask(own) for space, own in zip(self.spaces, sets, strict=False)]
 
     def step(self, indices: list[int]) -> tuple[StateObservation, float, list[bool], list[Discovery]]:
-        """(observation, the joint action's duration c for SMDP discounting (gamma ** c), per agent
-        whether its index was unavailable, discoveries).
+        """(observation, the duration the decision took for SMDP discounting (gamma ** c: the move's length, or
+        under a slip the length of the move made, ``tasks.taken_duration``), per agent whether its index was
+        unavailable, discoveries). Where it aimed is ``self.env.last_intended``.
 
         An unavailable index (masked out) counts as the all-zero component ("do not push", or for
         navigation "stay"): the decision is spent and that agent adds nothing to the move.
@@ -98,12 +108,13 @@ class DiscoveringWorld:
             chosen.append(component if component in own else None)
         stay = (0,) * self.task.component_length
         joint: JointAction = tuple(stay if c is None else c for c in chosen)
+        start = self.env.state
         obs = self.env.step(joint)
         self._joints.append(joint)
         self._states.append(obs.state)
         found = self._discover(obs)
         self.obs = obs
-        return obs, duration(self.task.displacement(joint)), invalid, found
+        return obs, taken_duration(start, obs.state, self.task.displacement(joint)), invalid, found
 
     def _discover(self, obs: StateObservation) -> list[Discovery]:
         if len(self._states) < 3 or len(self._joints) < 2:

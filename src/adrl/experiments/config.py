@@ -26,10 +26,11 @@ PAPER_EPISODES = 10000
 (LaunchConfig.episodes: one distributed run, short enough to watch)."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class WorldNoise:
     """The noise of a world's decisions (adrl/worlds/slip.py): an experiment file's ``world`` section, and part
-    of a launch file's."""
+    of a launch file's (runtime.launch_config.WorldSpec). Keyword-only, so a launch file's world keeps its
+    positional fields (task, map, max_decisions)."""
 
     __pydantic_config__ = STRICT
 

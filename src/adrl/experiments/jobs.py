@@ -6,8 +6,11 @@ these records and not the code that makes them.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import NamedTuple
+
+import numpy as np
 
 from ..geometry import State
 from .config import ExperimentConfig
@@ -29,6 +32,12 @@ class JobResult:
     greedy_path: list[State]
     resumed_from: int = 0
     """The episodes a checkpoint gave this run (0: it started from the first episode)."""
+
+    @functools.cached_property
+    def table(self) -> np.ndarray:
+        """``rows`` as an episodes x METRIC_FIELDS float array, made once (the summary, the claims and the
+        figures read each column many times)."""
+        return np.array(self.rows, dtype=float).reshape(len(self.rows), -1)
 
 
 def jobs_of(config: ExperimentConfig) -> list[Job]:

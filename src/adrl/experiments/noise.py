@@ -15,7 +15,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import math
-from collections.abc import Callable
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -37,8 +37,9 @@ NAVIGATION_MODELS = ("drift", "stall")
 OPTIONS: dict[str, dict[str, Any]] = {
     "as-written": {}, "intended-window": {"window_states": "intended"}, "success-weighted": {"success_weighted": True}}
 """The learner options compared (LearnerConfig): Algorithm 1 as written, and each choice the paper leaves open."""
-OPTION_VARIANTS = ("sarsa-ad@0", "sarsa-ad@1")
-"""The variants the options are tried on (the others have no discovery test, so no option changes them)."""
+OPTION_VARIANTS = ("sarsa-ad@0",)
+"""The variant the options are tried on: Sarsa-AD at the paper's best delta (the variants without a discovery test are
+the same under every option; delta = 1 would cost the study a third more time, issue 37 asks for 5 minutes)."""
 METRICS = ("greedy_path_length", "greedy_success", "path_length", "sample_complexity", "new_actions")
 FINALS_FILE = "finals.json"
 BASELINE = {"navigation": "sarsa", "box-pushing": "jal"}
@@ -68,7 +69,7 @@ def studies(runs: int = 20, episodes: int = 10000, seed: int = 0, workers: int =
                 for options, settings in OPTIONS.items():
                     if (p == 0 and options != "as-written") or (task == "box-pushing" and options != "as-written"):
                         continue  # p = 0: the options change nothing; box pushing: the paper's pair alone
-                    world = WorldNoise(p, model if p > 0 else "")
+                    world = WorldNoise(slip=p, slip_model=model if p > 0 else "")
                     config = dataclasses.replace(base, world=world, learner=dataclasses.replace(base.learner, **settings))
                     if options != "as-written":
                         config = dataclasses.replace(config, variants=OPTION_VARIANTS)
@@ -92,23 +93,22 @@ def finals(config: ExperimentConfig, results: list[JobResult]) -> dict[str, Any]
     return table
 
 
-def run_study(study: Study, folder: Path, run: Callable[..., list[JobResult]]) -> dict[str, Any]:
-    """One experiment to its end (or read back when its folder already holds it): its finals and claims."""
-    done = folder / FINALS_FILE
-    if done.exists():
-        return read_json(done)  # type: ignore[no-any-return]
+def start_study(study: Study, folder: Path) -> CheckpointStore | None:
+    """An experiment's folder before its runs (config.json), and its checkpoints (a stopped study goes on)."""
     folder.mkdir(parents=True, exist_ok=True)
     config_json = study.config.to_json()
     (folder / "config.json").write_text(config_json + "\n")
-    store = CheckpointStore(folder, config_json, False) if study.config.checkpoint_period else None
-    results = run(study.config, store=store)
+    return CheckpointStore(folder, config_json, False) if study.config.checkpoint_period else None
+
+
+def record_study(study: Study, folder: Path, results: list[JobResult]) -> dict[str, Any]:
+    """An experiment's results into its folder: summary.json, and finals.json (its finals and claims: what the
+    report reads, and the mark that it is done); returns that record."""
     from .summary import summarise
 
     write_json(folder / "summary.json", summarise(study.config, results), sort_keys=True)
     record = {"finals": finals(study.config, results), "claims": judge(study.config, results)}
-    write_json(done, record)
-    import shutil
-
+    write_json(folder / FINALS_FILE, record)
     shutil.rmtree(folder / CHECKPOINTS, ignore_errors=True)
     return record
 
@@ -132,7 +132,7 @@ def comparison_rows(done: list[tuple[Study, dict[str, Any]]]) -> list[dict[str, 
         for map_spec, variants in record["finals"].items():
             base_finals = baselines[(study.config.task, study.model, study.p, map_spec)]
             for variant, entry in variants.items():
-                row: dict[str, Any] = {"task": study.config.task, "map": map_spec, "model": study.model, "p": study.p,
+                row: dict[str, Any] = {"task": study.config.task, "map": map_spec, "model": study.model, "slip": study.p,
                                        "options": study.options, "variant": variant, "baseline": base_name,
                                        "runs": study.config.runs}
                 for metric in METRICS:
@@ -147,13 +147,15 @@ def comparison_rows(done: list[tuple[Study, dict[str, Any]]]) -> list[dict[str, 
 
 def claim_rows(done: list[tuple[Study, dict[str, Any]]]) -> list[dict[str, Any]]:
     """The paper's claims judged per p (the studies as written)."""
-    return [{"model": study.model, "p": study.p, **row} for study, record in done if study.options == "as-written"
+    return [{"model": study.model, "slip": study.p, **row} for study, record in done if study.options == "as-written"
             for row in record["claims"]]
 
 
 def write_table(path: Path, rows: list[dict[str, Any]]) -> None:
+    """A CSV of every key any row has (a JSON record read back says why a value is null in a key of its own)."""
+    fields = list(dict.fromkeys(key for row in rows for key in row))
     with open(path, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]), lineterminator="\n")
+        writer = csv.DictWriter(handle, fieldnames=fields, lineterminator="\n")
         writer.writeheader()
         writer.writerows(rows)
 
@@ -161,13 +163,13 @@ def write_table(path: Path, rows: list[dict[str, Any]]) -> None:
 def headline(rows: list[dict[str, Any]]) -> str:
     """The note's table: per map and p, each discovering variant against the baseline on the greedy path (with
     its success rate) and the sample complexity, with p-values."""
-    lines = ["map         model  p     options           variant      greedy path (success)   vs base: diff, p, g"
+    lines = ["map         model  slip  options           variant      greedy path (success)   vs base: diff, p, g"
              "          sample complexity  vs base: diff, p, g"]
     for r in rows:
         if r["variant"] == r["baseline"]:
             continue
         lines.append(
-            f"{r['map']:<11} {r['model']:<6} {r['p']:<5g} {r['options']:<17} {r['variant']:<12} "
+            f"{r['map']:<11} {r['model']:<6} {r['slip']:<5g} {r['options']:<17} {r['variant']:<12} "
             f"{r['greedy_path_length']:7.2f} ({r['greedy_success']:.2f})      {_test(r, 'greedy_path_length'):<28} "
             f"{r['sample_complexity']:9.1f}          {_test(r, 'sample_complexity')}")
     return "\n".join(lines)
@@ -201,11 +203,11 @@ def plot_advantage(rows: list[dict[str, Any]], out: Path) -> list[Path]:
                 ax = axes[line][column]
                 for key in dict.fromkeys((r["variant"], r["options"]) for r in mine):
                     points = sorted((r for r in mine if (r["variant"], r["options"]) == key
-                                     and (r["model"] == model or (r["p"] == 0 and key[1] == "as-written"))),
-                                    key=lambda r: r["p"])
+                                     and (r["model"] == model or (r["slip"] == 0 and key[1] == "as-written"))),
+                                    key=lambda r: r["slip"])
                     if not points:
                         continue
-                    x = [r["p"] for r in points]
+                    x = [r["slip"] for r in points]
                     y = np.array([r[f"{metric}_diff"] for r in points], dtype=float)
                     half = np.array([r[f"{metric}_diff_ci95"] for r in points], dtype=float)
                     label = key[0] if key[1] == "as-written" else f"{key[0]} ({key[1]})"
@@ -240,25 +242,28 @@ def write_report(out: Path, done: list[tuple[Study, dict[str, Any]]]) -> str:
 
 def run_noise_study(out: Path, runs: int = 20, episodes: int = 10000, seed: int = 0, workers: int = 2,
                     levels: tuple[float, ...] = LEVELS, show_progress: bool = True) -> str:
-    """Every experiment of the study (those already in ``out`` are read back: a stopped study goes on where it
-    stopped), then the report; returns its text."""
+    """Every experiment of the study, all in one pool (those already in ``out`` are read back: a stopped study
+    goes on where it stopped), then the report; returns its text."""
     from tqdm import tqdm
 
-    from .runner import run_jobs
+    from .runner import run_plan
 
     out.mkdir(parents=True, exist_ok=True)
     plan = studies(runs, episodes, seed, workers, levels)
-    total = sum(len(s.config.maps) * len(s.config.variants) * s.config.runs for s in plan)
-    done = []
-    with tqdm(total=total, unit="run", disable=not show_progress, desc="noise study") as bar:
-        for study in plan:
-            def run(config: ExperimentConfig, store: CheckpointStore | None) -> list[JobResult]:
-                return run_jobs(config, progress=lambda _: bar.update(1), store=store)
+    records: dict[int, dict[str, Any]] = {}
+    todo = []
+    for i, study in enumerate(plan):
+        done = out / study.label / FINALS_FILE
+        if done.exists():
+            records[i] = read_json(done)
+        else:
+            todo.append(i)
+    total = sum(len(plan[i].config.maps) * len(plan[i].config.variants) * plan[i].config.runs for i in todo)
+    with tqdm(total=total, unit="run", disable=not show_progress, desc="noise study", smoothing=0.05) as bar:
+        def finished(k: int, results: list[JobResult]) -> None:
+            i = todo[k]
+            records[i] = record_study(plan[i], out / plan[i].label, results)
 
-            folder = out / study.label
-            fresh = not (folder / FINALS_FILE).exists()
-            record = run_study(study, folder, run)
-            if not fresh:
-                bar.update(len(study.config.maps) * len(study.config.variants) * study.config.runs)
-            done.append((study, record))
-    return write_report(out, done)
+        run_plan([(plan[i].config, start_study(plan[i], out / plan[i].label)) for i in todo], workers, finished,
+                 lambda _: bar.update(1))
+    return write_report(out, [(study, records[i]) for i, study in enumerate(plan)])

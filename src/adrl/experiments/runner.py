@@ -16,7 +16,7 @@ import io
 import multiprocessing
 import shutil
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -140,23 +140,45 @@ def run_jobs(
     store: CheckpointStore | None = None,
 ) -> list[JobResult]:
     """All jobs of an experiment, in a fixed order whatever the parallelism."""
-    jobs = jobs_of(config)
-    args = [(config, job, store) for job in jobs]
-    results: dict[Job, JobResult] = {}
-    if config.workers == 1 or len(jobs) == 1:
-        outputs: Iterable[JobResult] = map(run_job, args)
-        for result in outputs:
-            results[result.job] = result
-            if progress:
-                progress(result)
-    else:
+    out: list[list[JobResult]] = []
+    run_plan([(config, store)], config.workers, lambda _, results: out.append(results), progress)
+    return out[0]
+
+
+def run_plan(
+    plan: list[tuple[ExperimentConfig, CheckpointStore | None]], workers: int,
+    finished: Callable[[int, list[JobResult]], None], progress: Callable[[JobResult], None] | None = None,
+) -> None:
+    """The jobs of several experiments in one pool of ``workers`` processes (a study of many small experiments
+    pays the pool's start once): ``finished(i, results)`` gets experiment i's results, in its fixed order,
+    as soon as its last job is in, so only the experiments under way are held in memory."""
+    args = [(config, job, store) for config, store in plan for job in jobs_of(config)]
+    owner = [i for i, (config, _) in enumerate(plan) for _ in jobs_of(config)]
+    pending = [len(jobs_of(config)) for config, _ in plan]
+    gathered: list[dict[Job, JobResult]] = [{} for _ in plan]
+
+    def take(index: int, result: JobResult) -> None:
+        gathered[index][result.job] = result
+        if progress:
+            progress(result)
+        pending[index] -= 1
+        if not pending[index]:
+            results, gathered[index] = gathered[index], {}
+            finished(index, [results[job] for job in jobs_of(plan[index][0])])
+
+    if workers == 1 or len(args) <= 1:
+        for index, arg in zip(owner, args, strict=True):
+            take(index, run_job(arg))
+        return
+    for config, _ in {c.to_json(): (c, s) for c, s in plan}.values():
         compile_kernels(config)
-        with multiprocessing.get_context("spawn").Pool(min(config.workers, len(jobs))) as pool:
-            for result in pool.imap_unordered(run_job, args):
-                results[result.job] = result
-                if progress:
-                    progress(result)
-    return [results[job] for job in jobs]
+    with multiprocessing.get_context("spawn").Pool(min(workers, len(args))) as pool:
+        for index, result in pool.imap_unordered(_run_owned, list(zip(owner, args, strict=True))):
+            take(index, result)
+
+
+def _run_owned(item: tuple[int, tuple[ExperimentConfig, Job, CheckpointStore | None]]) -> tuple[int, JobResult]:
+    return item[0], run_job(item[1])
 
 
 def episodes_csv(results: list[JobResult]) -> str:

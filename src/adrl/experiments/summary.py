@@ -41,7 +41,7 @@ def metric_matrix(results: list[JobResult], map_spec: str, variant: str, metric:
     col = METRIC_FIELDS.index(metric)
     rows = [r for r in results if r.job.map_spec == map_spec and r.job.variant == variant]
     rows.sort(key=lambda r: r.job.run)
-    return np.array([[row[col] for row in r.rows] for r in rows], dtype=float)
+    return np.array([r.table[:, col] for r in rows], dtype=float).reshape(len(rows), -1)
 
 
 def final_window(results: list[JobResult], config: ExperimentConfig, map_spec: str, variant: str,

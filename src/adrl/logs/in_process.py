@@ -12,6 +12,7 @@ from contextlib import closing
 from pathlib import Path
 from typing import Any
 
+from ..geometry import State
 from ..json_files import dumps
 from ..maps import TileMap
 from ..messages import Wire
@@ -27,11 +28,12 @@ from .sinks import MessageSink, add_run_topics, joined
 class LogTap:
     """An EpisodeTap that writes every would-be message to a sink (the recording, a live server, or both)."""
 
-    def __init__(self, sink: MessageSink, tile_map: TileMap, task: Task, agent_ids: Sequence[str]) -> None:
+    def __init__(self, sink: MessageSink, tile_map: TileMap, task: Task, agent_ids: Sequence[str],
+                 noisy: bool = False) -> None:
         self.sink = sink
         self.agent_ids = list(agent_ids)
         self.wire = Wire()
-        self.views = RunViews(self.wire, tile_map, task, agent_ids)
+        self.views = RunViews(self.wire, tile_map, task, agent_ids, noisy)
         add_run_topics(sink)
         for topic, raw in self.views.latched():
             self._write(topic, raw)
@@ -52,8 +54,9 @@ class LogTap:
                                                                  self.agent_ids))
 
     def transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
-                   distance: float) -> None:
-        self._write(JOINT_ACTION_TOPIC, self.wire.transition(before, joint, after, distance))
+                   distance: float, intended: State) -> None:
+        self.views.aimed(intended)
+        self._write(JOINT_ACTION_TOPIC, self.wire.transition(before, joint, after, distance, intended))
 
     def episode(self, m: EpisodeMetrics) -> None:
         self._write(EPISODE_TOPIC, self.wire.episode_summary(m))
@@ -82,7 +85,8 @@ def record_in_process(config: Any, path: Path | None, foxglove: str = "") -> lis
         sinks.append(live)
     with closing(joined(sinks)) as sink:
         tile_map = resolve_map(config.world.map)
-        tap = LogTap(sink, tile_map, Task(config.world.task, tile_map.goal, len(config.agent_ids)), config.agent_ids)
+        tap = LogTap(sink, tile_map, Task(config.world.task, tile_map.goal, len(config.agent_ids)), config.agent_ids,
+                     config.slip.on)
         tap.write_run_config(dumps({"config": {"launch": config.to_dict()}, "seed": config.seed},
                                    sort_keys=True))
         return run_in_process(config, tap=tap)

@@ -44,6 +44,7 @@ from enum import Enum
 from typing import NamedTuple
 
 from ..errors import ProtocolError
+from ..geometry import State
 from ..worlds.environment import Discovery, Environment, EpisodeMetrics, StateObservation
 from ..worlds.greedy import FAILED, REACHED, Evaluation, Rollout
 from ..worlds.tasks import Component, JointAction
@@ -77,6 +78,8 @@ class StepResult(NamedTuple):
     """The state that joint action was taken at."""
     distance: float = 0.0
     """How far it moved the agent or the box (0 when blocked or not moving)."""
+    intended: State | None = None
+    """Where that joint action aimed (adrl/worlds/slip.py): the observation's state unless it slipped."""
 
 
 class EnvProtocol:
@@ -165,7 +168,8 @@ class EnvProtocol:
         if self.events is not None:
             self._record(obs, "executed")
             self._record(self.observation, "state")
-        return StepResult(self.observation, joint=self.joint, before=obs, distance=self.env.last_distance)
+        return StepResult(self.observation, joint=self.joint, before=obs, distance=self.env.last_distance,
+                          intended=self.env.last_intended)
 
     def take_dropped(self) -> list[RejectedInput]:
         """The discoveries refused since the last call (each a RejectedInput naming why)."""

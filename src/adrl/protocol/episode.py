@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Protocol
 
+from ..geometry import State
 from ..worlds.environment import Discovery, Environment, EpisodeMetrics, StateObservation
 from ..worlds.tasks import Component, JointAction
 from .agent_side import AgentSide
@@ -22,7 +23,7 @@ class EpisodeTap(Protocol):
                found: list[Discovery]) -> None: ...
 
     def transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
-                   distance: float) -> None: ...
+                   distance: float, intended: State) -> None: ...
 
     def episode(self, metrics: EpisodeMetrics) -> None: ...
 
@@ -73,8 +74,8 @@ def run_episode(env: Environment, agents: Sequence[Learner], tap: EpisodeTap | N
             return result.finished
         obs, joint = result.observation, result.joint
         if tap is not None and joint is not None:
-            assert obs is not None and result.before is not None
-            tap.transition(result.before, joint, obs, result.distance)
+            assert obs is not None and result.before is not None and result.intended is not None
+            tap.transition(result.before, joint, obs, result.distance, result.intended)
     raise AssertionError("the protocol ended without closing the episode")
 
 

@@ -16,7 +16,7 @@ def run_in_process(config: LaunchConfig, episodes: int | None = None, tap: Episo
     ``tap`` sees what the distributed runtime would publish, ``events`` gets each protocol side's events."""
     members = [(a.learner, config.agent_learner_config(a)) for a in config.agents]
     env, agents = build_team_run(config.world.task, config.world.map, config.world.max_decisions, members,
-                                 config.seed, config.run, config.engine)
+                                 config.seed, config.run, config.engine, config.slip, config.greedy_rollouts)
     count = config.episodes if episodes is None else episodes
     return [run_episode(env, agents, tap, config.agent_ids, greedy_due(env.episode + 1, config.episodes,
                                                                        config.greedy_every), events)

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
+from ..experiments.config import WorldNoise
 from ..learners.config import LearnerConfig
 from ..learners.registry import ENGINE, check_engine, check_spec, plugin_imports
 from ..learners.variants import one_delta
@@ -33,6 +34,7 @@ from ..rng import ROOT_SEED
 from ..validation import STRICT, parse, read_yaml
 from ..worlds.environment import MAX_DECISIONS
 from ..worlds.greedy import GREEDY_EVERY
+from ..worlds.slip import GREEDY_ROLLOUTS, Slip
 from ..worlds.tasks import TASK_KINDS, Task
 from .network import NetworkSpec
 from .node_configs import AGENT_RANGES, ENV_RANGES
@@ -58,7 +60,9 @@ class AgentSpec:
 
 
 @dataclass(frozen=True)
-class WorldSpec:
+class WorldSpec(WorldNoise):
+    """The world of a run: its task, map, decision cap and noise (slip, slip_model: adrl/worlds/slip.py)."""
+
     __pydantic_config__ = STRICT
     task: str = "box-pushing"
     """navigation, box-pushing or box-pushing-n."""
@@ -103,6 +107,8 @@ class LaunchConfig:
     (experiments.config.PAPER_EPISODES). The nodes' default, as every default here (node_commands.node_defaults)."""
     greedy_every: int = GREEDY_EVERY
     """Episodes between greedy rollouts of the learned policy, and one after the last (0: none)."""
+    greedy_rollouts: int = GREEDY_ROLLOUTS
+    """Rollouts per greedy evaluation when decisions slip (each from the environment's rollout stream)."""
     seed: int = ROOT_SEED
     """Root seed; agent i of run r uses SeedSequence(seed).spawn(...)[r].spawn(n)[i]."""
     run: int = 0
@@ -156,8 +162,14 @@ class LaunchConfig:
             self.agent_learner_config(agent)
         check_ranges(self, LAUNCH_RANGES)
         check_range("world.max_decisions", self.world.max_decisions, ENV_RANGES["max_decisions"])
+        self.world.slip_for(self.world.task)
         if self.domain_id is not None:
             check_range("domain_id", self.domain_id, DOMAIN_IDS)
+
+    @property
+    def slip(self) -> Slip:
+        """The run's noise, its model resolved."""
+        return self.world.slip_for(self.world.task)
 
     @property
     def agent_ids(self) -> tuple[str, ...]:
@@ -200,6 +212,7 @@ class LaunchConfig:
 
 LAUNCH_RANGES = {
     "episodes": ENV_RANGES["episodes"], "greedy_every": ENV_RANGES["greedy_every"],
+    "greedy_rollouts": ENV_RANGES["greedy_rollouts"],
     "seed": AGENT_RANGES["seed"], "run": AGENT_RANGES["run"],
     "resend_period": ENV_RANGES["resend_period"], "checkpoint_every": ENV_RANGES["checkpoint_every"],
     "max_restarts": Range(0, 1000), "step_timeout": Range(0.5, 86400.0),

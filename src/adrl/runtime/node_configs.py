@@ -21,6 +21,7 @@ from ..learners.registry import check_engine
 from ..logs.recorder import FLUSH_PERIOD
 from ..names import RECORDING_FILE
 from ..ranges import Range, check_ranges
+from ..worlds.slip import GREEDY_ROLLOUTS_RANGE, SLIP_RANGE, check_slip
 from ..worlds.tasks import TASK_KINDS
 
 
@@ -55,6 +56,15 @@ class EnvNodeConfig:
     greedy_every: int
     """Episodes between greedy rollouts of the team's learned policy, and one after the last (0: none;
     adrl/worlds/greedy.py); agents learn it at registration."""
+    greedy_rollouts: int
+    """Rollouts per greedy evaluation when decisions slip (one without: it is deterministic)."""
+    slip: float
+    """Probability that a decision slips, 0 <= p < 1 (adrl/worlds/slip.py); the environment draws every slip from
+    its own stream of the run's seed."""
+    slip_model: str
+    """drift or stall (navigation), push (box pushing); empty: the task's default."""
+    run: int
+    """Run index under the root seed: the environment's slip streams are the run's (rng.env_seeds)."""
     output_dir: str
     """Folder for episodes.csv (per-episode metrics); empty: do not write."""
     resend_period: float
@@ -104,6 +114,7 @@ class EnvNodeConfig:
         if not self.agent_ids or len(set(self.agent_ids)) != len(self.agent_ids) or not all(self.agent_ids):
             raise ConfigError(f"agent_ids={list(self.agent_ids)!r} must be non-empty, distinct, non-empty strings")
         check_ranges(self, ENV_RANGES)
+        check_slip(self.slip, self.slip_model, self.task)
         if self.foxglove:
             from ..logs.live import parse_address
 
@@ -166,6 +177,9 @@ ENV_RANGES = {
     "episodes": Range(1, 10**9),
     "max_decisions": Range(1, 10**9),
     "greedy_every": Range(0, 10**9),
+    "greedy_rollouts": GREEDY_ROLLOUTS_RANGE,
+    "slip": SLIP_RANGE,
+    "run": Range(0, 10**6),
     "resend_period": Range(0.01, 3600.0),
     "start_timeout": Range(0.1, 3600.0),
     "extra_subscribers": Range(0, 1000),

@@ -29,7 +29,7 @@ def check_run(config: LaunchConfig, out: Path | None = None) -> None:
         compile_agent(config.world.task)  # here, once: agents starting together then load it instead of each compiling it
     try:
         env, agents = build_team_run(config.world.task, config.world.map, config.world.max_decisions, members,
-                                     config.seed, config.run, config.engine)
+                                     config.seed, config.run, config.engine, config.slip, config.greedy_rollouts)
     except AdrlError:
         raise
     except Exception as err:

@@ -31,12 +31,14 @@ from adrl.names import ACTION_TOPIC, REGISTER_SERVICE  # noqa: E402
 from adrl.protocol.env_policy import EnvPolicy  # noqa: E402
 from adrl.protocol.env_side import EnvProtocol, RejectedInput, StepResult  # noqa: E402
 from adrl.protocol.events import events_from_environment  # noqa: E402
+from adrl.rng import run_seed_of  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
 from adrl.runtime.report import EpisodeTable  # noqa: E402
 from adrl.runtime.step_timeline import StepTimeline, now  # noqa: E402
 from adrl.views import RunViews  # noqa: E402
 from adrl.worlds.environment import EpisodeMetrics  # noqa: E402
 from adrl.worlds.greedy import greedy_due  # noqa: E402
+from adrl.worlds.slip import check_slip  # noqa: E402
 from adrl.worlds.tasks import Task  # noqa: E402
 from adrl_env_node.checkpointing import EnvCheckpoints, EnvSnapshot  # noqa: E402
 from adrl_env_node.outputs import run  # noqa: E402
@@ -62,7 +64,9 @@ class EnvNode(Publishing, Watching, Node):
         self.checkpoints = EnvCheckpoints(self.config, self.keys)
         resumed, earlier = self.checkpoints.resumed() or (None, [])
         env = resumed.environment if resumed is not None else build_environment(
-            self.tile_map, task, self.config.max_decisions, self.config.engine)
+            self.tile_map, task, self.config.max_decisions, self.config.engine,
+            check_slip(self.config.slip, self.config.slip_model, self.config.task),
+            run_seed_of(self.config.seed, self.config.run), self.config.greedy_rollouts)
         self.protocol = EnvProtocol(env, self.config.agent_ids, self.config.episodes, lambda episode: greedy_due(
             episode, self.config.episodes, self.config.greedy_every), events_from_environment("env"))
         if resumed is not None:
@@ -76,7 +80,7 @@ class EnvNode(Publishing, Watching, Node):
         self.started = False
         self.done = False
         self._last_sent: bytes | None = None
-        self.views = RunViews(self.wire, self.tile_map, task, self.config.agent_ids)
+        self.views = RunViews(self.wire, self.tile_map, task, self.config.agent_ids, self.config.slip > 0)
         self.made: Counter[str] = Counter(resumed.made if resumed is not None else {})
         """Messages of the run per topic, sent or not (what the recording must hold, docs/design.md)."""
         self.sent: Counter[str] = Counter(resumed.sent if resumed is not None else {})
@@ -151,10 +155,13 @@ class EnvNode(Publishing, Watching, Node):
                                           dict(self.made), dict(self.sent), self.log.recorded() if self.log else None))
 
     def _publish_result(self, result: StepResult, checkpointed: bool) -> None:
+        if result.intended is not None:
+            self.views.aimed(result.intended)  # the next state's frames show where the joint action aimed
         if result.observation is not None:
             self._send_state(result.observation, result.joint)
         if result.joint is not None and result.before is not None and result.observation is not None:
-            self._publish_transition(result.before, result.joint, result.observation, result.distance)
+            self._publish_transition(result.before, result.joint, result.observation, result.distance,
+                                     result.intended)
         if result.finished is not None and not checkpointed:
             self._finish_episode(result.finished)
         if result.observation is None:

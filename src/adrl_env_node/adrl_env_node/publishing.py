@@ -17,6 +17,7 @@ from rosgraph_msgs.msg import Clock
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
+from adrl.geometry import State
 from adrl.json_files import write_json
 from adrl.names import (
     CLOCK_TOPIC,
@@ -108,10 +109,12 @@ class Publishing:
         self.policy.sent(time.monotonic())
         self._publish(self.state_pub, raw)
 
-    def _publish_transition(self: Any, before: StateObservation, joint: JointAction, after: StateObservation, distance: float) -> None:
-        """The transition record: published only when someone listens, always recorded."""
+    def _publish_transition(self: Any, before: StateObservation, joint: JointAction, after: StateObservation,
+                            distance: float, intended: State) -> None:
+        """The transition record (with where the joint action aimed): published only when someone listens,
+        always recorded."""
         if self._wanted[JOINT_ACTION_TOPIC]:
-            self._publish_if_listened(self.joint_pub, self.wire.transition(before, joint, after, distance))
+            self._publish_if_listened(self.joint_pub, self.wire.transition(before, joint, after, distance, intended))
 
     def _publish_if_listened(self: Any, publisher: Any, raw: bytes) -> None:
         """Per-step records nobody may be reading: sent only to listeners, always recorded (and counted)."""

@@ -11,3 +11,6 @@ int32[] next_state
 bool terminal
 # Euclidean distance the agent or box actually moved.
 float64 distance
+# Where the joint action aimed: next_state without a slip (docs/design.md, "Noisy actions"); equal to
+# next_state when the decision did not slip.
+int32[] intended_state
