@@ -27,7 +27,7 @@ from ..worlds.tasks import Task
 from . import learners as cl
 from .base import Struct, greedy_due, njit, write_metrics
 from .choice import greedy_component
-from .slip import NONE, noise_arrays, step
+from .slip import NONE, noise_arrays, slipped
 from .tables import FOUND, Learners, Member, arrays_of, learners_state, learners_struct, new_learners, restore_learners
 from .world import new_world, world_struct
 
@@ -110,7 +110,7 @@ def rollout(world: Any, ls: Any, start: Any, max_decisions: Any, visited: Any, t
         for i in range(world.num_agents):
             joint[i, 0], joint[i, 1] = greedy_component(world, ls, i, s)
         before = s
-        intended, s, _, distance = step(world, noise, rng, s, joint, executed)  # the environment's move
+        intended, s, _, distance = slipped(world, noise, rng, s, joint, executed)  # the environment's move
         decisions += 1
         length += distance
         trail[decisions] = s
@@ -185,7 +185,7 @@ def run_team(world: Any, ls: Any, ledger: Any, start: Any, max_decisions: Any, f
             decisions += 1
             for j in range(n_agents):
                 complexity += ledger.n[s, j]
-            _, s, reward, distance = step(world, noise, noise_rng[0], s, joint, executed)
+            _, s, reward, distance = slipped(world, noise, noise_rng[0], s, joint, executed)
             path += distance
             ret += reward
             total_steps += 1
