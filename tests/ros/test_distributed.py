@@ -65,19 +65,11 @@ def test_the_run_end_is_told_once_and_the_oracle_leaves_on_it(launch_config, tmp
     assert "the environment finished episode 6 of 6: the run is over" in (tmp_path / "logs" / "oracle.log").read_text()
 
 
-def test_navigation_matches_in_process(launch_config, tmp_path: Path):
-    config = launch_config(
-        world=WorldSpec(task="navigation", map="g1", max_decisions=400), episodes=12, seed=5,
-        agents=(AgentSpec("walker", "sarsa-ad@0"),),
-    )
-    config = dataclasses.replace(config, learner=dataclasses.replace(config.learner, alpha=0.125, epsilon=0.15))
-    launch(config, tmp_path)
-    assert distributed_rows(tmp_path) == in_process_rows(config)
-
-
 def test_navigation_with_slips_matches_in_process_and_records_where_each_move_aimed(launch_config, tmp_path: Path):
-    """The environment node draws the slips from its own stream, as the in-process run does; the agent learns
-    under both noise options; the recorded transitions carry the intended and the reached corner."""
+    """Navigation over ROS equals its in-process run, with slips: the environment node draws them from its own
+    stream, as the in-process run does; the agent learns under both noise options; the recorded transitions
+    carry the intended and the reached corner. (It stands for the noiseless navigation run too: the nodes take
+    the same path but for the slip draws, and a noiseless environment node is the box-pushing tests'.)"""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
