@@ -105,9 +105,10 @@ def launch(config: LaunchConfig | str | Path, out: str | Path | None = None, *, 
 
 
 def run_experiment(config: ExperimentConfig | str | Path, out: str | Path | None = None, *,
-                   show_progress: bool = False, **overrides: Any) -> ExperimentResult:
+                   show_progress: bool = False, cluster: str = "", **overrides: Any) -> ExperimentResult:
     """Maps x variants x runs in-process: a preset name (navigation, box-pushing, box-pushing-n4), an
-    experiment file, or a config; ``overrides`` replace fields (``runs=2, episodes=200``)."""
+    experiment file, or a config; ``overrides`` replace fields (``runs=2, episodes=200``). ``cluster``: run
+    them as Ray tasks ('ray' for a Ray on this machine, or an address; adrl/experiments/engines.py)."""
     from .experiments.config import PRESETS
     from .experiments.runner import run_experiment as run
 
@@ -119,7 +120,8 @@ def run_experiment(config: ExperimentConfig | str | Path, out: str | Path | None
         cfg = config
     if overrides:
         cfg = ExperimentConfig.from_dict({**dataclasses.asdict(cfg), **overrides}, "run_experiment overrides")
-    folder = run(cfg, Path(out) if out is not None else default_out("run"), show_progress=show_progress)
+    folder = run(cfg, Path(out) if out is not None else default_out("run"), show_progress=show_progress,
+              cluster=cluster)
     return ExperimentResult(folder, cfg, read_json(folder / SUMMARY_FILE), folder / EPISODES_FILE,
                             sorted((folder / "figures").glob("*.png")))
 

@@ -33,6 +33,7 @@ from .api import default_out
 from .errors import AdrlError, RunStopped
 from .experiments.claims import format_test
 from .experiments.config import PRESETS, ExperimentConfig, WorldNoise, box_pushing_n
+from .experiments.engines import CLUSTER_HELP
 from .headroom import HEADROOM_MAX_TILES
 from .json_files import read_json
 from .launch_commands import cmd_demo, cmd_discovery_server, cmd_keys, cmd_launch
@@ -118,7 +119,8 @@ def print_summary(out_dir: Path) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     if args.resume:
-        return resume_run(Path(args.resume), figures=not args.no_figures, allow_other_version=args.allow_other_version)
+        return resume_run(Path(args.resume), figures=not args.no_figures, allow_other_version=args.allow_other_version,
+                          cluster=args.cluster)
     if args.allow_other_version:
         raise AdrlError("--allow-other-version is for --resume RUNDIR (a run going on from its checkpoints)")
     if args.config:
@@ -129,11 +131,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         base = ExperimentConfig()
     config = config_from_args(args, base)
     out = Path(args.out) if args.out else default_out(config.task)
-    run_and_report(config, out, figures=not args.no_figures)
+    run_and_report(config, out, figures=not args.no_figures, cluster=args.cluster)
     return 0
 
 
-def resume_run(out: Path, figures: bool = True, allow_other_version: bool = False) -> int:
+def resume_run(out: Path, figures: bool = True, allow_other_version: bool = False, cluster: str = "") -> int:
     """Go on with an interrupted `adrl run` from its folder: its config.json and checkpoints (with
     ``allow_other_version``, also those another version of adrl wrote)."""
     from .experiments.checkpoints import FOLDER
@@ -145,7 +147,8 @@ def resume_run(out: Path, figures: bool = True, allow_other_version: bool = Fals
         return 0
     config = ExperimentConfig.load(out / "config.json")
     print(f"resuming {out}: finished runs are kept, the others go on from their checkpoints", flush=True)
-    run_and_report(config, out, figures=figures, resume=True, allow_other_version=allow_other_version)
+    run_and_report(config, out, figures=figures, resume=True, allow_other_version=allow_other_version,
+                   cluster=cluster)
     record = json.loads((out / RESUMED_FILE).read_text())
     print(f"resumed: {record['continued']} runs continued from their checkpoints, {record['started_over']} started over"
           f" ({RESUMED_FILE})")
@@ -153,11 +156,12 @@ def resume_run(out: Path, figures: bool = True, allow_other_version: bool = Fals
 
 
 def run_and_report(config: ExperimentConfig, out: Path, figures: bool = True, resume: bool = False,
-                   allow_other_version: bool = False) -> None:
+                   allow_other_version: bool = False, cluster: str = "") -> None:
     from .experiments.runner import run_experiment
 
     started = time.perf_counter()
-    run_experiment(config, out, figures=figures, resume=resume, allow_other_version=allow_other_version)
+    run_experiment(config, out, figures=figures, resume=resume, allow_other_version=allow_other_version,
+                   cluster=cluster)
     print(f"done in {time.perf_counter() - started:.1f} s")
     print_summary(out)
 
@@ -171,7 +175,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
         started = time.perf_counter()
         report = run_noise_study(out, overrides.get("runs", 20), overrides.get("episodes", 10000), args.seed,
-                                 args.workers)
+                                 args.workers, cluster=args.cluster)
         print(report)
         print(f"done in {time.perf_counter() - started:.1f} s; study folder: {out}")
         return 0
@@ -179,7 +183,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         from .experiments.paper_claims import write_claims
 
         config = PRESETS[args.task](**overrides)
-        run_and_report(config, out)
+        run_and_report(config, out, cluster=args.cluster)
         print(write_claims(config, out))
         return 0
     from .experiments.scaling import write_scaling_report
@@ -192,7 +196,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         entries = joint_table_entries(n)
         print(f"--- {n} agents: each JAL agent's joint table holds {entries:,} values per state "
               f"({entries * 8 / 1024:,.1f} KiB as float64) before any discovery ---")
-        run_and_report(box_pushing_n(n, **overrides), out / f"n{n}")
+        run_and_report(box_pushing_n(n, **overrides), out / f"n{n}", cluster=args.cluster)
         print(f"peak memory so far: {peak_memory_mb():,.0f} MB (the largest process: this one or a worker)")
     print(write_scaling_report(out, args.agents))
     return 0
@@ -241,6 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="go on with an interrupted run from its folder (its config.json and checkpoints)")
     run.add_argument("--allow-other-version", action="store_true", help=ALLOW_OTHER_VERSION_HELP)
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    run.add_argument("--cluster", default="", metavar="ADDRESS", help=CLUSTER_HELP)
     add_config_flags(run)
     run.set_defaults(func=cmd_run)
 
@@ -257,6 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce_cmd.add_argument("--workers", type=int, default=2)
     reproduce_cmd.add_argument("--seed", type=int, default=0)
     reproduce_cmd.add_argument("--out", help="run folder (default runs/paper-TASK-TIMESTAMP)")
+    reproduce_cmd.add_argument("--cluster", default="", metavar="ADDRESS", help=CLUSTER_HELP)
     reproduce_cmd.set_defaults(func=cmd_reproduce)
 
     demo = sub.add_parser("demo", help="the main job: distributed box pushing, two JAL-AD agents",

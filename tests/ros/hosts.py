@@ -81,10 +81,12 @@ class SimulatedHosts:
             subprocess.run(["ip", "link", "del", host.link], capture_output=True)
         subprocess.run(["ip", "link", "del", self.bridge], capture_output=True)
 
-    def start(self, host: str, command: list[str], log: Path, **kwargs: Any) -> subprocess.Popen[str]:
-        """A process on ``host`` (in its namespace, going by the host's name: ADRL_HOST), output to ``log``."""
+    def start(self, host: str, command: list[str], log: Path, env: dict[str, str] | None = None,
+              **kwargs: Any) -> subprocess.Popen[str]:
+        """A process on ``host`` (in its namespace, going by the host's name: ADRL_HOST), output to ``log``;
+        ``env``: its environment (default this process's)."""
         handle = open(log, "w")  # noqa: SIM115 - held open beyond this block, closed by its owner
-        env = {**os.environ, HOST_VARIABLE: host}
+        env = {**(os.environ if env is None else env), HOST_VARIABLE: host}
         return subprocess.Popen(["ip", "netns", "exec", self.hosts[host].namespace, *command], stdout=handle,
                                 stderr=subprocess.STDOUT, text=True, env=env, **kwargs)
 

@@ -241,8 +241,8 @@ def write_report(out: Path, done: list[tuple[Study, dict[str, Any]]]) -> str:
 
 
 def run_noise_study(out: Path, runs: int = 20, episodes: int = 10000, seed: int = 0, workers: int = 2,
-                    levels: tuple[float, ...] = LEVELS, show_progress: bool = True) -> str:
-    """Every experiment of the study, all in one pool (those already in ``out`` are read back: a stopped study
+                    levels: tuple[float, ...] = LEVELS, show_progress: bool = True, cluster: str = "") -> str:
+    """Every experiment of the study, all in one pool or on one Ray ``cluster`` (those already in ``out`` are read back: a stopped study
     goes on where it stopped), then the report; returns its text."""
     from tqdm import tqdm
 
@@ -265,5 +265,5 @@ def run_noise_study(out: Path, runs: int = 20, episodes: int = 10000, seed: int 
             records[i] = record_study(plan[i], out / plan[i].label, results)
 
         run_plan([(plan[i].config, start_study(plan[i], out / plan[i].label)) for i in todo], workers, finished,
-                 lambda _: bar.update(1))
+                 lambda _: bar.update(1), cluster)
     return write_report(out, [(study, records[i]) for i, study in enumerate(plan)])

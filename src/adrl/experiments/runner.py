@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import csv
 import io
-import multiprocessing
 import shutil
 import time
 from collections.abc import Callable
@@ -37,6 +36,7 @@ from ..worlds.greedy import greedy_due, roll_out
 from ..worlds.tasks import Task
 from .checkpoints import FOLDER as CHECKPOINTS, CheckpointStore
 from .config import ExperimentConfig
+from .engines import SerialEngine, open_engine
 from .jobs import Job, JobResult, jobs_of
 
 
@@ -137,21 +137,23 @@ def run_job(args: tuple[ExperimentConfig, Job, CheckpointStore | None]) -> JobRe
 
 def run_jobs(
     config: ExperimentConfig, progress: Callable[[JobResult], None] | None = None,
-    store: CheckpointStore | None = None,
+    store: CheckpointStore | None = None, cluster: str = "",
 ) -> list[JobResult]:
-    """All jobs of an experiment, in a fixed order whatever the parallelism."""
+    """All jobs of an experiment, in a fixed order whatever the parallelism or the engine."""
     out: list[list[JobResult]] = []
-    run_plan([(config, store)], config.workers, lambda _, results: out.append(results), progress)
+    run_plan([(config, store)], config.workers, lambda _, results: out.append(results), progress, cluster)
     return out[0]
 
 
 def run_plan(
     plan: list[tuple[ExperimentConfig, CheckpointStore | None]], workers: int,
     finished: Callable[[int, list[JobResult]], None], progress: Callable[[JobResult], None] | None = None,
+    cluster: str = "",
 ) -> None:
-    """The jobs of several experiments in one pool of ``workers`` processes (a study of many small experiments
-    pays the pool's start once): ``finished(i, results)`` gets experiment i's results, in its fixed order,
-    as soon as its last job is in, so only the experiments under way are held in memory."""
+    """The jobs of several experiments in one pool of ``workers`` processes, or as Ray tasks on ``cluster``
+    (adrl/experiments/engines.py; a study of many small experiments pays the pool's start once):
+    ``finished(i, results)`` gets experiment i's results, in its fixed order, as soon as its last job is in,
+    so only the experiments under way are held in memory."""
     args = [(config, job, store) for config, store in plan for job in jobs_of(config)]
     owner = [i for i, (config, _) in enumerate(plan) for _ in jobs_of(config)]
     pending = [len(jobs_of(config)) for config, _ in plan]
@@ -166,14 +168,11 @@ def run_plan(
             results, gathered[index] = gathered[index], {}
             finished(index, [results[job] for job in jobs_of(plan[index][0])])
 
-    if workers == 1 or len(args) <= 1:
-        for index, arg in zip(owner, args, strict=True):
-            take(index, run_job(arg))
-        return
-    for config, _ in {c.to_json(): (c, s) for c, s in plan}.values():
-        compile_kernels(config)
-    with multiprocessing.get_context("spawn").Pool(min(workers, len(args))) as pool:
-        for index, result in pool.imap_unordered(_run_owned, list(zip(owner, args, strict=True))):
+    with open_engine(cluster, workers, len(args)) as engine:
+        if not isinstance(engine, SerialEngine):
+            for config, _ in {c.to_json(): (c, s) for c, s in plan}.values():
+                compile_kernels(config)
+        for index, result in engine.map_unordered(_run_owned, list(zip(owner, args, strict=True))):
             take(index, result)
 
 
@@ -202,8 +201,9 @@ def resumed_record(results: list[JobResult]) -> dict[str, Any]:
 
 
 def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool = True, figures: bool = True,
-                   resume: bool = False, allow_other_version: bool = False) -> Path:
-    """Run everything, write the run folder, return its path. With ``resume``, the folder's runs go on from
+                   resume: bool = False, allow_other_version: bool = False, cluster: str = "") -> Path:
+    """Run everything (on ``cluster`` when given: engines.open_engine), write the run folder, return its path.
+    With ``resume``, the folder's runs go on from
     their checkpoints (finished ones are kept; with ``allow_other_version`` also those another version of adrl
     wrote); the checkpoints are removed once the outputs are written."""
     from . import summary as summary_mod
@@ -214,9 +214,8 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool 
         (out_dir / "config.json").write_text(config_json + "\n")
         shutil.rmtree(out_dir / CHECKPOINTS, ignore_errors=True)  # a fresh run never continues an old one
     store = CheckpointStore(out_dir, config_json, allow_other_version) if config.checkpoint_period else None
-    total = len(jobs_of(config)) * config.episodes
-    with tqdm(total=total, unit="ep", disable=not show_progress, desc="episodes", smoothing=0.1) as bar:
-        results = run_jobs(config, progress=lambda r: bar.update(len(r.rows)), store=store)
+    with tqdm(total=len(jobs_of(config)), unit="run", disable=not show_progress, desc="runs", smoothing=0.1) as bar:
+        results = run_jobs(config, progress=lambda _: bar.update(), store=store, cluster=cluster)
     (out_dir / EPISODES_FILE).write_text(episodes_csv(results))
     if resume:
         write_json(out_dir / RESUMED_FILE, resumed_record(results), indent=1)

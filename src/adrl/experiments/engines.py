@@ -1,0 +1,145 @@
+"""Where an experiment's runs execute: a process pool on this machine, or Ray tasks on a cluster.
+
+The engine decides only *where* a run executes, never what it computes: every run is seeded from the
+configuration (adrl/rng.py), so a run folder is the same bytes whichever engine, node or worker ran which run
+(docs/design.md, "Engines: a process pool or Ray").
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import multiprocessing
+import os
+import sys
+from collections import Counter
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any, Protocol, TypeVar
+
+from ..errors import AdrlError
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+LOCAL_RAY = "ray"
+"""``--cluster ray``: start a Ray on this machine for this command, and stop it after."""
+CLUSTER_HELP = ("run every run as a Ray task: 'ray' starts a Ray on this machine for this command; auto, HOST:PORT "
+                "or ray://HOST:PORT join a running cluster (each node needs this adrl installed; checkpoints need "
+                "a folder every node sees). Without it: a process pool on this machine (--workers)")
+TASK_RETRIES = 3
+"""How often Ray runs a task again whose worker died (a run is seeded, so a retry gives the same rows)."""
+OBJECT_STORE_BYTES = 256 * 1024**2
+"""The object store of a Ray this command starts: a run's result is a few MB at most, and Ray's default
+(30% of memory) would claim gigabytes of /dev/shm."""
+
+
+class Engine(Protocol):
+    """Runs a function over items in parallel, yielding the results as they finish."""
+
+    def map_unordered(self, fn: Callable[[T], R], items: Iterable[T]) -> Iterator[R]: ...
+
+
+class SerialEngine:
+    """Everything in this process, in order (``--workers 1``, or a single run)."""
+
+    def map_unordered(self, fn: Callable[[T], R], items: Iterable[T]) -> Iterator[R]:
+        return (fn(item) for item in items)
+
+
+class ProcessPool:
+    """A pool of ``workers`` spawned processes on this machine (spawn: no state is inherited by fork)."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+
+    def map_unordered(self, fn: Callable[[T], R], items: Iterable[T]) -> Iterator[R]:
+        work = list(items)
+        with multiprocessing.get_context("spawn").Pool(min(self.workers, len(work))) as pool:
+            yield from pool.imap_unordered(fn, work)
+
+
+class RayEngine:
+    """Ray tasks, one per item, on the cluster ``ray.init`` reaches. A task whose worker dies is run again by Ray
+    (``TASK_RETRIES``); Ctrl-C cancels every task still pending. ``placements`` counts the tasks each Ray node
+    ran, by the node's address (from Ray's own node records)."""
+
+    def __init__(self, ray: Any) -> None:
+        self.ray = ray
+        self.placements: Counter[str] = Counter()
+
+    def map_unordered(self, fn: Callable[[T], R], items: Iterable[T]) -> Iterator[R]:
+        ray = self.ray
+        remote = ray.remote(num_cpus=1, max_retries=TASK_RETRIES)(_placed)
+        pending = {remote.remote(fn, item): item for item in items}
+        nodes = {node["NodeID"]: node["NodeManagerAddress"] for node in ray.nodes()}
+        try:
+            while pending:
+                ready, _ = ray.wait(list(pending), num_returns=1)
+                item = pending.pop(ready[0])
+                try:
+                    result, node = ray.get(ready[0])
+                except ray.exceptions.RayTaskError as err:
+                    raise err.cause from None  # the run's own error (a bad map, say), as the pool would give it
+                except ray.exceptions.WorkerCrashedError:
+                    raise AdrlError(f"a Ray worker died {TASK_RETRIES + 1} times running {item!r}; "
+                                    "see the Ray logs of its node") from None
+                if node not in nodes:
+                    nodes = {n["NodeID"]: n["NodeManagerAddress"] for n in ray.nodes()}
+                self.placements[nodes.get(node, node)] += 1
+                yield result
+        finally:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+
+    def report(self) -> str:
+        """One line: how many tasks each node ran."""
+        by_node = ", ".join(f"{address} {count}" for address, count in sorted(self.placements.items()))
+        nodes = len(self.placements)
+        return f"Ray ran {sum(self.placements.values())} tasks on {nodes} node{'s' * (nodes != 1)}: {by_node}"
+
+
+def _placed(fn: Callable[[T], R], item: T) -> tuple[R, str]:
+    """A Ray task's body: the result, and the node that computed it."""
+    import ray
+
+    return fn(item), ray.get_runtime_context().get_node_id()
+
+
+@contextlib.contextmanager
+def ray_engine(cluster: str, workers: int) -> Iterator[RayEngine]:
+    """Ray for one command: ``cluster`` 'ray' starts a local Ray with ``workers`` CPUs and stops it after;
+    any other address is joined (``ray.init(address=...)``) and left running. Nothing imports Ray without
+    ``--cluster``."""
+    import ray
+
+    started = cluster == LOCAL_RAY
+    options: dict[str, Any] = {"include_dashboard": False, "num_cpus": workers,
+                               "object_store_memory": OBJECT_STORE_BYTES} if started else {"address": cluster}
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage report leaves the machine
+    try:
+        ray.init(logging_level=logging.WARNING, log_to_driver=True, **options)
+    except (ConnectionError, ValueError, RuntimeError) as err:
+        raise AdrlError(f"--cluster {cluster}: Ray could not start or join it ({str(err).splitlines()[0]}); "
+                        "accepted are 'ray' (a Ray on this machine), auto, HOST:PORT or ray://HOST:PORT") from None
+    try:
+        engine = RayEngine(ray)
+        yield engine
+        if engine.placements:
+            from tqdm import tqdm
+
+            tqdm.write(engine.report(), file=sys.stderr)  # below a progress bar still drawn
+    finally:
+        ray.shutdown()
+
+
+@contextlib.contextmanager
+def open_engine(cluster: str, workers: int, jobs: int) -> Iterator[Engine]:
+    """The engine of one command: Ray when ``cluster`` is given, else a process pool of ``workers`` (serial for
+    one worker or one job)."""
+    if cluster:
+        with ray_engine(cluster, workers) as engine:
+            yield engine
+    elif workers == 1 or jobs <= 1:
+        yield SerialEngine()
+    else:
+        yield ProcessPool(workers)

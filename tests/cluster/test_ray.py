@@ -1,0 +1,185 @@
+"""Experiments on Ray (issue #34): `--cluster` gives the local runner's run folder byte for byte, on a local Ray,
+after a worker is killed, after Ctrl-C and `--resume`, and on a two-node cluster in two simulated hosts. Every
+Ray here is started and stopped by its test, its dashboard off, and none of its processes is left behind.
+
+One file, so pytest-xdist (--dist loadfile) runs these one after another: two Rays at once would starve the
+suite's two cores."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from adrl.experiments.checkpoints import FOLDER
+from adrl.experiments.config import ExperimentConfig
+from adrl.experiments.runner import run_experiment
+from adrl.json_files import read_json
+from adrl.names import EPISODES_FILE, RESUMED_FILE, SUMMARY_FILE
+from tests.ros.hosts import SimulatedHosts
+
+BIN = Path(sys.executable).parent
+ADRL = str(BIN / "adrl")
+COMPARED = ("config.json", EPISODES_FILE, SUMMARY_FILE, "paths.json")
+"""The files of a run folder that must be the same bytes whichever engine ran it."""
+RUNS = ["--maps", "g1", "--variants", "sarsa-ad@0", "--runs", "4", "--episodes", "1500", "--engine", "reference",
+        "--no-figures", "--workers", "2", "--checkpoint-period", "0.2"]
+"""Four runs of a few seconds each (the readable learners), checkpointed often: long enough to be killed midway,
+and for a second node to take some."""
+
+
+def config_of(flags: list[str]) -> ExperimentConfig:
+    from adrl.cli import build_parser, config_from_args
+
+    return config_from_args(build_parser().parse_args(["run", *flags]), ExperimentConfig())
+
+
+@pytest.fixture(scope="module")
+def local(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The local runner's run folder (process pool), to compare with."""
+    return run_experiment(config_of(RUNS), tmp_path_factory.mktemp("local") / "run", show_progress=False,
+                          figures=False)
+
+
+@pytest.fixture
+def ray_dir() -> Iterator[Path]:
+    """A Ray root of this test's own (RAY_TMPDIR; short: Ray's socket paths must fit 107 bytes). Every process
+    started under it has it in its environment, which is how the test finds them, and checks none is left."""
+    root = Path(f"/tmp/adrl-ray-{os.getpid()}-{time.monotonic_ns() % 10**6}")
+    root.mkdir()
+    yield root
+    leftover = wait_until_gone(root, 30)
+    for pid in leftover:  # clean up for the next test before failing this one
+        with_signal(pid, signal.SIGKILL)
+    assert not leftover, f"Ray processes left behind: {leftover}"
+    subprocess.run(["rm", "-rf", str(root)], check=False)
+
+
+def ray_env(root: Path) -> dict[str, str]:
+    return {**os.environ, "RAY_TMPDIR": str(root), "RAY_USAGE_STATS_ENABLED": "0"}
+
+
+def processes_under(root: Path) -> dict[int, str]:
+    """pid -> command line of every process whose environment names this Ray root."""
+    token = f"RAY_TMPDIR={root}".encode()
+    found = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+            continue
+        try:
+            if token in (entry / "environ").read_bytes().split(b"\0"):
+                found[int(entry.name)] = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+    return found
+
+
+def wait_until_gone(root: Path, seconds: float) -> dict[int, str]:
+    deadline = time.monotonic() + seconds
+    while (alive := {p: c for p, c in processes_under(root).items() if not zombie(p)}) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    return alive
+
+
+def zombie(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    except OSError:
+        return True
+
+
+def with_signal(pid: int, sig: int) -> None:
+    with contextlib.suppress(ProcessLookupError):
+        os.kill(pid, sig)
+
+
+def wait_for(what: str, condition, seconds: float = 120):  # type: ignore[no-untyped-def]
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        found = condition()
+        if found:
+            return found
+        time.sleep(0.1)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def same_bytes(a: Path, b: Path) -> None:
+    for name in COMPARED:
+        assert (a / name).read_bytes() == (b / name).read_bytes(), f"{name} differs between {a} and {b}"
+
+
+def adrl_run(root: Path, *args: str) -> subprocess.Popen[str]:
+    return subprocess.Popen([ADRL, "run", *args], env=ray_env(root), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def test_a_killed_ray_worker_is_retried_and_the_run_folder_is_the_local_runners_byte_for_byte(
+        local: Path, ray_dir: Path, tmp_path: Path):
+    run = adrl_run(ray_dir, *RUNS, "--cluster", "ray", "--out", str(tmp_path / "ray"))
+    victim = wait_for("a Ray worker running a run", lambda: next(
+        (pid for pid, cmd in processes_under(ray_dir).items() if cmd.startswith("ray::_placed")), None))
+    with_signal(victim, signal.SIGKILL)
+    _, err = run.communicate(timeout=300)
+    assert run.returncode == 0, err
+    assert victim not in processes_under(ray_dir)
+    same_bytes(local, tmp_path / "ray")
+    assert re.search(r"Ray ran 4 tasks on 1 node: \S+ 4", err), err
+    assert "4/4" in err, "the progress bar counts finished runs"
+
+
+def test_ctrl_c_cancels_every_ray_task_and_resume_goes_on_to_the_same_results(local, ray_dir: Path, tmp_path: Path):
+    folder = tmp_path / "ray"
+    run = adrl_run(ray_dir, *RUNS, "--cluster", "ray", "--out", str(folder))
+    wait_for("a checkpoint of every run", lambda: len(list((folder / FOLDER).glob("*.ckpt"))) >= 4)
+    run.send_signal(signal.SIGINT)
+    _, err = run.communicate(timeout=120)
+    assert run.returncode == 130, err
+    assert not wait_until_gone(ray_dir, 60), "Ctrl-C stops every Ray process the command started"
+    assert not (folder / SUMMARY_FILE).exists() and list((folder / FOLDER).glob("*.ckpt"))
+    resumed = adrl_run(ray_dir, "--resume", str(folder), "--cluster", "ray", "--no-figures")
+    _, err = resumed.communicate(timeout=300)
+    assert resumed.returncode == 0, err
+    assert read_json(folder / RESUMED_FILE)["continued"] >= 1, "runs went on from their checkpoints"
+    same_bytes(local, folder)
+
+
+def test_a_two_node_ray_cluster_in_two_simulated_hosts_runs_tasks_on_both(local: Path, ray_dir: Path,
+                                                                           tmp_path: Path):
+    with SimulatedHosts(["head", "worker"]) as hosts:
+        head, worker = hosts.hosts["head"].address, hosts.hosts["worker"].address
+        env = ray_env(ray_dir)
+        ray_start = [str(BIN / "ray"), "start", "--block", "--num-cpus=1", "--disable-usage-stats"]
+        nodes = [("head", ["--head", f"--node-ip-address={head}", "--port=6379", "--include-dashboard=false"]),
+                 ("worker", [f"--address={head}:6379", f"--node-ip-address={worker}"])]
+        started: list[subprocess.Popen[str]] = []
+        try:
+            for name, flags in nodes:  # the worker joins a head that is up
+                started.append(hosts.start(name, [*ray_start, *flags], tmp_path / f"{name}.log", env=env,
+                                           start_new_session=True))
+                wait_for(f"Ray on the {name}", lambda n=name: "Ray runtime started" in (tmp_path / f"{n}.log").read_text())
+            in_head = ["ip", "netns", "exec", hosts.hosts["head"].namespace]
+            probe = "import ray, sys; ray.init(address=sys.argv[1], logging_level='ERROR'); print(len(ray.nodes()))"
+            wait_for("both nodes in Ray's node table", lambda: subprocess.run(
+                [*in_head, str(BIN / "python"), "-c", probe, f"{head}:6379"], env=env, capture_output=True,
+                text=True).stdout.strip() == "2")
+            driver = subprocess.run([*in_head, ADRL, "run", *RUNS, "--cluster", f"{head}:6379", "--out",
+                                     str(tmp_path / "cluster")], env=env, capture_output=True, text=True, timeout=300)
+            assert driver.returncode == 0, driver.stderr
+            placed = re.search(r"Ray ran 4 tasks on 2 nodes: (\S+) (\d+), (\S+) (\d+)", driver.stderr)
+            assert placed, driver.stderr
+            print(placed.group(0))  # the note quotes it
+            assert {placed.group(1), placed.group(3)} == {head, worker}
+            assert int(placed.group(2)) > 0 and int(placed.group(4)) > 0
+            same_bytes(local, tmp_path / "cluster")
+        finally:
+            for process in reversed(started):  # the worker leaves first: a head gone first makes it wait for it
+                with_signal(process.pid, signal.SIGTERM)  # `ray start --block` drains its node, then stops it
+                process.wait(timeout=60)
