@@ -106,6 +106,14 @@ def print_summary(out_dir: Path) -> None:
             for map_spec, variants in table["maps"].items() for variant, entry in variants.items()]
     print(text_table(("map", "variant", "greedy path", "failed", "path length", "sample complexity", "new actions",
                       "truncated"), rows))
+    from .text_table import number  # the IQMs (adrl/experiments/aggregates.py), where the summary has them
+
+    iqms = [[map_spec, variant, *(f"{number(e[m]['iqm']['iqm'])} [{number(e[m]['iqm']['low'])}, "
+                                  f"{number(e[m]['iqm']['high'])}]" for m in metrics[:2])]
+            for map_spec, variants in table["maps"].items() for variant, e in variants.items() if "iqm" in e[metrics[1]]]
+    if iqms:
+        print("interquartile mean [95% stratified bootstrap interval] over the same runs:")
+        print(text_table(("map", "variant", "greedy path", "path length"), iqms))
     tests = [(map_spec, variant, key, entry) for map_spec, variants in table["maps"].items()
              for variant, entry in variants.items() for key in entry["path_length"] if key.startswith("vs_")]
     if tests:

@@ -106,7 +106,8 @@ def record_study(study: Study, folder: Path, results: list[JobResult]) -> dict[s
     report reads, and the mark that it is done); returns that record."""
     from .summary import summarise
 
-    write_json(folder / "summary.json", summarise(study.config, results), sort_keys=True)
+    # no IQMs (adrl/experiments/aggregates.py): the study's 498 intervals, ~0.3 s each, would take half its 5 minutes
+    write_json(folder / "summary.json", summarise(study.config, results, aggregates=False), sort_keys=True)
     record = {"finals": finals(study.config, results), "claims": judge(study.config, results)}
     write_json(folder / FINALS_FILE, record)
     shutil.rmtree(folder / CHECKPOINTS, ignore_errors=True)

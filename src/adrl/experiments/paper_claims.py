@@ -22,6 +22,7 @@ from ..json_files import write_json
 from ..names import EPISODES_FILE
 from ..text_table import number
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
+from .aggregates import PROFILE_METRICS, performance_profiles
 from .claims import ALPHA, welch, window_change
 from .summary import final_window, greedy_final, metric_matrix
 
@@ -132,11 +133,24 @@ def load_results(out_dir: Path) -> list[JobResult]:
     return [JobResult(job, rows, []) for job, rows in runs.items()]
 
 
+def profile_finals(config: ExperimentConfig, results: list[JobResult]) -> dict[str, dict[str, dict[str, np.ndarray]]]:
+    """``[metric][map][variant]``: each run's final-window value of the claims' metrics (the greedy path's NaN for
+    a run none of whose rollouts reached the goal there: the profile counts it as no short path)."""
+    return {metric: {map_spec: {variant: greedy_final(results, config, map_spec, variant)[0]
+                                if metric == "greedy_path_length" else
+                                final_window(results, config, map_spec, variant, metric)
+                                for variant in config.variants} for map_spec in config.maps}
+            for metric in PROFILE_METRICS}
+
+
 def write_claims(config: ExperimentConfig, out_dir: Path) -> str:
-    """claims.csv and claims.json in the run folder; returns the table to print."""
-    rows = judge(config, load_results(out_dir))
+    """claims.csv and claims.json in the run folder, and the variants' performance profiles of the claims'
+    metrics (figures/profile-METRIC.png, adrl/experiments/aggregates.py); returns the table to print."""
+    results = load_results(out_dir)
+    profiles = performance_profiles(profile_finals(config, results), config.seed, out_dir / "figures")
+    rows = judge(config, results)
     if not rows:
-        return ""
+        return f"wrote the performance profiles {', '.join(p.name for p in profiles)} in {out_dir / 'figures'}"
     with open(out_dir / "claims.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]), lineterminator="\n")
         writer.writeheader()
@@ -150,5 +164,6 @@ def write_claims(config: ExperimentConfig, out_dir: Path) -> str:
         g = "" if math.isnan(r["hedges_g"]) else f", g = {r['hedges_g']:+.2f}"
         lines.append(f"  {r['claim']} [{r['map']}, {r['metric']}]: {r['treatment']} {number(r['treatment_mean'])}"
                      f"{versus} (diff {number(r['diff'], '+.2f')}, p {p}{g}): {r['verdict']}")
-    lines.append(f"wrote {out_dir / 'claims.csv'} and claims.json")
+    lines.append(f"wrote {out_dir / 'claims.csv'} and claims.json, and the performance profiles "
+                 f"{', '.join(p.name for p in profiles)} in {out_dir / 'figures'}")
     return "\n".join(lines)

@@ -9,6 +9,7 @@ import numpy as np
 from ..json_files import why_null
 from ..worlds.environment import METRIC_FIELDS
 from ..worlds.greedy import FAILED, REACHED
+from .aggregates import iqm_of
 from .claims import welch, window_change
 
 if TYPE_CHECKING:
@@ -16,6 +17,8 @@ if TYPE_CHECKING:
     from .jobs import JobResult
 
 CURVE_METRICS = ("path_length", "sample_complexity", "new_actions", "decisions")
+IQM_METRICS = ("path_length", "sample_complexity", "greedy_path_length")
+"""The metrics whose entries carry an "iqm" (adrl/experiments/aggregates.py): those of the paper's claims."""
 Z95 = 1.96
 
 
@@ -82,7 +85,7 @@ def success_final(results: list[JobResult], config: ExperimentConfig, map_spec: 
 
 
 def greedy_entry(results: list[JobResult], config: ExperimentConfig, map_spec: str, variant: str,
-                 baseline: str, window: int) -> dict[str, Any]:
+                 baseline: str, window: int, aggregates: bool = True) -> dict[str, Any]:
     """The greedy path's line of the summary: as the other metrics', over the runs with a reaching rollout."""
     final, rollouts, failed = greedy_final(results, config, map_spec, variant)
     kept = final[~np.isnan(final)]
@@ -92,16 +95,21 @@ def greedy_entry(results: list[JobResult], config: ExperimentConfig, map_spec: s
                              **why_null("ci95", "fewer than two runs' greedy rollouts reached the goal"),
                              "rollouts": rollouts, "failed": failed,
                              "plateau": window_change(greedy_matrix(results, map_spec, variant), window)}
+    if aggregates:
+        entry["iqm"] = iqm_of(kept, config.seed, map_spec, variant, "greedy_path_length")
     if variant != baseline:
         base = greedy_final(results, config, map_spec, baseline)[0]
         entry[f"vs_{baseline}"] = welch(kept, base[~np.isnan(base)])
     return entry
 
 
-def summarise(config: ExperimentConfig, results: list[JobResult]) -> dict[str, Any]:
+def summarise(config: ExperimentConfig, results: list[JobResult], aggregates: bool = True) -> dict[str, Any]:
     """Final-window mean and 95% CI per map, variant and metric (the greedy path's over its rollouts in the
     window), each variant's Welch test against the first variant and the change from the window before
-    (adrl.experiments.claims), plus truncation counts."""
+    (adrl.experiments.claims), plus truncation counts. With ``aggregates``, the IQM_METRICS' entries also get
+    their interquartile mean over the same per-run values and its 95% stratified bootstrap interval
+    (adrl/experiments/aggregates.py: ~0.3 s each, 6-7 s for 2 maps x 4 variants); the noise study, 30
+    experiments of them, leaves it out (adrl/experiments/noise.py)."""
     table: dict[str, Any] = {"window": min(config.window, config.episodes), "runs": config.runs,
                              "episodes": config.episodes, "maps": {}}
     baseline = config.variants[0]
@@ -115,11 +123,13 @@ def summarise(config: ExperimentConfig, results: list[JobResult]) -> dict[str, A
                 entry[metric] = {"mean": float(mean[0]), "ci95": float(half[0]),
                                  "plateau": window_change(metric_matrix(results, map_spec, variant, metric),
                                                           table["window"])}
+                if aggregates and metric in IQM_METRICS:
+                    entry[metric]["iqm"] = iqm_of(final, config.seed, map_spec, variant, metric)
                 if variant != baseline:  # the claim: this variant against the first (the paper's baseline)
                     entry[metric][f"vs_{baseline}"] = welch(final, final_window(results, config, map_spec,
                                                                                   baseline, metric))
             entry["greedy_path_length"] = greedy_entry(results, config, map_spec, variant, baseline,
-                                                       table["window"])
+                                                       table["window"], aggregates)
             success = success_final(results, config, map_spec, variant)
             success = success[~np.isnan(success)]
             if len(success):
