@@ -1,5 +1,6 @@
 """Experiments on Ray (issue #34): `--cluster` gives the local runner's run folder byte for byte, on a local Ray,
-after a worker is killed, after Ctrl-C and `--resume`, and on a two-node cluster in two simulated hosts. Every
+after a worker is killed, after Ctrl-C and `--resume`; a sweep on a two-node cluster in two simulated hosts gives
+the local sweep's folder. Every
 Ray here is started and stopped by its test, its dashboard off, and none of its processes is left behind.
 
 One file, so pytest-xdist (--dist loadfile) runs these one after another: two Rays at once would starve the
@@ -8,6 +9,7 @@ suite's two cores."""
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import re
 import signal
@@ -22,6 +24,7 @@ import pytest
 from adrl.experiments.checkpoints import FOLDER
 from adrl.experiments.config import ExperimentConfig
 from adrl.experiments.runner import run_experiment
+from adrl.experiments.sweep import SweepConfig, run_sweep, trial_folder
 from adrl.json_files import read_json
 from adrl.names import EPISODES_FILE, RESUMED_FILE, SUMMARY_FILE
 from tests.ros.hosts import SimulatedHosts
@@ -36,6 +39,12 @@ RUNS = ["--maps", "g1", "--variants", "sarsa-ad@0", "--runs", "4", "--episodes",
 and for a second node to take some."""
 
 
+SWEEP = {"experiment": {"maps": ["g1"], "variants": ["sarsa-ad"], "runs": 2, "episodes": 1500, "engine": "reference",
+                        "checkpoint_period": 0.2},
+         "grid": {"learner.delta": [0.0, 1.0]}}
+"""A sweep of four runs as long as RUNS'."""
+
+
 def config_of(flags: list[str]) -> ExperimentConfig:
     from adrl.cli import build_parser, config_from_args
 
@@ -47,6 +56,12 @@ def local(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The local runner's run folder (process pool), to compare with."""
     return run_experiment(config_of(RUNS), tmp_path_factory.mktemp("local") / "run", show_progress=False,
                           figures=False)
+
+
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The sweep on the local process pool, to compare with."""
+    return run_sweep(SweepConfig.from_dict(SWEEP), tmp_path_factory.mktemp("local") / "sweep", workers=2)
 
 
 @pytest.fixture
@@ -151,8 +166,8 @@ def test_ctrl_c_cancels_every_ray_task_and_resume_goes_on_to_the_same_results(lo
     same_bytes(local, folder)
 
 
-def test_a_two_node_ray_cluster_in_two_simulated_hosts_runs_tasks_on_both(local: Path, ray_dir: Path,
-                                                                           tmp_path: Path):
+def test_a_sweep_on_a_two_node_ray_cluster_in_two_simulated_hosts_runs_tasks_on_both(local_sweep: Path,
+                                                                                     ray_dir: Path, tmp_path: Path):
     with SimulatedHosts(["head", "worker"]) as hosts:
         head, worker = hosts.hosts["head"].address, hosts.hosts["worker"].address
         env = ray_env(ray_dir)
@@ -170,15 +185,20 @@ def test_a_two_node_ray_cluster_in_two_simulated_hosts_runs_tasks_on_both(local:
             wait_for("both nodes in Ray's node table", lambda: subprocess.run(
                 [*in_head, str(BIN / "python"), "-c", probe, f"{head}:6379"], env=env, capture_output=True,
                 text=True).stdout.strip() == "2")
-            driver = subprocess.run([*in_head, ADRL, "run", *RUNS, "--cluster", f"{head}:6379", "--out",
-                                     str(tmp_path / "cluster")], env=env, capture_output=True, text=True, timeout=300)
+            (tmp_path / "sweep.yaml").write_text(json.dumps(SWEEP))
+            driver = subprocess.run([*in_head, ADRL, "sweep", str(tmp_path / "sweep.yaml"), "--cluster", f"{head}:6379",
+                                     "--out", str(tmp_path / "cluster"), "--no-report"], env=env, capture_output=True,
+                                    text=True, timeout=300)
             assert driver.returncode == 0, driver.stderr
             placed = re.search(r"Ray ran 4 tasks on 2 nodes: (\S+) (\d+), (\S+) (\d+)", driver.stderr)
             assert placed, driver.stderr
             print(placed.group(0))  # the note quotes it
             assert {placed.group(1), placed.group(3)} == {head, worker}
             assert int(placed.group(2)) > 0 and int(placed.group(4)) > 0
-            same_bytes(local, tmp_path / "cluster")
+            for name in ("results.csv", "results.json", "sweep.json"):
+                assert (tmp_path / "cluster" / name).read_bytes() == (local_sweep / name).read_bytes(), name
+            for trial in (0, 1):
+                same_bytes(trial_folder(local_sweep, trial), trial_folder(tmp_path / "cluster", trial))
         finally:
             for process in reversed(started):  # the worker leaves first: a head gone first makes it wait for it
                 with_signal(process.pid, signal.SIGTERM)  # `ray start --block` drains its node, then stops it

@@ -172,3 +172,8 @@ def box_pushing_n(num_agents: int, **overrides: Any) -> ExperimentConfig:
 
 PRESETS = {"navigation": paper_navigation, "box-pushing": paper_box_pushing}
 """The paper's two experiments by name (``adrl run --preset``, ``adrl reproduce``, adrl.api.run_experiment)."""
+
+
+SECTIONS: dict[str, type] = {"learner": LearnerConfig, "world": WorldNoise}
+"""ExperimentConfig's sections, whose fields are keys of their own (``--alpha``, ``--slip``; ``learner.delta``
+in a sweep)."""

@@ -12,7 +12,6 @@ world and p, by Welch's t-test and Hedges' g on the runs' final-window values, j
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import math
 import shutil
@@ -28,7 +27,8 @@ from .claims import welch
 from .config import ExperimentConfig, WorldNoise, paper_box_pushing, paper_navigation
 from .jobs import JobResult
 from .paper_claims import judge
-from .summary import final_window, greedy_final, success_final
+from .summary import FINAL_METRICS, run_finals
+from .tables import write_table
 
 LEVELS = (0.0, 0.05, 0.1, 0.2, 0.3)
 """The slip probabilities of the study."""
@@ -40,7 +40,6 @@ OPTIONS: dict[str, dict[str, Any]] = {
 OPTION_VARIANTS = ("sarsa-ad@0",)
 """The variant the options are tried on: Sarsa-AD at the paper's best delta (the variants without a discovery test are
 the same under every option; delta = 1 would cost the study a third more time, issue 37 asks for 5 minutes)."""
-METRICS = ("greedy_path_length", "greedy_success", "path_length", "sample_complexity", "new_actions")
 FINALS_FILE = "finals.json"
 BASELINE = {"navigation": "sarsa", "box-pushing": "jal"}
 
@@ -78,21 +77,6 @@ def studies(runs: int = 20, episodes: int = 10000, seed: int = 0, workers: int =
     return out
 
 
-def finals(config: ExperimentConfig, results: list[JobResult]) -> dict[str, Any]:
-    """Per map, variant and metric, the final-window value of each run (None: no greedy rollout of that run
-    reached the goal in the window)."""
-    table: dict[str, Any] = {}
-    for map_spec in config.maps:
-        for variant in config.variants:
-            entry = {metric: final_window(results, config, map_spec, variant, metric).tolist()
-                     for metric in METRICS if not metric.startswith("greedy")}
-            entry["greedy_path_length"] = greedy_final(results, config, map_spec, variant)[0].tolist()
-            entry["greedy_success"] = success_final(results, config, map_spec, variant).tolist()
-            table.setdefault(map_spec, {})[variant] = {k: [None if math.isnan(v) else v for v in values]
-                                                      for k, values in entry.items()}
-    return table
-
-
 def start_study(study: Study, folder: Path) -> CheckpointStore | None:
     """An experiment's folder before its runs (config.json), and its checkpoints (a stopped study goes on)."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -108,7 +92,7 @@ def record_study(study: Study, folder: Path, results: list[JobResult]) -> dict[s
 
     # no IQMs (adrl/experiments/aggregates.py): the study's 498 intervals, ~0.3 s each, would take half its 5 minutes
     write_json(folder / "summary.json", summarise(study.config, results, aggregates=False), sort_keys=True)
-    record = {"finals": finals(study.config, results), "claims": judge(study.config, results)}
+    record = {"finals": run_finals(study.config, results), "claims": judge(study.config, results)}
     write_json(folder / FINALS_FILE, record)
     shutil.rmtree(folder / CHECKPOINTS, ignore_errors=True)
     return record
@@ -136,7 +120,7 @@ def comparison_rows(done: list[tuple[Study, dict[str, Any]]]) -> list[dict[str, 
                 row: dict[str, Any] = {"task": study.config.task, "map": map_spec, "model": study.model, "slip": study.p,
                                        "options": study.options, "variant": variant, "baseline": base_name,
                                        "runs": study.config.runs}
-                for metric in METRICS:
+                for metric in FINAL_METRICS:
                     mine = _values(entry[metric])
                     row[metric] = float(mine.mean()) if len(mine) else math.nan
                     test = welch(mine, _values(base_finals[metric])) if variant != base_name else {}
@@ -150,15 +134,6 @@ def claim_rows(done: list[tuple[Study, dict[str, Any]]]) -> list[dict[str, Any]]
     """The paper's claims judged per p (the studies as written)."""
     return [{"model": study.model, "slip": study.p, **row} for study, record in done if study.options == "as-written"
             for row in record["claims"]]
-
-
-def write_table(path: Path, rows: list[dict[str, Any]]) -> None:
-    """A CSV of every key any row has (a JSON record read back says why a value is null in a key of its own)."""
-    fields = list(dict.fromkeys(key for row in rows for key in row))
-    with open(path, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=fields, lineterminator="\n")
-        writer.writeheader()
-        writer.writerows(rows)
 
 
 def headline(rows: list[dict[str, Any]]) -> str:

@@ -206,26 +206,38 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool 
     With ``resume``, the folder's runs go on from
     their checkpoints (finished ones are kept; with ``allow_other_version`` also those another version of adrl
     wrote); the checkpoints are removed once the outputs are written."""
-    from . import summary as summary_mod
+    store = start_run_folder(config, out_dir, resume, allow_other_version)
+    with tqdm(total=len(jobs_of(config)), unit="run", disable=not show_progress, desc="runs", smoothing=0.1) as bar:
+        results = run_jobs(config, progress=lambda _: bar.update(), store=store, cluster=cluster)
+    write_run_folder(config, out_dir, results, figures, resume)
+    shutil.rmtree(out_dir / CHECKPOINTS, ignore_errors=True)
+    return out_dir
 
+
+def start_run_folder(config: ExperimentConfig, out_dir: Path, resume: bool = False,
+                     allow_other_version: bool = False) -> CheckpointStore | None:
+    """A run folder's config.json, and its runs' checkpoint store (None without checkpoints): a fresh run never
+    continues an old one's checkpoints; a resumed one keeps them."""
     out_dir.mkdir(parents=True, exist_ok=True)
     config_json = config.to_json()
     if not resume:
         (out_dir / "config.json").write_text(config_json + "\n")
-        shutil.rmtree(out_dir / CHECKPOINTS, ignore_errors=True)  # a fresh run never continues an old one
-    store = CheckpointStore(out_dir, config_json, allow_other_version) if config.checkpoint_period else None
-    with tqdm(total=len(jobs_of(config)), unit="run", disable=not show_progress, desc="runs", smoothing=0.1) as bar:
-        results = run_jobs(config, progress=lambda _: bar.update(), store=store, cluster=cluster)
+        shutil.rmtree(out_dir / CHECKPOINTS, ignore_errors=True)
+    return CheckpointStore(out_dir, config_json, allow_other_version) if config.checkpoint_period else None
+
+
+def write_run_folder(config: ExperimentConfig, out_dir: Path, results: list[JobResult], figures: bool = True,
+                     resume: bool = False) -> None:
+    """What a run folder holds beside config.json (the module's docstring), from the runs' results."""
+    from .summary import summarise
+
     (out_dir / EPISODES_FILE).write_text(episodes_csv(results))
     if resume:
         write_json(out_dir / RESUMED_FILE, resumed_record(results), indent=1)
-    table = summary_mod.summarise(config, results)
-    write_json(out_dir / SUMMARY_FILE, table, sort_keys=True)
+    write_json(out_dir / SUMMARY_FILE, summarise(config, results), sort_keys=True)
     paths = {f"{r.job.map_spec}/{r.job.variant}": [list(s) for s in r.greedy_path] for r in results if r.job.run == 0}
     write_json(out_dir / "paths.json", paths, indent=1, sort_keys=True)
     if figures:
         from .figures import write_figures
 
         write_figures(config, results, out_dir / "figures")
-    shutil.rmtree(out_dir / CHECKPOINTS, ignore_errors=True)
-    return out_dir

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -139,4 +140,23 @@ def summarise(config: ExperimentConfig, results: list[JobResult], aggregates: bo
             entry["truncated_episodes"] = int(truncated.sum())
             per_variant[variant] = entry
         table["maps"][map_spec] = per_variant
+    return table
+
+
+FINAL_METRICS = ("greedy_path_length", "greedy_success", "path_length", "sample_complexity", "new_actions")
+"""The final-window metrics of each run that studies and sweeps tabulate (run_finals)."""
+
+
+def run_finals(config: ExperimentConfig, results: list[JobResult]) -> dict[str, Any]:
+    """Per map, variant and metric, the final-window value of each run, in run order (None: no greedy rollout of
+    that run reached the goal in the window, or no evaluation there)."""
+    table: dict[str, Any] = {}
+    for map_spec in config.maps:
+        for variant in config.variants:
+            entry = {metric: final_window(results, config, map_spec, variant, metric).tolist()
+                     for metric in FINAL_METRICS if not metric.startswith("greedy")}
+            entry["greedy_path_length"] = greedy_final(results, config, map_spec, variant)[0].tolist()
+            entry["greedy_success"] = success_final(results, config, map_spec, variant).tolist()
+            table.setdefault(map_spec, {})[variant] = {k: [None if math.isnan(v) else v for v in values]
+                                                      for k, values in entry.items()}
     return table
