@@ -8,14 +8,11 @@ suite's two cores."""
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
 import re
 import signal
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -27,10 +24,10 @@ from adrl.experiments.runner import run_experiment
 from adrl.experiments.sweep import SweepConfig, run_sweep, trial_folder
 from adrl.json_files import read_json
 from adrl.names import EPISODES_FILE, RESUMED_FILE, SUMMARY_FILE
+from tests.cluster.ray_hosts import new_ray_root, processes_under, ray_cluster, ray_env, run_on, wait_for, wait_until_gone, with_signal
 from tests.ros.hosts import SimulatedHosts
 
-BIN = Path(sys.executable).parent
-ADRL = str(BIN / "adrl")
+ADRL = str(Path(sys.executable).parent / "adrl")
 COMPARED = ("config.json", EPISODES_FILE, SUMMARY_FILE, "paths.json")
 """The files of a run folder that must be the same bytes whichever engine ran it."""
 RUNS = ["--maps", "g1", "--variants", "sarsa-ad@0", "--runs", "4", "--episodes", "1500", "--engine", "reference",
@@ -66,64 +63,14 @@ def local_sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture
 def ray_dir() -> Iterator[Path]:
-    """A Ray root of this test's own (RAY_TMPDIR; short: Ray's socket paths must fit 107 bytes). Every process
-    started under it has it in its environment, which is how the test finds them, and checks none is left."""
-    root = Path(f"/tmp/adrl-ray-{os.getpid()}-{time.monotonic_ns() % 10**6}")
-    root.mkdir()
+    """A Ray root of this test's own; checks no process of it is left."""
+    root = new_ray_root()
     yield root
     leftover = wait_until_gone(root, 30)
     for pid in leftover:  # clean up for the next test before failing this one
         with_signal(pid, signal.SIGKILL)
     assert not leftover, f"Ray processes left behind: {leftover}"
     subprocess.run(["rm", "-rf", str(root)], check=False)
-
-
-def ray_env(root: Path) -> dict[str, str]:
-    return {**os.environ, "RAY_TMPDIR": str(root), "RAY_USAGE_STATS_ENABLED": "0"}
-
-
-def processes_under(root: Path) -> dict[int, str]:
-    """pid -> command line of every process whose environment names this Ray root."""
-    token = f"RAY_TMPDIR={root}".encode()
-    found = {}
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit() or int(entry.name) == os.getpid():
-            continue
-        try:
-            if token in (entry / "environ").read_bytes().split(b"\0"):
-                found[int(entry.name)] = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-        except OSError:
-            continue
-    return found
-
-
-def wait_until_gone(root: Path, seconds: float) -> dict[int, str]:
-    deadline = time.monotonic() + seconds
-    while (alive := {p: c for p, c in processes_under(root).items() if not zombie(p)}) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    return alive
-
-
-def zombie(pid: int) -> bool:
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
-    except OSError:
-        return True
-
-
-def with_signal(pid: int, sig: int) -> None:
-    with contextlib.suppress(ProcessLookupError):
-        os.kill(pid, sig)
-
-
-def wait_for(what: str, condition, seconds: float = 120):  # type: ignore[no-untyped-def]
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        found = condition()
-        if found:
-            return found
-        time.sleep(0.1)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 def same_bytes(a: Path, b: Path) -> None:
@@ -168,38 +115,18 @@ def test_ctrl_c_cancels_every_ray_task_and_resume_goes_on_to_the_same_results(lo
 
 def test_a_sweep_on_a_two_node_ray_cluster_in_two_simulated_hosts_runs_tasks_on_both(local_sweep: Path,
                                                                                      ray_dir: Path, tmp_path: Path):
-    with SimulatedHosts(["head", "worker"]) as hosts:
-        head, worker = hosts.hosts["head"].address, hosts.hosts["worker"].address
-        env = ray_env(ray_dir)
-        ray_start = [str(BIN / "ray"), "start", "--block", "--num-cpus=1", "--disable-usage-stats"]
-        nodes = [("head", ["--head", f"--node-ip-address={head}", "--port=6379", "--include-dashboard=false"]),
-                 ("worker", [f"--address={head}:6379", f"--node-ip-address={worker}"])]
-        started: list[subprocess.Popen[str]] = []
-        try:
-            for name, flags in nodes:  # the worker joins a head that is up
-                started.append(hosts.start(name, [*ray_start, *flags], tmp_path / f"{name}.log", env=env,
-                                           start_new_session=True))
-                wait_for(f"Ray on the {name}", lambda n=name: "Ray runtime started" in (tmp_path / f"{n}.log").read_text())
-            in_head = ["ip", "netns", "exec", hosts.hosts["head"].namespace]
-            probe = "import ray, sys; ray.init(address=sys.argv[1], logging_level='ERROR'); print(len(ray.nodes()))"
-            wait_for("both nodes in Ray's node table", lambda: subprocess.run(
-                [*in_head, str(BIN / "python"), "-c", probe, f"{head}:6379"], env=env, capture_output=True,
-                text=True).stdout.strip() == "2")
-            (tmp_path / "sweep.yaml").write_text(json.dumps(SWEEP))
-            driver = subprocess.run([*in_head, ADRL, "sweep", str(tmp_path / "sweep.yaml"), "--cluster", f"{head}:6379",
-                                     "--out", str(tmp_path / "cluster"), "--no-report"], env=env, capture_output=True,
-                                    text=True, timeout=300)
-            assert driver.returncode == 0, driver.stderr
-            placed = re.search(r"Ray ran 4 tasks on 2 nodes: (\S+) (\d+), (\S+) (\d+)", driver.stderr)
-            assert placed, driver.stderr
-            print(placed.group(0))  # the note quotes it
-            assert {placed.group(1), placed.group(3)} == {head, worker}
-            assert int(placed.group(2)) > 0 and int(placed.group(4)) > 0
-            for name in ("results.csv", "results.json", "sweep.json"):
-                assert (tmp_path / "cluster" / name).read_bytes() == (local_sweep / name).read_bytes(), name
-            for trial in (0, 1):
-                same_bytes(trial_folder(local_sweep, trial), trial_folder(tmp_path / "cluster", trial))
-        finally:
-            for process in reversed(started):  # the worker leaves first: a head gone first makes it wait for it
-                with_signal(process.pid, signal.SIGTERM)  # `ray start --block` drains its node, then stops it
-                process.wait(timeout=60)
+    with SimulatedHosts(["head", "worker"]) as hosts, ray_cluster(hosts, ["head", "worker"], ray_dir,
+                                                                  tmp_path) as address:
+        (tmp_path / "sweep.yaml").write_text(json.dumps(SWEEP))
+        driver = run_on(hosts, "head", [ADRL, "sweep", str(tmp_path / "sweep.yaml"), "--cluster", address, "--out",
+                                        str(tmp_path / "cluster"), "--no-report"], ray_dir, timeout=300)
+        assert driver.returncode == 0, driver.stderr
+    placed = re.search(r"Ray ran 4 tasks on 2 nodes: (\S+) (\d+), (\S+) (\d+)", driver.stderr)
+    assert placed, driver.stderr
+    print(placed.group(0))  # the note quotes it
+    assert {placed.group(1), placed.group(3)} == {hosts.hosts["head"].address, hosts.hosts["worker"].address}
+    assert int(placed.group(2)) > 0 and int(placed.group(4)) > 0
+    for name in ("results.csv", "results.json", "sweep.json"):
+        assert (tmp_path / "cluster" / name).read_bytes() == (local_sweep / name).read_bytes(), name
+    for trial in (0, 1):
+        same_bytes(trial_folder(local_sweep, trial), trial_folder(tmp_path / "cluster", trial))
