@@ -33,7 +33,7 @@ from typing import Any, NoReturn
 from .api import default_out
 from .errors import AdrlError, RunStopped
 from .experiments.claims import format_test
-from .experiments.config import PRESETS, SECTIONS, ExperimentConfig, box_pushing_n
+from .experiments.config import PRESETS, SECTIONS, ExperimentConfig, Loggers, box_pushing_n
 from .experiments.engines import CLUSTER_HELP
 from .headroom import HEADROOM_MAX_TILES
 from .json_files import read_json
@@ -177,6 +177,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     overrides: dict[str, Any] = {"workers": args.workers, "seed": args.seed}
     overrides.update({k: getattr(args, k) for k in ("runs", "episodes") if getattr(args, k) is not None})
     out = Path(args.out) if args.out else default_out(f"paper-{args.task}")
+    if args.tensorboard:
+        if args.task == "noise":
+            raise AdrlError("--tensorboard is for navigation, box-pushing and box-pushing-n (the noise study is many "
+                            "experiments); give it to `adrl run` for one of them")
+        overrides["loggers"] = Loggers(tensorboard=args.tensorboard)
     if args.task == "noise":
         from .experiments.noise import run_noise_study
 
@@ -203,7 +208,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         entries = joint_table_entries(n)
         print(f"--- {n} agents: each JAL agent's joint table holds {entries:,} values per state "
               f"({entries * 8 / 1024:,.1f} KiB as float64) before any discovery ---")
-        run_and_report(box_pushing_n(n, **overrides), out / f"n{n}", cluster=args.cluster)
+        loggers = {"loggers": Loggers(str(Path(args.tensorboard) / f"n{n}"))} if args.tensorboard else {}
+        run_and_report(box_pushing_n(n, **{**overrides, **loggers}), out / f"n{n}", cluster=args.cluster)
         print(f"peak memory so far: {peak_memory_mb():,.0f} MB (the largest process: this one or a worker)")
     print(write_scaling_report(out, args.agents))
     return 0
@@ -307,6 +313,9 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce_cmd.add_argument("--seed", type=int, default=0)
     reproduce_cmd.add_argument("--out", help="run folder (default runs/paper-TASK-TIMESTAMP)")
     reproduce_cmd.add_argument("--cluster", default="", metavar="ADDRESS", help=CLUSTER_HELP)
+    reproduce_cmd.add_argument("--tensorboard", default="", metavar="DIR",
+                               help="also write each run's TensorBoard event files to DIR/MAP/VARIANT/run-K "
+                                    "(box-pushing-n: DIR/nN/...; tensorboard --logdir DIR)")
     reproduce_cmd.set_defaults(func=cmd_reproduce)
 
     sweep_cmd = sub.add_parser(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import signal
 import subprocess
@@ -11,10 +12,13 @@ from pathlib import Path
 
 import pytest
 
+from adrl.experiments.config import Loggers
+from adrl.experiments.tensorboard import run_folder
 from adrl.names import EPISODES_FILE
 from adrl.runtime.launch_config import AgentSpec, WorldSpec
 from adrl.runtime.launcher import NodeDied, episodes_done, launch
 from adrl.runtime.report import read_episode_table
+from tests.core.test_trackers import config_in, events_of, expected_events
 from tests.ros.runs import distributed_rows, in_process_rows, kill_9_once_running, wait_for
 
 pytestmark = pytest.mark.ros
@@ -79,11 +83,15 @@ def test_navigation_with_slips_matches_in_process_and_records_where_each_move_ai
         world=WorldSpec(task="navigation", map="g1", max_decisions=400, slip=0.2, slip_model="stall"), episodes=12,
         seed=5, greedy_every=4, greedy_rollouts=3, agents=(AgentSpec("walker", "sarsa-ad@0"),),
     )
-    config = dataclasses.replace(config, record=True)
+    config = dataclasses.replace(config, record=True, loggers=Loggers(tensorboard=str(tmp_path / "board")))
     config = dataclasses.replace(config, learner=dataclasses.replace(
         config.learner, alpha=0.125, epsilon=0.15, window_states="intended", success_weighted=True))
     launch(config, tmp_path)
     assert distributed_rows(tmp_path) == in_process_rows(config)
+    with open(tmp_path / EPISODES_FILE, newline="") as table:  # the environment's TensorBoard events: episodes.csv's
+        scalars, text = events_of(run_folder(tmp_path / "board", "g1", "sarsa-ad@0", 0))
+        assert scalars == expected_events(list(csv.DictReader(table)))
+    assert config_in(text)["launch"]["world"]["slip"] == 0.2
     with open(tmp_path / "run.mcap", "rb") as handle:
         moves = [(tuple(m.state), tuple(m.intended_state), tuple(m.next_state)) for _, _, _, m in
                  make_reader(handle, decoder_factories=[DecoderFactory()]).iter_decoded_messages([JOINT_ACTION_TOPIC])]

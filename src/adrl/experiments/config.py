@@ -48,6 +48,17 @@ class WorldNoise:
 
 
 @dataclass(frozen=True)
+class Loggers:
+    """Where a run's figures also go as it is written (adrl/experiments/tensorboard.py): an experiment file's and a
+    launch file's ``loggers`` section. Changes no number; a run folder's config.json states it only when set."""
+
+    __pydantic_config__ = STRICT
+
+    tensorboard: str = ""
+    """A folder for TensorBoard event files, DIR/MAP/VARIANT/run-K per run (tensorboard --logdir DIR); empty: none."""
+
+
+@dataclass(frozen=True)
 class ExperimentConfig:
     """Maps x variants x runs of one task, each run seeded from one root seed."""
 
@@ -85,6 +96,8 @@ class ExperimentConfig:
     teams of up to 6 agents (adrl/kernels/); 'reference': the readable Python learners."""
     learner: LearnerConfig = field(default_factory=LearnerConfig)
     """Learner parameters shared by every variant (a variant sets discovery and delta)."""
+    loggers: Loggers = field(default_factory=Loggers)
+    """Trackers the runs also write to: loggers.tensorboard (adrl/experiments/tensorboard.py)."""
     checkpoint_period: float = 10.0
     """Seconds between checkpoints of each run in RUNDIR/checkpoints, taken at the next episode boundary
     (0: none), so `adrl run --resume` goes on after a kill; a run shorter than this is simply re-run.
@@ -122,7 +135,12 @@ class ExperimentConfig:
         return self.world.slip_for(self.task)
 
     def to_json(self) -> str:
-        return dumps(asdict(self), indent=2, sort_keys=True)
+        """config.json; ``loggers`` only when set, so a run that asks for none records what it did before it
+        existed (and its checkpoints' hash is theirs; a file without it reads as no loggers)."""
+        data = asdict(self)
+        if self.loggers == Loggers():
+            del data["loggers"]
+        return dumps(data, indent=2, sort_keys=True)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "experiment configuration") -> ExperimentConfig:
@@ -174,6 +192,6 @@ PRESETS = {"navigation": paper_navigation, "box-pushing": paper_box_pushing}
 """The paper's two experiments by name (``adrl run --preset``, ``adrl reproduce``, adrl.api.run_experiment)."""
 
 
-SECTIONS: dict[str, type] = {"learner": LearnerConfig, "world": WorldNoise}
-"""ExperimentConfig's sections, whose fields are keys of their own (``--alpha``, ``--slip``; ``learner.delta``
-in a sweep)."""
+SECTIONS: dict[str, type] = {"learner": LearnerConfig, "world": WorldNoise, "loggers": Loggers}
+"""ExperimentConfig's sections, whose fields are keys of their own (``--alpha``, ``--slip``, ``--tensorboard``;
+``learner.delta`` in a sweep)."""

@@ -7,6 +7,8 @@ Run folder layout:
     resumed.json    after ``--resume``: the episode each job continued from (0: started over)
     paths.json      the greedy path of run 0 of each map and variant
     figures/*.png   learning curves and maps with greedy paths
+With ``loggers.tensorboard``, each run's TensorBoard event files too, in that folder
+(adrl/experiments/tensorboard.py).
 """
 
 from __future__ import annotations
@@ -206,6 +208,10 @@ def run_experiment(config: ExperimentConfig, out_dir: Path, show_progress: bool 
     With ``resume``, the folder's runs go on from
     their checkpoints (finished ones are kept; with ``allow_other_version`` also those another version of adrl
     wrote); the checkpoints are removed once the outputs are written."""
+    if config.loggers.tensorboard:
+        from .tensorboard import check_logdir
+
+        check_logdir(config.loggers.tensorboard)
     store = start_run_folder(config, out_dir, resume, allow_other_version)
     with tqdm(total=len(jobs_of(config)), unit="run", disable=not show_progress, desc="runs", smoothing=0.1) as bar:
         results = run_jobs(config, progress=lambda _: bar.update(), store=store, cluster=cluster)
@@ -237,6 +243,10 @@ def write_run_folder(config: ExperimentConfig, out_dir: Path, results: list[JobR
     write_json(out_dir / SUMMARY_FILE, summarise(config, results), sort_keys=True)
     paths = {f"{r.job.map_spec}/{r.job.variant}": [list(s) for s in r.greedy_path] for r in results if r.job.run == 0}
     write_json(out_dir / "paths.json", paths, indent=1, sort_keys=True)
+    if config.loggers.tensorboard:
+        from .tensorboard import write_finished_runs
+
+        write_finished_runs(config.loggers.tensorboard, results, config.to_json())
     if figures:
         from .figures import write_figures
 

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
-from ..experiments.config import WorldNoise
+from ..experiments.config import Loggers, WorldNoise
 from ..learners.config import LearnerConfig
 from ..learners.registry import ENGINE, check_engine, check_spec, plugin_imports
 from ..learners.variants import one_delta
@@ -142,6 +142,8 @@ class LaunchConfig:
     low_latency: bool = False
     """Hold this host's CPUs out of deep idle states while the run is on: faster lockstep steps, idle CPUs
     spin (adrl/runtime/low_latency.py; needs root). Speed only: the numbers are the same."""
+    loggers: Loggers = field(default_factory=Loggers)
+    """Trackers the environment also writes the run to as its episodes end: loggers.tensorboard."""
 
     def __post_init__(self) -> None:
         if self.world.task not in TASK_KINDS:

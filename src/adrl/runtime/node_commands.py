@@ -47,9 +47,9 @@ class RunFolder:
 
 
 def launch_key(config: LaunchConfig, name: str, kind: str) -> tuple[Any, ...]:
-    """The launch file's key ``name`` of type ``kind`` as (value,): LaunchConfig's, else its world's, else its
-    network's; () if none has it (a launch file's ``record: true`` is not an env's ``record: PATH``)."""
-    for source in (config, config.world, config.network):
+    """The launch file's key ``name`` of type ``kind`` as (value,): LaunchConfig's, else its world's, its
+    network's or its loggers'; () if none has it (a launch file's ``record: true`` is not an env's ``record: PATH``)."""
+    for source in (config, config.world, config.network, config.loggers):
         for f in dataclasses.fields(source):
             if f.name == name and f.type == kind:
                 return (getattr(source, name),)

@@ -83,6 +83,9 @@ class EnvNodeConfig:
     """Seconds between chunk flushes of the recording: at most about this much is lost on SIGKILL."""
     foxglove: str = ""
     """[HOST:]PORT to serve the run live over the Foxglove WebSocket protocol (empty: no server)."""
+    tensorboard: str
+    """Folder for the run's TensorBoard event files, written as episodes end to FOLDER/MAP/TEAM/run-K (the launch
+    file's loggers.tensorboard; adrl/experiments/tensorboard.py); empty: none."""
     engine: str
     """'compiled': moves go through the compiled step the in-process kernel uses; 'reference': the
     readable Environment.step. Same numbers."""

@@ -22,6 +22,10 @@ def check_run(config: LaunchConfig, out: Path | None = None) -> None:
     """Load the map, build the team as every runtime builds it, and let each learner act once at the start."""
     if out is not None:
         check_output_folder(out)
+    if config.loggers.tensorboard:
+        from ..experiments.tensorboard import check_logdir
+
+        check_logdir(config.loggers.tensorboard)
     members = [(a.learner, config.agent_learner_config(a)) for a in config.agents]
     if config.engine == "compiled" and TASKS[config.world.task].compiled is not None:
         from ..kernels.warm import compile_agent

@@ -50,6 +50,7 @@ def launch_hash(config: LaunchConfig) -> str:
     data = config.to_dict()
     data.pop("output", None)  # the folder a run is written to changes no number
     data.pop("low_latency", None)  # nor how fast the CPUs wake (and runs from before it existed keep their hash)
+    data.pop("loggers", None)  # nor where else it is written (the same)
     return config_hash(json.dumps(data, sort_keys=True))
 
 

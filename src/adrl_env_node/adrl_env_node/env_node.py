@@ -24,6 +24,7 @@ from rclpy.node import Node  # noqa: E402
 
 from adrl.auth import ENV, read_keys  # noqa: E402
 from adrl.errors import ProtocolError  # noqa: E402
+from adrl.experiments.tensorboard import RunTracker  # noqa: E402
 from adrl.learners.registry import build_environment  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
 from adrl.messages import Wire  # noqa: E402
@@ -86,6 +87,8 @@ class EnvNode(Publishing, Watching, Node):
         self.sent: Counter[str] = Counter(resumed.sent if resumed is not None else {})
         """Those of them published on the wire (per-step records go only to listeners)."""
         self.finished: list[EpisodeMetrics] = earlier
+        self.tracker: RunTracker | None = None
+        """The run's TensorBoard event file (config.tensorboard), opened once the team is in: its learners name it."""
         self.failure: str | None = None
         """Why the run cannot go on (set with ``done``), when it stops before its last episode."""
         self.silent_exit = False

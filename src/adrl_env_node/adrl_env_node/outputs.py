@@ -13,6 +13,7 @@ from adrl_ros.lifecycle import CONTEXT_SHUT_DOWN, STOPPED_EXIT_CODE, StopRequest
 from adrl_ros.startup import TEARDOWN_LIMIT, leave_after
 from rclpy.executors import ExternalShutdownException
 
+from adrl.experiments.tensorboard import RunTracker, run_folder, team_label
 from adrl.json_files import write_json
 from adrl.names import PUBLISHED_COUNTS_FILE, SILENT_EXIT_CODE, SUMMARY_FILE
 from adrl.protocol.env_side import Phase
@@ -22,11 +23,13 @@ from adrl.runtime.report import summary_window, write_summary
 def close_outputs(node: Any, ended: str) -> None:
     """Close what the run wrote, each step on its own: none needs ROS, and one failing keeps the rest.
 
-    Order: the episode table, the recording (summary, statistics, footer and
+    Order: the episode table, the TensorBoard events, the recording (summary, statistics, footer and
     statistics), published.json, summary.json of the finished episodes.
     """
     out = Path(node.config.output_dir) if node.config.output_dir else None
     steps: list[tuple[str, Callable[[], object]]] = [("episode table", node.table.close)]
+    if node.tracker is not None:
+        steps.append(("TensorBoard events", node.tracker.close))
     if node.log is not None:
         steps.append(("recording", node.log.close))
     if out is not None:
@@ -42,6 +45,19 @@ def close_outputs(node: Any, ended: str) -> None:
             node.get_logger().error(f"could not close the {what}: {type(err).__name__}: {err}")
     node.get_logger().info(f"run {ended} after {len(node.finished)} of {node.config.episodes} episodes; "
                            f"outputs closed")
+
+
+def open_tracker(node: Any) -> RunTracker | None:
+    """The run's TensorBoard event file when config.tensorboard asks for one (None otherwise), in the folder of
+    its map, team and run, holding the episodes a checkpoint gave it already."""
+    if not node.config.tensorboard:
+        return None
+    team = team_label([node.team.registered[agent_id] for agent_id in node.config.agent_ids])
+    tracker = RunTracker(run_folder(node.config.tensorboard, node.config.map, team, node.config.run),
+                         node.config.run_config)
+    for metrics in node.finished:
+        tracker.episode(metrics.as_row())
+    return tracker
 
 
 def run(node: Any, stop: StopRequest) -> int:

@@ -87,6 +87,8 @@ class Publishing:
     def _finish_episode(self: Any, metrics: EpisodeMetrics) -> None:
         self.table.append(metrics)
         self.finished.append(metrics)
+        if self.tracker is not None:
+            self.tracker.episode(metrics.as_row())
         last = metrics.episode + 1 == self.config.episodes
         if self.config.output_dir and last:
             path = self.views.path_of(metrics.episode)

@@ -13,6 +13,7 @@ from typing import Any
 from adrl.auth import answer_tag_problem
 from adrl.json_files import write_json
 from adrl.names import ACTION_TOPIC, SILENT_FILE, STATE_TOPIC
+from adrl_env_node.outputs import open_tracker
 
 
 class Watching:
@@ -23,6 +24,7 @@ class Watching:
         fails when the team does not assemble within start_timeout."""
         if self.team.complete() and self._agents_subscribed():
             self.started = True
+            self.tracker = open_tracker(self)
             self._send_state(self.protocol.observation or self.protocol.start(), None)
         elif time.monotonic() - self._created > self.config.start_timeout:
             missing = [a for a in self.config.agent_ids if a not in self.team.registered]
