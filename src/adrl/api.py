@@ -28,7 +28,8 @@ from .names import EPISODES_FILE, RECORDING_FILE, SUMMARY_FILE
 from .runtime.launch_config import LaunchConfig
 from .worlds.environment import EpisodeMetrics
 
-__all__ = ["ExperimentResult", "Log", "RunResult", "launch", "load_launch", "open_log", "run_experiment"]
+__all__ = ["ExperimentResult", "Log", "RunResult", "SweepResult", "launch", "load_launch", "open_log",
+           "run_experiment", "sweep"]
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,29 @@ class ExperimentResult:
     """summary.json: per map and variant, final-window means and 95% intervals over the runs."""
     episodes_csv: Path
     figures: list[Path]
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    out: Path
+    rows: list[dict[str, Any]]
+    """results.json: a row per trial, map, variant and run, with the run's final-window metrics."""
+    report: Path
+    """The report's folder: a figure per metric and swept key, iqm.csv and iqm.json."""
+
+
+def sweep(file: str | Path, out: str | Path | None = None, *, workers: int | None = None, cluster: str = "",
+          report: bool = True) -> SweepResult:
+    """Every trial of a sweep file (adrl/experiments/sweep.py) into ``out``, then its report; a folder holding
+    some of its trials already goes on from them."""
+    from .experiments.sweep import SweepConfig, run_sweep
+    from .experiments.sweep_report import REPORT, write_report
+
+    folder = run_sweep(SweepConfig.load(file), Path(out) if out is not None else default_out("sweep"), workers,
+                       cluster)
+    if report:
+        write_report(folder)
+    return SweepResult(folder, read_json(folder / "results.json"), folder / REPORT)
 
 
 def load_launch(path: str | Path) -> LaunchConfig:

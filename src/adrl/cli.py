@@ -240,6 +240,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         sweep = dataclasses.replace(sweep, search=dataclasses.replace(sweep.search, trials=args.trials))
     if args.optimize:
         sweep = dataclasses.replace(sweep, optimize=Optimize(args.optimize, args.direction))
+    if args.tensorboard:
+        sweep = sweep.with_experiment(loggers={"tensorboard": args.tensorboard})
     started = time.perf_counter()
     with tqdm(total=total_runs(sweep), unit="run", desc="sweep", smoothing=0.05) as bar:
         run_sweep(sweep, out, args.workers, args.cluster, figures=args.figures, progress=bar.update)
@@ -340,6 +342,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_cmd.add_argument("--workers", type=int, help="processes (default the base experiment's workers)")
     sweep_cmd.add_argument("--cluster", default="", metavar="ADDRESS", help=CLUSTER_HELP)
     sweep_cmd.add_argument("--figures", action="store_true", help="also draw each trial's figures")
+    sweep_cmd.add_argument("--tensorboard", metavar="DIR",
+                           help="also write each run's TensorBoard events, in DIR/trial-NNNN/MAP/VARIANT/run-K")
     sweep_cmd.add_argument("--no-report", action="store_true", help="skip the report at the end")
     sweep_cmd.set_defaults(func=cmd_sweep)
 

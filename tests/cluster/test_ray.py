@@ -93,7 +93,7 @@ def test_a_killed_ray_worker_is_retried_and_the_run_folder_is_the_local_runners_
     assert run.returncode == 0, err
     assert victim not in processes_under(ray_dir)
     same_bytes(local, tmp_path / "ray")
-    assert re.search(r"Ray ran 4 tasks on 1 node: \S+ 4", err), err
+    assert re.search(r"Ray ran 4 tasks in [0-9.]+ s on 1 node: \S+ 4", err), err
     assert "4/4" in err, "the progress bar counts finished runs"
 
 
@@ -121,7 +121,7 @@ def test_a_sweep_on_a_two_node_ray_cluster_in_two_simulated_hosts_runs_tasks_on_
         driver = run_on(hosts, "head", [ADRL, "sweep", str(tmp_path / "sweep.yaml"), "--cluster", address, "--out",
                                         str(tmp_path / "cluster"), "--no-report"], ray_dir, timeout=300)
         assert driver.returncode == 0, driver.stderr
-    placed = re.search(r"Ray ran 4 tasks on 2 nodes: (\S+) (\d+), (\S+) (\d+)", driver.stderr)
+    placed = re.search(r"Ray ran 4 tasks in [0-9.]+ s on 2 nodes: (\S+) (\d+), (\S+) (\d+)", driver.stderr)
     assert placed, driver.stderr
     print(placed.group(0))  # the note quotes it
     assert {placed.group(1), placed.group(3)} == {hosts.hosts["head"].address, hosts.hosts["worker"].address}

@@ -138,3 +138,20 @@ def test_a_bad_sweep_file_is_refused_in_one_line_naming_the_bad_value(text: str,
     assert main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 2
     assert capsys.readouterr().err.count("\n") == 1
     assert not (tmp_path / "out").exists(), "nothing runs"
+
+
+def test_each_trial_writes_its_tensorboard_events_into_a_folder_of_its_own(tmp_path: Path):
+    sweep = GRID.with_experiment(loggers={"tensorboard": str(tmp_path / "tb")})
+    assert [sweep.trial_config(p, i).loggers.tensorboard for i, p in enumerate(sweep.grid_points())] == [
+        str(tmp_path / "tb" / f"trial-{i:04d}") for i in range(4)]
+
+
+def test_the_python_api_runs_a_sweep_file_and_its_report(tmp_path: Path):
+    import adrl.api
+
+    path = tmp_path / "sweep.yaml"
+    path.write_text(json.dumps({"base": "navigation", "experiment": {**TINY, "workers": 1},
+                                "grid": {"learner.delta": [0.5]}}))
+    done = adrl.api.sweep(path, tmp_path / "out")
+    assert [(r["trial"], r["learner.delta"], r["run"]) for r in done.rows] == [(0, 0.5, 0), (0, 0.5, 1)]
+    assert (done.report / "iqm.csv").is_file() and done.rows == json.loads((done.out / "results.json").read_text())

@@ -12,6 +12,7 @@ import logging
 import multiprocessing
 import os
 import sys
+import time
 from collections import Counter
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, Protocol, TypeVar
@@ -66,10 +67,13 @@ class RayEngine:
     def __init__(self, ray: Any) -> None:
         self.ray = ray
         self.placements: Counter[str] = Counter()
+        self.seconds = 0.0
+        """From the first task's submission to the last result."""
 
     def map_unordered(self, fn: Callable[[T], R], items: Iterable[T]) -> Iterator[R]:
         ray = self.ray
         remote = ray.remote(num_cpus=1, max_retries=TASK_RETRIES)(_placed)
+        started = time.perf_counter()
         pending = {remote.remote(fn, item): item for item in items}
         nodes = {node["NodeID"]: node["NodeManagerAddress"] for node in ray.nodes()}
         try:
@@ -86,6 +90,7 @@ class RayEngine:
                 if node not in nodes:
                     nodes = {n["NodeID"]: n["NodeManagerAddress"] for n in ray.nodes()}
                 self.placements[nodes.get(node, node)] += 1
+                self.seconds = time.perf_counter() - started
                 yield result
         finally:
             for ref in pending:
@@ -95,7 +100,8 @@ class RayEngine:
         """One line: how many tasks each node ran."""
         by_node = ", ".join(f"{address} {count}" for address, count in sorted(self.placements.items()))
         nodes = len(self.placements)
-        return f"Ray ran {sum(self.placements.values())} tasks on {nodes} node{'s' * (nodes != 1)}: {by_node}"
+        return (f"Ray ran {sum(self.placements.values())} tasks in {self.seconds:.1f} s on {nodes} "
+                f"node{'s' * (nodes != 1)}: {by_node}")
 
 
 def _placed(fn: Callable[[T], R], item: T) -> tuple[R, str]:
@@ -113,8 +119,9 @@ def ray_engine(cluster: str, workers: int) -> Iterator[RayEngine]:
     import ray
 
     started = cluster == LOCAL_RAY
-    options: dict[str, Any] = {"include_dashboard": False, "num_cpus": workers,
+    options: dict[str, Any] = {"address": "local", "include_dashboard": False, "num_cpus": workers,
                                "object_store_memory": OBJECT_STORE_BYTES} if started else {"address": cluster}
+    # address "local": a Ray of its own even where one runs already (ray.init() would join that one)
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage report leaves the machine
     try:
         ray.init(logging_level=logging.WARNING, log_to_driver=True, **options)

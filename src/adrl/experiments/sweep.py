@@ -167,6 +167,10 @@ class SweepConfig:
             for value in dist.choices or (dist.low, dist.high):  # rather than trials into the search
                 self.trial_config({key: int(value) if dist.integer else _scalar(value)}, 0)
 
+    def with_experiment(self, **keys: Any) -> SweepConfig:
+        """The same sweep with experiment keys set over its own (``loggers={"tensorboard": DIR}``)."""
+        return dataclasses.replace(self, experiment=_merged(self.experiment, keys))
+
     @property
     def swept(self) -> tuple[str, ...]:
         return tuple(self.grid) if self.grid else tuple(self.search.space) if self.search else ()
@@ -185,6 +189,9 @@ class SweepConfig:
         data = dataclasses.asdict(self.base_config())
         for key, value in params.items():
             _set(data, key, value)
+        if data["loggers"]["tensorboard"]:  # a folder per trial: the trials' runs share map, variant and run
+            data["loggers"] = {**data["loggers"],
+                               "tensorboard": str(Path(data["loggers"]["tensorboard"]) / f"trial-{trial:04d}")}
         shown = ", ".join(f"{k}={v!r}" for k, v in params.items())
         return ExperimentConfig.from_dict(data, f"sweep trial {trial} ({shown})")
 
