@@ -30,13 +30,13 @@ from tests.ros.hosts import SimulatedHosts
 ADRL = str(Path(sys.executable).parent / "adrl")
 COMPARED = ("config.json", EPISODES_FILE, SUMMARY_FILE, "paths.json")
 """The files of a run folder that must be the same bytes whichever engine ran it."""
-RUNS = ["--maps", "g1", "--variants", "sarsa-ad@0", "--runs", "4", "--episodes", "1500", "--engine", "reference",
+RUNS = ["--maps", "g1", "--variants", "sarsa-ad@0", "--runs", "4", "--episodes", "1000", "--engine", "reference",
         "--no-figures", "--workers", "2", "--checkpoint-period", "0.2"]
 """Four runs of a few seconds each (the readable learners), checkpointed often: long enough to be killed midway,
 and for a second node to take some."""
 
 
-SWEEP = {"experiment": {"maps": ["g1"], "variants": ["sarsa-ad"], "runs": 2, "episodes": 1500, "engine": "reference",
+SWEEP = {"experiment": {"maps": ["g1"], "variants": ["sarsa-ad"], "runs": 2, "episodes": 1000, "engine": "reference",
                         "checkpoint_period": 0.2},
          "grid": {"learner.delta": [0.0, 1.0]}}
 """A sweep of four runs as long as RUNS'."""

@@ -103,7 +103,7 @@ def test_nan_runs_are_left_out():
     assert dumps(iqm_interval(with_nan, seed=4, reps=300)) == dumps(iqm_interval(SKEWED, seed=4, reps=300))
     one = iqm_interval(np.array([np.nan, 7.0, np.nan]), seed=4)
     assert one["iqm"] == 7.0 and math.isnan(one["low"]) and math.isnan(one["high"])
-    assert '"low": null, "low_null": "fewer than two runs with a value"' in dumps(one)
+    assert '"low": null, "low_null": "fewer than 4 runs with a value"' in dumps(one)
     none = iqm_interval(np.array([np.nan, np.nan]), seed=4)
     assert all(math.isnan(none[k]) for k in ("iqm", "low", "high"))
     assert '"iqm": null, "iqm_null": "no run with a value"' in dumps(none)
@@ -128,7 +128,7 @@ def test_a_summary_has_the_iqm_of_the_claims_metrics(tiny_results):
     assert greedy["runs"] == 1 and math.isnan(greedy["iqm"]["low"])  # 4 of the 5 runs never reached the goal
     written = strict(summary)["maps"]["g1"]
     assert set(written["sarsa-ad@0"]["path_length"]["iqm"]) == {"iqm", "low", "high", "reps"}
-    assert written["sarsa"]["greedy_path_length"]["iqm"]["low_null"] == "fewer than two runs with a value"
+    assert written["sarsa"]["greedy_path_length"]["iqm"]["low_null"] == "fewer than 4 runs with a value"
 
 
 def test_a_summary_is_the_same_bytes_twice_and_unchanged_but_for_the_iqms(tiny_results):

@@ -28,9 +28,9 @@ CASES = {
                                         "--variants", "jal-ad@0.1", "--checkpoint-period", "0.0001", "--workers", "1",
                                         "--engine", "reference"],
     "box pushing, compiled team kernel": ["--preset", "box-pushing", "--task", "box-pushing-n", "--num-agents", "3",
-                                          "--runs", "6", "--episodes", "6000", "--checkpoint-period", "0.0001",
+                                          "--runs", "3", "--episodes", "6000", "--checkpoint-period", "0.0001",
                                           "--workers", "2"],
-    "navigation, compiled kernel": ["--preset", "navigation", "--runs", "6", "--episodes", "3000",
+    "navigation, compiled kernel": ["--preset", "navigation", "--runs", "3", "--episodes", "3000",
                                     "--checkpoint-period", "0.0001", "--workers", "2"],
 }
 

@@ -209,7 +209,7 @@ CASES: list[Case] = [
                                                                  'ere are world, agents, episodes, greedy_every, greedy_rollouts'
                                                                  ', seed, run, learner, record, output, domain_id, resend_period'
                                                                  ', network, engine, checkpoint_every, restart, max_restarts, st'
-                                                                 'ep_timeout, low_latency')),
+                                                                 'ep_timeout, low_latency, loggers')),
     with_launch("launch-unknown-world-key", swap(LAUNCH, "max_decisions: 50}", "max_decisions: 50, size: 3}"),
                 ("adrl: error: {dir}/run.yaml: unknown key 'world.size'; accepted there are slip, slip_model, task, map, "
                  "max_decisions")),
@@ -255,7 +255,7 @@ CASES: list[Case] = [
                                                    "t [{'world': {}}]; accepted keys are world, agents, episodes, greedy_every, "
                                                    'greedy_rollouts, seed, run, learner, record, output, domain_id, resend_perio'
                                                    'd, network, engine, checkpoint_every, restart, max_restarts, step_timeout, l'
-                                                   'ow_latency')),
+                                                   'ow_latency, loggers')),
     with_launch("launch-a-date", LAUNCH + "output: 2024-01-01\n", ('adrl: error: {dir}/run.yaml: value datetime.date(2024, 1, 1)'
                                                                    ' (date) is not accepted; use numbers, strings, true/false, l'
                                                                    'ists and mappings')),
@@ -301,7 +301,7 @@ CASES: list[Case] = [
     Case("cli-episodes-negative", ("launch", "--episodes", "-3", "{dir}/run.yaml"), {"run.yaml": LAUNCH},
          message='adrl: error: episodes=-3 is out of range; accepted is [1, 1000000000]'),
     Case("cli-unknown-command", ("juggle",), message=("adrl: error: argument COMMAND: invalid choice: 'juggle' (choose from 'run"
-                                                      "', 'reproduce', 'demo', 'launch', 'discovery-server', 'keys', 'info', '"
+                                                      "', 'reproduce', 'sweep', 'demo', 'launch', 'discovery-server', 'keys', 'info', '"
                                                       "replay', 'plot', 'rerun', 'repair', 'map') (see adrl --help)")),
     Case("cli-unknown-shipped-map", ("map", "g7"), message=('adrl: error: map file not found: g7 (expected a .map text file or a'
                                                             ' map_server .yaml)')),

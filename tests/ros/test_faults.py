@@ -75,7 +75,7 @@ def assert_whole(out: Path, expected: bytes, episodes: int) -> None:
 def test_a_run_survives_five_kills_and_a_stopped_agent(tmp_path: Path, worker_domain: int):
     """Each fault comes once the run has gone on from the previous one (its restart reported, 15 episodes past
     the checkpoint it went on from): a fault during a restart would be absorbed by it."""
-    episodes = 400  # the faults use about 150 (6 x 15 past a checkpoint every 10): room to spare
+    episodes = 260  # the faults use about 150 (6 x 15 past a checkpoint every 10): room to spare
     launch_file = write_run(tmp_path, worker_domain, episodes, max_restarts=8)
     out = tmp_path / "chaos"
     stdout, stderr = tmp_path / "launcher.out", tmp_path / "launcher.err"

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..json_files import why_null
 
-__all__ = ["CONFIDENCE", "PROFILE_METRICS", "REPS", "TAUS", "TAU_MARGIN", "Profile", "entry_seed", "iqm_interval", "iqm_of",
+__all__ = ["CONFIDENCE", "MIN_RUNS", "PROFILE_METRICS", "REPS", "TAUS", "TAU_MARGIN", "Profile", "entry_seed", "iqm_interval", "iqm_of",
            "performance_profiles", "plot_profiles", "profile", "profiles", "seeded_global_rng"]
 
 REPS = 2000
@@ -36,6 +36,10 @@ of the interval's half-width (sqrt(0.025 * 0.975 / 2000) / phi(1.96) = 0.06 boot
 beside the interval; one interval costs ~0.3 s (scipy's trim_mean, once per resample), so a
 navigation summary's 24 (2 maps x 4 variants x 3 metrics, 20 runs) add 6-7 s; rliable's default, 50,000, minutes."""
 CONFIDENCE = 0.95
+MIN_RUNS = 4
+"""Runs with a value below which an IQM gets no interval: the interquartile mean of fewer than four runs trims
+none of them (it is their mean), and a bootstrap of two or three values is no interval worth printing (it
+would also cost a test suite of tiny experiments ~0.3 s per entry)."""
 TAUS = 101
 """Thresholds per performance profile, evenly spaced over the values of every variant on the map, and beyond
 them by TAU_MARGIN of their range on either side."""
@@ -74,13 +78,13 @@ def _finite_runs(scores: np.ndarray) -> np.ndarray:
 
 def iqm_interval(scores: np.ndarray, seed: int, reps: int = REPS) -> dict[str, Any]:
     """The IQM over runs and tasks of ``scores`` (runs x tasks; 1-D: one task) and its 95% stratified bootstrap
-    percentile interval (rliable), NaN runs left out first. NaN low and high with fewer than two runs (NaN
+    percentile interval (rliable), NaN runs left out first. NaN low and high with fewer than MIN_RUNS runs (NaN
     iqm with none); written as null with the reason beside (adrl/json_files.py)."""
     finite = _finite_runs(scores)
     out: dict[str, Any] = {"iqm": math.nan, "low": math.nan, "high": math.nan,
                              **why_null("iqm", "no run with a value"),
-                             **{k: v for end in ("low", "high") for k, v in why_null(end, "fewer than two runs with a "
-                                                                                             "value").items()}}
+                             **{k: v for end in ("low", "high")
+                                for k, v in why_null(end, f"fewer than {MIN_RUNS} runs with a value").items()}}
     if len(finite) == 0:
         return out
     from rliable import library, metrics
@@ -88,7 +92,7 @@ def iqm_interval(scores: np.ndarray, seed: int, reps: int = REPS) -> dict[str, A
     def aggregate(x: np.ndarray) -> np.ndarray:
         return np.array([metrics.aggregate_iqm(x)])
 
-    if len(finite) < 2:
+    if len(finite) < MIN_RUNS:
         out["iqm"] = float(aggregate(finite)[0])
         return out
     with seeded_global_rng(seed), warnings.catch_warnings():
