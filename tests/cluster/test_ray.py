@@ -25,12 +25,13 @@ from adrl.experiments.sweep import SweepConfig, run_sweep, trial_folder
 from adrl.json_files import read_json
 from adrl.names import EPISODES_FILE, RESUMED_FILE, SUMMARY_FILE
 from tests.cluster.ray_hosts import new_ray_root, processes_under, ray_cluster, ray_env, run_on, wait_for, wait_until_gone, with_signal
+from tests.core.test_resume import headers
 from tests.ros.hosts import SimulatedHosts
 
 ADRL = str(Path(sys.executable).parent / "adrl")
 COMPARED = ("config.json", EPISODES_FILE, SUMMARY_FILE, "paths.json")
 """The files of a run folder that must be the same bytes whichever engine ran it."""
-RUNS = ["--maps", "g1", "--variants", "sarsa-ad@0", "--runs", "4", "--episodes", "1000", "--engine", "reference",
+RUNS = ["--maps", "g1", "--variants", "sarsa-ad@0", "--runs", "4", "--episodes", "3000", "--engine", "reference",
         "--no-figures", "--workers", "2", "--checkpoint-period", "0.2"]
 """Four runs of a few seconds each (the readable learners), checkpointed often: long enough to be killed midway,
 and for a second node to take some."""
@@ -100,8 +101,8 @@ def test_a_killed_ray_worker_is_retried_and_the_run_folder_is_the_local_runners_
 def test_ctrl_c_cancels_every_ray_task_and_resume_goes_on_to_the_same_results(local, ray_dir: Path, tmp_path: Path):
     folder = tmp_path / "ray"
     run = adrl_run(ray_dir, *RUNS, "--cluster", "ray", "--out", str(folder))
-    wait_for("a checkpoint of every run", lambda: len(list((folder / FOLDER).glob("*.ckpt"))) >= 4)
-    run.send_signal(signal.SIGINT)
+    wait_for("a checkpoint of a run under way", lambda: any(not h["finished"] for h in headers(folder)))
+    run.send_signal(signal.SIGINT)  # a run is under way: the command cannot have ended
     _, err = run.communicate(timeout=120)
     assert run.returncode == 130, err
     assert not wait_until_gone(ray_dir, 60), "Ctrl-C stops every Ray process the command started"
