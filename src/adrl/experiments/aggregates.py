@@ -136,10 +136,14 @@ def _at_most(scores: np.ndarray, taus: np.ndarray) -> np.ndarray:
 def profile(values: np.ndarray, taus: np.ndarray, seed: int, reps: int = REPS) -> tuple[np.ndarray, np.ndarray,
                                                                                          np.ndarray]:
     """The fraction of runs (a 1-D array of one value per run, NaN: no value) at most each of ``taus``, and
-    the low and high ends of its 95% stratified bootstrap band (rliable's create_performance_profile)."""
+    the low and high ends of its 95% stratified bootstrap band (rliable's create_performance_profile; NaN
+    with fewer than MIN_RUNS runs with a value)."""
     from rliable import library
 
     scores = np.asarray(values, dtype=float).reshape(-1, 1)
+    if np.isfinite(scores).sum() < MIN_RUNS:  # as iqm_interval: too few runs for a band (none is drawn)
+        nothing = np.full(len(taus), math.nan)
+        return _at_most(scores, taus), nothing, nothing.copy()
     with seeded_global_rng(seed):
         fraction, band = library.create_performance_profile({"v": scores}, taus, custom_profile_func=_at_most,
                                                             reps=reps, confidence_interval_size=CONFIDENCE)
