@@ -80,8 +80,11 @@ def same_bytes(a: Path, b: Path) -> None:
 
 
 def adrl_run(root: Path, *args: str) -> subprocess.Popen[str]:
+    """``adrl run ARGS`` on this Ray root, as from a terminal: SIGINT at its default, so Python turns it into
+    KeyboardInterrupt even when the suite itself was started in the background (SIGINT ignored, inherited)."""
     return subprocess.Popen([ADRL, "run", *args], env=ray_env(root), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def test_a_killed_ray_worker_is_retried_and_the_run_folder_is_the_local_runners_byte_for_byte(
