@@ -2,11 +2,14 @@
 """Core speed: decisions per second per variant, reference and compiled side by side, and the wall time
 of the paper reproductions.
 
-Usage: .venv/bin/python benchmarks/bench_core.py [--episodes N] [--full] [--slips-only]
+Usage: .venv/bin/python benchmarks/bench_core.py [--episodes N] [--full] [--slips-only] [--continuous-only]
 
 Navigation runs on its own kernel and, beside it, as a team of one on the team kernel (issue 31: the
 team kernel would replace it if within 10%). Then each variant with slips on (p = 0.2, each model) beside slips
 off, on the kernel the experiment runner picks for each (issue 37: at most 30% slower).
+
+The continuous kernel (adrl/continuous/) beside the tile kernel on G1: fixed headings and Sarsa-AD with each
+approximator design (issue 35: at least 200,000 decisions/s).
 
 Reference (issue 3): MushroomRL 1.10 tabular SARSA takes about 26 us per step on a
 21 x 21 GridWorld here; the target is 20x its steps per second (about 770,000/s).
@@ -22,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from adrl.experiments.config import WorldNoise, box_pushing_n, paper_box_pushing, paper_navigation
+from adrl.experiments.config import WorldSection, box_pushing_n, paper_box_pushing, paper_navigation
 from adrl.experiments.jobs import Job
 from adrl.experiments.runner import build_run, compiled_kernel, run_experiment
 from adrl.kernels.navigation_run import NavigationKernel
@@ -90,8 +93,8 @@ def runner_decisions_per_second(config, map_spec: str, variant: str, episodes: i
 
 def slips(episodes: int) -> None:
     """Decisions per second with slips on beside slips off, the same seeds."""
-    worlds = {"navigation": [("drift", WorldNoise(slip=0.2, slip_model="drift")), ("stall", WorldNoise(slip=0.2, slip_model="stall"))],
-              "box-pushing": [("push", WorldNoise(slip=0.2, slip_model="push"))]}
+    worlds = {"navigation": [("drift", WorldSection(slip=0.2, slip_model="drift")), ("stall", WorldSection(slip=0.2, slip_model="stall"))],
+              "box-pushing": [("push", WorldSection(slip=0.2, slip_model="push"))]}
     for config, map_spec in ((paper_navigation(runs=1), "g1"), (paper_box_pushing(runs=1), "box9")):
         for variant in config.variants:
             off = runner_decisions_per_second(config, map_spec, variant, episodes)
@@ -105,18 +108,45 @@ def slips(episodes: int) -> None:
             print(f"slips {map_spec:<4} {variant:<12} off {off:>11,.0f} decisions/s; {'; '.join(cells)}")
 
 
+def continuous(episodes: int, tile_rate: float) -> None:
+    """The compiled continuous step on G1 read as a continuous map, beside the tile kernel's Sarsa-AD."""
+    from adrl.continuous.run import ContinuousKernel
+    from adrl.experiments.continuous_study import continuous_navigation
+    from adrl.learners.variants import variant_config
+
+    config = continuous_navigation(maps=("g1",))
+    plane = config.world.plane(resolve_map("g1"))
+    for approximator in ("per-action", "displacement"):
+        for variant in ("sarsa", "sarsa-ad@0"):
+            learner = variant_config(variant, dataclasses.replace(config.learner, approximator=approximator))
+            ContinuousKernel(plane, learner, config.max_decisions, np.random.SeedSequence(1), 1, 0).advance(1)
+            kernel = ContinuousKernel(plane, learner, config.max_decisions, np.random.SeedSequence(0), episodes, 100)
+            started = time.perf_counter()
+            decisions = sum(row[2] for row in kernel.advance(episodes))
+            rate = decisions / (time.perf_counter() - started)
+            print(f"continuous G1 {approximator:<12} {variant:<10} compiled {rate:>11,.0f} decisions/s "
+                  f"({1e6 / rate:.2f} us each; {rate / 200_000:.1f}x the 200,000 target; the tile kernel's "
+                  f"sarsa-ad@0 {tile_rate:,.0f})")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=2000, help="episodes per variant (default 2000)")
     parser.add_argument("--full", action="store_true", help="also time both full paper reproductions")
     parser.add_argument("--slips-only", action="store_true", help="only slips on beside slips off")
+    parser.add_argument("--continuous-only", action="store_true",
+                        help="only the continuous kernel beside the tile kernel's Sarsa-AD")
     args = parser.parse_args()
     if args.slips_only:
         slips(args.episodes * 10)
         return
+    nav = paper_navigation(runs=1)
+    tile_rate, _ = compiled_decisions_per_second(navigation_kernel, nav, "g1", "sarsa-ad@0", args.episodes * 10)
+    continuous(args.episodes, tile_rate)
+    if args.continuous_only:
+        return
     target = 20 * 1e6 / MUSHROOM_US_PER_STEP
     print(f"target: {target:,.0f} decisions/s (20x MushroomRL's {1e6 / MUSHROOM_US_PER_STEP:,.0f})")
-    nav = paper_navigation(runs=1)
     for variant in nav.variants:
         rate, _ = decisions_per_second(nav, "g1", variant, args.episodes)
         fast, _ = compiled_decisions_per_second(navigation_kernel, nav, "g1", variant, args.episodes * 10)

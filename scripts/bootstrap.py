@@ -206,6 +206,7 @@ def install_packages(quiet: bool) -> None:
 
 
 KERNELS = ROOT / "src" / "adrl" / "kernels"
+CONTINUOUS = ROOT / "src" / "adrl" / "continuous"
 KERNEL_IMPORTS = (*(ROOT / "src" / "adrl" / "worlds" / name for name in ("greedy.py", "discovery.py")),
                   ROOT / "src" / "adrl" / "maps" / "tile_map.py",
                   *sorted((ROOT / "src" / "adrl" / "worlds" / "task_rules").glob("*.py")))
@@ -216,14 +217,15 @@ greedy schedule, the discovery rule, Phi and each task's compiled rules."""
 def compile_kernels(quiet: bool) -> None:
     """Compile the numba kernels once (adrl/kernels/warm.py): numba keys its cache by each source's size
     and time, so the stamp does too."""
-    sources = sorted(KERNELS.glob("*.py")) + list(KERNEL_IMPORTS)
+    sources = sorted(KERNELS.glob("*.py")) + sorted(CONTINUOUS.glob("*.py")) + list(KERNEL_IMPORTS)
     stamp = fingerprint(*sources, LOCK, extra=" ".join(f"{p.name}:{p.stat().st_mtime_ns}" for p in sources))
     if up_to_date("kernels", stamp):
         return
     log("compiling the numba kernels (once per machine and task, about 6 minutes)")
-    for stale in (KERNELS / "__pycache__").glob("*.nb[ic]"):  # an old index may name types that moved: numba
-        stale.unlink()  # then fails while reading it instead of compiling anew
+    for stale in (*(KERNELS / "__pycache__").glob("*.nb[ic]"), *(CONTINUOUS / "__pycache__").glob("*.nb[ic]")):
+        stale.unlink()  # an old index may name types that moved: numba then fails reading it, not compiling anew
     run([str(venv_python()), "-m", "adrl.kernels.warm"], quiet, env=ros_environment())
+    run([str(venv_python()), "-m", "adrl.continuous.warm"], quiet, env=ros_environment())
     mark_done("kernels", stamp)
 
 

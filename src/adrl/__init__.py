@@ -7,7 +7,8 @@ Layers import one way, bottom to top: the leaf modules (geometry, errors, names,
 rng, json_files, text_files, text_table, data) <- maps, validation, checkpoint
 files, the party key files and tags (auth), message definitions and layouts <- worlds,
 headroom <- the step protocol (protocol/), the message codec (messages) <-
-the compiled twins (kernels/) <- learners, views <- experiments (with their figures)
+the compiled twins (kernels/) <- learners, views <- the continuous worlds and their
+learners (continuous/) <- experiments (with their figures)
 <- runtime, logs <- api, envs <- the CLI's verbs <- cli; the ROS node packages
 sit on top. pyproject.toml's [tool.importlinter] states this as contracts, and
 scripts/test checks them.

@@ -74,8 +74,10 @@ def add_config_flags(parser: argparse.ArgumentParser) -> None:
             help_text = field_docs(cls).get(f.name, "").replace("%", "%%") + f" (default {f.default!r})"
             if f.type in ("bool", bool):
                 flags.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=help_text)
+            elif str(f.type).startswith("tuple[float, float]"):
+                flags.add_argument(flag, type=float, nargs=2, metavar=("X", "Y"), default=None, help=help_text)
             else:
-                kind = float if f.type in ("float", float) else str
+                kind = {"float": float, "float | None": float, "int": int}.get(str(f.type), str)
                 flags.add_argument(flag, type=kind, default=None, help=help_text)
 
 
@@ -179,10 +181,19 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     overrides.update({k: getattr(args, k) for k in ("runs", "episodes") if getattr(args, k) is not None})
     out = Path(args.out) if args.out else default_out(f"paper-{args.task}")
     if args.tensorboard:
-        if args.task == "noise":
-            raise AdrlError("--tensorboard is for navigation, box-pushing and box-pushing-n (the noise study is many "
-                            "experiments); give it to `adrl run` for one of them")
+        if args.task in ("noise", "continuous"):
+            raise AdrlError(f"--tensorboard is for navigation, box-pushing and box-pushing-n (the {args.task} study is "
+                            "many experiments); give it to `adrl run` for one of them")
         overrides["loggers"] = Loggers(tensorboard=args.tensorboard)
+    if args.task == "continuous":
+        from .experiments.continuous_study import EPISODES, run_continuous_study
+
+        started = time.perf_counter()
+        report = run_continuous_study(out, overrides.get("runs", 20), overrides.get("episodes", EPISODES), args.seed,
+                                      args.workers, cluster=args.cluster)
+        print(report)
+        print(f"done in {time.perf_counter() - started:.1f} s; study folder: {out}")
+        return 0
     if args.task == "noise":
         from .experiments.noise import run_noise_study
 
@@ -266,9 +277,11 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce_cmd = sub.add_parser("reproduce", help="regenerate the paper's figures for a task",
                          description="The paper's parameters; 20 runs x 10,000 episodes by default "
                                      "(box-pushing-n: 20 runs x 20,000 episodes for each number of agents; 5 and 6 when asked).")
-    reproduce_cmd.add_argument("task", choices=[*sorted(PRESETS), "box-pushing-n", "noise"],
-                               help="navigation, box-pushing (section 4), box-pushing-n (section 6), or noise: "
-                                    "slip probabilities 0-0.3 on G1, G2, four-rooms and box9 (docs/results.md)")
+    reproduce_cmd.add_argument("task", choices=[*sorted(PRESETS), "box-pushing-n", "noise", "continuous"],
+                               help="navigation, box-pushing (section 4), box-pushing-n (section 6), noise: "
+                                    "slip probabilities 0-0.3 on G1, G2, four-rooms and box9, or continuous: fixed "
+                                    "headings against discovery on continuous maps, 20 runs x 3000 episodes by "
+                                    "default (docs/results.md)")
     reproduce_cmd.add_argument("--runs", type=int, help="runs per map and variant (default 20)")
     reproduce_cmd.add_argument("--episodes", type=int, help="episodes per run (default 10000; 20000 for box-pushing-n)")
     reproduce_cmd.add_argument("--agents", type=int, nargs="+", default=[2, 3, 4],

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from adrl.errors import ConfigError
-from adrl.experiments.config import ExperimentConfig, WorldNoise, paper_box_pushing, paper_navigation
+from adrl.experiments.config import ExperimentConfig, WorldSection, paper_box_pushing, paper_navigation
 from adrl.experiments.runner import run_jobs
 from adrl.geometry import CostOracle
 from adrl.learners.config import LearnerConfig
@@ -147,7 +147,7 @@ def learning_columns(rows: list[tuple]) -> list[tuple]:
 @pytest.mark.parametrize("engine", ["reference", "compiled"])
 def test_greedy_evaluations_under_noise_never_touch_what_the_learners_see(engine):
     base = paper_navigation(maps=("g1",), variants=("sarsa",), runs=1, episodes=500, workers=1, engine=engine,
-                            checkpoint_period=0, world=WorldNoise(slip=0.2, slip_model="drift"))
+                            checkpoint_period=0, world=WorldSection(slip=0.2, slip_model="drift"))
     often, never = (run_jobs(dataclasses.replace(base, greedy_every=every))[0].rows for every in (50, 0))
     assert learning_columns(often) == learning_columns(never)
     evaluated = [r for r in often if r[METRIC_FIELDS.index("greedy_reached")] >= 0]
@@ -156,17 +156,17 @@ def test_greedy_evaluations_under_noise_never_touch_what_the_learners_see(engine
 
 
 NOISY_CASES = [  # (experiment, seed): both models, both Q initialisations, both options, box pushing
-    (paper_navigation(world=WorldNoise(slip=0.2, slip_model="drift")), 3),
-    (paper_navigation(world=WorldNoise(slip=0.1, slip_model="stall"),
+    (paper_navigation(world=WorldSection(slip=0.2, slip_model="drift")), 3),
+    (paper_navigation(world=WorldSection(slip=0.1, slip_model="stall"),
                       learner=LearnerConfig(alpha=0.125, gamma=0.9, epsilon=0.15, q_init="backup")), 4),
-    (paper_navigation(world=WorldNoise(slip=0.3, slip_model="drift"), learner=LearnerConfig(
+    (paper_navigation(world=WorldSection(slip=0.3, slip_model="drift"), learner=LearnerConfig(
         alpha=0.125, gamma=0.9, epsilon=0.15, window_states="intended", success_weighted=True)), 5),
-    (paper_navigation(maps=("g2",), world=WorldNoise(slip=0.2, slip_model="stall"), learner=LearnerConfig(
+    (paper_navigation(maps=("g2",), world=WorldSection(slip=0.2, slip_model="stall"), learner=LearnerConfig(
         alpha=0.125, gamma=0.9, epsilon=0.15, success_weighted=True, q_init="backup")), 6),
-    (paper_box_pushing(world=WorldNoise(slip=0.3)), 1),
-    (paper_box_pushing(world=WorldNoise(slip=0.1), learner=LearnerConfig(
+    (paper_box_pushing(world=WorldSection(slip=0.3)), 1),
+    (paper_box_pushing(world=WorldSection(slip=0.1), learner=LearnerConfig(
         alpha=0.25, gamma=0.9, epsilon=0.01, delta=0.1, window_states="intended", success_weighted=True)), 2),
-    (paper_box_pushing(task="box-pushing-n", num_agents=3, world=WorldNoise(slip=0.2), variants=("jal-ad@0.1",)), 7),
+    (paper_box_pushing(task="box-pushing-n", num_agents=3, world=WorldSection(slip=0.2), variants=("jal-ad@0.1",)), 7),
 ]
 
 
@@ -179,12 +179,12 @@ def test_the_compiled_kernel_draws_the_slips_the_reference_draws_byte_for_byte(c
     reference = [r.rows for r in run_jobs(dataclasses.replace(short, engine="reference"))]
     compiled = [r.rows for r in run_jobs(dataclasses.replace(short, engine="compiled"))]
     assert compiled == reference
-    calm = [r.rows for r in run_jobs(dataclasses.replace(short, engine="compiled", world=WorldNoise()))]
+    calm = [r.rows for r in run_jobs(dataclasses.replace(short, engine="compiled", world=WorldSection()))]
     assert learning_columns(calm[0]) != learning_columns(reference[0])  # the slips did happen
 
 
 def test_a_slip_of_zero_draws_nothing_and_changes_nothing():
     base = paper_box_pushing(runs=2, episodes=200, workers=1, checkpoint_period=0, engine="reference")
-    zero = dataclasses.replace(base, world=WorldNoise(slip=0.0, slip_model="push"), greedy_rollouts=7)
+    zero = dataclasses.replace(base, world=WorldSection(slip=0.0, slip_model="push"), greedy_rollouts=7)
     assert [r.rows for r in run_jobs(zero)] == [r.rows for r in run_jobs(base)]
     assert Slip(0.0, "push").on is False

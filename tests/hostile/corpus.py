@@ -187,7 +187,8 @@ CASES: list[Case] = [
     with_launch("launch-agent-params-unknown", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y",
                                                     "learner: jal-ad@0.1, params: {speed: 2}}\n  - {id: y"),
                 ("adrl: error: {dir}/run.yaml: agent 'x' params: unknown key 'speed'; accepted there are alpha, gamma, epsilon, "
-                 'discovery, delta, q_init, test_final_window, window_states, success_weighted')),
+                 'discovery, delta, q_init, test_final_window, window_states, success_weighted, approximator, '
+                 'action_scope, tilings, tile_width')),
     with_launch("launch-agent-params-string", swap(LAUNCH, "learner: jal-ad@0.1}\n  - {id: y",
                                                    "learner: jal-ad@0.1, params: {epsilon: '0.1'}}\n  - {id: y"),
                 "adrl: error: {dir}/run.yaml: agent 'x' params: epsilon: input should be a valid number, got '0.1'"),

@@ -1,13 +1,19 @@
-"""adrl's worlds for other RL libraries: ``import adrl.envs`` registers ``adrl/Navigation-v0`` with
-Gymnasium; ``adrl.envs.box_pushing_v0.parallel_env(...)`` is box pushing as a PettingZoo ParallelEnv."""
+"""adrl's worlds for other RL libraries: ``import adrl.envs`` registers ``adrl/Navigation-v0`` and
+``adrl/ContinuousNavigation-v0`` with Gymnasium; ``adrl.envs.box_pushing_v0.parallel_env(...)`` is box pushing as a PettingZoo
+ParallelEnv."""
 
 from __future__ import annotations
 
 import gymnasium
 
 NAVIGATION_ID = "adrl/Navigation-v0"
+CONTINUOUS_NAVIGATION_ID = "adrl/ContinuousNavigation-v0"
 
-__all__ = ["NAVIGATION_ID", "box_pushing_v0", "navigation", "world"]
+__all__ = ["CONTINUOUS_NAVIGATION_ID", "NAVIGATION_ID", "box_pushing_v0", "continuous_navigation", "navigation",
+           "world"]
 
 if NAVIGATION_ID not in gymnasium.registry:
     gymnasium.register(id=NAVIGATION_ID, entry_point="adrl.envs.navigation:NavigationEnv")
+if CONTINUOUS_NAVIGATION_ID not in gymnasium.registry:
+    gymnasium.register(id=CONTINUOUS_NAVIGATION_ID,
+                       entry_point="adrl.envs.continuous_navigation:ContinuousNavigationEnv")

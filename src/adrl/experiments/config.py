@@ -6,11 +6,14 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from ..continuous.plane import GOAL_RADIUS, HEADINGS, ROBOT_RADIUS, Plane, plane_of
+from ..continuous.tasks import CONTINUOUS_TASKS, check_continuous_task
 from ..errors import ConfigError
 from ..json_files import dumps
-from ..learners.config import LearnerConfig
+from ..learners.config import CONTINUOUS_KEYS as CONTINUOUS_LEARNER_KEYS, LearnerConfig
 from ..learners.registry import ENGINE, check_engine
 from ..learners.variants import one_delta, variant_config
+from ..maps import TileMap
 from ..ranges import check_range
 from ..rng import ROOT_SEED
 from ..validation import STRICT, parse, read_yaml
@@ -28,9 +31,9 @@ PAPER_EPISODES = 10000
 
 @dataclass(frozen=True, kw_only=True)
 class WorldNoise:
-    """The noise of a world's decisions (adrl/worlds/slip.py): an experiment file's ``world`` section, and part
-    of a launch file's (runtime.launch_config.WorldSpec). Keyword-only, so a launch file's world keeps its
-    positional fields (task, map, max_decisions)."""
+    """The noise of a world's decisions (adrl/worlds/slip.py): part of an experiment file's ``world`` section
+    (WorldSection) and of a launch file's (runtime.launch_config.WorldSpec). Keyword-only, so a launch file's world
+    keeps its positional fields (task, map, max_decisions)."""
 
     __pydantic_config__ = STRICT
 
@@ -41,10 +44,57 @@ class WorldNoise:
 
     def slip_for(self, task: str, where: str = "world") -> Slip:
         """The validated Slip for a task, its model resolved; refused in one line naming ``where``'s key."""
+        if task in CONTINUOUS_TASKS:
+            if self.slip or self.slip_model:
+                raise ConfigError(f"{where}.slip={self.slip!r} (slip_model {self.slip_model!r}): the continuous "
+                                  "tasks have no slip model; accepted is slip 0 and no slip_model")
+            return Slip()
         try:
             return check_slip(self.slip, self.slip_model, task)
         except ConfigError as err:
             raise ConfigError(f"{where}.{err}") from None
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorldSection(WorldNoise):
+    """An experiment file's ``world`` section: the noise, and for the continuous tasks the plane's points and sizes
+    (adrl/continuous/plane.py; the distributed runtime does not run those yet, so a launch file's world has the
+    noise alone)."""
+
+    __pydantic_config__ = STRICT
+
+    start_xy: tuple[float, float] | None = None
+    """Continuous tasks: the start point [x, y] in metres (map frame); none: the map's start corner."""
+    goal_xy: tuple[float, float] | None = None
+    """Continuous tasks: the goal disc's centre [x, y] in metres; none: the map's goal corner."""
+    goal_radius: float = GOAL_RADIUS
+    """Continuous tasks: the goal disc's radius in metres, > 0."""
+    robot_radius: float = ROBOT_RADIUS
+    """Continuous tasks: the robot's (or the box's) radius in metres, > 0."""
+    headings: int = HEADINGS
+    """Continuous tasks: atomic headings K (3..64), directions 2 pi k / K."""
+    step_length: float | None = None
+    """Continuous tasks: the atomic actions' length in metres, > 0; none: one tile."""
+
+    def plane(self, tile_map: TileMap) -> Plane:
+        """The continuous plane of ``tile_map`` under these keys (validated there, in one line)."""
+        return plane_of(tile_map, self.start_xy, self.goal_xy, self.goal_radius, self.robot_radius, self.headings,
+                        self.step_length)
+
+    def check_for(self, task: str, where: str = "world") -> None:
+        """A tile task refuses the continuous keys away from their defaults, in one line naming the first."""
+        if task in CONTINUOUS_TASKS:
+            return
+        for key in CONTINUOUS_WORLD_KEYS:
+            if getattr(self, key) != getattr(DEFAULT_WORLD, key):
+                raise ConfigError(f"{where}.{key}={getattr(self, key)!r} applies to the continuous tasks only "
+                                  f"({', '.join(CONTINUOUS_TASKS)}); task {task!r} takes its start and goal from "
+                                  "the map")
+
+
+CONTINUOUS_WORLD_KEYS = ("start_xy", "goal_xy", "goal_radius", "robot_radius", "headings", "step_length")
+"""The world keys of the continuous tasks alone (a tile task's record leaves them out)."""
+DEFAULT_WORLD = WorldSection()
 
 
 @dataclass(frozen=True)
@@ -65,7 +115,8 @@ class ExperimentConfig:
     __pydantic_config__ = STRICT
 
     task: str = "navigation"
-    """navigation, box-pushing (the paper's two agents) or box-pushing-n (section 6)."""
+    """navigation, box-pushing (the paper's two agents), box-pushing-n (section 6), or continuous-navigation (a
+    point robot on a continuous plane: adrl/continuous/)."""
     maps: tuple[str, ...] = ("g1", "g2")
     """Shipped map names (g1, g2, box9) or map file paths."""
     variants: tuple[str, ...] = PAPER_NAVIGATION_VARIANTS
@@ -87,8 +138,9 @@ class ExperimentConfig:
     adrl/worlds/greedy.py)."""
     greedy_rollouts: int = GREEDY_ROLLOUTS
     """Rollouts per greedy evaluation when decisions slip (each from the rollouts' own stream); one without."""
-    world: WorldNoise = field(default_factory=WorldNoise)
-    """The noise of every run's decisions: world.slip, world.slip_model (adrl/worlds/slip.py)."""
+    world: WorldSection = field(default_factory=WorldSection)
+    """The noise of every run's decisions: world.slip, world.slip_model (adrl/worlds/slip.py); for the continuous
+    tasks the plane's start_xy, goal_xy, goal_radius, robot_radius, headings and step_length."""
     workers: int = 2
     """Processes used to run jobs in parallel (>= 1)."""
     engine: str = ENGINE
@@ -104,8 +156,8 @@ class ExperimentConfig:
     At 20-45 ms a checkpoint (benchmarks/bench_checkpoints.py) this costs well under 1% of run time."""
 
     def __post_init__(self) -> None:
-        if self.task not in TASK_KINDS:
-            raise ConfigError(f"task={self.task!r} is unknown; accepted are {', '.join(TASK_KINDS)}")
+        if self.task not in TASK_KINDS and self.task not in CONTINUOUS_TASKS:
+            raise ConfigError(f"task={self.task!r} is unknown; accepted are {', '.join(TASK_KINDS + tuple(CONTINUOUS_TASKS))}")
         for name in ("runs", "episodes", "max_decisions", "window", "workers"):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
@@ -123,11 +175,31 @@ class ExperimentConfig:
         check_engine(self.engine)
         check_range("greedy_rollouts", self.greedy_rollouts, GREEDY_ROLLOUTS_RANGE)
         self.world.slip_for(self.task)
+        self.world.check_for(self.task)
         if not self.maps or not self.variants:
             raise ConfigError("an experiment needs at least one map and one variant")
         for variant in self.variants:
             variant_config(variant, self.learner)
+        if self.task in CONTINUOUS_TASKS:
+            check_continuous_task(self.task, self.num_agents)
+            if self.engine != "compiled":
+                raise ConfigError(f"engine={self.engine!r}: task {self.task!r} runs on the compiled engine only "
+                                  "(its learners have no readable twin yet); use engine 'compiled'")
+            from ..maps import resolve_map
+
+            for map_spec in self.maps:  # a bad start, goal or radius is refused before any run, naming the map
+                try:
+                    self.world.plane(resolve_map(map_spec))
+                except ConfigError as err:
+                    raise ConfigError(f"map {map_spec!r}: {err}") from None
+            return
         Task(self.task, (0, 0), self.num_agents)  # type: ignore[arg-type]
+        check_tile_learner(self.task, self.learner)
+
+    @property
+    def continuous(self) -> bool:
+        """True for a task on a continuous plane (adrl/continuous/)."""
+        return self.task in CONTINUOUS_TASKS
 
     @property
     def slip(self) -> Slip:
@@ -140,6 +212,11 @@ class ExperimentConfig:
         data = asdict(self)
         if self.loggers == Loggers():
             del data["loggers"]
+        if not self.continuous:  # a tile task's record is what it was before the continuous tasks
+            for key in CONTINUOUS_WORLD_KEYS:
+                del data["world"][key]
+            for key in CONTINUOUS_LEARNER_KEYS:
+                del data["learner"][key]
         return dumps(data, indent=2, sort_keys=True)
 
     @classmethod
@@ -192,6 +269,16 @@ PRESETS = {"navigation": paper_navigation, "box-pushing": paper_box_pushing}
 """The paper's two experiments by name (``adrl run --preset``, ``adrl reproduce``, adrl.api.run_experiment)."""
 
 
-SECTIONS: dict[str, type] = {"learner": LearnerConfig, "world": WorldNoise, "loggers": Loggers}
+DEFAULT_LEARNER = LearnerConfig()
+
+
+def check_tile_learner(task: str, learner: LearnerConfig, where: str = "learner") -> None:
+    """A tile task refuses the continuous learner keys away from their defaults, in one line naming the first."""
+    for key in CONTINUOUS_LEARNER_KEYS:
+        if getattr(learner, key) != getattr(DEFAULT_LEARNER, key):
+            raise ConfigError(f"{where}.{key}={getattr(learner, key)!r} applies to the continuous tasks only "
+                              f"({', '.join(CONTINUOUS_TASKS)}); task {task!r} learns tables")
+
+SECTIONS: dict[str, type] = {"learner": LearnerConfig, "world": WorldSection, "loggers": Loggers}
 """ExperimentConfig's sections, whose fields are keys of their own (``--alpha``, ``--slip``, ``--tensorboard``;
 ``learner.delta`` in a sweep)."""

@@ -12,13 +12,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..geometry import State
 from ..headroom import HEADROOM_MAX_TILES, Headroom, headroom
 from ..maps import TileMap, resolve_map
 from ..worlds.greedy import FAILED, REACHED
 from .summary import Z95, band, metric_matrix, moving_window
 
 if TYPE_CHECKING:
+    from ..continuous.plane import Plane
     from .config import ExperimentConfig
     from .jobs import JobResult
 
@@ -46,10 +46,12 @@ def greedy_points(lengths: np.ndarray, reached: np.ndarray) -> tuple[np.ndarray,
 
 
 def plot_curves(
-    curves: dict[str, dict[str, np.ndarray]], window: int, title: str, path: Path, room: Headroom | None = None
+    curves: dict[str, dict[str, np.ndarray]], window: int, title: str, path: Path, room: Headroom | None = None,
+    shortest: float | None = None,
 ) -> Path:
     """One row of panels; ``curves[variant][metric]`` is a runs x episodes array (of every metric in INPUTS).
-    With the map's ``room`` the path panels show its two shortest paths (adrl.headroom) as dashed lines."""
+    With the map's ``room`` the path panels show its two shortest paths (adrl.headroom) as dashed lines; with
+    ``shortest`` (a continuous map's exact optimum, adrl/continuous/optimum.py) that one."""
     fig, axes = plt.subplots(1, len(PANELS), figsize=(4.8 * len(PANELS), 4.0))
     for ax, (metric, label) in zip(axes, PANELS, strict=False):
         for variant, matrices in curves.items():
@@ -68,9 +70,12 @@ def plot_curves(
             ax.fill_between(x, mean - half, mean + half, color=line.get_color(), alpha=0.25, linewidth=0)
         if metric != "greedy_path_length":
             ax.set_xlabel(f"episode (end of {window}-episode window)")
-        if room is not None and metric in ("path_length", "greedy_path_length"):
-            for length, style, name in ((room.atomic, "--", "8 atomic moves"), (room.any_segment, ":", "any segment")):
-                ax.axhline(length, color="black", linestyle=style, linewidth=0.9, label=f"shortest: {name}")
+        lines: tuple[tuple[float, str, str], ...] = (
+            ((room.atomic, "--", "8 atomic moves"), (room.any_segment, ":", "any segment")) if room else ())
+        if shortest is not None:
+            lines = ((shortest, ":", "exact optimum"),)
+        for length, style, name in lines if metric in ("path_length", "greedy_path_length") else ():
+            ax.axhline(length, color="black", linestyle=style, linewidth=0.9, label=f"shortest: {name}")
         ax.set_title(label, fontsize=10)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
@@ -83,24 +88,32 @@ def plot_curves(
     return path
 
 
-def plot_map(tile_map: TileMap, paths: Mapping[str, Sequence[State]], path: Path) -> Path:
-    """The tiles, start and goal, and one greedy path per variant."""
+def plot_map(tile_map: TileMap, paths: Mapping[str, Sequence[Sequence[float]]], path: Path,
+             plane: Plane | None = None) -> Path:
+    """The tiles, start and goal, and one greedy path per variant; on a continuous ``plane`` in metres, with the
+    goal disc and the paths' points as they are (tiles: corners)."""
     fig, ax = plt.subplots(figsize=(6, 6 * tile_map.height / tile_map.width + 0.3))
     grid = tile_map.obstacle_grid().astype(np.uint8)
-    ax.imshow(grid, cmap="Greys", origin="lower", extent=(0, tile_map.width, 0, tile_map.height), vmin=0, vmax=1.4)
+    x0, y0, x1, y1 = plane.bounds if plane is not None else (0, 0, tile_map.width, tile_map.height)
+    ax.imshow(grid, cmap="Greys", origin="lower", extent=(x0, x1, y0, y1), vmin=0, vmax=1.4)
     styles = ["-", "--", ":", "-."]
     for i, (name, states) in enumerate(paths.items()):
         xs, ys = zip(*states, strict=False) if states else ((), ())
-        ax.plot(xs, ys, styles[i % len(styles)], marker="o", markersize=3, linewidth=2, label=name)
-    ax.plot(*tile_map.start, "s", color="tab:green", markersize=10, label="start")
-    ax.plot(*tile_map.goal, "*", color="tab:red", markersize=14, label="goal")
-    step = max(1, max(tile_map.width, tile_map.height) // 40)  # at most ~40 labelled ticks an axis
-    ax.set_xticks(range(0, tile_map.width + 1, step))
-    ax.set_yticks(range(0, tile_map.height + 1, step))
+        ax.plot(xs, ys, styles[i % len(styles)], marker="o", markersize=2 if plane else 3, linewidth=1.6 if plane
+                else 2, label=name)
+    start, goal = (plane.start, plane.goal) if plane is not None else (tile_map.start, tile_map.goal)
+    ax.plot(*start, "s", color="tab:green", markersize=10, label="start")
+    ax.plot(*goal, "*", color="tab:red", markersize=14, label="goal")
+    if plane is not None:
+        ax.add_patch(plt.Circle(goal, plane.goal_radius, color="tab:red", fill=False, linewidth=1))
+    else:
+        step = max(1, max(tile_map.width, tile_map.height) // 40)  # at most ~40 labelled ticks an axis
+        ax.set_xticks(range(0, tile_map.width + 1, step))
+        ax.set_yticks(range(0, tile_map.height + 1, step))
     ax.tick_params(labelsize=6)
     ax.grid(alpha=0.3)
-    ax.set_xlim(0, tile_map.width)
-    ax.set_ylim(0, tile_map.height)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
     ax.set_title(f"{tile_map.name}: greedy paths after learning" if paths else f"{tile_map.name}: "
                  f"{tile_map.width} x {tile_map.height} tiles")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
@@ -112,7 +125,8 @@ def plot_map(tile_map: TileMap, paths: Mapping[str, Sequence[State]], path: Path
 
 
 def write_figures(config: ExperimentConfig, results: list[JobResult], out_dir: Path) -> list[Path]:
-    """Per map: the learning curves and the map with the greedy paths of run 0."""
+    """Per map: the learning curves and the map with the greedy paths of run 0 (a continuous map's with its
+    exact optimum, in the curves and on the map)."""
     written = []
     for map_spec in config.maps:
         tile_map = resolve_map(map_spec)
@@ -120,9 +134,19 @@ def write_figures(config: ExperimentConfig, results: list[JobResult], out_dir: P
             variant: {m: metric_matrix(results, map_spec, variant, m) for m in INPUTS}
             for variant in config.variants
         }
-        room = headroom(tile_map) if tile_map.width * tile_map.height <= HEADROOM_MAX_TILES else None
+        paths: dict[str, Sequence[Sequence[float]]] = {
+            r.job.variant: r.greedy_path for r in results if r.job.map_spec == map_spec and r.job.run == 0}
+        plane, room, shortest = None, None, None
+        if config.continuous:
+            from ..continuous.optimum import shortest_path
+
+            plane = config.world.plane(tile_map)
+            optimum = shortest_path(plane)
+            shortest = optimum.length
+            paths = {"exact optimum": optimum.points, **paths}
+        elif tile_map.width * tile_map.height <= HEADROOM_MAX_TILES:
+            room = headroom(tile_map)
         written.append(plot_curves(curves, config.window, f"{tile_map.name}: {config.task}",
-                                   out_dir / f"{tile_map.name}_curves.png", room))
-        paths = {r.job.variant: r.greedy_path for r in results if r.job.map_spec == map_spec and r.job.run == 0}
-        written.append(plot_map(tile_map, paths, out_dir / f"{tile_map.name}_paths.png"))
+                                   out_dir / f"{tile_map.name}_curves.png", room, shortest))
+        written.append(plot_map(tile_map, paths, out_dir / f"{tile_map.name}_paths.png", plane))
     return written

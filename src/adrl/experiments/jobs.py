@@ -7,12 +7,12 @@ these records and not the code that makes them.
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
-from ..geometry import State
 from .config import ExperimentConfig
 
 __all__ = ["Job", "JobResult", "jobs_of"]
@@ -29,7 +29,9 @@ class JobResult:
     job: Job
     rows: list[tuple[float | int | bool, ...]]
     """One tuple of METRIC_FIELDS per episode."""
-    greedy_path: list[State]
+    greedy_path: Sequence[tuple[float, float]]
+    """Run 0's greedy path after its last episode: tile corners, or a continuous task's points (empty for the
+    other runs)."""
     resumed_from: int = 0
     """The episodes a checkpoint gave this run (0: it started from the first episode)."""
 

@@ -24,7 +24,7 @@ import numpy as np
 from ..json_files import read_json, write_json
 from .checkpoints import FOLDER as CHECKPOINTS, CheckpointStore
 from .claims import welch
-from .config import ExperimentConfig, WorldNoise, paper_box_pushing, paper_navigation
+from .config import ExperimentConfig, WorldSection, paper_box_pushing, paper_navigation
 from .jobs import JobResult
 from .paper_claims import judge
 from .summary import FINAL_METRICS, run_finals
@@ -68,7 +68,7 @@ def studies(runs: int = 20, episodes: int = 10000, seed: int = 0, workers: int =
                 for options, settings in OPTIONS.items():
                     if (p == 0 and options != "as-written") or (task == "box-pushing" and options != "as-written"):
                         continue  # p = 0: the options change nothing; box pushing: the paper's pair alone
-                    world = WorldNoise(slip=p, slip_model=model if p > 0 else "")
+                    world = WorldSection(slip=p, slip_model=model if p > 0 else "")
                     config = dataclasses.replace(base, world=world, learner=dataclasses.replace(base.learner, **settings))
                     if options != "as-written":
                         config = dataclasses.replace(config, variants=OPTION_VARIANTS)
@@ -77,22 +77,22 @@ def studies(runs: int = 20, episodes: int = 10000, seed: int = 0, workers: int =
     return out
 
 
-def start_study(study: Study, folder: Path) -> CheckpointStore | None:
-    """An experiment's folder before its runs (config.json), and its checkpoints (a stopped study goes on)."""
+def start_study(config: ExperimentConfig, folder: Path) -> CheckpointStore | None:
+    """A study's experiment's folder before its runs (config.json), and its checkpoints (a stopped study goes on)."""
     folder.mkdir(parents=True, exist_ok=True)
-    config_json = study.config.to_json()
+    config_json = config.to_json()
     (folder / "config.json").write_text(config_json + "\n")
-    return CheckpointStore(folder, config_json, False) if study.config.checkpoint_period else None
+    return CheckpointStore(folder, config_json, False) if config.checkpoint_period else None
 
 
-def record_study(study: Study, folder: Path, results: list[JobResult]) -> dict[str, Any]:
+def record_study(config: ExperimentConfig, folder: Path, results: list[JobResult]) -> dict[str, Any]:
     """An experiment's results into its folder: summary.json, and finals.json (its finals and claims: what the
     report reads, and the mark that it is done); returns that record."""
     from .summary import summarise
 
     # no IQMs (adrl/experiments/aggregates.py): the study's 498 intervals, ~0.3 s each, would take half its 5 minutes
-    write_json(folder / "summary.json", summarise(study.config, results, aggregates=False), sort_keys=True)
-    record = {"finals": run_finals(study.config, results), "claims": judge(study.config, results)}
+    write_json(folder / "summary.json", summarise(config, results, aggregates=False), sort_keys=True)
+    record = {"finals": run_finals(config, results), "claims": judge(config, results)}
     write_json(folder / FINALS_FILE, record)
     shutil.rmtree(folder / CHECKPOINTS, ignore_errors=True)
     return record
@@ -238,8 +238,8 @@ def run_noise_study(out: Path, runs: int = 20, episodes: int = 10000, seed: int 
     with tqdm(total=total, unit="run", disable=not show_progress, desc="noise study", smoothing=0.05) as bar:
         def finished(k: int, results: list[JobResult]) -> None:
             i = todo[k]
-            records[i] = record_study(plan[i], out / plan[i].label, results)
+            records[i] = record_study(plan[i].config, out / plan[i].label, results)
 
-        run_plan([(plan[i].config, start_study(plan[i], out / plan[i].label)) for i in todo], workers, finished,
+        run_plan([(plan[i].config, start_study(plan[i].config, out / plan[i].label)) for i in todo], workers, finished,
                  lambda _: bar.update(1), cluster)
     return write_report(out, [(study, records[i]) for i, study in enumerate(plan)])

@@ -23,12 +23,14 @@ from typing import Any
 
 from tqdm import tqdm
 
+from ..continuous.run import ContinuousKernel
 from ..geometry import State
 from ..json_files import write_json
 from ..kernels.navigation_run import NavigationKernel
 from ..kernels.team_run import TeamKernel
 from ..learners.compiled import check_compiled, member, supports
 from ..learners.registry import build_team_run
+from ..learners.variants import variant_config
 from ..maps import resolve_map
 from ..names import EPISODES_FILE, RESUMED_FILE, SUMMARY_FILE
 from ..protocol.episode import run_episode
@@ -56,7 +58,10 @@ def greedy_path(env: Environment, agents: list[Any]) -> list[State]:
 
 
 def uses_compiled_kernel(config: ExperimentConfig) -> bool:
-    """True when the runs go to a compiled kernel: navigation's, or the team kernel (n <= 6)."""
+    """True when the runs go to a compiled kernel: navigation's, the team kernel (n <= 6), or a continuous task's
+    (which has no other)."""
+    if config.continuous:
+        return True
     if config.engine != "compiled":
         return False
     task = Task(config.task, (0, 0), config.num_agents)  # type: ignore[arg-type]
@@ -64,11 +69,16 @@ def uses_compiled_kernel(config: ExperimentConfig) -> bool:
     return supports(task, config.variants)
 
 
-def compiled_kernel(config: ExperimentConfig, job: Job) -> NavigationKernel | TeamKernel:
+def compiled_kernel(config: ExperimentConfig, job: Job) -> NavigationKernel | TeamKernel | ContinuousKernel:
     """The compiled run of one job, seeded as the reference's (build_run) is: navigation's own kernel for a
-    noiseless run with the noise options at their defaults, else the team kernel (a team of one)."""
+    noiseless run with the noise options at their defaults, else the team kernel (a team of one); a continuous
+    task's kernel (adrl/continuous/run.py), seeded the same way."""
     run_seed = run_seed_of(config.seed, job.run)
     tile_map = resolve_map(job.map_spec)
+    if config.continuous:
+        return ContinuousKernel(config.world.plane(tile_map), variant_config(job.variant, config.learner),
+                                config.max_decisions, agent_seeds(run_seed, 1)[0], config.episodes,
+                                config.greedy_every)
     members = [member(i, job.variant, config.learner) for i in range(config.num_agents)]
     if config.task == "navigation" and not config.slip.on and not (members[0].window_intended
                                                                    or members[0].success_weighted):

@@ -13,6 +13,8 @@ from ..validation import STRICT
 QInit = Literal["state", "backup"]
 DiscoveryMode = Literal["none", "all", "potential"]
 WindowStates = Literal["reached", "intended"]
+Approximator = Literal["per-action", "displacement"]
+ActionScope = Literal["region", "everywhere"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,18 @@ class LearnerConfig:
     """Under noise, weight each side of the potential test by its action's observed success rate (per
     displacement; untried: 1). The same without noise (docs/design.md, "Noisy actions")."""
 
+    approximator: Approximator = "per-action"
+    """Continuous tasks: how an action enters the linear approximator: 'per-action' (weights of its own; a new one
+    starts at the discovering window's value) or 'displacement' (features over the state and the displacement; a
+    new one starts from what similar displacements learned). docs/design.md, "Function approximation"."""
+    action_scope: ActionScope = "region"
+    """Continuous tasks: where a discovered displacement is offered: 'region' (the square, one step length wide,
+    of the state it was found at) or 'everywhere'."""
+    tilings: int = 8
+    """Continuous tasks: tilings of the tile coding, 1..64."""
+    tile_width: float = 1.0
+    """Continuous tasks: a state tile's width, in step lengths, > 0."""
+
     def __post_init__(self) -> None:
         check_ranges(self, LEARNER_RANGES)
         if self.discovery not in ("none", "all", "potential"):
@@ -51,6 +65,13 @@ class LearnerConfig:
             raise ConfigError(f"q_init={self.q_init!r} is not accepted; use 'state' or 'backup'")
         if self.window_states not in ("reached", "intended"):
             raise ConfigError(f"window_states={self.window_states!r} is not accepted; use 'reached' or 'intended'")
+        if self.approximator not in ("per-action", "displacement"):
+            raise ConfigError(f"approximator={self.approximator!r} is unknown; accepted are 'per-action' and "
+                              "'displacement'")
+        if self.action_scope not in ("region", "everywhere"):
+            raise ConfigError(f"action_scope={self.action_scope!r} is unknown; accepted are 'region' and 'everywhere'")
+        if not (isinstance(self.tilings, int) and not isinstance(self.tilings, bool) and 1 <= self.tilings <= 64):
+            raise ConfigError(f"tilings={self.tilings!r} is out of range; accepted is a whole number 1..64")
 
 
 LEARNER_RANGES = {
@@ -58,7 +79,10 @@ LEARNER_RANGES = {
     "gamma": Range(0.0, 1.0, low_open=True, high_open=True),
     "epsilon": Range(0.0, 1.0),
     "delta": Range(0.0, 1e9),
+    "tile_width": Range(0.0, 1e6, low_open=True),
 }
+CONTINUOUS_KEYS = ("approximator", "action_scope", "tilings", "tile_width")
+"""The learner keys of the continuous tasks alone (a tile task's record leaves them out; adrl/continuous/)."""
 
 
 def field_docs(cls: type) -> dict[str, str]:

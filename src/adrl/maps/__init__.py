@@ -18,7 +18,9 @@ from .text_format import parse_map
 from .tile_map import ATOMIC_MOVES, FREE, OBSTACLE, TileMap, potential
 from .validate import DEFAULT_MAX_TILES, MAX_TILES_VARIABLE, reachable, validate_map
 
-SHIPPED = ("g1", "g2", "box9", "four-rooms")
+SHIPPED = ("g1", "g2", "box9", "four-rooms", "open", "office")
+ROBOT_MAPS = ("office",)
+"""The shipped maps that are map_server maps (a YAML beside its image), not text maps."""
 MAP_SERVER_SUFFIXES = (".yaml", ".yml")
 
 __all__ = [
@@ -39,9 +41,12 @@ def load_map(path: str | Path) -> TileMap:
 
 
 def shipped_map(name: str) -> TileMap:
-    """One of the project's maps: g1, g2, four-rooms (navigation) or box9 (box pushing)."""
+    """One of the project's maps: g1, g2, four-rooms, open (navigation), box9 (box pushing), or office (a robot
+    map: map_server YAML and PNG)."""
     if name.lower() not in SHIPPED:
         raise MapError(f"unknown shipped map {name!r}; shipped maps are {', '.join(SHIPPED)}")
+    if name.lower() in ROBOT_MAPS:
+        return load_map_server(Path(str(resources.files("adrl.data.maps").joinpath(f"{name.lower()}.yaml"))))
     text = resources.files("adrl.data.maps").joinpath(f"{name.lower()}.map").read_text()
     return parse_map(text, f"{name.lower()}.map")
 

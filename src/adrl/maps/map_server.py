@@ -104,6 +104,7 @@ def load_map_server(path: Path) -> TileMap:
         start=corners["start"],
         goal=corners["goal"],
         description=f"map_server map {path.name} ({mode.lower()}, resolution {resolution} m{grain})",
+        frame=(tile, float(origin[0]), float(origin[1])),
     )
     validate_map(tile_map, str(path))
     return tile_map

@@ -27,6 +27,10 @@ class TileMap:
     start: State
     goal: State
     description: str = ""
+    frame: tuple[float, float, float] = field(default=(1.0, 0.0, 0.0), compare=False)
+    """Where the tiles sit in metres: (metres per tile, origin x, origin y) of tile corner (0, 0). A text map's
+    tile is 1 unit at the origin; a map_server map's is its ``tile_size`` at its ``origin`` (the continuous
+    worlds, adrl/continuous/plane.py, place their obstacles in metres by it)."""
     _flat: bytes = field(init=False, repr=False, compare=False)
     """One byte per tile, row-major from the bottom row: 1 obstacle, 0 free (fast to index, 1 B a tile)."""
 
@@ -64,7 +68,7 @@ class TileMap:
 _TO_BITS = bytes.maketrans(b".#", b"\x00\x01")
 
 
-def potential(state: State, goal: State) -> float:
-    """Phi(s) = 1 / distance(s, goal); +inf at the goal."""
+def potential(state: tuple[float, float], goal: tuple[float, float]) -> float:
+    """Phi(s) = 1 / distance(s, goal); +inf at the goal (a corner's, or a continuous point's: adrl/continuous/)."""
     d = math.sqrt((goal[0] - state[0]) ** 2 + (goal[1] - state[1]) ** 2)
     return math.inf if d == 0 else 1.0 / d

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
-from ..experiments.config import Loggers, WorldNoise
+from ..experiments.config import Loggers, WorldNoise, check_tile_learner
 from ..learners.config import LearnerConfig
 from ..learners.registry import ENGINE, check_engine, check_spec, plugin_imports
 from ..learners.variants import one_delta
@@ -161,7 +161,7 @@ class LaunchConfig:
         Task(self.world.task, (0, 0), len(ids))  # type: ignore[arg-type]
         for agent in self.agents:
             check_spec(agent.learner)
-            self.agent_learner_config(agent)
+            check_tile_learner(self.world.task, self.agent_learner_config(agent), f"agent {agent.id!r} params")
         check_ranges(self, LAUNCH_RANGES)
         check_range("world.max_decisions", self.world.max_decisions, ENV_RANGES["max_decisions"])
         self.world.slip_for(self.world.task)

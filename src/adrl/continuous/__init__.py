@@ -1,0 +1,18 @@
+"""Action discovery on continuous maps (the paper's section 6; docs/design.md, "Continuous maps").
+
+    plane      a map read as a continuous plane: obstacles in metres, the start, the goal disc, the radius
+    moves      what a move does (clipped at the goal, blocked in place), written once for every runtime
+    oracle     c(p, q) with shapely's STRtree: the readable cost oracle
+    segments   its compiled twin, and the compiled move
+    optimum    the exact shortest path among the grown obstacles (a visibility graph, networkx)
+    features   tile coding, hashed, for the two designs of how a new action enters the approximator
+    kernel     linear Sarsa / Sarsa-AD over those features, compiled
+    run        one compiled run in parts (``ContinuousKernel``), as the experiment runner drives the tile ones
+    world      the readable move and discovery test (the Gymnasium world steps them)
+    tasks      the continuous tasks by name
+    warm       compile the kernels once per machine
+
+A position is a point (x, y) in metres of the map frame; an action is a displacement (dx, dy): a magnitude
+and an orientation. Importing the package alone loads nothing heavy."""
+
+__all__ = ["features", "kernel", "moves", "optimum", "oracle", "plane", "run", "segments", "tasks", "warm", "world"]

@@ -1,0 +1,182 @@
+"""Does action discovery close the gap to the exact optimum on continuous maps? `adrl reproduce continuous` (the
+paper's section 6, which leaves it open; docs/design.md, "Continuous maps").
+
+One experiment per design of how a new action enters the approximator (``DESIGNS``), each in its own folder
+(config.json, summary.json, finals.json, figures/: learning curves and greedy paths on the maps; `adrl run --config
+FOLDER/config.json` re-runs one exactly, episodes.csv included, which the study does not keep). Every setting was
+fixed before any of its runs was seen (docs/results.md, "Action discovery on continuous maps"): the paper's
+navigation parameters, 8 headings of one tile, 8 tilings of one-step tiles. The report compares every
+variant with fixed headings (``sarsa`` of the per-action design: the designs differ for discovered actions only)
+and the designs with each other, by Welch's t-test and Hedges' g on the runs' final-window values, and gives each
+greedy path's ratio to the exact shortest path (adrl/continuous/optimum.py).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..json_files import read_json, write_json
+from ..learners.config import LearnerConfig
+from .claims import welch
+from .config import ExperimentConfig
+from .jobs import JobResult
+from .noise import FINALS_FILE, record_study, start_study
+from .summary import FINAL_METRICS
+from .tables import write_table
+
+MAPS = ("g1", "g2", "open", "office")
+"""G1 and G2 read as continuous maps, an open field (its goal at 21 degrees: the 8 headings' worst case is 22.5)
+and a robot map (map_server YAML and PNG, 0.5 m tiles)."""
+BASELINE = "sarsa"
+"""Fixed headings: linear Sarsa over the K atomic headings alone."""
+DESIGNS: dict[str, tuple[dict[str, Any], tuple[str, ...]]] = {
+    "per-action": ({"approximator": "per-action"}, ("sarsa", "sarsa-ad@0", "sarsa-ad@1")),
+    "displacement": ({"approximator": "displacement"}, ("sarsa-ad@0", "sarsa-ad@1")),
+    "per-action-everywhere": ({"approximator": "per-action", "action_scope": "everywhere"}, ("sarsa-ad@0",)),
+}
+"""Each design's learner keys and the variants it runs (fixed headings once: they discover nothing, and the
+designs differ only in how discovered actions enter)."""
+EPISODES = 3000
+"""Episodes per run: the greedy paths have levelled off well before (the learning curves show it), and 20 runs of
+every map, design and variant fit the issue's 15 minutes on 2 cores."""
+OPTIMA_FILE = "optima.json"
+
+
+def continuous_navigation(**overrides: Any) -> ExperimentConfig:
+    """The study's base: the paper's navigation parameters (section 4.1) on the continuous maps."""
+    base = ExperimentConfig(task="continuous-navigation", maps=MAPS, variants=DESIGNS["per-action"][1],
+                            episodes=EPISODES, learner=LearnerConfig(alpha=0.125, gamma=0.9, epsilon=0.15))
+    return dataclasses.replace(base, **overrides)
+
+
+@dataclass(frozen=True)
+class Design:
+    """One experiment of the study."""
+
+    label: str
+    config: ExperimentConfig
+
+
+def designs(runs: int = 20, episodes: int = EPISODES, seed: int = 0, workers: int = 2) -> list[Design]:
+    """Every experiment of the study."""
+    base = continuous_navigation(runs=runs, episodes=episodes, seed=seed, workers=workers)
+    return [Design(label, dataclasses.replace(base, variants=variants,
+                                              learner=dataclasses.replace(base.learner, **keys)))
+            for label, (keys, variants) in DESIGNS.items()]
+
+
+def optima(config: ExperimentConfig) -> dict[str, dict[str, Any]]:
+    """Per map: the exact shortest path's length and points, and the straight line's length to the goal disc."""
+    from ..continuous.optimum import shortest_path
+    from ..maps import resolve_map
+
+    out = {}
+    for map_spec in config.maps:
+        plane = config.world.plane(resolve_map(map_spec))
+        best = shortest_path(plane)
+        out[map_spec] = {"length": best.length, "points": [list(p) for p in best.points],
+                         "straight": math.dist(plane.start, plane.goal) - plane.goal_radius}
+    return out
+
+
+def _values(values: list[float | None]) -> np.ndarray:
+    return np.array([v for v in values if v is not None], dtype=float)
+
+
+def comparison_rows(done: list[tuple[Design, dict[str, Any]]], best: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per design, map and variant: each metric's mean over runs, the greedy path's ratio to the optimum,
+    and against fixed headings, and against the per-action design's same variant, the difference, its 95%
+    interval, Welch's p and Hedges' g."""
+    finals = {design.label: record["finals"] for design, record in done}
+    rows = []
+    for design, record in done:
+        for map_spec, variants in record["finals"].items():
+            for variant, entry in variants.items():
+                ratios = _values(entry["greedy_path_length"]) / best[map_spec]["length"]
+                row: dict[str, Any] = {"design": design.label, "map": map_spec, "variant": variant,
+                                       "runs": design.config.runs, "optimum": best[map_spec]["length"],
+                                       "path_ratio": float(ratios.mean()) if len(ratios) else math.nan,
+                                       "path_ratio_ci95": float(1.96 * ratios.std(ddof=1) / math.sqrt(len(ratios)))
+                                       if len(ratios) > 1 else math.nan}
+                against = {"sarsa": finals["per-action"][map_spec].get(BASELINE)}
+                if design.label != "per-action" and variant in finals["per-action"][map_spec]:
+                    against["per_action"] = finals["per-action"][map_spec][variant]
+                for metric in FINAL_METRICS:
+                    mine = _values(entry[metric])
+                    row[metric] = float(mine.mean()) if len(mine) else math.nan
+                    for name, other in against.items():
+                        test = welch(mine, _values(other[metric])) if other is not None and other is not entry else {}
+                        for key in ("diff", "diff_ci95", "p", "hedges_g"):
+                            row[f"{metric}_vs_{name}_{key}"] = test.get(key, math.nan)
+                rows.append(row)
+    return rows
+
+
+def headline(rows: list[dict[str, Any]]) -> str:
+    """The note's table: per map, design and variant, the greedy path's ratio to the optimum, the success rate and
+    the sample complexity, with the tests against fixed headings."""
+    lines = ["map      design                 variant      path/optimum   success  vs sarsa: greedy path diff, p, g"
+             "      sample complexity  vs sarsa: diff, p, g"]
+    for r in rows:
+        lines.append(f"{r['map']:<8} {r['design']:<22} {r['variant']:<12} {r['path_ratio']:6.3f} ± "
+                     f"{r['path_ratio_ci95']:.3f}  {r['greedy_success']:6.2f}   {_test(r, 'greedy_path_length'):<36} "
+                     f"{r['sample_complexity']:9.1f}          {_test(r, 'sample_complexity')}")
+    return "\n".join(lines)
+
+
+def _test(row: dict[str, Any], metric: str, against: str = "sarsa") -> str:
+    p = row.get(f"{metric}_vs_{against}_p", math.nan)
+    if isinstance(p, float) and math.isnan(p):
+        return "-"
+    shown = "<0.001" if p < 0.001 else f"{p:.3f}"
+    g = row[f"{metric}_vs_{against}_hedges_g"]
+    return f"{row[f'{metric}_vs_{against}_diff']:+.2f}, p {shown}" + ("" if math.isnan(g) else f", g {g:+.2f}")
+
+
+def write_report(out: Path, done: list[tuple[Design, dict[str, Any]]], best: dict[str, dict[str, Any]]) -> str:
+    """continuous.csv / continuous.json (the comparisons) and optima.json; returns the headline table."""
+    rows = comparison_rows(done, best)
+    write_table(out / "continuous.csv", rows)
+    write_json(out / "continuous.json", rows)
+    return headline(rows) + f"\nwrote {out / 'continuous.csv'}, continuous.json, {OPTIMA_FILE} and each design's " \
+        "figures (DESIGN/figures/)"
+
+
+def run_continuous_study(out: Path, runs: int = 20, episodes: int = EPISODES, seed: int = 0, workers: int = 2,
+                         show_progress: bool = True, cluster: str = "") -> str:
+    """Every experiment of the study in one pool or on one Ray ``cluster`` (those already in ``out`` are read back:
+    a stopped study goes on where it stopped), then the report; returns its text."""
+    from tqdm import tqdm
+
+    from .figures import write_figures
+    from .runner import run_plan
+
+    out.mkdir(parents=True, exist_ok=True)
+    plan = designs(runs, episodes, seed, workers)
+    best = optima(plan[0].config)
+    write_json(out / OPTIMA_FILE, best, indent=1)
+    records: dict[int, dict[str, Any]] = {}
+    todo = []
+    for i, design in enumerate(plan):
+        done = out / design.label / FINALS_FILE
+        if done.exists():
+            records[i] = read_json(done)
+        else:
+            todo.append(i)
+    total = sum(len(plan[i].config.maps) * len(plan[i].config.variants) * plan[i].config.runs for i in todo)
+    with tqdm(total=total, unit="run", disable=not show_progress, desc="continuous study", smoothing=0.05) as bar:
+        def finished(k: int, results: list[JobResult]) -> None:
+            i = todo[k]
+            folder = out / plan[i].label
+            write_figures(plan[i].config, results, folder / "figures")
+            records[i] = record_study(plan[i].config, folder, results)
+
+        run_plan([(plan[i].config, start_study(plan[i].config, out / plan[i].label)) for i in todo], workers,
+                 finished, lambda _: bar.update(1), cluster)
+    return write_report(out, [(design, records[i]) for i, design in enumerate(plan)], best)
