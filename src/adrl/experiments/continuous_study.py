@@ -43,8 +43,9 @@ DESIGNS: dict[str, tuple[dict[str, Any], tuple[str, ...]]] = {
 """Each design's learner keys and the variants it runs (fixed headings once: they discover nothing, and the
 designs differ only in how discovered actions enter)."""
 EPISODES = 3000
-"""Episodes per run: the greedy paths have levelled off well before (the learning curves show it), and 20 runs of
-every map, design and variant fit the issue's 15 minutes on 2 cores."""
+"""Episodes per run, fixed by the time budget before any result was seen: 20 runs of every map, design and variant
+(and the pushing team's, to come) within the issue's 15 minutes on 2 cores. Whether a run levelled off is each
+summary's plateau check (the last 900 episodes against the 900 before)."""
 OPTIMA_FILE = "optima.json"
 
 
