@@ -2,7 +2,7 @@
 paper's section 6, which leaves it open; docs/design.md, "Continuous maps").
 
 One experiment per design of how a new action enters the approximator (``DESIGNS``), each in its own folder
-(config.json, summary.json, finals.json, figures/: learning curves and greedy paths on the maps; `adrl run --config
+(config.json, summary.json, finals.json, paths.json, figures/: learning curves and greedy paths on the maps; `adrl run --config
 FOLDER/config.json` re-runs one exactly, episodes.csv included, which the study does not keep). Every setting was
 fixed before any of its runs was seen (docs/results.md, "Action discovery on continuous maps"): the paper's
 navigation parameters, 8 headings of one tile, 8 tilings of one-step tiles. The report compares every
@@ -140,13 +140,37 @@ def _test(row: dict[str, Any], metric: str, against: str = "sarsa") -> str:
     return f"{row[f'{metric}_vs_{against}_diff']:+.2f}, p {shown}" + ("" if math.isnan(g) else f", g {g:+.2f}")
 
 
+PATHS_FILE = "paths.json"
+
+
+def plot_paths(out: Path, done: list[tuple[Design, dict[str, Any]]], best: dict[str, dict[str, Any]]) -> list[Path]:
+    """paths-MAP.png: the exact optimum and run 0's greedy path of fixed headings and of every design's Sarsa-AD
+    δ = 0, on the map (each design's own figures show its variants alone)."""
+    from ..maps import resolve_map
+    from .figures import plot_map
+
+    written = []
+    for map_spec in done[0][0].config.maps:
+        tile_map = resolve_map(map_spec)
+        paths: dict[str, Any] = {"exact optimum": best[map_spec]["points"]}
+        for design, _ in done:
+            drawn = read_json(out / design.label / PATHS_FILE)[map_spec]
+            for variant in (BASELINE, "sarsa-ad@0"):
+                if variant in drawn:
+                    paths[variant if variant == BASELINE else f"{variant} {design.label}"] = drawn[variant]
+        written.append(plot_map(tile_map, paths, out / f"paths-{map_spec}.png", done[0][0].config.world.plane(tile_map)))
+    return written
+
+
 def write_report(out: Path, done: list[tuple[Design, dict[str, Any]]], best: dict[str, dict[str, Any]]) -> str:
-    """continuous.csv / continuous.json (the comparisons) and optima.json; returns the headline table."""
+    """continuous.csv / continuous.json (the comparisons), optima.json and paths-MAP.png; returns the headline
+    table."""
     rows = comparison_rows(done, best)
     write_table(out / "continuous.csv", rows)
     write_json(out / "continuous.json", rows)
-    return headline(rows) + f"\nwrote {out / 'continuous.csv'}, continuous.json, {OPTIMA_FILE} and each design's " \
-        "figures (DESIGN/figures/)"
+    figures = plot_paths(out, done, best)
+    return headline(rows) + f"\nwrote {out / 'continuous.csv'}, continuous.json, {OPTIMA_FILE}, " \
+        f"{', '.join(p.name for p in figures)} and each design's figures (DESIGN/figures/)"
 
 
 def run_continuous_study(out: Path, runs: int = 20, episodes: int = EPISODES, seed: int = 0, workers: int = 2,
@@ -176,6 +200,11 @@ def run_continuous_study(out: Path, runs: int = 20, episodes: int = EPISODES, se
             i = todo[k]
             folder = out / plan[i].label
             write_figures(plan[i].config, results, folder / "figures")
+            paths: dict[str, dict[str, Any]] = {}
+            for r in results:
+                if r.job.run == 0:
+                    paths.setdefault(r.job.map_spec, {})[r.job.variant] = [list(p) for p in r.greedy_path]
+            write_json(folder / PATHS_FILE, paths)
             records[i] = record_study(plan[i].config, folder, results)
 
         run_plan([(plan[i].config, start_study(plan[i].config, out / plan[i].label)) for i in todo], workers,
