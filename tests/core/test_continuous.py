@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from adrl.continuous.learner import ReadableRun
 from adrl.continuous.oracle import SegmentOracle
 from adrl.continuous.plane import plane_of
 from adrl.continuous.run import ContinuousKernel
@@ -146,6 +147,21 @@ def test_the_compiled_run_explores_as_the_readable_world_does(variant: str, appr
     assert compiled == readable_exploration(plane, learner, 300, seed, 40)
     if variant != "sarsa":
         assert compiled[-1][4] > 0  # something was discovered, so the sets' growth was compared too
+
+
+@pytest.mark.parametrize(("variant", "approximator", "scope", "name"), [
+    ("sarsa-ad@0", "per-action", "region", "g1"), ("sarsa-ad@0", "displacement", "region", "open"),
+    ("all-actions", "per-action", "everywhere", "office"), ("sarsa", "displacement", "region", "g2")])
+def test_the_compiled_run_learns_as_its_readable_twin_does(variant: str, approximator: str, scope: str, name: str):
+    """Every episode's metrics and the greedy path, to the bit: Q values, Sarsa's updates, the per-action start of
+    a new action, ties, the greedy rollouts (kernel.py against learner.py)."""
+    plane = plane_of(shipped_map(name))
+    learner = variant_config(variant, LearnerConfig(approximator=approximator, action_scope=scope))
+    seed = np.random.SeedSequence(21)
+    compiled = ContinuousKernel(plane, learner, 200, seed, 120, 40)
+    readable = ReadableRun(plane, learner, 200, seed, 120, 40)
+    assert compiled.advance(120) == readable.advance(120)
+    assert compiled.greedy_path() == readable.greedy_path()
 
 
 def run_rows(plane, learner: LearnerConfig, episodes: int, parts: tuple[int, ...]) -> tuple[list, list]:

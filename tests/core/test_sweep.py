@@ -111,7 +111,7 @@ def test_the_report_draws_each_metric_against_each_swept_key_and_gives_iqms(grid
 
 
 BAD = {
-    "grid: {learner.dleta: [1]}": "unknown key 'learner.dleta'; accepted in learner are alpha",
+    "grid: {learner.dleta: [1]}": "unknown key 'learner.dleta'; accepted in learner are action_scope, alpha",
     "grid: {speed: [1]}": "unknown key 'speed'; accepted are experiment keys",
     "grid: {learner.delta: []}": "grid.learner.delta: empty list of values",
     "grid: {learner.alpha: [0.1, -1]}": "sweep trial 1 (learner.alpha=-1): alpha=-1",

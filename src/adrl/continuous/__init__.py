@@ -7,6 +7,7 @@
     optimum    the exact shortest path among the grown obstacles (a visibility graph, networkx)
     features   tile coding, hashed, for the two designs of how a new action enters the approximator
     kernel     linear Sarsa / Sarsa-AD over those features, compiled
+    learner    its readable twin (``ReadableRun``), the same numbers: ``engine: reference``
     run        one compiled run in parts (``ContinuousKernel``), as the experiment runner drives the tile ones
     world      the readable move and discovery test (the Gymnasium world steps them)
     tasks      the continuous tasks by name
@@ -15,4 +16,4 @@
 A position is a point (x, y) in metres of the map frame; an action is a displacement (dx, dy): a magnitude
 and an orientation. Importing the package alone loads nothing heavy."""
 
-__all__ = ["features", "kernel", "moves", "optimum", "oracle", "plane", "run", "segments", "tasks", "warm", "world"]
+__all__ = ["features", "kernel", "learner", "moves", "optimum", "oracle", "plane", "run", "segments", "tasks", "warm", "world"]

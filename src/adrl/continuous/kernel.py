@@ -78,6 +78,13 @@ def value_of(w: Any, idx: Any, tilings: Any, base: Any) -> Any:
     return q
 
 
+@inline
+def decision_arrays(tilings: Any, width: Any) -> Any:
+    """What one decision fills: the state's tile per tiling (x, y), the actions, their features and values."""
+    return (np.empty(tilings, np.int64), np.empty(tilings, np.int64), np.empty(width, np.int64),
+            np.empty((width, tilings), np.int64), np.empty(width, np.float64))
+
+
 @njit
 def values(fp: Any, ip: Any, w: Any, lib_keys: Any, sets: Any, set_n: Any, x: Any, y: Any, tx: Any, ty: Any,
            acts: Any, idx: Any, q: Any) -> Any:
@@ -163,10 +170,7 @@ def run(occ: Any, fp: Any, ip: Any, w: Any, lib: Any, lib_keys: Any, keys: Any, 
     hist_idx = np.empty((cap, tilings), np.int64)
     hist_phi = np.empty(cap, np.float64)
     durations = np.empty(cap, np.float64)
-    tx, ty = np.empty(tilings, np.int64), np.empty(tilings, np.int64)
-    acts = np.empty(width, np.int64)
-    idx = np.empty((width, tilings), np.int64)
-    q = np.empty(width, np.float64)
+    tx, ty, acts, idx, q = decision_arrays(tilings, width)
     scratch = np.empty(tilings, np.int64)
     step = fp[ALPHA] / tilings
     for episode in range(episodes):
@@ -254,10 +258,7 @@ def rollout(occ: Any, fp: Any, ip: Any, w: Any, lib: Any, lib_keys: Any, sets: A
     in ``trail``)."""
     tilings = ip[TILINGS]
     width = ip[K] + sets.shape[1]
-    tx, ty = np.empty(tilings, np.int64), np.empty(tilings, np.int64)
-    acts = np.empty(width, np.int64)
-    idx = np.empty((width, tilings), np.int64)
-    q = np.empty(width, np.float64)
+    tx, ty, acts, idx, q = decision_arrays(tilings, width)
     seen = numba.typed.Dict.empty(numba.types.int64, numba.types.boolean)
     x, y, length, decisions = fp[SX], fp[SY], 0.0, 0
     trail[0, 0], trail[0, 1] = x, y

@@ -182,9 +182,6 @@ class ExperimentConfig:
             variant_config(variant, self.learner)
         if self.task in CONTINUOUS_TASKS:
             check_continuous_task(self.task, self.num_agents)
-            if self.engine != "compiled":
-                raise ConfigError(f"engine={self.engine!r}: task {self.task!r} runs on the compiled engine only "
-                                  "(its learners have no readable twin yet); use engine 'compiled'")
             from ..maps import resolve_map
 
             for map_spec in self.maps:  # a bad start, goal or radius is refused before any run, naming the map

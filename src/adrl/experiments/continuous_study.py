@@ -26,7 +26,7 @@ from ..learners.config import LearnerConfig
 from .claims import welch
 from .config import ExperimentConfig
 from .jobs import JobResult
-from .noise import FINALS_FILE, record_study, start_study
+from .studies import record_study, run_studies
 from .summary import FINAL_METRICS
 from .tables import write_table
 
@@ -177,36 +177,23 @@ def run_continuous_study(out: Path, runs: int = 20, episodes: int = EPISODES, se
                          show_progress: bool = True, cluster: str = "") -> str:
     """Every experiment of the study in one pool or on one Ray ``cluster`` (those already in ``out`` are read back:
     a stopped study goes on where it stopped), then the report; returns its text."""
-    from tqdm import tqdm
-
-    from .figures import write_figures
-    from .runner import run_plan
-
-    out.mkdir(parents=True, exist_ok=True)
     plan = designs(runs, episodes, seed, workers)
+    out.mkdir(parents=True, exist_ok=True)
     best = optima(plan[0].config)
     write_json(out / OPTIMA_FILE, best, indent=1)
-    records: dict[int, dict[str, Any]] = {}
-    todo = []
-    for i, design in enumerate(plan):
-        done = out / design.label / FINALS_FILE
-        if done.exists():
-            records[i] = read_json(done)
-        else:
-            todo.append(i)
-    total = sum(len(plan[i].config.maps) * len(plan[i].config.variants) * plan[i].config.runs for i in todo)
-    with tqdm(total=total, unit="run", disable=not show_progress, desc="continuous study", smoothing=0.05) as bar:
-        def finished(k: int, results: list[JobResult]) -> None:
-            i = todo[k]
-            folder = out / plan[i].label
-            write_figures(plan[i].config, results, folder / "figures")
-            paths: dict[str, dict[str, Any]] = {}
-            for r in results:
-                if r.job.run == 0:
-                    paths.setdefault(r.job.map_spec, {})[r.job.variant] = [list(p) for p in r.greedy_path]
-            write_json(folder / PATHS_FILE, paths)
-            records[i] = record_study(plan[i].config, folder, results)
+    records = run_studies(out, [(design.label, design.config) for design in plan], workers, "continuous study",
+                          record_design, show_progress, cluster)
+    return write_report(out, list(zip(plan, records, strict=True)), best)
 
-        run_plan([(plan[i].config, start_study(plan[i].config, out / plan[i].label)) for i in todo], workers,
-                 finished, lambda _: bar.update(1), cluster)
-    return write_report(out, [(design, records[i]) for i, design in enumerate(plan)], best)
+
+def record_design(config: ExperimentConfig, folder: Path, results: list[JobResult]) -> dict[str, Any]:
+    """A design's folder: its figures and run 0's greedy paths (paths.json) beside what every study records."""
+    from .figures import write_figures
+
+    write_figures(config, results, folder / "figures")
+    paths: dict[str, dict[str, Any]] = {}
+    for r in results:
+        if r.job.run == 0:
+            paths.setdefault(r.job.map_spec, {})[r.job.variant] = [list(p) for p in r.greedy_path]
+    write_json(folder / PATHS_FILE, paths)
+    return record_study(config, folder, results)

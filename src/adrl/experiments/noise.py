@@ -14,20 +14,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..json_files import read_json, write_json
-from .checkpoints import FOLDER as CHECKPOINTS, CheckpointStore
+from ..json_files import write_json
 from .claims import welch
 from .config import ExperimentConfig, WorldSection, paper_box_pushing, paper_navigation
-from .jobs import JobResult
-from .paper_claims import judge
-from .summary import FINAL_METRICS, run_finals
+from .studies import run_studies
+from .summary import FINAL_METRICS
 from .tables import write_table
 
 LEVELS = (0.0, 0.05, 0.1, 0.2, 0.3)
@@ -40,7 +37,6 @@ OPTIONS: dict[str, dict[str, Any]] = {
 OPTION_VARIANTS = ("sarsa-ad@0",)
 """The variant the options are tried on: Sarsa-AD at the paper's best delta (the variants without a discovery test are
 the same under every option; delta = 1 would cost the study a third more time, issue 37 asks for 5 minutes)."""
-FINALS_FILE = "finals.json"
 BASELINE = {"navigation": "sarsa", "box-pushing": "jal"}
 
 
@@ -75,27 +71,6 @@ def studies(runs: int = 20, episodes: int = 10000, seed: int = 0, workers: int =
                     label = f"{task}-p{p:g}" if p == 0 else f"{task}-{model}-p{p:g}-{options}"
                     out.append(Study(label, model, p, options, config))
     return out
-
-
-def start_study(config: ExperimentConfig, folder: Path) -> CheckpointStore | None:
-    """A study's experiment's folder before its runs (config.json), and its checkpoints (a stopped study goes on)."""
-    folder.mkdir(parents=True, exist_ok=True)
-    config_json = config.to_json()
-    (folder / "config.json").write_text(config_json + "\n")
-    return CheckpointStore(folder, config_json, False) if config.checkpoint_period else None
-
-
-def record_study(config: ExperimentConfig, folder: Path, results: list[JobResult]) -> dict[str, Any]:
-    """An experiment's results into its folder: summary.json, and finals.json (its finals and claims: what the
-    report reads, and the mark that it is done); returns that record."""
-    from .summary import summarise
-
-    # no IQMs (adrl/experiments/aggregates.py): the study's 498 intervals, ~0.3 s each, would take half its 5 minutes
-    write_json(folder / "summary.json", summarise(config, results, aggregates=False), sort_keys=True)
-    record = {"finals": run_finals(config, results), "claims": judge(config, results)}
-    write_json(folder / FINALS_FILE, record)
-    shutil.rmtree(folder / CHECKPOINTS, ignore_errors=True)
-    return record
 
 
 def _values(values: list[float | None]) -> np.ndarray:
@@ -220,26 +195,7 @@ def run_noise_study(out: Path, runs: int = 20, episodes: int = 10000, seed: int 
                     levels: tuple[float, ...] = LEVELS, show_progress: bool = True, cluster: str = "") -> str:
     """Every experiment of the study, all in one pool or on one Ray ``cluster`` (those already in ``out`` are read back: a stopped study
     goes on where it stopped), then the report; returns its text."""
-    from tqdm import tqdm
-
-    from .runner import run_plan
-
-    out.mkdir(parents=True, exist_ok=True)
     plan = studies(runs, episodes, seed, workers, levels)
-    records: dict[int, dict[str, Any]] = {}
-    todo = []
-    for i, study in enumerate(plan):
-        done = out / study.label / FINALS_FILE
-        if done.exists():
-            records[i] = read_json(done)
-        else:
-            todo.append(i)
-    total = sum(len(plan[i].config.maps) * len(plan[i].config.variants) * plan[i].config.runs for i in todo)
-    with tqdm(total=total, unit="run", disable=not show_progress, desc="noise study", smoothing=0.05) as bar:
-        def finished(k: int, results: list[JobResult]) -> None:
-            i = todo[k]
-            records[i] = record_study(plan[i].config, out / plan[i].label, results)
-
-        run_plan([(plan[i].config, start_study(plan[i].config, out / plan[i].label)) for i in todo], workers, finished,
-                 lambda _: bar.update(1), cluster)
-    return write_report(out, [(study, records[i]) for i, study in enumerate(plan)])
+    records = run_studies(out, [(study.label, study.config) for study in plan], workers, "noise study",
+                          show_progress=show_progress, cluster=cluster)
+    return write_report(out, list(zip(plan, records, strict=True)))

@@ -23,6 +23,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from ..continuous.learner import ReadableRun
 from ..continuous.run import ContinuousKernel
 from ..geometry import State
 from ..json_files import write_json
@@ -58,8 +59,8 @@ def greedy_path(env: Environment, agents: list[Any]) -> list[State]:
 
 
 def uses_compiled_kernel(config: ExperimentConfig) -> bool:
-    """True when the runs go to a compiled kernel: navigation's, the team kernel (n <= 6), or a continuous task's
-    (which has no other)."""
+    """True when the runs go to a compiled kernel (navigation's, the team kernel: n <= 6), or to a continuous task's
+    run, compiled or readable, which has the kernels' interface."""
     if config.continuous:
         return True
     if config.engine != "compiled":
@@ -69,16 +70,16 @@ def uses_compiled_kernel(config: ExperimentConfig) -> bool:
     return supports(task, config.variants)
 
 
-def compiled_kernel(config: ExperimentConfig, job: Job) -> NavigationKernel | TeamKernel | ContinuousKernel:
+def compiled_kernel(config: ExperimentConfig, job: Job) -> NavigationKernel | TeamKernel | ContinuousKernel | ReadableRun:
     """The compiled run of one job, seeded as the reference's (build_run) is: navigation's own kernel for a
     noiseless run with the noise options at their defaults, else the team kernel (a team of one); a continuous
-    task's kernel (adrl/continuous/run.py), seeded the same way."""
+    task's run (adrl/continuous/run.py, or its readable twin for ``engine: reference``), seeded the same way."""
     run_seed = run_seed_of(config.seed, job.run)
     tile_map = resolve_map(job.map_spec)
     if config.continuous:
-        return ContinuousKernel(config.world.plane(tile_map), variant_config(job.variant, config.learner),
-                                config.max_decisions, agent_seeds(run_seed, 1)[0], config.episodes,
-                                config.greedy_every)
+        run_class = ContinuousKernel if config.engine == "compiled" else ReadableRun
+        return run_class(config.world.plane(tile_map), variant_config(job.variant, config.learner),
+                         config.max_decisions, agent_seeds(run_seed, 1)[0], config.episodes, config.greedy_every)
     members = [member(i, job.variant, config.learner) for i in range(config.num_agents)]
     if config.task == "navigation" and not config.slip.on and not (members[0].window_intended
                                                                    or members[0].success_weighted):
@@ -115,7 +116,7 @@ def run_job(args: tuple[ExperimentConfig, Job, CheckpointStore | None]) -> JobRe
         if saved is not None:
             kernel.restore(saved.payload["kernel"])
         advance, snapshot, greedy = kernel.advance, lambda: {"kernel": kernel.state()}, kernel.greedy_path
-        chunk = CHUNK["kernel"]
+        chunk = CHUNK["kernel" if config.engine == "compiled" else "reference"]
     else:
         chunk = CHUNK["reference"]
         env, agents = saved.payload["team"] if saved is not None else build_run(config, job.map_spec, job.variant,

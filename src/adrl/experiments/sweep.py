@@ -27,6 +27,7 @@ from ..rng import ROOT_SEED
 from ..validation import STRICT, parse, read_yaml
 from .config import PRESETS, SECTIONS, ExperimentConfig
 from .jobs import JobResult, jobs_of
+from .studies import FINALS_FILE  # a trial's folder holds its runs' final-window values, and is marked done, as a study's
 from .summary import FINAL_METRICS, run_finals
 from .tables import write_table
 
@@ -35,8 +36,6 @@ SWEEP_FILE = "sweep.json"
 RESULTS = "results"
 """results.csv and results.json: a row per trial, map, variant and run."""
 TRIALS = "trials"
-FINALS_FILE = "finals.json"
-"""In a trial's folder: its runs' final-window values (run_finals), the mark that the trial is done."""
 Direction = Literal["minimize", "maximize"]
 DIRECTIONS: tuple[Direction, ...] = ("minimize", "maximize")
 MAXIMIZED = ("greedy_success",)
