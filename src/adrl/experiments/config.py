@@ -13,7 +13,7 @@ from ..json_files import dumps
 from ..learners.config import CONTINUOUS_KEYS as CONTINUOUS_LEARNER_KEYS, LearnerConfig
 from ..learners.registry import ENGINE, check_engine
 from ..learners.variants import one_delta, variant_config
-from ..maps import TileMap
+from ..maps import TileMap, resolve_map
 from ..ranges import check_range
 from ..rng import ROOT_SEED
 from ..validation import STRICT, parse, read_yaml
@@ -182,8 +182,6 @@ class ExperimentConfig:
             variant_config(variant, self.learner)
         if self.task in CONTINUOUS_TASKS:
             check_continuous_task(self.task, self.num_agents)
-            from ..maps import resolve_map
-
             for map_spec in self.maps:  # a bad start, goal or radius is refused before any run, naming the map
                 try:
                     self.world.plane(resolve_map(map_spec))
