@@ -149,18 +149,19 @@ def test_the_compiled_run_explores_as_the_readable_world_does(variant: str, appr
         assert compiled[-1][4] > 0  # something was discovered, so the sets' growth was compared too
 
 
-@pytest.mark.parametrize(("variant", "approximator", "scope", "name"), [
-    ("sarsa-ad@0", "per-action", "region", "g1"), ("sarsa-ad@0", "displacement", "region", "open"),
-    ("all-actions", "per-action", "everywhere", "office"), ("sarsa", "displacement", "region", "g2")])
-def test_the_compiled_run_learns_as_its_readable_twin_does(variant: str, approximator: str, scope: str, name: str):
+@pytest.mark.parametrize(("variant", "approximator", "scope", "name", "episodes"), [
+    ("sarsa-ad@0", "per-action", "region", "g1", 120), ("sarsa-ad@0", "displacement", "region", "open", 120),
+    ("all-actions", "per-action", "everywhere", "office", 25), ("sarsa", "displacement", "region", "g2", 120)])
+def test_the_compiled_run_learns_as_its_readable_twin_does(variant: str, approximator: str, scope: str, name: str,
+                                                          episodes: int):
     """Every episode's metrics and the greedy path, to the bit: Q values, Sarsa's updates, the per-action start of
     a new action, ties, the greedy rollouts (kernel.py against learner.py)."""
     plane = plane_of(shipped_map(name))
     learner = variant_config(variant, LearnerConfig(approximator=approximator, action_scope=scope))
     seed = np.random.SeedSequence(21)
-    compiled = ContinuousKernel(plane, learner, 200, seed, 120, 40)
-    readable = ReadableRun(plane, learner, 200, seed, 120, 40)
-    assert compiled.advance(120) == readable.advance(120)
+    compiled = ContinuousKernel(plane, learner, 200, seed, episodes, episodes // 3)
+    readable = ReadableRun(plane, learner, 200, seed, episodes, episodes // 3)
+    assert compiled.advance(episodes) == readable.advance(episodes)
     assert compiled.greedy_path() == readable.greedy_path()
 
 

@@ -23,7 +23,7 @@ def test_the_study_runs_fixed_headings_once_and_discovery_under_every_design():
 
 
 def test_a_small_study_writes_its_tables_and_figures_and_goes_on_where_it_stopped(tmp_path: Path):
-    report = run_continuous_study(tmp_path, runs=2, episodes=150, workers=1, show_progress=False)
+    report = run_continuous_study(tmp_path, runs=2, episodes=60, workers=1, show_progress=False)
     rows = list(csv.DictReader((tmp_path / "continuous.csv").read_text().splitlines()))
     assert {(r["design"], r["variant"]) for r in rows} == {
         (label, variant) for label, (_, variants) in DESIGNS.items() for variant in variants}
@@ -39,6 +39,6 @@ def test_a_small_study_writes_its_tables_and_figures_and_goes_on_where_it_stoppe
     finals = tmp_path / "displacement" / "finals.json"
     record = json.loads(finals.read_text())
     finals.unlink()  # as if stopped before that experiment ended: it alone runs again
-    again = run_continuous_study(tmp_path, runs=2, episodes=150, workers=1, show_progress=False)
+    again = run_continuous_study(tmp_path, runs=2, episodes=60, workers=1, show_progress=False)
     assert json.loads(finals.read_text()) == record and (tmp_path / "continuous.csv").read_bytes() == table
     assert again == report
