@@ -10,10 +10,15 @@
     learner    its readable twin (``ReadableRun``), the same numbers: ``engine: reference``
     run        one compiled run in parts (``ContinuousKernel``), as the experiment runner drives the tile ones
     world      the readable move and discovery test (the Gymnasium world steps them)
+    team       the pushing team's pushes and how a discovery splits among them
+    team_kernel  JAL / JAL-AD of the team over the same features, compiled
+    team_run   one compiled team run in parts (``ContinuousTeam``)
+    team_learner  its readable twin (``ReadableTeam``), the same numbers
     tasks      the continuous tasks by name
     warm       compile the kernels once per machine
 
 A position is a point (x, y) in metres of the map frame; an action is a displacement (dx, dy): a magnitude
 and an orientation. Importing the package alone loads nothing heavy."""
 
-__all__ = ["features", "kernel", "learner", "moves", "optimum", "oracle", "plane", "run", "segments", "tasks", "warm", "world"]
+__all__ = ["features", "kernel", "learner", "moves", "optimum", "oracle", "plane", "run", "segments", "tasks", "team",
+           "team_kernel", "team_learner", "team_run", "warm", "world"]

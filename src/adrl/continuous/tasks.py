@@ -6,8 +6,9 @@ from __future__ import annotations
 
 from ..errors import ConfigError
 
-CONTINUOUS_TASKS: dict[str, tuple[int, int]] = {"continuous-navigation": (1, 1)}
-"""Each continuous task's accepted team sizes, inclusive."""
+CONTINUOUS_TASKS: dict[str, tuple[int, int]] = {"continuous-navigation": (1, 1), "continuous-box-pushing": (2, 4)}
+"""Each continuous task's accepted team sizes, inclusive: one robot (run.py), or a team pushing a box (team.py)."""
+TEAM_TASK = "continuous-box-pushing"
 
 
 def check_continuous_task(kind: str, num_agents: int) -> None:

@@ -115,8 +115,8 @@ class ExperimentConfig:
     __pydantic_config__ = STRICT
 
     task: str = "navigation"
-    """navigation, box-pushing (the paper's two agents), box-pushing-n (section 6), or continuous-navigation (a
-    point robot on a continuous plane: adrl/continuous/)."""
+    """navigation, box-pushing (the paper's two agents), box-pushing-n (section 6), continuous-navigation (a disc
+    robot on a continuous plane) or continuous-box-pushing (2-4 agents pushing a box there: adrl/continuous/)."""
     maps: tuple[str, ...] = ("g1", "g2")
     """Shipped map names (g1, g2, box9) or map file paths."""
     variants: tuple[str, ...] = PAPER_NAVIGATION_VARIANTS

@@ -24,7 +24,7 @@ import numpy as np
 from ..json_files import read_json, write_json
 from ..learners.config import LearnerConfig
 from .claims import welch
-from .config import ExperimentConfig
+from .config import ExperimentConfig, paper_box_pushing
 from .jobs import JobResult
 from .studies import record_study, run_studies
 from .summary import FINAL_METRICS
@@ -42,9 +42,19 @@ DESIGNS: dict[str, tuple[dict[str, Any], tuple[str, ...]]] = {
 }
 """Each design's learner keys and the variants it runs (fixed headings once: they discover nothing, and the
 designs differ only in how discovered actions enter)."""
+TEAM_MAPS = ("box9",)
+"""The pushing team's map: the tile box task's, read as a continuous map."""
+TEAM_SIZES = (2, 3, 4)
+TEAM_BASELINE = "jal"
+"""JAL over the team's atomic pushes alone."""
+TEAM_DESIGNS: dict[str, tuple[dict[str, Any], tuple[str, ...]]] = {
+    "per-action": ({"approximator": "per-action"}, ("jal", "jal-ad@0.1")),
+    "displacement": ({"approximator": "displacement"}, ("jal-ad@0.1",)),
+}
+"""The team's designs and variants: JAL once, JAL-AD at the paper's delta under each design."""
 EPISODES = 3000
-"""Episodes per run, fixed by the time budget before any result was seen: 20 runs of every map, design and variant
-(and the pushing team's, to come) within the issue's 15 minutes on 2 cores. Whether a run levelled off is each
+"""Episodes per run, fixed by the time budget before any result was seen: 20 runs of every map, design and variant,
+the pushing team's included, within the issue's 15 minutes on 2 cores. Whether a run levelled off is each
 summary's plateau check (the last 900 episodes against the 900 before)."""
 OPTIMA_FILE = "optima.json"
 
@@ -56,29 +66,49 @@ def continuous_navigation(**overrides: Any) -> ExperimentConfig:
     return dataclasses.replace(base, **overrides)
 
 
+def continuous_box_pushing(num_agents: int, **overrides: Any) -> ExperimentConfig:
+    """The team's base: the paper's box-pushing parameters (section 4.3) on box9 read as a continuous map."""
+    base = ExperimentConfig(task="continuous-box-pushing", maps=TEAM_MAPS, variants=TEAM_DESIGNS["per-action"][1],
+                            num_agents=num_agents, episodes=EPISODES, learner=paper_box_pushing().learner)
+    return dataclasses.replace(base, **overrides)
+
+
 @dataclass(frozen=True)
 class Design:
-    """One experiment of the study."""
+    """One experiment of the study, and where its baseline is."""
 
     label: str
     config: ExperimentConfig
+    group: str = "per-action"
+    """The experiment that holds this one's baseline (the per-action design of the same task and team size)."""
+    baseline: str = BASELINE
 
 
 def designs(runs: int = 20, episodes: int = EPISODES, seed: int = 0, workers: int = 2) -> list[Design]:
-    """Every experiment of the study."""
-    base = continuous_navigation(runs=runs, episodes=episodes, seed=seed, workers=workers)
-    return [Design(label, dataclasses.replace(base, variants=variants,
+    """Every experiment of the study: the robot's designs, then the team's for each size."""
+    common = {"runs": runs, "episodes": episodes, "seed": seed, "workers": workers}
+    base = continuous_navigation(**common)
+    plan = [Design(label, dataclasses.replace(base, variants=variants,
                                               learner=dataclasses.replace(base.learner, **keys)))
             for label, (keys, variants) in DESIGNS.items()]
+    for n in TEAM_SIZES:
+        team = continuous_box_pushing(n, **common)
+        plan += [Design(f"team-n{n}-{label}", dataclasses.replace(team, variants=variants,
+                                                                  learner=dataclasses.replace(team.learner, **keys)),
+                        f"team-n{n}-per-action", TEAM_BASELINE)
+                 for label, (keys, variants) in TEAM_DESIGNS.items()]
+    return plan
 
 
-def optima(config: ExperimentConfig) -> dict[str, dict[str, Any]]:
-    """Per map: the exact shortest path's length and points, and the straight line's length to the goal disc."""
+def optima(configs: list[ExperimentConfig]) -> dict[str, dict[str, Any]]:
+    """Per map of the study: the exact shortest path's length and points, and the straight line's length to the
+    goal disc (one world section serves every experiment: the robot's and the box's radius are the same)."""
     from ..continuous.optimum import shortest_path
     from ..maps import resolve_map
 
     out = {}
-    for map_spec in config.maps:
+    config = configs[0]
+    for map_spec in dict.fromkeys(m for c in configs for m in c.maps):
         plane = config.world.plane(resolve_map(map_spec))
         best = shortest_path(plane)
         out[map_spec] = {"length": best.length, "points": [list(p) for p in best.points],
@@ -92,22 +122,25 @@ def _values(values: list[float | None]) -> np.ndarray:
 
 def comparison_rows(done: list[tuple[Design, dict[str, Any]]], best: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per design, map and variant: each metric's mean over runs, the greedy path's ratio to the optimum,
-    and against fixed headings, and against the per-action design's same variant, the difference, its 95%
-    interval, Welch's p and Hedges' g."""
+    and against the baseline (fixed headings; the team's JAL of the same size) and against the per-action design's
+    same variant, the difference, its 95% interval, Welch's p and Hedges' g."""
     finals = {design.label: record["finals"] for design, record in done}
     rows = []
     for design, record in done:
+        group = finals[design.group]
         for map_spec, variants in record["finals"].items():
             for variant, entry in variants.items():
                 ratios = _values(entry["greedy_path_length"]) / best[map_spec]["length"]
-                row: dict[str, Any] = {"design": design.label, "map": map_spec, "variant": variant,
-                                       "runs": design.config.runs, "optimum": best[map_spec]["length"],
+                row: dict[str, Any] = {"design": design.label, "task": design.config.task,
+                                       "agents": design.config.num_agents, "map": map_spec, "variant": variant,
+                                       "baseline": design.baseline, "runs": design.config.runs,
+                                       "optimum": best[map_spec]["length"],
                                        "path_ratio": float(ratios.mean()) if len(ratios) else math.nan,
                                        "path_ratio_ci95": float(1.96 * ratios.std(ddof=1) / math.sqrt(len(ratios)))
                                        if len(ratios) > 1 else math.nan}
-                against = {"sarsa": finals["per-action"][map_spec].get(BASELINE)}
-                if design.label != "per-action" and variant in finals["per-action"][map_spec]:
-                    against["per_action"] = finals["per-action"][map_spec][variant]
+                against = {"baseline": group[map_spec].get(design.baseline)}
+                if design.label != design.group and variant in group[map_spec]:
+                    against["per_action"] = group[map_spec][variant]
                 for metric in FINAL_METRICS:
                     mine = _values(entry[metric])
                     row[metric] = float(mine.mean()) if len(mine) else math.nan
@@ -121,9 +154,9 @@ def comparison_rows(done: list[tuple[Design, dict[str, Any]]], best: dict[str, d
 
 def headline(rows: list[dict[str, Any]]) -> str:
     """The note's table: per map, design and variant, the greedy path's ratio to the optimum, the success rate and
-    the sample complexity, with the tests against fixed headings."""
-    lines = ["map      design                 variant      path/optimum   success  vs sarsa: greedy path diff, p, g"
-             "      sample complexity  vs sarsa: diff, p, g"]
+    the sample complexity, with the tests against the baseline."""
+    lines = ["map      design                 variant      path/optimum   success  vs base: greedy path diff, p, g"
+             "       sample complexity  vs base: diff, p, g"]
     for r in rows:
         lines.append(f"{r['map']:<8} {r['design']:<22} {r['variant']:<12} {r['path_ratio']:6.3f} ± "
                      f"{r['path_ratio_ci95']:.3f}  {r['greedy_success']:6.2f}   {_test(r, 'greedy_path_length'):<36} "
@@ -131,7 +164,7 @@ def headline(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def _test(row: dict[str, Any], metric: str, against: str = "sarsa") -> str:
+def _test(row: dict[str, Any], metric: str, against: str = "baseline") -> str:
     p = row.get(f"{metric}_vs_{against}_p", math.nan)
     if isinstance(p, float) and math.isnan(p):
         return "-"
@@ -144,20 +177,22 @@ PATHS_FILE = "paths.json"
 
 
 def plot_paths(out: Path, done: list[tuple[Design, dict[str, Any]]], best: dict[str, dict[str, Any]]) -> list[Path]:
-    """paths-MAP.png: the exact optimum and run 0's greedy path of fixed headings and of every design's Sarsa-AD
-    δ = 0, on the map (each design's own figures show its variants alone)."""
+    """paths-MAP.png: the exact optimum and run 0's greedy path of the baseline and of every design's discovering
+    variant at the study's delta, on the map (each design's own figures show its variants alone)."""
     from ..maps import resolve_map
     from .figures import plot_map
 
     written = []
-    for map_spec in done[0][0].config.maps:
+    for map_spec in best:
         tile_map = resolve_map(map_spec)
         paths: dict[str, Any] = {"exact optimum": best[map_spec]["points"]}
         for design, _ in done:
+            if map_spec not in design.config.maps:
+                continue
             drawn = read_json(out / design.label / PATHS_FILE)[map_spec]
-            for variant in (BASELINE, "sarsa-ad@0"):
+            for variant in (design.baseline, "sarsa-ad@0", "jal-ad@0.1"):
                 if variant in drawn:
-                    paths[variant if variant == BASELINE else f"{variant} {design.label}"] = drawn[variant]
+                    paths[f"{variant} {design.label}" if variant != BASELINE else variant] = drawn[variant]
         written.append(plot_map(tile_map, paths, out / f"paths-{map_spec}.png", done[0][0].config.world.plane(tile_map)))
     return written
 
@@ -179,7 +214,7 @@ def run_continuous_study(out: Path, runs: int = 20, episodes: int = EPISODES, se
     a stopped study goes on where it stopped), then the report; returns its text."""
     plan = designs(runs, episodes, seed, workers)
     out.mkdir(parents=True, exist_ok=True)
-    best = optima(plan[0].config)
+    best = optima([design.config for design in plan])
     write_json(out / OPTIMA_FILE, best, indent=1)
     records = run_studies(out, [(design.label, design.config) for design in plan], workers, "continuous study",
                           record_design, show_progress, cluster)

@@ -25,6 +25,9 @@ from tqdm import tqdm
 
 from ..continuous.learner import ReadableRun
 from ..continuous.run import ContinuousKernel
+from ..continuous.tasks import TEAM_TASK
+from ..continuous.team_learner import ReadableTeam
+from ..continuous.team_run import ContinuousTeam
 from ..geometry import State
 from ..json_files import write_json
 from ..kernels.navigation_run import NavigationKernel
@@ -70,12 +73,19 @@ def uses_compiled_kernel(config: ExperimentConfig) -> bool:
     return supports(task, config.variants)
 
 
-def compiled_kernel(config: ExperimentConfig, job: Job) -> NavigationKernel | TeamKernel | ContinuousKernel | ReadableRun:
+def compiled_kernel(config: ExperimentConfig, job: Job) -> (NavigationKernel | TeamKernel | ContinuousKernel | ReadableRun
+                                                            | ContinuousTeam | ReadableTeam):
     """The compiled run of one job, seeded as the reference's (build_run) is: navigation's own kernel for a
     noiseless run with the noise options at their defaults, else the team kernel (a team of one); a continuous
-    task's run (adrl/continuous/run.py, or its readable twin for ``engine: reference``), seeded the same way."""
+    task's run (adrl/continuous/run.py, the team's team_run.py, or their readable twins for ``engine: reference``),
+    seeded the same way."""
     run_seed = run_seed_of(config.seed, job.run)
     tile_map = resolve_map(job.map_spec)
+    if config.task == TEAM_TASK:
+        team_class = ContinuousTeam if config.engine == "compiled" else ReadableTeam
+        return team_class(config.world.plane(tile_map), variant_config(job.variant, config.learner),
+                          config.max_decisions, agent_seeds(run_seed, config.num_agents), config.episodes,
+                          config.greedy_every)
     if config.continuous:
         run_class = ContinuousKernel if config.engine == "compiled" else ReadableRun
         return run_class(config.world.plane(tile_map), variant_config(job.variant, config.learner),
