@@ -127,6 +127,21 @@ def continuous(episodes: int, tile_rate: float) -> None:
             print(f"continuous G1 {approximator:<12} {variant:<10} compiled {rate:>11,.0f} decisions/s "
                   f"({1e6 / rate:.2f} us each; {rate / 200_000:.1f}x the 200,000 target; the tile kernel's "
                   f"sarsa-ad@0 {tile_rate:,.0f})")
+    from adrl.continuous.team_run import ContinuousTeam
+    from adrl.experiments.continuous_study import continuous_box_pushing
+
+    for agents in (2, 3, 4):
+        team = continuous_box_pushing(agents)
+        plane = team.world.plane(resolve_map("box9"))
+        for variant in team.variants:
+            learner = variant_config(variant, team.learner)
+            seeds = np.random.SeedSequence(0).spawn(agents)
+            kernel = ContinuousTeam(plane, learner, team.max_decisions, seeds, episodes // 3, 100)
+            started = time.perf_counter()
+            decisions = sum(row[2] for row in kernel.advance(episodes // 3))
+            rate = decisions / (time.perf_counter() - started)
+            print(f"continuous box9 team n={agents} {variant:<11} compiled {rate:>9,.0f} joint decisions/s "
+                  f"({5 ** agents} joint actions of the atomic pushes a state)")
 
 
 def main() -> None:
