@@ -10,6 +10,7 @@ specification the kernel is held to.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -24,7 +25,7 @@ from .features import ANGLE_SECTORS, WEIGHT_BITS
 from .moves import SAME_ACTION, point_key
 from .oracle import SegmentOracle
 from .plane import Plane, Point
-from .run import LIBRARY, SET_CAPACITY
+from .run import LIBRARY, SET_CAPACITY, regions
 from .world import move
 
 _U64 = (1 << 64) - 1
@@ -55,6 +56,24 @@ def displacement_key(t: int, tilings: int, sectors: int, step: float, dx: float,
     return sector * 65536 + band
 
 
+def follow(start: Point, greedy_move: Callable[[Point], tuple[Point, float, bool]],
+           cap: int) -> tuple[float, int, list[Point]]:
+    """A greedy rollout of the continuous runs (their kernels' ``rollout``): (length, REACHED or FAILED, the points),
+    ended by the goal, a point it has been at (to a micrometre), a decision that moved nothing, or the cap."""
+    p = start
+    trail, seen, length = [p], {point_key(*p)}, 0.0
+    while True:
+        p, distance, reached = greedy_move(p)
+        length += distance
+        trail.append(p)
+        if reached:
+            return length, REACHED, trail
+        key = point_key(*p)
+        if distance == 0.0 or key in seen or len(trail) - 1 >= cap:
+            return length, FAILED, trail
+        seen.add(key)
+
+
 class ReadableRun:
     """One run of linear Sarsa / Sarsa-AD on ``plane``, readable (kernel.py says the algorithm)."""
 
@@ -64,8 +83,7 @@ class ReadableRun:
         self.total, self.every = episodes, greedy_every
         self.oracle = SegmentOracle(plane)
         self.everywhere = learner.action_scope == "everywhere"
-        self.ncx = 1 if self.everywhere else max(1, math.ceil(plane.width / plane.step_length))
-        self.ncy = 1 if self.everywhere else max(1, math.ceil(plane.height / plane.step_length))
+        self.ncx, self.ncy = regions(plane, learner)
         self.mask = (1 << WEIGHT_BITS) - 1
         self.w = np.zeros(1 << WEIGHT_BITS, np.float64)
         self.library: list[tuple[float, float]] = [(float(dx), float(dy)) for dx, dy in plane.atomic_actions]
@@ -206,20 +224,13 @@ class ReadableRun:
         return tuple(METRIC_TYPES[name](value) for name, value in zip(METRIC_FIELDS, row, strict=True))
 
     def _rollout(self) -> tuple[float, int, list[Point]]:
-        p = self.plane.start
-        trail, seen, length = [p], {point_key(*p)}, 0.0
-        while True:
+        def greedy_move(p: Point) -> tuple[Point, float, bool]:
             actions = self.actions(p)
             values = [self.value(p, self.features(p, a)) for a in actions]
-            p, distance, reached = move(self.oracle, p, self.library[actions[values.index(max(values))]])
-            length += distance
-            trail.append(p)
-            if reached:
-                return length, REACHED, trail
-            key = point_key(*p)
-            if distance == 0.0 or key in seen or len(trail) - 1 >= self.max_decisions:
-                return length, FAILED, trail
-            seen.add(key)
+            q, distance, reached = move(self.oracle, p, self.library[actions[values.index(max(values))]])
+            return q, distance, reached
+
+        return follow(self.plane.start, greedy_move, self.max_decisions)
 
     def advance(self, episodes: int) -> list[tuple[Any, ...]]:
         """The next ``episodes`` episodes' metric rows (METRIC_FIELDS order)."""

@@ -24,6 +24,34 @@ SET_CAPACITY = 128
 beyond it is dropped and counted (``dropped``)."""
 
 
+def regions(plane: Plane, learner: LearnerConfig) -> tuple[int, int]:
+    """The regions' grid (columns, rows): squares one step length wide, or one region with action_scope
+    'everywhere'."""
+    if learner.action_scope == "everywhere":
+        return 1, 1
+    return max(1, math.ceil(plane.width / plane.step_length)), max(1, math.ceil(plane.height / plane.step_length))
+
+
+def plane_numbers(plane: Plane, learner: LearnerConfig) -> np.ndarray:
+    """The plane's and the learner's numbers in the compiled runs' order (kernel.py: TILE .. REGION)."""
+    p = plane
+    return np.array([p.tile, p.origin[0], p.origin[1], p.robot_radius, p.goal[0], p.goal[1], p.goal_radius, p.start[0],
+                     p.start[1], p.step_length, learner.alpha, learner.gamma, learner.epsilon, learner.delta,
+                     learner.tile_width * p.step_length, p.step_length], np.float64)
+
+
+def learner_codes(learner: LearnerConfig, max_decisions: int, ncx: int, ncy: int, greedy_every: int,
+                  episodes: int) -> list[int]:
+    """The learner's and the run's codes in the compiled runs' order after K (kernel.py: MODE .. TOTAL)."""
+    return [MODES[learner.discovery], APPROXIMATORS.index(learner.approximator), learner.tilings, ANGLE_SECTORS,
+            max_decisions, int(learner.test_final_window), ncx, ncy, (1 << WEIGHT_BITS) - 1, greedy_every, episodes]
+
+
+def metric_rows(out: np.ndarray) -> list[tuple[Any, ...]]:
+    """A kernel's episodes x METRIC_FIELDS array as the runner's rows, each value of its metric's type."""
+    return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
+
+
 class ContinuousKernel:
     """One run of linear Sarsa / Sarsa-AD on ``plane`` (adrl/continuous/kernel.py says the algorithm)."""
 
@@ -31,16 +59,10 @@ class ContinuousKernel:
                  episodes: int = 0, greedy_every: int = 0) -> None:
         self.plane, self.learner, self.max_decisions = plane, learner, max_decisions
         self.occ = np.ascontiguousarray(plane.occupancy, dtype=np.bool_)
-        everywhere = learner.action_scope == "everywhere"
-        ncx = 1 if everywhere else max(1, math.ceil(plane.width / plane.step_length))
-        ncy = 1 if everywhere else max(1, math.ceil(plane.height / plane.step_length))
-        p = plane
-        self.fp = np.array([p.tile, p.origin[0], p.origin[1], p.robot_radius, p.goal[0], p.goal[1], p.goal_radius,
-                            p.start[0], p.start[1], p.step_length, learner.alpha, learner.gamma, learner.epsilon,
-                            learner.delta, learner.tile_width * p.step_length, p.step_length], np.float64)
-        self.ip = np.array([p.headings, MODES[learner.discovery], APPROXIMATORS.index(learner.approximator),
-                            learner.tilings, ANGLE_SECTORS, max_decisions, int(learner.test_final_window), ncx, ncy,
-                            (1 << WEIGHT_BITS) - 1, greedy_every, episodes], np.int64)
+        ncx, ncy = regions(plane, learner)
+        self.fp = plane_numbers(plane, learner)
+        self.ip = np.array([plane.headings, *learner_codes(learner, max_decisions, ncx, ncy, greedy_every, episodes)],
+                           np.int64)
         self.w = np.zeros(1 << WEIGHT_BITS, np.float64)
         self.lib = np.zeros((LIBRARY, 2), np.float64)
         self.lib_keys = np.zeros((LIBRARY, learner.tilings), np.int64)
@@ -73,7 +95,7 @@ class ContinuousKernel:
         k.run(self.occ, self.fp, self.ip, self.w, self.lib, self.lib_keys, self.keys, self.sets, self.set_n,
               self.counters, self.gen, self.block, self.pos, self.episodes, episodes, out, self.trail)
         self.episodes += episodes
-        return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
+        return metric_rows(out)
 
     def greedy_path(self) -> list[Point]:
         """The greedy rollout from the start now (the same as after the last episode)."""

@@ -17,12 +17,13 @@ from ..maps import potential
 from ..rng import RandomStream
 from ..worlds.discovery import discovered_value, passes_potential_test
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
-from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED, greedy_due
+from ..worlds.greedy import NOT_EVALUATED, greedy_due
 from .features import ANGLE_SECTORS, WEIGHT_BITS
-from .learner import displacement_key, feature, state_tile
+from .learner import displacement_key, feature, follow, state_tile
 from .moves import SAME_ACTION, point_key
 from .oracle import SegmentOracle
 from .plane import Plane, Point
+from .run import regions
 from .team import BLOCKED_REWARD, PUSHES, combine
 from .team_kernel import KEY_BASE
 from .team_run import PUSH_LIBRARY, PUSH_SLOTS
@@ -40,8 +41,7 @@ class ReadableTeam:
         self.n, self.total, self.every = len(seeds), episodes, greedy_every
         self.oracle = SegmentOracle(plane)
         self.everywhere = learner.action_scope == "everywhere"
-        self.ncx = 1 if self.everywhere else max(1, math.ceil(plane.width / plane.step_length))
-        self.ncy = 1 if self.everywhere else max(1, math.ceil(plane.height / plane.step_length))
+        self.ncx, self.ncy = regions(plane, learner)
         self.mask = (1 << WEIGHT_BITS) - 1
         self.w = np.zeros((self.n, 1 << WEIGHT_BITS), np.float64)
         self.pushes: list[Push] = list(PUSHES)
@@ -256,21 +256,14 @@ class ReadableTeam:
         return tuple(METRIC_TYPES[name](value) for name, value in zip(METRIC_FIELDS, row, strict=True))
 
     def _rollout(self) -> tuple[float, int, list[Point]]:
-        p = self.plane.start
-        trail, seen, length = [p], {point_key(*p)}, 0.0
-        while True:
+        def greedy_move(p: Point) -> tuple[Point, float, bool]:
             c, joints, q = self._joints(p)
             slots = [self._choose(agent, self._expected(c, agent, joints, q[agent]), True) for agent in range(self.n)]
             ids = next(js_ids for js, js_ids in joints if js == slots)
-            p, distance, reached, _, _ = self._step(p, ids)
-            length += distance
-            trail.append(p)
-            if reached:
-                return length, REACHED, trail
-            key = point_key(*p)
-            if distance == 0.0 or key in seen or len(trail) - 1 >= self.max_decisions:
-                return length, FAILED, trail
-            seen.add(key)
+            moved, distance, reached, _, _ = self._step(p, ids)
+            return moved, distance, reached
+
+        return follow(self.plane.start, greedy_move, self.max_decisions)
 
     def advance(self, episodes: int) -> list[tuple[Any, ...]]:
         return [self._episode() for _ in range(episodes)]

@@ -3,18 +3,17 @@ experiment runner drives it the same way; team_kernel.py says the algorithm)."""
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
 from ..kernels.base import pcg64_state
 from ..learners.config import LearnerConfig
-from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
+from ..worlds.environment import METRIC_FIELDS
 from . import team_kernel as k
-from .features import ANGLE_SECTORS, APPROXIMATORS, WEIGHT_BITS
+from .features import WEIGHT_BITS
 from .plane import Plane, Point
-from .run import MODES
+from .run import learner_codes, metric_rows, plane_numbers, regions
 from .team import PUSHES
 
 PUSH_LIBRARY = k.KEY_BASE
@@ -31,16 +30,9 @@ class ContinuousTeam:
         self.plane, self.learner, self.max_decisions = plane, learner, max_decisions
         n = len(seeds)
         self.occ = np.ascontiguousarray(plane.occupancy, dtype=np.bool_)
-        everywhere = learner.action_scope == "everywhere"
-        ncx = 1 if everywhere else max(1, math.ceil(plane.width / plane.step_length))
-        ncy = 1 if everywhere else max(1, math.ceil(plane.height / plane.step_length))
-        p = plane
-        self.fp = np.array([p.tile, p.origin[0], p.origin[1], p.robot_radius, p.goal[0], p.goal[1], p.goal_radius,
-                            p.start[0], p.start[1], p.step_length, learner.alpha, learner.gamma, learner.epsilon,
-                            learner.delta, learner.tile_width * p.step_length, p.step_length], np.float64)
-        self.ip = np.array([0, MODES[learner.discovery], APPROXIMATORS.index(learner.approximator), learner.tilings,
-                            ANGLE_SECTORS, max_decisions, int(learner.test_final_window), ncx, ncy,
-                            (1 << WEIGHT_BITS) - 1, greedy_every, episodes, n], np.int64)
+        ncx, ncy = regions(plane, learner)
+        self.fp = plane_numbers(plane, learner)
+        self.ip = np.array([0, *learner_codes(learner, max_decisions, ncx, ncy, greedy_every, episodes), n], np.int64)
         self.w = np.zeros((n, 1 << WEIGHT_BITS), np.float64)
         self.axes = np.zeros(PUSH_LIBRARY, np.int64)
         self.counts_of = np.zeros(PUSH_LIBRARY, np.int64)
@@ -48,11 +40,11 @@ class ContinuousTeam:
         self.keys = k.new_push_keys()
         for axis, count in PUSHES:
             k.push_id(self.keys, self.axes, self.counts_of, self.counters, axis, count)
-        regions = ncx * ncy
-        self.rc = np.zeros((regions, n, PUSH_SLOTS), np.int64)
+        cells = ncx * ncy
+        self.rc = np.zeros((cells, n, PUSH_SLOTS), np.int64)
         self.rc[:, :, :len(PUSHES)] = np.arange(len(PUSHES))
-        self.rc_n = np.full((regions, n), len(PUSHES), np.int64)
-        self.counts = np.zeros((n, regions, n, PUSH_SLOTS), np.float64)
+        self.rc_n = np.full((cells, n), len(PUSHES), np.int64)
+        self.counts = np.zeros((n, cells, n, PUSH_SLOTS), np.float64)
         self.counts[:, :, :, :len(PUSHES)] = 1.0
         self.rngs = np.stack([pcg64_state(np.random.Generator(np.random.PCG64(s))) for s in seeds])
         self.trail = np.empty((max_decisions + 1, 2), np.float64)
@@ -69,7 +61,7 @@ class ContinuousTeam:
         k.run(self.occ, self.fp, self.ip, self.w, self.axes, self.counts_of, self.keys, self.rc, self.rc_n,
               self.counts, self.counters, self.rngs, self.episodes, episodes, out, self.trail)
         self.episodes += episodes
-        return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
+        return metric_rows(out)
 
     def greedy_path(self) -> list[Point]:
         """The box's greedy path from the start now (the same as after the last episode)."""
