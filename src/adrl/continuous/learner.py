@@ -74,8 +74,36 @@ def follow(start: Point, greedy_move: Callable[[Point], tuple[Point, float, bool
         seen.add(key)
 
 
-class ReadableRun:
+class InParts:
+    """A readable run's interface for the runner, from its ``_episode``, its ``_rollout`` and the ``STATE`` it goes
+    on from: the compiled runs' (advance, greedy_path, state, restore)."""
+
+    STATE: tuple[str, ...] = ()
+
+    def _episode(self) -> tuple[Any, ...]:
+        raise NotImplementedError
+
+    def _rollout(self) -> tuple[float, int, list[Point]]:
+        raise NotImplementedError
+
+    def advance(self, episodes: int) -> list[tuple[Any, ...]]:
+        """The next ``episodes`` episodes' metric rows (METRIC_FIELDS order)."""
+        return [self._episode() for _ in range(episodes)]
+
+    def greedy_path(self) -> list[Point]:
+        return self._rollout()[2]
+
+    def state(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in self.STATE}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
+
+class ReadableRun(InParts):
     """One run of linear Sarsa / Sarsa-AD on ``plane``, readable (kernel.py says the algorithm)."""
+
+    STATE = ("w", "library", "keys", "sets", "new_total", "steps", "dropped", "rng", "episodes")
 
     def __init__(self, plane: Plane, learner: LearnerConfig, max_decisions: int, seed: np.random.SeedSequence,
                  episodes: int = 0, greedy_every: int = 0) -> None:
@@ -232,16 +260,3 @@ class ReadableRun:
 
         return follow(self.plane.start, greedy_move, self.max_decisions)
 
-    def advance(self, episodes: int) -> list[tuple[Any, ...]]:
-        """The next ``episodes`` episodes' metric rows (METRIC_FIELDS order)."""
-        return [self._episode() for _ in range(episodes)]
-
-    def greedy_path(self) -> list[Point]:
-        return self._rollout()[2]
-
-    def state(self) -> dict[str, Any]:
-        return {name: getattr(self, name) for name in ("w", "library", "keys", "sets", "new_total", "steps", "dropped",
-                                                       "rng", "episodes")}
-
-    def restore(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)

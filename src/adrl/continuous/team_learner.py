@@ -19,7 +19,7 @@ from ..worlds.discovery import discovered_value, passes_potential_test
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
 from ..worlds.greedy import NOT_EVALUATED, greedy_due
 from .features import ANGLE_SECTORS, WEIGHT_BITS
-from .learner import displacement_key, feature, follow, state_tile
+from .learner import InParts, displacement_key, feature, follow, state_tile
 from .moves import SAME_ACTION, point_key
 from .oracle import SegmentOracle
 from .plane import Plane, Point
@@ -32,8 +32,10 @@ from .world import move
 Push = tuple[int, int]
 
 
-class ReadableTeam:
+class ReadableTeam(InParts):
     """One run of JAL / JAL-AD by ``len(seeds)`` agents pushing a box on ``plane``, readable."""
+
+    STATE = ("w", "pushes", "sets", "counts", "new_total", "steps", "dropped", "rngs", "episodes")
 
     def __init__(self, plane: Plane, learner: LearnerConfig, max_decisions: int, seeds: list[np.random.SeedSequence],
                  episodes: int = 0, greedy_every: int = 0) -> None:
@@ -265,15 +267,3 @@ class ReadableTeam:
 
         return follow(self.plane.start, greedy_move, self.max_decisions)
 
-    def advance(self, episodes: int) -> list[tuple[Any, ...]]:
-        return [self._episode() for _ in range(episodes)]
-
-    def greedy_path(self) -> list[Point]:
-        return self._rollout()[2]
-
-    def state(self) -> dict[str, Any]:
-        return {name: getattr(self, name) for name in ("w", "pushes", "sets", "counts", "new_total", "steps", "dropped",
-                                                       "rngs", "episodes")}
-
-    def restore(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
