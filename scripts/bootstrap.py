@@ -215,18 +215,21 @@ greedy schedule, the discovery rule, Phi and each task's compiled rules."""
 
 
 def compile_kernels(quiet: bool) -> None:
-    """Compile the numba kernels once (adrl/kernels/warm.py): numba keys its cache by each source's size
-    and time, so the stamp does too."""
-    sources = sorted(KERNELS.glob("*.py")) + sorted(CONTINUOUS.glob("*.py")) + list(KERNEL_IMPORTS)
-    stamp = fingerprint(*sources, LOCK, extra=" ".join(f"{p.name}:{p.stat().st_mtime_ns}" for p in sources))
-    if up_to_date("kernels", stamp):
-        return
-    log("compiling the numba kernels (once per machine and task, about 6 minutes)")
-    for stale in (*(KERNELS / "__pycache__").glob("*.nb[ic]"), *(CONTINUOUS / "__pycache__").glob("*.nb[ic]")):
-        stale.unlink()  # an old index may name types that moved: numba then fails reading it, not compiling anew
-    run([str(venv_python()), "-m", "adrl.kernels.warm"], quiet, env=ros_environment())
-    run([str(venv_python()), "-m", "adrl.continuous.warm"], quiet, env=ros_environment())
-    mark_done("kernels", stamp)
+    """Compile the numba kernels once (adrl/kernels/warm.py, then adrl/continuous/warm.py): numba keys its cache by
+    each source's size and time, so the stamps do too. The continuous kernels compile the tile kernels' helpers
+    as well, so a change in kernels/ compiles both, and a change in continuous/ only the continuous ones."""
+    sources = sorted(KERNELS.glob("*.py")) + list(KERNEL_IMPORTS)
+    for name, folders, module in (("kernels", (KERNELS,), "adrl.kernels.warm"),
+                                  ("continuous", (KERNELS, CONTINUOUS), "adrl.continuous.warm")):
+        mine = sources + (sorted(CONTINUOUS.glob("*.py")) if CONTINUOUS in folders else [])
+        stamp = fingerprint(*mine, LOCK, extra=" ".join(f"{p.name}:{p.stat().st_mtime_ns}" for p in mine))
+        if up_to_date(name, stamp):
+            continue
+        log(f"compiling the {name} numba kernels (once per machine and task; about 6 minutes for the tile ones)")
+        for stale in (folders[-1] / "__pycache__").glob("*.nb[ic]"):
+            stale.unlink()  # an old index may name types that moved: numba then fails reading it, not compiling anew
+        run([str(venv_python()), "-m", module], quiet, env=ros_environment())
+        mark_done(name, stamp)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -30,6 +30,8 @@ ROBOT_RADIUS = 0.1
 HEADINGS = 8
 """Atomic headings when none are given: K directions 2 pi k / K, the analogue of the 8 atomic tile moves."""
 MAX_HEADINGS = 64
+QUAD_SEGS = 4
+"""Segments per quarter circle of a grown obstacle's round corner (the exact optimum's polygons, optimum.py)."""
 
 
 @dataclass(frozen=True)
@@ -147,10 +149,6 @@ def free_space(plane: Plane) -> Polygon:
     r = plane.robot_radius
     inner = shapely.box(x0 + r, y0 + r, x1 - r, y1 - r) if x1 - x0 > 2 * r and y1 - y0 > 2 * r else shapely.Polygon()
     return inner.difference(plane.obstacles.buffer(r, quad_segs=QUAD_SEGS)) if len(plane.boxes) else inner
-
-
-QUAD_SEGS = 4
-"""Segments per quarter circle of a grown obstacle's round corner (the exact optimum's polygons, optimum.py)."""
 
 
 def _free_for_robot(plane: Plane, name: str, point: Point) -> None:
