@@ -32,6 +32,9 @@ CASES = {
                                           "--workers", "2"],
     "navigation, compiled kernel": ["--preset", "navigation", "--runs", "3", "--episodes", "3000",
                                     "--checkpoint-period", "0.0001", "--workers", "2"],
+    "continuous navigation, compiled kernel": ["--task", "continuous-navigation", "--maps", "g1", "--variants",
+                                               "sarsa-ad@0", "--runs", "2", "--episodes", "12000",
+                                               "--checkpoint-period", "0.0001", "--workers", "2"],
 }
 
 
