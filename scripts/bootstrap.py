@@ -219,13 +219,13 @@ def compile_kernels(quiet: bool) -> None:
     each source's size and time, so the stamps do too. The continuous kernels compile the tile kernels' helpers
     as well, so a change in kernels/ compiles both, and a change in continuous/ only the continuous ones."""
     sources = sorted(KERNELS.glob("*.py")) + list(KERNEL_IMPORTS)
-    for name, folders, module in (("kernels", (KERNELS,), "adrl.kernels.warm"),
-                                  ("continuous", (KERNELS, CONTINUOUS), "adrl.continuous.warm")):
+    for name, label, folders, module in (("kernels", "tile", (KERNELS,), "adrl.kernels.warm"),
+                                         ("continuous", "continuous", (KERNELS, CONTINUOUS), "adrl.continuous.warm")):
         mine = sources + (sorted(CONTINUOUS.glob("*.py")) if CONTINUOUS in folders else [])
         stamp = fingerprint(*mine, LOCK, extra=" ".join(f"{p.name}:{p.stat().st_mtime_ns}" for p in mine))
         if up_to_date(name, stamp):
             continue
-        log(f"compiling the {name} numba kernels (once per machine and task; about 6 minutes for the tile ones)")
+        log(f"compiling the {label} numba kernels (once per machine and task; about 6 minutes for the tile ones)")
         for stale in (folders[-1] / "__pycache__").glob("*.nb[ic]"):
             stale.unlink()  # an old index may name types that moved: numba then fails reading it, not compiling anew
         run([str(venv_python()), "-m", module], quiet, env=ros_environment())
