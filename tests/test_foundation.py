@@ -61,7 +61,7 @@ def test_setup_is_idempotent():
     assert second.stderr == "" and second.stdout == "", "an up-to-date checkout does no work"
     assert {p.name: (p.stat().st_mtime_ns, p.read_text()) for p in stamps.iterdir()} == before
     assert set(before) == {"lock", "cmake-repair", "interfaces-adrl_interfaces", "interfaces-tf2_msgs", "packages",
-                           "kernels"}
+                           "kernels", "continuous"}
 
 
 def test_setup_names_a_missing_build_tool(tmp_path: Path):
