@@ -25,27 +25,25 @@ import dataclasses
 import json
 import os
 import sys
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
 from .api import default_out
 from .errors import AdrlError, RunStopped
-from .experiments.claims import format_test
-from .experiments.config import PRESETS, SECTIONS, ExperimentConfig, Loggers, box_pushing_n
+from .experiments.config import PRESETS, SECTIONS, ExperimentConfig
 from .experiments.engines import CLUSTER_HELP
 from .headroom import HEADROOM_MAX_TILES
-from .json_files import read_json
 from .launch_commands import cmd_demo, cmd_discovery_server, cmd_keys, cmd_launch
 from .learners.config import field_docs
 from .log_commands import cmd_info, cmd_plot, cmd_repair, cmd_replay, cmd_rerun
 from .logs.live import DEFAULT_PORT as DEFAULT_FOXGLOVE_PORT
 from .names import RESUMED_FILE, SUMMARY_FILE
+from .reproduce_commands import add_reproduce_parser
+from .run_report import run_and_report
 from .runtime.launch_config import TRUST_PLUGINS_HELP
 from .runtime.network import DISCOVERY_SERVER_PORT
 from .sweep_commands import add_sweep_parser
-from .text_table import mean_ci, text_table
 
 LIST_FIELDS = ("maps", "variants")
 LOW_LATENCY_HELP = ("keep this host's CPUs out of deep idle states while the run is on (root; faster steps, idle "
@@ -97,36 +95,6 @@ def config_from_args(args: argparse.Namespace, base: ExperimentConfig) -> Experi
     return ExperimentConfig.from_dict(data)
 
 
-def print_summary(out_dir: Path) -> None:
-    table = read_json(out_dir / SUMMARY_FILE)
-    print(f"final {table['window']}-episode window, mean +- 95% CI over {table['runs']} runs (greedy: the rollouts "
-          "in the window that reached the goal, failed of all):")
-    metrics = ("greedy_path_length", "path_length", "sample_complexity", "new_actions")
-    rows = [[map_spec, variant, mean_ci(entry[metrics[0]]["mean"], entry[metrics[0]]["ci95"]),
-             f"{entry[metrics[0]]['failed']}/{entry[metrics[0]]['rollouts']}",
-             *(mean_ci(entry[m]["mean"], entry[m]["ci95"]) for m in metrics[1:]), entry["truncated_episodes"]]
-            for map_spec, variants in table["maps"].items() for variant, entry in variants.items()]
-    print(text_table(("map", "variant", "greedy path", "failed", "path length", "sample complexity", "new actions",
-                      "truncated"), rows))
-    from .text_table import number  # the IQMs (adrl/experiments/aggregates.py), where the summary has them
-
-    iqms = [[map_spec, variant, *(f"{number(e[m]['iqm']['iqm'])} [{number(e[m]['iqm']['low'])}, "
-                                  f"{number(e[m]['iqm']['high'])}]" for m in metrics[:2])]
-            for map_spec, variants in table["maps"].items() for variant, e in variants.items() if "iqm" in e[metrics[1]]]
-    if iqms:
-        print("interquartile mean [95% stratified bootstrap interval] over the same runs:")
-        print(text_table(("map", "variant", "greedy path", "path length"), iqms))
-    tests = [(map_spec, variant, key, entry) for map_spec, variants in table["maps"].items()
-             for variant, entry in variants.items() for key in entry["path_length"] if key.startswith("vs_")]
-    if tests:
-        print(f"against {tests[0][2].removeprefix('vs_')} (difference, Welch's two-sided p, Hedges' g; "
-              "significant: p < 0.05):")
-        print(text_table(("map", "variant", "greedy path", "path length", "sample complexity"),
-                         [[map_spec, variant, *(format_test(entry[m][key]) for m in metrics[:3])]
-                          for map_spec, variant, key, entry in tests]))
-    print(f"run folder: {out_dir}  (config.json, episodes.csv, summary.json, figures/)")
-
-
 def cmd_run(args: argparse.Namespace) -> int:
     if args.resume:
         return resume_run(Path(args.resume), figures=not args.no_figures, allow_other_version=args.allow_other_version,
@@ -162,68 +130,6 @@ def resume_run(out: Path, figures: bool = True, allow_other_version: bool = Fals
     record = json.loads((out / RESUMED_FILE).read_text())
     print(f"resumed: {record['continued']} runs continued from their checkpoints, {record['started_over']} started over"
           f" ({RESUMED_FILE})")
-    return 0
-
-
-def run_and_report(config: ExperimentConfig, out: Path, figures: bool = True, resume: bool = False,
-                   allow_other_version: bool = False, cluster: str = "") -> None:
-    from .experiments.runner import run_experiment
-
-    started = time.perf_counter()
-    run_experiment(config, out, figures=figures, resume=resume, allow_other_version=allow_other_version,
-                   cluster=cluster)
-    print(f"done in {time.perf_counter() - started:.1f} s")
-    print_summary(out)
-
-
-def cmd_reproduce(args: argparse.Namespace) -> int:
-    overrides: dict[str, Any] = {"workers": args.workers, "seed": args.seed}
-    overrides.update({k: getattr(args, k) for k in ("runs", "episodes") if getattr(args, k) is not None})
-    out = Path(args.out) if args.out else default_out(f"paper-{args.task}")
-    if args.tensorboard:
-        if args.task in ("noise", "continuous"):
-            raise AdrlError(f"--tensorboard is for navigation, box-pushing and box-pushing-n (the {args.task} study is "
-                            "many experiments); give it to `adrl run` for one of them")
-        overrides["loggers"] = Loggers(tensorboard=args.tensorboard)
-    if args.task == "continuous":
-        from .experiments.continuous_study import EPISODES, run_continuous_study
-
-        started = time.perf_counter()
-        report = run_continuous_study(out, overrides.get("runs", 20), overrides.get("episodes", EPISODES), args.seed,
-                                      args.workers, cluster=args.cluster)
-        print(report)
-        print(f"done in {time.perf_counter() - started:.1f} s; study folder: {out}")
-        return 0
-    if args.task == "noise":
-        from .experiments.noise import run_noise_study
-
-        started = time.perf_counter()
-        report = run_noise_study(out, overrides.get("runs", 20), overrides.get("episodes", 10000), args.seed,
-                                 args.workers, cluster=args.cluster)
-        print(report)
-        print(f"done in {time.perf_counter() - started:.1f} s; study folder: {out}")
-        return 0
-    if args.task != "box-pushing-n":
-        from .experiments.paper_claims import write_claims
-
-        config = PRESETS[args.task](**overrides)
-        run_and_report(config, out, cluster=args.cluster)
-        print(write_claims(config, out))
-        return 0
-    from .experiments.scaling import write_scaling_report
-
-    overrides.setdefault("runs", 20)
-    overrides.setdefault("episodes", 20000)
-    from .experiments.scaling import joint_table_entries, peak_memory_mb
-
-    for n in args.agents:
-        entries = joint_table_entries(n)
-        print(f"--- {n} agents: each JAL agent's joint table holds {entries:,} values per state "
-              f"({entries * 8 / 1024:,.1f} KiB as float64) before any discovery ---")
-        loggers = {"loggers": Loggers(str(Path(args.tensorboard) / f"n{n}"))} if args.tensorboard else {}
-        run_and_report(box_pushing_n(n, **{**overrides, **loggers}), out / f"n{n}", cluster=args.cluster)
-        print(f"peak memory so far: {peak_memory_mb():,.0f} MB (the largest process: this one or a worker)")
-    print(write_scaling_report(out, args.agents))
     return 0
 
 
@@ -274,26 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_config_flags(run)
     run.set_defaults(func=cmd_run)
 
-    reproduce_cmd = sub.add_parser("reproduce", help="regenerate the paper's figures for a task",
-                         description="The paper's parameters; 20 runs x 10,000 episodes by default "
-                                     "(box-pushing-n: 20 runs x 20,000 episodes for each number of agents; 5 and 6 when asked).")
-    reproduce_cmd.add_argument("task", choices=[*sorted(PRESETS), "box-pushing-n", "noise", "continuous"],
-                               help="navigation, box-pushing (section 4), box-pushing-n (section 6), noise: "
-                                    "slip probabilities 0-0.3 on G1, G2, four-rooms and box9, or continuous: fixed "
-                                    "headings against discovery on continuous maps, 20 runs x 3000 episodes by "
-                                    "default (docs/results.md)")
-    reproduce_cmd.add_argument("--runs", type=int, help="runs per map and variant (default 20)")
-    reproduce_cmd.add_argument("--episodes", type=int, help="episodes per run (default 10000; 20000 for box-pushing-n)")
-    reproduce_cmd.add_argument("--agents", type=int, nargs="+", default=[2, 3, 4],
-                                help="box-pushing-n: team sizes (default 2 3 4; the compiled kernel takes 1-6)")
-    reproduce_cmd.add_argument("--workers", type=int, default=2)
-    reproduce_cmd.add_argument("--seed", type=int, default=0)
-    reproduce_cmd.add_argument("--out", help="run folder (default runs/paper-TASK-TIMESTAMP)")
-    reproduce_cmd.add_argument("--cluster", default="", metavar="ADDRESS", help=CLUSTER_HELP)
-    reproduce_cmd.add_argument("--tensorboard", default="", metavar="DIR",
-                               help="also write each run's TensorBoard event files to DIR/MAP/VARIANT/run-K "
-                                    "(box-pushing-n: DIR/nN/...; tensorboard --logdir DIR)")
-    reproduce_cmd.set_defaults(func=cmd_reproduce)
+    add_reproduce_parser(sub)
 
     add_sweep_parser(sub)
 

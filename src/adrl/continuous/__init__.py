@@ -11,6 +11,7 @@
     run        one compiled run in parts (``ContinuousKernel``), as the experiment runner drives the tile ones
     world      the readable move and discovery test (the Gymnasium world steps them)
     team       the pushing team's pushes and how a discovery splits among them
+    team_discovery  the team's window test and its split among the agents, compiled
     team_kernel  JAL / JAL-AD of the team over the same features, compiled
     team_run   one compiled team run in parts (``ContinuousTeam``)
     team_learner  its readable twin (``ReadableTeam``), the same numbers

@@ -79,12 +79,27 @@ class InParts:
     on from: the compiled runs' (advance, greedy_path, state, restore)."""
 
     STATE: tuple[str, ...] = ()
+    episodes: int
+    total: int
+    every: int
+    new_total: int
+    steps: int
 
     def _episode(self) -> tuple[Any, ...]:
         raise NotImplementedError
 
     def _rollout(self) -> tuple[float, int, list[Point]]:
         raise NotImplementedError
+
+    def _row(self, path: float, decisions: int, complexity: int, ret: float, reached: bool) -> tuple[Any, ...]:
+        """The ended episode's metric row, with the greedy rollout its schedule names (the kernels' write_metrics)."""
+        greedy_length, greedy_reached = 0.0, NOT_EVALUATED
+        if greedy_due(self.episodes, self.total, self.every):
+            greedy_length, greedy_reached, _ = self._rollout()
+        row = (self.episodes, path, decisions, complexity, self.new_total, ret, self.steps, not reached, greedy_length,
+               greedy_reached, float(greedy_reached))
+        self.episodes += 1
+        return tuple(METRIC_TYPES[name](value) for name, value in zip(METRIC_FIELDS, row, strict=True))
 
     def advance(self, episodes: int) -> list[tuple[Any, ...]]:
         """The next ``episodes`` episodes' metric rows (METRIC_FIELDS order)."""
@@ -243,13 +258,7 @@ class ReadableRun(InParts):
             last_reward = 1.0 if reached else 0.0
             ret += last_reward
             self.steps += 1
-        greedy_length, greedy_reached = 0.0, NOT_EVALUATED
-        if greedy_due(self.episodes, self.total, self.every):
-            greedy_length, greedy_reached, _ = self._rollout()
-        row = (self.episodes, path, decisions, complexity, self.new_total, ret, self.steps, not reached, greedy_length,
-               greedy_reached, float(greedy_reached))
-        self.episodes += 1
-        return tuple(METRIC_TYPES[name](value) for name, value in zip(METRIC_FIELDS, row, strict=True))
+        return self._row(path, decisions, complexity, ret, reached)
 
     def _rollout(self) -> tuple[float, int, list[Point]]:
         def greedy_move(p: Point) -> tuple[Point, float, bool]:

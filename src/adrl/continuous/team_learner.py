@@ -16,8 +16,6 @@ from ..learners.config import LearnerConfig
 from ..maps import potential
 from ..rng import RandomStream
 from ..worlds.discovery import discovered_value, passes_potential_test
-from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
-from ..worlds.greedy import NOT_EVALUATED, greedy_due
 from .features import ANGLE_SECTORS, WEIGHT_BITS
 from .learner import InParts, displacement_key, feature, follow, state_tile
 from .moves import SAME_ACTION, point_key
@@ -25,7 +23,7 @@ from .oracle import SegmentOracle
 from .plane import Plane, Point
 from .run import regions
 from .team import BLOCKED_REWARD, PUSHES, combine
-from .team_kernel import KEY_BASE
+from .team_discovery import KEY_BASE
 from .team_run import PUSH_LIBRARY, PUSH_SLOTS
 from .world import move
 
@@ -249,13 +247,7 @@ class ReadableTeam(InParts):
             path += distance
             ret += last_reward
             self.steps += 1
-        greedy_length, greedy_reached = 0.0, NOT_EVALUATED
-        if greedy_due(self.episodes, self.total, self.every):
-            greedy_length, greedy_reached, _ = self._rollout()
-        row = (self.episodes, path, decisions, complexity, self.new_total, ret, self.steps, not reached, greedy_length,
-               greedy_reached, float(greedy_reached))
-        self.episodes += 1
-        return tuple(METRIC_TYPES[name](value) for name, value in zip(METRIC_FIELDS, row, strict=True))
+        return self._row(path, decisions, complexity, ret, reached)
 
     def _rollout(self) -> tuple[float, int, list[Point]]:
         def greedy_move(p: Point) -> tuple[Point, float, bool]:

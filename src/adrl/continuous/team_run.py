@@ -10,13 +10,13 @@ import numpy as np
 from ..kernels.base import pcg64_state
 from ..learners.config import LearnerConfig
 from ..worlds.environment import METRIC_FIELDS
-from . import team_kernel as k
+from . import team_discovery as d, team_kernel as k
 from .features import WEIGHT_BITS
 from .plane import Plane, Point
 from .run import learner_codes, metric_rows, plane_numbers, regions
 from .team import PUSHES
 
-PUSH_LIBRARY = k.KEY_BASE
+PUSH_LIBRARY = d.KEY_BASE
 """Most distinct pushes one run may hold (A0's five included)."""
 PUSH_SLOTS = 8
 """Most pushes one agent may hold in one region (A0's five and three discovered); beyond, dropped and counted."""
@@ -37,9 +37,9 @@ class ContinuousTeam:
         self.axes = np.zeros(PUSH_LIBRARY, np.int64)
         self.counts_of = np.zeros(PUSH_LIBRARY, np.int64)
         self.counters = np.zeros(4, np.int64)
-        self.keys = k.new_push_keys()
+        self.keys = d.new_push_keys()
         for axis, count in PUSHES:
-            k.push_id(self.keys, self.axes, self.counts_of, self.counters, axis, count)
+            d.push_id(self.keys, self.axes, self.counts_of, self.counters, axis, count)
         cells = ncx * ncy
         self.rc = np.zeros((cells, n, PUSH_SLOTS), np.int64)
         self.rc[:, :, :len(PUSHES)] = np.arange(len(PUSHES))
@@ -53,7 +53,7 @@ class ContinuousTeam:
     @property
     def dropped(self) -> int:
         """Discoveries dropped because a push set or the push library was full."""
-        return int(self.counters[k.DROPPED])
+        return int(self.counters[d.DROPPED])
 
     def advance(self, episodes: int) -> list[tuple[Any, ...]]:
         """The next ``episodes`` episodes' metric rows (METRIC_FIELDS order)."""
@@ -77,7 +77,7 @@ class ContinuousTeam:
     def restore(self, state: dict[str, Any]) -> None:
         for name in self.STATE:
             getattr(self, name)[...] = state[name]
-        self.keys = k.new_push_keys()
-        for i in range(int(self.counters[k.COMP_N])):
+        self.keys = d.new_push_keys()
+        for i in range(int(self.counters[d.COMP_N])):
             self.keys[int(self.axes[i]) * 100000 + int(self.counts_of[i]) + 50000] = i
         self.episodes = int(state["episodes"])
