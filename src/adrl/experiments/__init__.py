@@ -5,6 +5,7 @@ Each module is public API; ``__all__`` names them (import what you use, e.g.
 ``from adrl.experiments.runner import ...``: importing the package alone loads nothing heavy)."""
 
 __all__ = [
-    "aggregates", "checkpoints", "claims", "config", "engines", "figures", "jobs", "noise", "paper_claims", "runner",
-    "scaling", "summary", "sweep", "sweep_report", "tables", "tensorboard",
+    "aggregates", "checkpoints", "claims", "config", "continuous_study", "engines", "figures", "jobs", "noise",
+    "paper_claims", "runner", "scaling", "studies", "summary", "sweep", "sweep_report", "sweep_spec", "tables",
+    "tensorboard",
 ]
