@@ -260,3 +260,17 @@ def test_a_tile_task_refuses_the_continuous_keys_and_records_none_of_them():
     continuous = continuous_config(goal_radius=0.75)
     assert ExperimentConfig.from_dict(__import__("json").loads(continuous.to_json())) == continuous
     assert dataclasses.replace(continuous, world=WorldSection(goal_radius=0.75)).world.goal_radius == 0.75
+
+
+def test_the_same_point_is_one_key_and_points_micrometres_apart_are_not():
+    """point_key identifies a discovered displacement and a rollout's revisit: the same point computed in another
+    order (apart in its last bits), one action or one state; a coordinate apart by micrometres, another."""
+    from adrl.continuous.moves import QUANTUM, point_key
+
+    rng = np.random.default_rng(4)
+    for x, y in rng.uniform(-50.0, 50.0, size=(200, 2)).tolist():
+        assert point_key(x, y) == point_key(x + 1e-12, y - 1e-12)
+        keys = {point_key(x, y), point_key(x + 3 * QUANTUM, y), point_key(x, y + 3 * QUANTUM),
+                point_key(-x, y), point_key(x, -y), point_key(y, x)}
+        assert len(keys) == 6
+    assert point_key(0.0, 0.0) == 0 and point_key(0.0, 2 * QUANTUM) != 0 and point_key(2 * QUANTUM, 0.0) != 0
