@@ -274,3 +274,19 @@ def test_the_same_point_is_one_key_and_points_micrometres_apart_are_not():
                 point_key(-x, y), point_key(x, -y), point_key(y, x)}
         assert len(keys) == 6
     assert point_key(0.0, 0.0) == 0 and point_key(0.0, 2 * QUANTUM) != 0 and point_key(2 * QUANTUM, 0.0) != 0
+
+
+def test_a_discovery_is_offered_in_its_own_one_step_square_and_no_other():
+    """ActionLibrary.region (the readable rule of 'region' scope): the same square, the same actions; a
+    neighbouring square in x or in y, or far away, none of them; everywhere: the same in all."""
+    plane = plane_of(shipped_map("open"))
+    library = ActionLibrary(plane)
+    found_at, d = (3.2, 4.7), (1.5, 0.5)
+    library.add(found_at, d)
+    for p, offered in (((3.9, 4.1), True), ((3.01, 4.99), True), ((4.2, 4.7), False), ((3.2, 5.3), False),
+                       ((2.5, 4.7), False), ((3.2, 3.9), False), ((15.5, 12.2), False)):
+        assert (d in library.actions(p)) is offered, p
+    assert len({library.region((x + 0.5, y + 0.5)) for x in range(20) for y in range(20)}) == 400
+    everywhere = ActionLibrary(plane, everywhere=True)
+    everywhere.add(found_at, d)
+    assert all(d in everywhere.actions((x + 0.5, y + 0.5)) for x in range(20) for y in range(20))
