@@ -44,7 +44,7 @@ from .errors import ProtocolError
 from .geometry import State
 from .maps import OBSTACLE, TileMap
 from .msgdefs import msg_text
-from .names import MAP_FRAME
+from .names import ACTION_TOPIC, DISCOVERIES_TOPIC, JOINT_ACTION_TOPIC, MAP_FRAME, STATE_TOPIC
 from .worlds.environment import Discovery, EpisodeMetrics, StateObservation
 from .worlds.tasks import JointAction
 
@@ -52,7 +52,12 @@ STATE_TYPE = "adrl_interfaces/msg/StepState"
 ANSWER_TYPE = "adrl_interfaces/msg/ActionComponent"
 TRANSITION_TYPE = "adrl_interfaces/msg/Transition"
 DISCOVERIES_TYPE = "adrl_interfaces/msg/Discoveries"
-_ADRL_TYPES = ("DiscoveredAction", "StepState", "ActionComponent", "Transition", "Discoveries", "EpisodeSummary")
+PLANE_STATE_TYPE = "adrl_interfaces/msg/PlaneState"
+PLANE_ANSWER_TYPE = "adrl_interfaces/msg/PlaneAnswer"
+PLANE_TRANSITION_TYPE = "adrl_interfaces/msg/PlaneTransition"
+PLANE_DISCOVERIES_TYPE = "adrl_interfaces/msg/PlaneDiscoveries"
+_ADRL_TYPES = ("DiscoveredAction", "StepState", "ActionComponent", "Transition", "Discoveries", "EpisodeSummary",
+               "PlaneDiscovery", "PlaneState", "PlaneAnswer", "PlaneTransition", "PlaneDiscoveries")
 
 
 def to_state(values: Sequence[int]) -> State:
@@ -68,22 +73,31 @@ def flatten(joint: JointAction | None) -> tuple[list[int], int]:
     return [v for component in joint for v in component], len(joint[0])
 
 
-def unflatten(values: Sequence[int], length: int, num_agents: int) -> JointAction:
+def unflatten(values: Sequence[float], length: int, num_agents: int, number: type = int) -> JointAction:
+    """Components of ``length`` values each, read as ``number`` (int on the tile tasks, float on the planes)."""
     if length < 1 or len(values) != length * num_agents:
         raise ProtocolError(
             f"joint action {list(values)} with component length {length} does not hold {num_agents} components"
         )
-    return tuple(tuple(map(int, values[i : i + length])) for i in range(0, len(values), length))
+    return tuple(tuple(map(number, values[i : i + length])) for i in range(0, len(values), length))
+
+
+def to_point(values: Sequence[float]) -> tuple[float, float]:
+    """A continuous task's state: two finite coordinates (metres)."""
+    if len(values) != 2 or not all(math.isfinite(v) for v in values):
+        raise ProtocolError(f"a point has 2 finite coordinates (x, y), got {list(values)}")
+    return float(values[0]), float(values[1])
 
 
 def _int32(values: Sequence[int]) -> np.ndarray:
     return np.array(values, dtype=np.int32)
 
 
-def _previous(obs: StateObservation, joint: Sequence[int], length: int, num_agents: int) -> JointAction | None:
+def _previous(obs: StateObservation, joint: Sequence[float], length: int, num_agents: int,
+              number: type = int) -> JointAction | None:
     """A StepState's previous joint action: from step 1 of an episode on, never in a greedy rollout."""
     if obs.step > 0 and not obs.greedy:
-        return unflatten(joint, length, num_agents)
+        return unflatten(joint, length, num_agents, number)
     if joint:
         raise ProtocolError(f"{'a greedy rollout' if obs.greedy else 'step 0'} carries no previous joint action")
     return None
@@ -91,6 +105,15 @@ def _previous(obs: StateObservation, joint: Sequence[int], length: int, num_agen
 
 class Wire:
     """Encoder and decoder of adrl's messages (one per process: building the codecs takes ~50 ms)."""
+
+    STATE, ANSWER, TRANSITION, DISCOVERIES = STATE_TYPE, ANSWER_TYPE, TRANSITION_TYPE, DISCOVERIES_TYPE
+    """The per-step messages' types (a continuous task's are PlaneWire's)."""
+
+    @property
+    def topic_types(self) -> dict[str, str]:
+        """The per-step topics' types under this codec (adrl.names.RECORDED_TOPICS names the tile tasks')."""
+        return {STATE_TOPIC: self.STATE, ACTION_TOPIC: self.ANSWER, JOINT_ACTION_TOPIC: self.TRANSITION,
+                DISCOVERIES_TOPIC: self.DISCOVERIES}
 
     def __init__(self) -> None:
         self.store = get_typestore(Stores.ROS2_JAZZY)
@@ -169,12 +192,13 @@ class Wire:
                             float(m.episode_return), m.steps, bool(m.truncated), float(m.greedy_path_length),
                             int(m.greedy_reached), float(m.greedy_success))
 
-    def occupancy_grid(self, tile_map: TileMap) -> bytes:
-        """The map for viewers: one cell per tile, 1 m resolution, origin at corner (0, 0); 100 = obstacle."""
+    def occupancy_grid(self, tile_map: TileMap, tile: float = 1.0, origin: tuple[float, float] = (0.0, 0.0)) -> bytes:
+        """The map for viewers: one cell per tile, ``tile`` metres wide (a tile task's: 1), corner (0, 0) at
+        ``origin``; 100 = obstacle."""
         t = self._t
         info = t["nav_msgs/msg/MapMetaData"](
-            map_load_time=self._time(self.stamp_ns), resolution=1.0, width=tile_map.width, height=tile_map.height,
-            origin=self._pose(0.0, 0.0, 0.0))
+            map_load_time=self._time(self.stamp_ns), resolution=float(tile), width=tile_map.width,
+            height=tile_map.height, origin=self._pose(float(origin[0]), float(origin[1]), 0.0))
         data = np.array([100 if ch == OBSTACLE else 0 for row in tile_map.rows for ch in row], dtype=np.int8)
         return self._encode("nav_msgs/msg/OccupancyGrid", header=self._header(), info=info, data=data)
 
@@ -291,3 +315,78 @@ class Wire:
         t = self._t
         return t["geometry_msgs/msg/Pose"](position=t["geometry_msgs/msg/Point"](x=x, y=y, z=z),
                                            orientation=t["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0))
+
+
+def _float64(values: Sequence[float]) -> np.ndarray:
+    return np.array(values, dtype=np.float64)
+
+
+class PlaneWire(Wire):
+    """The per-step messages of a continuous task: the Plane* types, points and displacements as float64 metres
+    (the generic codec: a continuous run's steps are learners' Python work, not the wire's)."""
+
+    STATE, ANSWER, TRANSITION, DISCOVERIES = (PLANE_STATE_TYPE, PLANE_ANSWER_TYPE, PLANE_TRANSITION_TYPE,
+                                              PLANE_DISCOVERIES_TYPE)
+
+    def state(self, obs: StateObservation, previous: JointAction | None, agent_ids: Sequence[str],
+              keys: Sequence[bytes] | None = None) -> bytes:
+        if not math.isfinite(obs.reward):
+            raise ProtocolError(f"reward {obs.reward} is not finite")
+        flat, length = flatten(previous)
+        raw = self._encode(self.STATE, header=self._header(), episode=obs.episode, step=obs.step,
+                           state=_float64(obs.state), reward=float(obs.reward), terminal=obs.terminal,
+                           truncated=obs.truncated, joint_action=_float64(flat), component_length=length,
+                           discoveries=[self._discovery(d, agent_ids) for d in obs.discoveries], greedy=obs.greedy,
+                           tags=np.zeros(TAG_LENGTH * len(keys) if keys is not None else 0, dtype=np.uint8))
+        return sign_state(keys, raw) if keys is not None else raw
+
+    def answer(self, agent_id: str, obs: StateObservation, component: Sequence[float] | None,
+               found: Sequence[Discovery], agent_ids: Sequence[str], key: bytes | None = None) -> bytes:
+        raw = self._encode(self.ANSWER, header=self._header(), agent_id=agent_id, episode=obs.episode,
+                           step=obs.step, action=_float64(component if component is not None else []),
+                           discoveries=[self._discovery(d, agent_ids) for d in found],
+                           tag=np.zeros(TAG_LENGTH if key is not None else 0, dtype=np.uint8))
+        return sign_answer(key, raw) if key is not None else raw
+
+    def transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
+                   distance: float, intended: State) -> bytes:
+        flat, length = flatten(joint)
+        return self._encode(self.TRANSITION, header=self._header(), episode=before.episode, step=before.step,
+                            state=_float64(before.state), joint_action=_float64(flat), component_length=length,
+                            reward=float(after.reward), next_state=_float64(after.state), terminal=after.terminal,
+                            distance=float(distance), intended_state=_float64(intended))
+
+    def discoveries(self, agent_id: str, episode: int, step: int, found: Sequence[Discovery],
+                    agent_ids: Sequence[str]) -> bytes:
+        return self._encode(self.DISCOVERIES, header=self._header(), agent_id=agent_id, episode=episode, step=step,
+                            actions=[self._discovery(d, agent_ids) for d in found])
+
+    def observation(self, raw: bytes, agent_ids: Sequence[str],
+                    num_agents: int) -> tuple[StateObservation, JointAction | None]:
+        msg = self.decode(raw, self.STATE)
+        self.stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if not np.isfinite(msg.reward):
+            raise ProtocolError(f"reward {msg.reward} is not finite")
+        if msg.greedy and len(msg.discoveries):
+            raise ProtocolError("a greedy rollout's state relays no discoveries")
+        discoveries = tuple(
+            Discovery(agent_ids.index(d.agent_id) if d.agent_id in agent_ids else -1, d.episode, d.step,
+                      to_point(d.state.tolist()), unflatten(d.joint_action.tolist(), d.component_length, num_agents,  # type: ignore[arg-type]
+                                                            float))
+            for d in msg.discoveries)
+        obs = StateObservation(msg.episode, msg.step, to_point(msg.state.tolist()), float(msg.reward),  # type: ignore[arg-type]
+                               bool(msg.terminal), bool(msg.truncated), discoveries, bool(msg.greedy))
+        return obs, _previous(obs, msg.joint_action.tolist(), msg.component_length, num_agents, float)
+
+    def answer_fields(self, raw: bytes) -> tuple[str, int, int, list[float], list[tuple[list[float], list[float], int]]]:  # type: ignore[override]
+        msg = self.decode(raw, self.ANSWER)
+        return (msg.agent_id, msg.episode, msg.step, msg.action.tolist(),
+                [(d.state.tolist(), d.joint_action.tolist(), d.component_length) for d in msg.discoveries])
+
+    def _discovery(self, d: Discovery, agent_ids: Sequence[str]) -> Any:
+        flat, length = flatten(d.joint)
+        agent = agent_ids[d.agent] if 0 <= d.agent < len(agent_ids) else ""
+        return self._t["adrl_interfaces/msg/PlaneDiscovery"](
+            agent_id=agent, episode=d.episode, step=d.step, state=_float64(d.state), joint_action=_float64(flat),
+            component_length=length)
+

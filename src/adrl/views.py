@@ -4,7 +4,8 @@ Built once here for both runtimes: the environment node publishes and records
 these bytes, the in-process recorder records the same ones, and a live
 Foxglove server is fed from either (docs/design.md, "Frames and the clock").
 
-Frames: ``map`` is the root (one metre per tile, corner (0, 0) at the origin).
+Frames: ``map`` is the root (on a tile task one metre per tile, corner (0, 0) at the origin; on a continuous
+task the plane's own metres, its map's resolution and origin: ``MapFrame``).
 ``/tf_static`` holds map -> ``goal`` and map -> ``start``. ``/tf`` holds, at
 every step, map -> ``agent_<id>`` in navigation, and map -> ``box`` with
 box -> ``agent_<id>`` in box pushing: each agent stands on the side of the box
@@ -52,9 +53,23 @@ class Transform(NamedTuple):
     y: float
 
 
-def static_frames(tile_map: TileMap) -> list[Transform]:
-    return [Transform(MAP_FRAME, GOAL_FRAME, *map(float, tile_map.goal)),
-            Transform(MAP_FRAME, START_FRAME, *map(float, tile_map.start))]
+class MapFrame(NamedTuple):
+    """Where the map sits in frame ``map`` and where its start and goal are: a tile task's grid at one metre per
+    tile from (0, 0), a continuous task's plane in metres at its map's own resolution and origin."""
+
+    tile: float
+    origin: tuple[float, float]
+    start: tuple[float, float]
+    goal: tuple[float, float]
+
+
+def tile_frame(tile_map: TileMap) -> MapFrame:
+    return MapFrame(1.0, (0.0, 0.0), (float(tile_map.start[0]), float(tile_map.start[1])),
+                    (float(tile_map.goal[0]), float(tile_map.goal[1])))
+
+
+def static_frames(frame: MapFrame) -> list[Transform]:
+    return [Transform(MAP_FRAME, GOAL_FRAME, *frame.goal), Transform(MAP_FRAME, START_FRAME, *frame.start)]
 
 
 class BodyFrames:
@@ -69,7 +84,7 @@ class BodyFrames:
         self._sides = list(self._ring)
         self._side_of: dict[tuple[int, tuple[int, ...]], tuple[float, float] | None] = {}
         """(agent, component) -> where the agent stands after pushing with it (None: it did not push)."""
-        self._moves_agent = task.rules.mover == "agent"
+        self._moves_agent = task.mover == "agent"
 
     def at(self, state: State, previous: JointAction | None) -> list[Transform]:
         x, y = float(state[0]), float(state[1])
@@ -98,9 +113,11 @@ class BodyFrames:
 class RunViews:
     """The viewer messages of one run, as (topic, CDR bytes), in the order they are published."""
 
-    def __init__(self, wire: Wire, tile_map: TileMap, task: Task, agent_ids: Sequence[str], noisy: bool = False) -> None:
+    def __init__(self, wire: Wire, tile_map: TileMap, task: Task, agent_ids: Sequence[str], noisy: bool = False,
+                 frame: MapFrame | None = None) -> None:
         self.wire = wire
         self.tile_map = tile_map
+        self.frame = frame if frame is not None else tile_frame(tile_map)
         self.bodies = BodyFrames(task, agent_ids)
         self.noisy = noisy
         """Decisions can slip: every step also shows the ``intended`` frame."""
@@ -113,8 +130,8 @@ class RunViews:
 
     def latched(self) -> list[tuple[str, bytes]]:
         """Sent once at the start, kept for late joiners: the map and the static frames."""
-        return [(MAP_TOPIC, self.wire.occupancy_grid(self.tile_map)),
-                (TF_STATIC_TOPIC, self.wire.tf(static_frames(self.tile_map)))]
+        return [(MAP_TOPIC, self.wire.occupancy_grid(self.tile_map, self.frame.tile, self.frame.origin)),
+                (TF_STATIC_TOPIC, self.wire.tf(static_frames(self.frame)))]
 
     def step(self, obs: StateObservation, previous: JointAction | None) -> list[tuple[str, bytes]]:
         """A new state: ``begin`` and then its ``frames``."""

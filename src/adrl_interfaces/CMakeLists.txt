@@ -10,10 +10,16 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/DiscoveredAction.msg"
   "msg/Discoveries.msg"
   "msg/EpisodeSummary.msg"
+  "msg/PlaneAnswer.msg"
+  "msg/PlaneDiscoveries.msg"
+  "msg/PlaneDiscovery.msg"
+  "msg/PlaneState.msg"
+  "msg/PlaneTransition.msg"
   "msg/StepState.msg"
   "msg/Transition.msg"
   "srv/Cost.srv"
   "srv/CostBatch.srv"
+  "srv/PlaneCostBatch.srv"
   "srv/Register.srv"
   DEPENDENCIES std_msgs
 )

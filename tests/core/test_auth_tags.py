@@ -196,7 +196,7 @@ def test_a_registrations_tag_covers_the_runs_nonce_and_each_of_its_fields_apart(
 
 def registered(**fields: object) -> SimpleNamespace:
     base = dict(accepted=True, message="m", index=1, agent_ids=["x", "y"], task="box-pushing", goal=[4, 4],
-                extent=[9, 9], episodes=300, greedy_every=10)
+                extent=[9, 9], frame=[], episodes=300, greedy_every=10)
     return SimpleNamespace(**{**base, **fields})
 
 
@@ -209,6 +209,7 @@ def test_the_answer_to_a_registration_is_tagged_over_the_session_the_nonce_and_e
     assert registered_tag_problem(key, bytes(16), "s1", answer) == "bad_tag", "another run's answer"
     for field, value in [("accepted", False), ("message", "n"), ("index", 0), ("agent_ids", ["y", "x"]),
                          ("task", "navigation"), ("goal", [4, 5]), ("extent", [9, 8]), ("episodes", 30),
+                         ("frame", [0.0] * 8 + [8.0]),
                          ("greedy_every", 0)]:
         spoiled = registered(**{field: value})
         spoiled.tag = answer.tag
@@ -269,11 +270,20 @@ def test_the_registration_answers_and_cost_answers_tags_are_those_the_contract_s
     answer = registered(agent_ids=["x", "y", "zed"], goal=[4, -4], extent=[9, 8])
     assert registered_tag(key, nonce, "s1", answer) == by_hand(
         key, b"adrl registered", nonce, b"s1", b"\x01", b"m", (1).to_bytes(4, "little"), b"x\0y\0zed",
-        b"box-pushing", struct.pack("<2i", 4, -4), struct.pack("<2i", 9, 8), (300).to_bytes(4, "little"),
+        b"box-pushing", struct.pack("<2i", 4, -4), struct.pack("<2i", 9, 8), b"", (300).to_bytes(4, "little"),
+        (10).to_bytes(4, "little"))
+    plane = registered(task="continuous-navigation", frame=[0.0, 0.0, 21.0, 21.0, 20.5, 20.5, 0.5, 1.0, 8.0])
+    assert registered_tag(key, nonce, "s1", plane) == by_hand(
+        key, b"adrl registered", nonce, b"s1", b"\x01", b"m", (1).to_bytes(4, "little"), b"x\0y",
+        b"continuous-navigation", struct.pack("<2i", 4, 4), struct.pack("<2i", 9, 9),
+        struct.pack("<9d", 0.0, 0.0, 21.0, 21.0, 20.5, 20.5, 0.5, 1.0, 8.0), (300).to_bytes(4, "little"),
         (10).to_bytes(4, "little"))
     assert cost_tag(key, "x", challenge, 2, [0, 0, 1, -1], [1, 1, 2, 2], [1.5, float("inf")]) == by_hand(
         key, b"adrl cost", b"x", challenge, (2).to_bytes(4, "little"), struct.pack("<4i", 0, 0, 1, -1),
         struct.pack("<4i", 1, 1, 2, 2), struct.pack("<2d", 1.5, float("inf")))
+    assert cost_tag(key, "x", challenge, 2, [0.5, 0.25], [1.0, -2.0], [2.3], "d") == by_hand(
+        key, b"adrl cost", b"x", challenge, (2).to_bytes(4, "little"), struct.pack("<2d", 0.5, 0.25),
+        struct.pack("<2d", 1.0, -2.0), struct.pack("<1d", 2.3))
     assert session_key(key, nonce, "s1") == by_hand(key, b"adrl session key", nonce, b"s1")
 
 

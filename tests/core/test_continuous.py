@@ -6,13 +6,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from adrl.continuous.learner import ReadableRun
 from adrl.continuous.oracle import SegmentOracle
 from adrl.continuous.plane import plane_of
+from adrl.continuous.readable_run import ReadableRun
 from adrl.continuous.run import ContinuousKernel
 from adrl.continuous.segments import move as compiled_move, segment_clear
 from adrl.continuous.world import ActionLibrary, discover, move
@@ -20,9 +21,14 @@ from adrl.errors import ConfigError
 from adrl.experiments.config import ExperimentConfig, WorldSection
 from adrl.learners.config import LearnerConfig
 from adrl.learners.variants import variant_config
-from adrl.maps import parse_map, shipped_map
-from adrl.rng import RandomStream
+from adrl.maps import parse_map, resolve_map, shipped_map
+from adrl.rng import RandomStream, agent_seeds, run_seed_of
+from adrl.runtime.in_process import run_in_process
+from adrl.runtime.launch_config import LaunchConfig
+from adrl.runtime.report import metric_rows
 from adrl.worlds.environment import METRIC_FIELDS
+
+ROOT = Path(__file__).resolve().parents[2]
 
 MAPS = ("g1", "g2", "office")
 
@@ -106,7 +112,7 @@ def readable_exploration(plane, learner: LearnerConfig, max_decisions: int, seed
     def window(states: list, end: int) -> int:
         if end < 2:
             return 0
-        found = discover(oracle, library, learner.discovery, learner.gamma, learner.delta, *states[end - 2:end + 1])
+        found = discover(oracle.feasible, library, learner.discovery, learner.gamma, learner.delta, *states[end - 2:end + 1])
         if found is None:
             return 0
         library.add(states[end - 2], found)
@@ -290,3 +296,21 @@ def test_a_discovery_is_offered_in_its_own_one_step_square_and_no_other():
     everywhere = ActionLibrary(plane, everywhere=True)
     everywhere.add(found_at, d)
     assert all(d in everywhere.actions((x + 0.5, y + 0.5)) for x in range(20) for y in range(20))
+
+
+def compiled_rows(config: LaunchConfig) -> list[tuple]:
+    """The same run on the compiled kernel the experiments use (adrl/continuous/run.py)."""
+    agent = config.agents[0]
+    kernel = ContinuousKernel(config.world.plane(resolve_map(config.world.map)),
+                              variant_config(agent.learner, config.agent_learner_config(agent)),
+                              config.world.max_decisions, agent_seeds(run_seed_of(config.seed, config.run), 1)[0],
+                              config.episodes, config.greedy_every)
+    return [tuple(row) for row in kernel.advance(config.episodes)]
+
+
+def test_a_continuous_launch_file_runs_in_process_as_the_compiled_run():
+    """The launch file's run without ROS (what the nodes must reproduce: tests/ros/test_continuous_nodes.py) is the
+    experiments' compiled run of the same seed, episode by episode, greedy rollouts included."""
+    config = dataclasses.replace(LaunchConfig.load(ROOT / "launch" / "continuous_navigation.yaml"), episodes=6,
+                                 greedy_every=3)
+    assert metric_rows(run_in_process(config)) == compiled_rows(config)

@@ -146,7 +146,7 @@ def test_heading_zero_reaches_the_goal_on_its_disc_boundary():
     assert durations[-1] == pytest.approx(math.dist(positions[-2], positions[-1])) and durations[-1] < 0.3
     # the window ending at the goal is never tested, though it would discover
     s1, s2, s3 = positions[-3:]
-    assert discover(env.oracle, env.action_sets, "all", env.gamma, env.delta, s1, s2, s3) is not None
+    assert discover(env.oracle.feasible, env.action_sets, "all", env.gamma, env.delta, s1, s2, s3) is not None
     assert info["discovered"] == []
     assert all(d != pytest.approx((s3[0] - s1[0], s3[1] - s1[1])) for d in env.library)
 

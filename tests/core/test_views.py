@@ -9,7 +9,7 @@ import pytest
 
 from adrl.maps import resolve_map
 from adrl.messages import Wire
-from adrl.views import BodyFrames, RunViews, Transform, static_frames
+from adrl.views import BodyFrames, RunViews, Transform, static_frames, tile_frame
 from adrl.worlds.environment import StateObservation
 from adrl.worlds.tasks import Task
 
@@ -71,7 +71,7 @@ def test_box_pushing_n_pushers_follow_their_own_push():
 
 def test_static_frames_hold_the_goal_and_the_start():
     tile_map = resolve_map("box9")
-    assert static_frames(tile_map) == [Transform("map", "goal", *map(float, tile_map.goal)),
+    assert static_frames(tile_frame(tile_map)) == [Transform("map", "goal", *map(float, tile_map.goal)),
                                        Transform("map", "start", *map(float, tile_map.start))]
 
 

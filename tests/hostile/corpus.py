@@ -212,11 +212,16 @@ CASES: list[Case] = [
                                                                  ', network, engine, checkpoint_every, restart, max_restarts, st'
                                                                  'ep_timeout, low_latency, loggers')),
     with_launch("launch-unknown-world-key", swap(LAUNCH, "max_decisions: 50}", "max_decisions: 50, size: 3}"),
-                ("adrl: error: {dir}/run.yaml: unknown key 'world.size'; accepted there are slip, slip_model, task, map, "
-                 "max_decisions")),
+                ("adrl: error: {dir}/run.yaml: unknown key 'world.size'; accepted there are slip, slip_model, start_xy, "
+                 "goal_xy, goal_radius, robot_radius, headings, step_length, task, map, max_decisions")),
     with_launch("launch-task-unknown", swap(LAUNCH, "task: box-pushing", "task: juggling"),
                 ("adrl: error: {dir}/run.yaml: world.task='juggling' is unknown; accepted are navigation, box-pushing, box-pushi"
-                 'ng-n')),
+                 'ng-n, continuous-navigation')),
+    with_launch("launch-task-team-on-a-plane", swap(LAUNCH, "task: box-pushing", "task: continuous-box-pushing"),
+                ("adrl: error: {dir}/run.yaml: world.task='continuous-box-pushing' runs in-process only (adrl run); "
+                 "accepted are navigation, box-pushing, box-pushing-n, continuous-navigation")),
+    with_launch("launch-plane-team-of-two", swap(LAUNCH, "task: box-pushing", "task: continuous-navigation"),
+                "adrl: error: {dir}/run.yaml: task 'continuous-navigation' takes 1..1 agents, got num_agents=2"),
     with_launch("launch-map-missing", swap(LAUNCH, "map: box9", "map: nowhere.map"),
                 'adrl: error: map file not found: nowhere.map (expected a .map text file or a map_server .yaml)'),
     with_launch("launch-map-malformed", swap(LAUNCH, "map: box9", "map: {dir}/bad.map"),

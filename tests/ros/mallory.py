@@ -44,8 +44,9 @@ ENV_REPORT = "adrl_env: rejected messages"
 AGENT_REPORTS = {"x": "adrl_agent_x: rejected messages", "y": "adrl_agent_y: rejected messages"}
 ENV_REASONS = ("unknown_agent", "missing_tag", "bad_tag", "malformed", "stale_nonce")
 AGENT_REASONS = ("state_missing_tag", "state_bad_tag", "cost_bad_tag")
-GIVE_UP_AFTER = 240.0
-"""Seconds after which mallory stops the run anyway (the test then fails, naming what was missing)."""
+GIVE_UP_EPISODES = 3000
+"""The run's finished episodes after which mallory stops it anyway (the test then fails, naming what was
+missing): a measure of the run's own progress, not of the clock, so a loaded machine only makes it later."""
 IDS = ["x", "y"]
 
 
@@ -174,7 +175,7 @@ def main(out: Path, forgeries: int, y_keys: Path, earlier: Path) -> None:
     node.create_service(CostBatch, COST_BATCH_SERVICE, serve_costs)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    deadline, checked = time.monotonic() + GIVE_UP_AFTER, 0.0
+    checked = 0.0
     try:
         while True:
             executor.spin_once(0.05)
@@ -182,7 +183,8 @@ def main(out: Path, forgeries: int, y_keys: Path, earlier: Path) -> None:
                 continue
             checked = time.monotonic()
             try_registrations()
-            if checked > deadline or (everything_refused() and episodes_done(out) >= 5):
+            done = episodes_done(out)
+            if done >= GIVE_UP_EPISODES or (everything_refused() and done >= 5):
                 break
     finally:  # whatever happened here, the run ends (it has no end of its own)
         subprocess.run(["pkill", "-INT", "-f", f"env_node .*{out}"])

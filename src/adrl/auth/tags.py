@@ -116,6 +116,7 @@ class RegisterAnswer(Protocol):
     task: str
     goal: Sequence[int]
     extent: Sequence[int]
+    frame: Sequence[float]
     episodes: int
     greedy_every: int
     tag: Sequence[int]
@@ -126,7 +127,7 @@ def registered_fields(r: RegisterAnswer) -> tuple[bytes, ...]:
     and the tag, coded as docs/agent-contract.md says ("Who may answer")."""
     return (bytes([bool(r.accepted)]), r.message.encode(), struct.pack("<I", r.index), "\0".join(r.agent_ids).encode(),
             r.task.encode(), struct.pack(f"<{len(r.goal)}i", *r.goal), struct.pack(f"<{len(r.extent)}i", *r.extent),
-            struct.pack("<I", r.episodes), struct.pack("<I", r.greedy_every))
+            struct.pack(f"<{len(r.frame)}d", *r.frame), struct.pack("<I", r.episodes), struct.pack("<I", r.greedy_every))
 
 
 def registered_tag(key: bytes, nonce: bytes, session: str, response: RegisterAnswer) -> bytes:
@@ -141,15 +142,16 @@ def registered_tag_problem(key: bytes, nonce: bytes, session: str, response: Reg
 
 # --- the oracle's answers ----------------------------------------------------------------------------------
 
-def cost_tag(key: bytes, agent_id: str, challenge: bytes, dim: int, starts: Sequence[int], ends: Sequence[int],
-             costs: Sequence[float]) -> bytes:
+def cost_tag(key: bytes, agent_id: str, challenge: bytes, dim: int, starts: Sequence[float], ends: Sequence[float],
+             costs: Sequence[float], code: str = "i") -> bytes:
     """The oracle's answer to one agent's cost question, under the key the two share, over the question
-    (its fresh challenge included) and the costs."""
+    (its fresh challenge included) and the costs; ``code``: how the states pack, "i" (int32 corners, CostBatch)
+    or "d" (float64 points, PlaneCostBatch)."""
     return _tag(key, "adrl cost", agent_id, challenge, struct.pack("<I", dim),
-                struct.pack(f"<{len(starts)}i", *starts), struct.pack(f"<{len(ends)}i", *ends),
+                struct.pack(f"<{len(starts)}{code}", *starts), struct.pack(f"<{len(ends)}{code}", *ends),
                 struct.pack(f"<{len(costs)}d", *costs))
 
 
-def cost_tag_problem(key: bytes, tag: bytes, agent_id: str, challenge: bytes, dim: int, starts: Sequence[int],
-                     ends: Sequence[int], costs: Sequence[float]) -> str | None:
-    return _problem(tag, cost_tag(key, agent_id, challenge, dim, starts, ends, costs))
+def cost_tag_problem(key: bytes, tag: bytes, agent_id: str, challenge: bytes, dim: int, starts: Sequence[float],
+                     ends: Sequence[float], costs: Sequence[float], code: str = "i") -> str | None:
+    return _problem(tag, cost_tag(key, agent_id, challenge, dim, starts, ends, costs, code))

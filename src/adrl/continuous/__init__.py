@@ -7,9 +7,12 @@
     optimum    the exact shortest path among the grown obstacles (a visibility graph, networkx)
     features   tile coding, hashed, for the two designs of how a new action enters the approximator
     kernel     linear Sarsa / Sarsa-AD over those features, compiled
-    learner    its readable twin (``ReadableRun``), the same numbers: ``engine: reference``
+    learner    its readable twin, as the step protocol drives a learner (``PlaneSarsa``): what the agent node hosts
+    environment  the plane's environment in the step protocol (``PlaneEnvironment``): what the environment node hosts
+    plane_task what every party shares of a plane: its frame, goal and headings, no obstacle (``PlaneTask``)
+    readable_run  the two through the in-process step loop (``ReadableRun``), the same numbers: ``engine: reference``
     run        one compiled run in parts (``ContinuousKernel``), as the experiment runner drives the tile ones
-    world      the readable move and discovery test (the Gymnasium world steps them)
+    world      the readable move, the action sets and the discovery test (the Gymnasium world steps them)
     team       the pushing team's pushes and how a discovery splits among them
     team_discovery  the team's window test and its split among the agents, compiled
     team_kernel  JAL / JAL-AD of the team over the same features, compiled
@@ -21,5 +24,5 @@
 A position is a point (x, y) in metres of the map frame; an action is a displacement (dx, dy): a magnitude
 and an orientation. Importing the package alone loads nothing heavy."""
 
-__all__ = ["features", "kernel", "learner", "moves", "optimum", "oracle", "plane", "run", "segments", "tasks", "team",
-           "team_kernel", "team_learner", "team_run", "warm", "world"]
+__all__ = ["environment", "features", "kernel", "learner", "moves", "optimum", "oracle", "plane", "plane_task",
+           "readable_run", "run", "segments", "tasks", "team", "team_kernel", "team_learner", "team_run", "warm", "world"]

@@ -1,10 +1,11 @@
-"""The readable twin of the compiled continuous run (kernel.py): linear Sarsa / Sarsa-AD over the same hashed tile
-coding, on the readable world (world.py: the shapely oracle), step for step in the same order, to the same bits.
+"""The readable learner of the continuous runs (the compiled run's twin, kernel.py): linear Sarsa / Sarsa-AD over
+the same hashed tile coding, as the step protocol drives a learner (adrl/protocol/learner.py), step for step in
+the kernel's order, to the same bits.
 
-``ReadableRun`` has the compiled run's interface (``advance``, ``greedy_path``, ``state``, ``restore``), so the
-experiment runner runs it for ``engine: reference``; tests/core/test_continuous.py holds the two equal, episode by
-episode. It is slow (pure Python: about 3,200 decisions/s on G1, 190 times fewer than the kernel's): it is the
-specification the kernel is held to.
+``PlaneSarsa`` is what the agent node hosts on a continuous task, and what ``ReadableRun`` (readable_run.py) runs
+in-process for ``engine: reference``; tests/core/test_continuous.py holds it equal to the kernel, episode by
+episode. It is slow (pure Python: a few thousand decisions/s on G1): it is the specification the kernel is held to.
+The hashing below is the team's too (team_learner.py).
 """
 
 from __future__ import annotations
@@ -18,15 +19,15 @@ import numpy as np
 from ..learners.config import LearnerConfig
 from ..maps import potential
 from ..rng import RandomStream
-from ..worlds.discovery import discovered_value, passes_potential_test
-from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
-from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED, greedy_due
+from ..worlds.discovery import discovered_value
+from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES, Discovery, StateObservation
+from ..worlds.greedy import NOT_EVALUATED, Rollout, greedy_due
 from .features import ANGLE_SECTORS, WEIGHT_BITS
-from .moves import SAME_ACTION, point_key
-from .oracle import SegmentOracle
-from .plane import Plane, Point
-from .run import LIBRARY, SET_CAPACITY, regions
-from .world import move
+from .moves import point_key
+from .plane import Point
+from .plane_task import Component, JointAction, PlaneTask
+from .run import LIBRARY, SET_CAPACITY
+from .world import ActionLibrary, Displacement, discover
 
 _U64 = (1 << 64) - 1
 _M1, _M2 = 0xBF58476D1CE4E5B9, 0x94D049BB133111EB
@@ -59,19 +60,13 @@ def displacement_key(t: int, tilings: int, sectors: int, step: float, dx: float,
 def follow(start: Point, greedy_move: Callable[[Point], tuple[Point, float, bool]],
            cap: int) -> tuple[float, int, list[Point]]:
     """A greedy rollout of the continuous runs (their kernels' ``rollout``): (length, REACHED or FAILED, the points),
-    ended by the goal, a point it has been at (to a micrometre), a decision that moved nothing, or the cap."""
-    p = start
-    trail, seen, length = [p], {point_key(*p)}, 0.0
-    while True:
-        p, distance, reached = greedy_move(p)
-        length += distance
-        trail.append(p)
-        if reached:
-            return length, REACHED, trail
-        key = point_key(*p)
-        if distance == 0.0 or key in seen or len(trail) - 1 >= cap:
-            return length, FAILED, trail
-        seen.add(key)
+    ended by the goal, a point it has been at (to a micrometre), a decision that moved nothing, or the cap: the
+    rules of adrl/worlds/greedy.py's ``Rollout``, which the step protocol follows too."""
+    rollout = Rollout(start, None, cap, True, key=lambda p: point_key(*p))  # type: ignore[arg-type]
+    while not rollout.ended:
+        p, distance, reached = greedy_move(rollout.state)
+        rollout.advance(p, distance, distance == 0.0, reached)  # type: ignore[arg-type]
+    return rollout.length, rollout.reached, rollout.path  # type: ignore[return-value]
 
 
 class InParts:
@@ -115,60 +110,57 @@ class InParts:
         self.__dict__.update(state)
 
 
-class ReadableRun(InParts):
-    """One run of linear Sarsa / Sarsa-AD on ``plane``, readable (kernel.py says the algorithm)."""
+class PlaneSarsa:
+    """Linear Sarsa / Sarsa-AD of one robot on a plane it knows only by its task (no obstacles: the cost oracle
+    answers for them), as the step protocol drives it: ``act`` chooses at a state (values before the update, as
+    Sarsa's target needs), backs up the previous decision and tests the window that ended there; what that finds
+    is reported with the next answer (``learn``), as the kernel offers it from the next decision on."""
 
-    STATE = ("w", "library", "keys", "sets", "new_total", "steps", "dropped", "rng", "episodes")
+    STATE = ("w", "library", "ids", "sets", "dropped", "rng", "_states", "_rewards", "_chosen", "_found")
 
-    def __init__(self, plane: Plane, learner: LearnerConfig, max_decisions: int, seed: np.random.SeedSequence,
-                 episodes: int = 0, greedy_every: int = 0) -> None:
-        self.plane, self.learner, self.max_decisions = plane, learner, max_decisions
-        self.total, self.every = episodes, greedy_every
-        self.oracle = SegmentOracle(plane)
-        self.everywhere = learner.action_scope == "everywhere"
-        self.ncx, self.ncy = regions(plane, learner)
+    def __init__(self, task: PlaneTask, agent: int, config: LearnerConfig, cost: Callable[[Point, Point], float],
+                 rng: RandomStream) -> None:
+        self.task, self.agent, self.learner, self.cost, self.rng = task, agent, config, cost, rng
+        self.sets = ActionLibrary(task, config.action_scope == "everywhere")
+        """This learner's own sets: the headings and its discoveries, by region."""
+        self.library: list[Displacement] = list(self.sets.headings)
+        """Every action it holds, by id (the per-action design's weights are the id's)."""
+        self.ids = {d: a for a, d in enumerate(self.library)}
         self.mask = (1 << WEIGHT_BITS) - 1
         self.w = np.zeros(1 << WEIGHT_BITS, np.float64)
-        self.library: list[tuple[float, float]] = [(float(dx), float(dy)) for dx, dy in plane.atomic_actions]
-        self.keys = {point_key(*d): a for a, d in enumerate(self.library)}
-        self.sets: dict[int, list[int]] = {}
-        self.new_total = self.steps = self.dropped = 0
-        self.rng = RandomStream(seed)
-        self.episodes = 0
+        self.dropped = 0
+        """Discoveries dropped because a set (SET_CAPACITY) or the library (LIBRARY) was full."""
+        self._states: list[Point] = []
+        self._rewards: list[float] = []
+        self._chosen: list[int] = []
+        self._found: list[Discovery] = []
 
     # --- values ----------------------------------------------------------------------------------------------
 
-    def _region(self, p: Point) -> int:
-        if self.everywhere:
-            return 0
-        plane = self.plane
-        cx = min(max(math.floor((p[0] - plane.origin[0]) / plane.step_length), 0), self.ncx - 1)
-        cy = min(max(math.floor((p[1] - plane.origin[1]) / plane.step_length), 0), self.ncy - 1)
-        return cx * self.ncy + cy
-
-    def actions(self, p: Point) -> list[int]:
-        """The action ids of p: the headings, then its region's discoveries in the order found."""
-        return list(range(self.plane.headings)) + self.sets.get(self._region(p), [])
-
     def features(self, p: Point, a: int) -> list[int]:
         """The weight indices of action ``a`` at p, one per tiling."""
-        plane, tilings = self.plane, self.learner.tilings
-        width = self.learner.tile_width * plane.step_length
+        task, tilings = self.task, self.learner.tilings
+        width = self.learner.tile_width * task.step_length
         out = []
         for t in range(tilings):
-            tx, ty = state_tile(t, tilings, width, p[0] - plane.origin[0], p[1] - plane.origin[1])
+            tx, ty = state_tile(t, tilings, width, p[0] - task.origin[0], p[1] - task.origin[1])
             if self.learner.approximator == "per-action":
                 key = a
             else:
-                key = displacement_key(t, tilings, ANGLE_SECTORS, plane.step_length, *self.library[a])
+                key = displacement_key(t, tilings, ANGLE_SECTORS, task.step_length, *self.library[a])
             out.append(feature(t, tx, ty, key, self.mask))
         return out
 
     def value(self, p: Point, idx: list[int]) -> float:
-        q = potential(p, self.plane.goal)
+        q = potential(p, self.task.goal)
         for i in idx:
             q += float(self.w[i])
         return q
+
+    def _values(self, p: Point) -> tuple[list[int], list[float]]:
+        """p's action ids (headings, then its region's discoveries in the order found) and their values."""
+        actions = [self.ids[d] for d in self.sets.actions(p)]
+        return actions, [self.value(p, self.features(p, a)) for a in actions]
 
     def _back_up(self, p: Point, idx: list[int], target: float) -> None:
         now = self.value(p, idx)
@@ -176,96 +168,91 @@ class ReadableRun(InParts):
         for i in idx:  # one at a time: two tilings that hash alike add twice, as in the kernel
             self.w[i] += step * (target - now)
 
+    # --- the step protocol -------------------------------------------------------------------------------------
+
+    def act(self, obs: StateObservation) -> Component:
+        learner, p = self.learner, obs.state
+        if obs.step == 0:
+            self._states, self._rewards, self._chosen = [], [], []
+        else:
+            self._rewards.append(obs.reward)
+        self._states.append(p)
+        actions, values = self._values(p)
+        if self.rng.uniform() < learner.epsilon:
+            i = self.rng.index(len(actions))
+        else:
+            best = max(values)
+            ties = [k for k, v in enumerate(values) if v == best]
+            i = ties[0] if len(ties) == 1 else ties[self.rng.index(len(ties))]
+        self._chosen.append(actions[i])
+        if len(self._states) >= 2:
+            prev = len(self._states) - 2
+            d = self.library[self._chosen[prev]]
+            target = self._rewards[prev] + learner.gamma ** math.sqrt(d[0] * d[0] + d[1] * d[1]) * values[i]
+            self._back_up(self._states[prev], self.features(self._states[prev], self._chosen[prev]), target)
+            self._found = self._discover(obs, prev, True)
+        return self.library[actions[i]]
+
+    def learn(self, joint: JointAction) -> list[Discovery]:
+        """What the last ``act`` discovered (it backed the decision up already)."""
+        found, self._found = self._found, []
+        return found
+
+    def finish(self, obs: StateObservation) -> list[Discovery]:
+        """At the goal, the last decision's update and its windows' tests; a truncated episode learns no more."""
+        if not obs.terminal or obs.step == 0:
+            return []
+        self._rewards.append(obs.reward)
+        self._states.append(obs.state)
+        prev = len(self._states) - 2
+        self._back_up(self._states[prev], self.features(self._states[prev], self._chosen[prev]), self._rewards[prev])
+        found = self._discover(obs, prev, True)
+        if self.learner.test_final_window:
+            found += self._discover(obs, prev + 1, False)
+        return found
+
+    def greedy_component(self, state: Point) -> Component:
+        actions, values = self._values(state)
+        return self.library[actions[values.index(max(values))]]
+
     # --- discovery ---------------------------------------------------------------------------------------------
 
-    def _discover(self, states: list[Point], rewards: list[float], chosen: list[int], end: int, q3_known: bool) -> int:
-        learner, plane = self.learner, self.plane
+    def _feasible(self, p: Point, q: Point) -> bool:
+        return math.isfinite(self.cost(p, q))
+
+    def _discover(self, obs: StateObservation, end: int, q3_known: bool) -> list[Discovery]:
+        """The window ending at decision ``end``: its discovery (world.discover's test), offered in s1's region."""
+        learner, states = self.learner, self._states
         if learner.discovery == "none" or end < 2:
-            return 0
+            return []
         s1, s2, s3 = states[end - 2], states[end - 1], states[end]
-        d = (s3[0] - s1[0], s3[1] - s1[1])
-        dkey = point_key(*d)
-        if dkey == 0 or not self.oracle.feasible(s1, s3):
-            return 0
-        near = (SAME_ACTION * plane.step_length) ** 2
-        if any((self.library[a][0] - d[0]) ** 2 + (self.library[a][1] - d[1]) ** 2 < near for a in self.actions(s1)):
-            return 0
-        known = self.keys.get(dkey, -1)
-        c13 = math.sqrt(d[0] * d[0] + d[1] * d[1])
-        if learner.discovery == "potential" and not passes_potential_test(
-                learner.gamma, learner.delta, c13, potential(s3, plane.goal),
-                math.sqrt((s2[0] - s1[0]) ** 2 + (s2[1] - s1[1]) ** 2), potential(s2, plane.goal)):
-            return 0
-        region = self.sets.setdefault(self._region(s1), [])
-        if len(region) == SET_CAPACITY or (known < 0 and len(self.library) == LIBRARY):
+        d = discover(self._feasible, self.sets, learner.discovery, learner.gamma, learner.delta, s1, s2, s3)
+        if d is None:
+            return []
+        known = self.ids.get(self.sets.distinct.get(point_key(*d), d), -1)
+        if len(self.sets.found.get(self.sets.region(s1), ())) == SET_CAPACITY or (
+                known < 0 and len(self.library) == LIBRARY):
             self.dropped += 1
-            return 0
-        a = known
-        if a < 0:
-            a = len(self.library)
+            return []
+        d = self.sets.add(s1, d)
+        if known < 0:
+            self.ids[d] = len(self.library)
             self.library.append(d)
-            self.keys[dkey] = a
-        region.append(a)
-        if learner.approximator == "per-action" and known < 0:
-            q3 = self.value(s3, self.features(s3, chosen[end])) if q3_known else 0.0
-            target = discovered_value(rewards[end - 2], rewards[end - 1], learner.gamma, c13, q3)
-            idx = self.features(s1, a)
-            now = self.value(s1, idx)
-            for i in idx:
-                self.w[i] += (target - now) / learner.tilings
-        return 1
+            if learner.approximator == "per-action":
+                rewards = self._rewards
+                q3 = self.value(s3, self.features(s3, self._chosen[end])) if q3_known else 0.0
+                c13 = math.sqrt(d[0] * d[0] + d[1] * d[1])
+                target = discovered_value(rewards[end - 2], rewards[end - 1], learner.gamma, c13, q3)
+                idx = self.features(s1, self.ids[d])
+                now = self.value(s1, idx)
+                for i in idx:
+                    self.w[i] += (target - now) / learner.tilings
+        return [Discovery(self.agent, obs.episode, obs.step, s1, (d,))]  # type: ignore[arg-type]
 
-    # --- episodes ----------------------------------------------------------------------------------------------
+    # --- checkpoints -------------------------------------------------------------------------------------------
 
-    def _episode(self) -> tuple[Any, ...]:
-        learner, plane = self.learner, self.plane
-        p = plane.start
-        states: list[Point] = []
-        rewards: list[float] = []
-        chosen: list[int] = []
-        path, ret, decisions, complexity, reached, last_reward = 0.0, 0.0, 0, 0, False, 0.0
-        while True:
-            states.append(p)
-            if len(states) > 1:
-                rewards.append(last_reward)
-            if reached or decisions >= self.max_decisions:
-                if reached and len(states) >= 2:
-                    prev = len(states) - 2
-                    self._back_up(states[prev], self.features(states[prev], chosen[prev]), rewards[prev])
-                    self.new_total += self._discover(states, rewards, chosen, prev, True)
-                    if learner.test_final_window:
-                        self.new_total += self._discover(states, rewards, chosen, len(states) - 1, False)
-                break
-            actions = self.actions(p)
-            values = [self.value(p, self.features(p, a)) for a in actions]
-            if self.rng.uniform() < learner.epsilon:
-                i = self.rng.index(len(actions))
-            else:
-                best = max(values)
-                ties = [k for k, v in enumerate(values) if v == best]
-                i = ties[0] if len(ties) == 1 else ties[self.rng.index(len(ties))]
-            chosen.append(actions[i])
-            decisions += 1
-            complexity += len(actions)
-            if len(states) >= 2:
-                prev = len(states) - 2
-                d = self.library[chosen[prev]]
-                target = rewards[prev] + learner.gamma ** math.sqrt(d[0] * d[0] + d[1] * d[1]) * values[i]
-                self._back_up(states[prev], self.features(states[prev], chosen[prev]), target)
-                self.new_total += self._discover(states, rewards, chosen, prev, True)
-            p, distance, reached = move(self.oracle, p, self.library[actions[i]])
-            path += distance
-            last_reward = 1.0 if reached else 0.0
-            ret += last_reward
-            self.steps += 1
-        return self._row(path, decisions, complexity, ret, reached)
+    def state(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in self.STATE}
 
-    def _rollout(self) -> tuple[float, int, list[Point]]:
-        def greedy_move(p: Point) -> tuple[Point, float, bool]:
-            actions = self.actions(p)
-            values = [self.value(p, self.features(p, a)) for a in actions]
-            q, distance, reached = move(self.oracle, p, self.library[actions[values.index(max(values))]])
-            return q, distance, reached
-
-        return follow(self.plane.start, greedy_move, self.max_decisions)
-
+    def restore(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)

@@ -28,6 +28,13 @@ class SegmentOracle:
         self._tiles = shapely.box(*plane.boxes.T) if len(plane.boxes) else np.empty(0, dtype=object)
         self._tree = plane.tree if len(plane.boxes) else None
 
+    def __getstate__(self) -> dict[str, Plane]:
+        """Pickled (checkpoints) as its plane: the index is built again."""
+        return {"plane": self.plane}
+
+    def __setstate__(self, state: dict[str, Plane]) -> None:
+        self.__init__(state["plane"])  # type: ignore[misc]
+
     def feasible(self, p: Point, q: Point) -> bool:
         x0, y0, x1, y1 = self.plane.bounds
         r = self.plane.robot_radius

@@ -8,6 +8,7 @@ from ..errors import ConfigError
 
 CONTINUOUS_TASKS: dict[str, tuple[int, int]] = {"continuous-navigation": (1, 1), "continuous-box-pushing": (2, 4)}
 """Each continuous task's accepted team sizes, inclusive: one robot (run.py), or a team pushing a box (team.py)."""
+NAVIGATION_TASK = "continuous-navigation"
 TEAM_TASK = "continuous-box-pushing"
 
 

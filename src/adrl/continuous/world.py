@@ -6,6 +6,7 @@ and tests hold the two equal).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..maps import potential
@@ -13,6 +14,7 @@ from ..worlds.discovery import passes_potential_test
 from .moves import NO_ENTRY, SAME_ACTION, goal_entry, point_key
 from .oracle import SegmentOracle
 from .plane import Plane, Point
+from .plane_task import PlaneTask
 
 Displacement = tuple[float, float]
 
@@ -48,7 +50,8 @@ class ActionLibrary:
     """The actions of every state: the K headings everywhere, and each discovered displacement in the region
     (a square one step length wide) of the state it was found at, or everywhere (``everywhere``)."""
 
-    plane: Plane
+    plane: Plane | PlaneTask
+    """The plane, or the task an agent knows of it (its extent and headings are all this uses)."""
     everywhere: bool = False
     found: dict[int, list[Displacement]] = field(default_factory=dict)
     """Discovered displacements by region, in the order found."""
@@ -57,6 +60,11 @@ class ActionLibrary:
     """Every displacement discovered, as first found, by its micrometre key (``point_key``): one found again, in
     another region or another order of the same sum, is that one (so its bits, and the approximator's action
     id, are the first finding's)."""
+    headings: list[Displacement] = field(init=False, repr=False)
+    """The atomic actions, as the plane computes them (every region has them first)."""
+
+    def __post_init__(self) -> None:
+        self.headings = [(float(dx), float(dy)) for dx, dy in self.plane.atomic_actions.tolist()]
 
     def region(self, p: Point) -> int:
         if self.everywhere:
@@ -70,7 +78,11 @@ class ActionLibrary:
 
     def actions(self, p: Point) -> list[Displacement]:
         """Headings first, then p's region's discoveries in the order found."""
-        return [tuple(d) for d in self.plane.atomic_actions.tolist()] + self.found.get(self.region(p), [])  # type: ignore[misc]
+        return self.headings + self.found.get(self.region(p), [])
+
+    def size(self, p: Point) -> int:
+        """How many actions p has: |A_t(p)|, what the sample complexity sums."""
+        return self.plane.headings + len(self.found.get(self.region(p), ()))
 
     def has_near(self, p: Point, d: Displacement) -> bool:
         near = (SAME_ACTION * self.plane.step_length) ** 2
@@ -84,11 +96,12 @@ class ActionLibrary:
         return d
 
 
-def discover(oracle: SegmentOracle, library: ActionLibrary, mode: str, gamma: float, delta: float,
-             s1: Point, s2: Point, s3: Point) -> Displacement | None:
-    """The displacement s1 -> s3 when the window discovers it (kernel.py states the test), else None."""
+def discover(feasible: Callable[[Point, Point], bool], library: ActionLibrary, mode: str, gamma: float,
+             delta: float, s1: Point, s2: Point, s3: Point) -> Displacement | None:
+    """The displacement s1 -> s3 when the window discovers it (kernel.py states the test), else None;
+    ``feasible``: the cost oracle's verdict on a segment."""
     d = (s3[0] - s1[0], s3[1] - s1[1])
-    if mode == "none" or point_key(d[0], d[1]) == 0 or not oracle.feasible(s1, s3):
+    if mode == "none" or point_key(d[0], d[1]) == 0 or not feasible(s1, s3):
         return None
     if library.has_near(s1, d):
         return None

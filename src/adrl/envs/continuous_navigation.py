@@ -128,7 +128,7 @@ class ContinuousNavigationEnv(gym.Env):
         if len(self._window) < 3:
             return []
         s1, s2, s3 = self._window
-        d = discover(self.oracle, self.action_sets, self.discovery, self.gamma, self.delta, s1, s2, s3)
+        d = discover(self.oracle.feasible, self.action_sets, self.discovery, self.gamma, self.delta, s1, s2, s3)
         if d is None:
             return []
         key = point_key(d[0], d[1])

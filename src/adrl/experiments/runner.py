@@ -23,7 +23,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from ..continuous.learner import ReadableRun
+from ..continuous.readable_run import ReadableRun
 from ..continuous.run import ContinuousKernel
 from ..continuous.tasks import TEAM_TASK
 from ..continuous.team_learner import ReadableTeam

@@ -17,7 +17,7 @@ from ..json_files import dumps
 from ..maps import TileMap
 from ..messages import Wire
 from ..names import DISCOVERIES_TOPIC, EPISODE_TOPIC, JOINT_ACTION_TOPIC, RUN_CONFIG_TOPIC, STATE_TOPIC
-from ..views import RunViews
+from ..views import MapFrame, RunViews
 from ..worlds.environment import Discovery, EpisodeMetrics, StateObservation
 from ..worlds.tasks import Component, JointAction, Task
 from .live import LiveServer
@@ -28,13 +28,14 @@ from .sinks import MessageSink, add_run_topics, joined
 class LogTap:
     """An EpisodeTap that writes every would-be message to a sink (the recording, a live server, or both)."""
 
-    def __init__(self, sink: MessageSink, tile_map: TileMap, task: Task, agent_ids: Sequence[str],
-                 noisy: bool = False) -> None:
+    def __init__(self, sink: MessageSink, tile_map: TileMap, task: Any, agent_ids: Sequence[str],
+                 noisy: bool = False, wire: Wire | None = None, frame: MapFrame | None = None) -> None:
         self.sink = sink
         self.agent_ids = list(agent_ids)
-        self.wire = Wire()
-        self.views = RunViews(self.wire, tile_map, task, agent_ids, noisy)
-        add_run_topics(sink)
+        self.wire = wire if wire is not None else Wire()
+        """The codec (a continuous task's: PlaneWire) and the view frame (adrl/runtime/node_worlds.py)."""
+        self.views = RunViews(self.wire, tile_map, task, agent_ids, noisy, frame)
+        add_run_topics(sink, self.wire.topic_types)
         for topic, raw in self.views.latched():
             self._write(topic, raw)
 
@@ -73,6 +74,7 @@ def record_in_process(config: Any, path: Path | None, foxglove: str = "") -> lis
 
     from ..maps import resolve_map
     from ..runtime.in_process import run_in_process
+    from ..runtime.node_worlds import plane_view
 
     sinks: list[MessageSink] = []
     if path is not None:
@@ -85,8 +87,12 @@ def record_in_process(config: Any, path: Path | None, foxglove: str = "") -> lis
         sinks.append(live)
     with closing(joined(sinks)) as sink:
         tile_map = resolve_map(config.world.map)
-        tap = LogTap(sink, tile_map, Task(config.world.task, tile_map.goal, len(config.agent_ids)), config.agent_ids,
-                     config.slip.on)
+        if config.continuous:
+            task, wire, frame = plane_view(config.world.plane(tile_map), config.world.task, len(config.agent_ids))
+            tap = LogTap(sink, tile_map, task, config.agent_ids, False, wire, frame)
+        else:
+            tap = LogTap(sink, tile_map, Task(config.world.task, tile_map.goal, len(config.agent_ids)),
+                         config.agent_ids, config.slip.on)
         tap.write_run_config(dumps({"config": {"launch": config.to_dict()}, "seed": config.seed},
                                    sort_keys=True))
         return run_in_process(config, tap=tap)

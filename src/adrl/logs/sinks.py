@@ -7,7 +7,7 @@ now and then, ``close`` at the end.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Protocol
 
 from ..names import LATCHED_TOPIC, RECORDED_TOPICS, RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE
@@ -29,10 +29,12 @@ def joined(sinks: Sequence[MessageSink]) -> MessageSink:
     return sinks[0] if len(sinks) == 1 else Tee(sinks)
 
 
-def add_run_topics(sink: MessageSink) -> None:
-    """Every topic an adrl run records, with the QoS its publishers offer (adrl.names)."""
+def add_run_topics(sink: MessageSink, types: Mapping[str, str] | None = None) -> None:
+    """Every topic an adrl run records, with the QoS its publishers offer (adrl.names); ``types``: the per-step
+    topics' types where they are not the tile tasks' (a continuous task's: ``PlaneWire.topic_types``)."""
     for topic, spec in RECORDED_TOPICS.items():
-        sink.add_topic(topic, spec.type, qos_yaml(durability=spec.durability, depth=spec.depth, history=spec.history))
+        sink.add_topic(topic, (types or {}).get(topic, spec.type),
+                       qos_yaml(durability=spec.durability, depth=spec.depth, history=spec.history))
     sink.add_topic(RUN_CONFIG_TOPIC, RUN_CONFIG_TYPE, qos_yaml(**LATCHED_TOPIC))
 
 

@@ -23,7 +23,6 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from ..auth.tags import state_tag_problem
-from ..geometry import State
 from ..worlds.environment import Discovery, StateObservation
 from ..worlds.tasks import Component, JointAction, Task
 from .env_side import RejectedInput
@@ -84,7 +83,7 @@ class AgentSide:
         """Whether a greedy rollout follows an episode (greedy_due of the run's schedule)."""
         self.expect = np.array([first_episode, 0, 0], np.int64)
         """The next state's (episode, step, greedy); the fast path moves the first two in place."""
-        self.sent = np.zeros(task.component_length, np.int64)
+        self.sent = np.zeros(task.component_length, np.int64 if task.number is int else np.float64)
         """The component last sent (the previous joint action must hold it); the fast path writes it."""
         self._sent_none = True
         """No component was sent since the episode's last state (an episode's first state is next)."""
@@ -165,11 +164,9 @@ class AgentSide:
         """Check a parsed state and answer it; None: a repeat of the last state (answer ``reply`` again).
         RejectedInput names what is wrong (``malformed``, ``wrong_step``); the learner is then untouched."""
         self._settle()
-        off_map = [s for s in (obs.state, *(d.state for d in obs.discoveries)) if not self._on_map(s)]
+        off_map = [why for why in map(self.task.off_map, (obs.state, *(d.state for d in obs.discoveries))) if why]
         if off_map:  # before the step is taken: a forged state must not use up the real one's (episode, step)
-            assert self.task.extent is not None
-            self._rejected(obs, "malformed", f"StepState: state {list(off_map[0])} is not a corner of the "
-                                             f"{self.task.extent[0]} x {self.task.extent[1]} map")
+            self._rejected(obs, "malformed", f"StepState: state {off_map[0]}")
         key = (obs.episode, obs.step, obs.greedy)
         if key == self._last_key and self.reply is not None:
             self._record(obs, "repeat")
@@ -235,11 +232,7 @@ class AgentSide:
         self.expect[0], self.expect[1], self.expect[2] = key[0], key[1], key[2]
 
     def _sent_component(self) -> Component:
-        return tuple(int(v) for v in self.sent)
-
-    def _on_map(self, state: State) -> bool:
-        extent = self.task.extent
-        return extent is None or (0 <= state[0] <= extent[0] and 0 <= state[1] <= extent[1])
+        return self.task.component_of(self.sent.tolist())  # type: ignore[arg-type]
 
     def _rejected(self, obs: StateObservation, reason: str, detail: str) -> None:
         self._record(obs, f"rejected {reason}")

@@ -38,7 +38,6 @@ plus what its own answer reports discovering (docs/agent-contract.md).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from enum import Enum
 from typing import NamedTuple
@@ -196,8 +195,7 @@ class EnvProtocol:
         return StepResult(self._rollout_state())
 
     def _next_rollout(self) -> Rollout:
-        env = self.env
-        self.rollout = Rollout(env.tile_map.start, env.tile_map.goal, env.max_decisions, not env.slip.on)
+        self.rollout = self.env.new_rollout()
         return self.rollout
 
     def _rollout_state(self) -> StateObservation:
@@ -240,7 +238,8 @@ class EnvProtocol:
             self.rollout, self.evaluation, self.phase = None, None, Phase.ACTIONS
             return self._next_episode()
         outcome = self.env.rollout_move(rollout.state, joint)
-        rollout.advance(outcome.reached, outcome.distance, outcome.intended == rollout.state)
+        rollout.advance(outcome.reached, outcome.distance, outcome.intended == rollout.state,
+                        self.env.at_goal(outcome))
         return StepResult(self._rollout_state())
 
     def _next_episode(self) -> StepResult:
@@ -280,23 +279,23 @@ class EnvProtocol:
             raise RejectedInput(
                 "malformed", f"agent {agent_id!r}: an action has {length} entries, got {len(values)}: {list(values)}"
             )
-        return tuple(map(int, values))
+        return self.env.task.component_of(values)
 
     def _discovery(
         self, agent_id: str, episode: int, step: int, state: Sequence[int], flat: Sequence[int], length: int
     ) -> Discovery:
         env, task = self.env, self.env.task
-        if len(state) != 2 or not (0 <= state[0] <= env.tile_map.width and 0 <= state[1] <= env.tile_map.height):
-            raise RejectedInput("malformed", f"discovery from {agent_id!r}: state {list(state)} is not a map corner")
+        off_map = env.off_map(state)
+        if off_map:
+            raise RejectedInput("malformed", f"discovery from {agent_id!r}: state {off_map}")
         if length != task.component_length or len(flat) != length * task.num_agents:
             raise RejectedInput(
                 "malformed",
                 f"discovery from {agent_id!r}: joint action {list(flat)} (component length {length}) does not have "
                 f"{task.num_agents} components of length {task.component_length}",
             )
-        joint = tuple(tuple(int(v) for v in flat[i : i + length]) for i in range(0, len(flat), length))
-        s1 = (int(state[0]), int(state[1]))
-        dx, dy = task.displacement(joint)
-        if not task.contains(joint) or (dx, dy) == (0, 0) or not math.isfinite(env.oracle(s1, (s1[0] + dx, s1[1] + dy))):
+        joint = tuple(task.component_of(flat[i : i + length]) for i in range(0, len(flat), length))
+        s1 = task.component_of(state)
+        if not task.contains(joint) or not env.feasible_discovery(s1, joint):  # type: ignore[arg-type]
             raise RejectedInput("infeasible", f"discovery from {agent_id!r}: {list(flat)} at {s1} is not a feasible move")
-        return Discovery(self._index(agent_id), episode, step, s1, joint)
+        return Discovery(self._index(agent_id), episode, step, s1, joint)  # type: ignore[arg-type]

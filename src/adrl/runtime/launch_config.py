@@ -24,11 +24,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..continuous.tasks import CONTINUOUS_TASKS, NAVIGATION_TASK, check_continuous_task
 from ..errors import ConfigError
-from ..experiments.config import Loggers, WorldNoise, check_tile_learner
+from ..experiments.config import CONTINUOUS_WORLD_KEYS, Loggers, WorldSection, check_tile_learner
 from ..learners.config import LearnerConfig
 from ..learners.registry import ENGINE, check_engine, check_spec, plugin_imports
-from ..learners.variants import one_delta
+from ..learners.variants import one_delta, variant_config
+from ..maps import resolve_map
 from ..ranges import Range, check_range, check_ranges
 from ..rng import ROOT_SEED
 from ..validation import STRICT, parse, read_yaml
@@ -60,17 +62,21 @@ class AgentSpec:
 
 
 @dataclass(frozen=True)
-class WorldSpec(WorldNoise):
-    """The world of a run: its task, map, decision cap and noise (slip, slip_model: adrl/worlds/slip.py)."""
+class WorldSpec(WorldSection):
+    """The world of a run: its task, map, decision cap, noise (slip, slip_model: adrl/worlds/slip.py) and, for a
+    continuous task, the plane's points and sizes (an experiment file's world keys: WorldSection)."""
 
     __pydantic_config__ = STRICT
     task: str = "box-pushing"
-    """navigation, box-pushing or box-pushing-n."""
+    """navigation, box-pushing, box-pushing-n or continuous-navigation."""
     map: str = "box9"
     """Shipped map name or map file path."""
     max_decisions: int = MAX_DECISIONS
     """Episode cap on decisions."""
 
+
+LAUNCHED_PLANE_TASKS = (NAVIGATION_TASK,)
+"""The continuous tasks the nodes run (the pushing team on a plane runs in-process only, for now)."""
 
 RESTART_POLICIES = ("on-failure", "never")
 """What a full launch does when a node dies or hangs (adrl/runtime/supervision.py)."""
@@ -146,8 +152,10 @@ class LaunchConfig:
     """Trackers the environment also writes the run to as its episodes end: loggers.tensorboard."""
 
     def __post_init__(self) -> None:
-        if self.world.task not in TASK_KINDS:
-            raise ConfigError(f"world.task={self.world.task!r} is unknown; accepted are {', '.join(TASK_KINDS)}")
+        if self.world.task not in TASK_KINDS + LAUNCHED_PLANE_TASKS:
+            known = "runs in-process only (adrl run)" if self.world.task in CONTINUOUS_TASKS else "is unknown"
+            raise ConfigError(f"world.task={self.world.task!r} {known}; accepted are "
+                              f"{', '.join(TASK_KINDS + LAUNCHED_PLANE_TASKS)}")
         ids = [a.id for a in self.agents]
         for agent_id in ids:
             if not isinstance(agent_id, str) or not AGENT_ID.match(agent_id):
@@ -158,10 +166,18 @@ class LaunchConfig:
         check_engine(self.engine)
         if self.restart not in RESTART_POLICIES:
             raise ConfigError(f"restart={self.restart!r} is not accepted; use {' or '.join(map(repr, RESTART_POLICIES))}")
-        Task(self.world.task, (0, 0), len(ids))  # type: ignore[arg-type]
+        self.world.check_for(self.world.task)
+        if self.continuous:
+            check_continuous_task(self.world.task, len(ids))
+            for agent in self.agents:  # the readable learner of the plane runs the navigation variants alone
+                variant_config(agent.learner, self.agent_learner_config(agent))
+            self.world.plane(resolve_map(self.world.map))  # a bad start, goal or radius: refused now, in one line
+        else:
+            Task(self.world.task, (0, 0), len(ids))  # type: ignore[arg-type]
         for agent in self.agents:
             check_spec(agent.learner)
-            check_tile_learner(self.world.task, self.agent_learner_config(agent), f"agent {agent.id!r} params")
+            if not self.continuous:
+                check_tile_learner(self.world.task, self.agent_learner_config(agent), f"agent {agent.id!r} params")
         check_ranges(self, LAUNCH_RANGES)
         check_range("world.max_decisions", self.world.max_decisions, ENV_RANGES["max_decisions"])
         self.world.slip_for(self.world.task)
@@ -174,6 +190,11 @@ class LaunchConfig:
         return self.world.slip_for(self.world.task)
 
     @property
+    def continuous(self) -> bool:
+        """True for a run on a continuous plane (adrl/continuous/)."""
+        return self.world.task in CONTINUOUS_TASKS
+
+    @property
     def agent_ids(self) -> tuple[str, ...]:
         return tuple(a.id for a in self.agents)
 
@@ -184,6 +205,9 @@ class LaunchConfig:
     def to_dict(self) -> dict[str, Any]:
         data = dataclasses.asdict(self)
         data["agents"] = [dataclasses.asdict(a) for a in self.agents]
+        if not self.continuous:  # a tile run's record is what it was before the continuous tasks
+            for key in CONTINUOUS_WORLD_KEYS:
+                del data["world"][key]
         return data
 
     @classmethod

@@ -87,16 +87,25 @@ def _run_record(config: LaunchConfig) -> str:
     return dumps({"launch": config.to_dict()}, sort_keys=True)
 
 
+def _plane_params(config: LaunchConfig) -> dict[str, Any]:
+    """The world's plane keys as the nodes' parameters (PlaneParams): no None in a ROS parameter."""
+    world = config.world
+    return {"start_xy": tuple(world.start_xy or ()), "goal_xy": tuple(world.goal_xy or ()),
+            "goal_radius": float(world.goal_radius), "robot_radius": float(world.robot_radius),
+            "headings": world.headings, "step_length": float(world.step_length or 0.0)}
+
+
 def oracle_config(config: LaunchConfig, folder: RunFolder | None = None) -> OracleNodeConfig:
-    """The oracle's config: the world's map and its key file; it leaves after the run's episodes."""
-    return _from_launch(OracleNodeConfig, config, _key_file(folder, ORACLE))
+    """The oracle's config: the world's map (and plane) and its key file; it leaves after the run's episodes."""
+    return _from_launch(OracleNodeConfig, config, {**_key_file(folder, ORACLE), **_plane_params(config)})
 
 
 def env_config(config: LaunchConfig, folder: RunFolder | None, overrides: dict[str, Any] | None = None
                ) -> EnvNodeConfig:
     """The environment's config; ``overrides`` set its own settings (extra_subscribers, foxglove). Watched, it
     ends a run whose agent leaves a state unanswered for step_timeout; otherwise nothing would restart it."""
-    given: dict[str, Any] = {"agent_ids": config.agent_ids, **_run_files(config, folder, ENV), **(overrides or {})}
+    given: dict[str, Any] = {"agent_ids": config.agent_ids, **_run_files(config, folder, ENV), **_plane_params(config),
+                             "action_scope": config.learner.action_scope, **(overrides or {})}
     if folder is None:
         given.update(output_dir="", record="", run_config="{}", step_timeout=0.0)
     else:

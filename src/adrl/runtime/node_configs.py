@@ -16,9 +16,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..continuous.features import SCOPES
+from ..continuous.plane import Plane, plane_of
+from ..continuous.tasks import CONTINUOUS_TASKS
 from ..errors import ConfigError
 from ..learners.registry import check_engine
 from ..logs.recorder import FLUSH_PERIOD
+from ..maps import TileMap
 from ..names import RECORDING_FILE
 from ..ranges import Range, check_ranges
 from ..worlds.slip import GREEDY_ROLLOUTS_RANGE, SLIP_RANGE, check_slip
@@ -26,7 +30,45 @@ from ..worlds.tasks import TASK_KINDS
 
 
 @dataclass(frozen=True, kw_only=True)
-class OracleNodeConfig:
+class PlaneParams:
+    """A continuous task's plane as parameters (the launch file's world keys: adrl/experiments/config.py,
+    WorldSection), so the environment and the oracle build the same plane; a tile task ignores them."""
+
+    task: str
+    """navigation, box-pushing, box-pushing-n or continuous-navigation."""
+    start_xy: tuple[float, ...]
+    """Continuous tasks: the start point [x, y] in metres; empty: the map's start corner."""
+    goal_xy: tuple[float, ...]
+    """Continuous tasks: the goal disc's centre [x, y] in metres; empty: the map's goal corner."""
+    goal_radius: float
+    """Continuous tasks: the goal disc's radius in metres."""
+    robot_radius: float
+    """Continuous tasks: the robot's radius in metres."""
+    headings: int
+    """Continuous tasks: the atomic headings K."""
+    step_length: float
+    """Continuous tasks: the atomic actions' length in metres (0: one tile)."""
+
+    @property
+    def continuous(self) -> bool:
+        return self.task in CONTINUOUS_TASKS
+
+    def plane(self, tile_map: TileMap) -> Plane:
+        """The plane of ``tile_map`` under these parameters (validated there, in one line)."""
+        return plane_of(tile_map, _point(self.start_xy), _point(self.goal_xy), self.goal_radius, self.robot_radius,
+                        self.headings, self.step_length or None)
+
+
+def _point(values: tuple[float, ...]) -> tuple[float, float] | None:
+    if not values:
+        return None
+    if len(values) != 2:
+        raise ConfigError(f"a point is [x, y], got {list(values)}")
+    return float(values[0]), float(values[1])
+
+
+@dataclass(frozen=True, kw_only=True)
+class OracleNodeConfig(PlaneParams):
     """Parameters of adrl_oracle."""
 
     map: str
@@ -40,11 +82,9 @@ class OracleNodeConfig:
 
 
 @dataclass(frozen=True, kw_only=True)
-class EnvNodeConfig:
+class EnvNodeConfig(PlaneParams):
     """Parameters of adrl_env."""
 
-    task: str
-    """navigation, box-pushing or box-pushing-n."""
     map: str
     """Shipped map name (g1, g2, box9) or a .map / map_server .yaml path."""
     agent_ids: tuple[str, ...]
@@ -108,16 +148,22 @@ class EnvNodeConfig:
     step_timeout: float
     """Seconds an agent may leave a state unanswered before the environment ends the run with exit status
     SILENT_EXIT_CODE, for its launcher to restart or stop it (0: off; full launches set it)."""
+    action_scope: str
+    """Continuous tasks: where a discovered displacement applies, as the agents learn it (the learner key of that
+    name): 'region' (the square it was found in) or 'everywhere'; the environment's ledger keeps the same."""
 
     def __post_init__(self) -> None:
         check_engine(self.engine)
         check_checkpoint_key(self)
-        if self.task not in TASK_KINDS:
-            raise ConfigError(f"task={self.task!r} is unknown; accepted are {', '.join(TASK_KINDS)}")
+        if self.task not in TASK_KINDS and not self.continuous:
+            raise ConfigError(f"task={self.task!r} is unknown; accepted are {', '.join(TASK_KINDS + tuple(CONTINUOUS_TASKS))}")
         if not self.agent_ids or len(set(self.agent_ids)) != len(self.agent_ids) or not all(self.agent_ids):
             raise ConfigError(f"agent_ids={list(self.agent_ids)!r} must be non-empty, distinct, non-empty strings")
         check_ranges(self, ENV_RANGES)
-        check_slip(self.slip, self.slip_model, self.task)
+        if not self.continuous:
+            check_slip(self.slip, self.slip_model, self.task)
+        if self.action_scope not in SCOPES:
+            raise ConfigError(f"action_scope={self.action_scope!r} is not accepted; use {' or '.join(map(repr, SCOPES))}")
         if self.foxglove:
             from ..logs.live import parse_address
 

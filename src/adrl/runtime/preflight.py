@@ -26,6 +26,8 @@ def check_run(config: LaunchConfig, out: Path | None = None) -> None:
         from ..experiments.tensorboard import check_logdir
 
         check_logdir(config.loggers.tensorboard)
+    if config.continuous:  # its plane and its variant were checked reading the file; the learner is adrl's own
+        return
     members = [(a.learner, config.agent_learner_config(a)) for a in config.agents]
     if config.engine == "compiled" and TASKS[config.world.task].compiled is not None:
         from ..kernels.warm import compile_agent

@@ -19,7 +19,7 @@ from ..geometry import CostOracle, State
 from ..maps import TileMap
 from ..rng import RandomStream, env_seeds
 from .action_sets import ActionSets
-from .greedy import NOT_EVALUATED
+from .greedy import NOT_EVALUATED, Rollout
 from .slip import GREEDY_ROLLOUTS, NO_SLIP, Outcome, Slip, slipped
 from .tasks import Component, JointAction, Task, duration
 
@@ -218,6 +218,26 @@ class Environment:
             reached, reward, distance = self.transition(state, joint)
             return Outcome(reached, reached, reward, distance)
         return slipped(self.slip, self.task, self.oracle, self.transition, state, joint, self.streams[1])
+
+    def new_rollout(self) -> Rollout:
+        """A greedy rollout from the start (the step protocol's, adrl/protocol/env_side.py)."""
+        return Rollout(self.tile_map.start, self.tile_map.goal, self.max_decisions, not self.slip.on)
+
+    def at_goal(self, outcome: Outcome) -> bool | None:
+        """Whether a rollout's move ended at the goal, where its end alone does not say; None: it did when it is
+        the goal corner (a continuous task's goal is a disc: adrl/continuous/environment.py)."""
+        return None
+
+    def off_map(self, state: Sequence[int]) -> str | None:
+        """Why a reported state is not a corner of the map, or None."""
+        if len(state) == 2 and 0 <= state[0] <= self.tile_map.width and 0 <= state[1] <= self.tile_map.height:
+            return None
+        return f"{list(state)} is not a map corner"
+
+    def feasible_discovery(self, state: State, joint: JointAction) -> bool:
+        """Whether a reported discovery at ``state`` is a move: not zero, and feasible for the oracle."""
+        dx, dy = self.task.displacement(joint)
+        return (dx, dy) != (0, 0) and math.isfinite(self.oracle(state, (state[0] + dx, state[1] + dy)))
 
     def report(self, discoveries: list[Discovery]) -> None:
         """Take the agents' discoveries: grow the ledger and relay them at the next step."""

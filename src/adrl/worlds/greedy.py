@@ -12,7 +12,7 @@ compiled kernels with the same checks in the same order (tests compare the numbe
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 
 from ..geometry import State
 from .tasks import JointAction
@@ -34,13 +34,15 @@ class Rollout:
     ``revisit_fails``: a deterministic rollout that comes back to a state can never reach the goal, so it
     ends there; under noise (adrl/worlds/slip.py) it may, so it goes on to the goal or the cap."""
 
-    def __init__(self, start: State, goal: State, cap: int, revisit_fails: bool = True) -> None:
-        self.goal, self.cap, self.revisit_fails = goal, cap, revisit_fails
+    def __init__(self, start: State, goal: State, cap: int, revisit_fails: bool = True,
+                 key: Callable[[State], Hashable] = lambda state: state) -> None:
+        self.goal, self.cap, self.revisit_fails, self.key = goal, cap, revisit_fails, key
+        """``key``: what makes two states the same one (a continuous task's: the same micrometre)."""
         self.state = start
         self.path = [start]
         self.length = 0.0
         self.decisions = 0
-        self._seen = {start}
+        self._seen = {key(start)}
         self.reached = REACHED if start == goal else NOT_EVALUATED
         """NOT_EVALUATED while it goes on, then REACHED or FAILED."""
 
@@ -48,19 +50,21 @@ class Rollout:
     def ended(self) -> bool:
         return self.reached != NOT_EVALUATED
 
-    def advance(self, state: State, distance: float, stuck: bool = False) -> None:
+    def advance(self, state: State, distance: float, stuck: bool = False, goal: bool | None = None) -> None:
         """The joint action chosen at ``self.state`` led to ``state`` over ``distance``; ``stuck``: it was
         blocked or moved nothing (its intended end is where it was), so no slip can ever move it on: failed
-        (without noise the revisit rule says the same at the same decision)."""
+        (without noise the revisit rule says the same at the same decision). ``goal``: whether ``state`` is
+        at the goal, when the state alone does not say (None: it is when it is the goal corner)."""
         self.decisions += 1
         self.length += distance
         self.path.append(state)
         self.state = state
-        if state == self.goal:
+        key = self.key(state)
+        if (state == self.goal) if goal is None else goal:
             self.reached = REACHED
-        elif stuck or (self.revisit_fails and state in self._seen) or self.decisions >= self.cap:
+        elif stuck or (self.revisit_fails and key in self._seen) or self.decisions >= self.cap:
             self.reached = FAILED
-        self._seen.add(state)
+        self._seen.add(key)
 
 
 class Evaluation:

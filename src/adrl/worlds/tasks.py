@@ -17,7 +17,9 @@ per agent, in agent order.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from ..errors import ConfigError
 from ..geometry import State
@@ -47,6 +49,8 @@ class Task:
     """The map's width and height (states are the corners 0..W x 0..H), when known: the size of the state
     space, not the map (the compiled learners index their tables by corner)."""
     rules: TaskRules = field(init=False, repr=False, compare=False)
+    number: ClassVar[type] = int
+    """How a component's and a state's values read (a continuous task's are floats: adrl/continuous/plane_task.py)."""
 
     def __post_init__(self) -> None:
         rules = TASKS.get(self.kind)
@@ -73,6 +77,21 @@ class Task:
 
     def combine(self, first: JointAction, second: JointAction, displacement: Displacement) -> JointAction | None:
         return self.rules.combine(first, second, displacement)
+
+    @property
+    def mover(self) -> str:
+        """What a joint action moves: 'agent' (navigation) or 'box'."""
+        return self.rules.mover
+
+    def component_of(self, values: Sequence[int]) -> Component:
+        return tuple(int(v) for v in values)
+
+    def off_map(self, state: Sequence[int]) -> str | None:
+        """Why ``state`` is not a corner of the map (when its extent is known), or None."""
+        extent = self.extent
+        if extent is None or (len(state) == 2 and 0 <= state[0] <= extent[0] and 0 <= state[1] <= extent[1]):
+            return None
+        return f"{list(state)} is not a corner of the {extent[0]} x {extent[1]} map"
 
     def contains(self, joint: JointAction) -> bool:
         """True when the joint action has one well-formed component per agent."""

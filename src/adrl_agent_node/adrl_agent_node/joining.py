@@ -16,13 +16,17 @@ from adrl_ros.executors import spinning
 from adrl_ros.lifecycle import wait_until
 from adrl_ros.service_calls import call_patiently
 from adrl_ros.startup import Stopped, settle_heap
+from adrl_ros.types import message_class
 
 from adrl.auth import ENV, registered_tag_problem, registration_tag, session_key
 from adrl.checkpoint_files import CheckpointRefused
+from adrl.continuous.learner import PlaneSarsa
+from adrl.continuous.plane_task import PlaneTask
 from adrl.errors import AdrlError
 from adrl.kernels.warm import compile_agent
 from adrl.learners.registry import build_learner
-from adrl.messages import to_state
+from adrl.learners.variants import variant_config
+from adrl.messages import PlaneWire, to_state
 from adrl.names import ACTION_TOPIC, DISCOVERIES_TOPIC, HOST_VARIABLE, REGISTER_SERVICE, STATE_TOPIC
 from adrl.protocol.agent_side import AgentSide
 from adrl.protocol.events import events_from_environment
@@ -30,7 +34,6 @@ from adrl.rng import stream_for
 from adrl.runtime.run_checkpoints import NodeCheckpoints, agent_node
 from adrl.worlds.greedy import greedy_due
 from adrl.worlds.tasks import Task
-from adrl_interfaces.msg import ActionComponent, Discoveries, StepState
 from adrl_interfaces.srv import Register
 from adrl_ros import qos
 
@@ -50,18 +53,14 @@ class Joining:
         self.index = reply.index
         self.episodes = reply.episodes
         self.greedy_every = reply.greedy_every
-        extent = (int(reply.extent[0]), int(reply.extent[1])) if len(reply.extent) == 2 else None
-        task = Task(reply.task, to_state(list(reply.goal)), len(self.agent_ids), extent)  # type: ignore[arg-type]
+        task = self._task(reply)
         self.task = task
-        if self.config.engine == "compiled" and task.rules.compiled is not None:
-            compile_agent(task.kind)  # loads the compiled learner (compiles it on a cold cache) before the first state
         rng = stream_for(self.config.seed, self.config.run, self.index, task.num_agents)
         self.checkpoints = NodeCheckpoints(  # the config has a key file when it has checkpoint_dir
             Path(self.config.checkpoint_dir), agent_node(self.config.agent_id), self.config.checkpoint_hash,
             self.keys.own, self.config.allow_other_version) if self.config.checkpoint_dir and self.keys else None
         resumed = self._resumed()
-        self.learner = resumed if resumed is not None else build_learner(
-            self.config.learner, task, self.index, self.learner_config, self.oracle, rng, self.config.engine)
+        self.learner = resumed if resumed is not None else self._learner(task, rng)
         self.side = AgentSide(self.learner, self.index, task, self.episodes, lambda episode: greedy_due(
             episode, self.episodes, self.greedy_every), self.config.resume_from,
             events_from_environment(f"agent-{self.config.agent_id}"))
@@ -74,12 +73,34 @@ class Joining:
                 self.side.fast = CompiledAnswer(self.learner, self.config.agent_id, self.key, self.side.expect,
                                                 self.side.sent)
 
-        self.action_pub = self.create_publisher(ActionComponent, ACTION_TOPIC, qos.STEP)
-        self.discoveries_pub = self.create_publisher(Discoveries, DISCOVERIES_TOPIC, qos.STEP)
-        self.create_subscription(StepState, STATE_TOPIC, self.state_callback, qos.STEP, raw=True)
+        wire = self.wire
+        self.action_pub = self.create_publisher(message_class(wire.ANSWER), ACTION_TOPIC, qos.STEP)
+        self.discoveries_pub = self.create_publisher(message_class(wire.DISCOVERIES), DISCOVERIES_TOPIC, qos.STEP)
+        self.create_subscription(message_class(wire.STATE), STATE_TOPIC, self.state_callback, qos.STEP, raw=True)
         self.get_logger().info(f"agent {self.config.agent_id!r} is agent {self.index} of {list(self.agent_ids)}, "
                                f"learner {self.config.learner}")
         settle_heap()  # the learner and its kernels are built: out of the collector's sight
+
+    def _task(self: Any, reply: Register.Response) -> Task | PlaneTask:
+        """The task the registration's answer describes: a continuous task's frame (then the plane's codec and
+        cost questions from here on), or a tile task's goal and extent (its compiled learner loaded now)."""
+        if len(reply.frame):
+            self.wire = PlaneWire()
+            self.oracle.on_plane()
+            return PlaneTask.of_frame(reply.task, len(self.agent_ids), list(reply.frame))
+        extent = (int(reply.extent[0]), int(reply.extent[1])) if len(reply.extent) == 2 else None
+        task = Task(reply.task, to_state(list(reply.goal)), len(self.agent_ids), extent)  # type: ignore[arg-type]
+        if self.config.engine == "compiled" and task.rules.compiled is not None:
+            compile_agent(task.kind)  # loads the compiled learner (compiles it on a cold cache) before the first state
+        return task
+
+    def _learner(self: Any, task: Task | PlaneTask, rng: Any) -> Any:
+        """A fresh learner: on a continuous task the readable PlaneSarsa of the configured variant."""
+        if isinstance(task, PlaneTask):
+            return PlaneSarsa(task, self.index, variant_config(self.config.learner, self.learner_config), self.oracle,
+                              rng)
+        return build_learner(self.config.learner, task, self.index, self.learner_config, self.oracle, rng,
+                             self.config.engine)
 
     def _resumed(self: Any) -> Any:
         """The learner as the checkpoint after ``resume_from`` episodes left it (None: a fresh start)."""

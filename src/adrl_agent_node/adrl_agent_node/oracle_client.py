@@ -27,8 +27,8 @@ from rclpy.task import Future
 from adrl.auth import NONCE_LENGTH, cost_tag_problem
 from adrl.errors import AdrlError
 from adrl.geometry import State
-from adrl.names import COST_BATCH_SERVICE
-from adrl_interfaces.srv import CostBatch
+from adrl.names import COST_BATCH_SERVICE, PLANE_COST_BATCH_SERVICE
+from adrl_interfaces.srv import CostBatch, PlaneCostBatch
 
 
 class OracleUnavailable(AdrlError):
@@ -47,11 +47,17 @@ class OracleClient:
         self.timeout = timeout
         self.stop = stop
         """A stop request ends a wait for an answer at once (Stopped)."""
-        self._client = self.node.create_client(CostBatch, COST_BATCH_SERVICE)
-        self._asked: CostBatch.Request | None = None
+        self._kinds = {False: (CostBatch, "i"), True: (PlaneCostBatch, "d")}
+        """The service type and the tag's packing of states: tile corners, or a continuous task's points."""
+        self._clients = {plane: self.node.create_client(kind, COST_BATCH_SERVICE if not plane else
+                                                        PLANE_COST_BATCH_SERVICE) for plane, (kind, _) in self._kinds.items()}
+        self._plane = False
+        self._client = self._clients[False]
+        self._asked: Any = None
         """The question being asked (one at a time): its challenge is what the answer's tag must cover."""
         if key is not None:
-            check_answers(self._client, self._check, self._refused)
+            for client in self._clients.values():
+                check_answers(client, self._check, self._refused)
         self._executor = SingleThreadedExecutor()  # thread-safe hand-off of call_async; the EventsExecutor is not
         self._executor.add_node(self.node)
         self._closing = threading.Event()
@@ -60,6 +66,10 @@ class OracleClient:
         self._cache: dict[tuple[State, State], float] = {}
         self.service_calls = 0
         self.retries = 0
+
+    def on_plane(self) -> None:
+        """Ask for a continuous task's costs from now on (points in metres: PlaneCostBatch); registration says so."""
+        self._plane, self._client = True, self._clients[True]
 
     def wait(self, timeout: float) -> None:
         if not wait_until(lambda t: self._client.wait_for_service(timeout_sec=t), timeout, self.stop):
@@ -76,8 +86,8 @@ class OracleClient:
 
     def query(self, pairs: list[tuple[State, State]]) -> list[float]:
         """Ask the service for several pairs in one call, and cache the answers."""
-        request = CostBatch.Request(dim=2, from_states=[v for a, _ in pairs for v in a],
-                                    to_states=[v for _, b in pairs for v in b])
+        request = self._kinds[self._plane][0].Request(dim=2, from_states=[v for a, _ in pairs for v in a],
+                                                      to_states=[v for _, b in pairs for v in b])
         if self.key is not None:
             request.agent_id, request.challenge = self.agent_id, list(secrets.token_bytes(NONCE_LENGTH))
         response = self._call(request)
@@ -89,19 +99,20 @@ class OracleClient:
             self._cache[(a, b) if a <= b else (b, a)] = cost if math.isfinite(cost) else math.inf
         return costs
 
-    def _check(self, response: CostBatch.Response) -> str | None:
+    def _check(self, response: Any) -> str | None:
         asked = self._asked
         if asked is None or self.key is None:
             return "unasked"
         return cost_tag_problem(self.key, bytes(response.tag), self.agent_id, bytes(asked.challenge), asked.dim,
-                                list(asked.from_states), list(asked.to_states), list(response.costs))
+                                list(asked.from_states), list(asked.to_states), list(response.costs),
+                                self._kinds[self._plane][1])
 
-    def _refused(self, problem: str, response: CostBatch.Response) -> None:
+    def _refused(self, problem: str, response: Any) -> None:
         if self.rejections is not None:
             self.rejections.reject(f"cost_{problem}", f"a cost answer without the oracle's tag for agent "
                                    f"{self.agent_id!r}: {list(response.costs)}")
 
-    def _call(self, request: CostBatch.Request) -> CostBatch.Response:
+    def _call(self, request: Any) -> Any:
         """One answer, asking again when one is overdue (adrl_ros.service_calls); queries are pure."""
         def wait_done(future: Future, slice_: float) -> bool:  # the executor thread completes the future
             if future.done():

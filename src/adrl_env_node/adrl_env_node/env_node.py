@@ -20,33 +20,30 @@ from adrl_ros.lifecycle import StopRequest  # noqa: E402
 from adrl_ros.params import declare_config  # noqa: E402
 from adrl_ros.run_log import RunLog  # noqa: E402
 from adrl_ros.startup import run_node  # noqa: E402
+from adrl_ros.types import message_class  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from adrl.auth import ENV, read_keys  # noqa: E402
+from adrl.continuous.plane_task import PlaneTask  # noqa: E402
 from adrl.errors import ProtocolError  # noqa: E402
 from adrl.experiments.tensorboard import RunTracker  # noqa: E402
-from adrl.learners.registry import build_environment  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
-from adrl.messages import Wire  # noqa: E402
 from adrl.names import ACTION_TOPIC, REGISTER_SERVICE  # noqa: E402
 from adrl.protocol.env_policy import EnvPolicy  # noqa: E402
 from adrl.protocol.env_side import EnvProtocol, RejectedInput, StepResult  # noqa: E402
 from adrl.protocol.events import events_from_environment  # noqa: E402
-from adrl.rng import run_seed_of  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
+from adrl.runtime.node_worlds import node_world  # noqa: E402
 from adrl.runtime.report import EpisodeTable  # noqa: E402
 from adrl.runtime.step_timeline import StepTimeline, now  # noqa: E402
 from adrl.views import RunViews  # noqa: E402
 from adrl.worlds.environment import EpisodeMetrics  # noqa: E402
 from adrl.worlds.greedy import greedy_due  # noqa: E402
-from adrl.worlds.slip import check_slip  # noqa: E402
-from adrl.worlds.tasks import Task  # noqa: E402
 from adrl_env_node.checkpointing import EnvCheckpoints, EnvSnapshot  # noqa: E402
 from adrl_env_node.outputs import run  # noqa: E402
 from adrl_env_node.publishing import Publishing  # noqa: E402
 from adrl_env_node.registration import Team  # noqa: E402
 from adrl_env_node.watching import Watching  # noqa: E402
-from adrl_interfaces.msg import ActionComponent  # noqa: E402
 from adrl_interfaces.srv import Register  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 
@@ -59,29 +56,28 @@ class EnvNode(Publishing, Watching, Node):
         self.stop = stop
         self.config = declare_config(self, EnvNodeConfig, ENV_RANGES)
         self.tile_map = resolve_map(self.config.map)
-        task = Task(self.config.task, self.tile_map.goal, len(self.config.agent_ids))  # type: ignore[arg-type]
         self.keys = read_keys(self.config.key_file, ENV) if self.config.key_file else None
         """The environment's keys (None: a run without keys, which takes untagged answers)."""
         self.checkpoints = EnvCheckpoints(self.config, self.keys)
         resumed, earlier = self.checkpoints.resumed() or (None, [])
-        env = resumed.environment if resumed is not None else build_environment(
-            self.tile_map, task, self.config.max_decisions, self.config.engine,
-            check_slip(self.config.slip, self.config.slip_model, self.config.task),
-            run_seed_of(self.config.seed, self.config.run), self.config.greedy_rollouts)
+        world = node_world(self.config, self.tile_map, resumed.environment if resumed is not None else None)
+        env = world.environment
         self.protocol = EnvProtocol(env, self.config.agent_ids, self.config.episodes, lambda episode: greedy_due(
             episode, self.config.episodes, self.config.greedy_every), events_from_environment("env"))
         if resumed is not None:
             self.protocol.resume(resumed.observation)
         self.table = EpisodeTable(self.config.output_dir, earlier)
-        self.wire = Wire()
+        self.wire = world.wire
         self.rejections = RejectionCounter(self, lambda: self.wire.stamp_ns)
-        self.team = Team(self.config, self.tile_map, self.keys, self.rejections, self.get_logger())
+        self.team = Team(self.config, self.tile_map, self.keys, self.rejections, self.get_logger(),
+                         world.task.frame if isinstance(world.task, PlaneTask) else ())
         self.policy = EnvPolicy(self.protocol, self.config.resend_period, self.config.peer_timeout,
                                 self.config.step_timeout)
         self.started = False
         self.done = False
         self._last_sent: bytes | None = None
-        self.views = RunViews(self.wire, self.tile_map, task, self.config.agent_ids, self.config.slip > 0)
+        self.views = RunViews(self.wire, self.tile_map, world.task, self.config.agent_ids, self.config.slip > 0,
+                              world.frame)
         self.made: Counter[str] = Counter(resumed.made if resumed is not None else {})
         """Messages of the run per topic, sent or not (what the recording must hold, docs/design.md)."""
         self.sent: Counter[str] = Counter(resumed.sent if resumed is not None else {})
@@ -99,7 +95,7 @@ class EnvNode(Publishing, Watching, Node):
 
         self._make_publishers()
         self._check_listeners()
-        self.create_subscription(ActionComponent, ACTION_TOPIC, self.action_callback, qos.STEP, raw=True)
+        self.create_subscription(message_class(self.wire.ANSWER), ACTION_TOPIC, self.action_callback, qos.STEP, raw=True)
         self.create_service(Register, REGISTER_SERVICE, self.team.register)
         self.create_timer(min(0.1, self.config.resend_period / 2), self.watchdog_callback)
         self._created = time.monotonic()

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from adrl_ros.backpressure import publish_patiently
+from adrl_ros.types import message_class
 from nav_msgs.msg import OccupancyGrid
 from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock
@@ -36,7 +37,7 @@ from adrl.protocol.env_side import Phase
 from adrl.runtime.step_timeline import now
 from adrl.worlds.environment import EpisodeMetrics, StateObservation
 from adrl.worlds.tasks import JointAction
-from adrl_interfaces.msg import EpisodeSummary, StepState, Transition
+from adrl_interfaces.msg import EpisodeSummary
 from adrl_ros import qos
 
 PROGRESS_PERIOD = 1.0
@@ -49,8 +50,8 @@ class Publishing:
     """The publishing half of ``EnvNode`` (its attributes are the node's)."""
 
     def _make_publishers(self: Any) -> None:
-        self.state_pub = self.create_publisher(StepState, STATE_TOPIC, qos.STEP)
-        self.joint_pub = self.create_publisher(Transition, JOINT_ACTION_TOPIC, qos.STEP)
+        self.state_pub = self.create_publisher(message_class(self.wire.STATE), STATE_TOPIC, qos.STEP)
+        self.joint_pub = self.create_publisher(message_class(self.wire.TRANSITION), JOINT_ACTION_TOPIC, qos.STEP)
         self.episode_pub = self.create_publisher(EpisodeSummary, EPISODE_TOPIC, qos.STEP)
         self.map_pub = self.create_publisher(OccupancyGrid, MAP_TOPIC, qos.LATCHED)
         self.run_end_pub = self.create_publisher(EpisodeSummary, RUN_END_TOPIC, qos.LATCHED)

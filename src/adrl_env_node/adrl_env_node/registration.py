@@ -22,8 +22,10 @@ class Team:
     answered again)."""
 
     def __init__(self, config: EnvNodeConfig, tile_map: TileMap, keys: PartyKeys | None,
-                 rejections: Any, log: Any) -> None:
+                 rejections: Any, log: Any, frame: tuple[float, ...] = ()) -> None:
         self.config, self.tile_map, self.keys, self.rejections, self.log = config, tile_map, keys, rejections, log
+        self.frame = frame
+        """A continuous task's frame (PlaneTask.frame), told to every agent; empty on a tile task."""
         self.nonce = secrets.token_bytes(NONCE_LENGTH) if keys is not None else b""
         """This run's nonce: every registration and every session key of the run covers it."""
         self.registered: dict[str, str] = {}
@@ -77,6 +79,7 @@ class Team:
         response.task = config.task
         response.goal = list(self.tile_map.goal)
         response.extent = [self.tile_map.width, self.tile_map.height]
+        response.frame = list(self.frame)
         response.episodes = config.episodes
         response.greedy_every = config.greedy_every
         if pair is not None:

@@ -7,6 +7,7 @@ one, so a host that serves only the oracle ends with the run (``adrl launch --on
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from adrl_ros.environment import ensure_ros_environment
 
@@ -20,12 +21,13 @@ from adrl_ros.startup import run_node  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from adrl.auth import ORACLE, agent_party, cost_tag, read_keys  # noqa: E402
+from adrl.continuous.oracle import SegmentOracle  # noqa: E402
 from adrl.geometry import CostOracle  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
-from adrl.names import COST_BATCH_SERVICE, COST_SERVICE, RUN_END_TOPIC  # noqa: E402
+from adrl.names import COST_BATCH_SERVICE, COST_SERVICE, PLANE_COST_BATCH_SERVICE, RUN_END_TOPIC  # noqa: E402
 from adrl.runtime.node_configs import RANGES, OracleNodeConfig  # noqa: E402
 from adrl_interfaces.msg import EpisodeSummary  # noqa: E402
-from adrl_interfaces.srv import Cost, CostBatch  # noqa: E402
+from adrl_interfaces.srv import Cost, CostBatch, PlaneCostBatch  # noqa: E402
 from adrl_ros import qos  # noqa: E402
 
 
@@ -53,6 +55,10 @@ class OracleNode(Node):
         self.rejections = RejectionCounter(self)
         self.create_service(Cost, COST_SERVICE, self.cost_callback)
         self.create_service(CostBatch, COST_BATCH_SERVICE, self.cost_batch_callback)
+        self.segments = SegmentOracle(self.config.plane(self.tile_map)) if self.config.continuous else None
+        """A continuous task's c(p, q): the swept segment against the obstacles (adrl/continuous/oracle.py)."""
+        if self.segments is not None:
+            self.create_service(PlaneCostBatch, PLANE_COST_BATCH_SERVICE, self.plane_cost_batch_callback)
         self.run_over = False
         if self.config.episodes:
             self.create_subscription(EpisodeSummary, RUN_END_TOPIC, self.run_end_callback, qos.LATCHED)
@@ -76,18 +82,31 @@ class OracleNode(Node):
         return response
 
     def cost_batch_callback(self, request: CostBatch.Request, response: CostBatch.Response) -> CostBatch.Response:
+        return self._answer(request, response, self.oracle, "i")
+
+    def plane_cost_batch_callback(self, request: PlaneCostBatch.Request,
+                                  response: PlaneCostBatch.Response) -> PlaneCostBatch.Response:
+        starts, ends = list(request.from_states), list(request.to_states)
+        if not all(math.isfinite(v) for v in starts + ends):
+            self.rejections.reject("bad_batch", f"a point's coordinates are finite numbers, got {starts} -> {ends}")
+            return response
+        assert self.segments is not None
+        return self._answer(request, response, self.segments, "d")
+
+    def _answer(self, request: Any, response: Any, cost: Any, code: str) -> Any:
+        """The costs of a batch, tagged for the agent that asks (``code``: how its states pack, adrl/auth/tags.py)."""
         starts, ends = list(request.from_states), list(request.to_states)
         if request.dim != 2 or len(starts) != len(ends) or len(starts) % 2:
             self.rejections.reject(
                 "bad_batch", f"dim must be 2 and both state lists of equal even length, got dim={request.dim}, "
                 f"{len(starts)} and {len(ends)} values")
             return response
-        costs = [self.oracle((starts[i], starts[i + 1]), (ends[i], ends[i + 1])) for i in range(0, len(starts), 2)]
+        costs = [cost((starts[i], starts[i + 1]), (ends[i], ends[i + 1])) for i in range(0, len(starts), 2)]
         response.costs = costs
         key = self.keys.peers.get(agent_party(request.agent_id)) if self.keys is not None else None
         if key is not None:  # an agent of the run asks: the answer is tagged for it alone
             response.tag = list(cost_tag(key, request.agent_id, bytes(request.challenge), request.dim, starts, ends,
-                                         costs))
+                                         costs, code))
         return response
 
 

@@ -58,5 +58,7 @@ def declare_config(node: Node, cls: type[T], ranges: dict[str, Range], prefix: s
             raise ConfigError(f"parameter {name!r}: {err}; expected a value of type {type(default).__name__}, like {default!r}") from err
         if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
-        values[f.name] = tuple(value) if isinstance(default, tuple) else value
+        if isinstance(default, tuple):  # an empty list has no parameter type: ROS gives None for it
+            value = () if value is None else tuple(value)
+        values[f.name] = value
     return cls(**values)

@@ -29,8 +29,8 @@ from adrl.logs.recorder import McapRecorder
 from adrl.logs.sinks import MessageSink, add_run_topics, joined
 from adrl.messages import Wire
 from adrl.names import DIAGNOSTICS_TOPIC, DISCOVERIES_TOPIC, RECORDED_TOPICS, ROSOUT_TOPIC, RUN_CONFIG_TOPIC
-from adrl_interfaces.msg import Discoveries
 from adrl_ros import qos
+from adrl_ros.types import message_class
 
 
 class RunLog:
@@ -40,11 +40,11 @@ class RunLog:
                  seed: int, recorder: McapRecorder | None = None, carried: bool = False) -> None:
         self.sink = joined(sinks)
         self.recorder = recorder
-        add_run_topics(self.sink)
+        add_run_topics(self.sink, wire.topic_types)
         if not carried:  # a run going on from a checkpoint has its configuration in the part it carried over
             self.record_raw(RUN_CONFIG_TOPIC, wire.run_config(dumps({"config": run_config, "seed": seed},
                                                                           sort_keys=True)))
-        for topic, kind in ((DISCOVERIES_TOPIC, Discoveries), (DIAGNOSTICS_TOPIC, DiagnosticArray),
+        for topic, kind in ((DISCOVERIES_TOPIC, message_class(wire.DISCOVERIES)), (DIAGNOSTICS_TOPIC, DiagnosticArray),
                             (ROSOUT_TOPIC, Log)):
             node.create_subscription(kind, topic, self._recorder_of(topic), qos.profile_of(RECORDED_TOPICS[topic]),
                                      raw=True)
