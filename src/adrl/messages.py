@@ -89,10 +89,6 @@ def to_point(values: Sequence[float]) -> tuple[float, float]:
     return float(values[0]), float(values[1])
 
 
-def _int32(values: Sequence[int]) -> np.ndarray:
-    return np.array(values, dtype=np.int32)
-
-
 def _previous(obs: StateObservation, joint: Sequence[float], length: int, num_agents: int,
               number: type = int) -> JointAction | None:
     """A StepState's previous joint action: from step 1 of an episode on, never in a greedy rollout."""
@@ -108,6 +104,19 @@ class Wire:
 
     STATE, ANSWER, TRANSITION, DISCOVERIES = STATE_TYPE, ANSWER_TYPE, TRANSITION_TYPE, DISCOVERIES_TYPE
     """The per-step messages' types (a continuous task's are PlaneWire's)."""
+    DISCOVERY = "adrl_interfaces/msg/DiscoveredAction"
+    PACKED = True
+    """The common shapes go through the fixed layouts (cdr_layouts.py); PlaneWire's through the generic codec."""
+    number: type = int
+    """How states and components read: tile corners and moves are ints."""
+
+    @staticmethod
+    def _array(values: Sequence[float]) -> np.ndarray:
+        return np.array(values, dtype=np.int32)
+
+    @staticmethod
+    def _point(values: Sequence[float]) -> Any:
+        return to_state(values)  # type: ignore[arg-type]
 
     @property
     def topic_types(self) -> dict[str, str]:
@@ -140,15 +149,15 @@ class Wire:
             raise ProtocolError(f"reward {obs.reward} is not finite")
         flat, length = flatten(previous)
         tag_bytes = TAG_LENGTH * len(keys) if keys is not None else 0
-        if not obs.discoveries:  # packed: the same bytes, a fifth of the time (tests/core/test_views.py)
+        if self.PACKED and not obs.discoveries:  # packed: the same bytes, a fifth of the time (tests/core/test_views.py)
             raw = plain_state_struct(len(flat), tag_bytes).pack(
                 CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(FRAME), FRAME, obs.episode, obs.step,
                 2, *obs.state, float(obs.reward), obs.terminal, obs.truncated, len(flat), *flat, length, 0,
                 obs.greedy, tag_bytes, *bytes(tag_bytes))
         else:
-            raw = self._encode(STATE_TYPE, header=self._header(), episode=obs.episode, step=obs.step,
-                               state=_int32(obs.state), reward=float(obs.reward), terminal=obs.terminal,
-                               truncated=obs.truncated, joint_action=_int32(flat), component_length=length,
+            raw = self._encode(self.STATE, header=self._header(), episode=obs.episode, step=obs.step,
+                               state=self._array(obs.state), reward=float(obs.reward), terminal=obs.terminal,
+                               truncated=obs.truncated, joint_action=self._array(flat), component_length=length,
                                discoveries=[self._discovery(d, agent_ids) for d in obs.discoveries],
                                greedy=obs.greedy, tags=np.zeros(tag_bytes, dtype=np.uint8))
         return sign_state(keys, raw) if keys is not None else raw
@@ -156,7 +165,7 @@ class Wire:
     def answer(self, agent_id: str, obs: StateObservation, component: Sequence[int] | None,
                found: Sequence[Discovery], agent_ids: Sequence[str], key: bytes | None = None) -> bytes:
         """An agent's answer, tagged with its session key when the run has keys (adrl/auth/tags.py)."""
-        if not found:  # packed: the generic encoder's bytes (tests/core/test_views.py)
+        if self.PACKED and not found:  # packed: the generic encoder's bytes (tests/core/test_views.py)
             values = list(component) if component is not None else []
             name = agent_id.encode() + b"\x00"
             tag_bytes = TAG_LENGTH if key is not None else 0
@@ -164,8 +173,8 @@ class Wire:
                 CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(FRAME), FRAME, len(name), name,
                 obs.episode, obs.step, len(values), *values, 0, tag_bytes, *bytes(tag_bytes))
             return sign_answer(key, raw) if key is not None else raw
-        raw = self._encode(ANSWER_TYPE, header=self._header(), agent_id=agent_id, episode=obs.episode,
-                           step=obs.step, action=_int32(component if component is not None else []),
+        raw = self._encode(self.ANSWER, header=self._header(), agent_id=agent_id, episode=obs.episode,
+                           step=obs.step, action=self._array(component if component is not None else []),
                            discoveries=[self._discovery(d, agent_ids) for d in found],
                            tag=np.zeros(TAG_LENGTH if key is not None else 0, dtype=np.uint8))
         return sign_answer(key, raw) if key is not None else raw
@@ -173,6 +182,12 @@ class Wire:
     def transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
                    distance: float, intended: State) -> bytes:
         flat, length = flatten(joint)
+        if not self.PACKED:
+            return self._encode(self.TRANSITION, header=self._header(), episode=before.episode, step=before.step,
+                                state=self._array(before.state), joint_action=self._array(flat),
+                                component_length=length, reward=float(after.reward),
+                                next_state=self._array(after.state), terminal=after.terminal,
+                                distance=float(distance), intended_state=self._array(intended))
         return transition_struct(len(flat)).pack(  # packed: the generic encoder's bytes (tests/core/test_views.py)
             CDR_HEADER, *divmod(self.stamp_ns, 1_000_000_000), len(FRAME), FRAME, before.episode, before.step,
             2, *before.state, len(flat), *flat, length, float(after.reward), 2, *after.state, after.terminal,
@@ -182,7 +197,7 @@ class Wire:
 
     def discoveries(self, agent_id: str, episode: int, step: int, found: Sequence[Discovery],
                     agent_ids: Sequence[str]) -> bytes:
-        return self._encode(DISCOVERIES_TYPE, header=self._header(), agent_id=agent_id, episode=episode, step=step,
+        return self._encode(self.DISCOVERIES, header=self._header(), agent_id=agent_id, episode=episode, step=step,
                             actions=[self._discovery(d, agent_ids) for d in found])
 
     def episode_summary(self, m: EpisodeMetrics) -> bytes:
@@ -251,6 +266,8 @@ class Wire:
                     num_agents: int) -> tuple[StateObservation, JointAction | None]:
         """The observation and the previous joint action (None at step 0) of StepState bytes."""
         try:
+            if not self.PACKED:
+                raise NotPlain
             stamp, episode, step, state, reward, terminal, truncated, joint, length, greedy = read_plain_state(raw)
         except NotPlain:
             return self._observation(raw, agent_ids, num_agents)
@@ -264,16 +281,18 @@ class Wire:
         """(agent id, episode, step, action, discoveries as (state, joint values, component length)) of
         ActionComponent bytes; ProtocolError for bytes that are not one."""
         try:
+            if not self.PACKED:
+                raise NotPlain
             return (*read_plain_answer(raw), [])
         except NotPlain:
-            msg = self.decode(raw, ANSWER_TYPE)
+            msg = self.decode(raw, self.ANSWER)
         return (msg.agent_id, msg.episode, msg.step, msg.action.tolist(),
                 [(d.state.tolist(), d.joint_action.tolist(), d.component_length) for d in msg.discoveries])
 
     def _observation(self, raw: bytes, agent_ids: Sequence[str],
                      num_agents: int) -> tuple[StateObservation, JointAction | None]:
         """The generic decoder's reading of a StepState (the one that relays discoveries, and anything odd)."""
-        msg = self.decode(raw, STATE_TYPE)
+        msg = self.decode(raw, self.STATE)
         self.stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec  # answer at the step's time
         if not np.isfinite(msg.reward):
             raise ProtocolError(f"reward {msg.reward} is not finite")
@@ -281,12 +300,13 @@ class Wire:
             raise ProtocolError("a greedy rollout's state relays no discoveries")
         discoveries = tuple(
             Discovery(agent_ids.index(d.agent_id) if d.agent_id in agent_ids else -1, d.episode, d.step,
-                      to_state(d.state.tolist()), unflatten(d.joint_action.tolist(), d.component_length, num_agents))
+                      self._point(d.state.tolist()), unflatten(d.joint_action.tolist(), d.component_length, num_agents,
+                                                               self.number))
             for d in msg.discoveries
         )
-        obs = StateObservation(msg.episode, msg.step, to_state(msg.state.tolist()), float(msg.reward),
+        obs = StateObservation(msg.episode, msg.step, self._point(msg.state.tolist()), float(msg.reward),
                                bool(msg.terminal), bool(msg.truncated), discoveries, bool(msg.greedy))
-        return obs, _previous(obs, msg.joint_action.tolist(), msg.component_length, num_agents)
+        return obs, _previous(obs, msg.joint_action.tolist(), msg.component_length, num_agents, self.number)
 
     # --- internals -------------------------------------------------------------------
 
@@ -296,8 +316,8 @@ class Wire:
     def _discovery(self, d: Discovery, agent_ids: Sequence[str]) -> Any:
         flat, length = flatten(d.joint)
         agent = agent_ids[d.agent] if 0 <= d.agent < len(agent_ids) else ""
-        return self._t["adrl_interfaces/msg/DiscoveredAction"](
-            agent_id=agent, episode=d.episode, step=d.step, state=_int32(d.state), joint_action=_int32(flat),
+        return self._t[self.DISCOVERY](
+            agent_id=agent, episode=d.episode, step=d.step, state=self._array(d.state), joint_action=self._array(flat),
             component_length=length)
 
     def _time(self, ns: int) -> Any:
@@ -317,9 +337,6 @@ class Wire:
                                            orientation=t["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0))
 
 
-def _float64(values: Sequence[float]) -> np.ndarray:
-    return np.array(values, dtype=np.float64)
-
 
 class PlaneWire(Wire):
     """The per-step messages of a continuous task: the Plane* types, points and displacements as float64 metres
@@ -327,66 +344,14 @@ class PlaneWire(Wire):
 
     STATE, ANSWER, TRANSITION, DISCOVERIES = (PLANE_STATE_TYPE, PLANE_ANSWER_TYPE, PLANE_TRANSITION_TYPE,
                                               PLANE_DISCOVERIES_TYPE)
+    DISCOVERY = "adrl_interfaces/msg/PlaneDiscovery"
+    PACKED = False
+    number = float
 
-    def state(self, obs: StateObservation, previous: JointAction | None, agent_ids: Sequence[str],
-              keys: Sequence[bytes] | None = None) -> bytes:
-        if not math.isfinite(obs.reward):
-            raise ProtocolError(f"reward {obs.reward} is not finite")
-        flat, length = flatten(previous)
-        raw = self._encode(self.STATE, header=self._header(), episode=obs.episode, step=obs.step,
-                           state=_float64(obs.state), reward=float(obs.reward), terminal=obs.terminal,
-                           truncated=obs.truncated, joint_action=_float64(flat), component_length=length,
-                           discoveries=[self._discovery(d, agent_ids) for d in obs.discoveries], greedy=obs.greedy,
-                           tags=np.zeros(TAG_LENGTH * len(keys) if keys is not None else 0, dtype=np.uint8))
-        return sign_state(keys, raw) if keys is not None else raw
+    @staticmethod
+    def _array(values: Sequence[float]) -> np.ndarray:
+        return np.array(values, dtype=np.float64)
 
-    def answer(self, agent_id: str, obs: StateObservation, component: Sequence[float] | None,
-               found: Sequence[Discovery], agent_ids: Sequence[str], key: bytes | None = None) -> bytes:
-        raw = self._encode(self.ANSWER, header=self._header(), agent_id=agent_id, episode=obs.episode,
-                           step=obs.step, action=_float64(component if component is not None else []),
-                           discoveries=[self._discovery(d, agent_ids) for d in found],
-                           tag=np.zeros(TAG_LENGTH if key is not None else 0, dtype=np.uint8))
-        return sign_answer(key, raw) if key is not None else raw
-
-    def transition(self, before: StateObservation, joint: JointAction, after: StateObservation,
-                   distance: float, intended: State) -> bytes:
-        flat, length = flatten(joint)
-        return self._encode(self.TRANSITION, header=self._header(), episode=before.episode, step=before.step,
-                            state=_float64(before.state), joint_action=_float64(flat), component_length=length,
-                            reward=float(after.reward), next_state=_float64(after.state), terminal=after.terminal,
-                            distance=float(distance), intended_state=_float64(intended))
-
-    def discoveries(self, agent_id: str, episode: int, step: int, found: Sequence[Discovery],
-                    agent_ids: Sequence[str]) -> bytes:
-        return self._encode(self.DISCOVERIES, header=self._header(), agent_id=agent_id, episode=episode, step=step,
-                            actions=[self._discovery(d, agent_ids) for d in found])
-
-    def observation(self, raw: bytes, agent_ids: Sequence[str],
-                    num_agents: int) -> tuple[StateObservation, JointAction | None]:
-        msg = self.decode(raw, self.STATE)
-        self.stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if not np.isfinite(msg.reward):
-            raise ProtocolError(f"reward {msg.reward} is not finite")
-        if msg.greedy and len(msg.discoveries):
-            raise ProtocolError("a greedy rollout's state relays no discoveries")
-        discoveries = tuple(
-            Discovery(agent_ids.index(d.agent_id) if d.agent_id in agent_ids else -1, d.episode, d.step,
-                      to_point(d.state.tolist()), unflatten(d.joint_action.tolist(), d.component_length, num_agents,  # type: ignore[arg-type]
-                                                            float))
-            for d in msg.discoveries)
-        obs = StateObservation(msg.episode, msg.step, to_point(msg.state.tolist()), float(msg.reward),  # type: ignore[arg-type]
-                               bool(msg.terminal), bool(msg.truncated), discoveries, bool(msg.greedy))
-        return obs, _previous(obs, msg.joint_action.tolist(), msg.component_length, num_agents, float)
-
-    def answer_fields(self, raw: bytes) -> tuple[str, int, int, list[float], list[tuple[list[float], list[float], int]]]:  # type: ignore[override]
-        msg = self.decode(raw, self.ANSWER)
-        return (msg.agent_id, msg.episode, msg.step, msg.action.tolist(),
-                [(d.state.tolist(), d.joint_action.tolist(), d.component_length) for d in msg.discoveries])
-
-    def _discovery(self, d: Discovery, agent_ids: Sequence[str]) -> Any:
-        flat, length = flatten(d.joint)
-        agent = agent_ids[d.agent] if 0 <= d.agent < len(agent_ids) else ""
-        return self._t["adrl_interfaces/msg/PlaneDiscovery"](
-            agent_id=agent, episode=d.episode, step=d.step, state=_float64(d.state), joint_action=_float64(flat),
-            component_length=length)
-
+    @staticmethod
+    def _point(values: Sequence[float]) -> Any:
+        return to_point(values)

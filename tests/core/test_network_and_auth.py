@@ -11,6 +11,7 @@ import pytest
 
 from adrl.auth import answer_tag_problem, make_keys, read_keys
 from adrl.errors import ConfigError
+from adrl.maps import resolve_map
 from adrl.messages import Wire
 from adrl.runtime.launch_config import LaunchConfig
 from adrl.runtime.network import NetworkSpec, discovery_environment, node_names
@@ -280,8 +281,9 @@ def test_every_node_config_field_follows_its_launch_file_key():
     folder = RunFolder(Path("/runs/r"), {"env": Path("/runs/r/keys/env.key"), "agent:a": Path("/runs/r/keys/a.key"),
                                          "oracle": Path("/runs/r/keys/oracle.key")}, resume_from=6, watched=True)
     env, agent = env_config(launch, folder), agent_config(launch, launch.agents[0], folder)
-    assert oracle_config(launch, folder) == type(oracle_config(launch))(map="g2", episodes=9,
-                                                                        key_file="/runs/r/keys/oracle.key")
+    oracle = oracle_config(launch, folder)
+    assert (oracle.task, oracle.map, oracle.episodes, oracle.key_file) == ("navigation", "g2", 9,
+                                                                          "/runs/r/keys/oracle.key")
     assert (env.task, env.map, env.max_decisions, env.agent_ids) == ("navigation", "g2", 77, ("a",))
     assert (env.episodes, env.greedy_every, env.seed, env.resend_period, env.engine) == (9, 4, 5, 0.25, "reference")
     assert (env.start_timeout, env.peer_timeout, env.checkpoint_every, env.step_timeout) == (33.0, 22.0, 3, 11.0)
@@ -293,6 +295,16 @@ def test_every_node_config_field_follows_its_launch_file_key():
             agent.checkpoint_every, agent.resume_from) == ("a", "sarsa-ad@0.5", 5, 2, 22.0, "reference", 3, 6)
     assert env_config(launch, dataclasses.replace(folder, watched=False)).step_timeout == 0.0
     assert recorder_config(launch, folder).seed == 5
+    start = tuple(float(v) for v in resolve_map("g2").start)
+    plane = dataclasses.replace(
+        launch, world=WorldSpec("continuous-navigation", "g2", 77, start_xy=start, goal_radius=0.75,  # type: ignore[arg-type]
+                                robot_radius=0.15, headings=12, step_length=0.5),
+        learner=dataclasses.replace(launch.learner, action_scope="everywhere"))
+    for node in (env_config(plane, folder), oracle_config(plane, folder)):  # both build the same plane
+        assert (node.task, node.start_xy, node.goal_xy, node.goal_radius, node.robot_radius, node.headings,
+                node.step_length) == ("continuous-navigation", start, (), 0.75, 0.15, 12, 0.5)
+        assert node.plane(resolve_map("g2")) == plane.world.plane(resolve_map("g2"))
+    assert env_config(plane, folder).action_scope == "everywhere"
 
 
 def test_an_experiment_and_a_launch_share_their_run_defaults():

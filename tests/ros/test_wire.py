@@ -9,9 +9,9 @@ from hypothesis import given, settings, strategies as st
 from rclpy.serialization import deserialize_message, serialize_message
 
 from adrl.errors import ProtocolError
-from adrl.messages import ANSWER_TYPE, STATE_TYPE, Wire
+from adrl.messages import ANSWER_TYPE, STATE_TYPE, PlaneWire, Wire
 from adrl.worlds.environment import Discovery, StateObservation
-from adrl_interfaces.msg import ActionComponent, DiscoveredAction, StepState, Transition
+from adrl_interfaces.msg import ActionComponent, DiscoveredAction, PlaneAnswer, PlaneState, StepState, Transition
 
 pytestmark = pytest.mark.ros
 AGENTS = ("x", "y")
@@ -197,3 +197,27 @@ while True:
         publisher.publish(bytes.fromhex(sys.argv[1]))
     time.sleep(0.05)
 """
+
+
+PLANE_WIRE = PlaneWire()
+real = st.floats(-1e3, 1e3, allow_nan=False)
+point = st.tuples(real, real)
+plane_discovery = st.builds(Discovery, st.just(0), st.integers(0, 10**6), st.integers(0, 1000), point,
+                            st.tuples(point))
+plane_observation = st.builds(
+    StateObservation, st.integers(0, 10**6), st.integers(1, 1000), point, st.floats(-1e6, 1e6), st.booleans(),
+    st.booleans(), st.lists(plane_discovery, max_size=3).map(tuple), greedy=st.just(False))
+
+
+@settings(max_examples=40, deadline=None)
+@given(plane_observation, point)
+def test_a_continuous_tasks_state_and_answer_are_the_plane_types_rclpy_reads_and_back(obs: StateObservation, step):
+    """PlaneState and PlaneAnswer, float64 to the last bit both ways (what a bag of a continuous run holds)."""
+    raw = PLANE_WIRE.state(obs, (step,), ["robot"])
+    msg = deserialize_message(raw, PlaneState)
+    assert (tuple(msg.state), tuple(msg.joint_action), msg.component_length) == (obs.state, step, 2)
+    assert [tuple(d.joint_action) for d in msg.discoveries] == [d.joint[0] for d in obs.discoveries]
+    assert PLANE_WIRE.observation(serialize_message(msg), ["robot"], 1) == (obs, (step,))
+    answer = deserialize_message(PLANE_WIRE.answer("robot", obs, step, list(obs.discoveries), ["robot"]), PlaneAnswer)
+    assert (answer.agent_id, tuple(answer.action)) == ("robot", step)
+    assert PLANE_WIRE.answer_fields(serialize_message(answer))[3] == list(step)
