@@ -16,6 +16,8 @@ from adrl.continuous.plane import plane_of
 from adrl.continuous.readable_run import ReadableRun
 from adrl.continuous.run import ContinuousKernel
 from adrl.continuous.segments import move as compiled_move, segment_clear
+from adrl.continuous.tasks import TEAM_TASK
+from adrl.continuous.team_run import ContinuousTeam
 from adrl.continuous.world import ActionLibrary, discover, move
 from adrl.errors import ConfigError
 from adrl.experiments.config import ExperimentConfig, WorldSection
@@ -299,18 +301,22 @@ def test_a_discovery_is_offered_in_its_own_one_step_square_and_no_other():
 
 
 def compiled_rows(config: LaunchConfig) -> list[tuple]:
-    """The same run on the compiled kernel the experiments use (adrl/continuous/run.py)."""
-    agent = config.agents[0]
-    kernel = ContinuousKernel(config.world.plane(resolve_map(config.world.map)),
-                              variant_config(agent.learner, config.agent_learner_config(agent)),
-                              config.world.max_decisions, agent_seeds(run_seed_of(config.seed, config.run), 1)[0],
-                              config.episodes, config.greedy_every)
+    """The same run on the compiled kernel the experiments use (adrl/continuous/run.py, the team's team_run.py)."""
+    agent, plane = config.agents[0], config.world.plane(resolve_map(config.world.map))
+    learner = variant_config(agent.learner, config.agent_learner_config(agent))
+    seeds = agent_seeds(run_seed_of(config.seed, config.run), len(config.agents))
+    if config.world.task == TEAM_TASK:
+        kernel: ContinuousKernel | ContinuousTeam = ContinuousTeam(plane, learner, config.world.max_decisions, seeds,
+                                                                  config.episodes, config.greedy_every)
+    else:
+        kernel = ContinuousKernel(plane, learner, config.world.max_decisions, seeds[0], config.episodes,
+                                  config.greedy_every)
     return [tuple(row) for row in kernel.advance(config.episodes)]
 
 
 def test_a_continuous_launch_file_runs_in_process_as_the_compiled_run():
     """The launch file's run without ROS (what the nodes must reproduce: tests/ros/test_continuous_nodes.py) is the
     experiments' compiled run of the same seed, episode by episode, greedy rollouts included."""
-    config = dataclasses.replace(LaunchConfig.load(ROOT / "launch" / "continuous_navigation.yaml"), episodes=6,
-                                 greedy_every=3)
-    assert metric_rows(run_in_process(config)) == compiled_rows(config)
+    for name in ("continuous_navigation.yaml", "continuous_box_pushing.yaml"):
+        config = dataclasses.replace(LaunchConfig.load(ROOT / "launch" / name), episodes=6, greedy_every=3)
+        assert metric_rows(run_in_process(config)) == compiled_rows(config), name

@@ -216,10 +216,12 @@ CASES: list[Case] = [
                  "goal_xy, goal_radius, robot_radius, headings, step_length, task, map, max_decisions")),
     with_launch("launch-task-unknown", swap(LAUNCH, "task: box-pushing", "task: juggling"),
                 ("adrl: error: {dir}/run.yaml: world.task='juggling' is unknown; accepted are navigation, box-pushing, box-pushi"
-                 'ng-n, continuous-navigation')),
-    with_launch("launch-task-team-on-a-plane", swap(LAUNCH, "task: box-pushing", "task: continuous-box-pushing"),
-                ("adrl: error: {dir}/run.yaml: world.task='continuous-box-pushing' runs in-process only (adrl run); "
-                 "accepted are navigation, box-pushing, box-pushing-n, continuous-navigation")),
+                 'ng-n, continuous-navigation, continuous-box-pushing')),
+    with_launch("launch-plane-team-of-two-learners",
+                swap(swap(LAUNCH, "task: box-pushing", "task: continuous-box-pushing"), "{id: y, learner: jal-ad@0.1}",
+                     "{id: y, learner: jal}"),
+                ("adrl: error: {dir}/run.yaml: the agents of a continuous task share one learner and its params (as its "
+                 "compiled run does); got jal {}, jal-ad@0.1 {}")),
     with_launch("launch-plane-team-of-two", swap(LAUNCH, "task: box-pushing", "task: continuous-navigation"),
                 "adrl: error: {dir}/run.yaml: task 'continuous-navigation' takes 1..1 agents, got num_agents=2"),
     with_launch("launch-map-missing", swap(LAUNCH, "map: box9", "map: nowhere.map"),

@@ -8,16 +8,16 @@
     features   tile coding, hashed, for the two designs of how a new action enters the approximator
     kernel     linear Sarsa / Sarsa-AD over those features, compiled
     learner    its readable twin, as the step protocol drives a learner (``PlaneSarsa``): what the agent node hosts
-    environment  the plane's environment in the step protocol (``PlaneEnvironment``): what the environment node hosts
+    environment  the planes' environments in the step protocol (the robot's, the team's box): the environment node's
     plane_task what every party shares of a plane: its frame, goal and headings, no obstacle (``PlaneTask``)
-    readable_run  the two through the in-process step loop (``ReadableRun``), the same numbers: ``engine: reference``
+    readable_run  a plane's environment and learners through the in-process step loop: ``engine: reference``
     run        one compiled run in parts (``ContinuousKernel``), as the experiment runner drives the tile ones
     world      the readable move, the action sets and the discovery test (the Gymnasium world steps them)
     team       the pushing team's pushes and how a discovery splits among them
     team_discovery  the team's window test and its split among the agents, compiled
     team_kernel  JAL / JAL-AD of the team over the same features, compiled
     team_run   one compiled team run in parts (``ContinuousTeam``)
-    team_learner  its readable twin (``ReadableTeam``), the same numbers
+    team_learner  its readable twin: one agent (``PlaneJal``), the team in-process (``ReadableTeam``)
     tasks      the continuous tasks by name
     warm       compile the kernels once per machine
 

@@ -20,8 +20,8 @@ from ..learners.config import LearnerConfig
 from ..maps import potential
 from ..rng import RandomStream
 from ..worlds.discovery import discovered_value
-from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES, Discovery, StateObservation
-from ..worlds.greedy import NOT_EVALUATED, Rollout, greedy_due
+from ..worlds.environment import Discovery, StateObservation
+from ..worlds.greedy import Rollout
 from .features import ANGLE_SECTORS, WEIGHT_BITS
 from .moves import point_key
 from .plane import Point
@@ -67,47 +67,6 @@ def follow(start: Point, greedy_move: Callable[[Point], tuple[Point, float, bool
         p, distance, reached = greedy_move(rollout.state)
         rollout.advance(p, distance, distance == 0.0, reached)  # type: ignore[arg-type]
     return rollout.length, rollout.reached, rollout.path  # type: ignore[return-value]
-
-
-class InParts:
-    """A readable run's interface for the runner, from its ``_episode``, its ``_rollout`` and the ``STATE`` it goes
-    on from: the compiled runs' (advance, greedy_path, state, restore)."""
-
-    STATE: tuple[str, ...] = ()
-    episodes: int
-    total: int
-    every: int
-    new_total: int
-    steps: int
-
-    def _episode(self) -> tuple[Any, ...]:
-        raise NotImplementedError
-
-    def _rollout(self) -> tuple[float, int, list[Point]]:
-        raise NotImplementedError
-
-    def _row(self, path: float, decisions: int, complexity: int, ret: float, reached: bool) -> tuple[Any, ...]:
-        """The ended episode's metric row, with the greedy rollout its schedule names (the kernels' write_metrics)."""
-        greedy_length, greedy_reached = 0.0, NOT_EVALUATED
-        if greedy_due(self.episodes, self.total, self.every):
-            greedy_length, greedy_reached, _ = self._rollout()
-        row = (self.episodes, path, decisions, complexity, self.new_total, ret, self.steps, not reached, greedy_length,
-               greedy_reached, float(greedy_reached))
-        self.episodes += 1
-        return tuple(METRIC_TYPES[name](value) for name, value in zip(METRIC_FIELDS, row, strict=True))
-
-    def advance(self, episodes: int) -> list[tuple[Any, ...]]:
-        """The next ``episodes`` episodes' metric rows (METRIC_FIELDS order)."""
-        return [self._episode() for _ in range(episodes)]
-
-    def greedy_path(self) -> list[Point]:
-        return self._rollout()[2]
-
-    def state(self) -> dict[str, Any]:
-        return {name: getattr(self, name) for name in self.STATE}
-
-    def restore(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
 
 
 class PlaneSarsa:

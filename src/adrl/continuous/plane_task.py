@@ -3,7 +3,8 @@ know the plane's extent, the goal disc and the atomic headings; the obstacles st
 oracle (as a tile task's map does: adrl/worlds/tasks.py).
 
 ``PlaneTask`` is the step protocol's task for the continuous tasks (adrl/protocol/env_side.py, agent_side.py):
-a component is a displacement (dx, dy) in metres, a state a point (x, y), both of floats; the agent node builds
+a component is a displacement (dx, dy) in metres (the team's: a push (axis, count), team.py), a state a point
+(x, y), both of floats; the agent node builds
 one from its registration's answer (docs/design.md, "Continuous maps in the distributed runtime").
 """
 
@@ -18,7 +19,8 @@ import numpy as np
 
 from ..errors import ConfigError, ProtocolError
 from .plane import Plane, Point
-from .tasks import CONTINUOUS_TASKS, check_continuous_task
+from .tasks import CONTINUOUS_TASKS, TEAM_TASK, check_continuous_task
+from .team import PUSHES, push_vector
 
 Component = tuple[float, ...]
 JointAction = tuple[Component, ...]
@@ -41,8 +43,6 @@ class PlaneTask:
     step_length: float
     headings: int
 
-    mover: ClassVar[str] = "agent"
-    """What a joint action moves (continuous navigation: the robot)."""
     number: ClassVar[type] = float
     """How a component's and a state's values read (the tile tasks' are ints)."""
     component_length: ClassVar[int] = 2
@@ -52,6 +52,16 @@ class PlaneTask:
             raise ConfigError(f"task kind {self.kind!r} is not a continuous task; accepted are "
                               f"{', '.join(CONTINUOUS_TASKS)}")
         check_continuous_task(self.kind, self.num_agents)
+
+    @property
+    def team(self) -> bool:
+        """The pushing team (team.py): a component is a push (axis, count), the box moves by their sum."""
+        return self.kind == TEAM_TASK
+
+    @property
+    def mover(self) -> str:
+        """What a joint action moves: the robot, or the team's box."""
+        return "box" if self.team else "agent"
 
     @property
     def atomic_actions(self) -> np.ndarray:
@@ -75,12 +85,16 @@ class PlaneTask:
         return cls(kind, num_agents, (ox, oy), width, height, (gx, gy), radius, step, int(headings))
 
     def initial_components(self, agent: int) -> tuple[Component, ...]:
+        if self.team:
+            return PUSHES  # type: ignore[return-value]
         return tuple((float(dx), float(dy)) for dx, dy in self.atomic_actions.tolist())
 
     def component_of(self, values: Sequence[float]) -> Component:
         return tuple(float(v) for v in values)
 
     def displacement(self, joint: JointAction) -> tuple[float, float]:
+        if self.team:
+            return push_vector(joint, self.step_length)  # type: ignore[arg-type]
         return joint[0][0], joint[0][1]
 
     def contains(self, joint: JointAction) -> bool:

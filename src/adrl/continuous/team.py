@@ -29,3 +29,21 @@ def combine(first: tuple[int, int], second: tuple[int, int]) -> tuple[int, int] 
         return None
     total = first[1] + second[1]
     return (first[0], total) if total else NO_PUSH
+
+
+def push_vector(pushes: list[tuple[int, int]] | tuple[tuple[int, int], ...], step_length: float) -> tuple[float, float]:
+    """The box's displacement under the team's pushes, summed in agent order (every runtime sums it so: the
+    same bits)."""
+    dx, dy = 0.0, 0.0
+    for axis, count in pushes:
+        if axis == 0:
+            dx += count * step_length
+        else:
+            dy += count * step_length
+    return dx, dy
+
+
+def team_reward(reached: bool, displacement: tuple[float, float], distance: float) -> float:
+    """1 at the goal, BLOCKED_REWARD when the pushes would move the box and it stays, else 0."""
+    moved = displacement[0] != 0.0 or displacement[1] != 0.0
+    return 1.0 if reached else (BLOCKED_REWARD if moved and distance == 0.0 else 0.0)

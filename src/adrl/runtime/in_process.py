@@ -6,6 +6,8 @@ from typing import Any
 
 from ..continuous.environment import PlaneEnvironment
 from ..continuous.readable_run import plane_run
+from ..continuous.tasks import TEAM_TASK
+from ..continuous.team_learner import team_run
 from ..learners.registry import build_team_run
 from ..learners.variants import variant_config
 from ..maps import resolve_map
@@ -23,12 +25,15 @@ def run_in_process(config: LaunchConfig, episodes: int | None = None, tap: Episo
     ``tap`` sees what the distributed runtime would publish, ``events`` gets each protocol side's events."""
     env: Environment | PlaneEnvironment
     agents: list[Any]
-    if config.continuous:  # the readable plane run (its numbers are the compiled run's: tests/core/test_continuous.py)
-        agent = config.agents[0]
-        env, learner = plane_run(config.world.plane(resolve_map(config.world.map)),
-                                 variant_config(agent.learner, config.agent_learner_config(agent)),
-                                 config.world.max_decisions, agent_seeds(run_seed_of(config.seed, config.run), 1)[0])
-        agents = [learner]
+    if config.continuous:  # the readable plane run (its numbers are the compiled run's: tests/core/test_continuous*.py)
+        agent, plane = config.agents[0], config.world.plane(resolve_map(config.world.map))
+        learner = variant_config(agent.learner, config.agent_learner_config(agent))
+        seeds = agent_seeds(run_seed_of(config.seed, config.run), len(config.agents))
+        if config.world.task == TEAM_TASK:
+            env, agents = team_run(plane, learner, config.world.max_decisions, seeds)
+        else:
+            env, robot = plane_run(plane, learner, config.world.max_decisions, seeds[0])
+            agents = [robot]
     else:
         members = [(a.learner, config.agent_learner_config(a)) for a in config.agents]
         env, agents = build_team_run(config.world.task, config.world.map, config.world.max_decisions, members,

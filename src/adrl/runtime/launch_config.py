@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..continuous.tasks import CONTINUOUS_TASKS, NAVIGATION_TASK, check_continuous_task
+from ..continuous.tasks import CONTINUOUS_TASKS, check_continuous_task
 from ..errors import ConfigError
 from ..experiments.config import CONTINUOUS_WORLD_KEYS, Loggers, WorldSection, check_tile_learner
 from ..learners.config import LearnerConfig
@@ -68,15 +68,12 @@ class WorldSpec(WorldSection):
 
     __pydantic_config__ = STRICT
     task: str = "box-pushing"
-    """navigation, box-pushing, box-pushing-n or continuous-navigation."""
+    """navigation, box-pushing, box-pushing-n, continuous-navigation or continuous-box-pushing."""
     map: str = "box9"
     """Shipped map name or map file path."""
     max_decisions: int = MAX_DECISIONS
     """Episode cap on decisions."""
 
-
-LAUNCHED_PLANE_TASKS = (NAVIGATION_TASK,)
-"""The continuous tasks the nodes run (the pushing team on a plane runs in-process only, for now)."""
 
 RESTART_POLICIES = ("on-failure", "never")
 """What a full launch does when a node dies or hangs (adrl/runtime/supervision.py)."""
@@ -152,10 +149,9 @@ class LaunchConfig:
     """Trackers the environment also writes the run to as its episodes end: loggers.tensorboard."""
 
     def __post_init__(self) -> None:
-        if self.world.task not in TASK_KINDS + LAUNCHED_PLANE_TASKS:
-            known = "runs in-process only (adrl run)" if self.world.task in CONTINUOUS_TASKS else "is unknown"
-            raise ConfigError(f"world.task={self.world.task!r} {known}; accepted are "
-                              f"{', '.join(TASK_KINDS + LAUNCHED_PLANE_TASKS)}")
+        if self.world.task not in TASK_KINDS + tuple(CONTINUOUS_TASKS):
+            raise ConfigError(f"world.task={self.world.task!r} is unknown; accepted are "
+                              f"{', '.join(TASK_KINDS + tuple(CONTINUOUS_TASKS))}")
         ids = [a.id for a in self.agents]
         for agent_id in ids:
             if not isinstance(agent_id, str) or not AGENT_ID.match(agent_id):
@@ -169,8 +165,12 @@ class LaunchConfig:
         self.world.check_for(self.world.task)
         if self.continuous:
             check_continuous_task(self.world.task, len(ids))
-            for agent in self.agents:  # the readable learner of the plane runs the navigation variants alone
+            for agent in self.agents:  # the plane's readable learners run the variants alone
                 variant_config(agent.learner, self.agent_learner_config(agent))
+            learners = sorted({f"{a.learner} {a.params}" for a in self.agents})
+            if len(learners) > 1:
+                raise ConfigError(f"the agents of a continuous task share one learner and its params (as its compiled "
+                                  f"run does); got {', '.join(learners)}")
             self.world.plane(resolve_map(self.world.map))  # a bad start, goal or radius: refused now, in one line
         else:
             Task(self.world.task, (0, 0), len(ids))  # type: ignore[arg-type]

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from ..continuous.environment import PlaneEnvironment
+from ..continuous.environment import PlaneEnvironment, PlaneTeamEnvironment
 from ..continuous.plane import Plane
 from ..continuous.plane_task import PlaneTask, plane_task
 from ..learners.registry import build_environment
@@ -41,7 +41,8 @@ def node_world(config: EnvNodeConfig, tile_map: TileMap,
     if config.continuous:
         plane = config.plane(tile_map)
         task, wire, frame = plane_view(plane, config.task, len(config.agent_ids))
-        env = resumed or PlaneEnvironment(plane, task, config.max_decisions, config.action_scope == "everywhere")
+        kind = PlaneTeamEnvironment if task.team else PlaneEnvironment
+        env = resumed or kind(plane, task, config.max_decisions, config.action_scope == "everywhere")
         return NodeWorld(task, env, wire, frame)
     tile_task = Task(config.task, tile_map.goal, len(config.agent_ids))  # type: ignore[arg-type]
     env = resumed or build_environment(tile_map, tile_task, config.max_decisions, config.engine,

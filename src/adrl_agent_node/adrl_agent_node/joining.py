@@ -22,6 +22,7 @@ from adrl.auth import ENV, registered_tag_problem, registration_tag, session_key
 from adrl.checkpoint_files import CheckpointRefused
 from adrl.continuous.learner import PlaneSarsa
 from adrl.continuous.plane_task import PlaneTask
+from adrl.continuous.team_learner import PlaneJal
 from adrl.errors import AdrlError
 from adrl.kernels.warm import compile_agent
 from adrl.learners.registry import build_learner
@@ -95,10 +96,10 @@ class Joining:
         return task
 
     def _learner(self: Any, task: Task | PlaneTask, rng: Any) -> Any:
-        """A fresh learner: on a continuous task the readable PlaneSarsa of the configured variant."""
-        if isinstance(task, PlaneTask):
-            return PlaneSarsa(task, self.index, variant_config(self.config.learner, self.learner_config), self.oracle,
-                              rng)
+        """A fresh learner: on a continuous task the readable PlaneSarsa or PlaneJal."""
+        if isinstance(task, PlaneTask):  # the robot's or the team's readable learner, of the configured variant
+            kind = PlaneJal if task.team else PlaneSarsa
+            return kind(task, self.index, variant_config(self.config.learner, self.learner_config), self.oracle, rng)
         return build_learner(self.config.learner, task, self.index, self.learner_config, self.oracle, rng,
                              self.config.engine)
 
