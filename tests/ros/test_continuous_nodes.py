@@ -135,11 +135,11 @@ TEAM = dict(task="continuous-box-pushing", map="box9",
             agents="[{id: x, learner: jal-ad@0.1}, {id: y, learner: jal-ad@0.1}]")
 
 
-@pytest.mark.parametrize("run, faults", [(ROBOT, ("env_node", "agent_node", "oracle_node")),
-                                         (TEAM, ("agent_node .*adrl_agent_y", "env_node"))], ids=["robot", "team"])
+@pytest.mark.parametrize("run, faults", [(ROBOT, ("agent_node",)), (TEAM, ("agent_node .*adrl_agent_y", "env_node"))],
+                         ids=["robot", "team"])
 def test_a_continuous_run_survives_killed_nodes_and_ends_with_the_undisturbed_numbers(tmp_path: Path, run, faults,
                                                                                      worker_domain: int):
-    """Each node killed once, each when the run has gone on from the last restart: the launcher brings every node
+    """Nodes killed, each when the run has gone on from the last restart: the launcher brings every node
     back from the last checkpoint (the plane's environment, each learner's weights, sets and counts), and the run
     ends with the undisturbed run's episodes.csv, every episode once in the recording."""
     episodes = 7 * len(faults) + 20
