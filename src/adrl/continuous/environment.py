@@ -21,8 +21,7 @@ from .moves import point_key
 from .oracle import SegmentOracle
 from .plane import Plane, Point
 from .plane_task import Component, JointAction, PlaneTask
-from .team import PUSHES, team_reward
-from .team_run import PUSH_SLOTS
+from .team import PUSH_SLOTS, PUSHES, team_reward
 from .world import ActionLibrary, move
 
 Push = tuple[int, int]

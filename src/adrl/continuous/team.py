@@ -16,6 +16,8 @@ PUSHES: tuple[tuple[int, int], ...] = ((0, 0), (0, 1), (0, -1), (1, 1), (1, -1))
 BLOCKED_REWARD = -1.0
 """The team's reward when the box is blocked (the tile box tasks')."""
 NO_PUSH = (0, 0)
+PUSH_SLOTS = 8
+"""Most pushes one agent may hold in one region (A0's five and three discovered); beyond, dropped and counted."""
 
 
 def combine(first: tuple[int, int], second: tuple[int, int]) -> tuple[int, int] | None:

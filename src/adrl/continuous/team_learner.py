@@ -32,9 +32,9 @@ from .plane import Plane, Point
 from .plane_task import Component, JointAction, PlaneTask, plane_task
 from .readable_run import ProtocolRun
 from .tasks import TEAM_TASK
-from .team import PUSHES, combine, push_vector
+from .team import PUSH_SLOTS, PUSHES, combine, push_vector
 from .team_discovery import KEY_BASE
-from .team_run import PUSH_LIBRARY, PUSH_SLOTS
+from .team_run import PUSH_LIBRARY
 from .world import ActionLibrary
 
 Push = tuple[int, int]

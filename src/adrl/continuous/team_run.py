@@ -14,12 +14,10 @@ from . import team_discovery as d, team_kernel as k
 from .features import WEIGHT_BITS
 from .plane import Plane, Point
 from .run import learner_codes, metric_rows, plane_numbers, regions
-from .team import PUSHES
+from .team import PUSH_SLOTS, PUSHES
 
 PUSH_LIBRARY = d.KEY_BASE
 """Most distinct pushes one run may hold (A0's five included)."""
-PUSH_SLOTS = 8
-"""Most pushes one agent may hold in one region (A0's five and three discovered); beyond, dropped and counted."""
 
 
 class ContinuousTeam:
