@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import socket
 import time
 from pathlib import Path
@@ -17,6 +18,7 @@ from adrl.maps import resolve_map
 from adrl.messages import Wire
 from adrl.runtime.in_process import run_in_process
 from adrl.runtime.launch_config import LaunchConfig
+from adrl.runtime.node_worlds import plane_view
 from adrl.worlds.tasks import Task
 from tests.foxglove_client import FoxgloveClient
 
@@ -104,3 +106,35 @@ def test_a_taken_port_is_named():
         port = taken.getsockname()[1]
         with pytest.raises(LogError, match=f"cannot serve Foxglove on 127.0.0.1:{port}"):
             LiveServer(f"127.0.0.1:{port}")
+
+
+def test_a_continuous_run_streams_its_plane_types_and_the_box_where_the_states_put_it():
+    """A live viewer of a continuous run gets the Plane types' schemas, the map at its own resolution and origin,
+    and the box's frame at the (real-valued) points the states carry."""
+    config = dataclasses.replace(LaunchConfig.load(ROOT / "launch" / "continuous_box_pushing.yaml"), episodes=2)
+    tile_map = resolve_map(config.world.map)
+    plane = config.world.plane(tile_map)
+    task, wire, frame = plane_view(plane, config.world.task, len(config.agent_ids))
+    server = LiveServer("127.0.0.1:0", wire.topic_types)
+    try:
+        tap = LogTap(server, tile_map, task, config.agent_ids, False, wire, frame)
+        with FoxgloveClient(server.url) as client:
+            topics = ["/adrl/map", "/adrl/state", "/tf", "/clock"]
+            client.wait_for_channels(topics, timeout=120)
+            assert client.channels["/adrl/state"]["schemaName"] == "adrl_interfaces/msg/PlaneState"
+            assert "MSG: adrl_interfaces/PlaneDiscovery" in client.channels["/adrl/state"]["schema"]
+            client.subscribe(topics)
+            wait_subscribed(server, topics)
+            run_in_process(config, tap=tap)
+            last_clock = tap.wire.clock()
+            flush_until(server, client, lambda: client.received["/adrl/map"] and
+                        client.received["/clock"][-1:] == [last_clock], 60, "the map and the last step")
+            grid = wire.decode(client.received["/adrl/map"][0], "nav_msgs/msg/OccupancyGrid")
+            assert (grid.info.resolution, grid.info.origin.position.x, grid.info.origin.position.y) == (
+                plane.tile, *plane.origin)
+            states = {tuple(wire.decode(raw, wire.STATE).state) for raw in client.received["/adrl/state"]}
+            boxes = {(t.transform.translation.x, t.transform.translation.y) for raw in client.received["/tf"]
+                     for t in wire.decode(raw, "tf2_msgs/msg/TFMessage").transforms if t.child_frame_id == "box"}
+            assert len(boxes) > 1 and boxes <= states
+    finally:
+        server.close()

@@ -76,23 +76,25 @@ def record_in_process(config: Any, path: Path | None, foxglove: str = "") -> lis
     from ..runtime.in_process import run_in_process
     from ..runtime.node_worlds import plane_view
 
+    tile_map = resolve_map(config.world.map)
+    task: Any
+    wire: Wire
+    frame: MapFrame | None
+    if config.continuous:
+        task, wire, frame = plane_view(config.world.plane(tile_map), config.world.task, len(config.agent_ids))
+    else:
+        task, wire, frame = Task(config.world.task, tile_map.goal, len(config.agent_ids)), Wire(), None
     sinks: list[MessageSink] = []
     if path is not None:
         recorder = McapRecorder(path)
         recorder.add_run_metadata({"launch": config.to_dict(), "runtime": "in-process"}, config.seed)
         sinks.append(recorder)
     if foxglove:
-        live = LiveServer(foxglove)
+        live = LiveServer(foxglove, wire.topic_types)
         print(f"serving Foxglove on {live.url}", flush=True)
         sinks.append(live)
     with closing(joined(sinks)) as sink:
-        tile_map = resolve_map(config.world.map)
-        if config.continuous:
-            task, wire, frame = plane_view(config.world.plane(tile_map), config.world.task, len(config.agent_ids))
-            tap = LogTap(sink, tile_map, task, config.agent_ids, False, wire, frame)
-        else:
-            tap = LogTap(sink, tile_map, Task(config.world.task, tile_map.goal, len(config.agent_ids)),
-                         config.agent_ids, config.slip.on)
+        tap = LogTap(sink, tile_map, task, config.agent_ids, config.slip.on, wire, frame)
         tap.write_run_config(dumps({"config": {"launch": config.to_dict()}, "seed": config.seed},
                                    sort_keys=True))
         return run_in_process(config, tap=tap)

@@ -15,6 +15,7 @@ threads and only mark the topic).
 from __future__ import annotations
 
 import threading
+from collections.abc import Mapping
 from typing import Any
 
 from ..errors import LogError
@@ -79,7 +80,8 @@ class _Subscriptions:
 class LiveServer:
     """A Foxglove WebSocket server fed with a run's messages (a MessageSink, adrl/logs/sinks.py)."""
 
-    def __init__(self, address: str) -> None:
+    def __init__(self, address: str, types: Mapping[str, str] | None = None) -> None:
+        """``types``: the per-step topics' types where they are not the tile tasks' (``Wire.topic_types``)."""
         import foxglove  # here, not at the top: the CLI uses this module's address parsing without it
 
         self._foxglove = foxglove
@@ -87,7 +89,7 @@ class LiveServer:
         self._subscriptions = _Subscriptions()
         self._context = foxglove.Context()
         self._channels: dict[str, Any] = {}
-        add_run_topics(self)  # before the server starts: a viewer that connects gets every channel at once; one
+        add_run_topics(self, types)  # before the server starts: a viewer that connects gets every channel at once; one
         # advertised while it connected, then subscribed to at once, was seen never to deliver (tests/ros/test_live_view.py)
         try:
             self._server = foxglove.start_server(name="adrl", host=self.host, port=requested, context=self._context,

@@ -262,6 +262,8 @@ class RecorderNodeConfig:
     """The run's resolved configuration as JSON (recorded as metadata and on /adrl/run_config)."""
     seed: int
     """The run's root seed (recorded with the configuration)."""
+    task: str
+    """The run's task: a continuous task's per-step topics carry the plane types (adrl/messages.py, PlaneWire)."""
     flush_period: float = FLUSH_PERIOD
     """Seconds between chunk flushes: at most about this much of a run is lost on SIGKILL."""
 

@@ -27,11 +27,12 @@ from adrl_ros.types import message_class  # noqa: E402
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
+from adrl.continuous.tasks import CONTINUOUS_TASKS  # noqa: E402
 from adrl.errors import AdrlError  # noqa: E402
 from adrl.json_files import dumps  # noqa: E402
 from adrl.logs.recorder import McapRecorder  # noqa: E402
 from adrl.logs.sinks import add_run_topics  # noqa: E402
-from adrl.messages import Wire  # noqa: E402
+from adrl.messages import PlaneWire, Wire  # noqa: E402
 from adrl.names import RECORDED_TOPICS, RUN_CONFIG_TOPIC  # noqa: E402
 from adrl.runtime.node_configs import RECORDER_RANGES, RecorderNodeConfig  # noqa: E402
 from adrl_ros import qos  # noqa: E402
@@ -53,10 +54,11 @@ class RecorderNode(Node):
         self.recorder = McapRecorder(self.config.output, flush_period=self.config.flush_period)
         self.recorder.add_run_metadata(run_config, self.config.seed)
         self.messages = 0
-        add_run_topics(self.recorder)
+        types = (PlaneWire() if self.config.task in CONTINUOUS_TASKS else Wire()).topic_types
+        add_run_topics(self.recorder, types)
         for topic, spec in RECORDED_TOPICS.items():
-            self.create_subscription(message_class(spec.type), topic, self._writer_for(topic), qos.profile_of(spec),
-                                     raw=True)
+            self.create_subscription(message_class(types.get(topic, spec.type)), topic, self._writer_for(topic),
+                                     qos.profile_of(spec), raw=True)
         now = time.time_ns()
         payload = dumps({"config": run_config, "seed": self.config.seed}, sort_keys=True)
         self.recorder.write(RUN_CONFIG_TOPIC, Wire().run_config(payload), now, now)

@@ -74,7 +74,7 @@ class RunLog:
                 before.unlink()
             sinks.append(recorder)
         if config.foxglove:
-            live = LiveServer(config.foxglove)
+            live = LiveServer(config.foxglove, wire.topic_types)
             sinks.append(live)
             node.get_logger().info(f"serving Foxglove on {live.url}")
             print(f"adrl_env: serving Foxglove on {live.url}", flush=True)
