@@ -172,3 +172,27 @@ def test_colcon_build_of_the_workspace(tmp_path: Path):
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     assert "6 packages finished" in result.stdout
     assert (tmp_path / "install" / "adrl_interfaces").is_dir()
+
+
+HEAVY_MODULES = ("numpy", "numba", "pydantic", "yaml", "scipy", "matplotlib", "rliable", "mcap", "rclpy", "ray")
+
+
+def _imported_by(argv: list[str]) -> set[str]:
+    """The heavy modules a CLI call with ``argv`` imports (its output discarded)."""
+    code = (f"import contextlib, io, sys\nfrom adrl.cli import main\nwith contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    try:\n        main({argv!r})\n    except SystemExit:\n        pass\n"
+            f"print(' '.join(m for m in {HEAVY_MODULES!r} if m in sys.modules))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return set(result.stdout.split())
+
+
+def test_the_cli_help_imports_nothing_heavy_and_a_command_only_what_it_needs():
+    """`adrl --help` within 0.3 s (issue #36): it imports none of the libraries a command needs (numpy and
+    numba alone took 0.3 s), and a command's --help fills in its own arguments only."""
+    assert _imported_by(["--help"]) == set()
+    assert _imported_by(["info", "--help"]) == set()
+    assert "numba" not in _imported_by(["run", "--help"])
+    parser = __import__("adrl.cli", fromlist=["build_parser"]).build_parser("map")
+    with pytest.raises(SystemExit):
+        parser.parse_args(["run", "--episodes", "3"])  # run's arguments were not filled in
+    assert parser.parse_args(["map", "g1"]).map == "g1"

@@ -1,21 +1,7 @@
 """adrl: Reinforcement Learning with Action Discovery, in-process and as ROS 2 nodes.
 
-Commands:
-  demo        the main job: distributed two-agent box pushing (env, oracle, two JAL-AD
-              agents as four processes), with its summary, figures and recording
-  launch      start the environment, the oracle and every agent of a launch file as
-              separate ROS 2 processes and run them to the end (--only NODE: this host's part)
-  discovery-server  a Fast DDS discovery server for runs across hosts (network: discovery: server)
-  keys        write the key files of a multi-host run, one per party (each host gets its own)
-  run         run maps x variants x runs in-process and write a run folder
-  reproduce   regenerate the paper's figures (navigation or box-pushing) with its parameters
-  sweep       one experiment at many settings (a grid, a random or an Optuna search) times its runs
-  map         check a map file and print it, or draw it
-  info        topics, types, counts, duration and the run record of an MCAP log
-  replay      publish a log's messages back on their topics with their original timing
-  plot        learning curves from the episode summaries of one or more logs
-  rerun       re-run a log's recorded configuration and seed; check the episodes match
-  repair      rebuild a truncated log (after a crash) from its complete chunks
+The main job is `adrl demo`. `adrl COMMAND --help` gives a command's options; docs/running.md, how to run
+experiments, launches and logs.
 """
 
 from __future__ import annotations
@@ -25,25 +11,12 @@ import dataclasses
 import json
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from .api import default_out
 from .errors import AdrlError, RunStopped
-from .experiments.config import PRESETS, SECTIONS, ExperimentConfig
-from .experiments.engines import CLUSTER_HELP
-from .headroom import HEADROOM_MAX_TILES
-from .launch_commands import cmd_demo, cmd_discovery_server, cmd_keys, cmd_launch
-from .learners.config import field_docs
-from .log_commands import cmd_info, cmd_plot, cmd_repair, cmd_replay, cmd_rerun
-from .logs.live import DEFAULT_PORT as DEFAULT_FOXGLOVE_PORT
 from .names import RESUMED_FILE, SUMMARY_FILE
-from .reproduce_commands import add_reproduce_parser
-from .run_report import run_and_report
-from .runtime.launch_config import TRUST_PLUGINS_HELP
-from .runtime.network import DISCOVERY_SERVER_PORT
-from .sweep_commands import add_sweep_parser
 
 LIST_FIELDS = ("maps", "variants")
 LOW_LATENCY_HELP = ("keep this host's CPUs out of deep idle states while the run is on (root; faster steps, idle "
@@ -55,6 +28,9 @@ ALLOW_OTHER_VERSION_HELP = ("with --resume: go on from checkpoints another versi
 def add_config_flags(parser: argparse.ArgumentParser) -> None:
     """One flag per ExperimentConfig field and per field of its sections (learner, world), documented by the
     field's docstring."""
+    from .experiments.config import SECTIONS, ExperimentConfig
+    from .learners.config import field_docs
+
     group = parser.add_argument_group("experiment (defaults: the preset, else ExperimentConfig)")
     for f in dataclasses.fields(ExperimentConfig):
         if f.name in SECTIONS:
@@ -79,8 +55,10 @@ def add_config_flags(parser: argparse.ArgumentParser) -> None:
                 flags.add_argument(flag, type=kind, default=None, help=help_text)
 
 
-def config_from_args(args: argparse.Namespace, base: ExperimentConfig) -> ExperimentConfig:
+def config_from_args(args: argparse.Namespace, base: Any) -> Any:
     """The base configuration with every flag the user gave applied over it."""
+    from .experiments.config import SECTIONS, ExperimentConfig
+
     overrides: dict[str, Any] = {}
     for f in dataclasses.fields(ExperimentConfig):
         value = getattr(args, f.name, None)
@@ -96,6 +74,10 @@ def config_from_args(args: argparse.Namespace, base: ExperimentConfig) -> Experi
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from .api import default_out
+    from .experiments.config import PRESETS, ExperimentConfig
+    from .run_report import run_and_report
+
     if args.resume:
         return resume_run(Path(args.resume), figures=not args.no_figures, allow_other_version=args.allow_other_version,
                           cluster=args.cluster)
@@ -117,6 +99,8 @@ def resume_run(out: Path, figures: bool = True, allow_other_version: bool = Fals
     """Go on with an interrupted `adrl run` from its folder: its config.json and checkpoints (with
     ``allow_other_version``, also those another version of adrl wrote)."""
     from .experiments.checkpoints import FOLDER
+    from .experiments.config import ExperimentConfig
+    from .run_report import run_and_report
 
     if not (out / "config.json").is_file():
         raise AdrlError(f"{out} is not a run folder of `adrl run` (no config.json); pass the folder a run wrote")
@@ -134,7 +118,7 @@ def resume_run(out: Path, figures: bool = True, allow_other_version: bool = Fals
 
 
 def cmd_map(args: argparse.Namespace) -> int:
-    from .headroom import headroom
+    from .headroom import HEADROOM_MAX_TILES, headroom
     from .maps import resolve_map
 
     tile_map = resolve_map(args.map)
@@ -161,14 +145,25 @@ class OneLineErrors(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The CLI's parser: every command's arguments, or with ``command`` only that one's ("" none), so that
+    `adrl --help` and every command start without importing what the others need (issue #36)."""
     parser = OneLineErrors(
         prog="adrl", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, (help_text, fill) in COMMANDS.items():
+        command_parser = sub.add_parser(name, help=help_text)
+        if command in (None, name):
+            fill(command_parser)
+    return parser
 
-    run = sub.add_parser("run", help="run maps x variants x runs in-process and write a run folder",
-                         description="Run an experiment in-process; any parameter can be overridden.")
+
+def _fill_run(run: argparse.ArgumentParser) -> None:
+    from .experiments.config import PRESETS
+    from .experiments.engines import CLUSTER_HELP
+
+    run.description = "Run an experiment in-process; any parameter can be overridden."
     run.add_argument("--preset", choices=sorted(PRESETS), help="start from the paper's settings for a task")
     run.add_argument("--config", help="re-run a run folder's config.json (flags still override it)")
     run.add_argument("--out", help="run folder (default runs/TASK-TIMESTAMP)")
@@ -180,20 +175,24 @@ def build_parser() -> argparse.ArgumentParser:
     add_config_flags(run)
     run.set_defaults(func=cmd_run)
 
-    add_reproduce_parser(sub)
 
-    add_sweep_parser(sub)
+def _fill_demo(demo: argparse.ArgumentParser) -> None:
+    from .launch_commands import cmd_demo
 
-    demo = sub.add_parser("demo", help="the main job: distributed box pushing, two JAL-AD agents",
-                          description="Start the env, the oracle and two JAL-AD agents as four ROS 2 processes "
+    demo.description = ("Start the env, the oracle and two JAL-AD agents as four ROS 2 processes "
                                       "(launch/box_pushing.yaml), print the learning summary, write figures.")
     demo.add_argument("--episodes", type=int, default=300)
     demo.add_argument("--out", help="output folder (default runs/launch-TIMESTAMP)")
     demo.add_argument("--low-latency", action="store_true", help=LOW_LATENCY_HELP)
     demo.set_defaults(func=cmd_demo)
 
-    launch_cmd = sub.add_parser("launch", help="run a launch file: env, oracle and agents as separate processes",
-                         description="Start every node of a launch YAML file as its own process on a private ROS "
+
+def _fill_launch(launch_cmd: argparse.ArgumentParser) -> None:
+    from .launch_commands import cmd_launch
+    from .logs.live import DEFAULT_PORT as DEFAULT_FOXGLOVE_PORT
+    from .runtime.launch_config import TRUST_PLUGINS_HELP
+
+    launch_cmd.description = ("Start every node of a launch YAML file as its own process on a private ROS "
                                      "domain, run to the end, stop everything (also on Ctrl-C). A node that dies or "
                                      "hangs is restarted, with every other, from the last checkpoint (restart: "
                                      "on-failure, max_restarts, step_timeout, checkpoint_every in the file).")
@@ -221,15 +220,22 @@ def build_parser() -> argparse.ArgumentParser:
                      help="run the same team in this process, without ROS (identical results, recorded alike)")
     launch_cmd.set_defaults(func=cmd_launch)
 
-    server = sub.add_parser("discovery-server", help="run a Fast DDS discovery server (network: {discovery: server})",
-                            description="Run Fast DDS's discovery server in the foreground, for runs whose launch "
+
+def _fill_discovery_server(server: argparse.ArgumentParser) -> None:
+    from .launch_commands import cmd_discovery_server
+    from .runtime.network import DISCOVERY_SERVER_PORT
+
+    server.description = ("Run Fast DDS's discovery server in the foreground, for runs whose launch "
                                         "file says network: {discovery: server, server: HOST:PORT}.")
     server.add_argument("--port", type=int, default=DISCOVERY_SERVER_PORT, help="UDP port (default 11811)")
     server.add_argument("--listen", default="0.0.0.0", help="address to listen on (default every interface)")
     server.set_defaults(func=cmd_discovery_server)
 
-    keys_cmd = sub.add_parser("keys", help="write the key files of a multi-host run, one per party (mode 600)",
-                              description="Write one key file per party of a run into DIR (mode 700): env.key, "
+
+def _fill_keys(keys_cmd: argparse.ArgumentParser) -> None:
+    from .launch_commands import cmd_keys
+
+    keys_cmd.description = ("Write one key file per party of a run into DIR (mode 700): env.key, "
                                           "oracle.key and agent-ID.key for each agent, each readable by its owner "
                                           "only and holding only the keys its party shares with the others. Copy "
                                           "each host the files of the nodes it starts: adrl launch FILE --only NODE "
@@ -239,11 +245,17 @@ def build_parser() -> argparse.ArgumentParser:
                           help="the run's agent ids, as in the launch file (agents: [{id: ...}])")
     keys_cmd.set_defaults(func=cmd_keys)
 
-    info = sub.add_parser("info", help="what an MCAP log holds (like ros2 bag info)")
+
+def _fill_info(info: argparse.ArgumentParser) -> None:
+    from .log_commands import cmd_info
+
     info.add_argument("file", help="an MCAP file written by adrl")
     info.set_defaults(func=cmd_info)
 
-    replay_cmd = sub.add_parser("replay", help="publish a log back on its topics (like ros2 bag play)")
+
+def _fill_replay(replay_cmd: argparse.ArgumentParser) -> None:
+    from .log_commands import cmd_replay
+
     replay_cmd.add_argument("file", help="an MCAP file written by adrl")
     replay_cmd.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1.0)")
     replay_cmd.add_argument("--topics", nargs="+", help="play only these topics")
@@ -261,33 +273,81 @@ def build_parser() -> argparse.ArgumentParser:
     replay_cmd.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID to play on (default: the environment's)")
     replay_cmd.set_defaults(func=cmd_replay)
 
-    plot_cmd = sub.add_parser("plot", help="learning curves from the episode summaries of logs")
+
+def _fill_plot(plot_cmd: argparse.ArgumentParser) -> None:
+    from .log_commands import cmd_plot
+
     plot_cmd.add_argument("files", nargs="+", help="MCAP files; several runs of one team give 95%% bands")
     plot_cmd.add_argument("--out", default="curves.png", help="PNG file to write (default curves.png)")
     plot_cmd.add_argument("--window", type=int, help="moving-window length (default: a third of the episodes, <= 900)")
     plot_cmd.set_defaults(func=cmd_plot)
 
-    rerun_cmd = sub.add_parser("rerun", help="re-run a log's configuration and seed; exit 1 unless the episodes match")
+
+def _fill_rerun(rerun_cmd: argparse.ArgumentParser) -> None:
+    from .log_commands import cmd_rerun
+    from .runtime.launch_config import TRUST_PLUGINS_HELP
+
     rerun_cmd.add_argument("file", help="an MCAP file written by adrl")
     rerun_cmd.add_argument("--trust-plugins", action="store_true", help=TRUST_PLUGINS_HELP)
     rerun_cmd.set_defaults(func=cmd_rerun)
 
-    repair_cmd = sub.add_parser("repair", help="rebuild a truncated log from its complete chunks")
+
+def _fill_repair(repair_cmd: argparse.ArgumentParser) -> None:
+    from .log_commands import cmd_repair
+
     repair_cmd.add_argument("file", help="the damaged MCAP file")
     repair_cmd.add_argument("-o", "--output", help="where to write (default FILE.repaired.mcap)")
     repair_cmd.set_defaults(func=cmd_repair)
 
-    mp = sub.add_parser("map", help="check a map (shipped name or file) and print it")
+
+def _fill_map(mp: argparse.ArgumentParser) -> None:
+    from .headroom import HEADROOM_MAX_TILES
+
     mp.add_argument("map", help="g1, g2, box9, or a .map / map_server .yaml file")
     mp.add_argument("--draw", metavar="PNG", help="also draw it to this PNG file")
     mp.add_argument("--headroom", action="store_true",
                     help=f"compute the headroom also on a map over {HEADROOM_MAX_TILES} tiles (slow)")
     mp.set_defaults(func=cmd_map)
-    return parser
+
+
+def _fill_reproduce(parser: argparse.ArgumentParser) -> None:
+    from .reproduce_commands import add_reproduce_arguments
+
+    add_reproduce_arguments(parser)
+
+
+def _fill_sweep(parser: argparse.ArgumentParser) -> None:
+    from .sweep_commands import add_sweep_arguments
+
+    add_sweep_arguments(parser)
+
+
+COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None]]] = {
+    "demo": ("the main job: distributed two-agent box pushing (env, oracle, two JAL-AD agents as four processes), "
+             "with its summary, figures and recording", _fill_demo),
+    "launch": ("start the environment, the oracle and every agent of a launch file as separate ROS 2 processes and "
+               "run them to the end (--only NODE: this host's part)", _fill_launch),
+    "discovery-server": ("a Fast DDS discovery server for runs across hosts (network: discovery: server)",
+                         _fill_discovery_server),
+    "keys": ("write the key files of a multi-host run, one per party (each host gets its own)", _fill_keys),
+    "run": ("run maps x variants x runs in-process and write a run folder", _fill_run),
+    "reproduce": ("regenerate the paper's figures and claims (navigation, box-pushing, box-pushing-n) or a study "
+                  "beyond them (noise, continuous) with its parameters", _fill_reproduce),
+    "sweep": ("one experiment at many settings (a grid, a random or an Optuna search) times its runs", _fill_sweep),
+    "map": ("check a map (shipped name or file) and print it, or draw it", _fill_map),
+    "info": ("topics, types, counts, duration and the run record of an MCAP log (like ros2 bag info)", _fill_info),
+    "replay": ("publish a log's messages back on their topics with their original timing (like ros2 bag play)",
+               _fill_replay),
+    "plot": ("learning curves from the episode summaries of one or more logs", _fill_plot),
+    "rerun": ("re-run a log's recorded configuration and seed; exit 1 unless the episodes match", _fill_rerun),
+    "repair": ("rebuild a truncated log (after a crash) from its complete chunks", _fill_repair),
+}
+"""Each command: its line in `adrl --help`, and what fills in its arguments."""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    given = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser(next((a for a in given if not a.startswith("-")), "")).parse_args(given)
     try:
         return int(args.func(args))
     except RunStopped as err:

@@ -34,3 +34,10 @@ def check_range(name: str, value: float, accepted: Range) -> None:
             value < accepted.high if accepted.high_open else value <= accepted.high)
     if not ok:
         raise ConfigError(f"{name}={value!r} is out of range; accepted is {accepted}")
+
+
+def check_choice(name: str, value: object, accepted: tuple[str, ...]) -> None:
+    """Raise ConfigError naming the value and the choices a setting takes (a Literal's, by typing.get_args)."""
+    if value not in accepted:
+        choices = ", ".join(map(repr, accepted[:-1])) + f" or {accepted[-1]!r}" if len(accepted) > 1 else repr(accepted[0])
+        raise ConfigError(f"{name}={value!r} is not accepted; use {choices}")

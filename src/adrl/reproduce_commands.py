@@ -68,11 +68,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 
-def add_reproduce_parser(sub: Any) -> None:
-    """`adrl reproduce TASK`: its subparser."""
-    reproduce_cmd = sub.add_parser("reproduce", help="regenerate the paper's figures for a task",
-                         description="The paper's parameters; 20 runs x 10,000 episodes by default "
-                                     "(box-pushing-n: 20 runs x 20,000 episodes for each number of agents; 5 and 6 when asked).")
+def add_reproduce_arguments(reproduce_cmd: argparse.ArgumentParser) -> None:
+    """`adrl reproduce TASK`: its arguments."""
+    reproduce_cmd.description = ("The paper's parameters; 20 runs x 10,000 episodes by default (box-pushing-n: 20 "
+                                 "runs x 20,000 episodes for each number of agents; 5 and 6 when asked).")
     reproduce_cmd.add_argument("task", choices=[*sorted(PRESETS), "box-pushing-n", "noise", "continuous"],
                                help="navigation, box-pushing (section 4), box-pushing-n (section 6), noise: "
                                     "slip probabilities 0-0.3 on G1, G2, four-rooms and box9, or continuous: fixed "

@@ -6,7 +6,6 @@ import argparse
 import dataclasses
 import time
 from pathlib import Path
-from typing import Any
 
 from .api import default_out
 from .errors import AdrlError
@@ -52,11 +51,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_sweep_parser(sub: Any) -> None:
-    """The ``sweep`` subcommand on the CLI's subparsers."""
-    sweep_cmd = sub.add_parser(
-        "sweep", help="one experiment at many settings (grid, random or Optuna search) times its runs",
-        description="Run every trial of a sweep file (docs/running.md, \"Sweeps\"): a base experiment, and a grid "
+def add_sweep_arguments(sweep_cmd: argparse.ArgumentParser) -> None:
+    """The ``sweep`` command's arguments."""
+    sweep_cmd.description = (
+        "Run every trial of a sweep file (docs/running.md, \"Sweeps\"): a base experiment, and a grid "
                     "of values or a search space of keys (learner.alpha, learner.delta, world.slip, maps, "
                     "num_agents, ...). Each trial is a run folder in DIR/trials/NNNN; DIR/results.csv and "
                     "results.json hold one row per trial, map, variant and run with its final-window metrics; "

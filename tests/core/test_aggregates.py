@@ -15,7 +15,16 @@ import numpy as np
 import pytest
 from scipy.stats import trim_mean
 
-from adrl.experiments.aggregates import REPS, entry_seed, iqm_interval, performance_profiles, profile, profiles
+from adrl.experiments.aggregates import (
+    MIN_RUNS,
+    REPS,
+    entry_seed,
+    iqm_interval,
+    performance_profiles,
+    profile,
+    profiles,
+    quarter_trimmed_mean,
+)
 from adrl.experiments.config import paper_navigation
 from adrl.experiments.runner import run_experiment, run_jobs
 from adrl.experiments.summary import IQM_METRICS, final_window, greedy_final, summarise
@@ -43,6 +52,22 @@ def test_the_iqm_is_the_quarter_trimmed_mean_and_not_the_mean():
         assert iqm_interval(scores, seed=1)["iqm"] == pytest.approx(trim_mean(scores, 0.25, axis=None), abs=1e-12)
     assert iqm_interval(SKEWED, seed=1)["iqm"] == pytest.approx(12.875)
     assert SKEWED.mean() > 20
+
+
+def test_the_iqm_is_rliables_to_the_bit_and_fewer_than_four_runs_do_not_import_it():
+    """The IQM of 1-3 runs skips rliable's ~2-s import (a small run's start: issue #36) and keeps its bytes."""
+    from rliable.metrics import aggregate_iqm
+
+    draws = np.random.default_rng(6)
+    for runs in range(1, MIN_RUNS + 6):
+        for shape in ((runs,), (runs, 3)):
+            for _ in range(200):
+                scores = draws.normal(50.0, 20.0, size=shape) * draws.choice([1e-3, 1.0, 1e6])
+                assert quarter_trimmed_mean(scores).hex() == float(aggregate_iqm(scores)).hex()
+    code = ("import sys, numpy as np; from adrl.experiments.aggregates import iqm_interval; "
+            "iqm_interval(np.array([1.0, 2.0, 4.0]), seed=1); print('rliable' in sys.modules, 'scipy.stats' in sys.modules)")
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split() == [
+        "False", "False"]
 
 
 def test_the_interval_holds_the_iqm_and_narrows_with_more_runs():

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from adrl.experiments.claims import format_test, welch
+from adrl.experiments.claims import format_test, paired_t, welch, welch_t
 
 
 def test_welch_matches_the_textbook_formula():
@@ -19,6 +19,30 @@ def test_welch_matches_the_textbook_formula():
     assert result["t"] == pytest.approx(t) and result["df"] == pytest.approx(df)
     assert result["diff"] == pytest.approx(a.mean() - b.mean()) and result["significant"]
     assert result["p"] < 0.01 and result["hedges_g"] < -2
+
+
+def test_welch_and_the_paired_test_are_scipys_to_the_bit():
+    """welch_t spares a small run scipy.stats' import (issue #36) and must change no summary's bytes."""
+    from scipy import stats
+
+    rng = np.random.default_rng(7)
+    for _ in range(2000):
+        n, m = rng.integers(2, 30, size=2)
+        scale = rng.choice([1e-6, 1.0, 1e4])
+        a, b = rng.normal(100, 5, n) * scale, rng.normal(101, rng.uniform(0.1, 20), m) * scale
+        if rng.random() < 0.1:
+            b = np.full(m, 100.0 * scale)  # one side without spread
+        expected = stats.ttest_ind(a, b, equal_var=False)
+        t, p = welch_t(a, b)
+        assert (t.hex(), p.hex()) == (float(expected.statistic).hex(), float(expected.pvalue).hex())
+        va, vb = a.var(ddof=1) / n, b.var(ddof=1) / m
+        df = (va + vb) ** 2 / (va ** 2 / (n - 1) + vb ** 2 / (m - 1))
+        half = welch(a, b)["diff_ci95"]
+        assert half == float(stats.t.ppf(0.975, df)) * math.sqrt(va + vb)
+        if n == m:
+            expected = stats.ttest_rel(a, b)
+            assert tuple(x.hex() for x in paired_t(a, b)) == (float(expected.statistic).hex(),
+                                                               float(expected.pvalue).hex())
 
 
 def test_groups_from_one_distribution_are_rarely_significant():

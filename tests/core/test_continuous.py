@@ -249,10 +249,11 @@ def test_a_goal_the_robot_cannot_reach_is_refused():
         plane_of(walled)
 
 
-@pytest.mark.parametrize(("learner", "named"), [({"approximator": "cubic"}, "approximator='cubic' is unknown"),
-                                                ({"action_scope": "room"}, "action_scope='room' is unknown"),
-                                                ({"tilings": 0}, "tilings=0 is out of range"),
-                                                ({"tile_width": 0.0}, "tile_width=0.0 is out of range")])
+@pytest.mark.parametrize(("learner", "named"), [
+    ({"approximator": "cubic"}, "approximator='cubic' is not accepted; use 'per-action' or 'displacement'"),
+    ({"action_scope": "room"}, "action_scope='room' is not accepted; use 'region' or 'everywhere'"),
+    ({"tilings": 0}, "tilings=0 is out of range"),
+    ({"tile_width": 0.0}, "tile_width=0.0 is out of range")])
 def test_a_bad_approximator_setting_is_refused_in_one_line(learner: dict, named: str):
     with pytest.raises(ConfigError, match=named):
         LearnerConfig(**learner)

@@ -308,9 +308,9 @@ CASES: list[Case] = [
          message="adrl launch: error: argument --episodes: invalid int value: 'many' (see adrl launch --help)"),
     Case("cli-episodes-negative", ("launch", "--episodes", "-3", "{dir}/run.yaml"), {"run.yaml": LAUNCH},
          message='adrl: error: episodes=-3 is out of range; accepted is [1, 1000000000]'),
-    Case("cli-unknown-command", ("juggle",), message=("adrl: error: argument COMMAND: invalid choice: 'juggle' (choose from 'run"
-                                                      "', 'reproduce', 'sweep', 'demo', 'launch', 'discovery-server', 'keys', 'info', '"
-                                                      "replay', 'plot', 'rerun', 'repair', 'map') (see adrl --help)")),
+    Case("cli-unknown-command", ("juggle",), message=("adrl: error: argument COMMAND: invalid choice: 'juggle' (choose from 'demo"
+                                                      "', 'launch', 'discovery-server', 'keys', 'run', 'reproduce', 'sweep', 'map', '"
+                                                      "info', 'replay', 'plot', 'rerun', 'repair') (see adrl --help)")),
     Case("cli-unknown-shipped-map", ("map", "g7"), message=('adrl: error: map file not found: g7 (expected a .map text file or a'
                                                             ' map_server .yaml)')),
     Case("cli-draw-under-a-file", ("map", "g1", "--draw", "{dir}/taken/g1.png"), {"taken": "a file"},

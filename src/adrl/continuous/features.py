@@ -25,13 +25,10 @@ from typing import Any
 import numpy as np
 
 from ..kernels.base import inline
+from ..learners.config import APPROXIMATORS
 
-APPROXIMATORS = ("per-action", "displacement")
-PER_ACTION, DISPLACEMENT = 0, 1
-"""The designs' codes in compiled code, in APPROXIMATORS' order."""
-SCOPES = ("region", "everywhere")
-"""Where a discovered displacement is offered: in the region (a square one step length wide) of the state it was
-found at, or in every state."""
+PER_ACTION, DISPLACEMENT = APPROXIMATORS.index("per-action"), APPROXIMATORS.index("displacement")
+"""The designs' codes in compiled code."""
 TILINGS = 8
 TILE_WIDTH = 1.0
 """A state tile's width, in step lengths."""

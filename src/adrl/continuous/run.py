@@ -9,11 +9,11 @@ from typing import Any
 
 import numpy as np
 
-from ..learners.config import LearnerConfig
+from ..learners.config import APPROXIMATORS, LearnerConfig
 from ..rng import BLOCK
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
 from . import kernel as k
-from .features import ANGLE_SECTORS, APPROXIMATORS, WEIGHT_BITS
+from .features import ANGLE_SECTORS, WEIGHT_BITS
 from .plane import Plane, Point
 
 MODES = {"none": 0, "all": 1, "potential": 2}

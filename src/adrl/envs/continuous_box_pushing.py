@@ -46,11 +46,9 @@ from ..continuous.tasks import TEAM_TASK, check_continuous_task
 from ..continuous.team import BLOCKED_REWARD, NO_PUSH, PUSHES, combine
 from ..continuous.world import ActionLibrary, move
 from ..errors import ConfigError, ProtocolError
-from ..learners.config import LEARNER_RANGES
 from ..maps import TileMap, potential
-from ..ranges import check_range
 from ..worlds.discovery import passes_potential_test
-from .continuous_navigation import ACTION_SCOPES, DISCOVERY_MODES, _tile_map, _whole
+from .continuous_navigation import _tile_map, _whole, check_options
 
 Push = tuple[int, int]
 
@@ -79,16 +77,8 @@ class ContinuousBoxPushingParallelEnv(ParallelEnv):
         if not (isinstance(num_agents, (int, np.integer)) and not isinstance(num_agents, bool)):
             raise ConfigError(f"num_agents={num_agents!r} is not accepted; accepted is a whole number 2..4")
         check_continuous_task(TEAM_TASK, int(num_agents))
-        if discovery not in DISCOVERY_MODES:
-            raise ConfigError(f"discovery={discovery!r} is not accepted; use 'none', 'all' or 'potential'")
-        if action_scope not in ACTION_SCOPES:
-            raise ConfigError(f"action_scope={action_scope!r} is unknown; accepted are 'region' and 'everywhere'")
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ConfigError(f"render_mode={render_mode!r} is not accepted; use None or 'ansi'")
-        _whole("max_decisions", max_decisions, 1)
+        check_options(discovery, action_scope, render_mode, self.metadata, max_decisions, gamma, delta)
         _whole("max_pushes", max_pushes, len(PUSHES))
-        check_range("gamma", gamma, LEARNER_RANGES["gamma"])
-        check_range("delta", delta, LEARNER_RANGES["delta"])
         self.tile_map = _tile_map(map)
         self.plane = plane_of(self.tile_map, start_xy, goal_xy, goal_radius, robot_radius, step_length=step_length)
         self.oracle = SegmentOracle(self.plane)

@@ -35,12 +35,9 @@ from ..continuous.oracle import SegmentOracle
 from ..continuous.plane import GOAL_RADIUS, HEADINGS, ROBOT_RADIUS, Point, plane_of
 from ..continuous.world import ActionLibrary, Displacement, discover, move
 from ..errors import ConfigError, ProtocolError
-from ..learners.config import LEARNER_RANGES
+from ..learners.config import ACTION_SCOPES, DISCOVERY_MODES, LEARNER_RANGES
 from ..maps import TileMap, resolve_map
-from ..ranges import check_range
-
-DISCOVERY_MODES = ("none", "all", "potential")
-ACTION_SCOPES = ("region", "everywhere")
+from ..ranges import check_choice, check_range
 
 
 class ContinuousNavigationEnv(gym.Env):
@@ -54,15 +51,7 @@ class ContinuousNavigationEnv(gym.Env):
                  goal_radius: float = GOAL_RADIUS, robot_radius: float = ROBOT_RADIUS, headings: int = HEADINGS,
                  step_length: float | None = None, action_scope: str = "region", max_actions: int = 256,
                  render_mode: str | None = None) -> None:
-        if discovery not in DISCOVERY_MODES:
-            raise ConfigError(f"discovery={discovery!r} is not accepted; use 'none', 'all' or 'potential'")
-        if action_scope not in ACTION_SCOPES:
-            raise ConfigError(f"action_scope={action_scope!r} is unknown; accepted are 'region' and 'everywhere'")
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ConfigError(f"render_mode={render_mode!r} is not accepted; use None or 'ansi'")
-        _whole("max_decisions", max_decisions, 1)
-        check_range("gamma", gamma, LEARNER_RANGES["gamma"])
-        check_range("delta", delta, LEARNER_RANGES["delta"])
+        check_options(discovery, action_scope, render_mode, self.metadata, max_decisions, gamma, delta)
         self.tile_map = _tile_map(map)
         self.plane = plane_of(self.tile_map, start_xy, goal_xy, goal_radius, robot_radius, headings, step_length)
         _whole("max_actions", max_actions, self.plane.headings)
@@ -172,6 +161,18 @@ def _tile_map(spec: str | Path | TileMap) -> TileMap:
     if isinstance(spec, (str, Path)):
         return resolve_map(str(spec))
     raise ConfigError(f"map={spec!r} is not accepted; use a shipped map's name, a map file's path or a TileMap")
+
+
+def check_options(discovery: str, action_scope: str, render_mode: str | None, metadata: dict[str, Any],
+                  max_decisions: int, gamma: float, delta: float) -> None:
+    """The keyword arguments both continuous worlds take, each refused in one line naming it."""
+    check_choice("discovery", discovery, DISCOVERY_MODES)
+    check_choice("action_scope", action_scope, ACTION_SCOPES)
+    if render_mode not in (None, *metadata["render_modes"]):
+        raise ConfigError(f"render_mode={render_mode!r} is not accepted; use None or 'ansi'")
+    _whole("max_decisions", max_decisions, 1)
+    check_range("gamma", gamma, LEARNER_RANGES["gamma"])
+    check_range("delta", delta, LEARNER_RANGES["delta"])
 
 
 def _whole(name: str, value: int, low: int) -> None:

@@ -76,6 +76,15 @@ def _finite_runs(scores: np.ndarray) -> np.ndarray:
     return np.asarray(matrix[~np.isnan(matrix).any(axis=1)])
 
 
+def quarter_trimmed_mean(scores: np.ndarray) -> float:
+    """The IQM of ``scores`` (every run and task), computed as rliable's ``aggregate_iqm`` (scipy's ``trim_mean``,
+    axis None) computes it, to the bit, without importing rliable and scipy.stats (~2 s, most of a small run's
+    time: docs/performance.md); the IQM of fewer than MIN_RUNS runs needs nothing else."""
+    flat = np.asarray(scores, dtype=float).ravel()
+    cut = int(0.25 * flat.size)
+    return float(np.mean(np.partition(flat, (cut, flat.size - cut - 1))[cut:flat.size - cut]))
+
+
 def iqm_interval(scores: np.ndarray, seed: int, reps: int = REPS) -> dict[str, Any]:
     """The IQM over runs and tasks of ``scores`` (runs x tasks; 1-D: one task) and its 95% stratified bootstrap
     percentile interval (rliable), NaN runs left out first. NaN low and high with fewer than MIN_RUNS runs (NaN
@@ -87,14 +96,14 @@ def iqm_interval(scores: np.ndarray, seed: int, reps: int = REPS) -> dict[str, A
                                 for k, v in why_null(end, f"fewer than {MIN_RUNS} runs with a value").items()}}
     if len(finite) == 0:
         return out
+    if len(finite) < MIN_RUNS:
+        out["iqm"] = quarter_trimmed_mean(finite)
+        return out
     from rliable import library, metrics
 
     def aggregate(x: np.ndarray) -> np.ndarray:
         return np.array([metrics.aggregate_iqm(x)])
 
-    if len(finite) < MIN_RUNS:
-        out["iqm"] = float(aggregate(finite)[0])
-        return out
     with seeded_global_rng(seed), warnings.catch_warnings():
         # arch deprecates random_state; passed all the same, should a later rliable draw from it
         warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)

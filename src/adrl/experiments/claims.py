@@ -37,18 +37,45 @@ def welch(treatment: np.ndarray, baseline: np.ndarray) -> dict[str, Any]:
         return {"diff": diff, "t": math.nan, "df": math.nan, "p": p, "hedges_g": math.nan,
                 "significant": p < ALPHA, **why_null("t", "no spread"), **why_null("df", "no spread"),
                 **why_null("hedges_g", "no spread")}
-    from scipy import stats  # here, not at import: ~0.4 s that every `adrl` command would pay
+    from scipy import special  # here, not at import: ~0.2 s that every `adrl` command would pay
 
-    result = stats.ttest_ind(a, b, equal_var=False)
+    t, p = welch_t(a, b)
     df = (va / len(a) + vb / len(b)) ** 2 / (
         (va / len(a)) ** 2 / (len(a) - 1) + (vb / len(b)) ** 2 / (len(b) - 1))
     pooled = math.sqrt(((len(a) - 1) * va + (len(b) - 1) * vb) / (len(a) + len(b) - 2))
     correction = 1 - 3 / (4 * (len(a) + len(b)) - 9)
     g = diff / pooled * correction if pooled > 0 else math.nan
-    p = float(result.pvalue)
-    half = float(stats.t.ppf(0.975, df)) * math.sqrt(va / len(a) + vb / len(b))
-    return {"diff": diff, "t": float(result.statistic), "df": float(df), "p": p, "hedges_g": float(g),
+    half = float(special.stdtrit(df, 0.975)) * math.sqrt(va / len(a) + vb / len(b))
+    return {"diff": diff, "t": t, "df": float(df), "p": p, "hedges_g": float(g),
             "significant": bool(p < ALPHA), "diff_ci95": half}
+
+
+def welch_t(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """Welch's t and its two-sided p, as ``scipy.stats.ttest_ind(a, b, equal_var=False)`` computes them, to the
+    bit (tests/core/test_claims.py), from scipy.special alone: scipy.stats takes ~1 s to import, half of a small
+    run's time (docs/performance.md)."""
+    from scipy import special
+
+    v1, v2 = _sample_variance(a) / len(a), _sample_variance(b) / len(b)
+    df = (v1 + v2) ** 2 / (v1 ** 2 / (len(a) - 1) + v2 ** 2 / (len(b) - 1))
+    t = (np.mean(a) - np.mean(b)) / np.sqrt(v1 + v2)
+    return float(t), float(2 * special.stdtr(df, -np.abs(t)))
+
+
+def paired_t(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """The paired t of ``a - b`` and its two-sided p, as ``scipy.stats.ttest_rel(a, b)`` computes them, to the bit,
+    from scipy.special alone (as welch_t)."""
+    from scipy import special
+
+    change = a - b
+    t = np.mean(change) / np.sqrt(_sample_variance(change) / len(change))
+    return float(t), float(2 * special.stdtr(float(len(change) - 1), -np.abs(t)))
+
+
+def _sample_variance(x: np.ndarray) -> np.floating:
+    """scipy.stats' variance with ddof 1: the mean square deviation times n / (n - 1)."""
+    n = float(len(x))
+    return np.mean((x - np.mean(x)) ** 2) * (n / (n - 1))
 
 
 def format_test(test: dict[str, Any]) -> str:
@@ -80,9 +107,7 @@ def window_change(per_run: np.ndarray, window: int, earlier_end: int | None = No
     if len(change) < 2 or change.var() == 0:
         p = 1.0 if not change.any() else 0.0 if len(change) >= 2 else math.nan
     else:
-        from scipy import stats
-
-        p = float(stats.ttest_rel(last, before).pvalue)
+        p = paired_t(last, before)[1]
     scale = abs(float(last.mean()))
     return {"change": float(change.mean()), "relative": float(change.mean()) / scale if scale else math.nan,
             "p": p, "moving": bool(p < ALPHA), **why_null("relative", "the last window's mean is 0"),

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, fields
-from typing import Literal
+from typing import Literal, get_args
 
 from ..errors import ConfigError
-from ..ranges import Range, check_ranges
+from ..ranges import Range, check_choice, check_ranges
 from ..validation import STRICT
 
 QInit = Literal["state", "backup"]
@@ -15,6 +15,12 @@ DiscoveryMode = Literal["none", "all", "potential"]
 WindowStates = Literal["reached", "intended"]
 Approximator = Literal["per-action", "displacement"]
 ActionScope = Literal["region", "everywhere"]
+DISCOVERY_MODES: tuple[str, ...] = get_args(DiscoveryMode)
+APPROXIMATORS: tuple[str, ...] = get_args(Approximator)
+"""The continuous tasks' designs; their codes in compiled code are their places here."""
+ACTION_SCOPES: tuple[str, ...] = get_args(ActionScope)
+"""Where a discovered displacement is offered: in the region (a square one step length wide) of the state it was
+found at, or in every state."""
 
 
 @dataclass(frozen=True)
@@ -59,17 +65,9 @@ class LearnerConfig:
 
     def __post_init__(self) -> None:
         check_ranges(self, LEARNER_RANGES)
-        if self.discovery not in ("none", "all", "potential"):
-            raise ConfigError(f"discovery={self.discovery!r} is not accepted; use 'none', 'all' or 'potential'")
-        if self.q_init not in ("state", "backup"):
-            raise ConfigError(f"q_init={self.q_init!r} is not accepted; use 'state' or 'backup'")
-        if self.window_states not in ("reached", "intended"):
-            raise ConfigError(f"window_states={self.window_states!r} is not accepted; use 'reached' or 'intended'")
-        if self.approximator not in ("per-action", "displacement"):
-            raise ConfigError(f"approximator={self.approximator!r} is unknown; accepted are 'per-action' and "
-                              "'displacement'")
-        if self.action_scope not in ("region", "everywhere"):
-            raise ConfigError(f"action_scope={self.action_scope!r} is unknown; accepted are 'region' and 'everywhere'")
+        for name, kind in (("discovery", DiscoveryMode), ("q_init", QInit), ("window_states", WindowStates),
+                           ("approximator", Approximator), ("action_scope", ActionScope)):
+            check_choice(name, getattr(self, name), get_args(kind))
         if not (isinstance(self.tilings, int) and not isinstance(self.tilings, bool) and 1 <= self.tilings <= 64):
             raise ConfigError(f"tilings={self.tilings!r} is out of range; accepted is a whole number 1..64")
 

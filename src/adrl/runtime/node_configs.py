@@ -16,15 +16,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..continuous.features import SCOPES
 from ..continuous.plane import Plane, plane_of
 from ..continuous.tasks import CONTINUOUS_TASKS
 from ..errors import ConfigError
+from ..learners.config import ACTION_SCOPES
 from ..learners.registry import check_engine
 from ..logs.recorder import FLUSH_PERIOD
 from ..maps import TileMap
 from ..names import RECORDING_FILE
-from ..ranges import Range, check_ranges
+from ..ranges import Range, check_choice, check_ranges
 from ..worlds.slip import GREEDY_ROLLOUTS_RANGE, SLIP_RANGE, check_slip
 from ..worlds.tasks import TASK_KINDS
 
@@ -162,8 +162,7 @@ class EnvNodeConfig(PlaneParams):
         check_ranges(self, ENV_RANGES)
         if not self.continuous:
             check_slip(self.slip, self.slip_model, self.task)
-        if self.action_scope not in SCOPES:
-            raise ConfigError(f"action_scope={self.action_scope!r} is not accepted; use {' or '.join(map(repr, SCOPES))}")
+        check_choice("action_scope", self.action_scope, ACTION_SCOPES)
         if self.foxglove:
             from ..logs.live import parse_address
 
