@@ -11,9 +11,11 @@ import contextlib
 import logging
 import multiprocessing
 import os
+import queue
 import sys
+import threading
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, Protocol, TypeVar
 
@@ -48,15 +50,68 @@ class SerialEngine:
 
 
 class ProcessPool:
-    """A pool of ``workers`` spawned processes on this machine (spawn: no state is inherited by fork)."""
+    """``workers`` processes on this machine: this one and a pool of ``workers - 1`` spawned ones (spawn: no
+    state is inherited by fork). This process starts on the runs at once, while the pool's processes start up
+    (an interpreter, adrl's imports and the kernels: about a second each, docs/performance.md); each takes its
+    next run only once it is idle, so a small experiment is done before they are, and pays nothing for them."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
 
     def map_unordered(self, fn: Callable[[T], R], items: Iterable[T]) -> Iterator[R]:
-        work = list(items)
-        with multiprocessing.get_context("spawn").Pool(min(self.workers, len(work))) as pool:
-            yield from pool.imap_unordered(fn, work)
+        work = deque(items)
+        lock = threading.Lock()
+        done: queue.SimpleQueue[tuple[bool, Any]] = queue.SimpleQueue()
+        """(True, a result) or (False, the error a pool process raised), as they come."""
+        sent = 0
+        """Runs given to the pool's processes; taken from ``work`` under ``lock`` together."""
+
+        def take() -> tuple[bool, Any]:
+            with lock:
+                return (True, work.popleft()) if work else (False, None)
+
+        with multiprocessing.get_context("spawn").Pool(min(self.workers - 1, len(work))) as pool:
+
+            def feed(_: object = None) -> None:
+                """In the pool's result thread: a pool process is idle, give it the next run if one is left."""
+                nonlocal sent
+                with lock:
+                    if not work:
+                        return
+                    item, sent = work.popleft(), sent + 1
+                pool.apply_async(fn, (item,), callback=finished, error_callback=lambda error: done.put((False, error)))
+
+            def finished(result: R) -> None:
+                done.put((True, result))
+                feed()
+
+            for _ in range(pool._processes):  # type: ignore[attr-defined]  # a probe per process: it has started
+                pool.apply_async(_idle, callback=feed)
+            received = 0
+            while True:
+                found, item = take()
+                if not found:
+                    break
+                yield fn(item)
+                while not done.empty():
+                    received += 1
+                    yield _value(done.get())
+            with lock:
+                left = sent - received  # nothing is sent once ``work`` is empty
+            for _ in range(left):
+                yield _value(done.get())
+
+
+def _value(outcome: tuple[bool, Any]) -> Any:
+    """A pool process's result, or its error raised here."""
+    ok, value = outcome
+    if not ok:
+        raise value
+    return value
+
+
+def _idle() -> None:
+    """A pool process's first task: it returns once the process has started and is free."""
 
 
 class RayEngine:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass, fields
 from typing import Literal, get_args
@@ -83,8 +84,10 @@ CONTINUOUS_KEYS = ("approximator", "action_scope", "tilings", "tile_width")
 """The learner keys of the continuous tasks alone (a tile task's record leaves them out; adrl/continuous/)."""
 
 
+@functools.cache
 def field_docs(cls: type) -> dict[str, str]:
-    """The docstring under each dataclass field (for --help and ROS descriptors)."""
+    """The docstring under each dataclass field (for --help and ROS descriptors); read once per class (the
+    source's parse is a tenth of a second of every `adrl run`)."""
     import ast
     import inspect
     import textwrap
