@@ -3,6 +3,7 @@
 of the paper reproductions.
 
 Usage: .venv/bin/python benchmarks/bench_core.py [--episodes N] [--full] [--slips-only] [--continuous-only]
+       [--bare-only] [--repeats N]
 
 Navigation runs on its own kernel and, beside it, as a team of one on the team kernel (issue 31: the
 team kernel would replace it if within 10%). Then each variant with slips on (p = 0.2, each model) beside slips
@@ -10,6 +11,10 @@ off, on the kernel the experiment runner picks for each (issue 37: at most 30% s
 
 The continuous kernel (adrl/continuous/) beside the tile kernel on G1: fixed headings and Sarsa-AD with each
 approximator design (issue 35: at least 200,000 decisions/s).
+
+The limit (issue 36, --bare-only; in the full run too): a bare numba Sarsa loop on G1 and a bare two-agent JAL
+loop on box9 (benchmarks/bare_loops.py), beside the kernels, alternating, each kernel's ratio to its loop: plain
+Sarsa within 3x, Sarsa-AD within 5x, the team kernel's JAL within 5x.
 
 Reference (issue 3): MushroomRL 1.10 tabular SARSA takes about 26 us per step on a
 21 x 21 GridWorld here; the target is 20x its steps per second (about 770,000/s).
@@ -144,14 +149,50 @@ def continuous(episodes: int, tile_rate: float) -> None:
                   f"({5 ** agents} joint actions of the atomic pushes a state)")
 
 
+BARE_TARGETS = {"sarsa": 3.0, "all-actions": None, "sarsa-ad@0": 5.0, "sarsa-ad@1": 5.0, "jal": 5.0, "jal-ad@0.1": None}
+"""Issue 36: each kernel's slowdown against its bare loop at most this (None: printed, no target)."""
+
+
+def bare(episodes: int, repeats: int) -> None:
+    """Each kernel beside the bare loop of its task, repeats alternating; medians of the per-repeat ratios."""
+    import statistics
+
+    from bare_loops import bare_rate, jal_loop, sarsa_loop
+
+    nav, box = paper_navigation(runs=1), paper_box_pushing(runs=1)
+    cases = [(variant, nav, "g1", sarsa_loop, navigation_kernel) for variant in nav.variants]
+    cases += [(variant, box, "box9", jal_loop, None) for variant in box.variants]
+    for variant, config, map_spec, loop, make in cases:
+        ratios, kernel_rates, bare_rates = [], [], []
+        for _ in range(repeats):
+            if make is not None:
+                rate, decisions = compiled_decisions_per_second(make, config, map_spec, variant, episodes * 10)
+            else:
+                rate, decisions = team_decisions_per_second(config, variant, episodes * 10)
+            limit = bare_rate(loop, config, map_spec, decisions)
+            kernel_rates.append(rate)
+            bare_rates.append(limit)
+            ratios.append(limit / rate)
+        target = BARE_TARGETS[variant]
+        verdict = "" if target is None else f"; target <= {target:.0f}x: {'met' if statistics.median(ratios) <= target else 'MISSED'}"
+        print(f"bare {map_spec:<4} {variant:<12} kernel {statistics.median(kernel_rates):>12,.0f} decisions/s, bare loop "
+              f"{statistics.median(bare_rates):>12,.0f}: the kernel is {statistics.median(ratios):.1f}x slower (median of "
+              f"{repeats}; {min(ratios):.1f}-{max(ratios):.1f}){verdict}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=2000, help="episodes per variant (default 2000)")
     parser.add_argument("--full", action="store_true", help="also time both full paper reproductions")
     parser.add_argument("--slips-only", action="store_true", help="only slips on beside slips off")
+    parser.add_argument("--bare-only", action="store_true", help="only the kernels beside the bare loops")
+    parser.add_argument("--repeats", type=int, default=3, help="alternating repeats of the bare-loop pairs (default 3)")
     parser.add_argument("--continuous-only", action="store_true",
                         help="only the continuous kernel beside the tile kernel's Sarsa-AD")
     args = parser.parse_args()
+    if args.bare_only:
+        bare(args.episodes, args.repeats)
+        return
     if args.slips_only:
         slips(args.episodes * 10)
         return
@@ -177,6 +218,7 @@ def main() -> None:
             print(f"box9 {box.task} n={agents} {variant:<11} reference {rate:>9,.0f} joint decisions/s; compiled "
                   f"{fast:>11,.0f} ({fast / rate:.0f}x; target 20x)")
     slips(args.episodes * 10)
+    bare(args.episodes, args.repeats)
     if args.full:
         for name, config in (("navigation", paper_navigation()), ("box pushing", paper_box_pushing())):
             with tempfile.TemporaryDirectory() as tmp:
