@@ -28,6 +28,8 @@ def new_cost_cache() -> Any:
 COMPILED = -1
 """The ``oracle`` argument of ``cost`` when the map is at hand (in-process kernels): the segment test runs
 compiled. Any other value is a handle in ``ORACLES`` (an agent node asks its cost oracle service)."""
+SHORT = 2
+"""Segments at most this many tiles along each axis (an atomic move, two in a row) skip the cache."""
 ORACLES: dict[int, Callable[[tuple[int, int], tuple[int, int]], float]] = {}
 """c(s, s') functions that compiled code calls back (the agent node's oracle client), by handle."""
 
@@ -77,9 +79,14 @@ def feasible(obst: Any, width: Any, height: Any, x0: Any, y0: Any, x1: Any, y1: 
 
 @njit
 def cost(obst: Any, width: Any, height: Any, cache: Any, a: Any, b: Any, stride: Any, oracle: Any) -> Any:
-    """c(s, s') between corner indices a = x * stride + y and b, memoised in ``cache``."""
+    """c(s, s') between corner indices a = x * stride + y and b, memoised in ``cache``; a short segment on the
+    map at hand is tested each time instead (SHORT: a few tile reads, cheaper than the typed Dict's lookup, which
+    grew to a fifth of a decision on large maps: docs/performance.md, "Scaling")."""
     x0, y0 = a // stride, a % stride
     x1, y1 = b // stride, b % stride
+    if oracle == COMPILED and abs(x1 - x0) <= SHORT and abs(y1 - y0) <= SHORT:
+        return math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2) if feasible(obst, width, height, x0, y0, x1, y1) \
+            else math.inf
     key = min(a, b) * 2147483648 + max(a, b)
     if key in cache:
         return cache[key]

@@ -108,9 +108,10 @@ def run(obst: Any, width: Any, height: Any, start: Any, goal: Any, atomic: Any, 
                 ddx, ddy = disp[ps, pa, 0], disp[ps, pa, 1]
                 target = rewards[n_states - 2] + gamma ** math.sqrt(ddx * ddx + ddy * ddy) * q[s, a]
                 q[ps, pa] += alpha * (target - q[ps, pa])
-                new_total += window(obst, width, height, cache, stride, states, acts, rewards, n_states - 2,
-                                    n_states - 1, mode, delta, gamma, gx, gy, n_act, disp, q, goal, q_backup,
-                                    atomic)
+                if mode != 0:  # a call of many arrays each decision, for nothing without discovery
+                    new_total += window(obst, width, height, cache, stride, states, acts, rewards, n_states - 2,
+                                        n_states - 1, mode, delta, gamma, gx, gy, n_act, disp, q, goal, q_backup,
+                                        atomic)
             # --- the environment steps ---
             s, distance = move(obst, width, height, cache, stride, s, disp[s, a, 0], disp[s, a, 1])
             path += distance

@@ -1,9 +1,10 @@
 """Recording (and serving live) a run from inside the environment node.
 
-The environment publishes almost everything a run records, so it writes those
-messages itself (serialised once, in C, as it publishes them) and subscribes
-only to the low-volume topics of the others (the agents' discoveries and
-diagnostics, every node's /rosout). Compared with a separate recorder process
+The environment publishes almost everything a run records, so it records those
+messages itself (serialised once, in C, as it publishes them; the file is written
+by a process of its own, adrl/logs/writer_process.py) and subscribes only to the
+low-volume topics of the others (the agents' discoveries and diagnostics, every
+node's /rosout). Compared with a separate recorder process
 this costs the lockstep a few percent instead of a quarter on a 2-core machine
 (benchmarks/bench_distributed.py). The messages go to the run's sinks: the MCAP
 recording, a live Foxglove server, or both (adrl/logs/sinks.py).
@@ -25,8 +26,8 @@ from rclpy.node import Node
 from adrl.errors import AdrlError
 from adrl.json_files import dumps
 from adrl.logs.live import LiveServer
-from adrl.logs.recorder import McapRecorder
 from adrl.logs.sinks import MessageSink, add_run_topics, joined
+from adrl.logs.writer_process import RecordingProcess
 from adrl.messages import Wire
 from adrl.names import DIAGNOSTICS_TOPIC, DISCOVERIES_TOPIC, RECORDED_TOPICS, ROSOUT_TOPIC, RUN_CONFIG_TOPIC
 from adrl_ros import qos
@@ -37,7 +38,7 @@ class RunLog:
     """The run's sinks, fed by the node's own publications and a few raw subscriptions."""
 
     def __init__(self, node: Node, wire: Wire, sinks: Sequence[MessageSink], run_config: dict[str, Any],
-                 seed: int, recorder: McapRecorder | None = None, carried: bool = False) -> None:
+                 seed: int, recorder: RecordingProcess | None = None, carried: bool = False) -> None:
         self.sink = joined(sinks)
         self.recorder = recorder
         add_run_topics(self.sink, wire.topic_types)
@@ -67,7 +68,7 @@ class RunLog:
                 os.replace(record, before)
             if carry is not None and not before.exists():
                 raise AdrlError(f"{record} is gone: a run going on from a checkpoint keeps what it recorded before it")
-            recorder = McapRecorder(record, flush_period=config.flush_period)
+            recorder = RecordingProcess(record, flush_period=config.flush_period)
             recorder.add_run_metadata(run_config, config.seed)
             if carry is not None:
                 recorder.copy_from(before, carry)
