@@ -14,7 +14,7 @@ stdout, CSV/JSON and figures in --out (docs/performance.md, "Scaling", shows the
    episodes must equal the in-process run's.
 3. Hosts (root): the same team with n = 2, 4, 6 agents, each agent, the environment and the oracle on a simulated
    host of its own (a network namespace each on one bridge: UDP, subnet discovery), beside all on one host,
-   joint steps per second from the recordings, 40 episodes each (tests/ros/hosts.py makes the hosts).
+   joint steps per second from the recordings, 20 episodes each (tests/ros/hosts.py makes the hosts).
 4. Length: 10^6 in-process episodes of G1 Sarsa-AD@0 on the compiled kernel, resident memory sampled every
    50,000 episodes: flat after warm-up (at most 5% growth) expected.
 
@@ -246,7 +246,7 @@ def distributed(agents: int, episodes: int) -> dict:
 
 
 HOST_TEAMS = (2, 4, 6)
-HOST_EPISODES = 40
+HOST_EPISODES = 20
 
 
 def team_launch(folder: Path, agents: int, discovery: str, domain: int) -> Path:

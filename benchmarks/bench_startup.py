@@ -4,10 +4,11 @@
 
 The small run is issue #36's: `adrl run --preset box-pushing --runs 2 --episodes 300` (two variants, two runs,
 300 episodes, default workers), with its figures and with --no-figures, and with --workers 1. Targets: the
-small run within 1.5 s, `adrl --help` within 0.3 s. The other commit runs in a temporary git worktree with this
-environment's Python and its own numba cache, warmed by one untimed small run.
+small run within 1.5 s, `adrl --help` within 0.3 s. The other commit runs in a git worktree under build/against/
+with this environment's Python and its own numba cache (both kept, so a second run need not compile), warmed by
+one untimed small run.
 
-Usage: .venv/bin/python benchmarks/bench_startup.py [--against COMMIT] [--repeats N]
+Usage: .venv/bin/python benchmarks/bench_startup.py [--against COMMIT] [--repeats N] [--warm-only]
 """
 
 from __future__ import annotations
@@ -70,36 +71,38 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--against", metavar="COMMIT", help="also time this commit, alternating with this tree")
     parser.add_argument("--repeats", type=int, default=7, help="alternating repeats of each case (default 7)")
+    parser.add_argument("--warm-only", action="store_true", help="only compile or load each tree's kernels")
     args = parser.parse_args()
     head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
                           check=True).stdout.strip()
-    with tempfile.TemporaryDirectory() as tmp:
-        trees = {head: (ROOT, tree_environment(ROOT, None))}
-        if args.against:
-            other = Path(tmp) / "tree"
+    trees = {head: (ROOT, tree_environment(ROOT, None))}
+    if args.against:
+        other = ROOT / "build" / "against" / args.against
+        if not other.exists():
             subprocess.run(["git", "worktree", "add", "--detach", str(other), args.against], cwd=ROOT, check=True,
                            capture_output=True)
-            trees[args.against] = (other, tree_environment(other, Path(tmp) / "numba-cache"))
-        try:
-            for name, (tree, env) in trees.items():
-                print(f"warming {name} (one untimed small run: its kernels compiled or loaded)", flush=True)
-                wall(tree, env, [*SMALL, "--no-figures"], Path(tmp) / "warm")
-            times: dict[tuple[str, str], list[float]] = {(c, n): [] for c in CASES for n in trees}
-            for repeat in range(args.repeats):
-                for case, argv in CASES.items():
-                    order = list(trees) if repeat % 2 == 0 else list(reversed(trees))
-                    for name in order:
-                        times[case, name].append(wall(*trees[name], argv, Path(tmp) / f"run-{repeat}"))
-                print(f"repeat {repeat + 1}/{args.repeats} done", flush=True)
-            targets = {"adrl --help": 0.3, "small run": 1.5}
-            for case in CASES:
-                cells = "; ".join(f"{name} {statistics.median(times[case, name]):.2f} s "
-                                  f"({min(times[case, name]):.2f}-{max(times[case, name]):.2f})" for name in trees)
-                target = f" (target <= {targets[case]} s)" if case in targets else ""
-                print(f"{case:<24} median of {args.repeats}: {cells}{target}")
-        finally:
-            if args.against:
-                subprocess.run(["git", "worktree", "remove", "--force", str(Path(tmp) / "tree")], cwd=ROOT, check=False)
+        trees[args.against] = (other, tree_environment(other, other.with_name(f"{args.against}-numba")))
+        print(f"{args.against}: the worktree {other} and its numba cache beside it are kept for the next run "
+              f"(git worktree remove {other} when done)", flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, (tree, env) in trees.items():
+            print(f"warming {name} (one untimed small run: its kernels compiled or loaded)", flush=True)
+            wall(tree, env, [*SMALL, "--no-figures"], Path(tmp) / "warm")
+        if args.warm_only:
+            return
+        times: dict[tuple[str, str], list[float]] = {(c, n): [] for c in CASES for n in trees}
+        for repeat in range(args.repeats):
+            for case, argv in CASES.items():
+                order = list(trees) if repeat % 2 == 0 else list(reversed(trees))
+                for name in order:
+                    times[case, name].append(wall(*trees[name], argv, Path(tmp) / f"run-{repeat}"))
+            print(f"repeat {repeat + 1}/{args.repeats} done", flush=True)
+        targets = {"adrl --help": 0.3, "small run": 1.5}
+        for case in CASES:
+            cells = "; ".join(f"{name} {statistics.median(times[case, name]):.2f} s "
+                              f"({min(times[case, name]):.2f}-{max(times[case, name]):.2f})" for name in trees)
+            target = f" (target <= {targets[case]} s)" if case in targets else ""
+            print(f"{case:<24} median of {args.repeats}: {cells}{target}")
     phases = subprocess.run([sys.executable, "-c", PHASES], cwd=ROOT, capture_output=True, text=True, check=True)
     imported, loaded, ran, pooled, plotting, drawn = map(float, phases.stdout.split())
     print(f"{head} in-process phases of the small run: imports {imported:.2f} s; the first kernel loaded from the "

@@ -138,3 +138,34 @@ def test_a_continuous_run_streams_its_plane_types_and_the_box_where_the_states_p
             assert len(boxes) > 1 and boxes <= states
     finally:
         server.close()
+
+
+def test_a_stalled_viewer_costs_the_run_neither_waits_nor_memory():
+    """A viewer that subscribed and then stopped reading (issue #36): the run's writes never wait for it (the
+    loop below would hang) and the server keeps a bounded backlog for it, dropping its oldest messages."""
+    def resident_mb() -> float:
+        return int(Path("/proc/self/statm").read_text().split()[1]) * 4096 / 2**20
+
+    server = LiveServer("127.0.0.1:0")
+    try:
+        with FoxgloveClient(server.url) as viewer:
+            viewer.wait_for_channels(["/clock"], 30)
+            viewer.subscribe(["/clock"])
+            deadline = time.monotonic() + 30
+            while not viewer.received["/clock"]:  # the subscription is live once a message arrives
+                assert time.monotonic() < deadline, "the viewer never got a message"
+                server.write("/clock", b"first", 0)
+                with contextlib.suppress(TimeoutError):
+                    viewer._take(viewer.connection.recv(timeout=0.1))
+            before = resident_mb()  # from here on the viewer reads nothing
+            payload = b"x" * 2000
+            for i in range(100_000):  # 200 MB for a viewer that takes none of it
+                server.write("/clock", payload, i)
+            assert resident_mb() - before < 100
+            got = len(viewer.received["/clock"])
+            viewer.receive_until(lambda: len(viewer.received["/clock"]) > got, 30, "a message once it reads again")
+            with contextlib.suppress(TimeoutError):  # take the backlog: a server stops at once with none left
+                while True:
+                    viewer._take(viewer.connection.recv(timeout=1.0))
+    finally:
+        server.close()

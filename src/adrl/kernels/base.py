@@ -16,6 +16,9 @@ from numba.core import types
 
 from ..worlds import greedy as worlds_greedy
 from ..worlds.environment import METRIC_FIELDS
+from .memory import resident_only_where_written
+
+resident_only_where_written()  # the tables' rows resident where written, not 2 MB each (kernels/memory.py)
 
 # module-level kernels, cached on disk: compiled once per machine, loaded by every process
 njit = numba.njit(cache=True, nogil=True)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import multiprocessing
+import os
 import signal
 import time
 from collections import Counter
@@ -31,9 +32,20 @@ from typing import Any
 from ..errors import LogError
 from .recorder import FLUSH_PERIOD, McapRecorder
 
+WRITER_VARIABLE = "ADRL_RECORDING_WRITER"
+"""``inline``: the environment node writes its recording in its own process, as before the writer process (for
+comparing the two side by side: benchmarks/bench_distributed.py); unset or ``process``: the writer process."""
 BATCH_BYTES = 256 * 1024
 """A batch goes to the writer when its messages hold this many bytes (or a flush period has passed)."""
 PR_SET_PDEATHSIG = 1
+
+
+def open_recording(path: str | Path, flush_period: float = FLUSH_PERIOD) -> RecordingProcess | McapRecorder:
+    """The environment's recording: in a writer process, unless WRITER_VARIABLE says ``inline``."""
+    writer = os.environ.get(WRITER_VARIABLE, "process")
+    if writer not in ("process", "inline"):
+        raise LogError(f"{WRITER_VARIABLE}={writer!r} is not accepted; use 'process' or 'inline'")
+    return RecordingProcess(path, flush_period) if writer == "process" else McapRecorder(path, flush_period)
 
 
 class RecordingProcess:

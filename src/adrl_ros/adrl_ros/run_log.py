@@ -26,8 +26,9 @@ from rclpy.node import Node
 from adrl.errors import AdrlError
 from adrl.json_files import dumps
 from adrl.logs.live import LiveServer
+from adrl.logs.recorder import McapRecorder
 from adrl.logs.sinks import MessageSink, add_run_topics, joined
-from adrl.logs.writer_process import RecordingProcess
+from adrl.logs.writer_process import RecordingProcess, open_recording
 from adrl.messages import Wire
 from adrl.names import DIAGNOSTICS_TOPIC, DISCOVERIES_TOPIC, RECORDED_TOPICS, ROSOUT_TOPIC, RUN_CONFIG_TOPIC
 from adrl_ros import qos
@@ -38,7 +39,7 @@ class RunLog:
     """The run's sinks, fed by the node's own publications and a few raw subscriptions."""
 
     def __init__(self, node: Node, wire: Wire, sinks: Sequence[MessageSink], run_config: dict[str, Any],
-                 seed: int, recorder: RecordingProcess | None = None, carried: bool = False) -> None:
+                 seed: int, recorder: RecordingProcess | McapRecorder | None = None, carried: bool = False) -> None:
         self.sink = joined(sinks)
         self.recorder = recorder
         add_run_topics(self.sink, wire.topic_types)
@@ -68,7 +69,7 @@ class RunLog:
                 os.replace(record, before)
             if carry is not None and not before.exists():
                 raise AdrlError(f"{record} is gone: a run going on from a checkpoint keeps what it recorded before it")
-            recorder = RecordingProcess(record, flush_period=config.flush_period)
+            recorder = open_recording(record, flush_period=config.flush_period)
             recorder.add_run_metadata(run_config, config.seed)
             if carry is not None:
                 recorder.copy_from(before, carry)
