@@ -5,8 +5,8 @@
 2. the lockstep's transport ceiling: the same message types, QoS and executor as the nodes,
    with two agents that answer at once (no world, no learning);
 3. distributed two-agent box pushing: joint steps per second, without recording, with
-   recording (written by the writer process), with the recording written in the environment's
-   own process as before issue #36 (ADRL_RECORDING_WRITER=inline), and with recording plus a
+   recording (written in the environment's own process), with the recording written by a
+   writer process (ADRL_RECORDING_WRITER=process, adrl/logs/writer_process.py), and with recording plus a
    live Foxglove server that one viewer subscribed to every topic watches (each repeat runs the
    four in a rotating order; the costs are the medians of the per-repeat ratios, so the
    machine's drift cancels);
@@ -249,7 +249,7 @@ def free_port() -> int:
 
 
 def distributed_steps_per_second(episodes: int, record: bool, live: bool = False, authenticate: bool = True,
-                                 writer: str = "process", **overrides: object) -> tuple[float, int]:
+                                 writer: str = "inline", **overrides: object) -> tuple[float, int]:
     """Joint steps per second of the demo run, timed from the summary of its episode ``episodes // 4`` to its
     last: the same episodes every time (the seed is fixed), whenever the watcher's subscription matched.
 
@@ -439,9 +439,9 @@ def measure(args: argparse.Namespace) -> None:
             print(f"raw rclpy pub/sub round trips (2 processes, Int64, reliable): {bound:,.0f}/s "
                   f"({1000 / bound:.3f} ms each)")
             return
-        bounds, ceilings, plain_rates, recorded_rates, live_rates, inline_rates = [], [], [], [], [], []
+        bounds, ceilings, plain_rates, recorded_rates, live_rates, process_rates = [], [], [], [], [], []
         variants = [("plain", dict(record=False)), ("recorded", dict(record=True)),
-                    ("live", dict(record=True, live=True)), ("inline", dict(record=True, writer="inline"))]
+                    ("live", dict(record=True, live=True)), ("process", dict(record=True, writer="process"))]
         for repeat in range(args.repeats):
             bounds.append(pubsub_round_trips(args.rounds))
             ceilings.append(lockstep_ceiling(args.rounds))
@@ -452,12 +452,12 @@ def measure(args: argparse.Namespace) -> None:
             plain_rates.append(rates["plain"])
             recorded_rates.append(rates["recorded"])
             live_rates.append(rates["live"])
-            inline_rates.append(rates["inline"])
+            process_rates.append(rates["process"])
             print(f"repeat {repeat + 1}/{args.repeats}: bound {bounds[-1]:,.0f}/s, ceiling {ceilings[-1]:,.0f}/s, "
                   f"run {plain_rates[-1]:,.0f}/s ({100 * plain_rates[-1] / bounds[-1]:.0f}% of the bound, "
                   f"{100 * plain_rates[-1] / ceilings[-1]:.0f}% of the ceiling), "
-                  f"recorded {recorded_rates[-1]:,.0f}/s (written in the environment's process "
-                  f"{inline_rates[-1]:,.0f}/s), recorded + live viewer {live_rates[-1]:,.0f}/s", flush=True)
+                  f"recorded {recorded_rates[-1]:,.0f}/s (by a writer process {process_rates[-1]:,.0f}/s), "
+                  f"recorded + live viewer {live_rates[-1]:,.0f}/s", flush=True)
         bound, plain = (statistics.median(v) for v in (bounds, plain_rates))
         recording_cost = statistics.median(1 - r / p for r, p in zip(recorded_rates, plain_rates, strict=False))
         live_cost = statistics.median(1 - r / p for r, p in zip(live_rates, plain_rates, strict=False))
@@ -474,9 +474,9 @@ def measure(args: argparse.Namespace) -> None:
               f"in the same repeat (median of the per-repeat ratios; issue #19's target >= 85%)")
         print(f"  the same runs while recording to MCAP: {statistics.median(recorded_rates):,.0f} joint steps/s, "
               f"{100 * recording_cost:+.1f}% slower (median of the per-repeat ratios; target <= 5%)")
-        inline_cost = statistics.median(1 - r / p for r, p in zip(inline_rates, plain_rates, strict=False))
-        print(f"  the same, the recording written in the environment's own process (before issue #36): "
-              f"{statistics.median(inline_rates):,.0f} joint steps/s, {100 * inline_cost:+.1f}% slower")
+        process_cost = statistics.median(1 - r / p for r, p in zip(process_rates, plain_rates, strict=False))
+        print(f"  the same, the recording written by a writer process (ADRL_RECORDING_WRITER=process): "
+              f"{statistics.median(process_rates):,.0f} joint steps/s, {100 * process_cost:+.1f}% slower")
         print(f"  recording and served live to one Foxglove viewer subscribed to every topic: "
               f"{statistics.median(live_rates):,.0f} joint steps/s, {100 * live_cost:+.1f}% slower")
         if args.only == "distributed":

@@ -1,5 +1,6 @@
 """The recording written by a process of its own, off the run's critical path (issue #36; docs/design.md,
-"Recording off the critical path").
+"Recording off the critical path"): opt-in (``ADRL_RECORDING_WRITER=process``), as it measured no faster than
+writing in the environment's process on the 2-core VM.
 
 A recorded distributed run spent about 10-17% of its time in the environment node's ``McapRecorder.write``:
 mcap's ``add_message`` (pure Python, ~4 µs a message) and the chunks' zstd compression (~4 µs a message more),
@@ -33,16 +34,16 @@ from ..errors import LogError
 from .recorder import FLUSH_PERIOD, McapRecorder
 
 WRITER_VARIABLE = "ADRL_RECORDING_WRITER"
-"""``inline``: the environment node writes its recording in its own process, as before the writer process (for
-comparing the two side by side: benchmarks/bench_distributed.py); unset or ``process``: the writer process."""
+"""``process``: the environment's recording written by a writer process; unset or ``inline``: in the environment's
+own process, the default, which measured no slower on the 2-core VM (docs/performance.md, "Load and scale")."""
 BATCH_BYTES = 256 * 1024
 """A batch goes to the writer when its messages hold this many bytes (or a flush period has passed)."""
 PR_SET_PDEATHSIG = 1
 
 
 def open_recording(path: str | Path, flush_period: float = FLUSH_PERIOD) -> RecordingProcess | McapRecorder:
-    """The environment's recording: in a writer process, unless WRITER_VARIABLE says ``inline``."""
-    writer = os.environ.get(WRITER_VARIABLE, "process")
+    """The environment's recording: in this process, or in a writer process when WRITER_VARIABLE says so."""
+    writer = os.environ.get(WRITER_VARIABLE, "inline")
     if writer not in ("process", "inline"):
         raise LogError(f"{WRITER_VARIABLE}={writer!r} is not accepted; use 'process' or 'inline'")
     return RecordingProcess(path, flush_period) if writer == "process" else McapRecorder(path, flush_period)

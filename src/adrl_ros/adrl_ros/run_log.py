@@ -1,8 +1,8 @@
 """Recording (and serving live) a run from inside the environment node.
 
 The environment publishes almost everything a run records, so it records those
-messages itself (serialised once, in C, as it publishes them; the file is written
-by a process of its own, adrl/logs/writer_process.py) and subscribes only to the
+messages itself (serialised once, in C, as it publishes them; written here, or by a
+writer process with ADRL_RECORDING_WRITER=process: adrl/logs/writer_process.py) and subscribes only to the
 low-volume topics of the others (the agents' discoveries and diagnostics, every
 node's /rosout). Compared with a separate recorder process
 this costs the lockstep a few percent instead of a quarter on a 2-core machine
