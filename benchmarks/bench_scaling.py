@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """How cost grows (issue #36 item 5): with the map's size, the team's size and the run's length; tables on
-stdout, CSV/JSON and figures in --out (docs/performance.md, "Scaling", shows the figures).
+stdout, CSV/JSON and figures in --out (docs/performance.md, "Load and scale", shows the figures).
 
 1. Maps: navigation on the compiled kernel (Sarsa and Sarsa-AD@0) on seeded maps of 20², 100², 400² and 1000²
    tiles with random rectangular obstacles (about 10% of the tiles), and a robot map written as map_saver
@@ -189,6 +189,7 @@ def maps(out: Path, episodes: int) -> None:
     for spec in specs:
         for variant in ("sarsa", "sarsa-ad@0"):
             row = child({"kind": "map", "spec": spec, "variant": variant, "episodes": episodes})
+            row["series"] = f"{variant}, {'robot map' if spec.endswith('.yaml') else 'random obstacles'}"
             rows.append(row)
             print(f"map {row['map']:<11} {row['tiles']:>9,} tiles  {variant:<10} {row['decisions_per_s']:>11,.0f} "
                   f"decisions/s ({1e9 / row['decisions_per_s']:>5.0f} ns each)  peak {row['peak_mb']:>7,.0f} MB "
@@ -200,7 +201,7 @@ def maps(out: Path, episodes: int) -> None:
         f"{r['variant']} {r['decisions_per_s']:,.0f}/s, {r['peak_mb']:,.0f} MB "
         f"({'met' if r['decisions_per_s'] >= 1e6 and r['peak_mb'] <= 2048 else 'MISSED'})" for r in at_400))
     plot(out / "scaling-maps.png", rows, "tiles", ("decisions_per_s", "peak_mb"), "map tiles",
-         ("decisions per second", "peak memory (MB)"), "variant")
+         ("decisions per second", "peak memory (MB)"), "series")
 
 
 def teams(out: Path, episodes: int) -> None:

@@ -18,7 +18,7 @@ from mcap.stream_reader import StreamReader
 from adrl.errors import LogError
 from adrl.logs.reader import read_info
 from adrl.logs.recorder import McapRecorder
-from adrl.logs.writer_process import BATCH_BYTES, RecordingProcess
+from adrl.logs.writer_process import BATCH_BYTES, WRITER_VARIABLE, RecordingProcess, open_recording
 
 TOPICS = {"/adrl/state": "adrl_interfaces/msg/StepState", "/clock": "rosgraph_msgs/msg/Clock"}
 
@@ -101,3 +101,17 @@ def test_a_file_that_cannot_be_written_is_one_line(tmp_path: Path):
     with pytest.raises(LogError) as caught:
         RecordingProcess(tmp_path / "taken" / "run.mcap")
     assert "taken" in str(caught.value) and "\n" not in str(caught.value)
+
+
+def test_the_writer_is_chosen_by_its_variable_and_a_bad_value_is_one_line(tmp_path: Path, monkeypatch):
+    monkeypatch.delenv(WRITER_VARIABLE, raising=False)
+    default = open_recording(tmp_path / "default.mcap")
+    assert isinstance(default, McapRecorder)
+    default.close()
+    monkeypatch.setenv(WRITER_VARIABLE, "process")
+    process = open_recording(tmp_path / "process.mcap")
+    assert isinstance(process, RecordingProcess)
+    process.close()
+    monkeypatch.setenv(WRITER_VARIABLE, "thread")
+    with pytest.raises(LogError, match=r"ADRL_RECORDING_WRITER='thread' is not accepted; use 'process' or 'inline'"):
+        open_recording(tmp_path / "bad.mcap")

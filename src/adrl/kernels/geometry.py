@@ -81,7 +81,7 @@ def feasible(obst: Any, width: Any, height: Any, x0: Any, y0: Any, x1: Any, y1: 
 def cost(obst: Any, width: Any, height: Any, cache: Any, a: Any, b: Any, stride: Any, oracle: Any) -> Any:
     """c(s, s') between corner indices a = x * stride + y and b, memoised in ``cache``; a short segment on the
     map at hand is tested each time instead (SHORT: a few tile reads, cheaper than the typed Dict's lookup, which
-    grew to a fifth of a decision on large maps: docs/performance.md, "Scaling")."""
+    grew to a fifth of a decision on large maps: docs/performance.md, "Load and scale")."""
     x0, y0 = a // stride, a % stride
     x1, y1 = b // stride, b % stride
     if oracle == COMPILED and abs(x1 - x0) <= SHORT and abs(y1 - y0) <= SHORT:

@@ -4,7 +4,7 @@ numpy asks Linux for transparent huge pages (``madvise(MADV_HUGEPAGE)``, 2 MB ea
 4 MB. The compiled learners keep a row per map corner (Q and the actions' displacements, room for CAPACITY
 actions each), written only at the corners a run visits: with huge pages each row written makes its 2 MB
 resident and zeroed, so a run on a 1000² map held 3.5 GB after 21 episodes and made 34,000 decisions a
-second; with the usual 4 KB pages, 0.77 GB and 564,000 (benchmarks/bench_scaling.py). The switch is made once,
+second; with the usual 4 KB pages, 0.77 GB and 564,000 (docs/performance.md, "Load and scale"). The switch is made once,
 for the process, when the kernels are imported: its other large arrays (a summary's metric matrices) are written
 whole, where huge pages save little.
 """
