@@ -13,10 +13,13 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from .errors import AdrlError, RunStopped
 from .names import RESUMED_FILE, SUMMARY_FILE
+
+if TYPE_CHECKING:
+    from .experiments.config import ExperimentConfig
 
 LIST_FIELDS = ("maps", "variants")
 LOW_LATENCY_HELP = ("keep this host's CPUs out of deep idle states while the run is on (root; faster steps, idle "
@@ -55,7 +58,7 @@ def add_config_flags(parser: argparse.ArgumentParser) -> None:
                 flags.add_argument(flag, type=kind, default=None, help=help_text)
 
 
-def config_from_args(args: argparse.Namespace, base: Any) -> Any:
+def config_from_args(args: argparse.Namespace, base: ExperimentConfig) -> ExperimentConfig:
     """The base configuration with every flag the user gave applied over it."""
     from .experiments.config import SECTIONS, ExperimentConfig
 

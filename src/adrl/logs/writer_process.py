@@ -6,9 +6,9 @@ A recorded distributed run spent about 10-17% of its time in the environment nod
 mcap's ``add_message`` (pure Python, ~4 µs a message) and the chunks' zstd compression (~4 µs a message more),
 for the six to eight messages of every joint step. ``RecordingProcess`` keeps the recorder's interface, and
 each ``write`` only appends the message to a batch (well under a microsecond); the batch goes to the writer
-process, which runs the same ``McapRecorder``, whenever it holds BATCH_BYTES or a flush period has passed, in
-one pipe write. The lockstep leaves a CPU idle most of the time (one node works while the others wait), and the
-writer uses it.
+process, which runs the same ``McapRecorder``, whenever it holds BATCH_BYTES or half a flush period has passed,
+in one pipe write. The idea: the lockstep leaves a CPU idle while one node works, and the writer would use it.
+With four nodes and the writer on two cores it did not show (docs/design.md).
 
 What is promised is what the recorder promises (adrl/logs/recorder.py): every message in the order written,
 the rosbag2 layout, a file that holds everything up to about one flush period before a SIGKILL (the writer dies
