@@ -220,20 +220,25 @@ def teams(out: Path, episodes: int) -> None:
          "agents", ("joint decisions/s, in-process", "joint steps/s, as ROS 2 nodes"), None)
 
 
+def team_data(agents: int, episodes: int) -> dict:
+    """launch/box_pushing_n4.yaml with ``agents`` JAL-AD agents (a, b, ...), recorded, ``episodes`` long."""
+    import yaml
+
+    data = yaml.safe_load((ROOT / "launch" / "box_pushing_n4.yaml").read_text())
+    data["agents"] = [{"id": chr(ord("a") + i), "learner": "jal-ad@0.1"} for i in range(agents)]
+    return {**data, "episodes": episodes, "record": True}
+
+
 def distributed(agents: int, episodes: int) -> dict:
     """box-pushing-n with ``agents`` JAL-AD agents as ROS 2 nodes (recorded) and in-process; the nodes' joint
     steps per second from the recording's episode summaries, from episode E/4's to the last (start-up left out)."""
-    import yaml
     from mcap.reader import make_reader
 
     from adrl.api import launch
     from adrl.names import EPISODE_TOPIC
     from adrl.runtime.launch_config import LaunchConfig
 
-    data = yaml.safe_load((ROOT / "launch" / "box_pushing_n4.yaml").read_text())
-    data["agents"] = [{"id": chr(ord("a") + i), "learner": "jal-ad@0.1"} for i in range(agents)]
-    data.update(episodes=8, record=True)
-    config = LaunchConfig.from_dict(data, f"box-pushing-n, {agents} agents")
+    config = LaunchConfig.from_dict(team_data(agents, episodes=8), f"box-pushing-n, {agents} agents")
     with tempfile.TemporaryDirectory() as tmp:
         nodes = launch(config, Path(tmp) / "nodes")
         alone = launch(config, Path(tmp) / "alone", in_process=True)
@@ -254,9 +259,7 @@ def team_launch(folder: Path, agents: int, discovery: str, domain: int) -> Path:
     """box-pushing-n with ``agents`` JAL-AD agents, recorded, on ``domain`` with ``discovery``."""
     import yaml
 
-    data = yaml.safe_load((ROOT / "launch" / "box_pushing_n4.yaml").read_text())
-    data["agents"] = [{"id": chr(ord("a") + i), "learner": "jal-ad@0.1"} for i in range(agents)]
-    data.update(episodes=HOST_EPISODES, record=True, domain_id=domain, network={"discovery": discovery})
+    data = {**team_data(agents, HOST_EPISODES), "domain_id": domain, "network": {"discovery": discovery}}
     path = folder / f"n{agents}-{discovery}.yaml"
     path.write_text(yaml.safe_dump(data))
     return path

@@ -70,7 +70,8 @@ class ProcessPool:
             with lock:
                 return (True, work.popleft()) if work else (False, None)
 
-        with multiprocessing.get_context("spawn").Pool(min(self.workers - 1, len(work))) as pool:
+        processes = min(self.workers - 1, len(work))
+        with multiprocessing.get_context("spawn").Pool(processes) as pool:
 
             def feed(_: object = None) -> None:
                 """In the pool's result thread: a pool process is idle, give it the next run if one is left."""
@@ -85,7 +86,7 @@ class ProcessPool:
                 done.put((True, result))
                 feed()
 
-            for _ in range(pool._processes):  # type: ignore[attr-defined]  # a probe per process: it has started
+            for _ in range(processes):  # a probe per process: it returns once that process has started
                 pool.apply_async(_idle, callback=feed)
             received = 0
             while True:
