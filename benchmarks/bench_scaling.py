@@ -151,11 +151,15 @@ def length_case(episodes: int, every: int) -> dict:
     from adrl.experiments.config import paper_navigation
 
     kernel = navigation_kernel(paper_navigation(runs=1), "g1", "sarsa-ad@0", 0)
-    samples, started = [], time.perf_counter()
-    for done in range(every, episodes + 1, every):
+    # The samples go into an array made before the loop: a tuple kept per sample would be made among the
+    # dropped rows' objects and pin a 1 MiB pymalloc arena each time, which this would measure as growth.
+    chunks = range(every, episodes + 1, every)
+    samples, started = np.zeros((len(chunks), 2)), time.perf_counter()
+    for number, done in enumerate(chunks):
         kernel.advance(every)  # the rows are dropped, as a run folder's writer would have them written
-        samples.append((done, resident_mb()))
-    return {"episodes": episodes, "seconds": time.perf_counter() - started, "samples": samples}
+        samples[number] = done, resident_mb()
+    return {"episodes": episodes, "seconds": time.perf_counter() - started,
+            "samples": [(int(done), float(mb)) for done, mb in samples]}
 
 
 def child(case: dict) -> dict:
