@@ -12,14 +12,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from adrl.auth import PartyKeys
 from adrl.checkpoint_files import CheckpointRefused
 from adrl.errors import AdrlError
-from adrl.names import EPISODES_FILE
 from adrl.runtime.node_configs import EnvNodeConfig
-from adrl.runtime.report import read_episode_table
 from adrl.runtime.run_checkpoints import ENV_NODE, NodeCheckpoints, checkpoint_due
 from adrl.worlds.environment import Environment, EpisodeMetrics, StateObservation
 
@@ -73,19 +70,15 @@ class EnvCheckpoints:
         assert self.store is not None
         self.store.save(snapshot.episodes, snapshot)
 
-    def resumed(self) -> tuple[EnvSnapshot, list[EpisodeMetrics]] | None:
-        """The snapshot to go on from (``resume_from``) and the episodes finished before it; None: a fresh start."""
+    def resumed(self) -> EnvSnapshot | None:
+        """The snapshot to go on from (``resume_from``); None: a fresh start. Its episodes stay in episodes.csv
+        (EpisodeTable keeps them, and says so in one line when the table lacks some)."""
         if not self.config.resume_from:
             return None
         if self.store is None:
             raise AdrlError(f"resume_from={self.config.resume_from} needs checkpoint_dir (the run folder)")
         try:
-            snapshot: Any = self.store.load(self.config.resume_from)
+            snapshot: EnvSnapshot = self.store.load(self.config.resume_from)
         except CheckpointRefused as err:
             raise AdrlError(str(err)) from None
-        table = Path(self.config.output_dir) / EPISODES_FILE
-        finished = read_episode_table(table, snapshot.episodes) if table.is_file() else []
-        if len(finished) != snapshot.episodes:
-            raise AdrlError(f"{table} holds {len(finished)} finished episodes, the checkpoint after "
-                            f"{snapshot.episodes} needs them all")
-        return snapshot, finished
+        return snapshot

@@ -10,6 +10,7 @@ from __future__ import annotations
 import signal
 import time
 from collections import Counter
+from pathlib import Path
 
 from adrl_ros.environment import ensure_ros_environment
 
@@ -28,16 +29,15 @@ from adrl.continuous.plane_task import PlaneTask  # noqa: E402
 from adrl.errors import ProtocolError  # noqa: E402
 from adrl.experiments.tensorboard import RunTracker  # noqa: E402
 from adrl.maps import resolve_map  # noqa: E402
-from adrl.names import ACTION_TOPIC, REGISTER_SERVICE  # noqa: E402
+from adrl.names import ACTION_TOPIC, EPISODES_FILE, REGISTER_SERVICE  # noqa: E402
 from adrl.protocol.env_policy import EnvPolicy  # noqa: E402
 from adrl.protocol.env_side import EnvProtocol, RejectedInput, StepResult  # noqa: E402
 from adrl.protocol.events import events_from_environment  # noqa: E402
 from adrl.runtime.node_configs import ENV_RANGES, EnvNodeConfig  # noqa: E402
 from adrl.runtime.node_worlds import node_world  # noqa: E402
-from adrl.runtime.report import EpisodeTable  # noqa: E402
+from adrl.runtime.report import EpisodeTable, RunSummary, iter_episode_table, summary_window  # noqa: E402
 from adrl.runtime.step_timeline import StepTimeline, now  # noqa: E402
 from adrl.views import RunViews  # noqa: E402
-from adrl.worlds.environment import EpisodeMetrics  # noqa: E402
 from adrl.worlds.greedy import greedy_due  # noqa: E402
 from adrl_env_node.checkpointing import EnvCheckpoints, EnvSnapshot  # noqa: E402
 from adrl_env_node.outputs import run  # noqa: E402
@@ -59,14 +59,14 @@ class EnvNode(Publishing, Watching, Node):
         self.keys = read_keys(self.config.key_file, ENV) if self.config.key_file else None
         """The environment's keys (None: a run without keys, which takes untagged answers)."""
         self.checkpoints = EnvCheckpoints(self.config, self.keys)
-        resumed, earlier = self.checkpoints.resumed() or (None, [])
+        resumed = self.checkpoints.resumed()
         world = node_world(self.config, self.tile_map, resumed.environment if resumed is not None else None)
         env = world.environment
         self.protocol = EnvProtocol(env, self.config.agent_ids, self.config.episodes, lambda episode: greedy_due(
             episode, self.config.episodes, self.config.greedy_every), events_from_environment("env"))
         if resumed is not None:
             self.protocol.resume(resumed.observation)
-        self.table = EpisodeTable(self.config.output_dir, earlier)
+        self.table = EpisodeTable(self.config.output_dir, resumed.episodes if resumed is not None else 0)
         self.wire = world.wire
         self.rejections = RejectionCounter(self, lambda: self.wire.stamp_ns)
         self.team = Team(self.config, self.tile_map, self.keys, self.rejections, self.get_logger(),
@@ -82,7 +82,9 @@ class EnvNode(Publishing, Watching, Node):
         """Messages of the run per topic, sent or not (what the recording must hold, docs/design.md)."""
         self.sent: Counter[str] = Counter(resumed.sent if resumed is not None else {})
         """Those of them published on the wire (per-step records go only to listeners)."""
-        self.finished: list[EpisodeMetrics] = earlier
+        self.summary = RunSummary(summary_window(self.config.episodes), iter_episode_table(
+            Path(self.config.output_dir) / EPISODES_FILE, resumed.episodes) if resumed is not None else ())
+        """The finished episodes' summary (their rows are in episodes.csv, not in memory)."""
         self.tracker: RunTracker | None = None
         """The run's TensorBoard event file (config.tensorboard), opened once the team is in: its learners name it."""
         self.failure: str | None = None
@@ -120,7 +122,7 @@ class EnvNode(Publishing, Watching, Node):
         if checkpoint:  # the boundary: the episode closed, the next state built but not sent
             self._checkpoint(result)
         if stopping:
-            self.done, self.failure = True, f"stopped at the checkpoint after {len(self.finished)} episodes"
+            self.done, self.failure = True, f"stopped at the checkpoint after {self.summary.episodes} episodes"
             return
         self._publish_result(result, checkpoint)
 
@@ -150,7 +152,7 @@ class EnvNode(Publishing, Watching, Node):
 
     def _checkpoint(self, result: StepResult) -> None:
         self._finish_episode(result.finished)  # type: ignore[arg-type]
-        self.checkpoints.save(EnvSnapshot(self.protocol.env, result.observation, len(self.finished),
+        self.checkpoints.save(EnvSnapshot(self.protocol.env, result.observation, self.summary.episodes,
                                           dict(self.made), dict(self.sent), self.log.recorded() if self.log else None))
 
     def _publish_result(self, result: StepResult, checkpointed: bool) -> None:

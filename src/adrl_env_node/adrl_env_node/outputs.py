@@ -15,9 +15,9 @@ from rclpy.executors import ExternalShutdownException
 
 from adrl.experiments.tensorboard import RunTracker, run_folder, team_label
 from adrl.json_files import write_json
-from adrl.names import PUBLISHED_COUNTS_FILE, SILENT_EXIT_CODE, SUMMARY_FILE
+from adrl.names import EPISODES_FILE, PUBLISHED_COUNTS_FILE, SILENT_EXIT_CODE, SUMMARY_FILE
 from adrl.protocol.env_side import Phase
-from adrl.runtime.report import summary_window, write_summary
+from adrl.runtime.report import iter_episode_table, write_summary
 
 
 def close_outputs(node: Any, ended: str) -> None:
@@ -35,15 +35,14 @@ def close_outputs(node: Any, ended: str) -> None:
     if out is not None:
         steps.append((PUBLISHED_COUNTS_FILE, lambda: write_json(
             out / PUBLISHED_COUNTS_FILE, {"made": dict(node.made), "sent": dict(node.sent)}, indent=1, sort_keys=True)))
-        if node.finished:
-            steps.append((SUMMARY_FILE, lambda: write_summary(
-                out, node.finished, summary_window(node.config.episodes), ended)))
+        if node.summary.episodes:
+            steps.append((SUMMARY_FILE, lambda: write_summary(out, node.summary, ended)))
     for what, close in steps:
         try:
             close()
         except Exception as err:  # keep closing the others; say what could not be kept
             node.get_logger().error(f"could not close the {what}: {type(err).__name__}: {err}")
-    node.get_logger().info(f"run {ended} after {len(node.finished)} of {node.config.episodes} episodes; "
+    node.get_logger().info(f"run {ended} after {node.summary.episodes} of {node.config.episodes} episodes; "
                            f"outputs closed")
 
 
@@ -55,8 +54,9 @@ def open_tracker(node: Any) -> RunTracker | None:
     team = team_label([node.team.registered[agent_id] for agent_id in node.config.agent_ids])
     tracker = RunTracker(run_folder(node.config.tensorboard, node.config.map, team, node.config.run),
                          node.config.run_config)
-    for metrics in node.finished:
-        tracker.episode(metrics.as_row())
+    if node.summary.episodes:  # going on from a checkpoint: the events of the episodes before it, written anew
+        for metrics in iter_episode_table(Path(node.config.output_dir) / EPISODES_FILE, node.summary.episodes):
+            tracker.episode(metrics.as_row())
     return tracker
 
 

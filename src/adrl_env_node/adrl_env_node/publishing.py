@@ -87,7 +87,7 @@ class Publishing:
 
     def _finish_episode(self: Any, metrics: EpisodeMetrics) -> None:
         self.table.append(metrics)
-        self.finished.append(metrics)
+        self.summary.add(metrics)
         if self.tracker is not None:
             self.tracker.episode(metrics.as_row())
         last = metrics.episode + 1 == self.config.episodes
