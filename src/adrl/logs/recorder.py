@@ -19,13 +19,14 @@ from collections import Counter
 from pathlib import Path
 from typing import IO, Any
 
-from mcap.records import Channel, Message, Schema
+from mcap.records import Channel, ChunkIndex, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from ..errors import LogError
 from ..json_files import dumps
 from ..msgdefs import full_definition
+from .chunk_copy import CopiedChunk, copy_whole_chunks
 from .rosbag2 import RECORD_NAME, TopicRecord, bag_metadata, qos_yaml, record_text, type_hash, write_bag_directory_file
 
 __all__ = ["ADRL_METADATA", "FLUSH_PERIOD", "McapRecorder", "qos_yaml"]
@@ -102,12 +103,13 @@ class McapRecorder:
     def copy_from(self, source: Path, counts: dict[str, int]) -> None:
         """Each topic's first ``counts[topic]`` messages of ``source`` (a recording a crash cut, or a whole one),
         written here with their own times and sequence numbers: a run that goes on from a checkpoint keeps
-        every message before it once, and none after it (docs/design.md, "Faults and restarts")."""
-        types: dict[int, str] = {}
-        topics: dict[int, str] = {}
+        every message before it once, and none after it (docs/design.md, "Faults and restarts"). Whole chunks
+        are copied as bytes (adrl/logs/chunk_copy.py); from the first that holds a message past the cut,
+        message by message."""
         with open(source, "rb") as handle:
+            topics, types = copy_whole_chunks(handle, self, counts)
             try:
-                for record in StreamReader(handle, skip_magic=False, emit_chunks=False).records:
+                for record in StreamReader(handle, skip_magic=True, emit_chunks=False).records:
                     if isinstance(record, Schema):
                         types[record.id] = record.name
                     elif isinstance(record, Channel) and record.topic in counts:
@@ -125,6 +127,67 @@ class McapRecorder:
             raise LogError(f"{source} holds fewer messages than the checkpoint recorded ({short} missing); "
                            "the run cannot go on from that checkpoint with a whole recording")
         self.flush()
+
+    def adopt(self, records: list[Schema | Channel]) -> bool:
+        """Register a copied chunk's schemas and channels here under their ids in the source, when those are
+        the ids they take here (the next free ones, in order); False, registering none, when one is not."""
+        schemas, channels = len(self._schemas) + 1, len(self._channels) + 1
+        for record in records:
+            known = self._schemas if isinstance(record, Schema) else self._channels
+            name = record.name if isinstance(record, Schema) else record.topic
+            if name in known:
+                if known[name] != record.id:
+                    return False
+            elif isinstance(record, Schema):
+                schemas, ok = schemas + 1, record.id == schemas
+                if not ok:
+                    return False
+            else:
+                channels, ok = channels + 1, record.id == channels
+                if not ok:
+                    return False
+        type_names = {schema_id: name for name, schema_id in self._schemas.items()}
+        for record in records:
+            if isinstance(record, Schema) and record.name not in self._schemas:
+                self._schemas[record.name] = self._writer.register_schema(record.name, record.encoding, record.data)
+                type_names[record.id] = record.name
+            elif isinstance(record, Channel) and record.topic not in self._channels:
+                self._channels[record.topic] = self._writer.register_channel(
+                    record.topic, record.message_encoding, record.schema_id, record.metadata)
+                self._types[record.topic] = type_names.get(record.schema_id, "")
+                self._qos[record.topic] = record.metadata.get("offered_qos_profiles") or qos_yaml()
+        return True
+
+    def append_chunk(self, chunk: CopiedChunk, topics: dict[int, str]) -> None:
+        """A copied chunk written as it is, with its message indexes, and the writer's chunk index and
+        statistics told of it. mcap 1.6's Writer keeps those two private: this is the one place adrl reaches
+        into it (mcap pinned in requirements/lock.txt; tests/core/test_chunk_copy.py reads the result back
+        through mcap's indexed reader and rosbag2's own)."""
+        self._writer.flush()  # the chunk in progress holds no message here: only the record buffer goes out
+        start = self._file.tell()
+        self._file.write(chunk.raw)
+        offsets, at = {}, start + len(chunk.raw)
+        for channel, raw in chunk.indexes:
+            offsets[channel] = at
+            self._file.write(raw)
+            at += len(raw)
+        writer: Any = self._writer
+        writer._Writer__chunk_indices.append(ChunkIndex(
+            message_start_time=chunk.start_time, message_end_time=chunk.end_time, chunk_start_offset=start,
+            chunk_length=len(chunk.raw), message_index_offsets=offsets, message_index_length=at - start - len(chunk.raw),
+            compression=chunk.compression, compressed_size=chunk.compressed_size,
+            uncompressed_size=chunk.uncompressed_size))
+        statistics = writer._Writer__statistics
+        statistics.message_start_time = (chunk.start_time if statistics.message_count == 0
+                                         else min(chunk.start_time, statistics.message_start_time))
+        statistics.message_end_time = max(chunk.end_time, statistics.message_end_time)
+        statistics.chunk_count += 1
+        for channel, n in chunk.messages.items():
+            statistics.channel_message_counts[channel] += n
+            statistics.message_count += n
+            self.counts[topics[channel]] += n
+        self._first = chunk.start_time if not self._first else min(self._first, chunk.start_time)
+        self._last = max(self._last, chunk.end_time)
 
     def add_run_metadata(self, config: dict[str, Any], seed: int) -> None:
         self._writer.add_metadata(ADRL_METADATA, {"config": dumps(config, sort_keys=True), "seed": str(seed)})
