@@ -97,3 +97,21 @@ def test_a_table_short_of_the_checkpoints_episodes_is_refused_in_one_line(tmp_pa
     (tmp_path / EPISODES_FILE).unlink()
     with pytest.raises(AdrlError, match="holds 0 finished episodes, the checkpoint after 5 needs them all"):
         EpisodeTable(tmp_path, keep=5)
+
+
+def test_a_fresh_table_in_a_new_folder_holds_only_its_own_rows_as_0_1_and_newlines(tmp_path: Path):
+    rows = episodes(8, seed=5)
+    folder = tmp_path / "runs" / "a"  # made with its parents
+    write_table(folder, rows)
+    written = write_table(folder, rows[:3])  # a run started anew over an old table
+    assert read_episode_table(folder / EPISODES_FILE) == rows[:3]
+    assert read_episode_table(folder / EPISODES_FILE, 2) == rows[:2]
+    assert b"\r" not in written and b"True" not in written and b"False" not in written, "booleans as 0/1, \\n rows"
+
+
+def test_an_unreadable_table_is_refused_in_one_line(tmp_path: Path):
+    (tmp_path / EPISODES_FILE).mkdir()
+    with pytest.raises(AdrlError, match=r"cannot read episode table .*episodes\.csv: Is a directory"):
+        read_episode_table(tmp_path / EPISODES_FILE)
+    with pytest.raises(AdrlError, match=r"cannot read episode table .*episodes\.csv: Is a directory"):
+        EpisodeTable(tmp_path, keep=1)
