@@ -7,7 +7,7 @@ Usage: .venv/bin/python benchmarks/bench_core.py [--episodes N] [--full] [--slip
 
 Navigation runs on its own kernel and, beside it, as a team of one on the team kernel (issue 31: the
 team kernel would replace it if within 10%). Then each variant with slips on (p = 0.2, each model) beside slips
-off, on the kernel the experiment runner picks for each (issue 37: at most 30% slower).
+off, on the kernel the experiment runner picks for each, alternating rounds (issue 37: at most 30% slower).
 
 The continuous kernel (adrl/continuous/) beside the tile kernel on G1: fixed headings and Sarsa-AD with each
 approximator design (issue 35: at least 200,000 decisions/s).
@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -96,21 +97,30 @@ def runner_decisions_per_second(config, map_spec: str, variant: str, episodes: i
     return sum(r[2] for r in rows) / (time.perf_counter() - started)
 
 
-def slips(episodes: int) -> None:
-    """Decisions per second with slips on beside slips off, the same seeds."""
+def slips(episodes: int, repeats: int) -> None:
+    """Decisions per second with slips on beside slips off, the same seeds, on the kernel the runner picks for each
+    (navigation's own, the team kernel for box pushing): ``repeats`` alternating rounds, the median of the
+    per-round ratios."""
     worlds = {"navigation": [("drift", WorldSection(slip=0.2, slip_model="drift")), ("stall", WorldSection(slip=0.2, slip_model="stall"))],
               "box-pushing": [("push", WorldSection(slip=0.2, slip_model="push"))]}
+    worst = 0.0
     for config, map_spec in ((paper_navigation(runs=1), "g1"), (paper_box_pushing(runs=1), "box9")):
         for variant in config.variants:
-            off = runner_decisions_per_second(config, map_spec, variant, episodes)
+            kinds = [("off", config), *((name, dataclasses.replace(config, world=world)) for name, world in worlds[config.task])]
+            rates: dict[str, list[float]] = {name: [] for name, _ in kinds}
+            for _ in range(repeats):
+                for name, kind in kinds:
+                    rates[name].append(runner_decisions_per_second(kind, map_spec, variant, episodes))
             cells = []
-            if config.task == "navigation":  # navigation with slips runs on the team kernel: its speed without them
-                team = compiled_decisions_per_second(navigation_on_team_kernel, config, map_spec, variant, episodes)[0]
-                cells.append(f"team kernel off {team:>11,.0f} ({team / off - 1:+.0%})")
-            for name, world in worlds[config.task]:
-                on = runner_decisions_per_second(dataclasses.replace(config, world=world), map_spec, variant, episodes)
-                cells.append(f"{name} p=0.2 {on:>11,.0f} ({on / off - 1:+.0%})")
-            print(f"slips {map_spec:<4} {variant:<12} off {off:>11,.0f} decisions/s; {'; '.join(cells)}")
+            for name, _ in kinds[1:]:
+                ratios = [on / off - 1 for on, off in zip(rates[name], rates["off"], strict=True)]
+                worst = min(worst, statistics.median(ratios))
+                cells.append(f"{name} p=0.2 {statistics.median(rates[name]):>11,.0f} ({statistics.median(ratios):+.0%}; "
+                             f"{min(ratios):+.0%} to {max(ratios):+.0%})")
+            print(f"slips {map_spec:<4} {variant:<12} off {statistics.median(rates['off']):>11,.0f} decisions/s; "
+                  f"{'; '.join(cells)}")
+    print(f"slips: the slowest median {worst:+.0%} (medians of {repeats} alternating rounds; target at most 30% "
+          f"slower: {'met' if worst >= -0.30 else 'missed'})")
 
 
 def continuous(episodes: int, tile_rate: float) -> None:
@@ -186,7 +196,8 @@ def main() -> None:
     parser.add_argument("--full", action="store_true", help="also time both full paper reproductions")
     parser.add_argument("--slips-only", action="store_true", help="only slips on beside slips off")
     parser.add_argument("--bare-only", action="store_true", help="only the kernels beside the bare loops")
-    parser.add_argument("--repeats", type=int, default=3, help="alternating repeats of the bare-loop pairs (default 3)")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="alternating repeats of the bare-loop pairs and of the slips' rounds (default 3)")
     parser.add_argument("--continuous-only", action="store_true",
                         help="only the continuous kernel beside the tile kernel's Sarsa-AD")
     args = parser.parse_args()
@@ -194,7 +205,7 @@ def main() -> None:
         bare(args.episodes, args.repeats)
         return
     if args.slips_only:
-        slips(args.episodes * 10)
+        slips(args.episodes * 10, args.repeats)
         return
     nav = paper_navigation(runs=1)
     tile_rate, _ = compiled_decisions_per_second(navigation_kernel, nav, "g1", "sarsa-ad@0", args.episodes * 10)
@@ -217,7 +228,7 @@ def main() -> None:
             fast, _m = team_decisions_per_second(box, variant, args.episodes * 10)
             print(f"box9 {box.task} n={agents} {variant:<11} reference {rate:>9,.0f} joint decisions/s; compiled "
                   f"{fast:>11,.0f} ({fast / rate:.0f}x; target 20x)")
-    slips(args.episodes * 10)
+    slips(args.episodes * 10, args.repeats)
     bare(args.episodes, args.repeats)
     if args.full:
         for name, config in (("navigation", paper_navigation()), ("box pushing", paper_box_pushing())):

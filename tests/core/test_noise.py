@@ -1,7 +1,7 @@
 """Noisy actions (docs/design.md, "Noisy actions"): each slip model does what its formula says, the
 learners learn from where a decision ended and how long it took, the greedy evaluation never touches the
-learning streams, bad settings are refused in one line, and the compiled team kernel draws the same slips
-as the readable reference, byte for byte."""
+learning streams, bad settings are refused in one line, and the compiled kernels (the team kernel, and
+navigation's own) draw the same slips as the readable reference, byte for byte."""
 
 from __future__ import annotations
 
@@ -188,3 +188,67 @@ def test_a_slip_of_zero_draws_nothing_and_changes_nothing():
     zero = dataclasses.replace(base, world=WorldSection(slip=0.0, slip_model="push"), greedy_rollouts=7)
     assert [r.rows for r in run_jobs(zero)] == [r.rows for r in run_jobs(base)]
     assert Slip(0.0, "push").on is False
+
+
+NAVIGATION_SLIPS = [  # (model, p, variant, q_init, seed): both models, both Q initialisations, discovery on and off
+    ("drift", 0.2, "sarsa-ad@0", "state", 1), ("drift", 0.3, "sarsa-ad@1", "backup", 2),
+    ("stall", 0.1, "sarsa", "backup", 3), ("stall", 0.3, "all-actions", "state", 4),
+]
+
+
+def navigation_kernels(model: str, p: float, variant: str, q_init: str, seed: int, episodes: int = 300):
+    """Navigation's own kernel and the team kernel (a team of one) on the same slipping run of G1."""
+    from adrl.kernels.navigation_run import NavigationKernel
+    from adrl.kernels.team_run import TeamKernel
+    from adrl.learners.compiled import member
+    from adrl.maps import resolve_map
+    from adrl.rng import agent_seeds
+
+    tile_map, run_seed = resolve_map("g1"), np.random.SeedSequence(seed)
+    one = member(0, variant, LearnerConfig(alpha=0.25, gamma=0.9, epsilon=0.1, q_init=q_init))
+    slip = Slip(p, model)
+    own = NavigationKernel(tile_map, one, 1000, agent_seeds(run_seed, 1)[0], episodes, 40, slip, run_seed)
+    team = TeamKernel(tile_map, Task("navigation", tile_map.goal, 1), [one], 1000, agent_seeds(run_seed, 1), episodes,
+                      40, slip, run_seed)
+    return own, team
+
+
+@pytest.mark.parametrize("model, p, variant, q_init, seed", NAVIGATION_SLIPS)
+def test_navigations_own_kernel_slips_as_the_team_kernel_does_byte_for_byte(model, p, variant, q_init, seed):
+    """The team kernel is held to the reference above; navigation's own kernel, which the runner picks for these
+    runs, draws the same slips, learns the same durations and evaluates with the same rollouts."""
+    own, team = navigation_kernels(model, p, variant, q_init, seed)
+    rows = own.advance(300)
+    assert rows == team.advance(300)
+    assert own.greedy_path() == team.greedy_path()
+    calm, _ = navigation_kernels(model, 0.0, variant, q_init, seed)
+    calm_rows = calm.advance(300)
+    assert learning_columns(calm_rows) != learning_columns(rows)  # the slips did happen
+    greedy = [i for i, name in enumerate(METRIC_FIELDS) if name.startswith("greedy")]
+    assert [[r[i] for i in greedy] for r in calm_rows] != [[r[i] for i in greedy] for r in rows]
+
+
+def test_a_slipping_navigation_kernel_goes_on_from_its_checkpoints_to_the_same_episodes():
+    """The slip streams are part of the kernel's state: a run parted at checkpoints, each part in a kernel built
+    afresh (as after a restart), equals the run in one piece."""
+    whole, _ = navigation_kernels("drift", 0.2, "sarsa-ad@0", "state", 7)
+    rows = whole.advance(300)
+    kernel, parted = navigation_kernels("drift", 0.2, "sarsa-ad@0", "state", 7)[0], []
+    for n in (90, 110, 100):
+        parted += kernel.advance(n)
+        fresh, _ = navigation_kernels("drift", 0.2, "sarsa-ad@0", "state", 99)
+        fresh.restore(kernel.state())
+        kernel = fresh
+    assert parted == rows
+
+
+@pytest.mark.parametrize("options, kernel", [({}, "NavigationKernel"), ({"window_states": "intended"}, "TeamKernel"),
+                                             ({"success_weighted": True}, "TeamKernel")])
+def test_a_slipping_navigation_run_goes_to_navigations_own_kernel_unless_its_learners_take_a_noise_option(options,
+                                                                                                          kernel):
+    from adrl.experiments.jobs import jobs_of
+    from adrl.experiments.runner import compiled_kernel
+
+    config = paper_navigation(world=WorldSection(slip=0.2, slip_model="stall"),
+                              learner=LearnerConfig(alpha=0.125, gamma=0.9, epsilon=0.15, **options))
+    assert type(compiled_kernel(config, jobs_of(config)[0])).__name__ == kernel

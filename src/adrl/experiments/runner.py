@@ -76,7 +76,7 @@ def uses_compiled_kernel(config: ExperimentConfig) -> bool:
 def compiled_kernel(config: ExperimentConfig, job: Job) -> (NavigationKernel | TeamKernel | ContinuousKernel | ReadableRun
                                                             | ContinuousTeam | ReadableTeam):
     """The compiled run of one job, seeded as the reference's (build_run) is: navigation's own kernel for a
-    noiseless run with the noise options at their defaults, else the team kernel (a team of one); a continuous
+    run whose learners take the noise options at their defaults, else the team kernel (a team of one); a continuous
     task's run (adrl/continuous/run.py, the team's team_run.py, or their readable twins for ``engine: reference``),
     seeded the same way."""
     run_seed = run_seed_of(config.seed, job.run)
@@ -91,10 +91,9 @@ def compiled_kernel(config: ExperimentConfig, job: Job) -> (NavigationKernel | T
         return run_class(config.world.plane(tile_map), variant_config(job.variant, config.learner),
                          config.max_decisions, agent_seeds(run_seed, 1)[0], config.episodes, config.greedy_every)
     members = [member(i, job.variant, config.learner) for i in range(config.num_agents)]
-    if config.task == "navigation" and not config.slip.on and not (members[0].window_intended
-                                                                   or members[0].success_weighted):
+    if config.task == "navigation" and not (members[0].window_intended or members[0].success_weighted):
         return NavigationKernel(tile_map, members[0], config.max_decisions, agent_seeds(run_seed, 1)[0],
-                                config.episodes, config.greedy_every)
+                                config.episodes, config.greedy_every, config.slip, run_seed, config.greedy_rollouts)
     task = Task(config.task, tile_map.goal, config.num_agents)  # type: ignore[arg-type]
     return TeamKernel(tile_map, task, members, config.max_decisions, agent_seeds(run_seed, config.num_agents),
                       config.episodes, config.greedy_every, config.slip, run_seed, config.greedy_rollouts)

@@ -108,6 +108,16 @@ def write_metrics(out: Any, row: Any, episode: Any, path: Any, decisions: Any, c
     out[row, GREEDY_SUCCESS] = greedy_success
 
 
+@inline
+def evaluation_summary(sums: Any, n: Any) -> Any:
+    """Evaluation.summary (adrl/worlds/greedy.py) of ``n`` rollouts from their sums (every length, the lengths
+    that reached the goal, how many did): (the mean length of those that reached the goal, else of all;
+    REACHED when any did; the fraction that did)."""
+    if sums[2] > 0:
+        return sums[1] / sums[2], worlds_greedy.REACHED, sums[2] / n
+    return sums[0] / n, worlds_greedy.FAILED, sums[2] / n
+
+
 greedy_due = inline(worlds_greedy.greedy_due)
 """The greedy schedule compiled from its one definition (adrl/worlds/greedy.py)."""
 

@@ -1,4 +1,4 @@
-"""A compiled (numba) kernel for single-agent Sarsa / All-actions / Sarsa-AD runs without noise.
+"""A compiled (numba) kernel for single-agent Sarsa / All-actions / Sarsa-AD runs, with or without slips.
 
 It is the same algorithm as ``JointActionLearner`` with one agent driven by
 ``run_episode`` (the readable reference), specialised to arrays: per state an
@@ -6,8 +6,10 @@ action list of displacements with their Q values, the segment test on
 integers, and the agent's random stream consumed in the same order. Tests run
 both on the same seeds and compare every episode's metrics exactly; the
 experiment runner uses this kernel for navigation runs (``engine: compiled``) whose
-decisions cannot slip and whose learners take the noise options at their defaults;
-the others go to the team kernel (adrl/kernels/team_run.py), a team of one.
+learners take the noise options at their defaults (the windows of the states reached, today's
+potential test); the others go to the team kernel (adrl/kernels/team_run.py), a team of one.
+Its slips are the team kernel's (``slip_end`` of adrl/kernels/slip.py, drawn from the environment's
+streams in the same order), and so are its greedy evaluations under noise.
 """
 
 from __future__ import annotations
@@ -22,24 +24,35 @@ from ..maps import ATOMIC_MOVES, TileMap
 from ..rng import BLOCK
 from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
 from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED
-from .base import greedy_due, index, inline, njit as _njit, uniform, write_metrics
+from ..worlds.slip import GREEDY_ROLLOUTS, NO_SLIP, Slip
+from ..worlds.tasks import Task
+from .base import evaluation_summary, greedy_due, index, inline, njit as _njit, uniform, write_metrics
 from .discovery import potential_test, window_value
 from .geometry import COMPILED, cost as segment_cost, new_cost_cache, phi
+from .slip import NONE, noise_arrays, slip_end
 from .tables import Member
+from .world import duration, new_world, world_struct
 
 CAPACITY = 512
 """Most actions one state may hold; a run that needs more stops with an error."""
+
+KEPT = ("n_act", "seen", "block", "pos", "counters", "noise_rng")
+"""The arrays a checkpoint keeps whole (``NavigationKernel.state``); ``noise_rng``: the slip streams."""
 
 
 @_njit
 def run(obst: Any, width: Any, height: Any, start: Any, goal: Any, atomic: Any, alpha: Any, gamma: Any,
         epsilon: Any, mode: Any, delta: Any, q_backup: Any, final_window: Any, max_decisions: Any,
         first_episode: Any, episodes: Any, counters: Any, gen: Any, block: Any, pos: Any, n_act: Any, disp: Any,
-        q: Any, seen: Any, cache: Any, total: Any, every: Any, out: Any) -> Any:
-    """Episodes first_episode .. first_episode + episodes - 1 of a run of ``total``, with a greedy rollout
+        q: Any, seen: Any, cache: Any, total: Any, every: Any, world: Any, noise: Any, noise_rng: Any,
+        rollouts: Any, out: Any) -> Any:
+    """Episodes first_episode .. first_episode + episodes - 1 of a run of ``total``, with a greedy evaluation
     after those greedy_due names; the run's counters (new actions, steps) come in and go out through
-    ``counters``, so a run can go on in parts (checkpoints) with the same numbers."""
+    ``counters``, so a run can go on in parts (checkpoints) with the same numbers. ``noise`` and
+    ``noise_rng``: the slip and its two streams (adrl/kernels/slip.py), ``world`` the map for a drift's
+    options."""
     stride = height + 1
+    slipping = int(noise[1]) != NONE
     visited = np.zeros(n_act.shape[0], np.bool_)
     trail = np.empty(max_decisions + 1, np.int64)
     gx, gy = goal // stride, goal % stride
@@ -106,6 +119,8 @@ def run(obst: Any, width: Any, height: Any, start: Any, goal: Any, atomic: Any, 
             if n_states >= 2:
                 ps, pa = states[n_states - 2], acts[n_states - 2]
                 ddx, ddy = disp[ps, pa, 0], disp[ps, pa, 1]
+                if slipping and s != ps:  # the duration taken (tasks.taken_duration); the same without slips
+                    ddx, ddy = s // stride - ps // stride, s % stride - ps % stride
                 target = rewards[n_states - 2] + gamma ** math.sqrt(ddx * ddx + ddy * ddy) * q[s, a]
                 q[ps, pa] += alpha * (target - q[ps, pa])
                 if mode != 0:  # a call of many arrays each decision, for nothing without discovery
@@ -113,20 +128,21 @@ def run(obst: Any, width: Any, height: Any, start: Any, goal: Any, atomic: Any, 
                                         n_states - 1, mode, delta, gamma, gx, gy, n_act, disp, q, goal, q_backup,
                                         atomic)
             # --- the environment steps ---
-            s, distance = move(obst, width, height, cache, stride, s, disp[s, a, 0], disp[s, a, 1])
+            _, s, distance = step(obst, width, height, cache, stride, world, noise, noise_rng[0], s, disp[s, a, 0],
+                                  disp[s, a, 1])
             path += distance
             reward = 1.0 if distance > 0.0 and s == goal else 0.0
             ret += reward
             last_reward = reward
             total_steps += 1
             truncated = s != goal and decisions >= max_decisions
-        greedy_length, greedy_reached = 0.0, NOT_EVALUATED
+        greedy_length, greedy_reached, greedy_success = 0.0, NOT_EVALUATED, float(NOT_EVALUATED)
         if greedy_due(first_episode + episode, total, every):
-            greedy_length, greedy_reached, _ = rollout(obst, width, height, cache, stride, start, goal, gx, gy, atomic,
-                                                       gamma, q_backup, max_decisions, n_act, disp, q, seen, visited,
-                                                       trail)
+            greedy_length, greedy_reached, greedy_success = evaluate(
+                obst, width, height, cache, stride, start, goal, gx, gy, atomic, gamma, q_backup, max_decisions,
+                n_act, disp, q, seen, visited, trail, world, noise, noise_rng[1], rollouts)
         write_metrics(out, episode, first_episode + episode, path, decisions, complexity, new_total, ret,
-                      total_steps, s != goal, greedy_length, greedy_reached, float(greedy_reached))
+                      total_steps, s != goal, greedy_length, greedy_reached, greedy_success)
     counters[0] = new_total
     counters[1] = total_steps
     return 0
@@ -165,15 +181,51 @@ def move(obst: Any, width: Any, height: Any, cache: Any, stride: Any, s: Any, dx
     return s, 0.0
 
 
+@inline
+def step(obst: Any, width: Any, height: Any, cache: Any, stride: Any, world: Any, noise: Any, rng: Any, s: Any,
+         dx: Any, dy: Any) -> Any:
+    """The environment's step of a decision (``slipped`` of adrl/kernels/slip.py for a team of one): (intended
+    end, reached corner, distance moved); the reward is 1 exactly when a move reached the goal."""
+    intended, distance = move(obst, width, height, cache, stride, s, dx, dy)
+    if int(noise[1]) == NONE or intended == s:
+        return intended, intended, distance
+    reached = slip_end(world, noise[0], int(noise[1]), rng, s, intended)
+    if reached == intended:
+        return intended, intended, distance
+    if reached == s:
+        return intended, s, 0.0
+    return intended, reached, duration(reached // stride - s // stride, reached % stride - s % stride)
+
+
+@_njit
+def evaluate(obst: Any, width: Any, height: Any, cache: Any, stride: Any, start: Any, goal: Any, gx: Any, gy: Any,
+             atomic: Any, gamma: Any, q_backup: Any, max_decisions: Any, n_act: Any, disp: Any, q: Any, seen: Any,
+             visited: Any, trail: Any, world: Any, noise: Any, rng: Any, rollouts: Any) -> Any:
+    """The team kernel's ``evaluate`` (adrl/kernels/team_run.py): ``rollouts`` greedy rollouts under noise,
+    one without; (mean length, REACHED or FAILED, the fraction that reached the goal)."""
+    n = rollouts if int(noise[1]) != NONE else 1
+    sums = np.zeros(3)
+    for _ in range(n):
+        length, outcome, _ = rollout(obst, width, height, cache, stride, start, goal, gx, gy, atomic, gamma, q_backup,
+                                     max_decisions, n_act, disp, q, seen, visited, trail, world, noise, rng)
+        sums[0] += length
+        if outcome == REACHED:
+            sums[1] += length
+            sums[2] += 1
+    return evaluation_summary(sums, n)
+
+
 @_njit
 def rollout(obst: Any, width: Any, height: Any, cache: Any, stride: Any, start: Any, goal: Any, gx: Any, gy: Any,
             atomic: Any, gamma: Any, q_backup: Any, max_decisions: Any, n_act: Any, disp: Any, q: Any, seen: Any,
-            visited: Any, trail: Any) -> Any:
-    """The greedy rollout (adrl/worlds/greedy.py, Rollout): (length, REACHED or FAILED, corners in ``trail``)."""
+            visited: Any, trail: Any, world: Any, noise: Any, rng: Any) -> Any:
+    """The greedy rollout (adrl/worlds/greedy.py, Rollout): (length, REACHED or FAILED, corners in ``trail``).
+    Under ``noise`` each move may slip (drawing from ``rng``), and only the goal, a stuck move or the cap end it."""
     s, length, decisions = start, 0.0, 0
     trail[0] = s
     if s == goal:
         return length, REACHED, 1
+    revisit_fails = int(noise[1]) == NONE
     visited[:] = False
     visited[s] = True
     while True:
@@ -183,13 +235,15 @@ def rollout(obst: Any, width: Any, height: Any, cache: Any, stride: Any, start: 
         for k in range(1, n_act[s]):
             if q[s, k] > q[s, a]:
                 a = k
-        s, distance = move(obst, width, height, cache, stride, s, disp[s, a, 0], disp[s, a, 1])
+        before = s
+        intended, s, distance = step(obst, width, height, cache, stride, world, noise, rng, s, disp[s, a, 0],
+                                     disp[s, a, 1])
         decisions += 1
         length += distance
         trail[decisions] = s
         if s == goal:
             return length, REACHED, decisions + 1
-        if visited[s] or decisions >= max_decisions:
+        if intended == before or (revisit_fails and visited[s]) or decisions >= max_decisions:
             return length, FAILED, decisions + 1
         visited[s] = True
 
@@ -231,13 +285,22 @@ class NavigationKernel:
     generator, so ``state()`` / ``restore()`` make a checkpoint (adrl/experiments/checkpoints.py)."""
 
     def __init__(self, tile_map: TileMap, member: Member, max_decisions: int,
-                 seed: np.random.SeedSequence, episodes: int = 0, greedy_every: int = 0) -> None:
-        """``episodes``: the run's length, and ``greedy_every`` its greedy schedule (adrl/worlds/greedy.py)."""
+                 seed: np.random.SeedSequence, episodes: int = 0, greedy_every: int = 0, slip: Slip = NO_SLIP,
+                 run_seed: np.random.SeedSequence | None = None, greedy_rollouts: int = GREEDY_ROLLOUTS) -> None:
+        """``episodes``: the run's length, and ``greedy_every`` its greedy schedule (adrl/worlds/greedy.py);
+        ``slip`` (its model resolved) the noise, drawn from the environment's streams of ``run_seed``, as the
+        team kernel's are."""
         self.tile_map, self.member, self.max_decisions = tile_map, member, max_decisions
-        self.total, self.greedy_every = episodes, greedy_every
+        self.total, self.greedy_every, self.greedy_rollouts = episodes, greedy_every, greedy_rollouts
         width, height = tile_map.width, tile_map.height
         self.stride = height + 1
         self.obst = np.array([[ch == "#" for ch in row] for row in tile_map.rows], dtype=np.bool_)
+        self.noise, self.noise_rng = noise_arrays(slip, run_seed)
+        # a drift's options are read from the world's c(s, s'); without a slip a one-tile world of the same
+        # type stands in (the whole map's table of short moves is ~650 B a corner)
+        world_map = (tile_map.goal, width, height, self.obst) if slip.on else ((0, 0), 1, 1, np.zeros((1, 1), np.bool_))
+        goal, w, h, grid = world_map
+        self.world = world_struct(new_world(Task("navigation", goal, 1), w, h, grid))
         n_states = (width + 1) * self.stride
         self.n_act = np.zeros(n_states, np.int64)
         self.disp = np.zeros((n_states, CAPACITY, 2), np.int64)
@@ -259,32 +322,35 @@ class NavigationKernel:
         run(self.obst, tile_map.width, tile_map.height, start, goal, np.array(ATOMIC_MOVES, np.int64), m.alpha,
             m.gamma, m.epsilon, m.discovery, m.delta, m.q_backup, m.test_final_window, self.max_decisions,
             self.episodes, episodes, self.counters, self.gen, self.block, self.pos, self.n_act, self.disp, self.q,
-            self.seen, self.cache, self.total, self.greedy_every, out)
+            self.seen, self.cache, self.total, self.greedy_every, self.world, self.noise, self.noise_rng,
+            self.greedy_rollouts, out)
         self.episodes += episodes
         return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
 
     def greedy_path(self) -> list[State]:
-        """The greedy rollout from the start now (the same as after the last episode)."""
+        """The greedy rollout from the start now, without noise (the figures' path: where the learned policy means
+        to go; the same as after the last episode)."""
         tile_map, stride = self.tile_map, self.stride
         goal = tile_map.goal[0] * stride + tile_map.goal[1]
         trail = np.empty(self.max_decisions + 1, np.int64)
+        noise, rngs = noise_arrays(NO_SLIP, None)
         _, _, n = rollout(self.obst, tile_map.width, tile_map.height, self.cache, stride,
                           tile_map.start[0] * stride + tile_map.start[1], goal, tile_map.goal[0], tile_map.goal[1],
                           np.array(ATOMIC_MOVES, np.int64), self.member.gamma, self.member.q_backup,
                           self.max_decisions, self.n_act, self.disp, self.q, self.seen,
-                          np.zeros(self.n_act.shape[0], np.bool_), trail)
+                          np.zeros(self.n_act.shape[0], np.bool_), trail, self.world, noise, rngs[1])
         return [(int(s) // stride, int(s) % stride) for s in trail[:n]]
 
     def state(self) -> dict[str, Any]:
         """Everything the next episodes depend on. Not the cost cache: it memoises a pure function, so an
         empty one gives the same numbers; and the action tables only as far as any state uses them."""
         used = max(1, int(self.n_act.max()))
-        arrays = {name: getattr(self, name).copy() for name in ("n_act", "seen", "block", "pos", "counters")}
+        arrays = {name: getattr(self, name).copy() for name in KEPT}
         return {**arrays, "disp": self.disp[:, :used].copy(), "q": self.q[:, :used].copy(),
                 "generator": self.gen.bit_generator.state, "episodes": self.episodes}
 
     def restore(self, state: dict[str, Any]) -> None:
-        for name in ("n_act", "seen", "block", "pos", "counters"):
+        for name in KEPT:
             getattr(self, name)[...] = state[name]
         used = state["q"].shape[1]
         self.disp[:, :used], self.q[:, :used] = state["disp"], state["q"]

@@ -62,8 +62,22 @@ def slipped(world: Any, noise: Any, rng: Any, s: Any, joint: Any, executed: Any)
                 executed[j, 0], executed[j, 1] = 0, 0
         reached, reward, distance = transition(world, s, executed)
         return intended, reached, reward, distance
-    if intended == s:
+    reached = slip_end(world, p, model, rng, s, intended)
+    if reached == intended:
         return intended, intended, reward, distance
+    stride = world.stride
+    mx, my = reached // stride - s // stride, reached % stride - s % stride
+    moved = 0.0 if mx == 0 and my == 0 else duration(mx, my)
+    return intended, reached, 1.0 if reached == world.goal else 0.0, moved
+
+
+@inline
+def slip_end(world: Any, p: Any, model: Any, rng: Any, s: Any, intended: Any) -> Any:
+    """Where a navigating decision from ``s`` aimed at ``intended`` ends under DRIFT or STALL (drawing from
+    ``rng``); a blocked decision (``intended == s``) never slips and draws nothing. Both navigation kernels
+    step with it: the team kernel through ``slipped``, navigation's own directly (adrl/kernels/navigation_run.py)."""
+    if intended == s:
+        return intended
     stride = world.stride
     reached = intended
     if model == DRIFT:
@@ -89,11 +103,7 @@ def slipped(world: Any, noise: Any, rng: Any, s: Any, joint: Any, executed: Any)
                 j = i * corners // units
                 reached = s + j * (dx // corners) * stride + j * (dy // corners)
                 break
-    if reached == intended:
-        return intended, intended, reward, distance
-    mx, my = reached // stride - s // stride, reached % stride - s % stride
-    moved = 0.0 if mx == 0 and my == 0 else duration(mx, my)
-    return intended, reached, 1.0 if reached == world.goal else 0.0, moved
+    return reached
 
 
 @inline

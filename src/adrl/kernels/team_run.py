@@ -25,7 +25,7 @@ from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED
 from ..worlds.slip import GREEDY_ROLLOUTS, NO_SLIP, Slip
 from ..worlds.tasks import Task
 from . import learners as cl
-from .base import Struct, greedy_due, njit, write_metrics
+from .base import Struct, evaluation_summary, greedy_due, njit, write_metrics
 from .choice import greedy_component
 from .slip import NONE, noise_arrays, slipped
 from .tables import FOUND, Learners, Member, arrays_of, learners_state, learners_struct, new_learners, restore_learners
@@ -127,16 +127,14 @@ def evaluate(world: Any, ls: Any, start: Any, max_decisions: Any, visited: Any, 
     """Evaluation.summary of ``rollouts`` rollouts (one without noise): (mean length of those that reached
     the goal, else of all; REACHED when any did; the fraction that did)."""
     n = rollouts if int(noise[1]) != NONE else 1
-    reached_sum, all_sum, reached = 0.0, 0.0, 0
+    sums = np.zeros(3)
     for _ in range(n):
         length, outcome, _ = rollout(world, ls, start, max_decisions, visited, trail, noise, rng)
-        all_sum += length
+        sums[0] += length
         if outcome == REACHED:
-            reached_sum += length
-            reached += 1
-    if reached > 0:
-        return reached_sum / reached, REACHED, reached / n
-    return all_sum / n, FAILED, reached / n
+            sums[1] += length
+            sums[2] += 1
+    return evaluation_summary(sums, n)
 
 
 @njit
