@@ -36,6 +36,12 @@ from .world import duration, new_world, world_struct
 CAPACITY = 512
 """Most actions one state may hold; a run that needs more stops with an error."""
 
+DENSE = 1024
+"""Maps of at most this many corners (the paper's, four-rooms) keep c(s, s') in a dense table of corner pairs, 8 MB
+at most, read in one load where the typed Dict of the cost cache hashes (twice, to find and to read) and a short
+segment is tested tile by tile: Sarsa on G1 1.6x as fast (docs/performance.md, "In-process speed"). Larger maps use
+the cost cache, whose memory grows with the pairs asked, not with the map's area."""
+
 KEPT = ("n_act", "seen", "block", "pos", "counters", "noise_rng")
 """The arrays a checkpoint keeps whole (``NavigationKernel.state``); ``noise_rng``: the slip streams."""
 
@@ -44,7 +50,7 @@ KEPT = ("n_act", "seen", "block", "pos", "counters", "noise_rng")
 def run(obst: Any, width: Any, height: Any, start: Any, goal: Any, atomic: Any, alpha: Any, gamma: Any,
         epsilon: Any, mode: Any, delta: Any, q_backup: Any, final_window: Any, max_decisions: Any,
         first_episode: Any, episodes: Any, counters: Any, gen: Any, block: Any, pos: Any, n_act: Any, disp: Any,
-        q: Any, seen: Any, cache: Any, total: Any, every: Any, world: Any, noise: Any, noise_rng: Any,
+        q: Any, seen: Any, cache: Any, table: Any, total: Any, every: Any, world: Any, noise: Any, noise_rng: Any,
         rollouts: Any, out: Any) -> Any:
     """Episodes first_episode .. first_episode + episodes - 1 of a run of ``total``, with a greedy evaluation
     after those greedy_due names; the run's counters (new actions, steps) come in and go out through
@@ -72,7 +78,7 @@ def run(obst: Any, width: Any, height: Any, start: Any, goal: Any, atomic: Any, 
         last_reward = 0.0
         while True:
             # --- the agent observes s (first visit: A0 and Q0) ---
-            first_visit(obst, width, height, cache, stride, s, goal, gx, gy, atomic, gamma, q_backup, n_act, disp,
+            first_visit(obst, width, height, cache, table, stride, s, goal, gx, gy, atomic, gamma, q_backup, n_act, disp,
                         q, seen)
             states[n_states] = s
             if n_states > 0:
@@ -83,11 +89,11 @@ def run(obst: Any, width: Any, height: Any, start: Any, goal: Any, atomic: Any, 
                 if s == goal and n_states >= 2:
                     ps, pa = states[n_states - 2], acts[n_states - 2]
                     q[ps, pa] += alpha * (rewards[n_states - 2] - q[ps, pa])
-                    new_total += window(obst, width, height, cache, stride, states, acts, rewards, n_states - 2,
+                    new_total += window(obst, width, height, cache, table, stride, states, acts, rewards, n_states - 2,
                                         n_states - 2, mode, delta, gamma, gx, gy, n_act, disp, q, goal,
                                         q_backup, atomic)
                     if final_window:
-                        new_total += window(obst, width, height, cache, stride, states, acts, rewards,
+                        new_total += window(obst, width, height, cache, table, stride, states, acts, rewards,
                                             n_states - 1, n_states - 2, mode, delta, gamma, gx, gy, n_act, disp,
                                             q, goal, q_backup, atomic)
                 break
@@ -124,11 +130,11 @@ def run(obst: Any, width: Any, height: Any, start: Any, goal: Any, atomic: Any, 
                 target = rewards[n_states - 2] + gamma ** math.sqrt(ddx * ddx + ddy * ddy) * q[s, a]
                 q[ps, pa] += alpha * (target - q[ps, pa])
                 if mode != 0:  # a call of many arrays each decision, for nothing without discovery
-                    new_total += window(obst, width, height, cache, stride, states, acts, rewards, n_states - 2,
+                    new_total += window(obst, width, height, cache, table, stride, states, acts, rewards, n_states - 2,
                                         n_states - 1, mode, delta, gamma, gx, gy, n_act, disp, q, goal, q_backup,
                                         atomic)
             # --- the environment steps ---
-            _, s, distance = step(obst, width, height, cache, stride, world, noise, noise_rng[0], s, disp[s, a, 0],
+            _, s, distance = step(obst, width, height, cache, table, stride, world, noise, noise_rng[0], s, disp[s, a, 0],
                                   disp[s, a, 1])
             path += distance
             reward = 1.0 if distance > 0.0 and s == goal else 0.0
@@ -139,7 +145,7 @@ def run(obst: Any, width: Any, height: Any, start: Any, goal: Any, atomic: Any, 
         greedy_length, greedy_reached, greedy_success = 0.0, NOT_EVALUATED, float(NOT_EVALUATED)
         if greedy_due(first_episode + episode, total, every):
             greedy_length, greedy_reached, greedy_success = evaluate(
-                obst, width, height, cache, stride, start, goal, gx, gy, atomic, gamma, q_backup, max_decisions,
+                obst, width, height, cache, table, stride, start, goal, gx, gy, atomic, gamma, q_backup, max_decisions,
                 n_act, disp, q, seen, visited, trail, world, noise, noise_rng[1], rollouts)
         write_metrics(out, episode, first_episode + episode, path, decisions, complexity, new_total, ret,
                       total_steps, s != goal, greedy_length, greedy_reached, greedy_success)
@@ -149,7 +155,7 @@ def run(obst: Any, width: Any, height: Any, start: Any, goal: Any, atomic: Any, 
 
 
 @inline
-def first_visit(obst: Any, width: Any, height: Any, cache: Any, stride: Any, s: Any, goal: Any, gx: Any, gy: Any,
+def first_visit(obst: Any, width: Any, height: Any, cache: Any, table: Any, stride: Any, s: Any, goal: Any, gx: Any, gy: Any,
                 atomic: Any, gamma: Any, q_backup: Any, n_act: Any, disp: Any, q: Any, seen: Any) -> Any:
     """A0 and Q0 at a state on its first sight (JointActionLearner._ensure with one agent)."""
     if seen[s] or s == goal:
@@ -160,7 +166,7 @@ def first_visit(obst: Any, width: Any, height: Any, cache: Any, stride: Any, s: 
     for k in range(atomic.shape[0]):
         disp[s, k, 0], disp[s, k, 1] = atomic[k, 0], atomic[k, 1]
         if q_backup:
-            outcome, _ = move(obst, width, height, cache, stride, s, atomic[k, 0], atomic[k, 1])
+            outcome, _ = move(obst, width, height, cache, table, stride, s, atomic[k, 0], atomic[k, 1])
             if outcome == goal:
                 q[s, k] = 1.0
             else:
@@ -171,22 +177,35 @@ def first_visit(obst: Any, width: Any, height: Any, cache: Any, stride: Any, s: 
 
 
 @inline
-def move(obst: Any, width: Any, height: Any, cache: Any, stride: Any, s: Any, dx: Any, dy: Any) -> Any:
+def move(obst: Any, width: Any, height: Any, cache: Any, table: Any, stride: Any, s: Any, dx: Any, dy: Any) -> Any:
     """Environment.transition: the corner a displacement leads to from s, and the distance moved."""
     sx, sy = s // stride, s % stride
     t = (sx + dx) * stride + (sy + dy)
     if (dx != 0 or dy != 0) and 0 <= sx + dx <= width and 0 <= sy + dy <= height and \
-            segment_cost(obst, width, height, cache, s, t, stride, COMPILED) < math.inf:
+            pair_cost(obst, width, height, cache, table, s, t, stride) < math.inf:
         return t, math.sqrt(dx * dx + dy * dy)
     return s, 0.0
 
 
 @inline
-def step(obst: Any, width: Any, height: Any, cache: Any, stride: Any, world: Any, noise: Any, rng: Any, s: Any,
+def pair_cost(obst: Any, width: Any, height: Any, cache: Any, table: Any, a: Any, b: Any, stride: Any) -> Any:
+    """c(a, b) from the dense ``table`` of a small map (NaN: not asked yet), else from the cost cache."""
+    if table.shape[0] == 0:
+        return segment_cost(obst, width, height, cache, a, b, stride, COMPILED)
+    value = table[a, b]
+    if value != value:
+        value = segment_cost(obst, width, height, cache, a, b, stride, COMPILED)
+        table[a, b] = value
+        table[b, a] = value
+    return value
+
+
+@inline
+def step(obst: Any, width: Any, height: Any, cache: Any, table: Any, stride: Any, world: Any, noise: Any, rng: Any, s: Any,
          dx: Any, dy: Any) -> Any:
     """The environment's step of a decision (``slipped`` of adrl/kernels/slip.py for a team of one): (intended
     end, reached corner, distance moved); the reward is 1 exactly when a move reached the goal."""
-    intended, distance = move(obst, width, height, cache, stride, s, dx, dy)
+    intended, distance = move(obst, width, height, cache, table, stride, s, dx, dy)
     if int(noise[1]) == NONE or intended == s:
         return intended, intended, distance
     reached = slip_end(world, noise[0], int(noise[1]), rng, s, intended)
@@ -198,7 +217,7 @@ def step(obst: Any, width: Any, height: Any, cache: Any, stride: Any, world: Any
 
 
 @_njit
-def evaluate(obst: Any, width: Any, height: Any, cache: Any, stride: Any, start: Any, goal: Any, gx: Any, gy: Any,
+def evaluate(obst: Any, width: Any, height: Any, cache: Any, table: Any, stride: Any, start: Any, goal: Any, gx: Any, gy: Any,
              atomic: Any, gamma: Any, q_backup: Any, max_decisions: Any, n_act: Any, disp: Any, q: Any, seen: Any,
              visited: Any, trail: Any, world: Any, noise: Any, rng: Any, rollouts: Any) -> Any:
     """The team kernel's ``evaluate`` (adrl/kernels/team_run.py): ``rollouts`` greedy rollouts under noise,
@@ -206,7 +225,7 @@ def evaluate(obst: Any, width: Any, height: Any, cache: Any, stride: Any, start:
     n = rollouts if int(noise[1]) != NONE else 1
     sums = np.zeros(3)
     for _ in range(n):
-        length, outcome, _ = rollout(obst, width, height, cache, stride, start, goal, gx, gy, atomic, gamma, q_backup,
+        length, outcome, _ = rollout(obst, width, height, cache, table, stride, start, goal, gx, gy, atomic, gamma, q_backup,
                                      max_decisions, n_act, disp, q, seen, visited, trail, world, noise, rng)
         sums[0] += length
         if outcome == REACHED:
@@ -216,7 +235,7 @@ def evaluate(obst: Any, width: Any, height: Any, cache: Any, stride: Any, start:
 
 
 @_njit
-def rollout(obst: Any, width: Any, height: Any, cache: Any, stride: Any, start: Any, goal: Any, gx: Any, gy: Any,
+def rollout(obst: Any, width: Any, height: Any, cache: Any, table: Any, stride: Any, start: Any, goal: Any, gx: Any, gy: Any,
             atomic: Any, gamma: Any, q_backup: Any, max_decisions: Any, n_act: Any, disp: Any, q: Any, seen: Any,
             visited: Any, trail: Any, world: Any, noise: Any, rng: Any) -> Any:
     """The greedy rollout (adrl/worlds/greedy.py, Rollout): (length, REACHED or FAILED, corners in ``trail``).
@@ -229,14 +248,14 @@ def rollout(obst: Any, width: Any, height: Any, cache: Any, stride: Any, start: 
     visited[:] = False
     visited[s] = True
     while True:
-        first_visit(obst, width, height, cache, stride, s, goal, gx, gy, atomic, gamma, q_backup, n_act, disp, q,
+        first_visit(obst, width, height, cache, table, stride, s, goal, gx, gy, atomic, gamma, q_backup, n_act, disp, q,
                     seen)
         a = 0
         for k in range(1, n_act[s]):
             if q[s, k] > q[s, a]:
                 a = k
         before = s
-        intended, s, distance = step(obst, width, height, cache, stride, world, noise, rng, s, disp[s, a, 0],
+        intended, s, distance = step(obst, width, height, cache, table, stride, world, noise, rng, s, disp[s, a, 0],
                                      disp[s, a, 1])
         decisions += 1
         length += distance
@@ -249,7 +268,7 @@ def rollout(obst: Any, width: Any, height: Any, cache: Any, stride: Any, start: 
 
 
 @_njit
-def window(obst: Any, width: Any, height: Any, cache: Any, stride: Any, states: Any, acts: Any, rewards: Any,
+def window(obst: Any, width: Any, height: Any, cache: Any, table: Any, stride: Any, states: Any, acts: Any, rewards: Any,
            end: Any, q3_index: Any, mode: Any, delta: Any, gamma: Any, gx: Any, gy: Any, n_act: Any, disp: Any,
            q: Any, goal: Any, q_backup: Any, atomic: Any) -> Any:
     # Algorithm 1 lines 16-18 on (s1, s2, s3) = states[end-2 .. end]; Q(s3, a3) = q[s3, acts[end]]
@@ -259,7 +278,7 @@ def window(obst: Any, width: Any, height: Any, cache: Any, stride: Any, states: 
     s1, s2, s3 = states[end - 2], states[end - 1], states[end]
     if s3 == s1:
         return 0
-    c13 = segment_cost(obst, width, height, cache, s1, s3, stride, COMPILED)
+    c13 = pair_cost(obst, width, height, cache, table, s1, s3, stride)
     if c13 == math.inf:
         return 0
     dx, dy = s3 // stride - s1 // stride, s3 % stride - s1 % stride
@@ -268,7 +287,7 @@ def window(obst: Any, width: Any, height: Any, cache: Any, stride: Any, states: 
             return 0
     if mode == 2 and not potential_test(
             gamma, delta, c13, phi(s3 // stride, s3 % stride, gx, gy),
-            segment_cost(obst, width, height, cache, s1, s2, stride, COMPILED), phi(s2 // stride, s2 % stride, gx, gy)):
+            pair_cost(obst, width, height, cache, table, s1, s2, stride), phi(s2 // stride, s2 % stride, gx, gy)):
         return 0
     q3 = 0.0 if (s3 == goal or end > q3_index) else q[s3, acts[end]]
     k = n_act[s1]
@@ -307,6 +326,8 @@ class NavigationKernel:
         self.q = np.zeros((n_states, CAPACITY), np.float64)
         self.seen = np.zeros(n_states, np.bool_)
         self.cache = new_cost_cache()
+        self.table = np.full((n_states, n_states) if n_states <= DENSE else (0, 0), np.nan)
+        """c(s, s') by corner pair on a small map (DENSE), NaN until asked; (0, 0) on a larger one."""
         self.gen = np.random.Generator(np.random.PCG64(seed))
         self.block = np.empty(BLOCK, np.float64)
         self.pos = np.array([BLOCK], np.int64)
@@ -322,7 +343,7 @@ class NavigationKernel:
         run(self.obst, tile_map.width, tile_map.height, start, goal, np.array(ATOMIC_MOVES, np.int64), m.alpha,
             m.gamma, m.epsilon, m.discovery, m.delta, m.q_backup, m.test_final_window, self.max_decisions,
             self.episodes, episodes, self.counters, self.gen, self.block, self.pos, self.n_act, self.disp, self.q,
-            self.seen, self.cache, self.total, self.greedy_every, self.world, self.noise, self.noise_rng,
+            self.seen, self.cache, self.table, self.total, self.greedy_every, self.world, self.noise, self.noise_rng,
             self.greedy_rollouts, out)
         self.episodes += episodes
         return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
@@ -334,7 +355,7 @@ class NavigationKernel:
         goal = tile_map.goal[0] * stride + tile_map.goal[1]
         trail = np.empty(self.max_decisions + 1, np.int64)
         noise, rngs = noise_arrays(NO_SLIP, None)
-        _, _, n = rollout(self.obst, tile_map.width, tile_map.height, self.cache, stride,
+        _, _, n = rollout(self.obst, tile_map.width, tile_map.height, self.cache, self.table, stride,
                           tile_map.start[0] * stride + tile_map.start[1], goal, tile_map.goal[0], tile_map.goal[1],
                           np.array(ATOMIC_MOVES, np.int64), self.member.gamma, self.member.q_backup,
                           self.max_decisions, self.n_act, self.disp, self.q, self.seen,
@@ -342,8 +363,8 @@ class NavigationKernel:
         return [(int(s) // stride, int(s) % stride) for s in trail[:n]]
 
     def state(self) -> dict[str, Any]:
-        """Everything the next episodes depend on. Not the cost cache: it memoises a pure function, so an
-        empty one gives the same numbers; and the action tables only as far as any state uses them."""
+        """Everything the next episodes depend on. Not the cost cache nor the table: they memoise a pure function,
+        so empty ones give the same numbers; and the action tables only as far as any state uses them."""
         used = max(1, int(self.n_act.max()))
         arrays = {name: getattr(self, name).copy() for name in KEPT}
         return {**arrays, "disp": self.disp[:, :used].copy(), "q": self.q[:, :used].copy(),
