@@ -164,3 +164,22 @@ def test_a_new_environment_stands_at_the_maps_start():
     assert navigation(WALLED).state == (0, 0)
     shifted = TileMap("shifted", ("...", "..."), (1, 2), (3, 0))
     assert navigation(shifted).state == (1, 2)
+
+
+def test_a_compiled_runs_array_reads_back_as_the_rows_of_its_episodes_metrics():
+    """array_metric_rows, which every compiled kernel's rows go through, gives each metric its own type and value,
+    as EpisodeMetrics' rows do: integer counts, the truncated flag a bool, a not-evaluated greedy rollout -1."""
+    import dataclasses
+
+    import numpy as np
+
+    from adrl.worlds.environment import METRIC_FIELDS, array_metric_rows
+
+    metrics = [EpisodeMetrics(0, 12.5, 7, 56, 3, 1.0, 7, False, 0.0, -1, -1.0),
+               EpisodeMetrics(1, 4.0, 3, 24, 5, 0.0, 10, True, 4.0, 1, 0.7)]
+    rows = [tuple(dataclasses.astuple(m)) for m in metrics]
+    table = np.array([[float(v) for v in row] for row in rows])
+    read = array_metric_rows(table)
+    assert read == rows
+    assert [[type(v) for v in row] for row in read] == [[type(v) for v in row] for row in rows]
+    assert len(METRIC_FIELDS) == table.shape[1] and array_metric_rows(table[:0]) == []

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..learners.config import APPROXIMATORS, LearnerConfig
 from ..rng import BLOCK
-from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
+from ..worlds.environment import METRIC_FIELDS, array_metric_rows
 from . import kernel as k
 from .features import ANGLE_SECTORS, WEIGHT_BITS
 from .plane import Plane, Point
@@ -45,11 +45,6 @@ def learner_codes(learner: LearnerConfig, max_decisions: int, ncx: int, ncy: int
     """The learner's and the run's codes in the compiled runs' order after K (kernel.py: MODE .. TOTAL)."""
     return [MODES[learner.discovery], APPROXIMATORS.index(learner.approximator), learner.tilings, ANGLE_SECTORS,
             max_decisions, int(learner.test_final_window), ncx, ncy, (1 << WEIGHT_BITS) - 1, greedy_every, episodes]
-
-
-def metric_rows(out: np.ndarray) -> list[tuple[Any, ...]]:
-    """A kernel's episodes x METRIC_FIELDS array as the runner's rows, each value of its metric's type."""
-    return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
 
 
 class ContinuousKernel:
@@ -95,7 +90,7 @@ class ContinuousKernel:
         k.run(self.occ, self.fp, self.ip, self.w, self.lib, self.lib_keys, self.keys, self.sets, self.set_n,
               self.counters, self.gen, self.block, self.pos, self.episodes, episodes, out, self.trail)
         self.episodes += episodes
-        return metric_rows(out)
+        return array_metric_rows(out)
 
     def greedy_path(self) -> list[Point]:
         """The greedy rollout from the start now (the same as after the last episode)."""

@@ -9,11 +9,11 @@ import numpy as np
 
 from ..kernels.base import pcg64_state
 from ..learners.config import LearnerConfig
-from ..worlds.environment import METRIC_FIELDS
+from ..worlds.environment import METRIC_FIELDS, array_metric_rows
 from . import team_discovery as d, team_kernel as k
 from .features import WEIGHT_BITS
 from .plane import Plane, Point
-from .run import learner_codes, metric_rows, plane_numbers, regions
+from .run import learner_codes, plane_numbers, regions
 from .team import PUSH_SLOTS, PUSHES
 
 PUSH_LIBRARY = d.KEY_BASE
@@ -59,7 +59,7 @@ class ContinuousTeam:
         k.run(self.occ, self.fp, self.ip, self.w, self.axes, self.counts_of, self.keys, self.rc, self.rc_n,
               self.counts, self.counters, self.rngs, self.episodes, episodes, out, self.trail)
         self.episodes += episodes
-        return metric_rows(out)
+        return array_metric_rows(out)
 
     def greedy_path(self) -> list[Point]:
         """The box's greedy path from the start now (the same as after the last episode)."""

@@ -22,7 +22,7 @@ import numpy as np
 from ..geometry import State
 from ..maps import ATOMIC_MOVES, TileMap
 from ..rng import BLOCK
-from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
+from ..worlds.environment import METRIC_FIELDS, array_metric_rows
 from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED
 from ..worlds.slip import GREEDY_ROLLOUTS, NO_SLIP, Slip
 from ..worlds.tasks import Task
@@ -346,7 +346,7 @@ class NavigationKernel:
             self.seen, self.cache, self.table, self.total, self.greedy_every, self.world, self.noise, self.noise_rng,
             self.greedy_rollouts, out)
         self.episodes += episodes
-        return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
+        return array_metric_rows(out)
 
     def greedy_path(self) -> list[State]:
         """The greedy rollout from the start now, without noise (the figures' path: where the learned policy means

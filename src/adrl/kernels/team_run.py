@@ -20,7 +20,7 @@ from numba.experimental import structref
 from ..geometry import State
 from ..maps import TileMap
 from ..rng import RandomStream
-from ..worlds.environment import METRIC_FIELDS, METRIC_TYPES
+from ..worlds.environment import METRIC_FIELDS, array_metric_rows
 from ..worlds.greedy import FAILED, NOT_EVALUATED, REACHED
 from ..worlds.slip import GREEDY_ROLLOUTS, NO_SLIP, Slip
 from ..worlds.tasks import Task
@@ -237,7 +237,7 @@ class TeamKernel:
         run_team(self.world_struct, self.learners_struct, self.ledger_struct, start, self.max_decisions,
                  self.episodes, episodes, self.total, self.greedy_every, self.greedy_rollouts, out)
         self.episodes += episodes
-        return [tuple(METRIC_TYPES[name](r[column]) for column, name in enumerate(METRIC_FIELDS)) for r in out]
+        return array_metric_rows(out)
 
     def greedy_path(self) -> list[State]:
         """The team's greedy rollout from the start now, without noise (the figures' path: where the learned

@@ -90,6 +90,17 @@ METRIC_TYPES: dict[str, type] = {
 """Each metric's Python type, from the dataclass: how a table column or an array cell reads back."""
 
 
+def array_metric_rows(table: np.ndarray) -> list[tuple[Any, ...]]:
+    """A compiled run's episodes x METRIC_FIELDS float array as the runner's rows, each value of its metric's
+    type. Column by column through numpy: a Python conversion per cell cost ~3 us an episode, as much as a
+    short episode's learning in the navigation kernel (docs/performance.md, "In-process speed")."""
+    columns = []
+    for i, name in enumerate(METRIC_FIELDS):
+        kind, column = METRIC_TYPES[name], table[:, i]
+        columns.append((column.astype(np.int64) if kind is int else column != 0 if kind is bool else column).tolist())
+    return list(zip(*columns, strict=True))
+
+
 @dataclass
 class Environment:
     """A tile map, a task and the cost oracle, stepped one joint action at a time.
