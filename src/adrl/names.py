@@ -118,6 +118,10 @@ LAUNCHER_PID_VARIABLE = "ADRL_LAUNCHER_PID"
 """Set by the launcher for every node: a node whose parent is no longer this PID stops (adrl_ros.lifecycle)."""
 HOST_VARIABLE = "ADRL_HOST"
 """The name a node's host goes by in the environment's messages (default: the host name)."""
+TEARDOWN_MARK = "adrl-teardown: exit status "
+"""Starts the line a node prints, with its work's exit status, once its work is done and before it tears ROS
+down: when tearing down hangs holding the GIL, only faulthandler's watchdog can end the process, with status
+1, and the launcher takes the status said here instead (adrl_ros/startup.py, adrl/runtime/node_process.py)."""
 STOPPED_EXIT_CODE = 130
 """A node's exit status when a signal stopped it before its work was done (128 + SIGINT, as shells report)."""
 SILENT_EXIT_CODE = 75

@@ -127,6 +127,36 @@ def test_a_node_whose_teardown_hangs_still_exits_with_its_status(worker_domain: 
     assert f"probe: teardown did not finish within {TEARDOWN_LIMIT} s; exiting" in probe.stdout
 
 
+TEARDOWN_HOLDS_THE_GIL = """
+import ctypes, rclpy
+from adrl_ros.startup import run_node
+run_node("probe", lambda stop: rclpy.create_node("teardown_probe"), lambda node, stop: 3,
+         close=lambda node: ctypes.PyDLL(None).sleep(3600))  # C code that keeps the GIL, as destroy_node did
+"""
+
+
+def test_a_node_whose_teardown_holds_the_gil_still_ends_and_the_launcher_takes_its_status(tmp_path: Path,
+                                                                                          worker_domain: int):
+    """An environment spun inside destroy_node for ten minutes after a completed run, holding the GIL: no
+    Python thread ran, so the TEARDOWN_LIMIT timer never fired and the run never ended. faulthandler's
+    watchdog now ends such a process (status 1, every thread's stack in its log), and the launcher's view of
+    the node gives the status the work ended with, said in the log before tearing down."""
+    from adrl.runtime.node_process import NodeProcess
+
+    env = {**os.environ, "ROS_DOMAIN_ID": str(worker_domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    node = NodeProcess("probe", [sys.executable, "-c", TEARDOWN_HOLDS_THE_GIL], tmp_path / "probe.log")
+    node.start(env)
+    try:
+        wait_for(lambda: node.process is not None and node.process.poll() is not None, timeout=120,
+                 what="the probe to leave its GIL-holding teardown")
+        log = node.log_path.read_text()
+        assert node.process.returncode == 1 and "Timeout (" in log, log[-2000:]
+        assert node.poll() == 3
+        assert "adrl-teardown" not in node.tail()
+    finally:
+        node.stop()
+
+
 WAIT_HANGS = """
 import time
 from adrl_ros.startup import leave_after

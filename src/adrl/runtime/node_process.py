@@ -17,7 +17,7 @@ from typing import IO, Any
 
 import yaml
 
-from ..names import LAUNCHER_PID_VARIABLE
+from ..names import LAUNCHER_PID_VARIABLE, TEARDOWN_MARK
 from .supervision import is_stopped
 
 BIN = Path(sys.executable).parent
@@ -53,6 +53,8 @@ class NodeProcess:
     process: subprocess.Popen[bytes] | None = None
     _log: IO[bytes] | None = field(default=None, repr=False)
     _read_to: int = field(default=0, repr=False)
+    _part_from: int = field(default=0, repr=False)
+    """Where this process's part of the log starts (a log is kept across restarts)."""
 
     def start(self, env: dict[str, str], restart: str = "") -> None:
         """``restart``: the line that heads this process's part of a log kept across restarts."""
@@ -61,13 +63,28 @@ class NodeProcess:
             self._log.write(f"--- {restart} ---\n".encode())
             self._log.flush()
             self._read_to = self.log_path.stat().st_size
+        self._part_from = self._read_to
         env = {**env, LAUNCHER_PID_VARIABLE: str(os.getpid())}  # the node stops when this process is gone
         self.process = subprocess.Popen(self.command, stdout=self._log, stderr=subprocess.STDOUT, env=env,
                                         start_new_session=True)
 
     def poll(self) -> int | None:
+        """The exit status (None: still running). A process ended by faulthandler's watchdog (status 1) after
+        its work was done gives the status it said then (adrl/names.py, TEARDOWN_MARK): its outputs were
+        closed, only tearing ROS down hung."""
         assert self.process is not None
-        return self.process.poll()
+        code = self.process.poll()
+        return self._said_status() if code == 1 else code
+
+    def _said_status(self) -> int:
+        try:
+            with open(self.log_path, "rb") as log:
+                log.seek(self._part_from)
+                lines = log.read().decode(errors="replace").splitlines()
+        except OSError:
+            return 1
+        said = [line[len(TEARDOWN_MARK):] for line in lines if line.startswith(TEARDOWN_MARK)]
+        return int(said[-1]) if said and said[-1].isdigit() else 1
 
     def notices(self) -> list[str]:
         """New lines the node printed for the person running it (``adrl_env: ...``, ``adrl_agent: ...``:
@@ -87,6 +104,7 @@ class NodeProcess:
             text = self.log_path.read_text(errors="replace").splitlines()
         except OSError:
             return "(no log)"
+        text = [line for line in text if not line.startswith(TEARDOWN_MARK)]
         return "\n".join("    " + line for line in text[-lines:]) or "    (empty log)"
 
     def stop(self) -> None:

@@ -14,7 +14,7 @@ from typing import Any
 from adrl_ros.checked_client import check_answers
 from adrl_ros.executors import spinning
 from adrl_ros.lifecycle import wait_until
-from adrl_ros.service_calls import call_patiently
+from adrl_ros.service_calls import RenewingClient
 from adrl_ros.startup import Stopped, settle_heap
 from adrl_ros.types import message_class
 
@@ -117,44 +117,53 @@ class Joining:
     def _register(self: Any) -> Register.Response:
         """Join the run. With keys, in two rounds (adrl/auth/tags.py): ask for the run's nonce, then register
         with a tag over it; an answer without the environment's tag over this process's session is counted
-        and waited past (a forger's), so only this run's environment decides. Sets the session key."""
-        client = self.create_client(Register, REGISTER_SERVICE)
+        and waited past (a forger's), so only this run's environment decides. A stretch of repeats without
+        an answer asks again on a fresh client (adrl_ros/service_calls.py). Sets the session key."""
         timeout = self.config.register_timeout
-        if not wait_until(lambda t: client.wait_for_service(timeout_sec=t), timeout, self.stop):
+        pair = self.keys.with_peer(ENV) if self.keys is not None else None
+        refused: list[str] = []
+
+        def check(response: Register.Response) -> str | None:
+            return registered_tag_problem(pair, bytes(response.nonce), self.session, response)
+
+        def note(problem: str, response: Register.Response) -> None:
+            refused.append(response.message)
+            self.rejections.reject(f"registration_{problem}", f"a registration answer without the "
+                                   f"environment's tag: {response.message!r}")
+
+        def make() -> Any:
+            client = self.create_client(Register, REGISTER_SERVICE)
+            return check_answers(client, check, note) if pair is not None else client
+
+        clients = RenewingClient(make, self.destroy_client)
+        if not wait_until(lambda t: clients.client.wait_for_service(timeout_sec=t), timeout, self.stop):
             self._raise_if_stopped()
             raise RegistrationRefused(f"no environment answered on {REGISTER_SERVICE} within {timeout} s")
         request = Register.Request(agent_id=self.config.agent_id, learner=self.config.learner, session=self.session,
                                    host=os.environ.get(HOST_VARIABLE) or socket.gethostname())
-        pair = self.keys.with_peer(ENV) if self.keys is not None else None
-        refused: list[str] = []
-        if pair is not None:
-            def check(response: Register.Response) -> str | None:
-                return registered_tag_problem(pair, bytes(response.nonce), self.session, response)
-
-            def note(problem: str, response: Register.Response) -> None:
-                refused.append(response.message)
-                self.rejections.reject(f"registration_{problem}", f"a registration answer without the "
-                                       f"environment's tag: {response.message!r}")
-
-            check_answers(client, check, note)
-            first = self._call(client, request, timeout, refused)
-            request.nonce = first.nonce
-            request.tag = list(registration_tag(pair, bytes(first.nonce), request.agent_id, request.learner,
-                                                request.session, request.host))
-        response = self._call(client, request, timeout, refused)
+        try:
+            with spinning(self) as executor:
+                if pair is not None:
+                    first = self._call(clients, executor, request, timeout, refused)
+                    request.nonce = first.nonce
+                    request.tag = list(registration_tag(pair, bytes(first.nonce), request.agent_id,
+                                                        request.learner, request.session, request.host))
+                response = self._call(clients, executor, request, timeout, refused)
+        finally:
+            clients.close()
+        if clients.renewals:
+            self.get_logger().warning(f"registration answered on a fresh client ({clients.renewals} renewal(s)): "
+                                      f"the earlier one stopped completing calls")
         if not response.accepted:
             raise RegistrationRefused(f"registration refused: {response.message}")
         if pair is not None:
             self.key = session_key(pair, bytes(response.nonce), self.session)
-        self.destroy_client(client)
         return response
 
-    def _call(self: Any, client: Any, request: Register.Request, timeout: float, refused: list[str]
-              ) -> Register.Response:
-        with spinning(self) as executor:
-            response, _ = call_patiently(
-                client, request, timeout, self.stop,
-                lambda future, t: executor.spin_until_future_complete(future, timeout_sec=t) or future.done())
+    def _call(self: Any, clients: RenewingClient, executor: Any, request: Register.Request, timeout: float,
+              refused: list[str]) -> Register.Response:
+        response = clients.call(request, timeout, self.stop, lambda future, t: executor.spin_until_future_complete(
+            future, timeout_sec=t) or future.done())
         self._raise_if_stopped()
         if response is None:
             untagged = f" (only answers without the environment's tag came: {refused[-1]})" if refused else ""

@@ -28,10 +28,12 @@ class Watching:
             self._send_state(self.protocol.observation or self.protocol.start(), None)
         elif time.monotonic() - self._created > self.config.start_timeout:
             missing = [a for a in self.config.agent_ids if a not in self.team.registered]
+            listening = sorted(info.node_name for info in self.get_subscriptions_info_by_topic(STATE_TOPIC))
             self.get_logger().error(
                 f"the run did not start within {self.config.start_timeout} s: unregistered agents {missing}, "
                 f"{self.state_pub.get_subscription_count()} of {len(self.config.agent_ids)} agents + "
-                f"{self.config.extra_subscribers} extra subscribers listening on {STATE_TOPIC}")
+                f"{self.config.extra_subscribers} extra subscribers listening on {STATE_TOPIC} (nodes {listening}; "
+                f"a registered agent not among them is still joining: its log says why)")
             self.failure = "the team did not assemble in time"
             self.done = True
 

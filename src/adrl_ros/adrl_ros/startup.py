@@ -7,6 +7,7 @@ destroyed and rclpy shut down however the work ended.
 
 from __future__ import annotations
 
+import faulthandler
 import gc
 import os
 import threading
@@ -19,6 +20,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from adrl.errors import AdrlError
+from adrl.names import TEARDOWN_MARK
 
 from .lifecycle import STOPPED_EXIT_CODE, StopRequest, init_node_process
 
@@ -33,20 +35,29 @@ TEARDOWN_LIMIT = 5.0
 """Seconds a node may take to tear ROS down once its work is done. rclpy's ``destroy_node`` was seen to
 spin at 100% CPU forever waiting for a node "in use" (an agent after its launcher's death, an environment
 after a completed run); a node must never outlive its run for that (docs/agent-contract.md, "Stopping")."""
+LAST_RESORT = 5.0
+"""Seconds beyond a ``leave_after`` limit after which faulthandler's watchdog ends a wait that holds the GIL
+(then no Python thread runs, the limit's timer neither: an environment spun inside ``destroy_node`` for ten
+minutes, 2026-12-22). It dumps every thread's stack into the log and exits with status 1; the launcher takes
+the status the node said before (``TEARDOWN_MARK``)."""
 
 
 @contextmanager
 def leave_after(seconds: float, name: str, status: int, what: str) -> Iterator[None]:
     """Once a node's work is done and its outputs are closed, ``what`` (tearing ROS down, waiting for readers'
     acknowledgements) may not keep the process alive beyond ``seconds``: then it leaves with ``status``, saying
-    so. Both were seen to spin forever inside rmw (docs/agent-contract.md, "Stopping")."""
+    so. Both were seen to spin forever inside rmw (docs/agent-contract.md, "Stopping"). The status is said
+    first, in the log, for a wait that holds the GIL: faulthandler ends that one, ``LAST_RESORT`` s later."""
+    print(f"{TEARDOWN_MARK}{status}", flush=True)
     timer = threading.Timer(seconds, lambda: _exit_now(name, status, what, seconds))
     timer.daemon = True
     timer.start()
+    faulthandler.dump_traceback_later(seconds + LAST_RESORT, exit=True)
     try:
         yield
     finally:
         timer.cancel()
+        faulthandler.cancel_dump_traceback_later()
 
 
 def settle_heap() -> None:
