@@ -7,11 +7,11 @@ Callers here make requests that are safe to repeat (cost queries are pure, a
 registration carries its session token), so a repeat after a growing pause is
 the cure (docs/design.md, "Services on Jazzy").
 
-A client can also stop completing calls altogether: a registration whose
-answers the environment logged as sent went unanswered for a minute through
-seven repeats (a CI run of tests/ros/test_differential.py, 2026-12-21). A
-one-time exchange therefore asks on a fresh client when a stretch of repeats
-brings nothing (``call_renewing``).
+A client can also stop completing calls altogether: a registration the
+environment logged as served went unanswered for a minute through seven
+repeats (a CI run of tests/ros/test_differential.py, 2026-12-21). A one-time
+exchange therefore asks on a fresh client when a stretch of repeats brings
+nothing (``RenewingClient``).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ RETRY_AFTER = 0.5
 """Seconds to wait for an answer before asking again (doubling each time, up to the timeout)."""
 
 RENEW_AFTER = 7.5
-"""Seconds of unanswered asking (four tries: 0.5 + 1 + 2 + 4 s of waiting) after which ``call_renewing``
+"""Seconds of unanswered asking (four tries: 0.5 + 1 + 2 + 4 s of waiting) after which ``RenewingClient``
 asks on a fresh client."""
 
 
